@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from gtctlc.checks import integer
 from gtctlc.errors import ConfigError, did_you_mean
 
 __all__ = [
@@ -328,18 +329,6 @@ class Config:
         return tomli_w.dumps(self.to_dict())
 
 
-def is_finite_number(value) -> bool:
-    """A real int or float (not a bool), finite."""
-    return (not isinstance(value, bool) and isinstance(value, int | float)
-            and math.isfinite(value))
-
-
-def check_seed(seed, where: str) -> None:
-    """Raise :class:`ConfigError` unless seed is None or an integer ≥ 0."""
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-        raise ConfigError(f"{where} seed = {seed!r}: expected an integer ≥ 0")
-
-
 def _plain(obj) -> dict:
     return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
 
@@ -437,8 +426,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     name = _coerce(data.get("name", Path(source).stem if source else "unnamed"), str, "name")
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
-    if seed < 0:
-        raise ConfigError(f"seed = {seed}: expected an integer ≥ 0")
+    integer(seed, "seed", error=ConfigError)
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
     if (robot.urdf is None) == (robot.example_robot_data is None):
         raise ConfigError(

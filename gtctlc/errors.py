@@ -1,8 +1,29 @@
-"""The exceptions gtctlc raises for bad input and failed runs.
+"""Every exception and warning gtctlc raises on purpose, in one hierarchy.
 
 Every message names the offending value and what was expected; where there is a
-choice of names, the valid names are listed. Every class is also a built-in
-exception (``ValueError`` or ``RuntimeError``) so that callers may catch either.
+choice of names, the valid names are listed (:func:`did_you_mean`). Every class is also
+a built-in exception (``ValueError``, ``RuntimeError`` or ``OSError``), so that callers
+may catch either. The type says what went wrong::
+
+    GtctlcError
+    ├── ConfigError (ValueError)        a config file, key or value
+    │   ├── GainError                   a controller gain
+    │   ├── FuzzyError                  a fuzzy system
+    │   └── TrajectoryError             a reference trajectory
+    ├── RobotError (ValueError)         a URDF, joint, frame or robot name
+    ├── ArgumentError (ValueError)      a value passed to a function (range, count, type)
+    │   └── ShapeError                  an array of the wrong shape
+    ├── TraceFileError (OSError)        a trace file missing or not a gtctlc trace
+    ├── RunFolderError (OSError)        a run folder that exists or cannot be written
+    ├── SimulationDiverged (RuntimeError)  a run that produced NaN/inf or left its bound
+    ├── ExecutorError (RuntimeError)    a parallel backend missing or unreachable
+    │   └── TaskFailed                  a task that raised, as Executor.map reports it
+    └── VizError (RuntimeError)         the Meshcat server did not start or answer
+
+    GtctlcWarning (UserWarning)
+    └── PhysicalInertiaWarning          a link inertia that is not a physical rigid body
+
+The command line prints any GtctlcError as one line and exits with status 2.
 """
 
 from __future__ import annotations
@@ -10,6 +31,26 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 from typing import Any
+
+__all__ = [
+    "ArgumentError",
+    "ConfigError",
+    "ExecutorError",
+    "FuzzyError",
+    "GainError",
+    "GtctlcError",
+    "GtctlcWarning",
+    "PhysicalInertiaWarning",
+    "RobotError",
+    "RunFolderError",
+    "ShapeError",
+    "SimulationDiverged",
+    "TaskFailed",
+    "TraceFileError",
+    "TrajectoryError",
+    "VizError",
+    "did_you_mean",
+]
 
 
 class GtctlcError(Exception):
@@ -36,6 +77,23 @@ class RobotError(GtctlcError, ValueError):
     """A URDF is missing or malformed, or a joint/frame/robot name is unknown."""
 
 
+class ArgumentError(GtctlcError, ValueError):
+    """A value passed to a function is wrong (out of range, a bad count or type), where
+    no config is involved (e.g. ``workers=0``, ``fps=-1``)."""
+
+
+class ShapeError(ArgumentError):
+    """An array passed to a function has the wrong shape or the wrong number of joints."""
+
+
+class TraceFileError(GtctlcError, OSError):
+    """A trace file is missing, or is not a trace that gtctlc wrote."""
+
+
+class RunFolderError(GtctlcError, OSError):
+    """A run folder already exists (and ``force`` was not given) or cannot be made."""
+
+
 class SimulationDiverged(GtctlcError, RuntimeError):
     """A simulation produced NaN/inf or left its sane state bound.
 
@@ -43,7 +101,8 @@ class SimulationDiverged(GtctlcError, RuntimeError):
         time: Simulation time of the first bad sample [s].
         joint: Name of the first joint whose state went bad.
         controller: Name of the controller that was running.
-        trace: The :class:`~gtctlc.trace.Trace` up to (excluding) the bad sample, or None.
+        trace: The :class:`~gtctlc.sim.trace.Trace` up to (excluding) the bad sample, or
+            None.
     """
 
     def __init__(self, message: str, *, time: float, joint: str, controller: str,
@@ -62,6 +121,38 @@ class SimulationDiverged(GtctlcError, RuntimeError):
 def _rebuild_diverged(message, time, joint, controller, trace):
     return SimulationDiverged(message, time=time, joint=joint, controller=controller,
                               trace=trace)
+
+
+class ExecutorError(GtctlcError, RuntimeError):
+    """A parallel backend is not installed or cannot be reached (e.g. a Dask scheduler)."""
+
+
+class TaskFailed(ExecutorError):
+    """:meth:`Executor.map <gtctlc.study.executors.Executor.map>` met a task that raised.
+
+    Attributes:
+        error: The task's :class:`~gtctlc.study.executors.TaskError` (index, type,
+            message, traceback).
+    """
+
+    def __init__(self, error: Any) -> None:
+        super().__init__(f"task {error.index} failed: {error}\n{error.traceback}".rstrip())
+        self.error = error
+
+    def __reduce__(self):
+        return (type(self), (self.error,))
+
+
+class VizError(GtctlcError, RuntimeError):
+    """The Meshcat server did not start or answer, or the exporter is not running."""
+
+
+class GtctlcWarning(UserWarning):
+    """Base class of every warning gtctlc issues."""
+
+
+class PhysicalInertiaWarning(GtctlcWarning):
+    """A link inertia violates the triangle inequality (not a physical rigid body)."""
 
 
 def did_you_mean(name: str, choices: Iterable[str]) -> str:

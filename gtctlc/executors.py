@@ -39,7 +39,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-from gtctlc.errors import ConfigError, GtctlcError
+from gtctlc.checks import integer
+from gtctlc.errors import ExecutorError, TaskFailed
 
 __all__ = [
     "PRELOAD",
@@ -50,7 +51,6 @@ __all__ = [
     "Progress",
     "SerialExecutor",
     "TaskError",
-    "TaskFailed",
     "default_workers",
     "make_executor",
 ]
@@ -80,14 +80,6 @@ class TaskError:
 
     def __str__(self) -> str:
         return f"{self.type}: {self.message}"
-
-
-class TaskFailed(GtctlcError, RuntimeError):
-    """:meth:`Executor.map` met a task that raised; carries its :class:`TaskError`."""
-
-    def __init__(self, error: TaskError) -> None:
-        super().__init__(f"task {error.index} failed: {error}\n{error.traceback}".rstrip())
-        self.error = error
 
 
 @dataclass
@@ -447,7 +439,7 @@ class DaskExecutor(Executor):
             try:
                 from distributed import Client, LocalCluster
             except ImportError:
-                raise ConfigError("the Dask backend needs dask[distributed]: "
+                raise ExecutorError("the Dask backend needs dask[distributed]: "
                                   "pip install 'gtctlc[dask]'") from None
             if self.address is None:
                 with _sigint_ignored():  # inherited: Ctrl-C is this process's to handle
@@ -459,7 +451,7 @@ class DaskExecutor(Executor):
                 try:
                     self._client = Client(self.address, timeout=self.connect_timeout)
                 except OSError as exc:
-                    raise ConfigError(f"cannot reach the Dask scheduler at "
+                    raise ExecutorError(f"cannot reach the Dask scheduler at "
                                       f"{self.address!r}: {exc}") from None
             if self.address is not None:
                 self.workers = _dask_threads(self._client)
@@ -529,9 +521,7 @@ def _dask_threads(client) -> int:
 
 # ---------------------------------------------------------------------- choosing
 def _check_workers(workers) -> int:
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ConfigError(f"workers = {workers!r}: expected an integer ≥ 1")
-    return workers
+    return int(integer(workers, "workers", minimum=1))  # type: ignore[arg-type]
 
 
 def default_workers() -> int:

@@ -452,7 +452,7 @@ def _run_task(task: _RunTask) -> tuple[Trace, RunFailure | None]:
     if exp is None:
         import warnings
 
-        from gtctlc.robot import PhysicalInertiaWarning
+        from gtctlc.errors import PhysicalInertiaWarning
 
         with warnings.catch_warnings():  # the parent process already warned
             warnings.simplefilter("ignore", PhysicalInertiaWarning)
@@ -554,7 +554,8 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
                   result: SuiteResult, progress: _Progress, workers: int,
                   executor=None) -> None:
     """Undisturbed runs first, then the disturbance runs (their noise needs the signal)."""
-    from gtctlc.executors import ProcessExecutor, TaskFailed
+    from gtctlc.errors import TaskFailed
+    from gtctlc.executors import ProcessExecutor
 
     cfg = exp.config
     # Longest first (model-free fuzzy laws cost most per step), so no worker idles long

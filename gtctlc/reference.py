@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gtctlc.checks import joint_vector
 from gtctlc.errors import TrajectoryError
 
 __all__ = ["Quintic", "RefSample", "Reference", "Sine", "Step"]
@@ -33,16 +34,8 @@ class RefSample(NamedTuple):
 
 
 def _vector(value, what: str, n: int | None = None) -> np.ndarray:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.ndim != 1:
-        raise TrajectoryError(f"{what} must be a vector, got shape {arr.shape}")
-    if n is not None and arr.size == 1 and n > 1:
-        arr = np.full(n, float(arr[0]))
-    if n is not None and arr.shape != (n,):
-        raise TrajectoryError(f"{what} has {arr.size} values; expected {n} (one per joint)")
-    if not np.all(np.isfinite(arr)):
-        raise TrajectoryError(f"{what} = {arr.tolist()} contains NaN or inf")
-    return arr
+    """A per-joint vector (scalar broadcast); with n None, the pose that sets n."""
+    return joint_vector(value, n, what, error=TrajectoryError).reshape(-1)
 
 
 class Reference(ABC):

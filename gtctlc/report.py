@@ -181,7 +181,8 @@ def _draw_figure(task: _FigureTask) -> list[Path]:
 
 def _figures(result: SuiteResult, folder: Path) -> None:
     """Every figure; on worker processes when the suite ran on several."""
-    from gtctlc.executors import ProcessExecutor, SerialExecutor, TaskFailed
+    from gtctlc.errors import TaskFailed
+    from gtctlc.executors import ProcessExecutor, SerialExecutor
 
     window = result.experiment.config.output.figure_window
     tasks = []

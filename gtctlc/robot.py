@@ -33,11 +33,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from gtctlc.errors import RobotError, did_you_mean
+from gtctlc.checks import Sign, joint_vector
+from gtctlc.errors import PhysicalInertiaWarning, RobotError, did_you_mean
 
 __all__ = [
     "Payload",
-    "PhysicalInertiaWarning",
     "Robot",
     "example_robot_urdfs",
     "shipped_urdf",
@@ -45,10 +45,6 @@ __all__ = [
 
 #: Friction smoothing velocity for the Coulomb term tanh(v / v_eps) [rad/s].
 COULOMB_SMOOTHING = 1e-2
-
-
-class PhysicalInertiaWarning(UserWarning):
-    """A link inertia violates the triangle inequality (not a physical rigid body)."""
 
 
 @dataclass(frozen=True)
@@ -173,21 +169,6 @@ def _check_link_inertias(parsed, urdf: Path) -> None:
             )
 
 
-def _as_joint_vector(value, n: int, what: str, names: Sequence[str]) -> np.ndarray:
-    """A scalar broadcast to n joints, or a length-n vector; anything else is an error."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise RobotError(
-            f"{what} has shape {arr.shape}; expected a scalar or {n} values, one per joint "
-            f"({', '.join(names)})"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise RobotError(f"{what} = {arr.tolist()} contains NaN or inf")
-    return arr
-
-
 class Robot:
     """A serial arm: a Pinocchio model with exact dynamics and limits.
 
@@ -227,11 +208,11 @@ class Robot:
         n = model.nv
         self.viscous_friction = (
             np.zeros(n) if viscous_friction is None
-            else _as_joint_vector(viscous_friction, n, "viscous_friction", self.joint_names)
+            else self.check_vector(viscous_friction, "viscous_friction")
         )
         self.coulomb_friction = (
             np.zeros(n) if coulomb_friction is None
-            else _as_joint_vector(coulomb_friction, n, "coulomb_friction", self.joint_names)
+            else self.check_vector(coulomb_friction, "coulomb_friction")
         )
         self._has_friction = bool(
             np.any(self.viscous_friction) or np.any(self.coulomb_friction)
@@ -329,9 +310,7 @@ class Robot:
             coulomb_friction=coulomb_friction,
         )
         if armature is not None:
-            robot.model.armature[:] = _as_joint_vector(
-                armature, robot.nv, "armature", robot.joint_names
-            )
+            robot.model.armature[:] = robot.check_vector(armature, "armature")
         return robot
 
     @classmethod
@@ -414,30 +393,34 @@ class Robot:
         velocity: float | Sequence[float] | None = None,
     ) -> None:
         """Override limits of the model (a config's effort/limit overrides)."""
-        names = self.joint_names
         if effort is not None:
-            arr = _as_joint_vector(effort, self.nv, "effort limit", names)
-            if np.any(arr <= 0):
-                raise RobotError(f"effort limit {arr.tolist()} must be > 0 N·m on every joint")
-            self.model.effortLimit[:] = arr
+            self.model.effortLimit[:] = self.check_vector(effort, "effort limit [N·m]",
+                                                          sign="positive")
         if lower is not None:
-            self.model.lowerPositionLimit[:] = _as_joint_vector(lower, self.nv, "lower limit",
-                                                                names)
+            self.model.lowerPositionLimit[:] = self.check_vector(lower, "lower limit")
         if upper is not None:
-            self.model.upperPositionLimit[:] = _as_joint_vector(upper, self.nv, "upper limit",
-                                                                names)
+            self.model.upperPositionLimit[:] = self.check_vector(upper, "upper limit")
         if velocity is not None:
-            self.model.velocityLimit[:] = _as_joint_vector(velocity, self.nv, "velocity limit",
-                                                           names)
+            self.model.velocityLimit[:] = self.check_vector(velocity, "velocity limit")
         if np.any(self.lower_limits > self.upper_limits):
             raise RobotError(
                 f"lower limits {self.lower_limits.tolist()} exceed upper limits "
                 f"{self.upper_limits.tolist()}"
             )
 
-    def check_vector(self, value, what: str) -> np.ndarray:
-        """Validate a per-joint vector (scalar broadcast), returning a float array."""
-        return _as_joint_vector(value, self.nv, what, self.joint_names)
+    def check_vector(self, value, what: str, *, sign: Sign | None = None) -> np.ndarray:
+        """Validate a per-joint vector (scalar broadcast), returning a new float array.
+
+        Args:
+            value: A scalar or one number per joint.
+            what: Its label in messages (with its unit).
+            sign: ``"positive"``, ``"nonnegative"`` or None (any finite value).
+
+        Raises:
+            RobotError: naming the joints, the value and what was expected.
+        """
+        return joint_vector(value, self.nv, what, error=RobotError, names=self.joint_names,
+                            sign=sign)
 
     def neutral(self) -> np.ndarray:
         """The zero configuration q = 0 of the kept joints [rad]."""
@@ -545,14 +528,9 @@ class Robot:
         Returns:
             A new Robot; this one is left unchanged.
         """
-        names = self.joint_names
-        ms = _as_joint_vector(mass_scale, self.nv, "mass_scale", names)
-        iscale = ms if inertia_scale is None else _as_joint_vector(
-            inertia_scale, self.nv, "inertia_scale", names)
-        if np.any(ms <= 0) or np.any(iscale <= 0):
-            raise RobotError(
-                f"mass_scale {ms.tolist()} and inertia_scale {iscale.tolist()} must be > 0"
-            )
+        ms = self.check_vector(mass_scale, "mass_scale", sign="positive")
+        iscale = ms if inertia_scale is None else self.check_vector(
+            inertia_scale, "inertia_scale", sign="positive")
         model = pin.Model(self.model)
         for j in range(1, model.njoints):
             inertia = model.inertias[j]

@@ -18,7 +18,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from gtctlc.errors import ConfigError
+from gtctlc.errors import RunFolderError
 
 __all__ = ["MANIFEST", "staged_run_folder", "write_manifest"]
 
@@ -51,11 +51,11 @@ def staged_run_folder(dest: str | Path, *, force: bool = False,
         manifest_extra: Extra top-level keys for ``manifest.json``.
 
     Raises:
-        ConfigError: dest exists and force is False (checked before any work).
+        RunFolderError: dest exists and force is False (checked before any work).
     """
     dest = Path(dest).expanduser().resolve()
     if dest.exists() and not force:
-        raise ConfigError(f"run folder {str(dest)!r} already exists; pass --force to replace it")
+        raise RunFolderError(f"run folder {str(dest)!r} already exists; pass --force to replace it")
     dest.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{dest.name}.partial-", dir=dest.parent))
     try:

@@ -20,8 +20,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pinocchio as pin
 
+from gtctlc.checks import joint_vector
 from gtctlc.controllers.base import Controller
-from gtctlc.errors import ConfigError, SimulationDiverged
+from gtctlc.errors import ArgumentError, ConfigError, ShapeError, SimulationDiverged
 from gtctlc.reference import Reference, RefSample
 from gtctlc.robot import Robot
 from gtctlc.trace import Trace
@@ -103,12 +104,9 @@ class SimulationSettings:
 
 
 def _check_state(name: str, value, n: int, names: list[str]) -> np.ndarray:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.shape != (n,):
-        raise ConfigError(f"{name} has {arr.size} values; expected {n} ({', '.join(names)})")
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{name} = {arr.tolist()} contains NaN or inf")
-    return arr
+    return joint_vector(np.asarray(value, dtype=float).reshape(-1), n, name,
+                        error=ArgumentError, shape_error=ShapeError, names=names,
+                        broadcast=False)
 
 
 def simulate(
@@ -141,14 +139,15 @@ def simulate(
         The Trace of the run.
 
     Raises:
-        ConfigError: inconsistent sizes or non-finite initial state.
+        ShapeError: inconsistent joint counts or a disturbance of the wrong shape.
+        ArgumentError: a non-finite initial state.
         SimulationDiverged: NaN/inf or a state outside the sane bound.
     """
     s = settings or SimulationSettings()
     n = plant.nv
     names = plant.joint_names
     if controller.n != n or reference.n != n:
-        raise ConfigError(
+        raise ShapeError(
             f"controller {controller.name!r} has {controller.n} joints and the reference "
             f"{reference.n}; the plant {plant.name!r} has {n}"
         )
@@ -161,7 +160,7 @@ def simulate(
     if disturbance is not None:
         d = np.asarray(disturbance, dtype=float)
         if d.shape != (N + 1, n):
-            raise ConfigError(
+            raise ShapeError(
                 f"disturbance has shape {d.shape}; expected ({N + 1}, {n}) for "
                 f"{N} control periods of {n} joints"
             )

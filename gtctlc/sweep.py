@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.config import check_seed, is_finite_number
+from gtctlc.checks import integer, is_finite_number, joint_vector, number
 from gtctlc.errors import ConfigError, did_you_mean
 
 if TYPE_CHECKING:
@@ -97,28 +97,12 @@ PerJoint = float | tuple[float, ...]
 
 
 def _per_joint(value, what: str, *, positive: bool = False, allow_none: bool = False):
-    if value is None:
-        if allow_none:
-            return None
-        raise ConfigError(f"{what} = None: expected a number or one number per joint")
-    if isinstance(value, bool):
-        raise ConfigError(f"{what} = {value!r}: expected a number or one per joint")
-    if isinstance(value, int | float):
-        vals: tuple[float, ...] = (float(value),)
-        out: PerJoint = float(value)
-    else:
-        try:
-            vals = tuple(float(v) for v in value)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{what} = {value!r}: expected a number or one per joint") from None
-        if not vals:
-            raise ConfigError(f"{what} = {value!r}: expected at least one number")
-        out = vals
-    bad = [v for v in vals if not math.isfinite(v) or (positive and v <= 0)]
-    if bad:
-        need = "finite and > 0" if positive else "finite"
-        raise ConfigError(f"{what} = {value!r}: every value must be {need}")
-    return out
+    """A scalar (kept a float) or one number per joint (a tuple), checked."""
+    if value is None and allow_none:
+        return None
+    arr = joint_vector(value, None, what, error=ConfigError,
+                       sign="positive" if positive else None)
+    return float(arr) if arr.ndim == 0 else tuple(arr.tolist())
 
 
 @dataclass(frozen=True)
@@ -153,14 +137,9 @@ class PlantSpec:
                                                positive=True, allow_none=True))
         set_(self, "extra_viscous_friction",
              _per_joint(self.extra_viscous_friction, "extra_viscous_friction"))
-        m = self.payload_mass
-        if isinstance(m, bool) or not isinstance(m, int | float) or not (
-                math.isfinite(m) and m >= 0):
-            raise ConfigError(f"payload_mass = {m!r}: expected a finite number ≥ 0 kg")
-        set_(self, "payload_mass", float(m))
-        s = self.disturbance_seed
-        if s is not None and (isinstance(s, bool) or not isinstance(s, int) or s < 0):
-            raise ConfigError(f"disturbance_seed = {s!r}: expected an integer ≥ 0 or None")
+        set_(self, "payload_mass", number(self.payload_mass, "payload_mass", error=ConfigError,
+                                          sign="nonnegative", unit="kg"))
+        integer(self.disturbance_seed, "disturbance_seed", error=ConfigError, optional=True)
 
     def build(self, exp: Experiment) -> Robot:
         """The perturbed plant: a copy of the experiment's nominal robot.
@@ -193,18 +172,14 @@ class PlantSpec:
 
     def per_joint(self, n: int) -> dict[str, list[float]]:
         """mass_scale, inertia_scale and extra_viscous_friction as n values each."""
-        def vec(v) -> list[float]:
-            vals = list(v) if isinstance(v, tuple) else [v]
-            if len(vals) == 1:
-                vals = vals * n
-            if len(vals) != n:
-                raise ConfigError(f"plant {self.label!r}: {vals} has {len(vals)} values; "
-                                  f"expected 1 or {n} (one per joint)")
-            return [float(x) for x in vals]
+        def vec(key: str, v) -> list[float]:
+            return joint_vector(v, n, f"plant {self.label!r} {key}", error=ConfigError).tolist()
 
         inertia = self.mass_scale if self.inertia_scale is None else self.inertia_scale
-        return {"mass_scale": vec(self.mass_scale), "inertia_scale": vec(inertia),
-                "extra_viscous_friction": vec(self.extra_viscous_friction)}
+        return {"mass_scale": vec("mass_scale", self.mass_scale),
+                "inertia_scale": vec("inertia_scale", inertia),
+                "extra_viscous_friction": vec("extra_viscous_friction",
+                                              self.extra_viscous_friction)}
 
 
 @dataclass(frozen=True)
@@ -233,8 +208,7 @@ class SweepSpec:
     seed: int | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise ConfigError(f"sweep n = {self.n!r}: expected an integer ≥ 1 (plants)")
+        integer(self.n, "sweep n", error=ConfigError, minimum=1)
         for key in ("mass_spread", "inertia_spread"):
             v = getattr(self, key)
             if v is None and key == "inertia_spread":
@@ -243,10 +217,9 @@ class SweepSpec:
                 raise ConfigError(f"sweep {key} = {v!r}: expected a number in [0, 1) "
                                   "(scales are drawn from U[1 - s, 1 + s] and must stay > 0)")
         for key, unit in (("payload_max", "kg"), ("friction_max", "N·m·s/rad")):
-            v = getattr(self, key)
-            if not is_finite_number(v) or v < 0:
-                raise ConfigError(f"sweep {key} = {v!r}: expected a finite number ≥ 0 {unit}")
-        check_seed(self.seed, "sweep")
+            number(getattr(self, key), f"sweep {key}", error=ConfigError, sign="nonnegative",
+                   unit=unit)
+        integer(self.seed, "sweep seed", error=ConfigError, optional=True)
 
 
 def draw_plants(config: Config, spec: SweepSpec, n_joints: int) -> list[PlantSpec]:
@@ -321,8 +294,8 @@ def experiment_for(config: Config) -> Experiment:
     with _CACHE_LOCK:
         exp = _CACHE.get(key)
         if exp is None:
+            from gtctlc.errors import PhysicalInertiaWarning
             from gtctlc.experiments import build_experiment
-            from gtctlc.robot import PhysicalInertiaWarning
 
             with warnings.catch_warnings():  # the parent showed them once already
                 warnings.simplefilter("ignore", PhysicalInertiaWarning)

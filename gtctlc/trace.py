@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from gtctlc.errors import ConfigError
+from gtctlc.errors import TraceFileError
 
 __all__ = ["Trace"]
 
@@ -102,7 +102,7 @@ class Trace:
         with np.load(path, allow_pickle=False) as z:
             missing = [k for k in (*_ARRAYS, "meta") if k not in z.files]
             if missing:
-                raise ConfigError(f"{str(path)!r} is not a gtctlc trace: missing {missing}")
+                raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: missing {missing}")
             arrays = {name: np.array(z[name]) for name in _ARRAYS}
             meta = json.loads(str(z["meta"]))
         return cls(**arrays, **meta)  # type: ignore[arg-type]
@@ -144,7 +144,7 @@ class Trace:
             first = f.readline()
             header = f.readline().strip().split(",")
         if not first.startswith("# {") or header[:1] != ["t"]:
-            raise ConfigError(f"{str(path)!r} is not a gtctlc trace CSV (no metadata line)")
+            raise TraceFileError(f"{str(path)!r} is not a gtctlc trace CSV (no metadata line)")
         meta = json.loads(first[2:])
         data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
         col = {name: data[:, i] for i, name in enumerate(header)}
@@ -165,7 +165,7 @@ class Trace:
 def _existing(path: str | Path) -> Path:
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"trace file not found: {str(path)!r}")
+        raise TraceFileError(f"trace file not found: {str(path)!r}")
     return path
 
 

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.config import check_seed, is_finite_number
+from gtctlc.checks import integer, is_finite_number, number
 from gtctlc.errors import ConfigError, did_you_mean
 
 if TYPE_CHECKING:
@@ -110,10 +110,8 @@ class CostWeights:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not (
-                    math.isfinite(v) and v >= 0):
-                raise ConfigError(f"cost weight {f.name} = {v!r}: expected a finite number ≥ 0")
+            number(getattr(self, f.name), f"cost weight {f.name}", error=ConfigError,
+                   sign="nonnegative")
 
 
 @dataclass(frozen=True)
@@ -158,16 +156,12 @@ class TuneSpec:
                               "0 < low < high (factors on the starting gains)")
         for key, b in self.bounds.items():
             _check_bound(key, b, "tune bounds")
-        if self.duration is not None and not (is_finite_number(self.duration)
-                                              and self.duration > 0):
-            raise ConfigError(f"tune duration = {self.duration!r}: expected a number > 0 s")
+        if self.duration is not None:
+            number(self.duration, "tune duration", error=ConfigError, sign="positive", unit="s")
         for key, low in (("mc", 0), ("popsize", 2), ("maxiter", 1)):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ConfigError(f"tune {key} = {v!r}: expected an integer ≥ {low}")
-        if not (is_finite_number(self.tol) and self.tol >= 0):
-            raise ConfigError(f"tune tol = {self.tol!r}: expected a number ≥ 0")
-        check_seed(self.seed, "tune")
+            integer(getattr(self, key), f"tune {key}", error=ConfigError, minimum=low)
+        number(self.tol, "tune tol", error=ConfigError, sign="nonnegative")
+        integer(self.seed, "tune seed", error=ConfigError, optional=True)
 
 
 def _check_bound(key: str, b, where: str) -> tuple[float, float]:

@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
-from gtctlc.errors import ConfigError, GtctlcError, RobotError
+from gtctlc.errors import ArgumentError, RobotError, ShapeError, VizError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pinocchio as pin
@@ -60,7 +60,6 @@ __all__ = [
     "DEFAULT_CAMERA_TARGET",
     "DEFAULT_GHOST_COLOR",
     "MeshcatExporter",
-    "VizError",
     "empty_scene_html",
     "export_animation_html",
     "html_iframe",
@@ -97,10 +96,6 @@ from meshcat.servers import zmqserver
 sys.argv = ["meshcat-server"]
 zmqserver.main()
 """
-
-
-class VizError(GtctlcError, RuntimeError):
-    """The Meshcat server did not start or answer, or the exporter is not running."""
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
@@ -168,9 +163,9 @@ class MeshcatExporter:
     def __init__(self, *, mesh_source: MeshSource = "file", fast_encoder: bool = True,
                  timeout: float = 30.0) -> None:
         if mesh_source not in ("file", "triangles"):
-            raise ConfigError(f"mesh_source={mesh_source!r}; expected one of: file, triangles")
+            raise ArgumentError(f"mesh_source={mesh_source!r}; expected one of: file, triangles")
         if not (timeout > 0 and math.isfinite(timeout)):
-            raise ConfigError(f"timeout={timeout!r} s; expected a finite number > 0")
+            raise ArgumentError(f"timeout={timeout!r} s; expected a finite number > 0")
         self.mesh_source: MeshSource = mesh_source
         self.fast_encoder = bool(fast_encoder)
         self.timeout = float(timeout)
@@ -366,7 +361,7 @@ class MeshcatExporter:
         target_arr = np.asarray(target, dtype=float).reshape(3)
         offset = np.asarray(position, dtype=float).reshape(3) - target_arr
         if not np.all(np.isfinite(offset)) or np.linalg.norm(offset) < 1e-6:
-            raise ConfigError(
+            raise ArgumentError(
                 f"camera_position={tuple(position)} m must differ from camera_target="
                 f"{tuple(target)} m and be finite"
             )
@@ -458,7 +453,8 @@ class MeshcatExporter:
             The written file's path.
 
         Raises:
-            ConfigError: Bad shapes, non-finite or non-increasing times, bad fps/colour.
+            ShapeError: t, q or q_ghost of the wrong shape.
+            ArgumentError: Non-finite or non-increasing times, bad fps/colour.
             RobotError: ``visual_model`` does not belong to ``model`` or has nothing
                 that Meshcat can draw.
             VizError: The exporter is not running or the server stopped answering.
@@ -471,10 +467,10 @@ class MeshcatExporter:
         t_arr, q_arr, qg_arr = _check_trace(model, t, q, q_ghost)
         fps = float(fps)
         if not (math.isfinite(fps) and fps > 0):
-            raise ConfigError(f"fps={fps!r} frames/s; expected a finite number > 0")
+            raise ArgumentError(f"fps={fps!r} frames/s; expected a finite number > 0")
         rgba = np.asarray(ghost_color, dtype=float)
         if rgba.shape != (4,) or not np.all((rgba >= 0) & (rgba <= 1)):
-            raise ConfigError(f"ghost_color={tuple(ghost_color)}; expected RGBA, each in [0, 1]")
+            raise ArgumentError(f"ghost_color={tuple(ghost_color)}; expected RGBA, each in [0, 1]")
         for geom in visual_model.geometryObjects:
             if geom.parentJoint >= model.njoints:
                 raise RobotError(
@@ -595,11 +591,11 @@ def _check_trace(
     """Validate and convert a trace to float arrays; see :meth:`MeshcatExporter.export`."""
     t_arr = np.asarray(t, dtype=float)
     if t_arr.ndim != 1 or t_arr.size < 1:
-        raise ConfigError(f"t has shape {t_arr.shape}; expected (N,) with N >= 1 [s]")
+        raise ShapeError(f"t has shape {t_arr.shape}; expected (N,) with N >= 1 [s]")
     if not np.all(np.isfinite(t_arr)):
-        raise ConfigError("t contains NaN or inf; expected finite sample times [s]")
+        raise ArgumentError("t contains NaN or inf; expected finite sample times [s]")
     if t_arr.size > 1 and not np.all(np.diff(t_arr) > 0):
-        raise ConfigError("t is not strictly increasing; expected sample times [s]")
+        raise ArgumentError("t is not strictly increasing; expected sample times [s]")
     arrays: list[np.ndarray | None] = []
     for name, value in (("q", q), ("q_ghost", q_ghost)):
         if value is None:
@@ -607,11 +603,11 @@ def _check_trace(
             continue
         arr = np.asarray(value, dtype=float)
         if arr.shape != (t_arr.size, model.nq):
-            raise ConfigError(
+            raise ShapeError(
                 f"{name} has shape {arr.shape}; expected (N, nq) = ({t_arr.size}, {model.nq})"
             )
         if not np.all(np.isfinite(arr)):
-            raise ConfigError(f"{name} contains NaN or inf; expected finite joint positions")
+            raise ArgumentError(f"{name} contains NaN or inf; expected finite joint positions")
         arrays.append(arr)
     q_arr = arrays[0]
     assert q_arr is not None  # q is required; only the ghost may be absent

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gtctlc.robot import PhysicalInertiaWarning, Robot
+from gtctlc.errors import PhysicalInertiaWarning
+from gtctlc.robot import Robot
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"

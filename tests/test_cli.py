@@ -38,7 +38,7 @@ BAD_CONFIGS = [
     ("wrong type", _mutate(("simulation", "duration"), "ten"),
      r"simulation.duration = 'ten': expected a number"),
     ("wrong gain length", _mutate(("controllers", "CTC", "kp"), [100.0, 100.0]),
-     r"CTC kp \[1/s²\] has 2 values; expected 1 or 3"),
+     r"CTC kp \[1/s²\] has 2 values; expected a scalar or 3 values"),
     ("non-positive gain", _mutate(("controllers", "SMC", "k"), -1.0),
      r"SMC k \[N·m\] = \[-1.0, -1.0, -1.0\] must be finite and > 0"),
     ("unknown gain key", _mutate(("controllers", "CTC", "kvv"), 1.0),
@@ -61,7 +61,8 @@ BAD_CONFIGS = [
     ("NaN in home pose", _mutate(("robot", "home"), [float("nan"), 0.0, 0.0]),
      r"robot.home.*expected"),
     ("home pose of wrong length", _mutate(("robot", "home"), [0.0, 0.0]),
-     r"robot.home has shape \(2,\); expected a scalar or 3 values"),
+     r"robot.home has 2 values; expected a scalar or 3 values, one per joint "
+     r"\(joint1, joint2, joint3\)"),
     ("step leaves the joint limits", _mutate(("robot", "home"), [0.0, 0.0, 0.0]),
      r"reference on joint 'joint3' spans \[0, 1\] rad, outside the joint limits"),
     ("unknown reference kind", _mutate(("reference", "kind"), "ramp"),
@@ -80,7 +81,7 @@ BAD_CONFIGS = [
     ("bad seed", _mutate(("seed",), -3), r"seed = -3: expected an integer ≥ 0"),
     ("quintic amplitude of wrong length", _mutate(("reference",), {
         "kind": "quintic", "amplitude": [0.5, 0.5], "duration": 1.0}),
-     r"reference.amplitude has shape \(2,\); expected a scalar or 3 values"),
+     r"reference.amplitude has 2 values; expected a scalar or 3 values"),
     ("ragged m_hat", _mutate(("controllers", "CTLC", "m_hat"), [[1.0, 0.0], [0.0]]),
      r"CTLC m_hat = \[\[1.0, 0.0\], \[0.0\]\] is not a vector or a square matrix"),
     ("alpha supervisor outside (0, 1]", _mutate(("fuzzy",), {"alpha": {

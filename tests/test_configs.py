@@ -18,7 +18,7 @@ from gtctlc.cli import main
 from gtctlc.config import CONTROLLER_TYPES, load_config, shipped_configs
 from gtctlc.experiments import SCENARIOS, run_suite
 
-pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.robot.PhysicalInertiaWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 
 SHIPPED = shipped_configs()
 #: The paper's arm and the arms of issue 5; each must run all six controllers.

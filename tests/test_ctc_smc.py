@@ -89,7 +89,7 @@ def test_smc_sgn_chatters_more_than_sat(puma):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(kp=0.0), r"kp \[1/s²\] = \[0.0, 0.0, 0.0\] must be finite and > 0"),
     (dict(kp=-5.0), r"kp.*-5.0"),
-    (dict(kv=[1.0, 2.0]), r"kv.*2 values; expected 1 or 3"),
+    (dict(kv=[1.0, 2.0]), r"kv.*has 2 values; expected a scalar or 3 values"),
     (dict(kv=float("nan")), r"kv.*nan"),
 ])
 def test_bad_ctc_gains(puma, kwargs, match):

@@ -118,7 +118,8 @@ def test_paper_config_fuzzy_controllers_reach_the_step():
 
 
 @pytest.mark.parametrize("build, match", [
-    (lambda: FSMC(3, input_scale=[1.0, 2.0]), r"FSMC input_scale has 2 values; expected 1 or 3"),
+    (lambda: FSMC(3, input_scale=[1.0, 2.0]),
+     r"FSMC input_scale has 2 values; expected a scalar or 3 values"),
     (lambda: FSMC(3, output_scale=[1.0, 1.0, 1.0, 1.0]), r"output_scale has 4 values"),
     (lambda: GTFSMC(3, alpha_input_scale=[1.0, 0.0, 1.0]),
      r"GTFSMC alpha input_scale = \[1.0, 0.0, 1.0\] must be finite and > 0"),

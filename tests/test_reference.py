@@ -47,7 +47,8 @@ def test_a_reference_that_leaves_the_limits_is_an_error(puma):
 
 
 @pytest.mark.parametrize("build, match", [
-    (lambda: Step([0.0, 0.0], [1.0, 2.0, 3.0]), "3 values; expected 2"),
+    (lambda: Step([0.0, 0.0], [1.0, 2.0, 3.0]),
+     "has 3 values; expected a scalar or 2 values, one per joint"),
     (lambda: Step([0.0, np.nan], 1.0), "NaN"),
     (lambda: Step([0.0], 1.0, t0=-1.0), "t0"),
     (lambda: Quintic([0.0], [1.0], duration=0.0), "duration"),

@@ -8,11 +8,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gtctlc.errors import GtctlcError, RobotError
+from gtctlc.errors import GtctlcError, PhysicalInertiaWarning, RobotError
 from gtctlc.robot import (
     PUMA560_ARMATURE,
     Payload,
-    PhysicalInertiaWarning,
     Robot,
     example_robot_urdfs,
 )

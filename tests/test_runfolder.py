@@ -7,7 +7,7 @@ import json
 import pytest
 
 from gtctlc.cli import main
-from gtctlc.errors import ConfigError
+from gtctlc.errors import RunFolderError
 from gtctlc.runfolder import MANIFEST, staged_run_folder
 
 
@@ -72,7 +72,7 @@ def test_second_run_does_not_overwrite_the_first(tmp_path, capsys):
 
 def test_existing_destination_is_refused_before_any_work(tmp_path):
     (tmp_path / "run").mkdir()
-    with pytest.raises(ConfigError, match="already exists"):
+    with pytest.raises(RunFolderError, match="already exists"):
         with staged_run_folder(tmp_path / "run"):
             pytest.fail("must not get here")
 

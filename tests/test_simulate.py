@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gtctlc.controllers import CTC, Controller
-from gtctlc.errors import ConfigError, SimulationDiverged
+from gtctlc.errors import ArgumentError, ConfigError, SimulationDiverged
 from gtctlc.reference import Step
 from gtctlc.simulate import SimulationSettings, simulate
 from gtctlc.trace import Trace
@@ -118,7 +118,7 @@ def test_bad_settings(kwargs, match):
 
 
 def test_nan_in_q0_is_rejected(planar2):
-    with pytest.raises(ConfigError, match=r"q0 = \[nan, 0.0\]"):
+    with pytest.raises(ArgumentError, match=r"q0 = \[nan, 0.0\]"):
         simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0),
                  SimulationSettings(duration=0.01), q0=[np.nan, 0.0])
 

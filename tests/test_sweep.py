@@ -16,14 +16,13 @@ import pytest
 
 from gtctlc.cli import main
 from gtctlc.config import parse_config, shipped_config
-from gtctlc.errors import ConfigError
+from gtctlc.errors import ArgumentError, ConfigError, ExecutorError, TaskFailed
 from gtctlc.executors import (
     Completed,
     DaskExecutor,
     ProcessExecutor,
     SerialExecutor,
     TaskError,
-    TaskFailed,
     make_executor,
 )
 from gtctlc.metrics import trace_metrics
@@ -37,7 +36,7 @@ from gtctlc.sweep import (
     summarize,
 )
 
-pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.robot.PhysicalInertiaWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 
 PAPER = tomllib.loads(shipped_config("paper").read_text())
 
@@ -307,11 +306,9 @@ def test_summary_statistics_match_numpy():
     (lambda: SweepSpec(inertia_spread=float("nan")), r"inertia_spread = nan"),
     (lambda: SweepSpec(payload_max=-1.0), r"payload_max = -1.0: expected a finite number ≥ 0"),
     (lambda: SweepSpec(friction_max=float("inf")), r"friction_max = inf"),
-    (lambda: PlantSpec(mass_scale=0.0), r"mass_scale = 0.0: every value must be finite and > 0"),
+    (lambda: PlantSpec(mass_scale=0.0), r"mass_scale = 0.0 must be finite and > 0"),
     (lambda: PlantSpec(payload_mass=-2.0), r"payload_mass = -2.0"),
     (lambda: PlantSpec(disturbance_seed=-1), r"disturbance_seed = -1"),
-    (lambda: ProcessExecutor(0), r"workers = 0: expected an integer ≥ 1"),
-    (lambda: make_executor(workers=-2), r"workers = -2"),
     (lambda: run_sweep(CFG, SweepSpec(n=1), controllers=["GTCTCL"]),
      r"unknown controller 'GTCTCL' \(did you mean 'GTCTLC'\?\)"),
     (lambda: run_sweep(CFG, plants=[]), r"the plant list is empty"),
@@ -323,10 +320,19 @@ def test_bad_input_is_rejected(make, match):
         make()
 
 
-def test_an_unreachable_dask_scheduler_is_a_config_error():
+@pytest.mark.parametrize("make, match", [
+    (lambda: ProcessExecutor(0), r"workers = 0: expected an integer ≥ 1"),
+    (lambda: make_executor(workers=-2), r"workers = -2"),
+])
+def test_a_bad_worker_count_is_an_argument_error(make, match):
+    with pytest.raises(ArgumentError, match=match):
+        make()
+
+
+def test_an_unreachable_dask_scheduler_is_an_executor_error():
     pytest.importorskip("distributed")
     with DaskExecutor("tcp://127.0.0.1:9", connect_timeout=1.0) as ex:
-        with pytest.raises(ConfigError, match="cannot reach the Dask scheduler at "
+        with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler at "
                                               "'tcp://127.0.0.1:9'"):
             ex.map(_boom, [1])
 

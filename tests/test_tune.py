@@ -19,7 +19,7 @@ from gtctlc.metrics import trace_metrics
 from gtctlc.sweep import PlantSpec, SweepSpec, experiment_for
 from gtctlc.tune import CostWeights, GainCost, TuneSpec, read_bounds, tune
 
-pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.robot.PhysicalInertiaWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 
 PAPER = tomllib.loads(shipped_config("paper").read_text())
 CFG = load_config("paper")

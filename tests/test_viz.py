@@ -30,7 +30,7 @@ pin = pytest.importorskip("pinocchio")
 meshcat = pytest.importorskip("meshcat")
 
 from gtctlc import viz  # noqa: E402
-from gtctlc.errors import ConfigError, GtctlcError  # noqa: E402
+from gtctlc.errors import ArgumentError, GtctlcError, ShapeError, VizError  # noqa: E402
 
 from browser import (  # noqa: E402
     ALLOWED_SCHEMES,
@@ -320,21 +320,21 @@ def test_bad_input_is_rejected(robots, tmp_path):
     model, visual = robots["ur5"]
     t, q, _ = _trace(model, duration=0.1)
     with viz.MeshcatExporter() as exporter:
-        with pytest.raises(ConfigError, match="q has shape"):
+        with pytest.raises(ShapeError, match="q has shape"):
             exporter.export(model, visual, t, q[:, :2], tmp_path / "x.html")
-        with pytest.raises(ConfigError, match="strictly increasing"):
+        with pytest.raises(ArgumentError, match="strictly increasing"):
             exporter.export(model, visual, t[::-1], q, tmp_path / "x.html")
-        with pytest.raises(ConfigError, match="q_ghost has shape"):
+        with pytest.raises(ShapeError, match="q_ghost has shape"):
             exporter.export(model, visual, t, q, tmp_path / "x.html", q_ghost=q[:-1])
-        with pytest.raises(ConfigError, match="fps"):
+        with pytest.raises(ArgumentError, match="fps"):
             exporter.export(model, visual, t, q, tmp_path / "x.html", fps=0.0)
         # ...and the exporter still works after refusing bad input.
         assert exporter.export(model, visual, t, q, tmp_path / "ok.html").is_file()
-    with pytest.raises(viz.VizError, match="not running"):
+    with pytest.raises(VizError, match="not running"):
         exporter.export(model, visual, t, q, tmp_path / "y.html")
-    with pytest.raises(ConfigError, match="mesh_source"):
+    with pytest.raises(ArgumentError, match="mesh_source"):
         viz.MeshcatExporter(mesh_source="bogus")  # type: ignore[arg-type]
-    assert issubclass(viz.VizError, GtctlcError)
+    assert issubclass(VizError, GtctlcError)
 
 
 def test_export_animation_html_one_call(robots, tmp_path):

@@ -23,6 +23,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from gtctlc.checks import joint_vector
 from gtctlc.errors import GainError
 from gtctlc.reference import RefSample
 
@@ -38,25 +39,14 @@ def gain_vector(value, n: int, what: str, *, allow_zero: bool = False) -> np.nda
         what: Name used in the error message, with its unit, e.g. ``"CTC kp [1/s²]"``.
         allow_zero: Accept 0 (e.g. a boundary-layer width φ = 0 selecting sgn).
 
+    Returns:
+        A new read-only (n,) array.
+
     Raises:
         GainError: naming the value and what was expected.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise GainError(f"{what} = {value!r} is not a number or list of numbers") from exc
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise GainError(
-            f"{what} has {arr.size} values; expected 1 or {n} (one per joint)"
-        )
-    bad = ~np.isfinite(arr) | ((arr < 0) if allow_zero else (arr <= 0))
-    if np.any(bad):
-        need = "≥ 0" if allow_zero else "> 0"
-        raise GainError(f"{what} = {arr.tolist()} must be finite and {need} on every joint")
-    arr.setflags(write=False)
-    return arr
+    return joint_vector(value, n, what, error=GainError,
+                        sign="nonnegative" if allow_zero else "positive", readonly=True)
 
 
 class Controller(ABC):
