@@ -47,8 +47,8 @@ def run(quick: bool = False) -> dict:
         tables were identical.
     """
     from gtctlc.config import load_config
+    from gtctlc.errors import PhysicalInertiaWarning
     from gtctlc.executors import ProcessExecutor, SerialExecutor
-    from gtctlc.robot import PhysicalInertiaWarning
     from gtctlc.sweep import SweepSpec
 
     warnings.simplefilter("ignore", PhysicalInertiaWarning)

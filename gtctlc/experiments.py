@@ -29,7 +29,7 @@ from gtctlc.config import Config, ControllerConfig, load_config
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
 from gtctlc.errors import ConfigError, RobotError, SimulationDiverged, did_you_mean
 from gtctlc.reference import Quintic, Reference, Sine, Step
-from gtctlc.robot import Payload, Robot, shipped_urdf
+from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.simulate import SimulationSettings, simulate
 from gtctlc.trace import Trace
 
@@ -134,13 +134,10 @@ class Experiment:
         if scenario != "model_error":
             return self.robot
         me = self.config.scenarios.model_error
-        payload = None
-        if me.payload_mass > 0:
-            assert me.payload_frame is not None
-            ox, oy, oz = me.payload_offset
-            payload = Payload(me.payload_mass, me.payload_frame, (ox, oy, oz))
-        return self.robot.perturbed(mass_scale=me.mass_scale, inertia_scale=me.inertia_scale,
-                                    payload=payload, name=f"{self.robot.name}-model-error")
+        return scaled_plant(self.robot, name=f"{self.robot.name}-model-error",
+                            mass_scale=me.mass_scale, inertia_scale=me.inertia_scale,
+                            payload_mass=me.payload_mass, payload_frame=me.payload_frame,
+                            payload_offset=me.payload_offset)
 
 
 def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Controller:

@@ -145,30 +145,18 @@ class PlantSpec:
         """The perturbed plant: a copy of the experiment's nominal robot.
 
         Raises:
-            RobotError: a wrong-length vector or an unknown payload frame.
-            ConfigError: a payload with no frame here or in the config.
+            RobotError: a wrong-length vector, a payload with no frame here or in the
+                config, or an unknown payload frame.
         """
-        import numpy as np
-
-        from gtctlc.robot import Payload
+        from gtctlc.robot import scaled_plant
 
         me = exp.config.scenarios.model_error
-        payload = None
-        if self.payload_mass > 0:
-            frame = self.payload_frame or me.payload_frame
-            if not frame:
-                raise ConfigError(
-                    f"plant {self.label!r} has payload_mass = {self.payload_mass} kg but no "
-                    "payload_frame, and the config names none "
-                    "(scenarios.model_error.payload_frame)")
-            ox, oy, oz = (float(v) for v in me.payload_offset)
-            payload = Payload(self.payload_mass, frame, (ox, oy, oz))
-        friction = None
-        if np.any(np.asarray(self.extra_viscous_friction) != 0):
-            friction = exp.robot.viscous_friction + np.asarray(self.extra_viscous_friction)
-        return exp.robot.perturbed(mass_scale=self.mass_scale, inertia_scale=self.inertia_scale,
-                                   payload=payload, viscous_friction=friction,
-                                   name=f"{exp.robot.name}-{self.label or 'plant'}")
+        return scaled_plant(exp.robot, name=f"{exp.robot.name}-{self.label or 'plant'}",
+                            mass_scale=self.mass_scale, inertia_scale=self.inertia_scale,
+                            payload_mass=self.payload_mass,
+                            payload_frame=self.payload_frame or me.payload_frame,
+                            payload_offset=me.payload_offset,
+                            extra_viscous_friction=self.extra_viscous_friction)
 
     def per_joint(self, n: int) -> dict[str, list[float]]:
         """mass_scale, inertia_scale and extra_viscous_friction as n values each."""

@@ -9,24 +9,16 @@ others locked) and gives the quantities the controllers and the simulator need:
 * ``forward_dynamics(q, v, tau)``: q̈ from ABA [rad/s²], friction subtracted when set,
 * joint names and position/velocity/effort limits,
 * ``perturbed(...)``: a copy whose link masses/inertias are scaled and/or that carries a
-  payload at a named frame (the model-error plant).
+  payload at a named frame (:mod:`gtctlc.robot.perturb`).
 
 Only arms whose configuration and velocity spaces coincide (revolute and prismatic
 joints, ``nq == nv``) are supported; a continuous joint is rejected with a clear error.
-
-The URDF is parsed by ``yourdfpy`` before Pinocchio sees it, so that a broken file gives a
-clear message, and every link's inertia is checked against the triangle inequality: a
-violation is reported with a :class:`PhysicalInertiaWarning` naming link and values, never
-corrected silently.
+Loading (URDF checks, example-robot-data, reduction) is :mod:`gtctlc.robot.loading`.
 """
 
 from __future__ import annotations
 
-import importlib.metadata
-import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -34,139 +26,18 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from gtctlc.checks import Sign, joint_vector
-from gtctlc.errors import PhysicalInertiaWarning, RobotError, did_you_mean
+from gtctlc.errors import RobotError, did_you_mean
+from gtctlc.robot.loading import example_robot_urdfs, load_urdf, shipped_urdf
+from gtctlc.robot.perturb import Payload, attach_payload, scale_inertias
 
-__all__ = [
-    "Payload",
-    "Robot",
-    "example_robot_urdfs",
-    "shipped_urdf",
-]
+__all__ = ["COULOMB_SMOOTHING", "PUMA560_ARMATURE", "Robot"]
 
 #: Friction smoothing velocity for the Coulomb term tanh(v / v_eps) [rad/s].
 COULOMB_SMOOTHING = 1e-2
 
-
-@dataclass(frozen=True)
-class Payload:
-    """A point-like payload rigidly attached to a frame of the arm.
-
-    Attributes:
-        mass: Payload mass [kg], > 0.
-        frame: Name of the Pinocchio frame it is attached to (a URDF link or fixed frame).
-        offset: Position of its centre of mass in that frame [m].
-        radius: Radius of the solid sphere used for its rotational inertia [m].
-    """
-
-    mass: float
-    frame: str
-    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    radius: float = 0.05
-
-
-def _urdf_dirs() -> list[Path]:
-    """Where shipped URDFs live: ``gtctlc/urdf`` in a wheel, ``urdf/`` in a source tree."""
-    package = Path(__file__).resolve().parent
-    return [d for d in (package / "urdf", package.parent / "urdf") if d.is_dir()]
-
-
-def shipped_urdf(name: str) -> Path:
-    """Path of a URDF shipped with gtctlc (the top-level ``urdf/`` folder of the source).
-
-    Args:
-        name: File name, e.g. ``"puma560_3dof.urdf"``.
-    """
-    for folder in _urdf_dirs():
-        if (folder / name).is_file():
-            return folder / name
-    shipped = sorted({p.name for d in _urdf_dirs() for p in d.glob("*.urdf")})
-    raise RobotError(f"no shipped URDF named {name!r}{did_you_mean(name, shipped)}")
-
-
-@cache
-def example_robot_urdfs() -> dict[str, Path]:
-    """URDFs installed by example-robot-data, by name (file stem, plus short aliases).
-
-    example-robot-data installs its URDFs under the cmeel prefix and has no Python
-    loader, so they are found through the installed package's file list.
-
-    Returns:
-        Mapping name → absolute URDF path, e.g. ``"ur5"`` → ``.../ur5_robot.urdf``.
-    """
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return {}
-    found: dict[str, Path] = {}
-    for f in dist.files or ():
-        if f.suffix == ".urdf" and "example-robot-data/robots" in str(f):
-            path = Path(str(dist.locate_file(f))).resolve()
-            found[path.stem] = path
-    aliases = {
-        "ur5": "ur5_robot",
-        "ur3": "ur3_robot",
-        "ur10": "ur10_robot",
-        "panda": "panda",
-        "double_pendulum": "double_pendulum",
-    }
-    for alias, stem in aliases.items():
-        if stem in found:
-            found.setdefault(alias, found[stem])
-    return dict(sorted(found.items()))
-
-
-def _package_dirs(urdf: Path) -> list[str]:
-    """Folders against which ``package://`` mesh URIs of a URDF are resolved."""
-    dirs = [str(urdf.parent), str(urdf.parent.parent)]
-    for parent in urdf.parents:  # .../share/example-robot-data/robots/x/urdf/y.urdf
-        if parent.name == "share":
-            dirs.append(str(parent))
-            break
-    return dirs
-
-
-def _parse_with_yourdfpy(urdf: Path):
-    """Parse the URDF with yourdfpy so that a broken file gets a clear message."""
-    import xml.etree.ElementTree as ET
-
-    import yourdfpy
-
-    try:  # yourdfpy recovers from broken XML; a broken file must not pass silently
-        root = ET.parse(urdf).getroot()
-    except ET.ParseError as exc:
-        raise RobotError(f"malformed URDF {str(urdf)!r}: {exc}") from exc
-    if root.tag != "robot":
-        raise RobotError(f"malformed URDF {str(urdf)!r}: root element is <{root.tag}>, "
-                         "expected <robot>")
-    try:
-        return yourdfpy.URDF.load(
-            str(urdf),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as exc:  # yourdfpy raises lxml/ValueError/KeyError alike
-        raise RobotError(f"malformed URDF {str(urdf)!r}: {exc}") from exc
-
-
-def _check_link_inertias(parsed, urdf: Path) -> None:
-    """Warn for every link whose principal moments break the triangle inequality."""
-    for link in parsed.robot.links:
-        inertial = link.inertial
-        if inertial is None or inertial.inertia is None:
-            continue
-        moments = np.linalg.eigvalsh(np.asarray(inertial.inertia, dtype=float))
-        a, b, c = np.sort(moments)
-        scale = max(c, 1e-12)
-        if a < -1e-12 * scale or a + b < c - 1e-9 * scale:
-            warnings.warn(
-                f"link {link.name!r} of {urdf.name}: principal inertia moments "
-                f"({a:.6g}, {b:.6g}, {c:.6g}) kg·m² break the triangle inequality "
-                f"({a:.6g} + {b:.6g} < {c:.6g}): not a physical rigid body; kept as given",
-                PhysicalInertiaWarning,
-                stacklevel=3,
-            )
+#: Reflected motor inertia Jm·G² of the PUMA 560's joints 1-3 [kg·m²] (Corke's Puma560:
+#: Jm = 2.0e-4 kg·m², G = −62.6111, 107.815, −53.7063).
+PUMA560_ARMATURE = tuple(2.0e-4 * g**2 for g in (-62.6111, 107.815, -53.7063))
 
 
 class Robot:
@@ -251,64 +122,10 @@ class Robot:
         Raises:
             RobotError: missing or malformed URDF, unknown joint name, bad vector length.
         """
-        path = Path(urdf).expanduser()
-        if not path.is_file():
-            raise RobotError(f"URDF file not found: {str(path)!r}")
-        parsed = _parse_with_yourdfpy(path)
-        _check_link_inertias(parsed, path)
-        try:
-            if load_visuals:
-                model, _, visual = pin.buildModelsFromUrdf(
-                    str(path), package_dirs=_package_dirs(path)
-                )
-            else:
-                model, visual = pin.buildModelFromUrdf(str(path)), None
-        except Exception as exc:
-            raise RobotError(f"Pinocchio cannot build a model from {str(path)!r}: {exc}") from exc
-
-        all_joints = [model.names[j] for j in range(1, model.njoints)]
-        if joints is not None:
-            joints = list(joints)
-            for j in joints:
-                if j not in all_joints:
-                    raise RobotError(
-                        f"unknown joint {j!r} in {path.name}{did_you_mean(j, all_joints)}"
-                    )
-            if len(set(joints)) != len(joints):
-                raise RobotError(f"joints {joints} name a joint more than once")
-        locked = dict(locked or {})
-        for j in locked:
-            if j not in all_joints:
-                raise RobotError(
-                    f"unknown locked joint {j!r} in {path.name}{did_you_mean(j, all_joints)}"
-                )
-            if joints is not None and j in joints:
-                raise RobotError(f"joint {j!r} is both kept and locked")
-        if joints is not None and set(joints) != set(all_joints):
-            q_ref = pin.neutral(model)
-            for j, value in locked.items():
-                jid = model.getJointId(j)
-                if model.joints[jid].nq != 1:
-                    raise RobotError(f"locked joint {j!r} has {model.joints[jid].nq} coordinates")
-                q_ref[model.joints[jid].idx_q] = float(value)
-            to_lock = [model.getJointId(j) for j in all_joints if j not in joints]
-            if visual is not None:
-                model, visual = pin.buildReducedModel(model, visual, to_lock, q_ref)
-            else:
-                model = pin.buildReducedModel(model, to_lock, q_ref)
-            kept = [model.names[j] for j in range(1, model.njoints)]
-            if kept != joints:
-                raise RobotError(
-                    f"joints {joints} are not in model order; Pinocchio keeps them as {kept}"
-                )
-        robot = cls(
-            model,
-            name=name or path.stem,
-            visual_model=visual,
-            urdf_path=path,
-            viscous_friction=viscous_friction,
-            coulomb_friction=coulomb_friction,
-        )
+        model, visual, path = load_urdf(urdf, joints=joints, locked=locked,
+                                        load_visuals=load_visuals)
+        robot = cls(model, name=name or path.stem, visual_model=visual, urdf_path=path,
+                    viscous_friction=viscous_friction, coulomb_friction=coulomb_friction)
         if armature is not None:
             robot.model.armature[:] = robot.check_vector(armature, "armature")
         return robot
@@ -480,11 +297,12 @@ class Robot:
 
     def frame_placement(self, q: np.ndarray, frame: str) -> pin.SE3:
         """World placement of a named frame at configuration q."""
-        fid = self._frame_id(frame)
+        fid = self.frame_id(frame)
         pin.framesForwardKinematics(self.model, self.data, q)
         return pin.SE3(self.data.oMf[fid])
 
-    def _frame_id(self, frame: str) -> int:
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio's id of a named frame; RobotError listing the frames if unknown."""
         if not self.model.existFrame(frame):
             raise RobotError(
                 f"unknown frame {frame!r} on {self.name}{did_you_mean(frame, self.frame_names)}"
@@ -532,22 +350,9 @@ class Robot:
         iscale = ms if inertia_scale is None else self.check_vector(
             inertia_scale, "inertia_scale", sign="positive")
         model = pin.Model(self.model)
-        for j in range(1, model.njoints):
-            inertia = model.inertias[j]
-            k = model.joints[j].idx_v
-            model.inertias[j] = pin.Inertia(
-                inertia.mass * ms[k], inertia.lever, inertia.inertia * iscale[k]
-            )
+        scale_inertias(model, ms, iscale)
         if payload is not None:
-            if not (np.isfinite(payload.mass) and payload.mass > 0):
-                raise RobotError(f"payload mass {payload.mass!r} must be a finite value > 0 kg")
-            fid = self._frame_id(payload.frame)
-            frame = model.frames[fid]
-            local = pin.Inertia.FromSphere(payload.mass, payload.radius)
-            placement = frame.placement * pin.SE3(np.eye(3), np.asarray(payload.offset, float))
-            model.inertias[frame.parentJoint] = (
-                model.inertias[frame.parentJoint] + placement.act(local)
-            )
+            attach_payload(model, self.frame_id(payload.frame), payload)
         return Robot(
             model,
             name=name or f"{self.name}-perturbed",
@@ -583,7 +388,3 @@ class Robot:
             coulomb_friction=state["coulomb_friction"],
         )
 
-
-#: Reflected motor inertia Jm·G² of the PUMA 560's joints 1-3 [kg·m²] (Corke's Puma560:
-#: Jm = 2.0e-4 kg·m², G = −62.6111, 107.815, −53.7063).
-PUMA560_ARMATURE = tuple(2.0e-4 * g**2 for g in (-62.6111, 107.815, -53.7063))
