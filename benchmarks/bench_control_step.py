@@ -1,7 +1,7 @@
 """Control step cost of each controller, RK4 plant included, over the Pinocchio floor.
 
 For each of the six controllers, a 10 s, 1 kHz step run of the paper's PUMA arm is
-timed through :func:`gtctlc.simulate.simulate`, and divided by the *floor*: a loop making
+timed through :func:`gtctlc.sim.engine.simulate`, and divided by the *floor*: a loop making
 the same Pinocchio calls per control step (the controller's model calls — one RNEA for
 CTC and SMC, none for the fuzzy controllers — plus 4 × ABA for the RK4 stages) with no
 other work. Both are timed in the same process, interleaved, best of ``repeats``.
@@ -45,7 +45,7 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
         repeats: Best of this many timings for each.
     """
     from gtctlc.experiments import build_experiment
-    from gtctlc.simulate import SimulationSettings, simulate
+    from gtctlc.sim import SimulationSettings, simulate
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -24,6 +24,7 @@ from typing import Any, Union
 
 from gtctlc.checks import integer
 from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.sim.settings import SimulationSettings
 
 __all__ = [
     "CONTROLLER_TYPES",
@@ -35,7 +36,6 @@ __all__ = [
     "ReferenceConfig",
     "RobotConfig",
     "ScenariosConfig",
-    "SimulationConfig",
     "StepScenario",
     "load_config",
     "parse_config",
@@ -92,25 +92,6 @@ class RobotConfig:
     effort_limits: PerJoint | None = None
     lower_limits: PerJoint | None = None
     upper_limits: PerJoint | None = None
-
-
-@dataclass(frozen=True)
-class SimulationConfig:
-    """Time steps and integrator (see :class:`gtctlc.simulate.SimulationSettings`).
-
-    Attributes:
-        duration: Simulated time per run [s].
-        control_dt: Controller period [s].
-        plant_dt: RK4 step [s], dividing control_dt; None = control_dt.
-        integrator: ``"rk4"`` or ``"scipy"``.
-        saturate: Clip torques at the effort limits.
-    """
-
-    duration: float = 10.0
-    control_dt: float = 1e-3
-    plant_dt: float | None = None
-    integrator: str = "rk4"
-    saturate: bool = True
 
 
 @dataclass(frozen=True)
@@ -256,7 +237,7 @@ class Config:
     description: str = ""
     seed: int = 0
     robot: RobotConfig = field(default_factory=RobotConfig)
-    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
     controllers: tuple[ControllerConfig, ...] = ()
     fuzzy: dict[str, dict] = field(default_factory=dict)
@@ -329,8 +310,14 @@ class Config:
         return tomli_w.dumps(self.to_dict())
 
 
+def _config_fields(cls) -> list[str]:
+    """The fields of a schema dataclass that are config keys (not marked config=False)."""
+    return [f.name for f in dataclasses.fields(cls) if f.metadata.get("config", True)]
+
+
 def _plain(obj) -> dict:
-    return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
+    keys = _config_fields(type(obj))
+    return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None and k in keys}
 
 
 # ---------------------------------------------------------------------- reading
@@ -401,12 +388,15 @@ def _read(cls, table, where: str, **extra):
     if not isinstance(table, dict):
         raise ConfigError(f"{where} = {table!r}: expected a table")
     hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.name not in extra]
+    names = [n for n in _config_fields(cls) if n not in extra]
     for key in table:
         if key not in names:
             raise ConfigError(f"unknown key {where}.{key}{did_you_mean(key, names)}")
     kwargs = {k: _coerce(v, hints[k], f"{where}.{k}") for k, v in table.items()}
-    return cls(**kwargs, **extra)
+    try:
+        return cls(**kwargs, **extra)
+    except ConfigError as exc:  # the dataclass's own checks (e.g. SimulationSettings)
+        raise type(exc)(f"{where}: {exc}") from None
 
 
 _TOP_KEYS = ("name", "description", "seed", "robot", "simulation", "reference",
@@ -433,8 +423,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
             "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "
             "robot.example_robot_data (a robot name, see `gtctlc robots`)"
         )
-    simulation = _read(SimulationConfig, data.get("simulation", {}), "simulation")
-    _check_simulation(simulation)
+    simulation = _read(SimulationSettings, data.get("simulation", {}), "simulation")
     reference = _read(ReferenceConfig, data.get("reference", {}), "reference")
     kinds = ("step", "quintic", "sine")
     if reference.kind not in kinds:
@@ -460,17 +449,6 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg
-
-
-def _check_simulation(sim: SimulationConfig) -> None:
-    from gtctlc.simulate import SimulationSettings
-
-    try:
-        SimulationSettings(duration=sim.duration, control_dt=sim.control_dt,
-                           plant_dt=sim.plant_dt, integrator=sim.integrator,
-                           saturate=sim.saturate)
-    except ConfigError as exc:
-        raise ConfigError(f"simulation: {exc}") from None
 
 
 def _read_controllers(table) -> tuple[ControllerConfig, ...]:
@@ -524,7 +502,7 @@ def _check_gain_value(value, where: str):
     return float(value)
 
 
-def _check_scenarios(sc: ScenariosConfig, sim: SimulationConfig,
+def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
                      controllers: tuple[ControllerConfig, ...]) -> None:
     d = sc.disturbance
     if d.power_fraction < 0:

@@ -16,7 +16,6 @@ the joint count (and CTLC/GTCTLC a constant M̂ computed once here), never a Rob
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Sequence
@@ -28,10 +27,12 @@ import numpy as np
 from gtctlc.config import Config, ControllerConfig, load_config
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
 from gtctlc.errors import ConfigError, RobotError, SimulationDiverged, did_you_mean
-from gtctlc.reference import Quintic, Reference, Sine, Step
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
-from gtctlc.simulate import SimulationSettings, simulate
-from gtctlc.trace import Trace
+from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
+from gtctlc.sim.engine import simulate
+from gtctlc.sim.reference import Quintic, Reference, Sine, Step
+from gtctlc.sim.settings import SimulationSettings
+from gtctlc.sim.trace import Trace
 
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
@@ -41,7 +42,6 @@ __all__ = [
     "Experiment",
     "RunFailure",
     "SuiteResult",
-    "band_limited_white_noise",
     "build_experiment",
     "run_suite",
 ]
@@ -224,10 +224,7 @@ def build_experiment(cfg: Config | str) -> Experiment:
                 f"limits [{lo[i]:.4g}, {hi[i]:.4g}] rad"
             )
     reference = build_reference(cfg, robot, home)
-    s = cfg.simulation
-    settings = SimulationSettings(duration=s.duration, control_dt=s.control_dt,
-                                  plant_dt=s.plant_dt, integrator=s.integrator,
-                                  saturate=s.saturate)
+    settings = cfg.simulation
     m_hat = np.diag(robot.mass_matrix(home)).copy()
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, settings, m_hat, tau, alpha)
@@ -239,33 +236,6 @@ def build_experiment(cfg: Config | str) -> Experiment:
 
 
 # ---------------------------------------------------------------------- disturbance
-def band_limited_white_noise(n_samples: int, control_dt: float, sample_time: float,
-                             power: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Simulink's Band-Limited White Noise on the control grid.
-
-    A new Gaussian sample every ``sample_time`` T_s, held in between, with variance
-    ``power / T_s`` (Simulink's "noise power" is the height of the PSD).
-
-    Args:
-        n_samples: Rows of the output (control samples N+1).
-        control_dt: Control period [s]; T_s must be a whole multiple of it.
-        sample_time: Noise sample time T_s [s].
-        power: Noise power per joint [N²·m²·s] (PSD height).
-        rng: The seeded generator.
-
-    Returns:
-        (n_samples, n) torques [N·m].
-    """
-    hold = int(round(sample_time / control_dt))
-    if hold < 1 or abs(hold * control_dt - sample_time) > 1e-9 * sample_time:
-        raise ConfigError(f"noise sample_time {sample_time} s is not a whole multiple of "
-                          f"control_dt {control_dt} s")
-    power = np.asarray(power, dtype=float)
-    n_draws = math.ceil(n_samples / hold)
-    draws = rng.standard_normal((n_draws, power.size)) * np.sqrt(power / sample_time)
-    return np.repeat(draws, hold, axis=0)[:n_samples]
-
-
 def disturbance_for(exp: Experiment, signal: Trace) -> tuple[np.ndarray, np.ndarray]:
     """The scenario-2 noise: variance = power_fraction × mean-square torque of ``signal``.
 
@@ -273,8 +243,8 @@ def disturbance_for(exp: Experiment, signal: Trace) -> tuple[np.ndarray, np.ndar
         (noise (N+1, n) [N·m], the signal power per joint [N²·m²]).
     """
     d = exp.config.scenarios.disturbance
-    p_signal = np.mean(signal.tau**2, axis=0)
-    power = d.power_fraction * p_signal * d.sample_time
+    p_signal = signal_power(signal.tau)
+    power = noise_power(p_signal, d.power_fraction, d.sample_time)
     rng = np.random.default_rng(exp.config.seed)
     noise = band_limited_white_noise(exp.settings.n_steps + 1, exp.settings.control_dt,
                                      d.sample_time, power, rng)

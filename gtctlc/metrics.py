@@ -1,6 +1,6 @@
 """Performance metrics of a run, per joint, and tables of them.
 
-Every metric reads a :class:`~gtctlc.trace.Trace`; nothing re-simulates. With
+Every metric reads a :class:`~gtctlc.sim.trace.Trace`; nothing re-simulates. With
 e = q_d − q [rad], T the run length [s] and τ the applied (saturated) torque:
 
 * ``overshoot_pct`` [%]: largest excursion past the final value, in the step's
@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.trace import Trace
+from gtctlc.sim.trace import Trace
 
 __all__ = [
     "METRIC_KEYS",

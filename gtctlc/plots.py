@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.trace import Trace
+from gtctlc.sim.trace import Trace
 
 __all__ = ["plot_error", "plot_torque", "plot_tracking", "save_figure"]
 

@@ -17,7 +17,7 @@ The distribution (:class:`SweepSpec`, or the CLI options of ``gtctlc sweep``), p
 * extra viscous friction per joint ~ U[0, friction_max] N·m·s/rad, added to the
   config's (default 0: none);
 * a disturbance seed: the plant's own realisation of the scenario-2 band-limited white
-  noise (:func:`gtctlc.experiments.band_limited_white_noise`), whose power is set once
+  noise (:func:`gtctlc.sim.disturbance.band_limited_white_noise`), whose power is set once
   from the nominal, undisturbed run of ``scenarios.disturbance.signal_controller``
   exactly as ``gtctlc run`` does. Off with ``disturbance=False`` (``--no-disturbance``);
   the default follows ``scenarios.disturbance.enabled``.
@@ -305,7 +305,7 @@ def plant_noise(exp: Experiment, plant: PlantSpec, power) -> Any:
         return None
     import numpy as np
 
-    from gtctlc.experiments import band_limited_white_noise
+    from gtctlc.sim.disturbance import band_limited_white_noise
 
     d = exp.config.scenarios.disturbance
     rng = np.random.default_rng(plant.disturbance_seed)
@@ -637,9 +637,8 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
     Raises:
         ConfigError: the signal controller is missing or diverged.
     """
-    import numpy as np
-
     from gtctlc.experiments import run_one
+    from gtctlc.sim.disturbance import noise_power, signal_power
 
     d = exp.config.scenarios.disturbance
     exp.config.controller(d.signal_controller)  # raises with the valid names
@@ -647,8 +646,8 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
     if failure is not None:
         raise ConfigError(f"the disturbance's signal controller {d.signal_controller!r} "
                           f"diverged on the nominal step: {failure.message}")
-    p_signal = np.mean(tr.tau**2, axis=0)
-    return tuple(float(x) for x in d.power_fraction * p_signal * d.sample_time)
+    power = noise_power(signal_power(tr.tau), d.power_fraction, d.sample_time)
+    return tuple(float(x) for x in power)
 
 
 def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,

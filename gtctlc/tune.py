@@ -273,7 +273,7 @@ class GainCost:
         from gtctlc.errors import SimulationDiverged
         from gtctlc.experiments import make_controller
         from gtctlc.metrics import trace_metrics
-        from gtctlc.simulate import simulate
+        from gtctlc.sim.engine import simulate
         from gtctlc.sweep import experiment_for, plant_noise
 
         exp = experiment_for(self.config)

@@ -51,7 +51,7 @@ BAD_CONFIGS = [
     ("missing URDF", _mutate(("robot", "urdf"), "no/such/arm.urdf"),
      r"URDF file not found: .*no/such/arm.urdf"),
     ("negative time step", _mutate(("simulation", "control_dt"), -0.001),
-     r"control_dt = -0.001 must be a finite number > 0"),
+     r"control_dt = -0.001: expected a finite number > 0"),
     ("control_dt not a multiple of plant_dt", _mutate(("simulation", "plant_dt"), 0.0003),
      r"control_dt = 0.001 s is not a whole multiple of plant_dt = 0.0003 s"),
     ("unknown controller type", _mutate(("controllers", "PID"), {"kp": 1.0}),

@@ -11,8 +11,8 @@ from gtctlc.controllers import CTC, SMC
 from gtctlc.controllers.ctc import ctc_damping_for_overshoot
 from gtctlc.errors import GainError
 from gtctlc.metrics import trace_metrics
-from gtctlc.reference import RefSample, Sine, Step
-from gtctlc.simulate import SimulationSettings, simulate
+from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.sim.reference import RefSample, Sine, Step
 
 from conftest import PUMA_HOME
 

@@ -10,7 +10,8 @@ import pytest
 
 from gtctlc.config import load_config, shipped_config
 from gtctlc.controllers import CTC, SMC
-from gtctlc.experiments import band_limited_white_noise, build_experiment, run_suite
+from gtctlc.experiments import build_experiment, run_suite
+from gtctlc.sim.disturbance import band_limited_white_noise
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,9 @@ from gtctlc.errors import GainError
 from gtctlc.experiments import build_experiment
 from gtctlc.fuzzy import paper_tau_fuzzy
 from gtctlc.metrics import trace_metrics
-from gtctlc.reference import RefSample, Step
 from gtctlc.robot import Robot
-from gtctlc.simulate import SimulationSettings, simulate
+from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.sim.reference import RefSample, Step
 
 from conftest import PUMA_HOME
 

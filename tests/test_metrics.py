@@ -17,7 +17,7 @@ from gtctlc.metrics import (
     step_overshoot,
     write_metrics,
 )
-from gtctlc.trace import Trace
+from gtctlc.sim.trace import Trace
 
 T = np.linspace(0.0, 10.0, 100001)  # 0.1 ms grid
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gtctlc.errors import TrajectoryError
-from gtctlc.reference import Quintic, Sine, Step
+from gtctlc.sim.reference import Quintic, Sine, Step
 
 
 @pytest.mark.parametrize("ref", [

@@ -7,9 +7,9 @@ import pytest
 
 from gtctlc.controllers import CTC, Controller
 from gtctlc.errors import ArgumentError, ConfigError, SimulationDiverged
-from gtctlc.reference import Step
-from gtctlc.simulate import SimulationSettings, simulate
-from gtctlc.trace import Trace
+from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.sim.reference import Step
+from gtctlc.sim.trace import Trace
 
 from conftest import PUMA_HOME
 
@@ -150,7 +150,7 @@ def _plain_simulation(plant, controller, reference, s, q0, disturbance):
     qs, taus = [], []
     for k in range(t.size):
         qs.append(q.copy())
-        from gtctlc.reference import RefSample
+        from gtctlc.sim.reference import RefSample
 
         tau = np.clip(controller.torque(t[k], q.copy(), v.copy(),
                                         RefSample(ref.q[k], ref.v[k], ref.a[k])), -lim, lim)

@@ -26,7 +26,7 @@ from gtctlc.executors import (
     make_executor,
 )
 from gtctlc.metrics import trace_metrics
-from gtctlc.simulate import simulate
+from gtctlc.sim.engine import simulate
 from gtctlc.sweep import (
     PlantSpec,
     SweepSpec,

@@ -6,7 +6,7 @@ The simulator calls every controller the same way, once per control period:
 
 with ``t`` the sample time [s], ``q`` the measured joint positions (n,) [rad], ``v`` the
 measured joint velocities (n,) [rad/s] and ``ref`` the reference sample
-(:class:`~gtctlc.reference.RefSample`: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²], each (n,)).
+(:class:`~gtctlc.sim.reference.RefSample`: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²], each (n,)).
 It returns the commanded joint torques (n,) [N·m]; the simulator saturates them at the
 effort limits and holds them until the next sample (zero-order hold). ``q`` and ``v``
 are read-only views of the simulator's state, valid during the call: copy them to keep
@@ -25,7 +25,7 @@ import numpy as np
 
 from gtctlc.checks import joint_vector
 from gtctlc.errors import GainError
-from gtctlc.reference import RefSample
+from gtctlc.sim.reference import RefSample
 
 __all__ = ["Controller", "gain_vector"]
 

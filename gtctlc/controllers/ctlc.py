@@ -16,7 +16,7 @@ import numpy as np
 from gtctlc.controllers.base import Controller, gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
 from gtctlc.errors import GainError
-from gtctlc.reference import RefSample
+from gtctlc.sim.reference import RefSample
 
 __all__ = ["CTLC", "inertia_estimate"]
 

@@ -14,7 +14,7 @@ import numpy as np
 from gtctlc.controllers.base import Controller, gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
 from gtctlc.controllers.smc import Saturation
-from gtctlc.reference import RefSample
+from gtctlc.sim.reference import RefSample
 
 __all__ = ["FSMC"]
 

@@ -14,8 +14,8 @@ import numpy as np
 import pinocchio as pin
 
 from gtctlc.controllers.base import Controller, gain_vector
-from gtctlc.reference import RefSample
 from gtctlc.robot import Robot
+from gtctlc.sim.reference import RefSample
 
 __all__ = ["SMC", "Saturation", "saturation"]
 

@@ -18,7 +18,7 @@ import numpy as np
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
-from gtctlc.reference import RefSample
+from gtctlc.sim.reference import RefSample
 
 __all__ = ["GTCTLC", "GTFSMC"]
 

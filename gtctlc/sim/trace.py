@@ -1,6 +1,6 @@
 """Trace: the time series of one simulation run, as NumPy arrays.
 
-Everything downstream of :func:`gtctlc.simulate.simulate` (metrics, plots, Meshcat
+Everything downstream of :func:`gtctlc.sim.engine.simulate` (metrics, plots, Meshcat
 HTML, reports) reads a Trace and never re-simulates. A Trace saves to and loads from
 ``.npz`` losslessly, and exports to CSV (one row per sample) and to pandas.
 """

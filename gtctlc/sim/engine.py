@@ -14,93 +14,20 @@ trace up to that point.
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 
 import numpy as np
 import pinocchio as pin
 
 from gtctlc.checks import joint_vector
 from gtctlc.controllers.base import Controller
-from gtctlc.errors import ArgumentError, ConfigError, ShapeError, SimulationDiverged
-from gtctlc.reference import Reference, RefSample
+from gtctlc.errors import ArgumentError, ShapeError, SimulationDiverged
 from gtctlc.robot import Robot
-from gtctlc.trace import Trace
+from gtctlc.sim.reference import Reference, RefSample
+from gtctlc.sim.settings import SimulationSettings
+from gtctlc.sim.trace import Trace
 
-__all__ = ["SimulationSettings", "simulate"]
-
-INTEGRATORS = ("rk4", "scipy")
-
-
-@dataclass(frozen=True)
-class SimulationSettings:
-    """How a run is simulated.
-
-    Attributes:
-        duration: Simulated time [s], > 0.
-        control_dt: Controller period [s] (torque held between samples), > 0.
-        plant_dt: RK4 step [s]; must divide control_dt. None means control_dt.
-        integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive ``solve_ivp``).
-        rtol: Relative tolerance of the adaptive integrator.
-        atol: Absolute tolerance of the adaptive integrator.
-        saturate: Clip commanded torques at the plant's effort limits.
-        max_position: Sane bound on |q| [rad]; beyond it the run has diverged.
-        max_velocity: Sane bound on |q̇| [rad/s].
-    """
-
-    duration: float = 10.0
-    control_dt: float = 1e-3
-    plant_dt: float | None = None
-    integrator: str = "rk4"
-    rtol: float = 1e-8
-    atol: float = 1e-10
-    saturate: bool = True
-    max_position: float = 100.0
-    max_velocity: float = 1000.0
-
-    def __post_init__(self) -> None:
-        for key in ("duration", "control_dt", "rtol", "atol", "max_position", "max_velocity"):
-            value = getattr(self, key)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"simulation {key} = {value!r} must be a finite number > 0")
-        if self.plant_dt is not None:
-            if not (math.isfinite(self.plant_dt) and self.plant_dt > 0):
-                raise ConfigError(
-                    f"simulation plant_dt = {self.plant_dt!r} must be a finite number > 0 s"
-                )
-            ratio = self.control_dt / self.plant_dt
-            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-                raise ConfigError(
-                    f"control_dt = {self.control_dt!r} s is not a whole multiple of "
-                    f"plant_dt = {self.plant_dt!r} s (ratio {ratio:.6g}); choose plant_dt = "
-                    "control_dt / k for a whole k ≥ 1"
-                )
-        if self.integrator not in INTEGRATORS:
-            raise ConfigError(
-                f"unknown integrator {self.integrator!r}; expected one of: "
-                + ", ".join(INTEGRATORS)
-            )
-        steps = self.duration / self.control_dt
-        if abs(steps - round(steps)) > 1e-6 * max(steps, 1.0) or round(steps) < 1:
-            raise ConfigError(
-                f"duration = {self.duration!r} s is not a whole number of control periods "
-                f"({self.control_dt!r} s)"
-            )
-
-    @property
-    def n_steps(self) -> int:
-        """Number of control periods N."""
-        return int(round(self.duration / self.control_dt))
-
-    @property
-    def substeps(self) -> int:
-        """RK4 steps per control period."""
-        return 1 if self.plant_dt is None else int(round(self.control_dt / self.plant_dt))
-
-    @property
-    def times(self) -> np.ndarray:
-        """Sample times t_k = k·control_dt, k = 0 … N [s]."""
-        return np.arange(self.n_steps + 1) * self.control_dt
+__all__ = ["simulate"]
 
 
 def _check_state(name: str, value, n: int, names: list[str]) -> np.ndarray:

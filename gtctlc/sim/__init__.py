@@ -1,0 +1,29 @@
+"""Simulation: the sampled-data engine and what it reads and writes.
+
+* :mod:`~gtctlc.sim.settings`: :class:`SimulationSettings` (also a config's
+  ``[simulation]`` table).
+* :mod:`~gtctlc.sim.reference`: references (:class:`Step`, :class:`Quintic`, :class:`Sine`).
+* :mod:`~gtctlc.sim.disturbance`: band-limited white noise and its power (scenario 2).
+* :mod:`~gtctlc.sim.engine`: :func:`simulate`, controller at control_dt, plant in
+  between → :class:`Trace`.
+* :mod:`~gtctlc.sim.trace`: :class:`Trace`, the result, with npz/CSV/pandas I/O.
+
+Names are imported lazily, so that the settings can be used without Pinocchio.
+"""
+
+from gtctlc._lazy import lazy_exports
+
+_WHERE = {
+    "SimulationSettings": "gtctlc.sim.settings",
+    "Reference": "gtctlc.sim.reference",
+    "RefSample": "gtctlc.sim.reference",
+    "Step": "gtctlc.sim.reference",
+    "Quintic": "gtctlc.sim.reference",
+    "Sine": "gtctlc.sim.reference",
+    "band_limited_white_noise": "gtctlc.sim.disturbance",
+    "noise_power": "gtctlc.sim.disturbance",
+    "simulate": "gtctlc.sim.engine",
+    "Trace": "gtctlc.sim.trace",
+}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

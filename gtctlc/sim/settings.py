@@ -1,0 +1,93 @@
+"""How a run is simulated: time steps, integrator, saturation, divergence bounds.
+
+:class:`SimulationSettings` is both what :func:`gtctlc.sim.engine.simulate` takes and a
+config's ``[simulation]`` table (:mod:`gtctlc.config.schema`); it is validated on
+construction and imports nothing heavy, so the config schema can use it without
+importing the engine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gtctlc.checks import number
+from gtctlc.errors import ConfigError
+
+__all__ = ["ENGINE_ONLY", "INTEGRATORS", "SimulationSettings"]
+
+INTEGRATORS = ("rk4", "scipy")
+#: Field metadata of the settings a config does not set (they keep their defaults).
+ENGINE_ONLY = {"config": False}
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How a run is simulated.
+
+    Attributes:
+        duration: Simulated time [s], > 0.
+        control_dt: Controller period [s] (torque held between samples), > 0.
+        plant_dt: RK4 step [s]; must divide control_dt. None means control_dt.
+        integrator: ``"rk4"`` (fixed step) or ``"scipy"`` (adaptive ``solve_ivp``).
+        rtol: Relative tolerance of the adaptive integrator.
+        atol: Absolute tolerance of the adaptive integrator.
+        saturate: Clip commanded torques at the plant's effort limits.
+        max_position: Sane bound on |q| [rad]; beyond it the run has diverged.
+        max_velocity: Sane bound on |q̇| [rad/s].
+
+    A config's ``[simulation]`` table is this class; the fields marked
+    :data:`ENGINE_ONLY` (tolerances and divergence bounds) are not config keys and keep
+    their defaults there.
+    """
+
+    duration: float = 10.0
+    control_dt: float = 1e-3
+    plant_dt: float | None = None
+    integrator: str = "rk4"
+    rtol: float = field(default=1e-8, metadata=ENGINE_ONLY)
+    atol: float = field(default=1e-10, metadata=ENGINE_ONLY)
+    saturate: bool = True
+    max_position: float = field(default=100.0, metadata=ENGINE_ONLY)
+    max_velocity: float = field(default=1000.0, metadata=ENGINE_ONLY)
+
+    def __post_init__(self) -> None:
+        for key in ("duration", "control_dt", "rtol", "atol", "max_position", "max_velocity"):
+            number(getattr(self, key), f"simulation {key}", error=ConfigError, sign="positive")
+        if self.plant_dt is not None:
+            number(self.plant_dt, "simulation plant_dt", error=ConfigError, sign="positive",
+                   unit="s")
+            ratio = self.control_dt / self.plant_dt
+            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+                raise ConfigError(
+                    f"control_dt = {self.control_dt!r} s is not a whole multiple of "
+                    f"plant_dt = {self.plant_dt!r} s (ratio {ratio:.6g}); choose plant_dt = "
+                    "control_dt / k for a whole k ≥ 1"
+                )
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(
+                f"unknown integrator {self.integrator!r}; expected one of: "
+                + ", ".join(INTEGRATORS)
+            )
+        steps = self.duration / self.control_dt
+        if abs(steps - round(steps)) > 1e-6 * max(steps, 1.0) or round(steps) < 1:
+            raise ConfigError(
+                f"duration = {self.duration!r} s is not a whole number of control periods "
+                f"({self.control_dt!r} s)"
+            )
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods N."""
+        return int(round(self.duration / self.control_dt))
+
+    @property
+    def substeps(self) -> int:
+        """RK4 steps per control period."""
+        return 1 if self.plant_dt is None else int(round(self.control_dt / self.plant_dt))
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times t_k = k·control_dt, k = 0 … N [s]."""
+        return np.arange(self.n_steps + 1) * self.control_dt
