@@ -118,7 +118,8 @@ def _print_tables(result) -> None:
     print(records_to_markdown(records, keys))
     print("The paper's claims (step scenario) beside ours:\n")
     kind = result.experiment.config.reference.kind
-    print(comparison_markdown(compare_with_paper(records, reference_kind=kind)))
+    print(comparison_markdown(compare_with_paper(records, reference_kind=kind,
+                                                 families=result.families)))
     for f in result.failures:
         print(f"diverged: {f.message}")
 

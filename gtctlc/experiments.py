@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gtctlc.config import Config, ControllerConfig, load_config
-from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import family
 from gtctlc.errors import ConfigError, RobotError, SimulationDiverged, did_you_mean
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
@@ -141,24 +142,19 @@ class Experiment:
 
 
 def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Controller:
-    """Build one controller from its config entry."""
-    n = nominal.nv
-    g = dict(cc.gains)
-    if cc.type == "CTC":
-        return CTC(nominal, name=cc.name, **g)
-    if cc.type == "SMC":
-        return SMC(nominal, name=cc.name, **g)
-    if cc.type in ("CTLC", "GTCTLC"):
-        g.setdefault("m_hat", exp.m_hat)
-    if cc.type == "FSMC":
-        return FSMC(n, exp.tau_fuzzy, name=cc.name, **g)
-    if cc.type == "CTLC":
-        return CTLC(n, tau_fuzzy=exp.tau_fuzzy, name=cc.name, **g)
-    if cc.type == "GTFSMC":
-        return GTFSMC(n, exp.tau_fuzzy, exp.alpha, name=cc.name, **g)
-    if cc.type == "GTCTLC":
-        return GTCTLC(n, tau_fuzzy=exp.tau_fuzzy, alpha=exp.alpha, name=cc.name, **g)
-    raise ConfigError(f"unknown controller type {cc.type!r}")  # parse_config prevents it
+    """Build one controller from its config entry, as its registry family says.
+
+    Model-based families get ``nominal`` (the Robot they believe in), the others only the
+    joint count; each family gets the inputs it lists (the fuzzy systems, the default M̂)
+    unless the config's gains set them.
+    """
+    fam = family(cc.type)
+    kwargs: dict[str, Any] = dict(cc.gains)
+    inputs = {"tau_fuzzy": exp.tau_fuzzy, "alpha": exp.alpha, "m_hat": exp.m_hat}
+    for key in fam.inputs:
+        kwargs.setdefault(key, inputs[key])
+    first = nominal if fam.uses_model else nominal.nv
+    return fam.cls(first, name=cc.name, **kwargs)  # type: ignore[arg-type]
 
 
 def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
@@ -304,6 +300,11 @@ class SuiteResult:
         import pandas as pd
 
         return pd.DataFrame(self.records).set_index(["scenario", "controller", "joint"])
+
+    @property
+    def families(self) -> dict[str, str]:
+        """Each controller's family (its config ``type``), by controller name."""
+        return {c.name: c.type for c in self.experiment.config.controllers}
 
     def trace(self, scenario: str, controller: str) -> Trace:
         """The trace of one run."""
@@ -527,8 +528,7 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
     cfg = exp.config
     # Longest first (model-free fuzzy laws cost most per step), so no worker idles long
     # at the end of a batch; results are filed by name, so the order changes nothing.
-    cost = {"CTC": 0, "SMC": 1, "FSMC": 2, "CTLC": 3, "GTFSMC": 4, "GTCTLC": 5}
-    names_by_cost = sorted(names, key=lambda n: -cost.get(cfg.controller(n).type, 6))
+    names_by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
     first = [_RunTask(cfg, s, n) for s in scenarios if s != "disturbance"
              for n in names_by_cost]
     signal_name = cfg.scenarios.disturbance.signal_controller

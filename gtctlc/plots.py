@@ -14,15 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from gtctlc.controllers.registry import FAMILIES
 from gtctlc.sim.trace import Trace
 
 __all__ = ["plot_error", "plot_torque", "plot_tracking", "save_figure"]
 
-#: One colour per controller, stable across figures.
-COLORS = {
-    "CTC": "#1f77b4", "SMC": "#ff7f0e", "FSMC": "#2ca02c",
-    "CTLC": "#d62728", "GTFSMC": "#9467bd", "GTCTLC": "#8c564b",
-}
+#: One colour per controller family (the registry's), stable across figures.
+COLORS = {f.type: f.color for f in FAMILIES}
 _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
 
 

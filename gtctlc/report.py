@@ -25,13 +25,14 @@ import json
 import math
 import platform
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from gtctlc.controllers.registry import BASELINE, GAIN_TUNED, Role, of_role
 from gtctlc.experiments import SuiteResult, resolved_config
 from gtctlc.metrics import records_to_markdown, write_metrics
 from gtctlc.runfolder import staged_run_folder
@@ -45,8 +46,14 @@ PAPER_CLAIMS = {
     "steady_state_error_gt_rad": 0.0,
     "steady_state_error_ctc_smc_rad": -1.6e-5,
 }
-GT = ("GTCTLC", "GTFSMC")
-BASE = ("CTC", "SMC")
+def _members(records: list[dict], scenario: str, role: Role,
+             families: Mapping[str, str] | None) -> list[str]:
+    """The controllers of a scenario whose family has ``role``, by family name (then run
+    order); ``families`` maps controller name → family (default: the name itself)."""
+    names = list(dict.fromkeys(r["controller"] for r in records if r["scenario"] == scenario))
+    fam = dict(families) if families is not None else {n: n for n in names}
+    members = [n for n in names if fam.get(n) in of_role(role)]
+    return sorted(members, key=lambda n: fam[n])
 
 
 def _values(records, scenario: str, controllers: Sequence[str], key: str) -> dict[str, float]:
@@ -65,10 +72,13 @@ def _fmt(d: dict[str, float], unit: str = "") -> str:
 
 
 def compare_with_paper(records: list[dict], scenario: str = "step",
-                       reference_kind: str = "step") -> list[dict]:
+                       reference_kind: str = "step",
+                       families: Mapping[str, str] | None = None) -> list[dict]:
     """Set each of the paper's step-scenario claims beside this run's numbers.
 
-    Each metric is taken at the worst joint of each controller. Judgement rules:
+    Controllers are identified by family (their config ``type``, through ``families``:
+    controller name → family; default: the names are the families), so a renamed CTC is
+    still a CTC. Each metric is taken at the worst joint of each controller. Rules:
 
     * overshoot of GTCTLC/GTFSMC ≈ 1.32 %: supported if every gain-tuned controller
       overshoots by at most 2 × 1.32 % on every joint;
@@ -86,49 +96,50 @@ def compare_with_paper(records: list[dict], scenario: str = "step",
         controller is missing, or for every claim when the reference is not a step,
         which the paper's claims are about), rule.
     """
-    os_gt = _values(records, scenario, GT, "overshoot_pct")
-    os_base = _values(records, scenario, BASE, "overshoot_pct")
-    tr_gt = _values(records, scenario, GT, "rise_time_s")
-    tr_base = _values(records, scenario, BASE, "rise_time_s")
-    ss_gt = _values(records, scenario, GT, "steady_state_error_rad")
-    ss_base = _values(records, scenario, BASE, "steady_state_error_rad")
-    P = PAPER_CLAIMS
+    gt = _members(records, scenario, GAIN_TUNED, families)
+    base = _members(records, scenario, BASELINE, families)
+    m = {(role, key): _values(records, scenario, names, key)
+         for role, names in (("gt", gt), ("base", base))
+         for key in ("overshoot_pct", "rise_time_s", "steady_state_error_rad")}
 
     def judged(ok, *needed):
         return None if reference_kind != "step" or not all(needed) else bool(ok)
 
-    rows = [
-        {"claim": "GTCTLC/GTFSMC overshoot ≈ 1.32 %",
-         "paper": f"{P['overshoot_gt_pct']} %", "ours": _fmt(os_gt, " %"),
-         "supported": judged(all(v <= 2 * P["overshoot_gt_pct"] for v in os_gt.values()),
-                             os_gt),
-         "rule": "every joint ≤ 2.64 %"},
-        {"claim": "CTC/SMC overshoot ≈ 6.44 %",
-         "paper": f"{P['overshoot_ctc_smc_pct']} %", "ours": _fmt(os_base, " %"),
-         "supported": judged(all(abs(v - P["overshoot_ctc_smc_pct"]) <= 1.0
-                                 for v in os_base.values()), os_base),
-         "rule": "worst joint within ±1 point"},
-        {"claim": "gain-tuned overshoot below CTC/SMC",
-         "paper": "1.32 % < 6.44 %", "ours": f"{_fmt(os_gt, ' %')} vs {_fmt(os_base, ' %')}",
-         "supported": judged(os_gt and os_base and max(os_gt.values()) < min(os_base.values()),
-                             os_gt, os_base),
-         "rule": "max gain-tuned < min CTC/SMC"},
-        {"claim": "about the same rise time",
-         "paper": "about the same", "ours": f"{_fmt(tr_gt, ' s')} vs {_fmt(tr_base, ' s')}",
-         "supported": judged(tr_base and all(
-             abs(v - np.mean(list(tr_base.values()))) <= 0.25 * np.mean(list(tr_base.values()))
-             for v in tr_gt.values()), tr_gt, tr_base),
-         "rule": "within ±25 % of the mean CTC/SMC rise time"},
-        {"claim": "gain-tuned steady-state error 0",
-         "paper": "0 rad", "ours": _fmt(ss_gt, " rad"),
-         "supported": judged(all(abs(v) <= 1e-5 for v in ss_gt.values()), ss_gt),
-         "rule": "|e_ss| ≤ 1e-5 rad"},
-        {"claim": "CTC/SMC steady-state error −1.6e-5 rad",
-         "paper": "-1.6e-05 rad", "ours": _fmt(ss_base, " rad"),
-         "supported": judged(all(abs(v) <= 1e-4 for v in ss_base.values()), ss_base),
-         "rule": "|e_ss| ≤ 1e-4 rad (order of magnitude)"},
+    return [{"claim": claim, "paper": paper, "ours": ours, "supported": judged(ok(), *needed),
+             "rule": rule} for claim, paper, ours, ok, needed, rule in _claims(m)]
+
+
+def _claims(m: dict) -> list[tuple]:
+    """(claim, paper, ours, judgement, values it needs, rule) for each claim."""
+    P = PAPER_CLAIMS
+    os_gt, os_base = m["gt", "overshoot_pct"], m["base", "overshoot_pct"]
+    tr_gt, tr_base = m["gt", "rise_time_s"], m["base", "rise_time_s"]
+    ss_gt, ss_base = m["gt", "steady_state_error_rad"], m["base", "steady_state_error_rad"]
+
+    def same_rise_time() -> bool:
+        mean = np.mean(list(tr_base.values())) if tr_base else math.nan
+        return bool(tr_base) and all(abs(v - mean) <= 0.25 * mean for v in tr_gt.values())
+
+    return [
+        ("GTCTLC/GTFSMC overshoot ≈ 1.32 %", f"{P['overshoot_gt_pct']} %", _fmt(os_gt, " %"),
+         lambda: all(v <= 2 * P["overshoot_gt_pct"] for v in os_gt.values()), (os_gt,),
+         "every joint ≤ 2.64 %"),
+        ("CTC/SMC overshoot ≈ 6.44 %", f"{P['overshoot_ctc_smc_pct']} %", _fmt(os_base, " %"),
+         lambda: all(abs(v - P["overshoot_ctc_smc_pct"]) <= 1.0 for v in os_base.values()),
+         (os_base,), "worst joint within ±1 point"),
+        ("gain-tuned overshoot below CTC/SMC", "1.32 % < 6.44 %",
+         f"{_fmt(os_gt, ' %')} vs {_fmt(os_base, ' %')}",
+         lambda: os_gt and os_base and max(os_gt.values()) < min(os_base.values()),
+         (os_gt, os_base), "max gain-tuned < min CTC/SMC"),
+        ("about the same rise time", "about the same",
+         f"{_fmt(tr_gt, ' s')} vs {_fmt(tr_base, ' s')}", same_rise_time, (tr_gt, tr_base),
+         "within ±25 % of the mean CTC/SMC rise time"),
+        ("gain-tuned steady-state error 0", "0 rad", _fmt(ss_gt, " rad"),
+         lambda: all(abs(v) <= 1e-5 for v in ss_gt.values()), (ss_gt,), "|e_ss| ≤ 1e-5 rad"),
+        ("CTC/SMC steady-state error −1.6e-5 rad", "-1.6e-05 rad", _fmt(ss_base, " rad"),
+         lambda: all(abs(v) <= 1e-4 for v in ss_base.values()), (ss_base,),
+         "|e_ss| ≤ 1e-4 rad (order of magnitude)"),
     ]
-    return rows
 
 
 def comparison_markdown(rows: list[dict]) -> str:
@@ -310,7 +321,8 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
     animations = out.animations if animations is None else animations
     traces = out.traces if traces is None else traces
     records = result.records
-    comparison = compare_with_paper(records, reference_kind=cfg.reference.kind)
+    comparison = compare_with_paper(records, reference_kind=cfg.reference.kind,
+                                    families=result.families)
     run = {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
            "controllers": result.controllers()}
     with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \

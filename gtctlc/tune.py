@@ -57,6 +57,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gtctlc.checks import integer, is_finite_number, number
+from gtctlc.controllers.registry import GAIN_UNITS, family
 from gtctlc.errors import ConfigError, did_you_mean
 
 if TYPE_CHECKING:
@@ -65,8 +66,6 @@ if TYPE_CHECKING:
     from gtctlc.sweep import PlantSpec, SweepSpec
 
 __all__ = [
-    "GAIN_UNITS",
-    "TUNABLE_KEYS",
     "CostBreakdown",
     "CostWeights",
     "GainCost",
@@ -76,20 +75,6 @@ __all__ = [
     "read_bounds",
     "tune",
 ]
-
-#: The gains the tuner may change, per controller type (m_hat is never tuned).
-TUNABLE_KEYS: dict[str, tuple[str, ...]] = {
-    "CTC": ("kp", "kv"),
-    "SMC": ("lam", "k", "phi"),
-    "FSMC": ("lam", "k", "phi", "input_scale", "output_scale"),
-    "CTLC": ("kp", "kv", "input_scale", "output_scale"),
-    "GTFSMC": ("lam", "k", "phi", "input_scale", "output_scale", "alpha_input_scale"),
-    "GTCTLC": ("kp", "kv", "input_scale", "output_scale", "alpha_input_scale"),
-}
-#: Units of the gains, for tables.
-GAIN_UNITS = {"kp": "1/s²", "kv": "1/s", "lam": "1/s", "k": "N·m", "phi": "rad/s",
-              "input_scale": "rad/s", "output_scale": "1", "alpha_input_scale": "rad/s"}
-
 
 # ---------------------------------------------------------------------- specs
 @dataclass(frozen=True)
@@ -200,10 +185,11 @@ def read_bounds(path: str | Path, controller: str, ctype: str,
             raise ConfigError(f"bounds file {p.name}: [{name}] must be a table of "
                               "gain = [low, high]")
     out = {}
+    tunable = family(ctype).tunable
     for key, b in data.get(controller, {}).items():
-        if key not in TUNABLE_KEYS[ctype]:
+        if key not in tunable:
             raise ConfigError(f"bounds file {p.name}: {controller}.{key} is not a tunable gain "
-                              f"of a {ctype} controller{did_you_mean(key, TUNABLE_KEYS[ctype])}")
+                              f"of a {ctype} controller{did_you_mean(key, tunable)}")
         out[key] = _check_bound(key, b, f"bounds file {p.name}: {controller}.")
     return out
 
@@ -492,7 +478,7 @@ class _DEMap:
 def _variables(spec: TuneSpec, ctype: str, start: dict[str, list[float]], n: int,
                names: list[str]):
     """Dimensions of x and their ln-factor bounds."""
-    tunable = TUNABLE_KEYS[ctype]
+    tunable = family(ctype).tunable
     if spec.gains is not None:
         keys = list(spec.gains)
         if not keys:
@@ -563,7 +549,8 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
     exp = build_and_cache(horizon)
     n, names = exp.robot.nv, exp.robot.joint_names
     all_gains = exp.controller(spec.controller).gains()
-    start = {k: [float(v) for v in all_gains[k]] for k in TUNABLE_KEYS[cc.type]}
+    tunable = family(cc.type).tunable
+    start = {k: [float(v) for v in all_gains[k]] for k in tunable}
     variables, fbounds = _variables(spec, cc.type, start, n, names)
     seed = config.seed if spec.seed is None else spec.seed
     plants: list[PlantSpec] = [PlantSpec(label="nominal")]
@@ -576,7 +563,7 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
     cost = GainCost(
         config=horizon, controller=spec.controller, ctype=cc.type,
         fixed={k: v for k, v in cc.gains.items() if k not in tuned_keys},
-        start={k: tuple(start[k]) for k in sorted(tuned_keys, key=TUNABLE_KEYS[cc.type].index)},
+        start={k: tuple(start[k]) for k in sorted(tuned_keys, key=tunable.index)},
         variables=variables, plants=tuple(plants), noise_power=power, weights=spec.weights)
     executor = executor or SerialExecutor()
     t0 = time.perf_counter()

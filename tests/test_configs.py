@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from gtctlc.cli import main
-from gtctlc.config import CONTROLLER_TYPES, load_config, shipped_configs
+from gtctlc.config import load_config, shipped_configs
+from gtctlc.controllers.registry import TYPES
 from gtctlc.experiments import SCENARIOS, run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
@@ -44,7 +45,7 @@ def test_the_arms_are_shipped():
     assert set(ARMS) <= set(SHIPPED)
     for name in ARMS:
         cfg = load_config(name)
-        assert sorted(c.type for c in cfg.controllers) == sorted(CONTROLLER_TYPES), name
+        assert sorted(c.type for c in cfg.controllers) == sorted(TYPES), name
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))

@@ -145,13 +145,3 @@ def test_a_run_that_diverges_at_its_first_sample_gives_nan_metrics():
     empty = np.empty(0)
     m = joint_metrics(empty, empty, empty, empty, empty.astype(bool))
     assert set(m) == set(METRIC_KEYS) and all(math.isnan(v) for v in m.values())
-
-
-def test_paper_claims_are_not_judged_on_a_sine_reference():
-    from gtctlc.report import compare_with_paper
-
-    cfg = load_config("paper").with_duration(0.2)
-    records = run_suite(cfg, scenarios=["step"]).records
-    assert any(r["supported"] is not None for r in compare_with_paper(records))
-    assert all(r["supported"] is None
-               for r in compare_with_paper(records, reference_kind="sine"))

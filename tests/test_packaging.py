@@ -26,7 +26,7 @@ def test_wheel_holds_the_arm_and_the_configs(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "gtctlc/urdf/puma560_3dof.urdf" in names
     for cfg in ("paper", "ur5", "panda", "double_pendulum"):
-        assert f"gtctlc/configs/{cfg}.toml" in names
+        assert f"gtctlc/config/shipped/{cfg}.toml" in names
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/")) for n in names)
 
 

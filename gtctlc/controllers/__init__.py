@@ -10,13 +10,23 @@ CTLC   τ_fuzzy(S) + M̂(q̈_d + K_v ė + K_p e)                  none (constant
 GTFSMC FSMC law on S = ė + αλe, α = A(S₀)                    none
 GTCTLC CTLC law with αK_p, αK_v, α = A(S₀)                   none (constant M̂)
 ====== ===================================================== ==================
+
+The families, their gains and roles are listed once, in
+:mod:`~gtctlc.controllers.registry`. Names are imported lazily (CTC and SMC need
+Pinocchio), so that the registry can be read without it.
 """
 
-from gtctlc.controllers.base import Controller, gain_vector
-from gtctlc.controllers.ctc import CTC
-from gtctlc.controllers.ctlc import CTLC
-from gtctlc.controllers.fsmc import FSMC
-from gtctlc.controllers.smc import SMC
-from gtctlc.controllers.tuned import GTCTLC, GTFSMC
+from gtctlc._lazy import lazy_exports
 
-__all__ = ["CTC", "CTLC", "FSMC", "GTCTLC", "GTFSMC", "SMC", "Controller", "gain_vector"]
+_WHERE = {
+    "Controller": "gtctlc.controllers.base",
+    "gain_vector": "gtctlc.controllers.base",
+    "CTC": "gtctlc.controllers.ctc",
+    "SMC": "gtctlc.controllers.smc",
+    "FSMC": "gtctlc.controllers.fsmc",
+    "CTLC": "gtctlc.controllers.ctlc",
+    "GTFSMC": "gtctlc.controllers.tuned",
+    "GTCTLC": "gtctlc.controllers.tuned",
+}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

@@ -1,0 +1,289 @@
+"""Reading a config: TOML → the schema's frozen dataclasses, with clear errors.
+
+A config is read with ``tomllib``; every table is checked against its dataclass
+(:mod:`gtctlc.config.schema`): unknown keys are rejected with a did-you-mean, values of
+the wrong type name the key and the type expected, controller types and their gain keys
+are the registry's (:mod:`gtctlc.controllers.registry`). What needs the arm (joint
+counts, limits, frames) is checked when the experiment is built
+(:func:`gtctlc.study.experiment.build_experiment`, what ``gtctlc config validate`` runs).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Union
+
+from gtctlc.checks import integer
+from gtctlc.config.schema import (
+    Config,
+    ControllerConfig,
+    OutputConfig,
+    ReferenceConfig,
+    RobotConfig,
+    ScenariosConfig,
+    config_fields,
+)
+from gtctlc.config.shipped import shipped_configs
+from gtctlc.controllers.registry import family
+from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.sim.settings import SimulationSettings
+
+__all__ = ["load_config", "parse_config"]
+
+
+def _type_name(tp) -> str:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp))
+    if origin is list:
+        return f"list of {_type_name(typing.get_args(tp)[0])}"
+    if origin is dict:
+        return "table"
+    if tp is type(None):
+        return "nothing"
+    return {float: "number", int: "integer", bool: "true/false", str: "string"}.get(
+        tp, getattr(tp, "__name__", str(tp)))
+
+
+def _coerce(value, tp, where: str):
+    """Check value against annotation tp; return the (lightly converted) value."""
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(value, arg, where)
+            except ConfigError:
+                continue
+        raise ConfigError(f"{where} = {value!r}: expected {_type_name(tp)}")
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{where} = {value!r}: expected a number")
+        if not math.isfinite(value):
+            raise ConfigError(f"{where} = {value!r}: expected a finite number")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} = {value!r}: expected an integer")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} = {value!r}: expected true or false")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string")
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{where} = {value!r}: expected {_type_name(tp)}")
+        (arg,) = typing.get_args(tp)
+        return [_coerce(v, arg, f"{where}[{i}]") for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where} = {value!r}: expected a table")
+        _, val_t = typing.get_args(tp)
+        return {k: _coerce(v, val_t, f"{where}.{k}") for k, v in value.items()}
+    if dataclasses.is_dataclass(tp):
+        return _read(tp, value, where)
+    return value
+
+
+def _read(cls, table, where: str, **extra):
+    """Build dataclass cls from a TOML table, rejecting unknown keys."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} = {table!r}: expected a table")
+    hints = typing.get_type_hints(cls)
+    names = [n for n in config_fields(cls) if n not in extra]
+    for key in table:
+        if key not in names:
+            raise ConfigError(f"unknown key {where}.{key}{did_you_mean(key, names)}")
+    kwargs = {k: _coerce(v, hints[k], f"{where}.{k}") for k, v in table.items()}
+    try:
+        return cls(**kwargs, **extra)
+    except ConfigError as exc:  # the dataclass's own checks (e.g. SimulationSettings)
+        raise type(exc)(f"{where}: {exc}") from None
+
+
+_TOP_KEYS = ("name", "description", "seed", "robot", "simulation", "reference",
+             "controllers", "fuzzy", "scenarios", "output")
+
+
+def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
+    """Validate a config given as a dict (as tomllib returns it).
+
+    Raises:
+        ConfigError: naming the offending key or value and what was expected.
+    """
+    where = Path(source).name if source else "config"
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise ConfigError(f"unknown key {where}: {key}{did_you_mean(key, _TOP_KEYS)}")
+    name = _coerce(data.get("name", Path(source).stem if source else "unnamed"), str, "name")
+    description = _coerce(data.get("description", ""), str, "description")
+    seed = _coerce(data.get("seed", 0), int, "seed")
+    integer(seed, "seed", error=ConfigError)
+    robot = _read(RobotConfig, data.get("robot", {}), "robot")
+    if (robot.urdf is None) == (robot.example_robot_data is None):
+        raise ConfigError(
+            "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "
+            "robot.example_robot_data (a robot name, see `gtctlc robots`)"
+        )
+    simulation = _read(SimulationSettings, data.get("simulation", {}), "simulation")
+    reference = _read(ReferenceConfig, data.get("reference", {}), "reference")
+    kinds = ("step", "quintic", "sine")
+    if reference.kind not in kinds:
+        raise ConfigError(
+            f"reference.kind = {reference.kind!r}{did_you_mean(reference.kind, kinds)}"
+        )
+    controllers = _read_controllers(data.get("controllers", {}))
+    fuzzy = _coerce(data.get("fuzzy", {}), dict[str, dict], "fuzzy")
+    for key in fuzzy:
+        if key not in ("tau", "alpha"):
+            raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
+    scenarios = _read(ScenariosConfig, data.get("scenarios", {}), "scenarios")
+    _check_scenarios(scenarios, simulation, controllers)
+    output = _read(OutputConfig, data.get("output", {}), "output")
+    if output.animation_fps <= 0:
+        raise ConfigError(f"output.animation_fps = {output.animation_fps}: expected > 0")
+    if output.figure_window is not None and output.figure_window <= 0:
+        raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
+    cfg = Config(name=name, description=description, seed=seed, robot=robot,
+                 simulation=simulation, reference=reference, controllers=controllers,
+                 fuzzy=fuzzy, scenarios=scenarios, output=output,
+                 source=str(source) if source else None)
+    if fuzzy:
+        _check_fuzzy(cfg)
+    return cfg
+
+
+def _read_controllers(table) -> tuple[ControllerConfig, ...]:
+    if not isinstance(table, dict):
+        raise ConfigError(f"controllers = {table!r}: expected a table of controllers")
+    order = table.get("order")
+    entries = {k: v for k, v in table.items() if k != "order"}
+    out = []
+    for name, body in entries.items():
+        if not isinstance(body, dict):
+            raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
+        ctype = body.get("type", name)
+        try:
+            allowed = family(ctype).gain_keys
+        except ConfigError as exc:
+            raise ConfigError(f"controllers.{name}: {exc}") from None
+        gains = {}
+        for key, value in body.items():
+            if key == "type":
+                continue
+            if key not in allowed:
+                raise ConfigError(
+                    f"unknown key controllers.{name}.{key} for a {ctype} controller"
+                    f"{did_you_mean(key, allowed)}"
+                )
+            gains[key] = _check_gain_value(value, f"controllers.{name}.{key}")
+        out.append(ControllerConfig(name=name, type=ctype, gains=gains))
+    if order is not None:
+        order = _coerce(order, list[str], "controllers.order")
+        known = [c.name for c in out]
+        for n in order:
+            if n not in known:
+                raise ConfigError(f"controllers.order names {n!r}{did_you_mean(n, known)}")
+        by_name = {c.name: c for c in out}
+        out = [by_name[n] for n in order]
+    if not out:
+        raise ConfigError("controllers: the config defines no controller")
+    return tuple(out)
+
+
+def _check_gain_value(value, where: str):
+    """A gain is a number, a list of numbers, or (m_hat) a list of lists."""
+    if isinstance(value, bool) or not isinstance(value, int | float | list):
+        raise ConfigError(f"{where} = {value!r}: expected a number or a list of numbers")
+    if isinstance(value, list):
+        return [_check_gain_value(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} = {value!r}: expected a finite number")
+    return float(value)
+
+
+def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
+                     controllers: tuple[ControllerConfig, ...]) -> None:
+    d = sc.disturbance
+    if d.power_fraction < 0:
+        raise ConfigError(
+            f"scenarios.disturbance.power_fraction = {d.power_fraction}: expected ≥ 0")
+    ratio = d.sample_time / sim.control_dt
+    if d.sample_time <= 0 or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1) or ratio < 0.5:
+        raise ConfigError(
+            f"scenarios.disturbance.sample_time = {d.sample_time}: expected a whole multiple "
+            f"of simulation.control_dt = {sim.control_dt} s"
+        )
+    if d.enabled:
+        names = [c.name for c in controllers]
+        if d.signal_controller not in names:
+            raise ConfigError(
+                f"scenarios.disturbance.signal_controller = {d.signal_controller!r}"
+                f"{did_you_mean(d.signal_controller, names)}"
+            )
+    m = sc.model_error
+    if m.payload_mass < 0:
+        raise ConfigError(f"scenarios.model_error.payload_mass = {m.payload_mass}: expected ≥ 0 kg")
+    if m.payload_mass > 0 and not m.payload_frame:
+        raise ConfigError("scenarios.model_error.payload_mass > 0 needs a payload_frame")
+    if len(m.payload_offset) != 3:
+        raise ConfigError(
+            f"scenarios.model_error.payload_offset = {m.payload_offset}: expected 3 numbers [m]")
+
+
+def _check_fuzzy(cfg: Config) -> None:
+    from gtctlc.fuzzy.mamdani import MamdaniSystem
+
+    for key, table in cfg.fuzzy.items():
+        try:
+            system = MamdaniSystem.from_dict(table)
+        except ConfigError as exc:
+            raise type(exc)(f"fuzzy.{key}: {exc}") from None
+        lo, hi = system.output.universe
+        if key == "alpha" and not (0.0 <= lo and hi <= 1.0):
+            raise ConfigError(
+                f"fuzzy.alpha: output universe [{lo:g}, {hi:g}] must lie within [0, 1]: "
+                "α ∈ (0, 1] scales the gains"
+            )
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a TOML config file (a path, or the name of a shipped config).
+
+    Raises:
+        ConfigError: file missing, not TOML, or any invalid key or value.
+    """
+    p = Path(path).expanduser()
+    if not p.is_file():
+        shipped = shipped_configs()
+        if str(path) in shipped:
+            p = shipped[str(path)]
+        elif str(path).removesuffix(".toml") in shipped:
+            p = shipped[str(path).removesuffix(".toml")]
+        else:
+            raise ConfigError(
+                f"config file not found: {str(path)!r} (shipped configs: "
+                f"{', '.join(shipped)})"
+            )
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p.name} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p.name} is not UTF-8 text: {exc}") from None
+    return parse_config(data, source=p)
+
+

@@ -1,0 +1,304 @@
+"""The config schema: frozen dataclasses, one per TOML table.
+
+A config names the arm, the simulation settings, the reference, the controllers and
+their gains, the fuzzy systems, the scenarios and the outputs. The reader
+(:mod:`gtctlc.config.reader`) checks every table against its dataclass here; the
+dataclasses' type hints are what it checks values against. Per-joint values may be given
+as a scalar (broadcast to every joint) or a list of one value per joint.
+
+The ``[simulation]`` table is :class:`gtctlc.sim.settings.SimulationSettings` itself;
+the schema imports nothing of the simulator beyond it (no Pinocchio).
+
+See ``gtctlc/config/shipped/paper.toml`` for a complete, commented example, and
+``gtctlc config show FILE`` for the fully resolved form of any config.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.sim.settings import SimulationSettings
+
+__all__ = [
+    "SCENARIOS",
+    "Config",
+    "ControllerConfig",
+    "DisturbanceScenario",
+    "ModelErrorScenario",
+    "OutputConfig",
+    "ReferenceConfig",
+    "RobotConfig",
+    "ScenariosConfig",
+    "StepScenario",
+    "config_fields",
+]
+
+#: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`).
+SCENARIOS = ("step", "disturbance", "model_error")
+
+#: Scalar or one value per joint.
+PerJoint = Union[float, list[float]]  # noqa: UP007 (runtime introspection below)
+
+# ---------------------------------------------------------------------- schema
+@dataclass(frozen=True)
+class RobotConfig:
+    """Which arm, which joints, and any overrides.
+
+    Attributes:
+        urdf: A URDF path (relative to the config file) or the name of a URDF shipped
+            with gtctlc (``"puma560_3dof.urdf"``). Exactly one of urdf and
+            example_robot_data.
+        example_robot_data: The name of an example-robot-data robot (``gtctlc robots``).
+        joints: Joints to keep, in model order; the others are locked. None keeps all.
+        locked: Positions of locked joints [rad], by name (default 0).
+        home: The home pose the scenarios start from [rad], one per kept joint.
+        armature: Reflected rotor inertia per joint [kg·m²], scalar broadcast.
+        viscous_friction: Plant viscous friction [N·m·s/rad] (not in the paper).
+        coulomb_friction: Plant Coulomb friction [N·m] (not in the paper).
+        effort_limits: Override of the URDF effort limits [N·m].
+        lower_limits: Override of the lower position limits [rad].
+        upper_limits: Override of the upper position limits [rad].
+    """
+
+    urdf: str | None = None
+    example_robot_data: str | None = None
+    joints: list[str] | None = None
+    locked: dict[str, float] = field(default_factory=dict)
+    home: PerJoint = 0.0
+    armature: PerJoint | None = None
+    viscous_friction: PerJoint | None = None
+    coulomb_friction: PerJoint | None = None
+    effort_limits: PerJoint | None = None
+    lower_limits: PerJoint | None = None
+    upper_limits: PerJoint | None = None
+
+
+@dataclass(frozen=True)
+class ReferenceConfig:
+    """The desired trajectory, relative to the home pose.
+
+    Attributes:
+        kind: ``"step"``, ``"quintic"`` or ``"sine"``.
+        amplitude: Step size / quintic travel / sine amplitude [rad], per joint.
+        t0: Step or quintic start time [s].
+        duration: Quintic transfer time [s].
+        frequency: Sine frequency [Hz].
+        phase: Sine phase [rad].
+    """
+
+    kind: str = "step"
+    amplitude: PerJoint = 1.0
+    t0: float = 0.0
+    duration: float = 1.0
+    frequency: PerJoint = 0.5
+    phase: PerJoint = 0.0
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """One controller: its family and gains (unset gains take the family's defaults).
+
+    Attributes:
+        name: Label in tables and plots (the config table's key).
+        type: Family, one of :data:`gtctlc.controllers.registry.TYPES` (defaults to the
+            name).
+        gains: The gains given, by key (see :attr:`Family.gain_keys
+            <gtctlc.controllers.registry.Family.gain_keys>`).
+    """
+
+    name: str
+    type: str
+    gains: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class StepScenario:
+    """Scenario 1: step tracking, no disturbance."""
+
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class DisturbanceScenario:
+    """Scenario 2: band-limited white noise at the torque input.
+
+    Like Simulink's Band-Limited White Noise block: a new Gaussian sample every
+    ``sample_time`` T_s, held in between, with variance = noise power / T_s. The noise
+    power is chosen so that the noise's variance is ``power_fraction`` times "the
+    signal's power", defined here as the mean-square applied torque of each joint in the
+    undisturbed step run of ``signal_controller`` (a per-joint value [N²·m²]); i.e. the
+    Simulink power parameter is power_fraction · P_signal · T_s.
+
+    Attributes:
+        enabled: Run it.
+        power_fraction: Noise variance / signal power (0.4 in the paper).
+        sample_time: T_s [s], a whole multiple of control_dt.
+        signal_controller: Controller whose undisturbed torque defines the signal.
+    """
+
+    enabled: bool = True
+    power_fraction: float = 0.4
+    sample_time: float = 0.01
+    signal_controller: str = "CTC"
+
+
+@dataclass(frozen=True)
+class ModelErrorScenario:
+    """Scenario 3: the plant differs from the nominal model CTC and SMC use.
+
+    Attributes:
+        enabled: Run it.
+        mass_scale: Plant link mass factor per joint body.
+        inertia_scale: Plant link inertia factor (default: mass_scale).
+        payload_mass: Payload mass [kg] (0: none).
+        payload_frame: Frame the payload is attached to.
+        payload_offset: Payload COM in that frame [m].
+    """
+
+    enabled: bool = True
+    mass_scale: PerJoint = 1.2
+    inertia_scale: PerJoint | None = None
+    payload_mass: float = 0.0
+    payload_frame: str | None = None
+    payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class ScenariosConfig:
+    """The paper's three scenarios."""
+
+    step: StepScenario = field(default_factory=StepScenario)
+    disturbance: DisturbanceScenario = field(default_factory=DisturbanceScenario)
+    model_error: ModelErrorScenario = field(default_factory=ModelErrorScenario)
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """What a run writes besides traces and metrics.
+
+    Attributes:
+        figures: Write matplotlib figures (PNG and SVG).
+        animations: Write Meshcat HTML animations.
+        animation_fps: Frames per second of the animations.
+        figure_window: Time span of the tracking and error figures [s] (the transient);
+            None shows the whole run. Torque figures always show the whole run.
+        traces: Save every trace as .npz.
+        trace_csv: Also save every trace as .csv (one row per sample; slower, larger).
+    """
+
+    figures: bool = True
+    animations: bool = True
+    animation_fps: float = 30.0
+    figure_window: float | None = 2.0
+    traces: bool = True
+    trace_csv: bool = False
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole experiment.
+
+    Attributes:
+        name: Short name (used in run folder names).
+        description: Free text.
+        seed: Seed of every random draw (disturbance noise, Monte Carlo).
+        robot: The arm.
+        simulation: Time steps and integrator.
+        reference: The desired trajectory.
+        controllers: The controllers, in run order.
+        fuzzy: Fuzzy systems by name (``tau``, ``alpha``), as dicts for
+            :meth:`gtctlc.fuzzy.MamdaniSystem.from_dict`; absent ones take the paper's
+            Table 1 (tau) and the default supervisor (alpha).
+        scenarios: The paper's scenarios.
+        output: What to write.
+        source: The file it was read from (None for dicts).
+    """
+
+    name: str = "unnamed"
+    description: str = ""
+    seed: int = 0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    controllers: tuple[ControllerConfig, ...] = ()
+    fuzzy: dict[str, dict] = field(default_factory=dict)
+    scenarios: ScenariosConfig = field(default_factory=ScenariosConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+    source: str | None = None
+
+    def controller(self, name: str) -> ControllerConfig:
+        """The controller config called name."""
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        raise ConfigError(
+            f"no controller named {name!r} in config {self.name!r}"
+            f"{did_you_mean(name, [c.name for c in self.controllers])}"
+        )
+
+    def with_controllers(self, names: list[str]) -> Config:
+        """A copy keeping only the named controllers, in the given order.
+
+        The disturbance scenario's ``signal_controller`` must stay among them while that
+        scenario is enabled (to run a subset and keep the config whole, pass
+        ``controllers=`` to :func:`gtctlc.experiments.run_suite` instead).
+        """
+        kept = tuple(self.controller(n) for n in names)
+        signal = self.scenarios.disturbance.signal_controller
+        if self.scenarios.disturbance.enabled and signal not in names:
+            raise ConfigError(
+                f"controllers {names} leave out {signal!r}, whose torque defines the "
+                "disturbance power (scenarios.disturbance.signal_controller)"
+            )
+        return dataclasses.replace(self, controllers=kept)
+
+    def with_duration(self, duration: float) -> Config:
+        """A copy with another simulated duration [s]."""
+        sim = dataclasses.replace(self.simulation, duration=float(duration))
+        return dataclasses.replace(self, simulation=sim)
+
+    def resolve_path(self, path: str) -> Path:
+        """A path given in the config, relative to the config file's folder."""
+        p = Path(path).expanduser()
+        if not p.is_absolute() and self.source is not None:
+            p = Path(self.source).parent / p
+        return p
+
+    def to_dict(self) -> dict:
+        """The fully resolved config as plain TOML-able data (None values dropped)."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "seed": self.seed,
+            "robot": _plain(self.robot),
+            "simulation": _plain(self.simulation),
+            "reference": _plain(self.reference),
+            "controllers": {"order": [c.name for c in self.controllers]},
+            "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
+            "output": _plain(self.output),
+        }
+        for c in self.controllers:
+            out["controllers"][c.name] = {"type": c.type, **c.gains}
+        if self.fuzzy:
+            out["fuzzy"] = dict(self.fuzzy)
+        return out
+
+    def to_toml(self) -> str:
+        """The fully resolved config as TOML text (round-trips through load_config)."""
+        import tomli_w
+
+        return tomli_w.dumps(self.to_dict())
+
+
+def config_fields(cls) -> list[str]:
+    """The fields of a schema dataclass that are config keys (not marked config=False)."""
+    return [f.name for f in dataclasses.fields(cls) if f.metadata.get("config", True)]
+
+
+def _plain(obj) -> dict:
+    keys = config_fields(type(obj))
+    return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None and k in keys}
