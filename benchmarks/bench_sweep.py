@@ -24,7 +24,8 @@ __all__ = ["run"]
 
 def _timed(cfg, spec, executor, repeats: int) -> tuple[float, list[float], object]:
     """(warm-up seconds, timed seconds per repeat, last result) of one backend."""
-    from gtctlc.sweep import SweepSpec, run_sweep
+    from gtctlc.study.plants import SweepSpec
+    from gtctlc.study.sweep import run_sweep
 
     t0 = time.perf_counter()
     run_sweep(cfg, SweepSpec(n=max(2, executor.workers)), executor=executor)  # warm-up
@@ -48,8 +49,9 @@ def run(quick: bool = False) -> dict:
     """
     from gtctlc.config import load_config
     from gtctlc.errors import PhysicalInertiaWarning
-    from gtctlc.executors import ProcessExecutor, SerialExecutor
-    from gtctlc.sweep import SweepSpec
+    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
+    from gtctlc.study.experiment import WORKER_MODULES
+    from gtctlc.study.plants import SweepSpec
 
     warnings.simplefilter("ignore", PhysicalInertiaWarning)
     duration, n, repeats = (0.3, 4, 1) if quick else (1.0, 8, 3)
@@ -59,8 +61,11 @@ def run(quick: bool = False) -> dict:
                  "cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                  else os.cpu_count()}
     tables = {}
-    for label, make in (("serial", SerialExecutor), ("workers_1", lambda: ProcessExecutor(1)),
-                        ("workers_2", lambda: ProcessExecutor(2))):
+    def pool(n: int) -> ProcessExecutor:
+        return ProcessExecutor(n, preload=WORKER_MODULES)
+
+    for label, make in (("serial", SerialExecutor), ("workers_1", lambda: pool(1)),
+                        ("workers_2", lambda: pool(2))):
         with make() as ex:
             cold, times, result = _timed(cfg, spec, ex, repeats)
         tables[label] = result.table

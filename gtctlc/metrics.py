@@ -39,6 +39,7 @@ from gtctlc.sim.trace import Trace
 
 __all__ = [
     "METRIC_KEYS",
+    "METRIC_UNITS",
     "joint_metrics",
     "metrics_table",
     "records_to_csv",
@@ -67,6 +68,11 @@ METRIC_KEYS = (
 )
 #: Keys that identify a record.
 ID_KEYS = ("scenario", "controller", "joint")
+#: Units of the metrics, for axis labels.
+METRIC_UNITS = {"overshoot_pct": "%", "rise_time_s": "s", "settling_time_s": "s",
+                "steady_state_error_rad": "rad", "rms_error_rad": "rad", "iae": "rad·s",
+                "itae": "rad·s²", "peak_torque_nm": "N·m", "effort": "N²·m²·s",
+                "chattering": "N·m", "torque_tv_per_s": "N·m/s", "saturation_pct": "%"}
 
 
 def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:

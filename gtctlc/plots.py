@@ -1,10 +1,11 @@
-"""Matplotlib figures of traces: tracking, tracking error, torque (chattering).
+"""Every matplotlib figure: tracking, tracking error, torque (chattering), sweep boxes.
 
-Each function takes a list of Traces (one per controller, same scenario), draws one
-axes per joint, and returns the Figure; pass ``axes`` to draw into existing axes.
-Nothing here displays a window: figures are saved by :func:`save_figure` (PNG and
-SVG) and shown inline by Jupyter. matplotlib is imported lazily with the Agg backend
-when no backend was chosen.
+The trace figures take a list of Traces (one per controller, same scenario) and draw one
+axes per joint; :func:`plot_sweep` draws a sweep's table. Each returns its Figure; pass
+``axes`` to draw into existing axes instead. Nothing here displays a window: figures are
+saved by :func:`save_figure` (PNG and SVG) and shown inline by Jupyter. matplotlib is
+imported lazily with the Agg backend when no backend was chosen. Colours are the
+controller families' (:mod:`gtctlc.controllers.registry`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 from gtctlc.controllers.registry import FAMILIES
 from gtctlc.sim.trace import Trace
 
-__all__ = ["plot_error", "plot_torque", "plot_tracking", "save_figure"]
+__all__ = ["COLORS", "plot_error", "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
@@ -145,6 +146,74 @@ def plot_torque(traces: Sequence[Trace], axes=None, title: str | None = None,
                     lw=0.8, label=tr.controller, rasterized=True)
         ax.set_ylabel(f"τ {traces[0].joint_names[j]} [N·m]")
     return _finish(fig, axes, "upper right", 3)
+
+
+def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequence[str],
+               axes=None):
+    """A box plot per metric (rows) and joint (columns), one box per controller.
+
+    Each box spans the ok runs; the points are the runs (deterministic jitter); the
+    x labels count the failed runs.
+
+    Args:
+        rows: A sweep's table rows (:attr:`gtctlc.study.sweep_result.SweepResult.rows`).
+        controllers: The controllers, in box order.
+        metrics: The metric keys, one row of axes each (a sweep's default:
+            :data:`gtctlc.study.sweep_result.SUMMARY_METRICS`).
+        axes: A (metrics × joints) array of Axes to draw into (default: a new figure).
+
+    Returns:
+        The Figure.
+    """
+    from gtctlc.metrics import METRIC_UNITS
+
+    joints = list(dict.fromkeys(r["joint"] for r in rows))
+    if axes is None:
+        fig, axes = _pyplot().subplots(
+            len(metrics), len(joints), squeeze=False,
+            figsize=(3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+        fig.suptitle(f"Monte Carlo sweep: {len({r['plant'] for r in rows})} plants")
+    else:
+        axes = np.asarray(axes, dtype=object).reshape(len(metrics), len(joints))
+        fig = axes[0, 0].figure
+    jitter = np.random.default_rng(0)
+    failed = {c: len({r["plant"] for r in rows if r["controller"] == c and r["status"] != "ok"})
+              for c in controllers}
+    labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
+    for a, key in enumerate(metrics):
+        for b, joint in enumerate(joints):
+            ax = axes[a, b]
+            _boxes(ax, rows, controllers, key, joint, jitter)
+            ax.set_xticks(np.arange(1, len(controllers) + 1), labels, fontsize=7)
+            if a == 0:
+                ax.set_title(joint)
+            if b == 0:
+                unit = METRIC_UNITS.get(key)
+                ax.set_ylabel(f"{key} [{unit}]" if unit else key, fontsize=8)
+            ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint: str,
+           jitter: np.random.Generator) -> None:
+    """One panel of :func:`plot_sweep`: a box (ok runs) and the points per controller."""
+    data = []
+    for c in controllers:
+        v = np.array([r[key] for r in rows if r["controller"] == c
+                      and r["joint"] == joint and r["status"] == "ok"], dtype=float)
+        data.append(v[np.isfinite(v)])
+    pos = np.arange(1, len(controllers) + 1)
+    nonempty = [i for i, d in enumerate(data) if d.size]
+    if nonempty:
+        box = ax.boxplot([data[i] for i in nonempty], positions=pos[nonempty],
+                         widths=0.6, showfliers=False, patch_artist=True)
+        for patch, i in zip(box["boxes"], nonempty, strict=True):
+            patch.set_facecolor(_color(controllers[i], i))
+            patch.set_alpha(0.35)
+    for i, d in enumerate(data):
+        ax.plot(pos[i] + jitter.uniform(-0.15, 0.15, d.size), d, ".", ms=3,
+                color=_color(controllers[i], i))
 
 
 def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:

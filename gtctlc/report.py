@@ -1,6 +1,6 @@
 """The run folder: tables, comparison with the paper, figures, animations, report.html.
 
-:func:`write_run` turns a :class:`~gtctlc.experiments.SuiteResult` into a folder::
+:func:`write_run` turns a :class:`~gtctlc.study.suite.SuiteResult` into a folder::
 
     report.html          index linking everything below
     metrics.json/.csv/.md  scenario × controller × joint, every metric
@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from gtctlc.controllers.registry import BASELINE, GAIN_TUNED, Role, of_role
-from gtctlc.experiments import SuiteResult, resolved_config
 from gtctlc.metrics import records_to_markdown, write_metrics
 from gtctlc.runfolder import staged_run_folder
+from gtctlc.study.experiment import resolved_config
+from gtctlc.study.suite import SuiteResult
 
 __all__ = ["PAPER_CLAIMS", "compare_with_paper", "write_run"]
 
@@ -193,7 +194,7 @@ def _draw_figure(task: _FigureTask) -> list[Path]:
 def _figures(result: SuiteResult, folder: Path) -> None:
     """Every figure; on worker processes when the suite ran on several."""
     from gtctlc.errors import TaskFailed
-    from gtctlc.executors import ProcessExecutor, SerialExecutor
+    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
 
     window = result.experiment.config.output.figure_window
     tasks = []
@@ -307,7 +308,7 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
     """Write the whole run folder for a suite result (staged, renamed when complete).
 
     Args:
-        result: What :func:`gtctlc.experiments.run_suite` returned.
+        result: What :func:`gtctlc.study.suite.run_suite` returned.
         dest: The run folder to create.
         force: Replace an existing folder.
         figures, animations, traces: Override the config's ``[output]`` switches.
@@ -373,7 +374,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
         cfg: A validated Config.
         dest: The run folder.
         scenarios, controllers, quiet, workers: As for
-            :func:`gtctlc.experiments.run_suite` (workers default: serial for short suites).
+            :func:`gtctlc.study.suite.run_suite` (workers default: serial for short suites).
         force, figures, animations: As for :func:`write_run`.
         before_writing: Called with the SuiteResult before the folder is written.
 
@@ -382,11 +383,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     """
     from contextlib import nullcontext
 
-    from gtctlc.executors import ProcessExecutor
-    from gtctlc.experiments import build_experiment, run_suite, suite_workers
+    from gtctlc.study.executors import ProcessExecutor
+    from gtctlc.study.experiment import WORKER_MODULES, build_experiment
+    from gtctlc.study.suite import run_suite, suite_workers
 
     workers = workers or suite_workers(cfg, scenarios, controllers)
-    with ProcessExecutor(workers) if workers > 1 else nullcontext() as pool:
+    pool_cm = ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1 else nullcontext()
+    with pool_cm as pool:
         if pool is not None:
             pool.start()
         exp = build_experiment(cfg)

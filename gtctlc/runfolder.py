@@ -14,15 +14,34 @@ import json
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from gtctlc.errors import RunFolderError
 
-__all__ = ["MANIFEST", "staged_run_folder", "write_manifest"]
+__all__ = ["MANIFEST", "check_free", "default_run_folder", "staged_run_folder",
+           "write_manifest"]
 
 MANIFEST = "manifest.json"
+#: Where run folders go by default, relative to the working directory.
+RUNS = Path("runs")
+
+
+def default_run_folder(name: str, suffix: str = "") -> Path:
+    """``runs/<YYYYmmdd-HHMMSS>-<name><suffix>``: a new run folder's default path."""
+    return RUNS / f"{time.strftime('%Y%m%d-%H%M%S')}-{name}{suffix}"
+
+
+def check_free(dest: str | Path, *, force: bool = False, what: str = "run folder") -> None:
+    """Refuse an existing destination unless ``force`` is given.
+
+    Raises:
+        RunFolderError: ``"<what> '<dest>' already exists; pass --force to replace it"``.
+    """
+    if Path(dest).exists() and not force:
+        raise RunFolderError(f"{what} {str(dest)!r} already exists; pass --force to replace it")
 
 
 def write_manifest(folder: Path, extra: dict | None = None) -> Path:
@@ -54,8 +73,7 @@ def staged_run_folder(dest: str | Path, *, force: bool = False,
         RunFolderError: dest exists and force is False (checked before any work).
     """
     dest = Path(dest).expanduser().resolve()
-    if dest.exists() and not force:
-        raise RunFolderError(f"run folder {str(dest)!r} already exists; pass --force to replace it")
+    check_free(dest, force=force)
     dest.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{dest.name}.partial-", dir=dest.parent))
     try:

@@ -54,3 +54,26 @@ def random_states(robot: Robot, rng: np.random.Generator, count: int = 10):
         v = rng.uniform(-2.0, 2.0, robot.nv)
         a = rng.uniform(-5.0, 5.0, robot.nv)
         yield q, v, a
+
+
+@pytest.fixture(scope="module")
+def processes():
+    """Two warm worker processes, shared by a test module."""
+    from gtctlc.study.executors import ProcessExecutor
+    from gtctlc.study.experiment import WORKER_MODULES
+
+    ex = ProcessExecutor(2, preload=WORKER_MODULES)
+    yield ex
+    ex.close()
+
+
+@pytest.fixture(scope="module")
+def dask_client():
+    """A loopback Dask cluster of two single-threaded worker processes."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)
+    client = distributed.Client(cluster)
+    yield client
+    client.close()
+    cluster.close()

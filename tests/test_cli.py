@@ -153,7 +153,7 @@ def test_config_show_round_trips(tmp_path, capsys):
     """The resolved config builds the same controllers, fuzzy systems and scenarios."""
     import numpy as np
 
-    from gtctlc.experiments import build_experiment
+    from gtctlc.study.experiment import build_experiment
 
     assert main(["config", "show", "paper"]) == 0
     text = capsys.readouterr().out

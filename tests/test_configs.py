@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from gtctlc.cli import main
-from gtctlc.config import load_config, shipped_configs
+from gtctlc.config import SCENARIOS, load_config, shipped_configs
 from gtctlc.controllers.registry import TYPES
-from gtctlc.experiments import SCENARIOS, run_suite
+from gtctlc.study.suite import run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 

@@ -44,7 +44,7 @@ def test_errors_survive_a_process_pool():
     back = pickle.loads(pickle.dumps(diverged))
     assert (str(back), back.time, back.joint, back.controller) == ("boom", 1.5, "joint2", "CTC")
 
-    from gtctlc.executors import TaskError
+    from gtctlc.study.executors import TaskError
 
     failed = pickle.loads(pickle.dumps(TaskFailed(TaskError(3, "ValueError", "bad"))))
     assert failed.error.index == 3 and str(failed).startswith("task 3 failed: ValueError: bad")

@@ -10,8 +10,9 @@ import pytest
 
 from gtctlc.config import load_config, shipped_config
 from gtctlc.controllers import CTC, SMC
-from gtctlc.experiments import build_experiment, run_suite
 from gtctlc.sim.disturbance import band_limited_white_noise
+from gtctlc.study.experiment import build_experiment
+from gtctlc.study.suite import run_suite
 
 
 @pytest.fixture(scope="module")

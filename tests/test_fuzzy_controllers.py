@@ -8,12 +8,12 @@ import pytest
 
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC
 from gtctlc.errors import GainError
-from gtctlc.experiments import build_experiment
 from gtctlc.fuzzy import paper_tau_fuzzy
 from gtctlc.metrics import trace_metrics
 from gtctlc.robot import Robot
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Step
+from gtctlc.study.experiment import build_experiment
 
 from conftest import PUMA_HOME
 

@@ -23,7 +23,7 @@ def test_a_failed_run_leaves_nothing_that_looks_complete(tmp_path):
 
 def test_interrupt_mid_suite_leaves_no_folder(tmp_path, monkeypatch, capsys):
     """A run that raises mid-suite (here: Ctrl-C during the 3rd simulation) leaves nothing."""
-    import gtctlc.experiments as experiments
+    import gtctlc.study.experiment as experiments
 
     real = experiments.simulate
     calls = {"n": 0}

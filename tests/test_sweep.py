@@ -1,5 +1,5 @@
-"""Monte Carlo sweeps and the executors: identical tables on every backend, a plant
-perturbation that CTC's nominal model feels, failures recorded per run, Ctrl-C."""
+"""Monte Carlo sweeps: identical tables on every backend, a plant perturbation that
+CTC's nominal model feels, failures recorded per run, Ctrl-C, the CLI."""
 
 from __future__ import annotations
 
@@ -7,8 +7,6 @@ import copy
 import dataclasses
 import json
 import math
-import os
-import time
 import tomllib
 
 import numpy as np
@@ -16,25 +14,14 @@ import pytest
 
 from gtctlc.cli import main
 from gtctlc.config import parse_config, shipped_config
-from gtctlc.errors import ArgumentError, ConfigError, ExecutorError, TaskFailed
-from gtctlc.executors import (
-    Completed,
-    DaskExecutor,
-    ProcessExecutor,
-    SerialExecutor,
-    TaskError,
-    make_executor,
-)
+from gtctlc.errors import ConfigError
 from gtctlc.metrics import trace_metrics
 from gtctlc.sim.engine import simulate
-from gtctlc.sweep import (
-    PlantSpec,
-    SweepSpec,
-    draw_plants,
-    experiment_for,
-    run_sweep,
-    summarize,
-)
+from gtctlc.study.cache import experiment_for
+from gtctlc.study.executors import DaskExecutor, SerialExecutor
+from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
+from gtctlc.study.sweep import run_sweep
+from gtctlc.study.sweep_result import summarize
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 
@@ -53,24 +40,6 @@ def short_config(duration: float = 0.3, amplitude: float | None = None, **top):
 
 CFG = short_config()
 TWO = ["CTC", "GTCTLC"]
-
-
-@pytest.fixture(scope="module")
-def processes():
-    ex = ProcessExecutor(2)
-    yield ex
-    ex.close()
-
-
-@pytest.fixture(scope="module")
-def dask_client():
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None)
-    client = distributed.Client(cluster)
-    yield client
-    client.close()
-    cluster.close()
 
 
 # ---------------------------------------------------------------------- backends
@@ -155,57 +124,6 @@ def test_a_raising_worker_and_a_diverging_plant_are_recorded_per_run(processes):
         (0.5, 0.25, 6), (0.5, 0.25, 6)]
 
 
-def _boom(x: int) -> int:
-    if x == 2:
-        raise ValueError(f"task {x} fails on purpose")
-    return x * x
-
-
-def _die(x: int) -> int:
-    if x == 3:
-        os._exit(7)  # the worker process dies under the task (as in a native crash)
-    time.sleep(0.05)
-    return -x
-
-
-def _slow(x: int) -> int:
-    time.sleep(0.2)
-    return x
-
-
-@pytest.mark.parametrize("kind", ["serial", "process"])
-def test_executor_captures_task_exceptions_as_data(kind, processes):
-    ex = SerialExecutor() if kind == "serial" else processes
-    done = ex.run(_boom, range(5))
-    assert done.complete and not done.interrupted
-    assert [r for i, r in done.ordered() if i != 2] == [0, 1, 9, 16]
-    (err,) = done.errors
-    assert err.index == 2 and err.type == "ValueError"
-    assert str(err) == "ValueError: task 2 fails on purpose"
-    assert "_boom" in err.traceback
-    assert ex.map(_boom, [0, 1, 3]) == [0, 1, 9]
-    with pytest.raises(TaskFailed, match="task 2 failed: ValueError: task 2 fails"):
-        ex.map(_boom, range(4))
-
-
-def test_a_dying_worker_costs_only_its_own_task():
-    with ProcessExecutor(2) as ex:
-        done = ex.run(_die, range(8))
-        assert done.complete
-        assert {i: r for i, r in done.ordered() if i != 3} == {i: -i for i in range(8)
-                                                              if i != 3}
-        (err,) = done.errors
-        assert err.index == 3 and err.type == "BrokenProcessPool"
-        assert ex.map(abs, [-1, -2]) == [1, 2]  # the pool was restarted
-
-
-def test_executor_dask_captures_exceptions(dask_client):
-    with DaskExecutor(client=dask_client) as ex:
-        done = ex.run(_boom, range(4))
-        assert ex.map(_boom, [3, 1]) == [9, 1]
-    assert [type(r) for _, r in done.ordered()] == [int, int, TaskError, int]
-
-
 def test_ctrl_c_keeps_the_finished_runs(tmp_path):
     class Interrupted(SerialExecutor):
         """A serial executor whose user presses Ctrl-C after three runs."""
@@ -223,24 +141,6 @@ def test_ctrl_c_keeps_the_finished_runs(tmp_path):
     meta = json.loads((tmp_path / "sweep.json").read_text())
     assert meta["complete"] is False and meta["interrupted"] is True
     assert meta["finished_runs"] == 3
-
-
-def test_ctrl_c_on_processes_cancels_pending_tasks():
-    ex = ProcessExecutor(2)
-    seen = []
-
-    def on_result(i, r):
-        seen.append(i)
-        if len(seen) == 2:
-            raise KeyboardInterrupt  # as if Ctrl-C arrived while filing a result
-
-    try:
-        done = ex.run(_slow, range(40), on_result=on_result)
-    finally:
-        ex.close()
-    assert isinstance(done, Completed) and done.interrupted
-    assert 2 <= len(done.results) < 40
-    assert ex._pool is None  # shut down, the pending tasks cancelled
 
 
 # ---------------------------------------------------------------------- distribution
@@ -318,30 +218,6 @@ def test_summary_statistics_match_numpy():
 def test_bad_input_is_rejected(make, match):
     with pytest.raises(ConfigError, match=match):
         make()
-
-
-@pytest.mark.parametrize("make, match", [
-    (lambda: ProcessExecutor(0), r"workers = 0: expected an integer ≥ 1"),
-    (lambda: make_executor(workers=-2), r"workers = -2"),
-])
-def test_a_bad_worker_count_is_an_argument_error(make, match):
-    with pytest.raises(ArgumentError, match=match):
-        make()
-
-
-def test_an_unreachable_dask_scheduler_is_an_executor_error():
-    pytest.importorskip("distributed")
-    with DaskExecutor("tcp://127.0.0.1:9", connect_timeout=1.0) as ex:
-        with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler at "
-                                              "'tcp://127.0.0.1:9'"):
-            ex.map(_boom, [1])
-
-
-def test_make_executor_picks_the_backend():
-    assert isinstance(make_executor(1), SerialExecutor)
-    assert isinstance(make_executor(2), ProcessExecutor)
-    ex = make_executor(2, dask="local")
-    assert isinstance(ex, DaskExecutor) and ex.address is None and ex.workers == 2
 
 
 # ---------------------------------------------------------------------- CLI

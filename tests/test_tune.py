@@ -13,11 +13,12 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import load_config, parse_config, shipped_config
 from gtctlc.errors import ConfigError
-from gtctlc.executors import ProcessExecutor
-from gtctlc.experiments import run_one
 from gtctlc.metrics import trace_metrics
-from gtctlc.sweep import PlantSpec, SweepSpec, experiment_for
-from gtctlc.tune import CostWeights, GainCost, TuneSpec, read_bounds, tune
+from gtctlc.study.cache import experiment_for
+from gtctlc.study.executors import ProcessExecutor
+from gtctlc.study.experiment import WORKER_MODULES, run_one
+from gtctlc.study.plants import PlantSpec, SweepSpec
+from gtctlc.study.tune import CostWeights, GainCost, TuneSpec, read_bounds, tune
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 
@@ -85,7 +86,7 @@ def test_a_diverged_plant_costs_the_penalty():
 
 
 def test_the_same_tuning_on_processes_and_with_a_monte_carlo_set(ctc_result):
-    with ProcessExecutor(2) as ex:
+    with ProcessExecutor(2, preload=WORKER_MODULES) as ex:
         again = tune(CFG, TuneSpec("CTC", **QUICK), executor=ex)
         assert again.backend == "process×2"
         mc = tune(CFG, TuneSpec("CTC", duration=0.3, popsize=3, maxiter=1, mc=2,

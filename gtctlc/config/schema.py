@@ -245,7 +245,7 @@ class Config:
 
         The disturbance scenario's ``signal_controller`` must stay among them while that
         scenario is enabled (to run a subset and keep the config whole, pass
-        ``controllers=`` to :func:`gtctlc.experiments.run_suite` instead).
+        ``controllers=`` to :func:`gtctlc.study.suite.run_suite` instead).
         """
         kept = tuple(self.controller(n) for n in names)
         signal = self.scenarios.disturbance.signal_controller

@@ -1,0 +1,74 @@
+"""The ``gtctlc`` command line.
+
+    gtctlc run [CONFIG] [--out DIR] [--duration S] [--controllers A,B] [--scenarios …]
+               [--workers N] [--force] [--quiet] [--no-figures] [--no-animations]
+    gtctlc config validate FILE
+    gtctlc config show FILE
+    gtctlc robots
+    gtctlc sweep [CONFIG] --n N [--workers W | --dask ADDRESS] …
+    gtctlc tune [CONFIG] --controller NAME …
+
+One module per sub-command (:data:`COMMANDS`), each with ``register(subparsers)``; the
+options they share are in :mod:`gtctlc.cli.options`. Bad input (config, URDF, gain,
+trajectory, an existing run folder …: any :class:`~gtctlc.errors.GtctlcError`) prints
+one line ``gtctlc: error: …`` on stderr, with no traceback, and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from gtctlc.cli.options import Parser
+from gtctlc.errors import GtctlcError
+
+__all__ = ["COMMANDS", "main"]
+
+#: The sub-commands, in help order: module ``gtctlc.cli.<name>`` registers each.
+COMMANDS = ("run", "config", "robots", "sweep", "tune")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The ``gtctlc`` argument parser with every sub-command registered."""
+    from gtctlc import __version__
+
+    p = Parser(
+        prog="gtctlc",
+        description="Nonlinear robust control of robot manipulators: CTC, SMC, FSMC, CTLC, "
+                    "GTFSMC and GTCTLC on exact Pinocchio dynamics.",
+    )
+    p.add_argument("--version", action="version", version=f"gtctlc {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for name in COMMANDS:
+        importlib.import_module(f"gtctlc.cli.{name}").register(sub)
+    return p
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"gtctlc: warning: {' '.join(str(message).split())}\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gtctlc`` console script; returns the exit status."""
+    import warnings
+
+    p = parser()
+    args = p.parse_args(argv)
+    if args.command is None:
+        p.print_help()
+        return 2
+    shown = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning  # warnings, like errors, on one line
+    try:
+        return args.handler(args)
+    except GtctlcError as exc:
+        message = " ".join(str(exc).split())
+        print(f"gtctlc: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("gtctlc: interrupted; no run folder was left behind", file=sys.stderr)
+        return 130
+    finally:
+        warnings.formatwarning = shown

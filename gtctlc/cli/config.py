@@ -1,0 +1,40 @@
+"""``gtctlc config validate FILE`` and ``gtctlc config show FILE``."""
+
+from __future__ import annotations
+
+import argparse
+
+from gtctlc.cli.options import Parser
+from gtctlc.errors import GtctlcError
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    """Add ``gtctlc config`` and its two actions to the sub-command parsers."""
+    p = subparsers.add_parser("config", help="validate or show a config",
+                              description="Validate a config, or print it fully resolved.")
+    actions = p.add_subparsers(dest="config_command", metavar="ACTION", parser_class=Parser)
+    v = actions.add_parser("validate", help="check a config file; exit 2 with the error if bad")
+    v.add_argument("file")
+    s = actions.add_parser("show", help="print the fully resolved config as TOML (every "
+                                        "gain as used, the fuzzy tables)")
+    s.add_argument("file")
+    p.set_defaults(handler=config)
+
+
+def config(args: argparse.Namespace) -> int:
+    """Validate (build the robot, joints, home pose, reference, gains) or show a config."""
+    from gtctlc.config import load_config
+    from gtctlc.study.experiment import build_experiment, resolved_config
+
+    if args.config_command is None:
+        raise GtctlcError("config needs an action: validate FILE or show FILE")
+    cfg = load_config(args.file)
+    if args.config_command == "validate":
+        exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
+        print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
+              f"{len(cfg.controllers)} controllers)")
+    else:
+        print(resolved_config(build_experiment(cfg)).to_toml(), end="")
+    return 0

@@ -1,0 +1,76 @@
+"""``gtctlc run``: a config's scenarios for its controllers, written as a run folder."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    """Add ``gtctlc run`` to the sub-command parsers."""
+    p = subparsers.add_parser(
+        "run", help="run a config's scenarios for its controllers and write a run folder",
+        description="Run every enabled scenario (step, disturbance, model_error) of CONFIG "
+                    "for its controllers, print the metrics table and the paper comparison, "
+                    "and write the run folder (metrics, figures, Meshcat animations, "
+                    "report.html).")
+    add_config(p)
+    add_out(p, "<config name>", noun="run folder")
+    p.add_argument("--duration", metavar="SECONDS", type=positive_float,
+                   help="simulated time per run, overriding the config")
+    p.add_argument("--controllers", metavar="A,B", type=csv_list,
+                   help="comma-separated controller names (default: all in the config)")
+    p.add_argument("--scenarios", metavar="A,B", type=csv_list,
+                   help="comma-separated scenarios (default: those enabled in the config)")
+    add_workers(p, "local processes for the simulations and figures (default: serial for "
+                   "suites simulating < 30 s, else 2 or the usable CPUs if fewer; results "
+                   "are identical)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--no-animations", action="store_true",
+                   help="skip the Meshcat HTML animations")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the suite, print the tables, write the run folder."""
+    from gtctlc.config import load_config
+    from gtctlc.report import run_and_write
+    from gtctlc.runfolder import check_free, default_run_folder
+
+    cfg = load_config(args.config)
+    if args.duration is not None:
+        cfg = cfg.with_duration(args.duration)
+    out = args.out or default_run_folder(cfg.name)
+    check_free(out, force=args.force)
+    t0 = time.perf_counter()
+    result, folder = run_and_write(
+        cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
+        workers=args.workers, force=args.force, figures=False if args.no_figures else None,
+        animations=False if args.no_animations else None, before_writing=print_tables)
+    timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items())
+    print(f"Results in {folder} (report: {folder / 'report.html'}); "
+          f"{time.perf_counter() - t0:.1f} s ({timing})")
+    return 0
+
+
+def print_tables(result) -> None:
+    """The metrics table and the paper comparison of a suite result, on stdout."""
+    from gtctlc.metrics import records_to_markdown
+    from gtctlc.report import compare_with_paper, comparison_markdown
+
+    records = result.records
+    keys = ["scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
+            "settling_time_s", "steady_state_error_rad", "rms_error_rad", "peak_torque_nm",
+            "chattering", "saturation_pct", "status"]
+    print(records_to_markdown(records, keys))
+    print("The paper's claims (step scenario) beside ours:\n")
+    kind = result.experiment.config.reference.kind
+    print(comparison_markdown(compare_with_paper(records, reference_kind=kind,
+                                                 families=result.families)))
+    for f in result.failures:
+        print(f"diverged: {f.message}")

@@ -1,0 +1,89 @@
+"""``gtctlc sweep``: Monte Carlo robustness, every controller on N perturbed plants."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from gtctlc.cli.options import (
+    add_config,
+    add_distribution,
+    add_executor,
+    add_out,
+    csv_list,
+    pos_int,
+    positive_float,
+    spec_from_args,
+)
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    """Add ``gtctlc sweep`` to the sub-command parsers."""
+    from gtctlc.study.plants import SweepSpec
+
+    p = subparsers.add_parser(
+        "sweep", help="Monte Carlo robustness: every controller on N perturbed plants",
+        description="Draw N plants from a seeded distribution of model errors (link mass "
+                    "and inertia scales, payload, friction) and disturbance seeds, run every "
+                    "controller on each (CTC and SMC keep the nominal model), and write "
+                    "DIR/sweep.csv (plant × controller × joint), DIR/summary.csv and a box "
+                    "plot. The same seed gives the same tables on every backend.")
+    add_config(p)
+    p.add_argument("--n", metavar="N", type=pos_int, default=SweepSpec.n,
+                   help="number of plants (default %(default)s)")
+    add_out(p, "<config name>-sweep")
+    p.add_argument("--controllers", metavar="A,B", type=csv_list,
+                   help="comma-separated controller names (default: all in the config)")
+    p.add_argument("--duration", metavar="SECONDS", type=positive_float,
+                   help="simulated time per run, overriding the config")
+    add_distribution(p)
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the draws (default: the config's seed)")
+    add_executor(p)
+    p.add_argument("--no-figures", action="store_true", help="skip the box plot")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(handler=sweep)
+
+
+def sweep(args: argparse.Namespace) -> int:
+    """Run the sweep, write its folder, print the summary."""
+    from gtctlc.config import load_config
+    from gtctlc.runfolder import check_free, default_run_folder, staged_run_folder
+    from gtctlc.study.executors import make_executor
+    from gtctlc.study.experiment import WORKER_MODULES
+    from gtctlc.study.sweep import run_sweep
+
+    cfg = load_config(args.config)
+    if args.duration is not None:
+        cfg = cfg.with_duration(args.duration)
+    spec = spec_from_args(args, args.n)
+    out = args.out or default_run_folder(cfg.name, "-sweep")
+    check_free(out, force=args.force)
+    with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+        result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
+                           quiet=args.quiet)
+    with staged_run_folder(out, force=args.force,
+                           manifest_extra={"command": "sweep", "config": cfg.name}) as stage:
+        result.write(stage, figures=not args.no_figures)
+    _print_summary(result, out)
+    if result.interrupted:
+        print("gtctlc: sweep interrupted; the finished runs were written", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _print_summary(result, out: Path) -> None:
+    from gtctlc.metrics import records_to_markdown
+    from gtctlc.study.sweep_result import SUMMARY_METRICS
+
+    rows = [r for r in result.summary() if r["joint"] == "all"
+            and r["metric"] in SUMMARY_METRICS]
+    print(records_to_markdown(rows, ["controller", "metric", "n_runs", "failure_rate",
+                                     "mean", "std", "p5", "p50", "p95"]))
+    state = "complete" if not result.interrupted else "INTERRUPTED (finished runs kept)"
+    print(f"{result.finished_runs}/{result.total_runs} runs {state} on {result.backend} in "
+          f"{result.seconds:.1f} s ({result.runs_per_second:.2f} runs/s); results in "
+          f"{Path(out).expanduser().resolve()}")

@@ -1,0 +1,155 @@
+"""Local worker processes: :class:`ProcessExecutor` on ``concurrent.futures``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Generator, Sequence
+from typing import Any
+
+from gtctlc.study.executors.base import (
+    Executor,
+    TaskError,
+    call_task,
+    capture_error,
+    check_workers,
+)
+
+__all__ = ["ProcessExecutor"]
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the tasks)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class ProcessExecutor(Executor):
+    """Runs the tasks on local processes (``concurrent.futures.ProcessPoolExecutor``).
+
+    The pool starts on first use and lives until :meth:`close`, so per-process caches
+    (e.g. the Experiment built once per worker) survive across calls. Workers ignore
+    SIGINT: Ctrl-C reaches this process, which cancels the pending tasks. A worker
+    process that dies (a crash in native code, ``os._exit``, the OOM killer) breaks the
+    pool: the pool is restarted and the tasks that were in flight are re-run one at a
+    time, so that only the task that kills its worker alone is recorded as a
+    :class:`TaskError` of type ``BrokenProcessPool``.
+
+    Args:
+        workers: Number of processes, ≥ 1.
+        start_method: multiprocessing start method; default ``"forkserver"`` on POSIX
+            (safe with threads in the parent), ``"spawn"`` elsewhere.
+        preload: Modules the forkserver imports once so that workers start warm, e.g.
+            :data:`gtctlc.study.experiment.WORKER_MODULES` (missing ones are skipped);
+            default none: the executor knows nothing of its tasks.
+        max_in_flight: Tasks submitted ahead of completion (default 4 × workers).
+    """
+
+    name = "process"
+
+    def __init__(self, workers: int = 2, *, start_method: str | None = None,
+                 preload: Sequence[str] = (),
+                 max_in_flight: int | None = None) -> None:
+        self.workers = check_workers(workers)
+        if start_method is None:
+            import multiprocessing as mp
+
+            start_method = ("forkserver" if "forkserver" in mp.get_all_start_methods()
+                            else "spawn")
+        self.start_method = start_method
+        self.preload = tuple(preload)
+        self.max_in_flight = max_in_flight or 4 * self.workers
+        self._pool = None
+
+    def start(self) -> None:
+        """Start the worker processes now, in the background (they otherwise start on the
+        first task), so that their start-up (the forkserver's preload, about 1 s) overlaps
+        the caller's own work. Returns at once."""
+        import threading
+
+        pool = self._ensure_pool()  # created here, so no other thread makes a second one
+
+        def warm() -> None:  # submit blocks until the forkserver has preloaded
+            for _ in range(self.workers):
+                pool.submit(int)
+
+        threading.Thread(target=warm, name="gtctlc-pool-start", daemon=True).start()
+
+    def _ensure_pool(self):
+        if self._pool is None:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = mp.get_context(self.start_method)
+            if self.start_method == "forkserver" and self.preload:
+                ctx.set_forkserver_preload(list(self.preload))
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                             initializer=_ignore_sigint)
+        return self._pool
+
+    def imap(self, fn: Callable[[Any], Any],
+             items: Sequence[Any]) -> Generator[tuple[int, Any], None, None]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        items = list(items)
+        todo = list(range(len(items)))[::-1]  # a stack: pop() gives index order
+        suspects: list[int] = []  # in flight when a worker died: re-run one at a time
+        alone: set[int] = set()  # suspects that ran with nothing else in flight
+        running: dict[Any, int] = {}
+        try:
+            while todo or running or suspects:
+                if suspects:
+                    if not running:
+                        i = suspects.pop()
+                        alone.add(i)
+                        running[self._submit(fn, i, items[i])] = i
+                else:
+                    while todo and len(running) < self.max_in_flight:
+                        i = todo.pop()
+                        running[self._submit(fn, i, items[i])] = i
+                done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                lost: list[int] = []
+                for fut in done:
+                    i = running.pop(fut)
+                    exc = fut.exception()
+                    if exc is None:
+                        yield i, fut.result()[1]
+                    elif not isinstance(exc, BrokenProcessPool):
+                        yield i, capture_error(i, exc)
+                    elif i in alone:  # it ran alone: it killed its worker
+                        yield i, TaskError(i, "BrokenProcessPool",
+                                           "the worker process died while running this task "
+                                           "(run alone to make sure)")
+                    else:
+                        lost.append(i)
+                if lost:  # a worker died: every task in flight went down with the pool
+                    lost += list(running.values())
+                    running.clear()
+                    self._restart()
+                    suspects = sorted(set(suspects) | set(lost), reverse=True)
+        except BaseException:  # KeyboardInterrupt or generator closed early
+            for fut in running:
+                fut.cancel()
+            if self._pool is not None:
+                self._pool.shutdown(wait=True, cancel_futures=True)
+                self._pool = None
+            raise
+
+    def _submit(self, fn, i: int, item):
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return self._ensure_pool().submit(call_task, fn, i, item)
+        except BrokenProcessPool:  # a worker died since the last wait
+            self._restart()
+            return self._ensure_pool().submit(call_task, fn, i, item)
+
+    def _restart(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None

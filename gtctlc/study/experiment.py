@@ -1,0 +1,312 @@
+"""An experiment: a config made concrete, and one run of it.
+
+A :class:`~gtctlc.config.Config` becomes an :class:`Experiment`: the nominal Robot, the
+reference, the simulation settings, the fuzzy systems and a factory of controllers
+(:func:`make_controller`, driven by the registry of families). Model-based controllers
+(CTC, SMC) are handed the nominal Robot; the fuzzy ones get only the joint count (and
+CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
+
+:func:`run_one` simulates one controller on one plant and returns a divergence as data.
+The disturbance of scenario 2 is scaled by "the signal": the undisturbed step run of the
+config's ``signal_controller`` on the nominal robot (:func:`signal_trace`), measured once
+per config, over the config's own horizon.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import family
+from gtctlc.errors import ConfigError, RobotError, SimulationDiverged
+from gtctlc.robot import Robot, scaled_plant, shipped_urdf
+from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
+from gtctlc.sim.engine import simulate
+from gtctlc.sim.reference import Quintic, Reference, Sine, Step
+from gtctlc.sim.settings import SimulationSettings
+from gtctlc.sim.trace import Trace
+
+if TYPE_CHECKING:
+    from gtctlc.fuzzy import MamdaniSystem
+
+__all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
+           "build_robot", "disturbance_for", "make_controller", "resolved_config",
+           "run_controller", "run_one", "signal_trace"]
+
+#: Modules a worker process that runs experiments wants imported before its first task
+#: (Pinocchio, the URDF parser and the fuzzy layer: about 1 s otherwise); callers hand
+#: them to :class:`~gtctlc.study.executors.ProcessExecutor` as ``preload``.
+WORKER_MODULES = ("gtctlc.study.experiment", "gtctlc.fuzzy", "yourdfpy")
+
+
+@dataclass
+class Experiment:
+    """A config made concrete: nominal robot, reference, settings and controllers.
+
+    Attributes:
+        config: The validated config.
+        robot: The nominal Robot (what CTC and SMC believe in).
+        home: The home pose [rad].
+        reference: The desired trajectory.
+        settings: Simulation settings.
+        m_hat: The constant inertia estimate for CTLC/GTCTLC: diag of M(home) [kg·m²].
+        tau_fuzzy: The τ_fuzzy system (the config's, or the paper's Table 1).
+        alpha: The gain supervisor A (the config's, or the default).
+    """
+
+    config: Config
+    robot: Robot
+    home: np.ndarray
+    reference: Reference
+    settings: SimulationSettings
+    m_hat: np.ndarray
+    tau_fuzzy: MamdaniSystem | None = field(repr=False, default=None)
+    alpha: MamdaniSystem | None = field(repr=False, default=None)
+
+    @property
+    def controller_names(self) -> list[str]:
+        """Names of the config's controllers, in run order."""
+        return [c.name for c in self.config.controllers]
+
+    def controller(self, name: str, model: Robot | None = None) -> Controller:
+        """A fresh controller by config name; model-based ones get ``model`` (nominal)."""
+        cc = self.config.controller(name)
+        return make_controller(cc, self.robot if model is None else model, self)
+
+    def plant(self, scenario: str) -> Robot:
+        """The plant of a scenario: the nominal robot, or its perturbed copy."""
+        if scenario != "model_error":
+            return self.robot
+        me = self.config.scenarios.model_error
+        return scaled_plant(self.robot, name=f"{self.robot.name}-model-error",
+                            mass_scale=me.mass_scale, inertia_scale=me.inertia_scale,
+                            payload_mass=me.payload_mass, payload_frame=me.payload_frame,
+                            payload_offset=me.payload_offset)
+
+    def noise(self, power, seed: int) -> np.ndarray:
+        """Band-limited white noise of the given power on this experiment's control grid.
+
+        Args:
+            power: Simulink noise power per joint [N²·m²·s].
+            seed: Seed of the draws.
+
+        Returns:
+            (N+1, n) torques [N·m], at the disturbance scenario's sample time.
+        """
+        d = self.config.scenarios.disturbance
+        return band_limited_white_noise(self.settings.n_steps + 1, self.settings.control_dt,
+                                        d.sample_time, np.asarray(power, dtype=float),
+                                        np.random.default_rng(seed))
+
+
+# ---------------------------------------------------------------------- building
+def build_experiment(cfg: Config | str) -> Experiment:
+    """Build the robot, reference, settings and fuzzy systems of a config.
+
+    Args:
+        cfg: A Config, or a path / shipped config name.
+
+    Raises:
+        GtctlcError: any invalid part (robot, joints, home pose, reference, gains).
+    """
+    if not isinstance(cfg, Config):
+        cfg = load_config(cfg)
+    robot = build_robot(cfg)
+    home = _home(cfg, robot)
+    reference = build_reference(cfg, robot, home)
+    m_hat = np.diag(robot.mass_matrix(home)).copy()
+    tau, alpha = _fuzzy_systems(cfg)
+    exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
+    for cc in cfg.controllers:  # validate every gain now, not mid-suite
+        make_controller(cc, robot, exp)
+    if cfg.scenarios.model_error.enabled:
+        exp.plant("model_error")  # validates the payload frame and scales
+    return exp
+
+
+def build_robot(cfg: Config) -> Robot:
+    """The nominal Robot of a config."""
+    rc = cfg.robot
+    kwargs: dict[str, Any] = dict(
+        joints=rc.joints, locked=rc.locked, armature=rc.armature,
+        viscous_friction=rc.viscous_friction, coulomb_friction=rc.coulomb_friction,
+    )
+    if rc.example_robot_data is not None:
+        robot = Robot.from_example_robot_data(rc.example_robot_data, **kwargs)
+    else:
+        assert rc.urdf is not None
+        path = cfg.resolve_path(rc.urdf)
+        if not path.is_file() and "/" not in rc.urdf:
+            try:
+                path = shipped_urdf(rc.urdf)
+            except RobotError:
+                raise RobotError(f"URDF file not found: {str(path)!r} (robot.urdf)") from None
+        robot = Robot.from_urdf(path, **kwargs)
+    if any(x is not None for x in (rc.effort_limits, rc.lower_limits, rc.upper_limits)):
+        robot.set_limits(effort=rc.effort_limits, lower=rc.lower_limits, upper=rc.upper_limits)
+    return robot
+
+
+def _home(cfg: Config, robot: Robot) -> np.ndarray:
+    """The config's home pose, inside the joint limits."""
+    home = robot.check_vector(cfg.robot.home, "robot.home")
+    lo, hi = robot.lower_limits, robot.upper_limits
+    for i, name in enumerate(robot.joint_names):
+        if not lo[i] <= home[i] <= hi[i]:
+            raise ConfigError(
+                f"robot.home on joint {name!r} = {home[i]:.4g} rad is outside the joint "
+                f"limits [{lo[i]:.4g}, {hi[i]:.4g}] rad"
+            )
+    return home
+
+
+def build_reference(cfg: Config, robot: Robot, home: np.ndarray) -> Reference:
+    """The config's reference, from the home pose, checked against the joint limits."""
+    r = cfg.reference
+    if r.kind == "step":
+        ref: Reference = Step(home, r.amplitude, r.t0)
+    elif r.kind == "quintic":
+        amp = robot.check_vector(r.amplitude, "reference.amplitude")
+        ref = Quintic(home, home + amp, r.duration, r.t0)
+    else:
+        ref = Sine(home, r.amplitude, r.frequency, r.phase)
+    ref.check_limits(robot.lower_limits, robot.upper_limits, robot.joint_names)
+    return ref
+
+
+def _fuzzy_systems(cfg: Config):
+    from gtctlc.fuzzy import MamdaniSystem, default_alpha_supervisor, paper_tau_fuzzy
+
+    tau = (MamdaniSystem.from_dict(cfg.fuzzy["tau"]) if "tau" in cfg.fuzzy
+           else paper_tau_fuzzy())
+    alpha = (MamdaniSystem.from_dict(cfg.fuzzy["alpha"]) if "alpha" in cfg.fuzzy
+             else default_alpha_supervisor())
+    return tau, alpha
+
+
+def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Controller:
+    """Build one controller from its config entry, as its registry family says.
+
+    Model-based families get ``nominal`` (the Robot they believe in), the others only the
+    joint count; each family gets the inputs it lists (the fuzzy systems, the default M̂)
+    unless the config's gains set them.
+    """
+    fam = family(cc.type)
+    kwargs: dict[str, Any] = dict(cc.gains)
+    inputs = {"tau_fuzzy": exp.tau_fuzzy, "alpha": exp.alpha, "m_hat": exp.m_hat}
+    for key in fam.inputs:
+        kwargs.setdefault(key, inputs[key])
+    first = nominal if fam.uses_model else nominal.nv
+    return fam.cls(first, name=cc.name, **kwargs)  # type: ignore[arg-type]
+
+
+def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
+                    controllers: Sequence[str] | None = None) -> Config:
+    """The config as it runs: every gain as the controllers use it (defaults, M̂), the
+    fuzzy tables, and, when given, only those scenarios and controllers enabled.
+
+    The disturbance's signal controller stays in when the disturbance scenario runs.
+    """
+    cfg = exp.config
+    sc = cfg.scenarios
+    if scenarios is not None:
+        sc = dataclasses.replace(sc, **{
+            s: dataclasses.replace(getattr(sc, s), enabled=s in scenarios) for s in SCENARIOS})
+    names = list(controllers) if controllers is not None else exp.controller_names
+    signal = sc.disturbance.signal_controller
+    if sc.disturbance.enabled and signal not in names:
+        names.append(signal)
+    kept = tuple(dataclasses.replace(cc, gains=_compact(exp.controller(cc.name).gains()))
+                 for cc in (cfg.controller(n) for n in names))
+    from gtctlc.fuzzy import MamdaniSystem
+
+    assert isinstance(exp.tau_fuzzy, MamdaniSystem) and isinstance(exp.alpha, MamdaniSystem)
+    fuzzy = {"tau": exp.tau_fuzzy.to_dict(), "alpha": exp.alpha.to_dict()}
+    return dataclasses.replace(cfg, controllers=kept, scenarios=sc, fuzzy=fuzzy)
+
+
+def _compact(gains: dict) -> dict:
+    """Gains as a person writes them: a uniform vector as a scalar, a diagonal M̂ as its
+    diagonal."""
+    out = {}
+    for key, value in gains.items():
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 2 and np.array_equal(arr, np.diag(np.diag(arr))):
+            arr = np.diag(arr)
+        if arr.ndim == 1 and arr.size and np.all(arr == arr[0]) and key != "m_hat":
+            out[key] = float(arr[0])
+        else:
+            out[key] = arr.tolist()
+    return out
+
+
+# ---------------------------------------------------------------------- running
+@dataclass(frozen=True)
+class RunFailure:
+    """A run that did not finish: which, when, and why."""
+
+    scenario: str
+    controller: str
+    time: float
+    joint: str
+    message: str
+
+
+def run_one(exp: Experiment, scenario: str, name: str, plant: Robot,
+            disturbance: np.ndarray | None = None) -> tuple[Trace, RunFailure | None]:
+    """Run the config's controller ``name`` on one scenario's plant (see
+    :func:`run_controller`)."""
+    return run_controller(exp, exp.controller(name), scenario, plant, disturbance)
+
+
+def run_controller(exp: Experiment, ctrl: Controller, scenario: str, plant: Robot,
+                   disturbance: np.ndarray | None = None) -> tuple[Trace, RunFailure | None]:
+    """Simulate a controller on a plant with the experiment's reference, settings and home
+    pose; a divergence is returned (with the trace up to it), not raised."""
+    try:
+        tr = simulate(plant, ctrl, exp.reference, exp.settings, q0=exp.home,
+                      disturbance=disturbance, scenario=scenario)
+        return tr, None
+    except SimulationDiverged as exc:
+        return exc.trace, RunFailure(scenario, ctrl.name, exc.time, exc.joint, str(exc))
+
+
+def signal_trace(exp: Experiment, runs: Mapping[tuple[str, str],
+                                                tuple[Trace, RunFailure | None]] | None = None
+                 ) -> Trace:
+    """The undisturbed step run of the disturbance's signal controller, nominal robot.
+
+    Args:
+        exp: The experiment.
+        runs: Runs already made, by (scenario, controller); the step run is taken from
+            them when it is there, else run here.
+
+    Raises:
+        ConfigError: the signal run diverged, so the noise power is undefined.
+    """
+    name = exp.config.scenarios.disturbance.signal_controller
+    done = (runs or {}).get(("step", name))
+    tr, failure = done if done is not None else run_one(exp, "step", name, exp.robot)
+    if failure is not None:
+        raise ConfigError(f"the disturbance's signal controller {name!r} diverged on the "
+                          f"undisturbed step, so the noise power is undefined: "
+                          f"{failure.message}")
+    return tr
+
+
+def disturbance_for(exp: Experiment, signal: Trace) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario-2 noise: variance = power_fraction × mean-square torque of ``signal``.
+
+    Returns:
+        (noise (N+1, n) [N·m], the signal power per joint [N²·m²]).
+    """
+    d = exp.config.scenarios.disturbance
+    p_signal = signal_power(signal.tau)
+    return exp.noise(noise_power(p_signal, d.power_fraction, d.sample_time),
+                     exp.config.seed), p_signal

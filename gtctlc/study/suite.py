@@ -1,0 +1,324 @@
+"""The suite: every enabled scenario of a config for every controller.
+
+The paper's scenarios (section 6):
+
+1. ``step`` — step tracking from the home pose, no disturbance (paper figs. 8-10).
+2. ``disturbance`` — the same with band-limited white noise at the torque input,
+   one seeded realisation shared by every controller (figs. 11-13), its power set from
+   the undisturbed run of the config's signal controller.
+3. ``model_error`` — the plant's masses/inertias scaled and a payload added, while
+   CTC and SMC keep the nominal model (fig. 14).
+
+:func:`run_suite` runs them serially, or on worker processes when the suite simulates
+30 s or more (undisturbed runs first, then the disturbed ones, whose noise needs the
+signal run); both give identical traces.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gtctlc.config import SCENARIOS, Config
+from gtctlc.controllers.registry import family
+from gtctlc.errors import ArgumentError, ConfigError, TaskFailed, did_you_mean
+from gtctlc.sim.trace import Trace
+from gtctlc.study.cache import experiment_for
+from gtctlc.study.experiment import (
+    WORKER_MODULES,
+    Experiment,
+    RunFailure,
+    build_experiment,
+    disturbance_for,
+    run_one,
+    signal_trace,
+)
+from gtctlc.study.progress import Progress
+
+__all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "run_suite", "suite_workers"]
+
+#: Suites simulating less than this in total [s] run serially: starting worker
+#: processes (about 1 s) would cost more than it saves.
+PARALLEL_THRESHOLD_S = 30.0
+
+Runs = dict[tuple[str, str], tuple[Trace, RunFailure | None]]
+
+
+@dataclass
+class SuiteResult:
+    """Everything a suite produced: traces, metric records, failures, the noise.
+
+    Attributes:
+        experiment: The Experiment that ran.
+        traces: One Trace per (scenario, controller) run, diverged ones truncated.
+        failures: Runs that diverged.
+        disturbance: The shared noise of scenario 2 [N·m], or None.
+        signal_power: The per-joint signal power that scaled it [N²·m²], or None.
+        timings: Wall time per phase [s].
+        workers: Local processes the simulations ran on (as many draw the figures).
+        executor: The caller's executor the suite ran on, if any (figures reuse it).
+    """
+
+    experiment: Experiment
+    traces: list[Trace] = field(default_factory=list)
+    failures: list[RunFailure] = field(default_factory=list)
+    disturbance: np.ndarray | None = None
+    signal_power: np.ndarray | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    workers: int = 1
+    executor: Any = field(default=None, repr=False)
+
+    @property
+    def records(self) -> list[dict]:
+        """Metric records: scenario × controller × joint (see :mod:`gtctlc.metrics`)."""
+        from gtctlc.metrics import metrics_table
+
+        failed = {(f.scenario, f.controller) for f in self.failures}
+        recs = metrics_table(self.traces)
+        for r in recs:
+            r["status"] = "diverged" if (r["scenario"], r["controller"]) in failed else "ok"
+        return recs
+
+    @property
+    def table(self):
+        """The metric records as a pandas DataFrame indexed by scenario, controller, joint."""
+        import pandas as pd
+
+        return pd.DataFrame(self.records).set_index(["scenario", "controller", "joint"])
+
+    @property
+    def families(self) -> dict[str, str]:
+        """Each controller's family (its config ``type``), by controller name."""
+        return {c.name: c.type for c in self.experiment.config.controllers}
+
+    def comparison(self) -> list[dict]:
+        """The paper's claims beside this suite's numbers
+        (:func:`gtctlc.report.compare_with_paper`, controllers taken by family)."""
+        from gtctlc.report import compare_with_paper
+
+        return compare_with_paper(self.records, families=self.families,
+                                  reference_kind=self.experiment.config.reference.kind)
+
+    def runs(self) -> Runs:
+        """Every run's (trace, failure or None), by (scenario, controller)."""
+        failures = {(f.scenario, f.controller): f for f in self.failures}
+        return {(t.scenario, t.controller): (t, failures.get((t.scenario, t.controller)))
+                for t in self.traces}
+
+    def trace(self, scenario: str, controller: str) -> Trace:
+        """The trace of one run."""
+        for t in self.traces:
+            if t.scenario == scenario and t.controller == controller:
+                return t
+        labels = [t.label for t in self.traces]
+        raise ArgumentError(f"no run {scenario}/{controller}"
+                            f"{did_you_mean(f'{scenario}/{controller}', labels)}")
+
+    def scenarios(self) -> list[str]:
+        """Scenarios that ran, in order."""
+        return list(dict.fromkeys(t.scenario for t in self.traces))
+
+    def controllers(self) -> list[str]:
+        """Controllers that ran, in order."""
+        return list(dict.fromkeys(t.controller for t in self.traces))
+
+    def plot(self, scenario: str = "step", **kwargs):
+        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`)."""
+        from gtctlc.plots import plot_tracking
+
+        return plot_tracking([t for t in self.traces if t.scenario == scenario], **kwargs)
+
+    def animate(self, scenario: str = "step", controller: str | None = None,
+                path=None, fps: float | None = None):
+        """A Meshcat animation of one run, shown inline in Jupyter (returns IPython HTML).
+
+        Args:
+            scenario: Which scenario.
+            controller: Which controller (default: the first).
+            path: Where to save the HTML (default: a temporary file).
+            fps: Frames per second (default: the config's).
+        """
+        import tempfile
+        from pathlib import Path
+
+        from gtctlc.viz import export_animation_html, html_iframe
+
+        name = controller or self.experiment.controller_names[0]
+        tr = self.trace(scenario, name)
+        if path is None:
+            path = Path(tempfile.mkdtemp(prefix="gtctlc-anim-")) / f"{scenario}-{name}.html"
+        robot = self.experiment.plant(scenario)
+        export_animation_html(robot.model, robot.visual_model, tr.t, tr.q, path,
+                              q_ghost=tr.q_d,
+                              fps=fps or self.experiment.config.output.animation_fps,
+                              title=f"{robot.name}: {tr.label}")
+        return html_iframe(path)
+
+
+def suite_workers(cfg: Config, scenarios: Sequence[str] | None = None,
+                  controllers: Sequence[str] | None = None) -> int:
+    """Default worker processes for a suite: 1 when it simulates < 30 s in total, else
+    the usable CPUs (at most 2: the suite has two phases that each need few workers)."""
+    from gtctlc.study.executors import default_workers
+
+    n_scenarios = len(scenarios) if scenarios is not None else sum(
+        getattr(cfg.scenarios, s).enabled for s in SCENARIOS)
+    n_controllers = len(controllers) if controllers is not None else len(cfg.controllers)
+    simulated = n_scenarios * n_controllers * cfg.simulation.duration
+    return 1 if simulated < PARALLEL_THRESHOLD_S else min(2, default_workers())
+
+
+def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None = None,
+              controllers: Sequence[str] | None = None, quiet: bool = True,
+              workers: int | None = None, executor=None) -> SuiteResult:
+    """Run every enabled scenario for every controller of a config.
+
+    Args:
+        cfg: A Config, an Experiment, or a path / shipped config name.
+        scenarios: Scenarios to run (default: those enabled in the config).
+        controllers: Controller names (default: all in the config, in order).
+        quiet: No progress output (a bar on a terminal, plain lines otherwise).
+        workers: Local processes running the simulations (1: serially in this process).
+            Default: serial when the suite simulates less than 30 s in total, else 2
+            (or the usable CPUs, if fewer). Results are identical either way. Worker
+            processes start with the forkserver method: a script calling this must guard
+            it with ``if __name__ == "__main__":`` (Jupyter needs nothing).
+        executor: An open :class:`~gtctlc.study.executors.Executor` to run on instead (it
+            is left open, e.g. for :func:`gtctlc.report.write_run` to draw figures on).
+
+    Returns:
+        The SuiteResult. Diverged runs are recorded in ``failures`` with their traces
+        truncated, and do not stop the suite.
+    """
+    exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
+    scenarios, names = _selection(exp, scenarios, controllers)
+    if executor is not None:
+        workers = executor.workers
+    if workers is None:
+        workers = suite_workers(exp.config, scenarios, names)
+    result = SuiteResult(exp, workers=workers, executor=executor)
+    progress = Progress(len(scenarios) * len(names), quiet=quiet)
+    t_start = time.perf_counter()
+    try:
+        if workers == 1:
+            _run_serial(exp, scenarios, names, result, progress)
+        else:
+            _run_parallel(exp, scenarios, names, result, progress, workers, executor)
+    finally:
+        progress.close()
+    result.timings["simulation"] = time.perf_counter() - t_start
+    return result
+
+
+def _selection(exp: Experiment, scenarios: Sequence[str] | None,
+               controllers: Sequence[str] | None) -> tuple[list[str], list[str]]:
+    """The scenarios and controller names to run, checked against the config."""
+    sc = exp.config.scenarios
+    chosen = list(scenarios) if scenarios is not None else [
+        s for s in SCENARIOS if getattr(sc, s).enabled]
+    if not chosen:
+        raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
+    for s in chosen:
+        if s not in SCENARIOS:
+            raise ConfigError(f"unknown scenario {s!r}{did_you_mean(s, SCENARIOS)}")
+    names = list(controllers) if controllers is not None else exp.controller_names
+    if not names:
+        raise ConfigError("no controller to run; expected some of: "
+                          + ", ".join(exp.controller_names))
+    for n in names:
+        exp.config.controller(n)  # raises with the valid names
+    return chosen, names
+
+
+def _run_serial(exp: Experiment, scenarios: list[str], names: list[str],
+                result: SuiteResult, progress: Progress) -> None:
+    for scenario in scenarios:
+        plant = exp.plant(scenario)
+        noise = None
+        if scenario == "disturbance":
+            noise, result.signal_power = disturbance_for(exp, signal_trace(exp, result.runs()))
+            result.disturbance = noise
+        for name in names:
+            t0 = time.perf_counter()
+            tr, failure = run_one(exp, scenario, name, plant, noise)
+            result.traces.append(tr)
+            if failure is not None:
+                result.failures.append(failure)
+            progress.step(failure is None, label=f"{scenario}/{name}",
+                          note=f"{'diverged' if failure else 'ok'} "
+                               f"({time.perf_counter() - t0:.2f} s)")
+
+
+@dataclass(frozen=True)
+class _RunTask:
+    """One (scenario, controller) run, small and picklable for worker processes."""
+
+    config: Config
+    scenario: str
+    controller: str
+    disturbance: np.ndarray | None = None
+
+
+def _run_task(task: _RunTask) -> tuple[Trace, RunFailure | None]:
+    """Run one task in a worker (the Experiment built once per process and config)."""
+    exp = experiment_for(task.config)
+    return run_one(exp, task.scenario, task.controller, exp.plant(task.scenario),
+                   task.disturbance)
+
+
+def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
+                  result: SuiteResult, progress: Progress, workers: int,
+                  executor=None) -> None:
+    """Undisturbed runs first, then the disturbance runs (their noise needs the signal)."""
+    from gtctlc.study.executors import ProcessExecutor
+
+    cfg = exp.config
+    # Longest first (model-free fuzzy laws cost most per step), so no worker idles long
+    # at the end of a batch; results are filed by name, so the order changes nothing.
+    by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
+    first = [_RunTask(cfg, s, n) for s in scenarios if s != "disturbance" for n in by_cost]
+    signal_name = cfg.scenarios.disturbance.signal_controller
+    need_signal = "disturbance" in scenarios and not (
+        "step" in scenarios and signal_name in names)
+    if need_signal:  # the signal run, not counted as a run of the suite
+        first.append(_RunTask(cfg, "step", signal_name))
+    runs: Runs = {}
+    t0 = time.perf_counter()
+    pool = (nullcontext(executor) if executor is not None
+            else ProcessExecutor(workers, preload=WORKER_MODULES))
+    with pool as ex:
+        _batch(ex, first, len(first) - int(need_signal), runs, progress, t0)
+        if "disturbance" in scenarios:
+            noise, result.signal_power = disturbance_for(exp, signal_trace(exp, runs))
+            result.disturbance = noise
+            _batch(ex, [_RunTask(cfg, "disturbance", n, noise) for n in by_cost], len(names),
+                   runs, progress, t0)
+    for s in scenarios:
+        for n in names:
+            tr, failure = runs[(s, n)]
+            result.traces.append(tr)
+            if failure is not None:
+                result.failures.append(failure)
+
+
+def _batch(ex, tasks: list[_RunTask], counted: int, runs: Runs, progress: Progress,
+           t0: float) -> None:
+    """Run tasks on the executor into ``runs``; the first ``counted`` count as progress."""
+    def on_result(i: int, r) -> None:
+        if i < counted:
+            status = "error" if not isinstance(r, tuple) else ("diverged" if r[1] else "ok")
+            progress.step(status == "ok", label=f"{tasks[i].scenario}/{tasks[i].controller}",
+                          note=f"{status} ({time.perf_counter() - t0:.2f} s)")
+
+    done = ex.run(_run_task, tasks, on_result=on_result)
+    if done.interrupted:
+        raise KeyboardInterrupt
+    for i, r in done.ordered():
+        if not isinstance(r, tuple):
+            raise TaskFailed(r)
+        runs[(tasks[i].scenario, tasks[i].controller)] = r

@@ -1,0 +1,231 @@
+"""A sweep's result: its table, summary statistics and output files.
+
+Outputs of :meth:`SweepResult.write` (``gtctlc sweep --out DIR``): ``sweep.csv`` (one row
+per plant × controller × joint), ``summary.csv`` (per controller, joint and metric:
+counts, failure and divergence rates, mean, std, min, percentiles 5/25/50/75/95, max),
+``plants.csv`` (one row per plant), ``sweep.json``, ``config.toml`` and the box plot
+``sweep_box.png``/``.svg`` (:func:`gtctlc.plots.plot_sweep`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from gtctlc.config import Config
+    from gtctlc.study.plants import PlantSpec, SweepSpec
+
+__all__ = ["PERCENTILES", "STATUSES", "SUMMARY_METRICS", "SweepResult", "summarize"]
+
+#: Run statuses in the table.
+STATUSES = ("ok", "diverged", "error")
+#: Metrics drawn in the box plot and printed by the CLI.
+SUMMARY_METRICS = ("rms_error_rad", "itae", "overshoot_pct", "chattering")
+#: Percentiles of summary.csv [%].
+PERCENTILES = (5, 25, 50, 75, 95)
+
+
+@dataclass
+class SweepResult:
+    """A finished (or interrupted) sweep.
+
+    Attributes:
+        config: The config that ran.
+        plants: The plants, by index.
+        controllers: The controllers, in order.
+        rows: One dict per plant × controller × joint, in that order (finished runs only).
+        spec: The distribution (None for explicit plants).
+        backend: Executor name and worker count, e.g. ``"process×2"``.
+        total_runs: Plant × controller runs asked for.
+        finished_runs: Runs that finished (ok, diverged or error).
+        interrupted: Ctrl-C cut the sweep short.
+        seconds: Wall time of the runs [s].
+        noise_power: Per-joint noise power used [N²·m²·s], or None.
+    """
+
+    config: Config
+    plants: list[PlantSpec]
+    controllers: list[str]
+    rows: list[dict] = field(default_factory=list)
+    spec: SweepSpec | None = None
+    backend: str = "serial"
+    total_runs: int = 0
+    finished_runs: int = 0
+    interrupted: bool = False
+    seconds: float = 0.0
+    noise_power: tuple[float, ...] | None = None
+
+    @property
+    def table(self):
+        """The rows as a pandas DataFrame (plant, controller, joint columns kept)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows, columns=_columns())
+
+    def summary(self) -> list[dict]:
+        """Summary records: see :func:`summarize`."""
+        return summarize(self.rows, self.controllers)
+
+    @property
+    def runs_per_second(self) -> float:
+        """Finished runs per wall-clock second."""
+        return self.finished_runs / self.seconds if self.seconds > 0 else math.nan
+
+    def status_counts(self) -> dict[str, dict[str, int]]:
+        """Runs per status, by controller."""
+        out = {c: dict.fromkeys(STATUSES, 0) for c in self.controllers}
+        seen = set()
+        for r in self.rows:
+            key = (r["plant"], r["controller"])
+            if key not in seen:
+                seen.add(key)
+                out[r["controller"]][r["status"]] += 1
+        return out
+
+    def plot(self, metrics: Sequence[str] = SUMMARY_METRICS, axes=None):
+        """Box plots (points overlaid) of metrics per controller, one column per joint
+        (see :func:`gtctlc.plots.plot_sweep`)."""
+        from gtctlc.plots import plot_sweep
+
+        return plot_sweep(self.rows, self.controllers, metrics, axes=axes)
+
+    def write(self, folder: str | Path, *, figures: bool = True) -> list[Path]:
+        """Write sweep.csv, summary.csv, plants.csv, sweep.json, config.toml, figures."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = [folder / "sweep.csv", folder / "summary.csv", folder / "plants.csv",
+                 folder / "sweep.json", folder / "config.toml"]
+        paths[0].write_text(_csv(self.rows, _columns()))
+        summ = self.summary()
+        paths[1].write_text(_csv(summ, list(summ[0]) if summ else ["controller"]))
+        paths[2].write_text(self._plants_csv())
+        paths[3].write_text(json.dumps(self._meta(), indent=1) + "\n")
+        paths[4].write_text(self.config.to_toml())
+        if figures and self.rows:
+            from gtctlc.plots import save_figure
+
+            paths += save_figure(self.plot(), folder, "sweep_box")  # and closes it
+        return paths
+
+    def _plants_csv(self) -> str:
+        n = len(self._joint_names())
+        names = self._joint_names()
+        rows = []
+        for i, p in enumerate(self.plants):
+            pj = p.per_joint(n)
+            row: dict[str, Any] = {"plant": i, "label": p.label or f"plant{i}"}
+            for key, vals in pj.items():
+                row.update({f"{key}[{names[j]}]": v for j, v in enumerate(vals)})
+            row["payload_mass"] = p.payload_mass
+            row["payload_frame"] = (p.payload_frame or
+                                    self.config.scenarios.model_error.payload_frame or "")
+            row["disturbance_seed"] = p.disturbance_seed
+            rows.append(row)
+        return _csv(rows, list(rows[0]) if rows else ["plant"])
+
+    def _joint_names(self) -> list[str]:
+        names = list(dict.fromkeys(r["joint"] for r in self.rows))
+        if not names:
+            from gtctlc.study.cache import experiment_for
+
+            names = experiment_for(self.config).robot.joint_names
+        return names
+
+    def _meta(self) -> dict:
+        return {
+            "config": self.config.name,
+            "spec": None if self.spec is None else dataclasses.asdict(self.spec),
+            "plants": len(self.plants),
+            "controllers": self.controllers,
+            "backend": self.backend,
+            "total_runs": self.total_runs,
+            "finished_runs": self.finished_runs,
+            "complete": self.finished_runs == self.total_runs,
+            "interrupted": self.interrupted,
+            "seconds": self.seconds,
+            "runs_per_second": self.runs_per_second,
+            "noise_power": None if self.noise_power is None else list(self.noise_power),
+            "status_counts": self.status_counts(),
+        }
+
+
+def _columns() -> list[str]:
+    from gtctlc.metrics import METRIC_KEYS
+
+    return ["plant", "label", "controller", "joint", "status", "message", "mass_scale",
+            "inertia_scale", "payload_mass", "extra_viscous_friction", "disturbance_seed",
+            *METRIC_KEYS]
+
+
+def _csv(rows: Sequence[dict], columns: Sequence[str]) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow(["" if r.get(k) is None else (repr(r[k]) if isinstance(r[k], float)
+                                                  else r[k]) for k in columns])
+    return buf.getvalue()
+
+
+def summarize(rows: Sequence[dict], controllers: Sequence[str] | None = None) -> list[dict]:
+    """Per controller × joint (and ``"all"`` joints pooled) × metric statistics.
+
+    Rates count runs (plant × controller): failure_rate = (diverged + error) / runs,
+    divergence_rate = diverged / runs. The statistics are over the finite values of the
+    ok runs (``n_values`` of them): mean, sample std (ddof = 1; NaN below 2 values), min,
+    the percentiles :data:`PERCENTILES` (linear interpolation) and max.
+
+    Args:
+        rows: Table rows as :func:`run_task` makes them.
+        controllers: Order of the controllers (default: first appearance).
+    """
+    import numpy as np
+
+    from gtctlc.metrics import METRIC_KEYS
+
+    names = list(controllers or dict.fromkeys(r["controller"] for r in rows))
+    joints = list(dict.fromkeys(r["joint"] for r in rows))
+    keys = [k for k in METRIC_KEYS if any(k in r for r in rows)]
+    out = []
+    for c in names:
+        mine = [r for r in rows if r["controller"] == c]
+        runs: dict[int, str] = {}
+        for r in mine:
+            runs.setdefault(r["plant"], r["status"])
+        n_runs = len(runs)
+        counts = {s: sum(1 for v in runs.values() if v == s) for s in STATUSES}
+        rates = {
+            "n_runs": n_runs, "n_ok": counts["ok"], "n_diverged": counts["diverged"],
+            "n_error": counts["error"],
+            "failure_rate": ((counts["diverged"] + counts["error"]) / n_runs
+                             if n_runs else math.nan),
+            "divergence_rate": counts["diverged"] / n_runs if n_runs else math.nan,
+        }
+        for joint in [*joints, "all"]:
+            sel = [r for r in mine if r["status"] == "ok" and joint in (r["joint"], "all")]
+            for key in keys:
+                vals = np.array([r[key] for r in sel], dtype=float)
+                vals = vals[np.isfinite(vals)]
+                stats: dict[str, float] = {"n_values": int(vals.size)}
+                if vals.size:
+                    pct = np.percentile(vals, PERCENTILES)
+                    stats.update(mean=float(vals.mean()),
+                                 std=float(vals.std(ddof=1)) if vals.size > 1 else math.nan,
+                                 min=float(vals.min()),
+                                 **{f"p{p}": float(v) for p, v in zip(PERCENTILES, pct,
+                                                                     strict=True)},
+                                 max=float(vals.max()))
+                else:
+                    stats.update(mean=math.nan, std=math.nan, min=math.nan,
+                                 **{f"p{p}": math.nan for p in PERCENTILES}, max=math.nan)
+                out.append({"controller": c, "joint": joint, "metric": key, **rates, **stats})
+    return out

@@ -1,0 +1,182 @@
+"""A tuning's result: the tuned gains, the before/after costs, and its files.
+
+:meth:`TuneResult.write` (``gtctlc tune --out DIR``) writes ``tuned.toml`` (the
+``[controllers.NAME]`` snippet), ``config_tuned.toml`` (the whole config with it merged,
+which ``gtctlc run`` accepts), ``tune.md`` and ``tune.csv`` (the before/after table) and
+``tune.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from gtctlc.controllers.registry import GAIN_UNITS
+
+if TYPE_CHECKING:
+    from gtctlc.config import Config
+    from gtctlc.study.tune import TuneSpec
+    from gtctlc.study.tune_cost import CostBreakdown
+
+__all__ = ["TuneResult"]
+
+
+@dataclass
+class TuneResult:
+    """The outcome of :func:`gtctlc.study.tune.tune`.
+
+    Attributes:
+        config: The original config (full horizon).
+        spec: What was tuned.
+        ctype: The controller's family.
+        start: Starting gains of the tuned keys, per joint.
+        tuned: Tuned gains (6 significant digits), per joint; = start if not improved.
+        before: Cost of the starting gains.
+        after: Cost of the tuned gains.
+        improved: The tuned gains beat the starting ones.
+        factor_bounds: (key, joint or None, low, high) per dimension [factor].
+        nfev: Cost evaluations.
+        nit: DE generations.
+        message: DE's message.
+        history: Best J after each generation.
+        seconds: Wall time [s].
+        backend: Executor name × workers.
+    """
+
+    config: Config
+    spec: TuneSpec
+    ctype: str
+    start: dict[str, list[float]]
+    tuned: dict[str, list[float]]
+    before: CostBreakdown
+    after: CostBreakdown
+    improved: bool
+    factor_bounds: list[tuple[str, int | None, float, float]]
+    nfev: int = 0
+    nit: int = 0
+    message: str = ""
+    history: list[float] = field(default_factory=list)
+    seconds: float = 0.0
+    backend: str = "serial×1"
+
+    def entry(self) -> dict[str, Any]:
+        """The ``[controllers.NAME]`` table: type, the config's other gains, the tuned ones."""
+        cc = self.config.controller(self.spec.controller)
+        out: dict[str, Any] = {"type": cc.type, **cc.gains}
+        for key, vals in self.tuned.items():
+            out[key] = vals[0] if all(v == vals[0] for v in vals) else list(vals)
+        return out
+
+    def snippet(self) -> str:
+        """The tuned gains as a TOML snippet to merge into the config."""
+        import tomli_w
+
+        name = self.spec.controller
+        head = (f"# gtctlc tune {self.config.name} --controller {name}: cost "
+                f"{self.before.J:.6g} -> {self.after.J:.6g} over {self.before.plants} "
+                f"plant(s), horizon {self._horizon():g} s\n")
+        return head + tomli_w.dumps({"controllers": {name: self.entry()}})
+
+    def merged_config(self) -> dict:
+        """The full config (its own horizon) with the tuned entry, as TOML-able data.
+
+        A relative ``robot.urdf`` that resolves next to the config file is made absolute,
+        so the merged file works from anywhere.
+        """
+        data = self.config.to_dict()
+        data["controllers"][self.spec.controller] = self.entry()
+        urdf = data["robot"].get("urdf")
+        if urdf and self.config.source is not None:
+            resolved = self.config.resolve_path(urdf)
+            if resolved.is_file():
+                data["robot"]["urdf"] = str(resolved.resolve())
+        return data
+
+    def write_config(self, path: str | Path) -> Path:
+        """Write :meth:`merged_config` as TOML (checked by ``load_config``) to path."""
+        import tomli_w
+
+        from gtctlc.config import load_config
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        head = (f"# {self.config.name} with {self.spec.controller}'s gains tuned by "
+                "`gtctlc tune` (see tune.md for the before/after table)\n")
+        path.write_text(head + tomli_w.dumps(self.merged_config()), encoding="utf-8")
+        load_config(path)  # it must round-trip
+        return path
+
+    def table(self) -> list[dict]:
+        """Before/after rows: each tuned gain, then the cost and its parts."""
+        def fmt(vals) -> str:
+            vals = list(vals)
+            if all(v == vals[0] for v in vals):
+                return f"{vals[0]:.6g}"
+            return "[" + ", ".join(f"{v:.6g}" for v in vals) + "]"
+
+        rows = [{"item": key, "unit": GAIN_UNITS.get(key, ""), "before": fmt(self.start[key]),
+                 "after": fmt(self.tuned[key])} for key in self.tuned]
+        for item, unit, attr in (("cost J", "", "J"), ("ITAE (Σ joints)", "rad·s²", "itae"),
+                                 ("overshoot (Σ joints)", "%", "overshoot_pct"),
+                                 ("chattering (Σ joints)", "N·m", "chattering"),
+                                 ("diverged runs", "", "diverged")):
+            rows.append({"item": item, "unit": unit,
+                         "before": _fmt_num(getattr(self.before, attr)),
+                         "after": _fmt_num(getattr(self.after, attr))})
+        return rows
+
+    def markdown(self) -> str:
+        """:meth:`table` as Markdown."""
+        lines = ["| item | unit | before | after |", "|---|---|---|---|"]
+        lines += [f"| {r['item']} | {r['unit']} | {r['before']} | {r['after']} |"
+                  for r in self.table()]
+        return "\n".join(lines) + "\n"
+
+    def write(self, folder: str | Path) -> list[Path]:
+        """Write tuned.toml, config_tuned.toml, tune.md, tune.csv and tune.json."""
+        import csv
+        import io
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        snippet = folder / "tuned.toml"
+        snippet.write_text(self.snippet(), encoding="utf-8")
+        full = self.write_config(folder / "config_tuned.toml")
+        md = folder / "tune.md"
+        md.write_text(self.markdown(), encoding="utf-8")
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=["item", "unit", "before", "after"],
+                           lineterminator="\n")
+        w.writeheader()
+        w.writerows(self.table())
+        table = folder / "tune.csv"
+        table.write_text(buf.getvalue(), encoding="utf-8")
+        meta = folder / "tune.json"
+        meta.write_text(json.dumps(self._meta(), indent=1, default=str) + "\n")
+        return [snippet, full, md, table, meta]
+
+    def _horizon(self) -> float:
+        return self.spec.duration or self.config.simulation.duration
+
+    def _meta(self) -> dict:
+        spec = dataclasses.asdict(self.spec)
+        spec["bounds"] = {k: list(v) for k, v in self.spec.bounds.items()}
+        return {
+            "config": self.config.name, "controller": self.spec.controller,
+            "type": self.ctype, "spec": spec, "horizon_s": self._horizon(),
+            "start": self.start, "tuned": self.tuned, "improved": self.improved,
+            "before": dataclasses.asdict(self.before), "after": dataclasses.asdict(self.after),
+            "factor_bounds": [list(b) for b in self.factor_bounds],
+            "nfev": self.nfev, "nit": self.nit, "message": self.message,
+            "history": self.history, "seconds": self.seconds, "backend": self.backend,
+        }
+
+
+def _fmt_num(v) -> str:
+    if isinstance(v, int):
+        return str(v)
+    return "nan" if not math.isfinite(v) else f"{v:.6g}"

@@ -1,0 +1,111 @@
+"""The executors: task errors as data, a dying worker, Ctrl-C, the backends' choice."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from gtctlc.errors import ArgumentError, ExecutorError, TaskFailed
+from gtctlc.study.executors import (
+    Completed,
+    DaskExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    TaskError,
+    make_executor,
+)
+
+
+def _boom(x: int) -> int:
+    if x == 2:
+        raise ValueError(f"task {x} fails on purpose")
+    return x * x
+
+
+def _die(x: int) -> int:
+    if x == 3:
+        os._exit(7)  # the worker process dies under the task (as in a native crash)
+    time.sleep(0.05)
+    return -x
+
+
+def _slow(x: int) -> int:
+    time.sleep(0.2)
+    return x
+
+
+@pytest.mark.parametrize("kind", ["serial", "process"])
+def test_executor_captures_task_exceptions_as_data(kind, processes):
+    ex = SerialExecutor() if kind == "serial" else processes
+    done = ex.run(_boom, range(5))
+    assert done.complete and not done.interrupted
+    assert [r for i, r in done.ordered() if i != 2] == [0, 1, 9, 16]
+    (err,) = done.errors
+    assert err.index == 2 and err.type == "ValueError"
+    assert str(err) == "ValueError: task 2 fails on purpose"
+    assert "_boom" in err.traceback
+    assert ex.map(_boom, [0, 1, 3]) == [0, 1, 9]
+    with pytest.raises(TaskFailed, match="task 2 failed: ValueError: task 2 fails"):
+        ex.map(_boom, range(4))
+
+
+def test_a_dying_worker_costs_only_its_own_task():
+    with ProcessExecutor(2) as ex:
+        done = ex.run(_die, range(8))
+        assert done.complete
+        assert {i: r for i, r in done.ordered() if i != 3} == {i: -i for i in range(8)
+                                                              if i != 3}
+        (err,) = done.errors
+        assert err.index == 3 and err.type == "BrokenProcessPool"
+        assert ex.map(abs, [-1, -2]) == [1, 2]  # the pool was restarted
+
+
+def test_executor_dask_captures_exceptions(dask_client):
+    with DaskExecutor(client=dask_client) as ex:
+        done = ex.run(_boom, range(4))
+        assert ex.map(_boom, [3, 1]) == [9, 1]
+    assert [type(r) for _, r in done.ordered()] == [int, int, TaskError, int]
+
+
+def test_ctrl_c_on_processes_cancels_pending_tasks():
+    ex = ProcessExecutor(2)
+    seen = []
+
+    def on_result(i, r):
+        seen.append(i)
+        if len(seen) == 2:
+            raise KeyboardInterrupt  # as if Ctrl-C arrived while filing a result
+
+    try:
+        done = ex.run(_slow, range(40), on_result=on_result)
+    finally:
+        ex.close()
+    assert isinstance(done, Completed) and done.interrupted
+    assert 2 <= len(done.results) < 40
+    assert ex._pool is None  # shut down, the pending tasks cancelled
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: ProcessExecutor(0), r"workers = 0: expected an integer ≥ 1"),
+    (lambda: make_executor(workers=-2), r"workers = -2"),
+])
+def test_a_bad_worker_count_is_an_argument_error(make, match):
+    with pytest.raises(ArgumentError, match=match):
+        make()
+
+
+def test_an_unreachable_dask_scheduler_is_an_executor_error():
+    pytest.importorskip("distributed")
+    with DaskExecutor("tcp://127.0.0.1:9", connect_timeout=1.0) as ex:
+        with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler at "
+                                              "'tcp://127.0.0.1:9'"):
+            ex.map(_boom, [1])
+
+
+def test_make_executor_picks_the_backend():
+    assert isinstance(make_executor(1), SerialExecutor)
+    assert isinstance(make_executor(2), ProcessExecutor)
+    ex = make_executor(2, dask="local")
+    assert isinstance(ex, DaskExecutor) and ex.address is None and ex.workers == 2
