@@ -44,8 +44,7 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
         quick: 1 s runs instead of 10 s.
         repeats: Best of this many timings for each.
     """
-    from gtctlc.sim import SimulationSettings, simulate
-    from gtctlc.study.experiment import build_experiment
+    from gtctlc import SimulationSettings, build_experiment, simulate
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

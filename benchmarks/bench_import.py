@@ -1,7 +1,7 @@
-"""`import gtctlc` time, in a fresh interpreter (target ≤ 0.5 s).
+"""`import gtctlc` time, in a fresh interpreter (target ≤ 0.1 s: the API is lazy).
 
-Also reported: the import of the simulation stack (`gtctlc.experiments`, which brings
-Pinocchio) and of the whole package including plotting and Meshcat, for context.
+Also reported: the import of the simulation stack (`gtctlc.study.suite`, which brings
+Pinocchio) and of plotting, Meshcat and the CLI, for context.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-TARGET_S = 0.5
+TARGET_S = 0.1
 
 SNIPPET = ("import time; t = time.perf_counter(); import {mod}; "
            "print(time.perf_counter() - t)")
@@ -27,7 +27,7 @@ def _time_import(module: str, repeats: int) -> float:
 def run(quick: bool = False, repeats: int = 5) -> dict:
     repeats = 2 if quick else repeats
     rows = [{"module": m, "seconds": _time_import(m, repeats)}
-            for m in ("gtctlc", "gtctlc.experiments", "gtctlc.plots, gtctlc.viz, gtctlc.cli")]
+            for m in ("gtctlc", "gtctlc.study.suite", "gtctlc.plots, gtctlc.viz, gtctlc.cli")]
     rows[0]["target"] = TARGET_S
     rows[0]["met"] = rows[0]["seconds"] <= TARGET_S
     return {"name": "import", "rows": rows}

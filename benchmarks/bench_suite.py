@@ -1,6 +1,6 @@
 """The paper suite (6 controllers × 3 scenarios × 10 s at 1 kHz) wall time, by phase.
 
-Runs what ``gtctlc run`` runs (:func:`gtctlc.report.run_and_write`) on the shipped paper
+Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on the shipped paper
 config into a temporary folder and reports the wall time, split into simulation, metrics
 (tables and traces), HTML export (Meshcat animations) and figures (drawn on the worker
 processes at the same time as the other two, so the phases overlap).
@@ -18,8 +18,7 @@ TARGET_S = 10.0
 
 
 def run(quick: bool = False) -> dict:
-    from gtctlc.config import load_config
-    from gtctlc.report import run_and_write
+    from gtctlc import load_config, run_and_write
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -24,8 +24,7 @@ __all__ = ["run"]
 
 def _timed(cfg, spec, executor, repeats: int) -> tuple[float, list[float], object]:
     """(warm-up seconds, timed seconds per repeat, last result) of one backend."""
-    from gtctlc.study.plants import SweepSpec
-    from gtctlc.study.sweep import run_sweep
+    from gtctlc import SweepSpec, run_sweep
 
     t0 = time.perf_counter()
     run_sweep(cfg, SweepSpec(n=max(2, executor.workers)), executor=executor)  # warm-up
@@ -47,11 +46,9 @@ def run(quick: bool = False) -> dict:
         Runs, seconds and runs/s per backend, the 2-vs-1 speed-up, and whether the
         tables were identical.
     """
-    from gtctlc.config import load_config
-    from gtctlc.errors import PhysicalInertiaWarning
+    from gtctlc import PhysicalInertiaWarning, SweepSpec, load_config
     from gtctlc.study.executors import ProcessExecutor, SerialExecutor
     from gtctlc.study.experiment import WORKER_MODULES
-    from gtctlc.study.plants import SweepSpec
 
     warnings.simplefilter("ignore", PhysicalInertiaWarning)
     duration, n, repeats = (0.3, 4, 1) if quick else (1.0, 8, 3)

@@ -8,7 +8,7 @@ import tomllib
 import pytest
 
 from gtctlc.config import load_config, parse_config, shipped_config
-from gtctlc.report import compare_with_paper
+from gtctlc.output.comparison import compare_with_paper
 from gtctlc.study.suite import run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")

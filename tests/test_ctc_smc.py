@@ -10,7 +10,7 @@ import pytest
 from gtctlc.controllers import CTC, SMC
 from gtctlc.controllers.ctc import ctc_damping_for_overshoot
 from gtctlc.errors import GainError
-from gtctlc.metrics import trace_metrics
+from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Sine, Step
 

@@ -141,7 +141,7 @@ def test_diverged_signal_controller_stops_the_disturbance_scenario(tmp_path, wor
 
 
 def test_a_run_that_diverges_at_its_first_sample_gives_nan_metrics():
-    from gtctlc.metrics import METRIC_KEYS, joint_metrics
+    from gtctlc.output.metrics import METRIC_KEYS, joint_metrics
 
     empty = np.empty(0)
     m = joint_metrics(empty, empty, empty, empty, empty.astype(bool))

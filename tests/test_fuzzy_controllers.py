@@ -9,7 +9,7 @@ import pytest
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC
 from gtctlc.errors import GainError
 from gtctlc.fuzzy import paper_tau_fuzzy
-from gtctlc.metrics import trace_metrics
+from gtctlc.output.metrics import trace_metrics
 from gtctlc.robot import Robot
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Step

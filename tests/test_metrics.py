@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from gtctlc.metrics import (
+from gtctlc.output.metrics import (
     METRIC_KEYS,
     joint_metrics,
     metrics_table,

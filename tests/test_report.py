@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gtctlc.cli import main
-from gtctlc.report import PAPER_CLAIMS
+from gtctlc.output.comparison import PAPER_CLAIMS
 
 from browser import changed_fraction, decode_png, open_browser, render
 

@@ -8,7 +8,7 @@ import pytest
 
 from gtctlc.cli import main
 from gtctlc.errors import RunFolderError
-from gtctlc.runfolder import MANIFEST, staged_run_folder
+from gtctlc.output.runfolder import MANIFEST, staged_run_folder
 
 
 def test_a_failed_run_leaves_nothing_that_looks_complete(tmp_path):
@@ -43,12 +43,12 @@ def test_interrupt_mid_suite_leaves_no_folder(tmp_path, monkeypatch, capsys):
 
 
 def test_failure_while_writing_artefacts_leaves_no_folder(tmp_path, monkeypatch):
-    import gtctlc.report as report
+    import gtctlc.output.writer as writer
 
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(report, "_figures", broken)
+    monkeypatch.setattr(writer, "_figures", broken)
     out = tmp_path / "run"
     with pytest.raises(OSError, match="disk full"):
         main(["run", "--out", str(out), "--duration", "0.05", "--quiet", "--no-animations",

@@ -15,7 +15,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import parse_config, shipped_config
 from gtctlc.errors import ConfigError
-from gtctlc.metrics import trace_metrics
+from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim.engine import simulate
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.executors import DaskExecutor, SerialExecutor

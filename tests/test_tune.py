@@ -13,7 +13,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import load_config, parse_config, shipped_config
 from gtctlc.errors import ConfigError
-from gtctlc.metrics import trace_metrics
+from gtctlc.output.metrics import trace_metrics
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.executors import ProcessExecutor
 from gtctlc.study.experiment import WORKER_MODULES, run_one

@@ -258,8 +258,8 @@ def test_fast_encoder_matches_meshcat_animation(robots):
         quat[:, 3] = np.abs(quat[:, 3])  # w >= 0, as meshcat's matrix->quaternion gives
         tracks.append((Node(("meshcat", "robot", f"link{i}")), np.hstack([xyz, quat])))
     for play, reps in ((True, 1), (False, float("inf"))):
-        ours = umsgpack.unpackb(viz._pack_set_animation(tracks, 30.0, play, reps))
-        reference = SetAnimation(viz._meshcat_animation(tracks, 30.0), play=play,
+        ours = umsgpack.unpackb(viz.encoding.pack_set_animation(tracks, 30.0, play, reps))
+        reference = SetAnimation(viz.encoding.meshcat_animation(tracks, 30.0), play=play,
                                  repetitions=reps).lower()
         assert ours.keys() == reference.keys()
         assert ours["options"] == reference["options"] and ours["path"] == reference["path"]

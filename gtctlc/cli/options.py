@@ -85,7 +85,8 @@ def add_out(p: argparse.ArgumentParser, default: str, *, noun: str = "output fol
     """--out DIR and --force; ``default`` names the default folder in the help.
 
     The default path and the "already exists" check are
-    :func:`gtctlc.runfolder.default_run_folder` and :func:`gtctlc.runfolder.check_free`.
+    :func:`gtctlc.output.runfolder.default_run_folder` and
+    :func:`gtctlc.output.runfolder.check_free`.
     """
     p.add_argument("--out", metavar="DIR", type=Path,
                    help=f"{noun} (default: runs/<timestamp>-{default}); an existing "

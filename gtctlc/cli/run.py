@@ -39,8 +39,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the suite, print the tables, write the run folder."""
     from gtctlc.config import load_config
-    from gtctlc.report import run_and_write
-    from gtctlc.runfolder import check_free, default_run_folder
+    from gtctlc.output.runfolder import check_free, default_run_folder
+    from gtctlc.output.writer import run_and_write
 
     cfg = load_config(args.config)
     if args.duration is not None:
@@ -60,8 +60,8 @@ def run(args: argparse.Namespace) -> int:
 
 def print_tables(result) -> None:
     """The metrics table and the paper comparison of a suite result, on stdout."""
-    from gtctlc.metrics import records_to_markdown
-    from gtctlc.report import compare_with_paper, comparison_markdown
+    from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+    from gtctlc.output.metrics import records_to_markdown
 
     records = result.records
     keys = ["scenario", "controller", "joint", "overshoot_pct", "rise_time_s",

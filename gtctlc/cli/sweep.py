@@ -51,7 +51,7 @@ def register(subparsers) -> None:
 def sweep(args: argparse.Namespace) -> int:
     """Run the sweep, write its folder, print the summary."""
     from gtctlc.config import load_config
-    from gtctlc.runfolder import check_free, default_run_folder, staged_run_folder
+    from gtctlc.output.runfolder import check_free, default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.sweep import run_sweep
@@ -76,7 +76,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def _print_summary(result, out: Path) -> None:
-    from gtctlc.metrics import records_to_markdown
+    from gtctlc.output.metrics import records_to_markdown
     from gtctlc.study.sweep_result import SUMMARY_METRICS
 
     rows = [r for r in result.summary() if r["joint"] == "all"

@@ -89,7 +89,7 @@ def _add_cost(p: argparse.ArgumentParser) -> None:
 def tune(args: argparse.Namespace) -> int:
     """Tune, write the folder (and --write-config), print the tables and the snippet."""
     from gtctlc.config import load_config
-    from gtctlc.runfolder import check_free, default_run_folder, staged_run_folder
+    from gtctlc.output.runfolder import check_free, default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.tune import tune as tune_gains

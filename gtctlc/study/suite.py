@@ -75,8 +75,8 @@ class SuiteResult:
 
     @property
     def records(self) -> list[dict]:
-        """Metric records: scenario × controller × joint (see :mod:`gtctlc.metrics`)."""
-        from gtctlc.metrics import metrics_table
+        """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`)."""
+        from gtctlc.output.metrics import metrics_table
 
         failed = {(f.scenario, f.controller) for f in self.failures}
         recs = metrics_table(self.traces)
@@ -98,8 +98,8 @@ class SuiteResult:
 
     def comparison(self) -> list[dict]:
         """The paper's claims beside this suite's numbers
-        (:func:`gtctlc.report.compare_with_paper`, controllers taken by family)."""
-        from gtctlc.report import compare_with_paper
+        (:func:`gtctlc.output.comparison.compare_with_paper`, controllers taken by family)."""
+        from gtctlc.output.comparison import compare_with_paper
 
         return compare_with_paper(self.records, families=self.families,
                                   reference_kind=self.experiment.config.reference.kind)
@@ -189,7 +189,7 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
             processes start with the forkserver method: a script calling this must guard
             it with ``if __name__ == "__main__":`` (Jupyter needs nothing).
         executor: An open :class:`~gtctlc.study.executors.Executor` to run on instead (it
-            is left open, e.g. for :func:`gtctlc.report.write_run` to draw figures on).
+            is left open, e.g. for :func:`gtctlc.output.writer.write_run` to draw figures on).
 
     Returns:
         The SuiteResult. Diverged runs are recorded in ``failures`` with their traces

@@ -2,7 +2,7 @@
 
 A sweep draws N plants from a seeded distribution of model errors
 (:mod:`gtctlc.study.plants`), runs every controller of a config on each (the config's
-reference, from its home pose), and tabulates the metrics of :mod:`gtctlc.metrics` per
+reference, from its home pose), and tabulates the metrics of :mod:`gtctlc.output.metrics` per
 plant × controller × joint (:class:`~gtctlc.study.sweep_result.SweepResult`). Only the
 plant changes: CTC and SMC keep the NOMINAL model (``Experiment.controller`` hands it to
 them), so their errors grow with the perturbation while a model-free law's may not.
@@ -86,7 +86,7 @@ def run_task(task: SweepTask) -> list[dict]:
 
     This is the function the executor ships to the workers.
     """
-    from gtctlc.metrics import METRIC_KEYS, trace_metrics
+    from gtctlc.output.metrics import METRIC_KEYS, trace_metrics
     from gtctlc.study.experiment import run_one
 
     exp = experiment_for(task.config)
@@ -101,7 +101,7 @@ def run_task(task: SweepTask) -> list[dict]:
 
 
 def _nan_metrics(n: int) -> list[dict]:
-    from gtctlc.metrics import METRIC_KEYS
+    from gtctlc.output.metrics import METRIC_KEYS
 
     return [dict.fromkeys(METRIC_KEYS, math.nan) for _ in range(n)]
 

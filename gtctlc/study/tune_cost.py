@@ -1,6 +1,6 @@
 """The cost that gain tuning minimises, as a picklable function of the gains.
 
-For one plant p, with the metrics of :mod:`gtctlc.metrics` per joint j,
+For one plant p, with the metrics of :mod:`gtctlc.output.metrics` per joint j,
 
     J_p = Σ_j [ w_itae · ITAE_j + w_os · overshoot_pct_j / 100 + w_ch · chattering_j ]
 
@@ -115,7 +115,7 @@ class GainCost:
     def breakdown(self, gains: Mapping[str, Any]) -> CostBreakdown:
         """Simulate every plant with these gains (tuned keys; the rest fixed)."""
         from gtctlc.config import ControllerConfig
-        from gtctlc.metrics import trace_metrics
+        from gtctlc.output.metrics import trace_metrics
         from gtctlc.study.cache import experiment_for
         from gtctlc.study.experiment import make_controller, run_controller
         from gtctlc.study.sweep import plant_noise

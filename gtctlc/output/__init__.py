@@ -1,0 +1,24 @@
+"""Outputs: what is made from finished runs, never re-simulating.
+
+* :mod:`~gtctlc.output.metrics`: per-joint metrics of a Trace, tables, CSV/JSON/Markdown.
+* :mod:`~gtctlc.output.comparison`: the paper's claims beside ours, judged by family.
+* :mod:`~gtctlc.output.report`: report.html, the index of a run folder.
+* :mod:`~gtctlc.output.runfolder`: run folders staged and renamed into place.
+* :mod:`~gtctlc.output.writer`: a suite's whole run folder (:func:`write_run`) and
+  ``gtctlc run``'s :func:`run_and_write`.
+"""
+
+from gtctlc._lazy import lazy_exports
+
+_WHERE = {
+    "METRIC_KEYS": "gtctlc.output.metrics",
+    "metrics_table": "gtctlc.output.metrics",
+    "trace_metrics": "gtctlc.output.metrics",
+    "PAPER_CLAIMS": "gtctlc.output.comparison",
+    "compare_with_paper": "gtctlc.output.comparison",
+    "staged_run_folder": "gtctlc.output.runfolder",
+    "run_and_write": "gtctlc.output.writer",
+    "write_run": "gtctlc.output.writer",
+}
+__all__ = sorted(_WHERE)
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

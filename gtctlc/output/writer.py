@@ -1,0 +1,240 @@
+"""Writing a run folder: tables, comparison with the paper, figures, animations, report.
+
+:func:`write_run` turns a :class:`~gtctlc.study.suite.SuiteResult` into a folder::
+
+    report.html          index linking everything below
+    metrics.json/.csv/.md  scenario × controller × joint, every metric
+    comparison.json/.md  the paper's claims beside ours, each judged
+    failures.json        runs that diverged (time, joint, message)
+    figures/*.png, *.svg tracking, tracking error, torque (chattering)
+    animations/*.html    Meshcat animations, one per run, playable offline
+    traces/*.npz         every trace (and .csv with output.trace_csv), the shared noise
+    config.toml          the config as it ran: every gain resolved, only the scenarios
+                         and controllers that ran (plus the disturbance's signal one)
+    versions.json        gtctlc, pin, numpy, python versions and the seed
+    manifest.json        every artefact with its path, size and SHA-256
+
+The folder is staged and renamed into place only when complete
+(:mod:`gtctlc.output.runfolder`). :func:`run_and_write` is what ``gtctlc run`` does: the
+suite and its folder, on one pool of worker processes.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+from gtctlc.output.metrics import write_metrics
+from gtctlc.output.report import report_html
+from gtctlc.output.runfolder import staged_run_folder
+from gtctlc.study.experiment import resolved_config
+from gtctlc.study.suite import SuiteResult
+
+__all__ = ["run_and_write", "write_run"]
+
+def _versions(result: SuiteResult) -> dict:
+    import pinocchio
+
+    import gtctlc
+
+    return {
+        "gtctlc": gtctlc.__version__,
+        "pin": pinocchio.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+        "seed": result.experiment.config.seed,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+@dataclass(frozen=True)
+class _FigureTask:
+    """One figure: its kind, the traces of one scenario, where to save it."""
+
+    kind: str  # "tracking", "torque" or "error"
+    scenario: str
+    traces: tuple
+    window: float | None
+    folder: Path
+
+
+def _draw_figure(task: _FigureTask) -> list[Path]:
+    from gtctlc.plots import plot_error, plot_torque, plot_tracking, save_figure
+
+    span = f" (first {task.window:g} s)" if task.window is not None else ""
+    if task.kind == "tracking":
+        fig = plot_tracking(task.traces, t_max=task.window,
+                            title=f"{task.scenario}: step tracking{span}")
+    elif task.kind == "error":
+        fig = plot_error(task.traces, t_max=task.window,
+                         title=f"{task.scenario}: tracking error{span}")
+    else:
+        fig = plot_torque(task.traces)
+    return save_figure(fig, task.folder, f"{task.scenario}_{task.kind}")
+
+
+def _figures(result: SuiteResult, folder: Path) -> None:
+    """Every figure; on worker processes when the suite ran on several."""
+    from gtctlc.errors import TaskFailed
+    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
+
+    window = result.experiment.config.output.figure_window
+    tasks = []
+    for scenario in result.scenarios():
+        traces = tuple(t for t in result.traces if t.scenario == scenario)
+        kinds = ("tracking", "torque", "error") if scenario == "model_error" else (
+            "tracking", "torque")
+        tasks += [_FigureTask(kind, scenario, traces, window, folder) for kind in kinds]
+    if result.executor is not None:  # the caller's pool, still open: reuse its workers
+        done = result.executor.run(_draw_figure, tasks)
+    else:
+        executor = (ProcessExecutor(result.workers,
+                                    preload=("gtctlc.plots", "matplotlib.pyplot"))
+                    if result.workers > 1 else SerialExecutor())
+        with executor:
+            done = executor.run(_draw_figure, tasks)
+    if done.interrupted:
+        raise KeyboardInterrupt
+    if done.errors:
+        raise TaskFailed(done.errors[0])
+
+
+def _animations(result: SuiteResult, folder: Path, fps: float) -> None:
+    from gtctlc.viz import MeshcatExporter
+
+    folder.mkdir(parents=True, exist_ok=True)
+    with MeshcatExporter() as exporter:
+        for tr in result.traces:
+            if tr.t.size < 2:  # a run that diverged at once: nothing to animate
+                continue
+            robot = result.experiment.plant(tr.scenario)
+            exporter.export(robot.model, robot.visual_model, tr.t, tr.q,
+                            folder / f"{tr.scenario}-{tr.controller}.html",
+                            q_ghost=tr.q_d, fps=fps,
+                            title=f"{robot.name}: {tr.label}")
+
+
+def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
+                  comparison: list[dict]) -> None:
+    """metrics.*, comparison.*, failures.json, config.toml (as it ran), versions.json."""
+    write_metrics(records, folder)
+    (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
+    (folder / "comparison.md").write_text(comparison_markdown(comparison))
+    (folder / "failures.json").write_text(json.dumps(
+        [f.__dict__ for f in result.failures], indent=1) + "\n")
+    (folder / "config.toml").write_text(resolved_config(
+        result.experiment, result.scenarios(), result.controllers()).to_toml())
+    (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
+
+
+def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
+    """Every trace as .npz (and .csv if asked), and the shared noise."""
+    folder.mkdir()
+    for tr in result.traces:
+        tr.save_npz(folder / f"{tr.scenario}-{tr.controller}.npz", compress=False)
+        if csv:
+            tr.to_csv(folder / f"{tr.scenario}-{tr.controller}.csv")
+    if result.disturbance is not None and result.signal_power is not None:
+        np.savez_compressed(folder / "disturbance.npz", tau_dist=result.disturbance,
+                            signal_power=result.signal_power)
+
+
+def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
+              figures: bool | None = None, animations: bool | None = None,
+              traces: bool | None = None) -> Path:
+    """Write the whole run folder for a suite result (staged, renamed when complete).
+
+    Args:
+        result: What :func:`gtctlc.study.suite.run_suite` returned.
+        dest: The run folder to create.
+        force: Replace an existing folder.
+        figures, animations, traces: Override the config's ``[output]`` switches.
+
+    Returns:
+        The run folder's path.
+    """
+    cfg = result.experiment.config
+    out = cfg.output
+    figures = out.figures if figures is None else figures
+    animations = out.animations if animations is None else animations
+    traces = out.traces if traces is None else traces
+    records = result.records
+    comparison = compare_with_paper(records, reference_kind=cfg.reference.kind,
+                                    families=result.families)
+    run = {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
+           "controllers": result.controllers()}
+    with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \
+            ThreadPoolExecutor(1) as background:
+        t_start = time.perf_counter()
+        # Figures on worker processes (when the suite used them) while this process
+        # writes the tables, traces and animations; otherwise here, after them.
+        parallel = figures and result.workers > 1
+        drawing = background.submit(_figures, result, folder / "figures") if parallel else None
+        t0 = time.perf_counter()
+        _write_tables(result, folder, records, comparison)
+        if traces:
+            _save_traces(result, folder / "traces", out.trace_csv)
+        result.timings["metrics"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        if animations:
+            _animations(result, folder / "animations", out.animation_fps)
+        result.timings["html"] = time.perf_counter() - t0
+        if drawing is not None:
+            drawing.result()  # re-raises a failure
+            result.timings["figures"] = time.perf_counter() - t_start  # overlapped
+        elif figures:
+            t0 = time.perf_counter()
+            _figures(result, folder / "figures")
+            result.timings["figures"] = time.perf_counter() - t0
+        (folder / "report.html").write_text(report_html(result, folder, comparison))
+    return Path(dest).expanduser().resolve()
+
+
+def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
+                  controllers: Sequence[str] | None = None, quiet: bool = True,
+                  workers: int | None = None, force: bool = False,
+                  figures: bool | None = None, animations: bool | None = None,
+                  before_writing=None) -> tuple[SuiteResult, Path]:
+    """Run a config's suite and write its run folder: what ``gtctlc run`` does.
+
+    One pool of worker processes serves the simulations and then the figures; it starts
+    (its forkserver importing Pinocchio) while this process builds the arm.
+
+    Args:
+        cfg: A validated Config.
+        dest: The run folder.
+        scenarios, controllers, quiet, workers: As for
+            :func:`gtctlc.study.suite.run_suite` (workers default: serial for short suites).
+        force, figures, animations: As for :func:`write_run`.
+        before_writing: Called with the SuiteResult before the folder is written.
+
+    Returns:
+        (the SuiteResult, the run folder's path).
+    """
+    from contextlib import nullcontext
+
+    from gtctlc.study.executors import ProcessExecutor
+    from gtctlc.study.experiment import WORKER_MODULES, build_experiment
+    from gtctlc.study.suite import run_suite, suite_workers
+
+    workers = workers or suite_workers(cfg, scenarios, controllers)
+    pool_cm = ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1 else nullcontext()
+    with pool_cm as pool:
+        if pool is not None:
+            pool.start()
+        exp = build_experiment(cfg)
+        result = run_suite(exp, scenarios=scenarios, controllers=controllers, quiet=quiet,
+                           workers=workers, executor=pool)
+        if before_writing is not None:
+            before_writing(result)
+        folder = write_run(result, dest, force=force, figures=figures, animations=animations)
+    return result, folder
+
