@@ -22,6 +22,7 @@ repository's DESIGN.md.
 from __future__ import annotations
 
 from gtctlc._lazy import lazy_exports
+from gtctlc.controllers.registry import FAMILIES
 from gtctlc.errors import (
     ArgumentError,
     ConfigError,
@@ -47,11 +48,9 @@ _WHERE = {
     # configs
     "Config": "gtctlc.config", "load_config": "gtctlc.config", "parse_config": "gtctlc.config",
     "shipped_config": "gtctlc.config", "shipped_configs": "gtctlc.config",
-    # controllers and the fuzzy layer
-    "Controller": "gtctlc.controllers.base", "CTC": "gtctlc.controllers.ctc",
-    "SMC": "gtctlc.controllers.smc", "FSMC": "gtctlc.controllers.fsmc",
-    "CTLC": "gtctlc.controllers.ctlc", "GTFSMC": "gtctlc.controllers.tuned",
-    "GTCTLC": "gtctlc.controllers.tuned", "MamdaniSystem": "gtctlc.fuzzy",
+    # controllers (each family, from the registry) and the fuzzy layer
+    "Controller": "gtctlc.controllers.base", **{f.type: f.module for f in FAMILIES},
+    "MamdaniSystem": "gtctlc.fuzzy",
     "paper_tau_fuzzy": "gtctlc.fuzzy", "default_alpha_supervisor": "gtctlc.fuzzy",
     # simulation
     "simulate": "gtctlc.sim.engine", "SimulationSettings": "gtctlc.sim.settings",

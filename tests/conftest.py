@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -77,3 +79,21 @@ def dask_client():
     yield client
     client.close()
     cluster.close()
+
+
+def meshcat_servers() -> list[int]:
+    """PIDs of live (non-zombie) meshcat server processes started by this test process."""
+    done = subprocess.run(["ps", "-eo", "pid=,ppid=,stat=,args="], capture_output=True,
+                          text=True, check=True)
+    pids = []
+    for line in done.stdout.splitlines():
+        pid, ppid, stat, args = line.split(None, 3)
+        if int(ppid) == os.getpid() and "meshcat" in args and not stat.startswith("Z"):
+            pids.append(int(pid))
+    return pids
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process exists and is not a zombie."""
+    done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)
+    stat = done.stdout.strip()
+    return bool(stat) and not stat.startswith("Z")

@@ -74,7 +74,7 @@ def test_gtctlc_with_alpha_one_equals_ctlc(puma):
 
 
 def test_laws_match_the_design_table(rng):
-    """Each torque equals DESIGN.md's formula evaluated by hand."""
+    """Each torque equals its law in DESIGN.md ("Controllers"), evaluated by hand."""
     F = paper_tau_fuzzy()
     m_hat = np.array([[2.0, 0.1, 0.0], [0.1, 3.0, 0.2], [0.0, 0.2, 1.0]])
     alpha = lambda x: 0.5 + 0.4 * np.cos(np.clip(x, -1, 1))  # noqa: E731 a test supervisor

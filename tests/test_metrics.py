@@ -94,15 +94,9 @@ def test_table_records_and_files(tmp_path):
     assert "| scenario | controller | joint |" in paths[2].read_text()
 
 
-def test_torque_plot_envelope_keeps_every_extreme():
-    from gtctlc.plots import _envelope
+def test_a_run_that_diverges_at_its_first_sample_gives_nan_metrics():
+    from gtctlc.output.metrics import METRIC_KEYS, joint_metrics
 
-    t = np.linspace(0, 10, 10001)
-    y = np.sin(t) + 0.5 * (-1.0) ** np.arange(t.size)  # chattering on a slow signal
-    tt, yy = _envelope(t, y)
-    assert yy.size <= 4000
-    assert yy.max() == y.max() and yy.min() == y.min()
-    # every bin of the original lies within the envelope drawn for it
-    assert np.all(np.diff(tt) >= 0)
-    short_t, short_y = _envelope(t[:100], y[:100])
-    assert np.array_equal(short_y, y[:100])
+    empty = np.empty(0)
+    m = joint_metrics(empty, empty, empty, empty, empty.astype(bool))
+    assert set(m) == set(METRIC_KEYS) and all(math.isnan(v) for v in m.values())

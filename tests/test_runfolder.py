@@ -87,3 +87,14 @@ def test_manifest_lists_every_file_with_size(tmp_path):
     assert manifest["seed"] == 7
     assert {(a["path"], a["size"]) for a in manifest["artefacts"]} == {
         ("a.txt", 5), ("sub/b.bin", 10)}
+
+
+def test_one_default_name_and_one_existence_check(tmp_path):
+    from gtctlc.output.runfolder import check_free, default_run_folder
+
+    path = default_run_folder("paper", "-sweep")
+    assert path.parent.name == "runs" and path.name.endswith("-paper-sweep")
+    check_free(tmp_path / "new")  # absent: fine
+    with pytest.raises(RunFolderError, match=r"config file '.*' already exists; pass --force"):
+        check_free(tmp_path, what="config file")
+    check_free(tmp_path, force=True)

@@ -14,7 +14,7 @@ import pytest
 
 from gtctlc.cli import main
 from gtctlc.config import parse_config, shipped_config
-from gtctlc.errors import ConfigError
+from gtctlc.errors import ArgumentError, ConfigError
 from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim.engine import simulate
 from gtctlc.study.cache import experiment_for
@@ -211,13 +211,19 @@ def test_summary_statistics_match_numpy():
     (lambda: PlantSpec(disturbance_seed=-1), r"disturbance_seed = -1"),
     (lambda: run_sweep(CFG, SweepSpec(n=1), controllers=["GTCTCL"]),
      r"unknown controller 'GTCTCL' \(did you mean 'GTCTLC'\?\)"),
-    (lambda: run_sweep(CFG, plants=[]), r"the plant list is empty"),
     (lambda: run_sweep(CFG, SweepSpec(n=1), controllers=["CTC", "CTC"]),
      r"each name may appear only once"),
 ])
 def test_bad_input_is_rejected(make, match):
     with pytest.raises(ConfigError, match=match):
         make()
+
+
+def test_bad_plants_are_argument_errors():
+    with pytest.raises(ArgumentError, match=r"the plant list is empty"):
+        run_sweep(CFG, plants=[])
+    with pytest.raises(ArgumentError, match=r"plants\[0\] = 1.2: expected a PlantSpec"):
+        run_sweep(CFG, plants=[1.2])
 
 
 # ---------------------------------------------------------------------- CLI

@@ -1,4 +1,4 @@
-"""Offline Meshcat HTML animations: file contents, headless-browser rendering, server hygiene.
+"""Offline Meshcat HTML animations: file contents, encoding, headless-browser rendering.
 
 The browser tests drive headless Chromium over the DevTools protocol on a pipe
 (``--remote-debugging-pipe``, no extra packages). A page passes when, with the
@@ -16,10 +16,7 @@ import base64
 import importlib.metadata
 import os
 import re
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
@@ -41,11 +38,11 @@ from browser import changed_fraction as _changed_fraction  # noqa: E402
 from browser import chromium_binary as _chromium_binary  # noqa: E402
 from browser import decode_png as _decode_png  # noqa: E402
 from browser import render as _render  # noqa: E402
+from conftest import meshcat_servers, pid_alive  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PUMA_URDF = REPO / "urdf" / "puma560_3dof.urdf"
 SHOTS_DIR = Path(os.environ.get("GTCTLC_VIZ_SHOTS", tempfile.gettempdir())) / "gtctlc_viz_shots"
-
 
 
 # ---------------------------------------------------------------------------- models
@@ -343,7 +340,7 @@ def test_export_animation_html_one_call(robots, tmp_path):
     path = viz.export_animation_html(model, visual, t, q, tmp_path / "one.html",
                                      q_ghost=q_ghost, title="one call")
     assert path.is_file() and "<title>one call</title>" in path.read_text(encoding="utf-8")
-    assert _meshcat_servers() == []
+    assert meshcat_servers() == []
 
 
 @pytest.mark.parametrize(("mesh_source", "max_mb"), [("file", 25.0), ("triangles", 6.0)])
@@ -368,114 +365,11 @@ def test_html_iframe(exported):
     assert '"' not in shown.data.split('srcdoc="', 1)[1].split('" style=', 1)[0]
 
 
-def test_import_is_lazy():
-    code = ("import sys, gtctlc.viz; "
-            "bad = [m for m in ('meshcat', 'pinocchio', 'zmq', 'IPython') if m in sys.modules]; "
-            "print(bad); sys.exit(1 if bad else 0)")
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                          text=True, timeout=60)
-    assert done.returncode == 0, done.stdout + done.stderr
-
-
-# ---------------------------------------------------------------------------- server hygiene
-def _meshcat_servers() -> list[int]:
-    """PIDs of live (non-zombie) meshcat server processes started by this test process."""
-    done = subprocess.run(["ps", "-eo", "pid=,ppid=,stat=,args="], capture_output=True,
-                          text=True, check=True)
-    pids = []
-    for line in done.stdout.splitlines():
-        pid, ppid, stat, args = line.split(None, 3)
-        if int(ppid) == os.getpid() and "meshcat" in args and not stat.startswith("Z"):
-            pids.append(int(pid))
-    return pids
-
-
-def _pid_alive(pid: int) -> bool:
-    done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)
-    stat = done.stdout.strip()
-    return bool(stat) and not stat.startswith("Z")
-
-
-def _listening_addresses(pid: int) -> list[str]:
-    """Local ``ip:port`` of every TCP socket the process listens on (from /proc)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    found = []
-    for table, width in (("tcp", 8), ("tcp6", 32)):
-        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
-            fields = line.split()
-            local, state, inode = fields[1], fields[3], fields[9]
-            if state != "0A" or inode not in inodes:  # 0A = LISTEN
-                continue
-            hex_ip, hex_port = local.split(":")
-            raw = bytes.fromhex(hex_ip)
-            if width == 8:
-                ip = ".".join(str(b) for b in raw[::-1])
-            else:  # four little-endian 32-bit words
-                words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
-                ip = ":".join(b"".join(words).hex()[i:i + 4] for i in range(0, 32, 4))
-            found.append(f"{ip}:{int(hex_port, 16)}")
-    return found
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_server_listens_on_loopback_only():
-    with viz.MeshcatExporter() as exporter:
-        pid = exporter.server_process.pid
-        addresses = _listening_addresses(pid)
-        assert exporter.zmq_url.startswith("tcp://127.0.0.1:")
-        assert exporter.web_url.startswith("http://127.0.0.1:")
-    assert len(addresses) == 2, addresses  # the ZMQ socket and the tornado file server
-    assert all(a.startswith("127.0.0.1:") for a in addresses), addresses
-    assert not _pid_alive(pid)
-
-
 def test_server_stops_after_with_block(exported):
     assert exported["server_alive_at_end_of_block"] is True  # it did serve the whole block...
     assert exported["server_proc_after"] is None  # ...and the exporter let go of it
-    assert not _pid_alive(exported["server_pid"])
-    assert _meshcat_servers() == []
-
-
-@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
-def test_server_stops_on_error(error, robots, tmp_path):
-    model, visual = robots["ur5"]
-    t, q, _ = _trace(model, duration=0.1)
-    with pytest.raises(error):
-        with viz.MeshcatExporter() as exporter:
-            proc = exporter.server_process
-            exporter.export(model, visual, t, q, tmp_path / "a.html")
-            raise error("interrupted mid-suite")
-    assert proc.poll() is not None  # reaped: no zombie, no orphan
-    assert not _pid_alive(proc.pid)
-    assert _meshcat_servers() == []
-
-
-def test_server_dies_with_its_parent(tmp_path):
-    """A python process killed by SIGKILL cannot clean up: PR_SET_PDEATHSIG does it."""
-    if not sys.platform.startswith("linux"):
-        pytest.skip("PR_SET_PDEATHSIG is Linux-only")
-    code = ("import sys, time, gtctlc.viz as v; ex = v.MeshcatExporter().start(); "
-            "print(ex.server_process.pid, flush=True); time.sleep(60)")
-    parent = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, stdout=subprocess.PIPE,
-                              text=True)
-    try:
-        server_pid = int(parent.stdout.readline())
-        assert _pid_alive(server_pid)
-    finally:
-        parent.kill()
-        parent.wait(timeout=10)
-        parent.stdout.close()
-    deadline = time.monotonic() + 10
-    while _pid_alive(server_pid) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not _pid_alive(server_pid)
+    assert not pid_alive(exported["server_pid"])
+    assert meshcat_servers() == []
 
 
 @pytest.fixture(scope="module")

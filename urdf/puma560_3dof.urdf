@@ -8,7 +8,7 @@
   roboticstoolbox.models.DH.Puma560, which holds the Armstrong/Corke consensus values
   (P. Corke and B. Armstrong-Helouvry, "A search for consensus among model parameters
   reported for the PUMA 560 robot", Proc. IEEE ICRA 1994, pp. 1608-1613). The same table
-  is in /work/shared/DESIGN.md, section "The robot". Standard DH, A_i = Rz(theta_i) Tz(d_i)
+  is in the repository's DESIGN.md, section "The robot". Standard DH, A_i = Rz(theta_i) Tz(d_i)
   Tx(a_i) Rx(alpha_i); centre of mass r_i in the distal DH frame i; inertia I_i about the
   COM in frame-i axes; gravity -9.81 m/s^2 along base z (Pinocchio's default).
 

@@ -6,16 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from gtctlc.cli.options import (
-    add_config,
-    add_distribution,
-    add_executor,
-    add_out,
-    csv_list,
-    pos_int,
-    positive_float,
-    spec_from_args,
-)
+from gtctlc.cli import options
 
 __all__ = ["register"]
 
@@ -31,18 +22,18 @@ def register(subparsers) -> None:
                     "controller on each (CTC and SMC keep the nominal model), and write "
                     "DIR/sweep.csv (plant × controller × joint), DIR/summary.csv and a box "
                     "plot. The same seed gives the same tables on every backend.")
-    add_config(p)
-    p.add_argument("--n", metavar="N", type=pos_int, default=SweepSpec.n,
+    options.add_config(p)
+    p.add_argument("--n", metavar="N", type=options.pos_int, default=SweepSpec.n,
                    help="number of plants (default %(default)s)")
-    add_out(p, "<config name>-sweep")
-    p.add_argument("--controllers", metavar="A,B", type=csv_list,
+    options.add_out(p, "<config name>-sweep")
+    p.add_argument("--controllers", metavar="A,B", type=options.csv_list,
                    help="comma-separated controller names (default: all in the config)")
-    p.add_argument("--duration", metavar="SECONDS", type=positive_float,
+    p.add_argument("--duration", metavar="SECONDS", type=options.positive_float,
                    help="simulated time per run, overriding the config")
-    add_distribution(p)
+    options.add_distribution(p)
     p.add_argument("--seed", type=int, default=None,
                    help="seed of the draws (default: the config's seed)")
-    add_executor(p)
+    options.add_executor(p)
     p.add_argument("--no-figures", action="store_true", help="skip the box plot")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(handler=sweep)
@@ -59,7 +50,7 @@ def sweep(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if args.duration is not None:
         cfg = cfg.with_duration(args.duration)
-    spec = spec_from_args(args, args.n)
+    spec = options.spec_from_args(args, args.n)
     out = args.out or default_run_folder(cfg.name, "-sweep")
     check_free(out, force=args.force)
     with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:

@@ -5,18 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gtctlc.cli.options import (
-    add_config,
-    add_distribution,
-    add_executor,
-    add_out,
-    csv_list,
-    nonneg_float,
-    pair,
-    pos_int,
-    positive_float,
-    spec_from_args,
-)
+from gtctlc.cli import options
 
 __all__ = ["register"]
 
@@ -30,13 +19,13 @@ def register(subparsers) -> None:
                     "(a diverged run costs w_div), averaged over the nominal plant and "
                     "--mc Monte Carlo plants. Writes the tuned [controllers.NAME] TOML "
                     "snippet, the full config with it merged, and a before/after table.")
-    add_config(p)
+    options.add_config(p)
     p.add_argument("--controller", required=True, metavar="NAME",
                    help="the controller to tune (its name in the config)")
     _add_search(p)
     _add_cost(p)
-    add_executor(p)
-    add_out(p, "<config>-tune-<NAME>", replaces="output folder / --write-config file")
+    options.add_executor(p)
+    options.add_out(p, "<config>-tune-<NAME>", replaces="output folder / --write-config file")
     p.add_argument("--write-config", metavar="OUT.toml", type=Path,
                    help="also write the full config with the tuned gains here "
                         "(`gtctlc run OUT.toml` runs it)")
@@ -49,25 +38,25 @@ def _add_search(p: argparse.ArgumentParser) -> None:
     from gtctlc.study.tune import TuneSpec
 
     d = TuneSpec("x")
-    p.add_argument("--gains", metavar="A,B", type=csv_list,
+    p.add_argument("--gains", metavar="A,B", type=options.csv_list,
                    help="gain keys to tune (default: all of the family's, except those at 0)")
     p.add_argument("--per-joint", action="store_true",
                    help="one factor per joint (default: one per gain, joints' ratios kept)")
-    p.add_argument("--scale-range", metavar="LOW,HIGH", type=pair, default=d.scale_range,
+    p.add_argument("--scale-range", metavar="LOW,HIGH", type=options.pair, default=d.scale_range,
                    help="default bounds as factors on the starting gains (default 0.25,4)")
     p.add_argument("--bounds", metavar="FILE", type=Path,
                    help="TOML file of absolute bounds: [NAME] gain = [low, high]")
-    p.add_argument("--duration", metavar="SECONDS", type=positive_float, default=d.duration,
+    p.add_argument("--duration", metavar="SECONDS", type=options.positive_float, default=d.duration,
                    help="simulated horizon per evaluation (default %(default)s s)")
     p.add_argument("--mc", metavar="M", type=int, default=0,
                    help="Monte Carlo plants besides the nominal one (default 0); their "
                         "distribution as for gtctlc sweep")
-    add_distribution(p)
+    options.add_distribution(p)
     p.add_argument("--seed", type=int, default=None,
                    help="seed of DE and of the Monte Carlo draws (default: the config's)")
-    p.add_argument("--popsize", type=pos_int, default=d.popsize,
+    p.add_argument("--popsize", type=options.pos_int, default=d.popsize,
                    help="DE population per dimension (default %(default)s)")
-    p.add_argument("--maxiter", type=pos_int, default=d.maxiter,
+    p.add_argument("--maxiter", type=options.pos_int, default=d.maxiter,
                    help="DE generations (default %(default)s)")
 
 
@@ -76,13 +65,13 @@ def _add_cost(p: argparse.ArgumentParser) -> None:
     from gtctlc.study.tune import CostWeights
 
     w = CostWeights()
-    p.add_argument("--w-itae", type=nonneg_float, default=w.itae, metavar="W",
+    p.add_argument("--w-itae", type=options.nonneg_float, default=w.itae, metavar="W",
                    help="ITAE weight [1/(rad·s²)] (default %(default)s)")
-    p.add_argument("--w-overshoot", type=nonneg_float, default=w.overshoot, metavar="W",
+    p.add_argument("--w-overshoot", type=options.nonneg_float, default=w.overshoot, metavar="W",
                    help="overshoot weight per 100 %% (default %(default)s)")
-    p.add_argument("--w-chattering", type=nonneg_float, default=w.chattering, metavar="W",
+    p.add_argument("--w-chattering", type=options.nonneg_float, default=w.chattering, metavar="W",
                    help="chattering weight [1/(N·m)] (default %(default)s)")
-    p.add_argument("--w-diverged", type=nonneg_float, default=w.diverged, metavar="J",
+    p.add_argument("--w-diverged", type=options.nonneg_float, default=w.diverged, metavar="J",
                    help="cost of a diverged run (default %(default)s)")
 
 
@@ -130,5 +119,5 @@ def _spec(args: argparse.Namespace, cfg, cc):
         per_joint=args.per_joint, scale_range=args.scale_range, bounds=bounds,
         duration=args.duration,
         weights=CostWeights(args.w_itae, args.w_overshoot, args.w_chattering, args.w_diverged),
-        mc=args.mc, mc_spec=spec_from_args(args, 1), popsize=args.popsize,
+        mc=args.mc, mc_spec=options.spec_from_args(args, 1), popsize=args.popsize,
         maxiter=args.maxiter, seed=args.seed)

@@ -17,16 +17,12 @@ Pinocchio), so that the registry can be read without it.
 """
 
 from gtctlc._lazy import lazy_exports
+from gtctlc.controllers.registry import FAMILIES
 
 _WHERE = {
     "Controller": "gtctlc.controllers.base",
     "gain_vector": "gtctlc.controllers.base",
-    "CTC": "gtctlc.controllers.ctc",
-    "SMC": "gtctlc.controllers.smc",
-    "FSMC": "gtctlc.controllers.fsmc",
-    "CTLC": "gtctlc.controllers.ctlc",
-    "GTFSMC": "gtctlc.controllers.tuned",
-    "GTCTLC": "gtctlc.controllers.tuned",
+    **{f.type: f.module for f in FAMILIES},
 }
 __all__ = sorted(_WHERE)
 __getattr__, __dir__ = lazy_exports(__name__, _WHERE)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from gtctlc.errors import ConfigError
+from gtctlc.errors import ArgumentError
 
 __all__ = ["band_limited_white_noise", "noise_power", "signal_power"]
 
@@ -37,7 +37,7 @@ def band_limited_white_noise(n_samples: int, control_dt: float, sample_time: flo
     """
     hold = int(round(sample_time / control_dt))
     if hold < 1 or abs(hold * control_dt - sample_time) > 1e-9 * sample_time:
-        raise ConfigError(f"noise sample_time {sample_time} s is not a whole multiple of "
+        raise ArgumentError(f"noise sample_time {sample_time} s is not a whole multiple of "
                           f"control_dt {control_dt} s")
     power = np.asarray(power, dtype=float)
     n_draws = math.ceil(n_samples / hold)

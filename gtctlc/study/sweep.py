@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
 from gtctlc.study.cache import build_and_cache, experiment_for
 from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
 from gtctlc.study.sweep_result import STATUSES, SUMMARY_METRICS, SweepResult
@@ -152,6 +152,7 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
 
     Raises:
         ConfigError: bad config, spec, or an unknown controller name.
+        ArgumentError: an empty plant list, or plants that are not PlantSpecs.
     """
     from gtctlc.config import load_config
     from gtctlc.study.executors import SerialExecutor, TaskError
@@ -199,10 +200,10 @@ def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str
 def _explicit(plants: Sequence[PlantSpec]) -> list[PlantSpec]:
     plants = list(plants)
     if not plants:
-        raise ConfigError("sweep: the plant list is empty; expected at least one plant")
+        raise ArgumentError("sweep: the plant list is empty; expected at least one plant")
     for i, p in enumerate(plants):
         if not isinstance(p, PlantSpec):
-            raise ConfigError(f"plants[{i}] = {p!r}: expected a PlantSpec")
+            raise ArgumentError(f"plants[{i}] = {p!r}: expected a PlantSpec")
     return plants
 
 

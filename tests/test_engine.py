@@ -1,4 +1,4 @@
-"""The sampled-data simulator: energy, zero-order hold, saturation, divergence, Trace I/O."""
+"""The sampled-data simulator: energy, zero-order hold, saturation, divergence, the loop."""
 
 from __future__ import annotations
 
@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from gtctlc.controllers import CTC, Controller
-from gtctlc.errors import ArgumentError, ConfigError, SimulationDiverged
+from gtctlc.errors import ArgumentError, SimulationDiverged
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import Step
-from gtctlc.sim.trace import Trace
 
 from conftest import PUMA_HOME
 
@@ -105,39 +104,10 @@ def test_nan_torque_is_divergence(planar2):
                  SimulationSettings(duration=0.01))
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(control_dt=1e-3, plant_dt=3e-4), "not a whole multiple of plant_dt"),
-    (dict(duration=-1.0), "duration"),
-    (dict(control_dt=0.0), "control_dt"),
-    (dict(integrator="euler"), "euler.*rk4, scipy"),
-    (dict(duration=0.0105, control_dt=1e-3), "whole number of control periods"),
-])
-def test_bad_settings(kwargs, match):
-    with pytest.raises(ConfigError, match=match):
-        SimulationSettings(**kwargs)
-
-
 def test_nan_in_q0_is_rejected(planar2):
     with pytest.raises(ArgumentError, match=r"q0 = \[nan, 0.0\]"):
         simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0),
                  SimulationSettings(duration=0.01), q0=[np.nan, 0.0])
-
-
-def test_trace_roundtrips_npz_and_csv(puma, tmp_path):
-    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 1.0), SimulationSettings(duration=0.05))
-    back = Trace.load_npz(tr.save_npz(tmp_path / "t.npz"))
-    for name in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(tr, name))
-    assert back.settings["gains"]["kp"] == [100.0] * 3 and back.joint_names == tr.joint_names
-    path = tr.to_csv(tmp_path / "t.csv")
-    csv = np.loadtxt(path, delimiter=",", skiprows=2)  # metadata line, header
-    assert csv.shape == (tr.t.size, 1 + 8 * 3)
-    np.testing.assert_array_equal(csv[:, 1:4], tr.q)
-    again = Trace.load_csv(path)
-    for name in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
-        np.testing.assert_array_equal(getattr(again, name), getattr(tr, name))
-    assert (again.controller, again.scenario, again.joint_names) == (
-        tr.controller, tr.scenario, tr.joint_names)
 
 
 def _plain_simulation(plant, controller, reference, s, q0, disturbance):

@@ -1,0 +1,72 @@
+"""The package's shape: modules ≤ 400 lines, functions ≤ 60, no private imports across
+modules, and no reference to anything outside the repository."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "gtctlc"
+SOURCES = sorted(PACKAGE.rglob("*.py"))
+MAX_MODULE_LINES = 400
+MAX_FUNCTION_LINES = 60
+#: The sampled-data loop, which the batched engine replaces next (DESIGN.md, "Simulation").
+LONG_FUNCTIONS_ALLOWED = {("sim/engine.py", "simulate"), ("sim/engine.py", "_plant_stepper")}
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(PACKAGE).as_posix()
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=_rel)
+def test_module_and_function_sizes(path):
+    text = path.read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= MAX_MODULE_LINES
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            start = min([d.lineno for d in node.decorator_list] + [node.lineno])
+            length = node.end_lineno - start + 1
+            if (_rel(path), node.name) not in LONG_FUNCTIONS_ALLOWED:
+                assert length <= MAX_FUNCTION_LINES, f"{node.name}: {length} lines"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=_rel)
+def test_no_module_imports_another_modules_private_names(path):
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("gtctlc"):
+            private = [a.name for a in node.names
+                       if a.name.startswith("_") and not a.name.endswith("__")]
+            assert not private, f"from {node.module} import {private}"
+
+
+def _repository_files():
+    for path in sorted(ROOT.rglob("*")):
+        parts = path.relative_to(ROOT).parts
+        if path.is_file() and not {".git", ".venv", "build", "dist"} & set(parts) and \
+                not any(p.startswith(".") or p.endswith(".egg-info") for p in parts) and \
+                path.suffix in {".py", ".md", ".toml", ".urdf", ".ipynb", ".cfg", ""}:
+            yield path
+
+
+def test_nothing_points_outside_the_repository():
+    outside = re.compile(r"(/work/|/home/|/Users/|\.\./shared|seed/0)")
+    for path in _repository_files():
+        if path == Path(__file__):
+            continue
+        text = path.read_text(encoding="utf-8", errors="replace")
+        assert not outside.search(text), f"{path.relative_to(ROOT)}: {outside.search(text)}"
+
+
+def test_the_design_document_is_here_and_cited_sections_exist():
+    design = (ROOT / "DESIGN.md").read_text(encoding="utf-8")
+    headings = set(re.findall(r"^#+ (.+)$", design, flags=re.M))
+    for path in _repository_files():
+        if path.name == "DESIGN.md":
+            continue
+        for cited in re.findall(r'DESIGN\.md[,:]? (?:section )?[("“]([^")”]+)[")”]',
+                                path.read_text(encoding="utf-8", errors="replace")):
+            assert cited in headings, f"{path.relative_to(ROOT)} cites DESIGN.md {cited!r}"

@@ -1,0 +1,42 @@
+"""Trace: a run's time series, saved and loaded losslessly (npz, CSV), and bad files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gtctlc.controllers import CTC
+from gtctlc.errors import TraceFileError
+from gtctlc.sim import SimulationSettings, Step, simulate
+from gtctlc.sim.trace import Trace
+
+from conftest import PUMA_HOME
+
+
+def test_trace_roundtrips_npz_and_csv(puma, tmp_path):
+    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 1.0), SimulationSettings(duration=0.05))
+    back = Trace.load_npz(tr.save_npz(tmp_path / "t.npz"))
+    for name in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(tr, name))
+    assert back.settings["gains"]["kp"] == [100.0] * 3 and back.joint_names == tr.joint_names
+    path = tr.to_csv(tmp_path / "t.csv")
+    csv = np.loadtxt(path, delimiter=",", skiprows=2)  # metadata line, header
+    assert csv.shape == (tr.t.size, 1 + 8 * 3)
+    np.testing.assert_array_equal(csv[:, 1:4], tr.q)
+    again = Trace.load_csv(path)
+    for name in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(tr, name))
+    assert (again.controller, again.scenario, again.joint_names) == (
+        tr.controller, tr.scenario, tr.joint_names)
+
+
+def test_a_missing_or_foreign_file_is_a_trace_file_error(tmp_path):
+    with pytest.raises(TraceFileError, match="trace file not found"):
+        Trace.load_npz(tmp_path / "nope.npz")
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(TraceFileError, match="is not a gtctlc trace: missing"):
+        Trace.load_npz(tmp_path / "other.npz")
+    (tmp_path / "other.csv").write_text("t,q\n0,0\n")
+    with pytest.raises(TraceFileError, match="not a gtctlc trace CSV"):
+        Trace.load_csv(tmp_path / "other.csv")
+    assert issubclass(TraceFileError, OSError)
