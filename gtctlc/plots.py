@@ -156,7 +156,7 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
     x labels count the failed runs.
 
     Args:
-        rows: A sweep's table rows (:attr:`gtctlc.study.sweep_result.SweepResult.rows`).
+        rows: A sweep's table rows (``SweepResult.rows``, :mod:`gtctlc.study.sweep_result`).
         controllers: The controllers, in box order.
         metrics: The metric keys, one row of axes each (a sweep's default:
             :data:`gtctlc.study.sweep_result.SUMMARY_METRICS`).

@@ -92,6 +92,7 @@ def meshcat_servers() -> list[int]:
             pids.append(int(pid))
     return pids
 
+
 def pid_alive(pid: int) -> bool:
     """Whether a process exists and is not a zombie."""
     done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)

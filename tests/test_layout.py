@@ -46,7 +46,7 @@ def test_no_module_imports_another_modules_private_names(path):
 def _repository_files():
     for path in sorted(ROOT.rglob("*")):
         parts = path.relative_to(ROOT).parts
-        if path.is_file() and not {".git", ".venv", "build", "dist"} & set(parts) and \
+        if path.is_file() and not {".git", ".venv", "build", "dist", "runs"} & set(parts) and \
                 not any(p.startswith(".") or p.endswith(".egg-info") for p in parts) and \
                 path.suffix in {".py", ".md", ".toml", ".urdf", ".ipynb", ".cfg", ""}:
             yield path

@@ -28,6 +28,8 @@ def test_wheel_holds_the_arm_and_the_configs(wheel):
     for cfg in ("paper", "ur5", "panda", "double_pendulum"):
         assert f"gtctlc/config/shipped/{cfg}.toml" in names
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/")) for n in names)
+    for init in sorted((ROOT / "gtctlc").rglob("__init__.py")):  # every subpackage travels
+        assert init.relative_to(ROOT).as_posix() in names, init
 
 
 def test_installed_copy_finds_its_data(wheel, tmp_path):

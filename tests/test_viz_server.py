@@ -61,6 +61,7 @@ def _listening_addresses(pid: int) -> list[str]:
             found.append(f"{ip}:{int(hex_port, 16)}")
     return found
 
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_server_listens_on_loopback_only():
     with viz.MeshcatExporter() as exporter:
@@ -71,6 +72,7 @@ def test_server_listens_on_loopback_only():
     assert len(addresses) == 2, addresses  # the ZMQ socket and the tornado file server
     assert all(a.startswith("127.0.0.1:") for a in addresses), addresses
     assert not pid_alive(pid)
+
 
 @pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
 def test_server_stops_on_error(error, puma, tmp_path):
@@ -83,6 +85,7 @@ def test_server_stops_on_error(error, puma, tmp_path):
     assert proc.poll() is not None  # reaped: no zombie, no orphan
     assert not pid_alive(proc.pid)
     assert meshcat_servers() == []
+
 
 def test_server_dies_with_its_parent(tmp_path):
     """A python process killed by SIGKILL cannot clean up: PR_SET_PDEATHSIG does it."""
@@ -103,6 +106,7 @@ def test_server_dies_with_its_parent(tmp_path):
     while pid_alive(server_pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not pid_alive(server_pid)
+
 
 def test_import_is_lazy():
     code = ("import sys, gtctlc.viz; "

@@ -24,6 +24,8 @@ PAPER_CLAIMS = {
     "steady_state_error_gt_rad": 0.0,
     "steady_state_error_ctc_smc_rad": -1.6e-5,
 }
+
+
 def _members(records: list[dict], scenario: str, role: Role,
              families: Mapping[str, str] | None) -> list[str]:
     """The controllers of a scenario whose family has ``role``, by family name (then run

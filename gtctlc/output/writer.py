@@ -40,6 +40,7 @@ from gtctlc.study.suite import SuiteResult
 
 __all__ = ["run_and_write", "write_run"]
 
+
 def _versions(result: SuiteResult) -> dict:
     import pinocchio
 

@@ -21,7 +21,7 @@ def meshcat_animation(tracks: list[tuple[Any, np.ndarray]], fps: float) -> Any:
 
     Args:
         tracks: (meshcat node, poses (F, 7)) per moving node, as
-            :func:`gtctlc.viz.geometry.placements` gives them.
+            :func:`gtctlc.viz.trajectory.placements` gives them.
         fps: Frame rate [frames/s].
     """
     import pinocchio as pin
@@ -113,7 +113,7 @@ def pack_set_animation(tracks: list[tuple[Any, np.ndarray]], fps: float, play: b
 
     Args:
         tracks: (meshcat node, poses (F, 7)) per moving node, as
-            :func:`gtctlc.viz.geometry.placements` gives them.
+            :func:`gtctlc.viz.trajectory.placements` gives them.
         fps: Frame rate [frames/s].
         play: Start playing on load.
         repetitions: Number of plays (``math.inf``: forever).

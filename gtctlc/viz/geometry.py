@@ -1,4 +1,4 @@
-"""Meshcat geometry for a Pinocchio visual model: meshes, primitives, materials, poses.
+"""Meshcat geometry for a Pinocchio visual model: meshes, primitives, materials, names.
 
 A ``pin.GeometryObject`` becomes a Meshcat geometry (:func:`load_geometry`: the mesh
 file's content, coal's triangles, or a primitive), a material (:func:`material`, the
