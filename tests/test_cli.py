@@ -84,6 +84,12 @@ BAD_CONFIGS = [
      r"reference.amplitude has 2 values; expected a scalar or 3 values"),
     ("ragged m_hat", _mutate(("controllers", "CTLC", "m_hat"), [[1.0, 0.0], [0.0]]),
      r"CTLC m_hat = \[\[1.0, 0.0\], \[0.0\]\] is not a vector or a square matrix"),
+    ("alpha_scales naming an unknown gain", _mutate(("controllers", "GTCTLC", "alpha_scales"),
+                                                    ["kp", "lam"]),
+     r"GTCTLC alpha_scales = \['kp', 'lam'\]: expected a non-empty list of distinct names "
+     r"from \['kp', 'kv'\]"),
+    ("alpha_scales of numbers", _mutate(("controllers", "GTCTLC", "alpha_scales"), [1.0]),
+     r"controllers.GTCTLC.alpha_scales\[0\] = 1.0: expected a string"),
     ("alpha supervisor outside (0, 1]", _mutate(("fuzzy",), {"alpha": {
         "input": {"universe": [-1.0, 1.0], "evenly_spaced": ["N", "Z", "P"]},
         "output": {"universe": [-2.0, 3.0], "evenly_spaced": ["S", "M", "L"]},
@@ -170,6 +176,9 @@ def test_config_show_round_trips(tmp_path, capsys):
         ga, gb = a.controller(name).gains(), b.controller(name).gains()
         assert ga.keys() == gb.keys()
         for key in ga:
+            if key == "alpha_scales":  # names, not numbers
+                assert ga[key] == gb[key] == ["kp", "kv"]
+                continue
             np.testing.assert_allclose(ga[key], gb[key], rtol=1e-15, err_msg=f"{name}.{key}")
     x = np.linspace(-1.2, 1.2, 97)
     np.testing.assert_allclose(a.tau_fuzzy(x), b.tau_fuzzy(x), atol=1e-12)

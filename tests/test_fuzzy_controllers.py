@@ -18,7 +18,7 @@ from gtctlc.study.experiment import build_experiment
 from conftest import PUMA_HOME
 
 FSMC_GAINS = dict(lam=10.0, k=50.0, phi=0.5, input_scale=1.0)
-CTLC_GAINS = dict(kp=100.0, kv=13.15, input_scale=1.0)
+CTLC_GAINS = dict(kp=100.0, kv=13.15, input_scale=50.0)
 MODEL_CALLS = ("crba", "rnea", "nonLinearEffects", "computeGeneralizedGravity",
                "computeCoriolisMatrix", "computeAllTerms")
 
@@ -44,7 +44,7 @@ def test_fuzzy_controllers_never_touch_m_or_n(puma, trapped_model):
     m_hat = [3.7, 4.2, 0.69]
     controllers = [FSMC(3, **FSMC_GAINS), CTLC(3, m_hat, **CTLC_GAINS),
                    GTFSMC(3, alpha_input_scale=10.0, **FSMC_GAINS),
-                   GTCTLC(3, m_hat, alpha_input_scale=7.6, **CTLC_GAINS)]
+                   GTCTLC(3, m_hat, alpha_input_scale=370.0, **CTLC_GAINS)]
     ref = Step(PUMA_HOME, 1.0)
     for ctrl in controllers:
         tr = simulate(puma, ctrl, ref, SimulationSettings(duration=2.0))
@@ -73,6 +73,34 @@ def test_gtctlc_with_alpha_one_equals_ctlc(puma):
     np.testing.assert_array_equal(a.tau_cmd, b.tau_cmd)
 
 
+@pytest.mark.parametrize("scales, kp_factor, kv_factor", [
+    (["kp", "kv"], 0.6, 0.6), (["kp"], 0.6, 1.0), (["kv"], 1.0, 0.6)])
+def test_gtctlc_with_a_constant_alpha_is_ctlc_with_scaled_gains(puma, scales, kp_factor,
+                                                                 kv_factor):
+    """α ≡ 0.6 multiplies exactly the gains alpha_scales names, inside L (eqs. 31-32)."""
+    ref = Step(PUMA_HOME, 1.0)
+    s = SimulationSettings(duration=0.5)
+    m_hat = np.diag(puma.mass_matrix(PUMA_HOME))
+    kp, kv = np.array([21.0, 28.0, 99.0]), np.array([6.0, 7.0, 13.0])
+    base = dict(input_scale=[78.0, 6.7, 68.0], output_scale=[0.19, 0.79, 0.22])
+    a = simulate(puma, CTLC(3, m_hat, kp=kp_factor * kp, kv=kv_factor * kv, **base), ref, s)
+    b = simulate(puma, GTCTLC(3, m_hat, alpha=lambda x: 0.6 * ones(x), kp=kp, kv=kv,
+                              alpha_scales=scales, **base), ref, s)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.tau_cmd, b.tau_cmd, rtol=0, atol=1e-9)
+
+
+def test_alpha_matters_gtctlc_differs_from_ctlc_on_the_paper_step():
+    """DESIGN: on the PUMA step GTCTLC and CTLC differ by more than 10 mrad (the old law,
+    whose surface ė + (K_p/K_v)e ignored α, differed by about 5 mrad)."""
+    exp = build_experiment("paper")
+    s = SimulationSettings(duration=3.0)
+    q = {n: simulate(exp.robot, exp.controller(n), exp.reference, s, q0=exp.home).q
+         for n in ("CTLC", "GTCTLC")}
+    gap = np.max(np.abs(q["GTCTLC"] - q["CTLC"]), axis=0)
+    assert np.all(gap > 0.010), gap
+
+
 def test_laws_match_the_design_table(rng):
     """Each torque equals its law in DESIGN.md ("Controllers"), evaluated by hand."""
     F = paper_tau_fuzzy()
@@ -94,16 +122,20 @@ def test_laws_match_the_design_table(rng):
                      alpha_input_scale=3.0).torque(0, q, v, ref)
         np.testing.assert_allclose(got, expected, atol=1e-12)
         kp, kv = np.array([90.0, 60.0, 30.0]), np.array([12.0, 10.0, 8.0])
-        S = de + kp / kv * e
-        expected = 1.5 * F(S / s_in) + m_hat @ (ref.a + kv * de + kp * e)
-        got = CTLC(3, m_hat, F, kp=kp, kv=kv, input_scale=s_in,
+        l_in = np.array([40.0, 60.0, 20.0])  # [N·m]: CTLC's fuzzy input is a torque
+        L = m_hat @ (ref.a + kv * de + kp * e)
+        expected = 1.5 * F(L / l_in) + L
+        got = CTLC(3, m_hat, F, kp=kp, kv=kv, input_scale=l_in,
                    output_scale=1.5).torque(0, q, v, ref)
         np.testing.assert_allclose(got, expected, atol=1e-12)
-        a = alpha(S / 3.0)
-        expected = 1.5 * F(S / s_in) + m_hat @ (ref.a + a * kv * de + a * kp * e)
-        got = GTCTLC(3, m_hat, F, alpha, kp=kp, kv=kv, input_scale=s_in, output_scale=1.5,
-                     alpha_input_scale=3.0).torque(0, q, v, ref)
-        np.testing.assert_allclose(got, expected, atol=1e-12)
+        a = alpha(L / 30.0)  # S₀ = L with the base gains
+        for scales, fp, fv in ((["kp", "kv"], a, a), (["kp"], a, 1.0), (["kv"], 1.0, a)):
+            L_t = m_hat @ (ref.a + fv * kv * de + fp * kp * e)
+            expected = 1.5 * F(L_t / l_in) + L_t
+            got = GTCTLC(3, m_hat, F, alpha, kp=kp, kv=kv, input_scale=l_in,
+                         output_scale=1.5, alpha_input_scale=30.0,
+                         alpha_scales=scales).torque(0, q, v, ref)
+            np.testing.assert_allclose(got, expected, atol=1e-12, err_msg=str(scales))
 
 
 def test_paper_config_fuzzy_controllers_reach_the_step():
@@ -128,6 +160,12 @@ def test_paper_config_fuzzy_controllers_reach_the_step():
      "symmetric"),
     (lambda: CTLC(3, m_hat=[1.0, -2.0, 1.0]), r"m_hat.*-2.0"),
     (lambda: FSMC(3, lam=-1.0), r"FSMC lam \[1/s\] = \[-1.0, -1.0, -1.0\]"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_scales=["kp", "kd"]),
+     r"GTCTLC alpha_scales = \['kp', 'kd'\]: expected a non-empty list of distinct names "
+     r"from \['kp', 'kv'\]"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_scales=[]), r"alpha_scales = \[\]"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_scales=["kp", "kp"]), r"distinct"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_scales="kp"), r"alpha_scales = 'kp'"),
 ])
 def test_bad_fuzzy_controller_gains(build, match):
     with pytest.raises(GainError, match=match):

@@ -189,7 +189,9 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
                     f"unknown key controllers.{name}.{key} for a {ctype} controller"
                     f"{did_you_mean(key, allowed)}"
                 )
-            gains[key] = _check_gain_value(value, f"controllers.{name}.{key}")
+            where = f"controllers.{name}.{key}"
+            gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
+                          else _check_gain_value(value, where))
         out.append(ControllerConfig(name=name, type=ctype, gains=gains))
     if order is not None:
         order = _coerce(order, list[str], "controllers.order")
@@ -202,6 +204,10 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     if not out:
         raise ConfigError("controllers: the config defines no controller")
     return tuple(out)
+
+
+#: Gain keys whose value is a list of names, not numbers (checked by the controller).
+_NAME_GAINS = ("alpha_scales",)
 
 
 def _check_gain_value(value, where: str):

@@ -33,10 +33,11 @@ BASELINE: Final = "baseline"
 #: Role of GTFSMC and GTCTLC in the paper's comparison.
 GAIN_TUNED: Final = "gain_tuned"
 
-#: Units of every gain key, for tables and messages.
+#: Units of every gain key, for tables and messages (a family may override some:
+#: :meth:`Family.unit`; CTLC's fuzzy input is a torque).
 GAIN_UNITS = {"kp": "1/s²", "kv": "1/s", "lam": "1/s", "k": "N·m", "phi": "rad/s",
               "input_scale": "rad/s", "output_scale": "1", "alpha_input_scale": "rad/s",
-              "m_hat": "kg·m²"}
+              "m_hat": "kg·m²", "alpha_scales": "names"}
 
 #: What the experiment builder can hand a family's constructor besides its gains.
 Input = Literal["tau_fuzzy", "alpha", "m_hat"]
@@ -59,6 +60,7 @@ class Family:
             systems (``tau_fuzzy``, ``alpha``) and the default inertia estimate
             (``m_hat``, which a config may set as a gain). Model-based families
             (:attr:`uses_model`) get the nominal Robot, the others the joint count.
+        units: (key, unit) pairs where this family's unit differs from GAIN_UNITS.
     """
 
     type: str
@@ -69,6 +71,11 @@ class Family:
     cost: int
     role: Role | None = None
     inputs: tuple[Input, ...] = ()
+    units: tuple[tuple[str, str], ...] = ()
+
+    def unit(self, key: str) -> str:
+        """The unit of one of this family's gain keys."""
+        return dict(self.units).get(key, GAIN_UNITS.get(key, "gain unit"))
 
     @property
     def cls(self) -> builtins.type[Controller]:
@@ -85,6 +92,8 @@ class Family:
 
 _FSMC_GAINS = ("lam", "k", "phi", "input_scale", "output_scale")
 _CTLC_GAINS = ("kp", "kv", "input_scale", "output_scale")
+#: CTLC's fuzzy input (and GTCTLC's α input) is L = M̂(q̈_d + K_v ė + K_p e), a torque.
+_CTLC_UNITS = (("input_scale", "N·m"), ("alpha_input_scale", "N·m"))
 
 #: The six families, in the paper's order.
 FAMILIES: tuple[Family, ...] = (
@@ -95,13 +104,14 @@ FAMILIES: tuple[Family, ...] = (
     Family("FSMC", "gtctlc.controllers.fsmc", _FSMC_GAINS, _FSMC_GAINS,
            color="#2ca02c", cost=2, inputs=("tau_fuzzy",)),
     Family("CTLC", "gtctlc.controllers.ctlc", (*_CTLC_GAINS, "m_hat"), _CTLC_GAINS,
-           color="#d62728", cost=3, inputs=("tau_fuzzy", "m_hat")),
+           color="#d62728", cost=3, inputs=("tau_fuzzy", "m_hat"), units=_CTLC_UNITS),
     Family("GTFSMC", "gtctlc.controllers.tuned", (*_FSMC_GAINS, "alpha_input_scale"),
            (*_FSMC_GAINS, "alpha_input_scale"),
            color="#9467bd", cost=4, role=GAIN_TUNED, inputs=("tau_fuzzy", "alpha")),
-    Family("GTCTLC", "gtctlc.controllers.tuned", (*_CTLC_GAINS, "m_hat", "alpha_input_scale"),
-           (*_CTLC_GAINS, "alpha_input_scale"),
-           color="#8c564b", cost=5, role=GAIN_TUNED, inputs=("tau_fuzzy", "alpha", "m_hat")),
+    Family("GTCTLC", "gtctlc.controllers.tuned",
+           (*_CTLC_GAINS, "m_hat", "alpha_input_scale", "alpha_scales"),
+           (*_CTLC_GAINS, "alpha_input_scale"), color="#8c564b", cost=5, role=GAIN_TUNED,
+           inputs=("tau_fuzzy", "alpha", "m_hat"), units=_CTLC_UNITS),
 )
 
 #: The family names, i.e. the valid config ``type`` values.

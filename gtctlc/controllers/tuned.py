@@ -4,23 +4,27 @@ A second Mamdani system, the supervisor A(·), maps the distance to the sliding 
 S₀ to a gain factor α ∈ (0, 1] (near 1 close to the surface, smaller far from it):
 
 * GTFSMC: S₀ = ė + λe; α = A(S₀); S = ė + αλe; then the FSMC law on S.
-* GTCTLC: S₀ = ė + (K_p/K_v)e; α = A(S₀); K_p ← αK_p, K_v ← αK_v; then the CTLC law.
-  (Scaling both gains leaves the surface slope K_p/K_v, hence S, unchanged; α scales
-  the PD part of the M̂ term.)
+* GTCTLC: S₀ = L = M̂(q̈_d + K_v ė + K_p e) with the base gains [N·m]; α = A(S₀);
+  K_p ← αK_p and K_v ← αK_v inside L (eqs. 31-32; ``alpha_scales`` says which of the
+  two α multiplies, both by default); then the CTLC law τ = τ_fuzzy(L) + L on that L.
+  α changes both the fuzzy input and the linear part.
 
 With α ≡ 1 each equals its base controller sample for sample.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
-__all__ = ["GTCTLC", "GTFSMC"]
+__all__ = ["ALPHA_SCALES", "GTCTLC", "GTFSMC", "check_alpha_scales"]
 
 
 def _supervisor(alpha: FuzzyMap | None, n: int, scale, name: str) -> ScaledFuzzy:
@@ -59,29 +63,51 @@ class GTFSMC(FSMC):
         return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist()}
 
 
+#: The gains GTCTLC's α may multiply inside L (config ``alpha_scales``).
+ALPHA_SCALES = ("kp", "kv")
+
+
+def check_alpha_scales(value, what: str) -> tuple[str, ...]:
+    """Validate ``alpha_scales``: a non-empty list of distinct names from ALPHA_SCALES."""
+    if (not isinstance(value, list | tuple) or not value or len(set(value)) != len(value)
+            or not all(isinstance(x, str) and x in ALPHA_SCALES for x in value)):
+        raise GainError(f"{what} = {value!r}: expected a non-empty list of distinct names "
+                        f"from {list(ALPHA_SCALES)}")
+    return tuple(x for x in ALPHA_SCALES if x in value)
+
+
 class GTCTLC(CTLC):
-    """CTLC whose PD gains are tuned online: K_p ← A(S₀)K_p, K_v ← A(S₀)K_v.
+    """CTLC whose gains are tuned online: α = A(L₀), K_p ← αK_p, K_v ← αK_v inside L.
 
     Args:
         n: Number of joints.
         m_hat: Constant inertia estimate [kg·m²].
         tau_fuzzy: As for :class:`~gtctlc.controllers.ctlc.CTLC`.
         alpha: The supervisor A on a normalised input (default supervisor).
-        alpha_input_scale: |S₀| [rad/s] mapped to the edge of A's input universe.
-        **gains: kp, kv, input_scale, output_scale as for CTLC.
+        alpha_input_scale: |S₀| = |L| with the base gains [N·m] mapped to the edge of A's
+            input universe.
+        alpha_scales: Which gains α multiplies: ``["kp", "kv"]`` (default, eqs. 31-32:
+            the PD as a whole) or one of them (``["kp"]`` raises the damping far from
+            the surface, the analogue of GTFSMC's αλ).
+        **gains: kp, kv, input_scale [N·m], output_scale as for CTLC.
     """
 
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None,
-                 alpha: FuzzyMap | None = None, *, alpha_input_scale=7.6,
-                 name: str = "GTCTLC", **gains) -> None:
+                 alpha: FuzzyMap | None = None, *, alpha_input_scale=50.0,
+                 alpha_scales: Sequence[str] = ALPHA_SCALES, name: str = "GTCTLC",
+                 **gains) -> None:
         super().__init__(n, m_hat, tau_fuzzy, name=name, **gains)
         self.alpha = _supervisor(alpha, n, alpha_input_scale, name)
+        self.alpha_scales = check_alpha_scales(alpha_scales, f"{name} alpha_scales")
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         e = ref.q - q
         de = ref.v - v
-        a = self.alpha(de + self._slope * e)
-        return self.law(e, de, ref.a, a)
+        a = self.alpha(self.linear_part(e, de, ref.a))
+        L = self.linear_part(e, de, ref.a, a if "kp" in self.alpha_scales else 1.0,
+                             a if "kv" in self.alpha_scales else 1.0)
+        return self.law(L)
 
     def gains(self) -> dict[str, list]:
-        return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist()}
+        return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist(),
+                "alpha_scales": list(self.alpha_scales)}

@@ -234,8 +234,11 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
 def _compact(gains: dict) -> dict:
     """Gains as a person writes them: a uniform vector as a scalar, a diagonal M̂ as its
     diagonal."""
-    out = {}
+    out: dict[str, Any] = {}
     for key, value in gains.items():
+        if isinstance(value, list) and value and isinstance(value[0], str):
+            out[key] = list(value)  # names (alpha_scales)
+            continue
         arr = np.asarray(value, dtype=float)
         if arr.ndim == 2 and np.array_equal(arr, np.diag(np.diag(arr))):
             arr = np.diag(arr)

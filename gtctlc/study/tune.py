@@ -209,8 +209,8 @@ def _variables(spec: TuneSpec, ctype: str, start: dict[str, list[float]], n: int
                 if not f_lo < f_hi:
                     where = "" if j is None else f" on joint {names[j]!r}"
                     raise ConfigError(
-                        f"tune bounds {key} = [{lo:g}, {hi:g}] {GAIN_UNITS[key]}{where}: no "
-                        f"common factor keeps the starting gains {g} inside them"
+                        f"tune bounds {key} = [{lo:g}, {hi:g}] {family(ctype).unit(key)}"
+                        f"{where}: no common factor keeps the starting gains {g} inside them"
                         + ("; try --per-joint" if j is None else ""))
             else:
                 f_lo, f_hi = spec.scale_range

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.controllers.registry import GAIN_UNITS
+from gtctlc.controllers.registry import family
 
 if TYPE_CHECKING:
     from gtctlc.config import Config
@@ -118,7 +118,8 @@ class TuneResult:
                 return f"{vals[0]:.6g}"
             return "[" + ", ".join(f"{v:.6g}" for v in vals) + "]"
 
-        rows = [{"item": key, "unit": GAIN_UNITS.get(key, ""), "before": fmt(self.start[key]),
+        fam = family(self.config.controller(self.spec.controller).type)
+        rows = [{"item": key, "unit": fam.unit(key), "before": fmt(self.start[key]),
                  "after": fmt(self.tuned[key])} for key in self.tuned]
         for item, unit, attr in (("cost J", "", "J"), ("ITAE (Σ joints)", "rad·s²", "itae"),
                                  ("overshoot (Σ joints)", "%", "overshoot_pct"),
