@@ -43,6 +43,15 @@ def planar2() -> Robot:
     return Robot.from_urdf(DATA / "planar2.urdf")
 
 
+@pytest.fixture(scope="session")
+def paper_suite():
+    """The shipped paper config as it ships: three scenarios, six controllers, its own
+    10 s horizon, serially (shared by the tests of metrics, health and the comparison)."""
+    from gtctlc.study.suite import run_suite
+
+    return _quiet(run_suite, "paper", workers=1)
+
+
 @pytest.fixture()
 def rng() -> np.random.Generator:
     return np.random.default_rng(20111)

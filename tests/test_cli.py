@@ -216,7 +216,7 @@ def test_run_folder_config_is_what_ran(tmp_path, capsys):
     cfg = load_config(out / "config.toml")
     assert [c.name for c in cfg.controllers] == ["SMC", "GTFSMC"]
     assert not cfg.scenarios.disturbance.enabled and cfg.scenarios.model_error.enabled
-    assert cfg.controller("GTFSMC").gains["alpha_input_scale"] == 10.0
+    assert cfg.controller("GTFSMC").gains["alpha_input_scale"] == [4.59512, 5.28895, 9.96937]
     manifest = __import__("json").loads((out / "manifest.json").read_text())
     assert manifest["scenarios"] == ["step", "model_error"]
     assert manifest["controllers"] == ["SMC", "GTFSMC"]

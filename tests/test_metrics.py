@@ -1,4 +1,5 @@
-"""Metrics on analytic signals whose overshoot, rise and settling time are known."""
+"""Metrics of a trace: errors, effort, post-transient chattering, saturation and speed,
+against closed forms (the step-response metrics themselves: tests/test_stepinfo.py)."""
 
 from __future__ import annotations
 
@@ -12,55 +13,17 @@ from gtctlc.output.metrics import (
     METRIC_KEYS,
     joint_metrics,
     metrics_table,
-    rise_time,
-    settling_time,
-    step_overshoot,
+    post_transient_start,
     write_metrics,
 )
 from gtctlc.sim.trace import Trace
 
-T = np.linspace(0.0, 10.0, 100001)  # 0.1 ms grid
 
-
-def underdamped(t, zeta, wn, y0=0.0, step=1.0):
-    wd = wn * math.sqrt(1 - zeta**2)
-    e = np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
-    return y0 + step * (1 - e)
-
-
-def test_overshoot_of_second_order_step():
-    for zeta in (0.2, 0.5, 0.6575, 0.9):
-        y = underdamped(T, zeta, 10.0)
-        expected = 100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
-        assert step_overshoot(y, 0.0, 1.0) == pytest.approx(expected, abs=1e-4)
-
-
-def test_overshoot_of_a_downward_step_and_of_no_overshoot():
-    y = underdamped(T, 0.5, 10.0, y0=2.0, step=-0.5)
-    assert step_overshoot(y, 2.0, 1.5) == pytest.approx(16.303, abs=1e-3)
-    assert step_overshoot(1 - np.exp(-T), 0.0, 1.0) == 0.0
-
-
-def test_rise_and_settling_time_of_first_order_step():
-    tau = 0.3  # y = 1 − exp(−t/τ): 10-90 % rise τ ln 9, 2 % settling τ ln 50
-    y = 1 - np.exp(-T / tau)
-    assert rise_time(T, y, 0.0, 1.0) == pytest.approx(tau * math.log(9), abs=1e-6)
-    assert settling_time(T, y, 0.0, 1.0) == pytest.approx(tau * math.log(50), abs=1e-6)
-
-
-def test_settling_time_of_a_ramp_and_never_settling():
-    y = np.clip(T / 2.0, 0, 1)  # reaches 0.98 at t = 1.96 s
-    assert settling_time(T, y, 0.0, 1.0) == pytest.approx(1.96, abs=1e-6)
-    assert math.isnan(settling_time(T, 0.5 * np.ones_like(T), 0.0, 1.0))
-    assert math.isnan(rise_time(T, 0.5 * np.ones_like(T), 0.0, 1.0))
-
-
-def test_errors_effort_and_chattering_closed_forms():
+def test_errors_and_effort_closed_forms():
     t = np.linspace(0.0, 2.0, 20001)
     q_d = np.ones_like(t)
     q = 1 - np.exp(-t)  # e = exp(−t)
     tau = 3.0 * np.ones_like(t)
-    tau[::2] = -3.0  # ±3 N·m alternating every sample: |Δτ| = 6 each step
     m = joint_metrics(t, q, q_d, tau)
     assert m["iae"] == pytest.approx(1 - math.exp(-2), rel=1e-7)
     assert m["itae"] == pytest.approx(1 - 3 * math.exp(-2), rel=1e-6)
@@ -69,10 +32,70 @@ def test_errors_effort_and_chattering_closed_forms():
         np.mean(np.exp(-t[-1001:])), rel=1e-12)
     assert m["peak_torque_nm"] == 3.0
     assert m["effort"] == pytest.approx(9.0 * 2.0, rel=1e-9)
-    assert m["chattering"] == pytest.approx(6.0)
-    assert m["torque_tv_per_s"] == pytest.approx(6.0 * 20000 / 2.0)
-    smooth = joint_metrics(t, q, q_d, np.sin(t))
-    assert smooth["chattering"] < 1e-3
+
+
+def _ramp_run(T: float, chatter_after: bool):
+    """q ramps 0 → 1 over 1 s, then holds: it enters the ±2 % band at t = 0.98 s. τ
+    alternates ±3 N·m sample by sample either before or after that, smooth elsewhere."""
+    t = np.arange(0.0, T + 5e-4, 1e-3)
+    q = np.clip(t, 0.0, 1.0)
+    tau = 0.5 * np.sin(t)
+    sign = np.where(np.arange(t.size) % 2 == 0, 3.0, -3.0)
+    window = t >= 0.98 if chatter_after else t < 0.98
+    tau = np.where(window, sign, tau)
+    return t, q, np.ones_like(t), tau
+
+
+@pytest.mark.parametrize("T", [2.0, 10.0])
+def test_chattering_is_measured_after_the_settling_time(T):
+    """DESIGN: a long quiet tail must not dilute a chattering steady state, nor a
+    chattering transient inflate a quiet one; the window starts at the settling time."""
+    t, q, q_d, tau = _ramp_run(T, chatter_after=True)
+    m = joint_metrics(t, q, q_d, tau)
+    assert m["settling_time_s"] == pytest.approx(0.98, abs=1e-9)
+    assert m["chattering"] == pytest.approx(6.0, rel=1e-12)  # |Δτ| = 6 every step
+    k0 = post_transient_start(t, m["settling_time_s"])
+    assert t[k0] == pytest.approx(0.98, abs=1e-9)
+    assert m["torque_tv_per_s"] == pytest.approx(6.0 * (t.size - 1 - k0) / (t[-1] - t[k0]))
+    t, q, q_d, tau = _ramp_run(T, chatter_after=False)
+    quiet = joint_metrics(t, q, q_d, tau)
+    assert quiet["chattering"] < 1e-3  # the transient's ±3 N·m does not count
+
+
+def test_the_window_of_a_joint_that_never_settles_is_the_second_half():
+    t = np.linspace(0.0, 2.0, 2001)
+    q = 0.5 + 0.4 * np.sin(7 * t)  # never settles
+    tau = np.where(t < 1.0, 0.0, np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0))
+    m = joint_metrics(t, q, np.ones_like(t), tau)
+    assert math.isnan(m["settling_time_s"])
+    assert post_transient_start(t, math.nan) == 1000
+    assert m["chattering"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_saturation_and_velocity_limit_shares():
+    t = np.linspace(0.0, 1.0, 1001)
+    v = np.where(t < 0.25, 3.0, 0.5)  # over 2 rad/s on the first 250 samples
+    sat = t < 0.1
+    m = joint_metrics(t, t, np.ones_like(t), np.ones_like(t), sat, v, 2.0)
+    assert m["saturation_pct"] == pytest.approx(100 * 100 / 1001)
+    assert m["velocity_limit_pct"] == pytest.approx(100 * 250 / 1001)
+    for limit in (None, 0.0, math.inf):  # no URDF limit: not measured
+        assert math.isnan(joint_metrics(t, t, t, t, sat, v, limit)["velocity_limit_pct"])
+
+
+def test_zero_and_downward_steps():
+    t = np.linspace(0.0, 3.0, 3001)
+    still = joint_metrics(t, 0.2 + 1e-6 * np.sin(t), np.full_like(t, 0.2), np.zeros_like(t))
+    for key in ("overshoot_pct", "overshoot_vs_reference_pct", "rise_time_s",
+                "settling_time_s"):
+        assert math.isnan(still[key]), key  # no step commanded: no step metrics
+    assert abs(still["steady_state_error_rad"]) < 1e-6
+    down = 1.0 - 0.98 * (1 - np.exp(-t / 0.2))  # 1 → 0.02 (r = 0): settles short of r
+    m = joint_metrics(t, down, np.zeros_like(t), np.zeros_like(t))
+    # the tail still creeps by e^{-14}: its last samples pass the tail mean by ~1e-5 %
+    assert m["overshoot_pct"] < 1e-4 and m["overshoot_vs_reference_pct"] == 0.0
+    assert m["rise_time_s"] == pytest.approx(0.2 * math.log(9), abs=2e-3)
+    assert m["steady_state_error_rad"] == pytest.approx(-0.02, abs=1e-4)
 
 
 def test_table_records_and_files(tmp_path):
@@ -86,9 +109,8 @@ def test_table_records_and_files(tmp_path):
     assert set(METRIC_KEYS) <= set(records[0]) and records[1]["joint"] == "b"
     paths = write_metrics(records, tmp_path)
     data = json.loads(paths[0].read_text())
-    for key in ("scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
-                "settling_time_s", "steady_state_error_rad", "rms_error_rad", "iae", "itae",
-                "peak_torque_nm", "effort", "chattering"):
+    assert data[0]["overshoot_pct"] is None  # q never moves: NaN, written as null
+    for key in ("scenario", "controller", "joint", *METRIC_KEYS):
         assert key in data[0]
     assert data[0]["steady_state_error_rad"] == 1.0
     assert "| scenario | controller | joint |" in paths[2].read_text()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 import tomllib
 
 import pytest
@@ -24,6 +25,9 @@ pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWa
 
 PAPER = tomllib.loads(shipped_config("paper").read_text())
 CFG = load_config("paper")
+#: paper.toml's CTC and SMC gains, per joint, as the file gives them.
+CTC_START = {k: PAPER["controllers"]["CTC"][k] for k in ("kp", "kv")}
+SMC_K = PAPER["controllers"]["SMC"]["k"]
 QUICK = dict(duration=0.3, popsize=4, maxiter=3)
 
 
@@ -35,11 +39,13 @@ def ctc_result():
 def test_tuning_lowers_the_cost(ctc_result):
     r = ctc_result
     assert r.improved and r.after.J < r.before.J
-    assert set(r.tuned) == {"kp", "kv"} and r.start == {"kp": [100.0] * 3, "kv": [13.15] * 3}
+    assert set(r.tuned) == {"kp", "kv"} and r.start == CTC_START
     assert r.tuned != r.start
-    for (key, joint, lo, hi), start in zip(r.factor_bounds, (100.0, 13.15), strict=True):
+    for key, joint, lo, hi in r.factor_bounds:  # one shared factor per gain
         assert joint is None and (lo, hi) == (0.25, 4.0)
-        assert lo * start <= r.tuned[key][0] <= hi * start
+        factors = [g / g0 for g, g0 in zip(r.tuned[key], CTC_START[key], strict=True)]
+        assert lo <= factors[0] <= hi  # the tuned gains are rounded to 6 digits:
+        assert factors == pytest.approx([factors[0]] * 3, rel=1e-5)
     assert r.history == sorted(r.history, reverse=True)  # the best never gets worse
     assert r.history[-1] <= r.before.J and r.nfev >= 4 * 2
     # the tuned cost is what the gains give, re-evaluated independently of DE
@@ -74,8 +80,9 @@ def test_the_cost_is_the_documented_formula():
 
 def test_a_diverged_plant_costs_the_penalty():
     exp = experiment_for(CFG.with_duration(0.3))
-    cost = GainCost(config=exp.config, controller="CTC", ctype="CTC", fixed={},
-                    start={"kp": (100.0,) * 3}, variables=(("kp", None),),
+    cost = GainCost(config=exp.config, controller="CTC", ctype="CTC",
+                    fixed={"kv": CTC_START["kv"]},
+                    start={"kp": tuple(CTC_START["kp"])}, variables=(("kp", None),),
                     plants=(PlantSpec(), PlantSpec(extra_viscous_friction=-200.0)),
                     noise_power=None, weights=CostWeights(diverged=500.0))
     b = cost.breakdown(cost.gains([0.0]))
@@ -137,17 +144,17 @@ def test_bounds_file_and_per_joint_factors(tmp_path):
     path.write_text("[SMC]\nk = [100.0, 800.0]  # N·m\n[CTC]\nkp = [50.0, 200.0]\n")
     names = [c.name for c in CFG.controllers]
     assert read_bounds(path, "SMC", "SMC", names) == {"k": (100.0, 800.0)}
-    # shared factor on k = [370, 420, 70]: every joint stays inside [100, 800] N·m
+    # a shared factor on paper.toml's k: every joint stays inside [100, 800] N·m
     r = tune(CFG, TuneSpec("SMC", gains=("k",), bounds={"k": (100.0, 800.0)}, duration=0.2,
                            popsize=2, maxiter=1))
     ((key, joint, lo, hi),) = r.factor_bounds
     assert key == "k" and joint is None
-    assert lo == pytest.approx(100.0 / 70.0) and hi == pytest.approx(800.0 / 420.0)
+    assert lo == pytest.approx(100.0 / min(SMC_K)) and hi == pytest.approx(800.0 / max(SMC_K))
     assert all(100.0 - 1e-9 <= g <= 800.0 + 1e-9 for g in r.tuned["k"])
     per = tune(CFG, TuneSpec("SMC", gains=("k",), bounds={"k": (100.0, 800.0)}, per_joint=True,
                              duration=0.2, popsize=2, maxiter=1))
     assert [j for _, j, _, _ in per.factor_bounds] == [0, 1, 2]
-    assert per.factor_bounds[2][2:] == pytest.approx((100.0 / 70.0, 800.0 / 70.0))
+    assert per.factor_bounds[2][2:] == pytest.approx((100.0 / SMC_K[2], 800.0 / SMC_K[2]))
 
 
 def test_a_gain_at_zero_is_left_out():
@@ -193,9 +200,11 @@ def test_bad_tune_input(make, match):
 
 
 def test_bounds_that_cannot_hold_every_joint_are_an_error():
+    lo, hi = 4.5 * min(SMC_K), 3.0 * max(SMC_K)  # no one factor puts every joint inside
+    assert lo < hi
     with pytest.raises(ConfigError, match=r"no common factor keeps the starting gains "
-                                          r"\[370.0, 420.0, 70.0\].*try --per-joint"):
-        tune(CFG, TuneSpec("SMC", gains=("k",), bounds={"k": (300.0, 400.0)}, duration=0.2))
+                                          + re.escape(str(SMC_K)) + ".*try --per-joint"):
+        tune(CFG, TuneSpec("SMC", gains=("k",), bounds={"k": (lo, hi)}, duration=0.2))
 
 
 def test_cli_tune_unknown_controller_is_one_line(capsys, tmp_path):

@@ -1,27 +1,37 @@
 """Performance metrics of a run, per joint, and tables of them.
 
 Every metric reads a :class:`~gtctlc.sim.trace.Trace`; nothing re-simulates. With
-e = q_d − q [rad], T the run length [s] and τ the applied (saturated) torque:
+e = q_d − q [rad], y₀ = q(0), r = q_d(T) the final reference, y_f the settled value (the
+mean of q over the last 5 % of the samples), T the run length [s] and τ the applied
+(saturated) torque:
 
-* ``overshoot_pct`` [%]: largest excursion past the final value, in the step's
-  direction, over the step size |q_final − q(0)| (0 when it never passes it).
-* ``rise_time_s`` [s]: time from the 10 % to the 90 % crossing of the step (first
-  crossings, linearly interpolated between samples); NaN if it never reaches 90 %.
-* ``settling_time_s`` [s]: time after which |q − q_final| stays within 2 % of the step
-  size (interpolated); NaN if it is outside the band at the end of the run.
-* ``steady_state_error_rad`` [rad]: signed e, mean over the last 5 % of the samples.
+* ``overshoot_pct`` [%]: peak past y_f in the step's direction over y_f − y₀, as
+  ``stepinfo`` defines it (:mod:`gtctlc.output.stepinfo`): a steady offset is not
+  overshoot.
+* ``overshoot_vs_reference_pct`` [%]: peak past r over r − y₀ (what papers sometimes
+  call overshoot; an offset beyond r counts).
+* ``rise_time_s`` [s]: 10 % → 90 % of y_f − y₀ (first crossings, interpolated); NaN if
+  it never reaches 90 %.
+* ``settling_time_s`` [s]: the first time after which |q − y_f| stays within 2 % of
+  |y_f − y₀|; NaN if it is outside the band at the end of the run.
+* ``steady_state_error_rad`` [rad]: the mean of e over the last 5 % of the samples
+  (= r − y_f for a constant final reference).
 * ``rms_error_rad`` [rad]: √(mean e²) over the run.
 * ``iae`` [rad·s]: ∫|e| dt; ``itae`` [rad·s²]: ∫ t|e| dt (trapezoidal rule).
 * ``peak_torque_nm`` [N·m]: max |τ|.
 * ``effort`` [N²·m²·s]: ∫ τ² dt.
-* ``chattering`` [N·m]: RMS of the control-step torque increment Δτ_k = τ_{k+1} − τ_k.
-  A smooth torque gives ≈ 0 at a fine control period; a sign-switching torque gives
-  about the switching amplitude.
-* ``torque_tv_per_s`` [N·m/s]: total variation Σ|Δτ_k| / T, the torque's travel per second.
-* ``saturation_pct`` [%]: share of samples where the commanded torque hit the limit.
+* ``chattering`` [N·m]: RMS of the control-step torque increment Δτ_k = τ_{k+1} − τ_k
+  over the post-transient window (:func:`post_transient_start`: from the settling time
+  on, or the second half of the run if the joint never settles), so that a long quiet
+  tail does not dilute a chattering transient nor a transient inflate a quiet steady
+  state. A smooth torque gives ≈ 0; a sign-switching one about the switching amplitude.
+* ``torque_tv_per_s`` [N·m/s]: total variation Σ|Δτ_k| per second, same window.
+* ``saturation_pct`` [%]: share of samples where the commanded torque exceeded the limit.
+* ``velocity_limit_pct`` [%]: share of samples with |q̇| over the URDF velocity limit
+  (NaN where the URDF gives none).
 
-Step metrics use q_final = q_d at the end of the run and the step size from the initial
-position; when the step size is zero (a joint that should stay put) they are NaN.
+Overshoot, rise and settling time are NaN for a joint with no step (r = y₀) or no net
+motion (y_f = y₀).
 """
 
 from __future__ import annotations
@@ -35,6 +45,13 @@ from pathlib import Path
 
 import numpy as np
 
+from gtctlc.output.stepinfo import (
+    rise_time,
+    settled_value,
+    settling_time,
+    step_overshoot,
+    tail_start,
+)
 from gtctlc.sim.trace import Trace
 
 __all__ = [
@@ -42,11 +59,9 @@ __all__ = [
     "METRIC_UNITS",
     "joint_metrics",
     "metrics_table",
+    "post_transient_start",
     "records_to_csv",
     "records_to_markdown",
-    "rise_time",
-    "settling_time",
-    "step_overshoot",
     "trace_metrics",
     "write_metrics",
 ]
@@ -54,6 +69,7 @@ __all__ = [
 #: The metric keys of every record, in table order (later versions add, never rename).
 METRIC_KEYS = (
     "overshoot_pct",
+    "overshoot_vs_reference_pct",
     "rise_time_s",
     "settling_time_s",
     "steady_state_error_rad",
@@ -65,70 +81,55 @@ METRIC_KEYS = (
     "chattering",
     "torque_tv_per_s",
     "saturation_pct",
+    "velocity_limit_pct",
 )
 #: Keys that identify a record.
 ID_KEYS = ("scenario", "controller", "joint")
 #: Units of the metrics, for axis labels.
-METRIC_UNITS = {"overshoot_pct": "%", "rise_time_s": "s", "settling_time_s": "s",
-                "steady_state_error_rad": "rad", "rms_error_rad": "rad", "iae": "rad·s",
-                "itae": "rad·s²", "peak_torque_nm": "N·m", "effort": "N²·m²·s",
-                "chattering": "N·m", "torque_tv_per_s": "N·m/s", "saturation_pct": "%"}
+METRIC_UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_time_s": "s",
+                "settling_time_s": "s", "steady_state_error_rad": "rad",
+                "rms_error_rad": "rad", "iae": "rad·s", "itae": "rad·s²",
+                "peak_torque_nm": "N·m", "effort": "N²·m²·s", "chattering": "N·m",
+                "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%"}
 
 
 def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.trapezoid(y, t)) if t.size > 1 else 0.0
 
 
-def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float:
-    """First time the rising signal x reaches level, interpolated; NaN if never."""
-    above = np.flatnonzero(x >= level)
-    if above.size == 0:
-        return math.nan
-    k = int(above[0])
-    if k == 0:
-        return float(t[0])
-    x0, x1 = x[k - 1], x[k]
-    return float(t[k - 1] + (level - x0) / (x1 - x0) * (t[k] - t[k - 1]))
+def post_transient_start(t: np.ndarray, settling_time_s: float) -> int:
+    """Index of the first sample of the post-transient window: the first sample at or
+    after the settling time [s], or the middle sample if the joint never settles."""
+    if not math.isfinite(settling_time_s):
+        return t.size // 2
+    return int(np.searchsorted(t - t[0], settling_time_s, side="left"))
 
 
-def step_overshoot(y: np.ndarray, y0: float, y_final: float) -> float:
-    """Overshoot [%] of a step response y from y0 to y_final (0 when it never passes)."""
-    step = y_final - y0
-    if step == 0:
-        return math.nan
-    x = (y - y0) / step  # normalised: 0 → 1
-    return float(max(0.0, np.max(x) - 1.0) * 100.0)
+def _increments(t: np.ndarray, tau: np.ndarray, k0: int) -> tuple[float, float]:
+    """(RMS Δτ [N·m], Σ|Δτ| per second [N·m/s]) over samples k0 … N; NaN if < 2 samples."""
+    d = np.diff(tau[k0:])
+    span = float(t[-1] - t[k0]) if d.size else 0.0
+    if d.size == 0 or span <= 0:
+        return math.nan, math.nan
+    return float(np.sqrt(np.mean(d**2))), float(np.sum(np.abs(d)) / span)
 
 
-def rise_time(t: np.ndarray, y: np.ndarray, y0: float, y_final: float,
-              low: float = 0.1, high: float = 0.9) -> float:
-    """10–90 % rise time [s] of a step response (first crossings, interpolated)."""
-    step = y_final - y0
-    if step == 0:
-        return math.nan
-    x = (y - y0) / step
-    return _first_crossing(t, x, high) - _first_crossing(t, x, low)
-
-
-def settling_time(t: np.ndarray, y: np.ndarray, y0: float, y_final: float,
-                  band: float = 0.02) -> float:
-    """Time [s] after which |y − y_final| ≤ band·|step| holds to the end; NaN if never."""
-    step = y_final - y0
-    if step == 0:
-        return math.nan
-    dev = np.abs(y - y_final) / abs(step)
-    outside = np.flatnonzero(dev > band)
-    if outside.size == 0:
-        return float(t[0])
-    k = int(outside[-1])
-    if k == t.size - 1:
-        return math.nan
-    d0, d1 = dev[k], dev[k + 1]
-    return float(t[k] + (d0 - band) / (d0 - d1) * (t[k + 1] - t[k]))
+def _step_metrics(t: np.ndarray, q: np.ndarray, r: float) -> dict[str, float]:
+    """Overshoot (vs y_f and vs r), rise and settling time; NaN without a step."""
+    y0 = float(q[0])
+    if r == y0:
+        return dict.fromkeys(("overshoot_pct", "overshoot_vs_reference_pct", "rise_time_s",
+                              "settling_time_s"), math.nan)
+    y_f = settled_value(q)
+    return {"overshoot_pct": step_overshoot(q, y0, y_f),
+            "overshoot_vs_reference_pct": step_overshoot(q, y0, r),
+            "rise_time_s": rise_time(t, q, y0, y_f),
+            "settling_time_s": settling_time(t, q, y0, y_f)}
 
 
 def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray,
-                  saturated: np.ndarray | None = None) -> dict[str, float]:
+                  saturated: np.ndarray | None = None, v: np.ndarray | None = None,
+                  velocity_limit: float | None = None) -> dict[str, float]:
     """Every metric of one joint.
 
     Args:
@@ -137,37 +138,44 @@ def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray
         q_d: Desired position (N+1,) [rad].
         tau: Applied torque (N+1,) [N·m].
         saturated: Whether the torque was clipped, (N+1,) bool.
+        v: Velocity (N+1,) [rad/s], for ``velocity_limit_pct``.
+        velocity_limit: The joint's speed limit [rad/s] (None, 0 or inf: none).
     """
     if t.size == 0:  # a run that diverged at its first sample
         return dict.fromkeys(METRIC_KEYS, math.nan)
     e = q_d - q
-    y0, y_final = float(q[0]), float(q_d[-1])
-    duration = float(t[-1] - t[0]) if t.size > 1 else math.nan
-    tail = max(1, int(math.ceil(0.05 * t.size)))
-    dtau = np.diff(tau)
+    step = _step_metrics(t, q, float(q_d[-1]))
+    chattering, tv = _increments(t, tau, post_transient_start(t, step["settling_time_s"]))
     return {
-        "overshoot_pct": step_overshoot(q, y0, y_final),
-        "rise_time_s": rise_time(t, q, y0, y_final),
-        "settling_time_s": settling_time(t, q, y0, y_final),
-        "steady_state_error_rad": float(np.mean(e[-tail:])),
+        **step,
+        "steady_state_error_rad": float(np.mean(e[tail_start(e.size):])),
         "rms_error_rad": float(np.sqrt(np.mean(e**2))),
         "iae": _trapezoid(np.abs(e), t),
         "itae": _trapezoid((t - t[0]) * np.abs(e), t),
         "peak_torque_nm": float(np.max(np.abs(tau))),
         "effort": _trapezoid(tau**2, t),
-        "chattering": float(np.sqrt(np.mean(dtau**2))) if dtau.size else math.nan,
-        "torque_tv_per_s": float(np.sum(np.abs(dtau)) / duration) if dtau.size else math.nan,
+        "chattering": chattering,
+        "torque_tv_per_s": tv,
         "saturation_pct": (float(np.mean(saturated) * 100.0)
                            if saturated is not None and saturated.size else 0.0),
+        "velocity_limit_pct": _over_limit_pct(v, velocity_limit),
     }
+
+
+def _over_limit_pct(v: np.ndarray | None, limit: float | None) -> float:
+    """Share [%] of samples with |v| > limit; NaN without a velocity or a finite limit."""
+    if v is None or limit is None or not 0 < limit < math.inf:
+        return math.nan
+    return float(np.mean(np.abs(v) > limit) * 100.0)
 
 
 def trace_metrics(trace: Trace) -> list[dict]:
     """One record per joint: scenario, controller, joint, then :data:`METRIC_KEYS`."""
     records = []
+    limits = trace.settings.get("velocity_limits") or [None] * trace.n
     for i, joint in enumerate(trace.joint_names):
         m = joint_metrics(trace.t, trace.q[:, i], trace.q_d[:, i], trace.tau[:, i],
-                          trace.saturated[:, i])
+                          trace.saturated[:, i], trace.v[:, i], limits[i])
         records.append({"scenario": trace.scenario, "controller": trace.controller,
                         "joint": joint, **m})
     return records

@@ -180,6 +180,7 @@ def _trace(t, QV, ref, TAU_CMD, TAU, dist, limit, controller, scenario, names, s
         "gains": controller.gains(),
         "reference": reference.describe(),
         "effort_limits": plant.effort_limits.tolist(),
+        "velocity_limits": plant.velocity_limits.tolist(),
     }
     return Trace(
         t=t[:k].copy(), q=QV[:k, :n].copy(), v=QV[:k, n:].copy(), q_d=ref.q[:k].copy(),

@@ -1,0 +1,103 @@
+"""The static offset a memoryless law leaves under gravity: its rest point.
+
+At rest (q̇ = 0, a constant reference q_d, q̈_d = 0) the arm stays put only where the
+law's torque equals gravity. A law that does not model gravity (FSMC, CTLC and the
+gain-tuned GTFSMC, GTCTLC: τ is a function of e and ė alone) must therefore leave an
+offset e = q_d − q with
+
+    τ_law(e) = g(q_d − e)         (the exact rest point, every joint at once)
+
+and its first-order, per-joint form τ_law,j(e_j) = g_j(q_d) (the other joints at e = 0).
+For FSMC, S = λe at rest and τ_law(e) = os·F(λe/s) + K·sat(λe/φ); for CTLC,
+L = M̂K_p e and τ_law(e) = os·F(M̂K_p e/s) + M̂K_p e; the gain-tuned laws add α(S₀) to
+the same equations. Nothing here is written per family: :func:`rest_torque` asks the
+controller itself for its torque in the rest state, so the solve holds for any law that
+is a function of (e, ė, q̈_d), and for the model-based CTC and SMC it returns 0.
+
+This is what the comparison with the paper puts beside each model-free law's measured
+steady-state error, and what a gain rule uses to choose the fuzzy input scale (the
+largest scale whose predicted offset stays under a share of the step).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from gtctlc.controllers.base import Controller
+from gtctlc.errors import ArgumentError
+from gtctlc.sim.reference import RefSample
+
+__all__ = ["rest_torque", "static_offset"]
+
+Gravity = Callable[[np.ndarray], np.ndarray]
+#: Largest |e| [rad] searched: a law that cannot hold gravity within it has no rest point.
+_MAX_OFFSET = 100.0
+
+
+def rest_torque(ctrl: Controller, q_d: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """The law's torque [N·m] at rest with error e [rad]: q = q_d − e, q̇ = 0, and the
+    reference (q_d, 0, 0)."""
+    q_d = np.asarray(q_d, dtype=float)
+    zero = np.zeros_like(q_d)
+    return np.asarray(ctrl.torque(0.0, q_d - e, zero, RefSample(q_d, zero, zero)), float)
+
+
+def _solve_joint(ctrl: Controller, q_d: np.ndarray, e: np.ndarray, j: int,
+                 g_j: float) -> float:
+    """e_j with τ_j(e) = g_j, the other joints' errors held at e (τ_j rises with e_j)."""
+    from scipy.optimize import brentq
+
+    def residual(x: float) -> float:
+        trial = e.copy()
+        trial[j] = x
+        return float(rest_torque(ctrl, q_d, trial)[j]) - g_j
+
+    r0 = residual(0.0)
+    if r0 == 0.0:
+        return 0.0
+    sign = -1.0 if r0 > 0 else 1.0  # the torque must rise towards g_j
+    hi = 1e-3
+    while residual(sign * hi) * r0 > 0:
+        hi *= 2.0
+        if hi > _MAX_OFFSET:
+            return sign * math.inf
+    return float(brentq(residual, 0.0, sign * hi, xtol=1e-15, rtol=1e-13))
+
+
+def static_offset(ctrl: Controller, q_d, gravity: Gravity, *, coupled: bool = True,
+                  tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
+    """The offset e [rad] at which the law holds the arm against gravity at rest.
+
+    Args:
+        ctrl: The controller (any memoryless law of e, ė and q̈_d).
+        q_d: The constant reference [rad], (n,).
+        gravity: g(q) [N·m], e.g. ``robot.gravity``.
+        coupled: Solve τ_law(e) = g(q_d − e) for all joints at once (a fixed point of
+            per-joint solves); False: the first-order per-joint form
+            τ_law,j(e_j) = g_j(q_d).
+        tol: Convergence of the fixed point [rad].
+        max_iter: Iterations of the fixed point before giving up.
+
+    Returns:
+        e per joint; ±inf on a joint whose law cannot supply its gravity torque within
+        100 rad (no rest point).
+
+    Raises:
+        ArgumentError: the fixed point did not converge.
+    """
+    q_d = np.asarray(q_d, dtype=float)
+    e = np.zeros_like(q_d)
+    for _ in range(max_iter if coupled else 1):
+        g = np.asarray(gravity(q_d - e if np.all(np.isfinite(e)) else q_d), float)
+        new = np.array([_solve_joint(ctrl, q_d, e, j, float(g[j])) for j in range(q_d.size)])
+        if not coupled or not np.all(np.isfinite(new)):
+            return new
+        done = np.max(np.abs(new - e)) <= tol
+        e = new
+        if done:
+            return e
+    raise ArgumentError(f"the static offset of {ctrl.name} did not converge in {max_iter} "
+                        f"iterations (last e = {e.tolist()} rad)")
