@@ -70,7 +70,7 @@ _WHERE = {
     "run_and_write": "gtctlc.output.writer",
     "plot_tracking": "gtctlc.plots", "plot_error": "gtctlc.plots",
     "plot_torque": "gtctlc.plots", "plot_sweep": "gtctlc.plots",
-    "MeshcatExporter": "gtctlc.viz", "export_animation_html": "gtctlc.viz",
+    "export_comparison": "gtctlc.viz", "export_animation_html": "gtctlc.viz",
     "html_iframe": "gtctlc.viz",
 }
 _ERRORS = ["ArgumentError", "ConfigError", "ExecutorError", "FuzzyError", "GainError",

@@ -1,10 +1,14 @@
-"""Every matplotlib figure: tracking, tracking error, torque (chattering), sweep boxes.
+"""Every matplotlib figure: a scenario at a glance, tracking, error, torque, sweep boxes.
 
 The trace figures take a list of Traces (one per controller, same scenario) and draw one
-axes per joint; :func:`plot_sweep` draws a sweep's table. Each returns its Figure; pass
-``axes`` to draw into existing axes instead. Nothing here displays a window: figures are
-saved by :func:`save_figure` (PNG and SVG) and shown inline by Jupyter. matplotlib is
-imported lazily with the Agg backend when no backend was chosen. Colours are the
+row of axes per joint: :func:`plot_scenario` (position, error and torque side by side:
+the run folder's one figure per scenario), or one kind alone (:func:`plot_tracking`,
+:func:`plot_error`, :func:`plot_torque`); :func:`plot_sweep` draws a sweep's table. Each
+returns its Figure; pass ``axes`` to draw into existing axes instead. Lines longer than
+:data:`MAX_POINTS` are drawn as min/max envelopes (what a pixel shows, at a fraction of
+the cost); the legend sits under the title, never over an axes. Nothing here displays a
+window: figures are saved by :func:`save_figure` and shown inline by Jupyter. matplotlib
+is imported lazily with the Agg backend when no backend was chosen. Colours are the
 controller families' (:mod:`gtctlc.controllers.registry`).
 """
 
@@ -18,11 +22,14 @@ import numpy as np
 from gtctlc.controllers.registry import FAMILIES
 from gtctlc.sim.trace import Trace
 
-__all__ = ["COLORS", "plot_error", "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
+__all__ = ["COLORS", "MAX_POINTS", "PANELS", "controller_color", "plot_error", "plot_scenario",
+           "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
 _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
+#: Points per line at most (min/max envelope): ~2 per pixel of a 4.4 in panel at 100 dpi.
+MAX_POINTS = 1000
 
 
 def _pyplot():
@@ -41,7 +48,9 @@ def _pyplot():
     return plt
 
 
-def _color(name: str, i: int) -> str:
+def controller_color(name: str, i: int) -> str:
+    """A controller's ``"#rrggbb"`` in every figure and animation: its family's colour
+    when it is named like a family, else the i-th of a fallback list."""
     return COLORS.get(name, _FALLBACK[i % len(_FALLBACK)])
 
 
@@ -52,9 +61,9 @@ def _window(tr: Trace, t_max: float | None) -> slice:
     return slice(0, int(np.searchsorted(tr.t, t_max, side="right")))
 
 
-def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = 4000):
+def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     """At most ~max_points samples that keep every bin's min and max (so a chattering
-    band looks the same), or the signal itself when it is short enough."""
+    band or an overshoot peak looks the same), or the signal itself when it is short."""
     if t.size <= max_points:
         return t, y
     bins = max_points // 2
@@ -67,29 +76,93 @@ def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = 4000):
     return tt, yy
 
 
-def _axes(traces: Sequence[Trace], axes, title: str):
+#: What each panel shows: (axis label, column title).
+PANELS = {
+    "tracking": ("q {joint} [rad]", "position q and reference q_d"),
+    "error": ("e {joint} [rad]", "tracking error e = q_d − q"),
+    "torque": ("τ {joint} [N·m]", "applied torque τ"),
+}
+
+
+def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None) -> None:
+    """One joint's panel of one kind: a line per controller (and the reference)."""
+    if kind == "tracking":
+        w = _window(traces[0], t_max)
+        ax.plot(*_envelope(traces[0].t[w], traces[0].q_d[w, j]), "k--", lw=1.0,
+                label="reference q_d")
+    for i, tr in enumerate(traces):
+        w = _window(tr, t_max)
+        y = {"tracking": tr.q, "error": tr.e, "torque": tr.tau}[kind][w, j]
+        ax.plot(*_envelope(tr.t[w], y), color=controller_color(tr.controller, i),
+                lw=0.8 if kind == "torque" else 1.1, label=tr.controller)
+    if kind == "error":
+        ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel(PANELS[kind][0].format(joint=traces[0].joint_names[j]), fontsize="small")
+    ax.grid(True, alpha=0.3)
+
+
+def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
+          windows: Sequence[float | None]):
+    """Draw the panels (joints × kinds) into new or given axes; the Figure."""
     if not traces:
         raise ValueError("no traces to plot")
     n = traces[0].n
     if axes is None:
-        plt = _pyplot()
-        fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.6), sharex=True, squeeze=False)
-        axes = axes[:, 0]
-        fig.suptitle(title)
+        fig, grid = _pyplot().subplots(n, len(kinds), squeeze=False, sharex="col",
+                                       figsize=(4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
     else:
-        axes = np.atleast_1d(axes)
-        fig = axes[0].figure
-    return fig, axes
-
-
-def _finish(fig, axes, legend_loc: str, ncol: int):
-    """Grid, legend on the first axes, time label on the last, tight layout."""
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(loc=legend_loc, fontsize="small", ncol=ncol)
-    axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
+        grid = np.asarray(axes, dtype=object).reshape(n, len(kinds))
+        fig = grid[0, 0].figure
+    for c, (kind, t_max) in enumerate(zip(kinds, windows, strict=True)):
+        for j in range(n):
+            _panel(grid[j, c], kind, traces, j, t_max)
+        grid[-1, c].set_xlabel("time [s]")
+        if len(kinds) > 1:
+            span = f" (first {t_max:g} s)" if t_max is not None else ""
+            # y given: matplotlib then skips measuring every axes to place the title
+            grid[0, c].set_title(PANELS[kind][1] + span, fontsize="medium", y=1.0, pad=5)
+    if axes is None:
+        _figure_legend(fig, grid[0, 0], title)
+    else:
+        grid[0, 0].legend(fontsize="small", ncol=4)
     return fig
+
+
+def _figure_legend(fig, ax, title: str) -> None:
+    """The title, one legend for the whole figure under it (never over an axes), and
+    fixed margins around the axes: no tight_layout, whose text measuring would cost as
+    much as drawing the figure again."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    handles, labels = ax.get_legend_handles_labels()
+    fig.suptitle(title, y=1 - 0.1 / height, va="top")
+    ncol = min(len(labels), max(1, int(width / 1.3)))
+    rows = -(-len(labels) // ncol)
+    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize="small",
+               frameon=False, bbox_to_anchor=(0.5, 1 - 0.38 / height))
+    columns = ax.get_gridspec().ncols
+    top = 0.42 + 0.2 * rows + (0.3 if columns > 1 else 0.05)  # [in]
+    panel_width = (width - 0.85 - 0.2 - 0.85 * (columns - 1)) / columns
+    panel_height = (height - top - 0.5 - 0.15 * (ax.get_gridspec().nrows - 1)) / \
+        ax.get_gridspec().nrows
+    fig.subplots_adjust(left=0.85 / width, right=1 - 0.2 / width, bottom=0.5 / height,
+                        top=1 - top / height, wspace=0.85 / panel_width,
+                        hspace=0.15 / panel_height)
+
+
+def plot_scenario(traces: Sequence[Trace], title: str | None = None,
+                  t_max: float | None = None, axes=None):
+    """One scenario at a glance: per joint (rows), the position against the reference,
+    the tracking error (both for t ≤ t_max) and the applied torque (the whole run).
+
+    Args:
+        traces: One per controller, same scenario.
+        title: Figure title (default: the scenario's name).
+        t_max: Window of the position and error columns [s] (None: the whole run).
+        axes: A (joints × 3) array of Axes to draw into (default: a new figure).
+    """
+    scenario = traces[0].scenario if traces else ""
+    return _grid(traces, ("tracking", "error", "torque"), axes, title or scenario,
+                 (t_max, t_max, None))
 
 
 def plot_tracking(traces: Sequence[Trace], axes=None, title: str | None = None,
@@ -103,49 +176,25 @@ def plot_tracking(traces: Sequence[Trace], axes=None, title: str | None = None,
         t_max: Show only t ≤ t_max [s] (default: the whole run).
     """
     scenario = traces[0].scenario if traces else ""
-    fig, axes = _axes(traces, axes, title or f"{scenario}: step tracking")
-    for j, ax in enumerate(axes):
-        w = _window(traces[0], t_max)
-        ax.plot(traces[0].t[w], traces[0].q_d[w, j], "k--", lw=1.0, label="reference")
-        for i, tr in enumerate(traces):
-            w = _window(tr, t_max)
-            ax.plot(tr.t[w], tr.q[w, j], color=_color(tr.controller, i), lw=1.2,
-                    label=tr.controller)
-        ax.set_ylabel(f"{traces[0].joint_names[j]} [rad]")
-    return _finish(fig, axes, "lower right", 4)
+    return _grid(traces, ("tracking",), axes, title or f"{scenario}: step tracking", (t_max,))
 
 
 def plot_error(traces: Sequence[Trace], axes=None, title: str | None = None,
                t_max: float | None = None):
     """Tracking error e(t) = q_d − q of every controller [rad] (t ≤ t_max if given)."""
     scenario = traces[0].scenario if traces else ""
-    fig, axes = _axes(traces, axes, title or f"{scenario}: tracking error")
-    for j, ax in enumerate(axes):
-        for i, tr in enumerate(traces):
-            w = _window(tr, t_max)
-            ax.plot(tr.t[w], tr.e[w, j], color=_color(tr.controller, i), lw=1.0,
-                    label=tr.controller)
-        ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_ylabel(f"e {traces[0].joint_names[j]} [rad]")
-    return _finish(fig, axes, "upper right", 3)
+    return _grid(traces, ("error",), axes, title or f"{scenario}: tracking error", (t_max,))
 
 
 def plot_torque(traces: Sequence[Trace], axes=None, title: str | None = None,
                 t_max: float | None = None):
     """Applied torque τ(t) of every controller [N·m]; chattering shows as a thick band.
 
-    Plotted for t ≤ t_max if given. Long runs are drawn as a min/max envelope of at most
-    4000 points per line, which keeps every sample's extremes (and so the band).
+    Plotted for t ≤ t_max if given. Every line is drawn as a min/max envelope of at most
+    MAX_POINTS points, which keeps every sample's extremes (and so the band).
     """
     scenario = traces[0].scenario if traces else ""
-    fig, axes = _axes(traces, axes, title or f"{scenario}: applied torque")
-    for j, ax in enumerate(axes):
-        for i, tr in enumerate(traces):
-            w = _window(tr, t_max)
-            ax.plot(*_envelope(tr.t[w], tr.tau[w, j]), color=_color(tr.controller, i),
-                    lw=0.8, label=tr.controller, rasterized=True)
-        ax.set_ylabel(f"τ {traces[0].joint_names[j]} [N·m]")
-    return _finish(fig, axes, "upper right", 3)
+    return _grid(traces, ("torque",), axes, title or f"{scenario}: applied torque", (t_max,))
 
 
 def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequence[str],
@@ -209,11 +258,11 @@ def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint
         box = ax.boxplot([data[i] for i in nonempty], positions=pos[nonempty],
                          widths=0.6, showfliers=False, patch_artist=True)
         for patch, i in zip(box["boxes"], nonempty, strict=True):
-            patch.set_facecolor(_color(controllers[i], i))
+            patch.set_facecolor(controller_color(controllers[i], i))
             patch.set_alpha(0.35)
     for i, d in enumerate(data):
         ax.plot(pos[i] + jitter.uniform(-0.15, 0.15, d.size), d, ".", ms=3,
-                color=_color(controllers[i], i))
+                color=controller_color(controllers[i], i))
 
 
 def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:

@@ -1,11 +1,13 @@
-"""Headless Chromium for the tests: render a local HTML file offline, collect errors.
+"""Headless Chromium for the tests: open local HTML files offline, drive them, collect errors.
 
 Drives Chromium over the DevTools protocol on a pipe (``--remote-debugging-pipe``, no
-extra packages). :func:`render` opens a file with the network emulated offline, waits
-until its Meshcat scene stops changing, screenshots it, and collects uncaught
-exceptions, ``console.error``/``console.assert``, browser error log entries and every
-requested URL. Without a chromium binary, tests skip, unless GTCTLC_REQUIRE_BROWSER=1
-(set by CI), which makes them fail instead.
+extra packages). :class:`Page` opens a file with the network emulated offline (so a page
+that needs the network fails), evaluates JavaScript in it, takes screenshots and
+collects uncaught exceptions, ``console.error``/``console.assert``, browser error log
+entries and every requested URL. :func:`render` opens any page, waits until it stops
+changing and screenshots it; :func:`open_animation` waits for a gtctlc animation's
+``window.gtctlc.ready``. Without a chromium binary, tests skip, unless
+GTCTLC_REQUIRE_BROWSER=1 (set by CI), which makes them fail instead.
 """
 
 from __future__ import annotations
@@ -41,7 +43,9 @@ CHROMIUM_FLAGS = [
 WIDTH, HEIGHT = 800, 600
 ALLOWED_SCHEMES = ("file:", "data:", "blob:", "about:")
 PIXEL_DELTA = 30  # an RGB channel must move by more than this (0..255) to count
-MIN_CHANGED_FRACTION = 0.01  # the arm must change >= 1% of the 800x600 pixels
+MIN_CHANGED_FRACTION = 0.01  # the arm must change >= 1% of the pixels
+#: Chromium's own note about the screenshots' pixel read-back, not the page's doing.
+IGNORED_LOG = ("GPU stall due to ReadPixels",)
 
 
 def chromium_binary() -> str:
@@ -63,8 +67,12 @@ class Chromium:
         self._from_chrome, from_chrome_w = os.pipe()
 
         def wire_fds() -> None:  # runs in the child: Chromium reads fd 3, writes fd 4
-            os.dup2(to_chrome_r, 3)
-            os.dup2(from_chrome_w, 4)
+            # Move the pipe ends off 3/4 first: os.pipe() fds are close-on-exec, and in a
+            # fresh process the pipes get fds 3..6, where dup2(3, 3) would be a no-op that
+            # leaves fd 3 close-on-exec. os.dup gives new fds; dup2 clears the flag.
+            r, w = os.dup(to_chrome_r), os.dup(from_chrome_w)
+            os.dup2(r, 3)
+            os.dup2(w, 4)
 
         self.proc = subprocess.Popen(
             [binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--remote-debugging-pipe",
@@ -132,6 +140,87 @@ class Chromium:
             os.close(fd)
 
 
+class Page:
+    """One file opened in its own tab, network off, at width × height CSS pixels."""
+
+    def __init__(self, browser: Chromium, path: Path, *, width: int = WIDTH,
+                 height: int = HEIGHT) -> None:
+        self.browser, self.path, self.width, self.height = browser, Path(path), width, height
+        self.target = browser.send("Target.createTarget", {"url": "about:blank"})["targetId"]
+        self.session = browser.send("Target.attachToTarget",
+                                    {"targetId": self.target, "flatten": True})["sessionId"]
+        for domain in ("Runtime", "Log", "Page", "Network"):
+            browser.send(f"{domain}.enable", session=self.session)
+        browser.send("Network.emulateNetworkConditions",
+                     {"offline": True, "latency": 0, "downloadThroughput": -1,
+                      "uploadThroughput": -1}, session=self.session)
+        browser.send("Emulation.setDeviceMetricsOverride",
+                     {"width": width, "height": height, "deviceScaleFactor": 1,
+                      "mobile": False}, session=self.session)
+        browser.send("Page.navigate", {"url": self.path.resolve().as_uri()},
+                     session=self.session)
+
+    def evaluate(self, expression: str, *, await_promise: bool = False,
+                 timeout: float = 120.0) -> Any:
+        reply = self.browser.send("Runtime.evaluate",
+                                  {"expression": expression, "returnByValue": True,
+                                   "awaitPromise": await_promise},
+                                  session=self.session, timeout=timeout)
+        if "exceptionDetails" in reply:
+            raise RuntimeError(f"{expression}: {reply['exceptionDetails']}")
+        return reply["result"].get("value")
+
+    def wait_for(self, expression: str, timeout: float = 120.0) -> Any:
+        """Poll a JS expression until it is truthy; its value."""
+        deadline = time.monotonic() + timeout
+        while True:
+            value = self.evaluate(expression)
+            if value:
+                return value
+            assert time.monotonic() < deadline, f"{self.path.name}: never {expression}"
+            self.browser.pump(0.1)
+
+    def screenshot(self) -> bytes:
+        """A PNG of the tab after two more animation frames."""
+        self.evaluate("new Promise(r => requestAnimationFrame(() => "
+                      "requestAnimationFrame(r)))", await_promise=True)
+        shot = self.browser.send("Page.captureScreenshot", {"format": "png"},
+                                 session=self.session, timeout=180)
+        return base64.b64decode(shot["data"])
+
+    def _events(self) -> list[tuple[str, dict]]:
+        return [(e.get("method", ""), e.get("params", {})) for e in self.browser.events
+                if e.get("sessionId") == self.session]
+
+    def errors(self) -> list[str]:
+        """Exceptions, console errors and assertions, and browser error log entries."""
+        self.browser.pump(0.2)
+        found = []
+        for method, params in self._events():
+            if method == "Runtime.exceptionThrown":
+                details = params["exceptionDetails"]
+                text = details.get("exception", {}).get("description") or details.get("text")
+                found.append(f"exception: {text}")
+            elif method == "Runtime.consoleAPICalled" and params["type"] in ("error", "assert"):
+                args = " ".join(str(a.get("value", a.get("description", "")))
+                                for a in params["args"])
+                found.append(f"console.{params['type']}: {args}")
+            elif method == "Log.entryAdded" and params["entry"]["level"] == "error" and \
+                    not params["entry"].get("text", "").startswith(IGNORED_LOG):
+                entry = params["entry"]
+                found.append(f"log: {entry.get('text')} {entry.get('url', '')}")
+        return found
+
+    def requests(self) -> list[str]:
+        """Every URL the page asked for."""
+        return [params["request"]["url"] for method, params in self._events()
+                if method == "Network.requestWillBeSent"]
+
+    def close(self) -> None:
+        self.browser.send("Target.closeTarget", {"targetId": self.target})
+        self.browser.events.clear()
+
+
 class PageResult:
     def __init__(self) -> None:
         self.errors: list[str] = []
@@ -152,55 +241,35 @@ PROBE = """(() => {
 })()"""
 
 
-def render(browser: Chromium, path: Path) -> PageResult:
-    """Open a file offline, wait until its scene stops changing, screenshot it."""
-    target = browser.send("Target.createTarget", {"url": "about:blank"})["targetId"]
-    session = browser.send("Target.attachToTarget", {"targetId": target, "flatten": True})[
-        "sessionId"]
-    browser.events.clear()
-    for domain in ("Runtime", "Log", "Page", "Network"):
-        browser.send(f"{domain}.enable", session=session)
-    browser.send("Network.emulateNetworkConditions",
-                 {"offline": True, "latency": 0, "downloadThroughput": -1,
-                  "uploadThroughput": -1}, session=session)
-    browser.send("Emulation.setDeviceMetricsOverride",
-                 {"width": WIDTH, "height": HEIGHT, "deviceScaleFactor": 1, "mobile": False},
-                 session=session)
-    browser.send("Page.navigate", {"url": path.resolve().as_uri()}, session=session)
+def render(browser: Chromium, path: Path, *, width: int = WIDTH,
+           height: int = HEIGHT) -> PageResult:
+    """Open a file offline, wait until it stops changing, screenshot it."""
+    page = Page(browser, path, width=width, height=height)
     result = PageResult()
-    last, stable, deadline = None, 0, time.monotonic() + 60
+    last, stable, deadline = None, 0, time.monotonic() + 120
     while stable < 5:
         assert time.monotonic() < deadline, f"{path.name} never settled: {last}"
         browser.pump(0.2)
-        probe = browser.send("Runtime.evaluate", {"expression": PROBE, "returnByValue": True},
-                             session=session)["result"].get("value", {})
+        probe = page.evaluate(PROBE) or {}
         stable = stable + 1 if (probe == last and probe.get("ready")) else 0
         last = probe
-    result.probe = last
-    browser.send("Runtime.evaluate", {
-        "expression": "new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))",
-        "awaitPromise": True}, session=session)
-    shot = browser.send("Page.captureScreenshot", {"format": "png"}, session=session)
-    result.png = base64.b64decode(shot["data"])
-    browser.pump(0.2)
-    for event in browser.events:
-        if event.get("sessionId") != session:
-            continue
-        method, params = event.get("method"), event.get("params", {})
-        if method == "Runtime.exceptionThrown":
-            details = params["exceptionDetails"]
-            text = details.get("exception", {}).get("description") or details.get("text")
-            result.errors.append(f"exception: {text}")
-        elif method == "Runtime.consoleAPICalled" and params["type"] in ("error", "assert"):
-            args = " ".join(str(a.get("value", a.get("description", ""))) for a in params["args"])
-            result.errors.append(f"console.{params['type']}: {args}")
-        elif method == "Log.entryAdded" and params["entry"]["level"] == "error":
-            entry = params["entry"]
-            result.errors.append(f"log: {entry.get('text')} {entry.get('url', '')}")
-        elif method == "Network.requestWillBeSent":
-            result.requests.append(params["request"]["url"])
-    browser.send("Target.closeTarget", {"targetId": target})
+    result.probe = last or {}
+    result.png = page.screenshot()
+    result.errors = page.errors()
+    result.requests = page.requests()
+    page.close()
     return result
+
+
+def open_animation(browser: Chromium, path: Path, *, width: int = WIDTH,
+                   height: int = HEIGHT, timeout: float = 180.0) -> Page:
+    """Open a gtctlc animation and wait until its player is ready (or has failed)."""
+    page = Page(browser, path, width=width, height=height)
+    state = page.wait_for("window.gtctlc && (window.gtctlc.ready || window.gtctlc.error) ? "
+                          "{ready: !!gtctlc.ready, error: gtctlc.error || null} : null",
+                          timeout=timeout)
+    assert state["error"] is None, (path.name, state["error"], page.errors())
+    return page
 
 
 def decode_png(png: bytes) -> np.ndarray:
@@ -212,7 +281,8 @@ def decode_png(png: bytes) -> np.ndarray:
 
 
 def changed_fraction(a: np.ndarray, b: np.ndarray) -> float:
-    assert a.shape == b.shape == (HEIGHT, WIDTH, 3)
+    """Fraction of the pixels that differ by more than PIXEL_DELTA in some channel."""
+    assert a.shape == b.shape and a.ndim == 3, (a.shape, b.shape)
     return float((np.abs(a - b).max(axis=2) > PIXEL_DELTA).mean())
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -90,20 +88,29 @@ def dask_client():
     cluster.close()
 
 
-def meshcat_servers() -> list[int]:
-    """PIDs of live (non-zombie) meshcat server processes started by this test process."""
-    done = subprocess.run(["ps", "-eo", "pid=,ppid=,stat=,args="], capture_output=True,
-                          text=True, check=True)
-    pids = []
-    for line in done.stdout.splitlines():
-        pid, ppid, stat, args = line.split(None, 3)
-        if int(ppid) == os.getpid() and "meshcat" in args and not stat.startswith("Z"):
-            pids.append(int(pid))
-    return pids
+def ur5_models():
+    """(model, visual model) of example-robot-data's full UR5 (6 revolute joints, Collada
+    meshes), loaded straight from its URDF."""
+    import importlib.metadata
+
+    import pinocchio as pin
+
+    for f in importlib.metadata.files("example-robot-data") or []:
+        if str(f).endswith("robots/ur_description/urdf/ur5_robot.urdf"):
+            urdf = Path(f.locate())
+            # package://example-robot-data/... resolves from the folder holding it: share/
+            return pin.buildModelsFromUrdf(str(urdf), package_dirs=[str(urdf.parents[4])],
+                                           geometry_types=pin.GeometryType.VISUAL)
+    pytest.skip("example-robot-data ships no ur5_robot.urdf")
 
 
-def pid_alive(pid: int) -> bool:
-    """Whether a process exists and is not a zombie."""
-    done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)
-    stat = done.stdout.strip()
-    return bool(stat) and not stat.startswith("Z")
+def step_lags(model, n_arms: int, duration: float = 1.0, dt: float = 1e-3):
+    """(t [s], q_d, [q per arm]) [rad]: first-order lags of different speeds (time
+    constants 0.05, 0.10, … s) from a spread-out home pose to a 0.5 rad step."""
+    t = np.arange(0.0, duration + 1e-12, dt)
+    home = np.linspace(-0.6, 0.6, model.nq)
+    target = home + 0.5
+    q_d = np.tile(target, (t.size, 1))
+    qs = [home + (target - home) * (1 - np.exp(-t / (0.05 + 0.05 * i)))[:, None]
+          for i in range(n_arms)]
+    return t, q_d, qs

@@ -66,15 +66,6 @@ def _suite_plot():
     SuiteResult(experiment=None, traces=[_trace()]).plot("step", bogus=1)  # type: ignore
 
 
-def _export_animation():
-    from gtctlc.robot import Robot, shipped_urdf
-    from gtctlc.viz import export_animation_html
-
-    robot = Robot.from_urdf(shipped_urdf("puma560_3dof.urdf"))
-    export_animation_html(robot.model, robot.visual_model, np.zeros(1), np.zeros((1, 3)),
-                          "unused.html", bogus=1)
-
-
 #: Each **kwargs callable, called with the unknown keyword ``bogus``.
 CALLS = {
     "gtctlc.controllers.tuned.GTFSMC": lambda: gtctlc.GTFSMC(3, bogus=1),
@@ -83,7 +74,6 @@ CALLS = {
         lambda: gtctlc.Robot.from_example_robot_data("double_pendulum", bogus=1),
     "gtctlc.robot.model.Robot.puma560": lambda: gtctlc.Robot.puma560(bogus=1),
     "gtctlc.study.suite.SuiteResult.plot": _suite_plot,
-    "gtctlc.viz.exporter.export_animation_html": _export_animation,
 }
 
 

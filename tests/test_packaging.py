@@ -1,4 +1,5 @@
-"""A non-editable install: the URDF and the shipped configs travel inside the wheel."""
+"""A non-editable install: the URDF, the shipped configs and the animation player travel
+inside the wheel."""
 
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ def test_wheel_holds_the_arm_and_the_configs(wheel):
     assert "gtctlc/urdf/puma560_3dof.urdf" in names
     for cfg in ("paper", "ur5", "panda", "double_pendulum"):
         assert f"gtctlc/config/shipped/{cfg}.toml" in names
+    assert {"gtctlc/viz/static/player.js", "gtctlc/viz/static/player.css"} <= names
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/")) for n in names)
     for init in sorted((ROOT / "gtctlc").rglob("__init__.py")):  # every subpackage travels
         assert init.relative_to(ROOT).as_posix() in names, init
@@ -39,6 +41,7 @@ def test_installed_copy_finds_its_data(wheel, tmp_path):
                     "--target", str(target), str(wheel)], check=True, capture_output=True)
     code = ("import sys; sys.path.insert(0, sys.argv[1]); import gtctlc, gtctlc.robot; "
             "assert gtctlc.__file__.startswith(sys.argv[1]), gtctlc.__file__; "
+            "from gtctlc.viz.assets import player_js; assert 'GTCTLC_PLAYER' in player_js(); "
             "from gtctlc.cli import main; sys.exit(main(['config', 'validate', 'paper']))")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     run = subprocess.run([sys.executable, "-c", code, str(target)], cwd=tmp_path, env=env,

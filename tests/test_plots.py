@@ -80,3 +80,55 @@ def test_plot_sweep_draws_into_given_axes():
     fresh = plot_sweep(rows, ["CTC", "SMC"], ["itae"])
     assert fresh._suptitle.get_text() == "Monte Carlo sweep: 4 plants"
     plt.close("all")
+
+
+def _many_joints(n: int = 7):
+    from gtctlc.sim.trace import Trace
+
+    t = np.linspace(0.0, 3.0, 3001)
+    out = []
+    for name, tau in (("CTC", 0.1), ("SMC", 0.2), ("GTCTLC", 0.3)):
+        q = (1 - np.exp(-t / tau))[:, None] * np.linspace(0.2, 1.0, n) * (
+            1 + 0.1 * np.sin(40 * t))[:, None]
+        out.append(Trace(t=t, q=q, v=np.gradient(q, t, axis=0), q_d=np.ones_like(q),
+                         v_d=np.zeros_like(q), tau_cmd=q * 10, tau=q * 10,
+                         tau_dist=np.zeros_like(q), saturated=np.zeros_like(q, bool),
+                         controller=name, scenario="step",
+                         joint_names=[f"panda_joint{j + 1}" for j in range(n)]))
+    return out
+
+
+def test_scenario_figure_legend_covers_neither_title_nor_axes():
+    """The run folder's figure for a 7-joint arm: a row per joint, three columns, and
+    the legend (once, for the figure) clear of the title and of every axes' labels."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gtctlc.plots import MAX_POINTS, plot_scenario
+
+    traces = _many_joints(7)
+    fig = plot_scenario(traces, title="panda, step: a long title", t_max=2.0)
+    assert len(fig.axes) == 21 and len(fig.legends) == 1
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legend = fig.legends[0].get_window_extent(renderer)
+    assert not legend.overlaps(fig._suptitle.get_window_extent(renderer))
+    assert legend.y0 < fig._suptitle.get_window_extent(renderer).y0  # under the title
+    for ax in fig.axes:
+        assert not legend.overlaps(ax.get_tightbbox(renderer)), ax.get_title()
+        assert not ax.get_legend()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["reference q_d", "CTC", "SMC", "GTCTLC"]
+    for ax in fig.axes:  # ≤ MAX_POINTS per line, and the extremes kept
+        for line in ax.lines:
+            assert len(line.get_xdata()) <= MAX_POINTS
+    window = traces[1].t <= 2.0
+    drawn = next(ln for ln in fig.axes[3].lines if ln.get_label() == "SMC")
+    assert drawn.get_ydata().max() == traces[1].q[window, 1].max()
+    assert drawn.get_ydata().min() == traces[1].q[window, 1].min()
+    torque = next(ln for ln in fig.axes[2].lines if ln.get_label() == "SMC")
+    assert torque.get_xdata().max() > 2.9  # the torque column shows the whole run
+    assert fig.get_layout_engine() is None  # laid out once: savefig draws it once
+    plt.close("all")

@@ -48,7 +48,7 @@ def test_failure_while_writing_artefacts_leaves_no_folder(tmp_path, monkeypatch)
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(writer, "_figures", broken)
+    monkeypatch.setattr(writer, "write_figures", broken)
     out = tmp_path / "run"
     with pytest.raises(OSError, match="disk full"):
         main(["run", "--out", str(out), "--duration", "0.05", "--quiet", "--no-animations",

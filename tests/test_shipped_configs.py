@@ -97,4 +97,4 @@ def test_two_dof_arm_end_to_end_through_the_cli(tmp_path, capsys):
     assert all(r["status"] == "ok" for r in records)
     assert json.loads((out / "failures.json").read_text()) == []
     assert (out / "report.html").is_file()
-    assert (out / "figures" / "step_tracking.png").is_file()
+    assert (out / "figures" / "step.png").is_file()

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from gtctlc.config import load_config, shipped_config
+from gtctlc.errors import ArgumentError
 from gtctlc.study.suite import run_suite
 
 
@@ -95,3 +96,26 @@ def test_diverged_signal_controller_stops_the_disturbance_scenario(tmp_path, wor
     path.write_text(tomli_w.dumps(data))
     with pytest.raises(ConfigError, match="signal controller 'CTC' diverged"):
         run_suite(load_config(path), controllers=["CTC", "SMC"], workers=workers)
+
+
+def test_animate_shows_a_standalone_comparison_and_leaves_nothing_behind(suite, tmp_path,
+                                                                         monkeypatch):
+    import html
+    import tempfile
+
+    pytest.importorskip("IPython")
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    shown = suite.animate("step")
+    page = html.unescape(shown.data.split('srcdoc="', 1)[1].split('" style=', 1)[0])
+    assert "<script src" not in page and "GTCTLC_PLAYER.start(" in page
+    assert all(f'"label":"{c}"' in page for c in suite.controllers())
+    assert list(scratch.iterdir()) == []  # no gtctlc-anim-* folder left
+    one = html.unescape(suite.animate("model_error", "GTFSMC").data)
+    assert '"label":"GTFSMC"' in one and '"label":"CTC"' not in one
+    kept = tmp_path / "kept.html"
+    suite.animate("step", ["CTC", "SMC"], path=kept)
+    assert kept.is_file() and list(scratch.iterdir()) == []
+    with pytest.raises(ArgumentError, match="no run step/nope"):
+        suite.animate("step", "nope")

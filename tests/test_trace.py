@@ -30,6 +30,37 @@ def test_trace_roundtrips_npz_and_csv(puma, tmp_path):
         tr.controller, tr.scenario, tr.joint_names)
 
 
+ARRAYS = ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated")
+
+
+def test_compressed_npz_loads_back_bit_for_bit(puma, tmp_path):
+    """The run folder's traces: zlib-deflated .npz members, read back with the same
+    dtype, shape and bytes (so also -0.0 and every last bit of the noise)."""
+    import zipfile
+
+    rng = np.random.default_rng(7)
+    noise = rng.normal(0.0, 5.0, (51, 3))  # incompressible digits in tau_dist and q, v
+    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 1.0), SimulationSettings(duration=0.05),
+                  disturbance=noise)
+    tr.tau_dist[0, 0] = -0.0
+    path = tr.save_npz(tmp_path / "t.npz")
+    with zipfile.ZipFile(path) as zf:
+        members = zf.infolist()
+    assert {m.filename for m in members} == {f"{a}.npy" for a in ARRAYS} | {"meta.npy"}
+    assert all(m.compress_type == zipfile.ZIP_DEFLATED for m in members)
+    assert sum(m.compress_size for m in members) < sum(m.file_size for m in members)
+    back = Trace.load(path)
+    for name in ARRAYS:
+        ours, theirs = getattr(back, name), getattr(tr, name)
+        assert ours.dtype == theirs.dtype and ours.shape == theirs.shape, name
+        assert ours.tobytes() == theirs.tobytes(), name
+    assert np.signbit(back.tau_dist[0, 0])
+    assert back._meta() == tr._meta()
+    assert Trace.load(tr.to_csv(tmp_path / "t.csv")).q.tobytes() == tr.q.tobytes()
+    with pytest.raises(TraceFileError, match="expected .npz or .csv"):
+        Trace.load(tmp_path / "t.txt")
+
+
 def test_a_missing_or_foreign_file_is_a_trace_file_error(tmp_path):
     with pytest.raises(TraceFileError, match="trace file not found"):
         Trace.load_npz(tmp_path / "nope.npz")

@@ -10,8 +10,9 @@ import pytest
 
 from gtctlc.cli import main
 from gtctlc.output.comparison import PAPER_CLAIMS
+from gtctlc.viz import empty_scene_html
 
-from browser import changed_fraction, decode_png, open_browser, render
+from browser import Page, changed_fraction, decode_png, open_animation, open_browser, render
 
 MIN_CHANGED_FRACTION = 0.01  # the arm must change ≥ 1 % of the pixels of the empty scene
 METRIC_KEYS = ("scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
@@ -38,13 +39,34 @@ def test_manifest_lists_every_artefact(run_folder):
                  "comparison.json", "config.toml", "versions.json", "failures.json"):
         assert name in listed, name
     for s in SCENARIOS:
+        assert f"animations/{s}.html" in listed and f"figures/{s}.png" in listed
         for c in CONTROLLERS:
-            assert f"animations/{s}-{c}.html" in listed
             assert f"traces/{s}-{c}.npz" in listed
-        for fmt in ("png", "svg"):
-            assert f"figures/{s}_tracking.{fmt}" in listed
-            assert f"figures/{s}_torque.{fmt}" in listed
-    assert "figures/model_error_error.png" in listed
+    assert sorted(p for p in listed if p.startswith(("animations/", "figures/"))
+                  and p.count("/") == 1) == sorted(
+        [f"animations/{s}.html" for s in SCENARIOS] + [f"figures/{s}.png" for s in SCENARIOS])
+    assets = [p.split("/")[-1] for p in listed if p.startswith("animations/assets/")]
+    assert len([a for a in assets if a.endswith(".min.js")]) == 1  # the viewer, once
+    assert len([a for a in assets if a.startswith("geometry-")]) == 1  # the meshes, once
+
+
+def test_traces_are_compressed_and_load_back_bit_for_bit(run_folder):
+    """Lossless: what the suite computed (metrics.json) is what the saved traces give."""
+    import zipfile
+
+    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.sim.trace import Trace
+
+    records = {(r["scenario"], r["controller"], r["joint"]): r
+               for r in json.loads((run_folder / "metrics.json").read_text())}
+    for path in sorted((run_folder / "traces").glob("*-*.npz")):
+        with zipfile.ZipFile(path) as zf:
+            assert all(m.compress_type == zipfile.ZIP_DEFLATED for m in zf.infolist())
+        tr = Trace.load(path)
+        for rec in trace_metrics(tr):
+            ours = records[(tr.scenario, tr.controller, rec["joint"])]
+            for key in ("rms_error_rad", "iae", "peak_torque_nm", "effort"):
+                assert rec[key] == ours[key] or (np.isnan(rec[key]) and np.isnan(ours[key]))
 
 
 def test_metrics_cover_every_scenario_controller_joint(run_folder):
@@ -80,7 +102,7 @@ def test_pngs_decode_and_are_not_blank(run_folder):
     from matplotlib.image import imread
 
     pngs = sorted((run_folder / "figures").glob("*.png"))
-    assert len(pngs) == 7
+    assert len(pngs) == 3
     for p in pngs:
         img = imread(p)[..., :3]
         assert img.shape[0] > 300 and img.shape[1] > 300
@@ -96,21 +118,22 @@ def browser(tmp_path_factory):
     chromium.close()
 
 
-def test_every_html_loads_offline_without_errors_and_draws_the_arm(run_folder, browser,
-                                                                   tmp_path):
-    from gtctlc.viz import empty_scene_html
-
-    empty = render(browser, empty_scene_html(tmp_path / "empty.html"))
-    assert empty.errors == []
-    empty_img = decode_png(empty.png)
+def test_every_html_loads_offline_without_errors_and_draws_the_arms(run_folder, browser):
+    empty = Page(browser, empty_scene_html(run_folder.parent / "empty" / "empty.html"))
+    empty.wait_for("window.gtctlc && window.gtctlc.ready")
+    empty_png = decode_png(empty.screenshot())
+    empty.close()
     pages = sorted((run_folder / "animations").glob("*.html"))
-    assert len(pages) == 18
-    for page in pages:
-        result = render(browser, page)
-        assert result.errors == [], (page.name, result.errors)
+    assert [p.stem for p in pages] == sorted(SCENARIOS)
+    for path in pages:
+        page = open_animation(browser, path)
+        legend = page.evaluate("document.getElementById('gtctlc-legend').innerText")
+        assert all(c in legend for c in CONTROLLERS), legend
+        page.evaluate("gtctlc.pause(); gtctlc.seek(0.25)")
+        assert changed_fraction(decode_png(page.screenshot()), empty_png) > MIN_CHANGED_FRACTION
+        assert page.errors() == [], (path.name, page.errors())
         assert all(u.startswith(("file:", "data:", "blob:", "about:"))
-                   for u in result.requests), (page.name, result.requests)
-        assert result.probe["meshes"] > 0 and result.probe["actions"] > 0
-        assert changed_fraction(decode_png(result.png), empty_img) > MIN_CHANGED_FRACTION
+                   for u in page.requests()), (path.name, page.requests())
+        page.close()
     report = render(browser, run_folder / "report.html")
     assert report.errors == []

@@ -2,6 +2,7 @@
 
     gtctlc run [CONFIG] [--out DIR] [--duration S] [--controllers A,B] [--scenarios …]
                [--workers N] [--force] [--quiet] [--no-figures] [--no-animations]
+               [--per-run-animations]
     gtctlc config validate FILE
     gtctlc config show FILE
     gtctlc robots

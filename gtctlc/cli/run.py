@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
 
@@ -16,8 +17,8 @@ def register(subparsers) -> None:
         "run", help="run a config's scenarios for its controllers and write a run folder",
         description="Run every enabled scenario (step, disturbance, model_error) of CONFIG "
                     "for its controllers, print the metrics table and the paper comparison, "
-                    "and write the run folder (metrics, figures, Meshcat animations, "
-                    "report.html).")
+                    "and write the run folder (metrics, figures, one animation per scenario "
+                    "comparing the controllers, report.html).")
     add_config(p)
     add_out(p, "<config name>", noun="run folder")
     p.add_argument("--duration", metavar="SECONDS", type=positive_float,
@@ -32,7 +33,10 @@ def register(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-animations", action="store_true",
-                   help="skip the Meshcat HTML animations")
+                   help="skip the animations (one HTML page per scenario comparing the "
+                        "controllers)")
+    p.add_argument("--per-run-animations", action="store_true",
+                   help="also write one animation per run (scenario × controller)")
     p.set_defaults(handler=run)
 
 
@@ -45,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if args.duration is not None:
         cfg = cfg.with_duration(args.duration)
+    if args.per_run_animations:
+        cfg = replace(cfg, output=replace(cfg.output, per_run_animations=True))
     out = args.out or default_run_folder(cfg.name)
     check_free(out, force=args.force)
     t0 = time.perf_counter()

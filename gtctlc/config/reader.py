@@ -33,7 +33,10 @@ from gtctlc.controllers.registry import family
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.sim.settings import SimulationSettings
 
-__all__ = ["load_config", "parse_config"]
+__all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
+
+#: File formats a run folder's figures may be saved in (``[output] figure_formats``).
+FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def _type_name(tp) -> str:
@@ -155,6 +158,10 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     output = _read(OutputConfig, data.get("output", {}), "output")
     if output.animation_fps <= 0:
         raise ConfigError(f"output.animation_fps = {output.animation_fps}: expected > 0")
+    for fmt in output.figure_formats:
+        if fmt not in FIGURE_FORMATS:
+            raise ConfigError(f"output.figure_formats: {fmt!r}{did_you_mean(fmt, FIGURE_FORMATS)}"
+                              f"; expected some of: {', '.join(FIGURE_FORMATS)}")
     if output.figure_window is not None and output.figure_window <= 0:
         raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
     cfg = Config(name=name, description=description, seed=seed, robot=robot,

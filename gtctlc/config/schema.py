@@ -181,18 +181,24 @@ class OutputConfig:
     """What a run writes besides traces and metrics.
 
     Attributes:
-        figures: Write matplotlib figures (PNG and SVG).
-        animations: Write Meshcat HTML animations.
+        figures: Write one figure per scenario (position, error, torque per joint).
+        animations: Write the animations: one HTML page per scenario comparing the
+            controllers (Meshcat's viewer, offline).
+        per_run_animations: Also one page per run (scenario × controller).
         animation_fps: Frames per second of the animations.
-        figure_window: Time span of the tracking and error figures [s] (the transient);
-            None shows the whole run. Torque figures always show the whole run.
+        figure_formats: The figures' file formats: any of ``"png"``, ``"svg"``, ``"pdf"``
+            (each one more rendering of every figure).
+        figure_window: Time span of the position and error panels [s] (the transient);
+            None shows the whole run. Torque panels always show the whole run.
         traces: Save every trace as .npz.
         trace_csv: Also save every trace as .csv (one row per sample; slower, larger).
     """
 
     figures: bool = True
     animations: bool = True
+    per_run_animations: bool = False
     animation_fps: float = 30.0
+    figure_formats: list[str] = field(default_factory=lambda: ["png"])
     figure_window: float | None = 2.0
     traces: bool = True
     trace_csv: bool = False

@@ -6,9 +6,11 @@
     metrics.json/.csv/.md  scenario × controller × joint, every metric
     comparison.json/.md  the paper's claims beside ours, each judged
     failures.json        runs that diverged (time, joint, message)
-    figures/*.png, *.svg tracking, tracking error, torque (chattering)
-    animations/*.html    Meshcat animations, one per run, playable offline
-    traces/*.npz         every trace (and .csv with output.trace_csv), the shared noise
+    figures/<scenario>.png  one figure per scenario: position, error, torque per joint
+    animations/*.html    one page per scenario comparing the controllers (Meshcat's
+                         viewer, offline), and assets/ (viewer, player, meshes, once)
+    traces/*.npz         every trace, zlib-compressed and lossless (and .csv with
+                         output.trace_csv), the shared noise
     config.toml          the config as it ran: every gain resolved, only the scenarios
                          and controllers that ran (plus the disturbance's signal one)
     versions.json        gtctlc, pin, numpy, python versions and the seed
@@ -26,12 +28,13 @@ import platform
 import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from gtctlc.output.animations import write_animations
 from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+from gtctlc.output.figures import write_figures
 from gtctlc.output.metrics import write_metrics
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
@@ -56,73 +59,6 @@ def _versions(result: SuiteResult) -> dict:
     }
 
 
-@dataclass(frozen=True)
-class _FigureTask:
-    """One figure: its kind, the traces of one scenario, where to save it."""
-
-    kind: str  # "tracking", "torque" or "error"
-    scenario: str
-    traces: tuple
-    window: float | None
-    folder: Path
-
-
-def _draw_figure(task: _FigureTask) -> list[Path]:
-    from gtctlc.plots import plot_error, plot_torque, plot_tracking, save_figure
-
-    span = f" (first {task.window:g} s)" if task.window is not None else ""
-    if task.kind == "tracking":
-        fig = plot_tracking(task.traces, t_max=task.window,
-                            title=f"{task.scenario}: step tracking{span}")
-    elif task.kind == "error":
-        fig = plot_error(task.traces, t_max=task.window,
-                         title=f"{task.scenario}: tracking error{span}")
-    else:
-        fig = plot_torque(task.traces)
-    return save_figure(fig, task.folder, f"{task.scenario}_{task.kind}")
-
-
-def _figures(result: SuiteResult, folder: Path) -> None:
-    """Every figure; on worker processes when the suite ran on several."""
-    from gtctlc.errors import TaskFailed
-    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
-
-    window = result.experiment.config.output.figure_window
-    tasks = []
-    for scenario in result.scenarios():
-        traces = tuple(t for t in result.traces if t.scenario == scenario)
-        kinds = ("tracking", "torque", "error") if scenario == "model_error" else (
-            "tracking", "torque")
-        tasks += [_FigureTask(kind, scenario, traces, window, folder) for kind in kinds]
-    if result.executor is not None:  # the caller's pool, still open: reuse its workers
-        done = result.executor.run(_draw_figure, tasks)
-    else:
-        executor = (ProcessExecutor(result.workers,
-                                    preload=("gtctlc.plots", "matplotlib.pyplot"))
-                    if result.workers > 1 else SerialExecutor())
-        with executor:
-            done = executor.run(_draw_figure, tasks)
-    if done.interrupted:
-        raise KeyboardInterrupt
-    if done.errors:
-        raise TaskFailed(done.errors[0])
-
-
-def _animations(result: SuiteResult, folder: Path, fps: float) -> None:
-    from gtctlc.viz import MeshcatExporter
-
-    folder.mkdir(parents=True, exist_ok=True)
-    with MeshcatExporter() as exporter:
-        for tr in result.traces:
-            if tr.t.size < 2:  # a run that diverged at once: nothing to animate
-                continue
-            robot = result.experiment.plant(tr.scenario)
-            exporter.export(robot.model, robot.visual_model, tr.t, tr.q,
-                            folder / f"{tr.scenario}-{tr.controller}.html",
-                            q_ghost=tr.q_d, fps=fps,
-                            title=f"{robot.name}: {tr.label}")
-
-
 def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
                   comparison: list[dict]) -> None:
     """metrics.*, comparison.*, failures.json, config.toml (as it ran), versions.json."""
@@ -137,10 +73,10 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
 
 
 def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
-    """Every trace as .npz (and .csv if asked), and the shared noise."""
+    """Every trace as compressed .npz (lossless; and .csv if asked), and the shared noise."""
     folder.mkdir()
     for tr in result.traces:
-        tr.save_npz(folder / f"{tr.scenario}-{tr.controller}.npz", compress=False)
+        tr.save_npz(folder / f"{tr.scenario}-{tr.controller}.npz")
         if csv:
             tr.to_csv(folder / f"{tr.scenario}-{tr.controller}.csv")
     if result.disturbance is not None and result.signal_power is not None:
@@ -178,7 +114,8 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
         # Figures on worker processes (when the suite used them) while this process
         # writes the tables, traces and animations; otherwise here, after them.
         parallel = figures and result.workers > 1
-        drawing = background.submit(_figures, result, folder / "figures") if parallel else None
+        drawing = (background.submit(write_figures, result, folder / "figures") if parallel
+                   else None)
         t0 = time.perf_counter()
         _write_tables(result, folder, records, comparison)
         if traces:
@@ -186,14 +123,15 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
         result.timings["metrics"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         if animations:
-            _animations(result, folder / "animations", out.animation_fps)
+            write_animations(result, folder / "animations", fps=out.animation_fps,
+                             per_run=out.per_run_animations)
         result.timings["html"] = time.perf_counter() - t0
         if drawing is not None:
             drawing.result()  # re-raises a failure
             result.timings["figures"] = time.perf_counter() - t_start  # overlapped
         elif figures:
             t0 = time.perf_counter()
-            _figures(result, folder / "figures")
+            write_figures(result, folder / "figures")
             result.timings["figures"] = time.perf_counter() - t0
         (folder / "report.html").write_text(report_html(result, folder, comparison))
     return Path(dest).expanduser().resolve()

@@ -96,6 +96,15 @@ class Trace:
         return path
 
     @classmethod
+    def load(cls, path: str | Path) -> Trace:
+        """Load a Trace saved as ``.npz`` (:meth:`save_npz`) or ``.csv`` (:meth:`to_csv`),
+        bit for bit."""
+        suffix = Path(path).suffix.lower()
+        if suffix not in (".npz", ".csv"):
+            raise TraceFileError(f"{str(path)!r} is not a trace file; expected .npz or .csv")
+        return cls.load_npz(path) if suffix == ".npz" else cls.load_csv(path)
+
+    @classmethod
     def load_npz(cls, path: str | Path) -> Trace:
         """Load a Trace written by :meth:`save_npz`."""
         path = _existing(path)

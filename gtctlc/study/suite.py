@@ -133,31 +133,41 @@ class SuiteResult:
 
         return plot_tracking([t for t in self.traces if t.scenario == scenario], **kwargs)
 
-    def animate(self, scenario: str = "step", controller: str | None = None,
-                path=None, fps: float | None = None):
-        """A Meshcat animation of one run, shown inline in Jupyter (returns IPython HTML).
+    def animate(self, scenario: str = "step", controller: str | Sequence[str] | None = None,
+                path=None, fps: float | None = None, height: int = 520):
+        """An animation comparing the controllers of a scenario, shown inline in Jupyter.
+
+        The page is standalone (one file: viewer, player and meshes inlined) and goes
+        into the notebook itself, so it plays offline and after the folder is gone.
 
         Args:
             scenario: Which scenario.
-            controller: Which controller (default: the first).
-            path: Where to save the HTML (default: a temporary file).
+            controller: One controller's name, a list of names, or None for all.
+            path: Also save the page there (default: not saved; nothing is left behind).
             fps: Frames per second (default: the config's).
+            height: Height of the inline view [px].
+
+        Returns:
+            An ``IPython.display.HTML`` (the last expression of a cell displays it).
         """
         import tempfile
         from pathlib import Path
 
-        from gtctlc.viz import export_animation_html, html_iframe
+        from gtctlc.output.animations import SCENARIO_TITLES, scenario_arms
+        from gtctlc.viz import export_comparison, html_iframe
 
-        name = controller or self.experiment.controller_names[0]
-        tr = self.trace(scenario, name)
-        if path is None:
-            path = Path(tempfile.mkdtemp(prefix="gtctlc-anim-")) / f"{scenario}-{name}.html"
-        robot = self.experiment.plant(scenario)
-        export_animation_html(robot.model, robot.visual_model, tr.t, tr.q, path,
-                              q_ghost=tr.q_d,
-                              fps=fps or self.experiment.config.output.animation_fps,
-                              title=f"{robot.name}: {tr.label}")
-        return html_iframe(path)
+        names = [controller] if isinstance(controller, str) else controller
+        robot, arms, ref = scenario_arms(self, scenario, names)
+        title = f"{robot.name}: {scenario}" if len(arms) > 1 else f"{robot.name}: " \
+            f"{scenario}/{arms[0].label}"
+        with tempfile.TemporaryDirectory(prefix="gtctlc-anim-") as tmp:
+            page = export_comparison(
+                robot.model, robot.visual_model, arms,
+                Path(path) if path is not None else Path(tmp) / f"{scenario}.html",
+                reference=(ref.t, ref.q), title=title,
+                subtitle=SCENARIO_TITLES.get(scenario, ""), standalone=True,
+                fps=fps or self.experiment.config.output.animation_fps)
+            return html_iframe(page, height=height)
 
 
 def suite_workers(cfg: Config, scenarios: Sequence[str] | None = None,

@@ -1,27 +1,24 @@
-"""Meshcat, offline: animations of a trace as self-contained HTML, and their display.
+"""Animations that compare controllers: offline HTML pages built on Meshcat's viewer.
 
-* :mod:`~gtctlc.viz.server`: the loopback Meshcat server process (:class:`MeshcatServer`).
-* :mod:`~gtctlc.viz.geometry`: visual geometries, materials, poses along a trajectory.
-* :mod:`~gtctlc.viz.encoding`: the ``set_animation`` command packed at NumPy speed.
-* :mod:`~gtctlc.viz.exporter`: :class:`MeshcatExporter`, :func:`export_animation_html`,
-  :func:`empty_scene_html`.
-* :mod:`~gtctlc.viz.notebook`: :func:`html_iframe`, an animation inline in Jupyter.
+* :mod:`~gtctlc.viz.exporter`: :func:`export_comparison` (one page, several arms on one
+  timeline), :func:`export_animation_html` (one trajectory), :func:`empty_scene_html`.
+* :mod:`~gtctlc.viz.scene`: :class:`Arm`, and the page's scene (layout, camera, legend).
+* :mod:`~gtctlc.viz.assets`: :class:`AssetStore`, the viewer, player and meshes stored
+  once per folder.
+* :mod:`~gtctlc.viz.geometry`: visual geometries as three.js JSON.
+* :mod:`~gtctlc.viz.trajectory`: traces checked, resampled and posed link by link.
+* :mod:`~gtctlc.viz.notebook`: :func:`html_iframe`, a page inline in Jupyter.
 
-Importing this package imports neither meshcat, zmq, pinocchio nor IPython: the
-functions that need them do.
+No Meshcat server is involved: pages are written directly, and the meshcat package is
+only where Meshcat's viewer script (``viewer/dist/main.min.js``) is read from. Importing
+this package imports neither meshcat, pinocchio nor IPython: the functions that need
+them do.
 """
 
-from gtctlc.viz.exporter import (
-    DEFAULT_CAMERA_POSITION,
-    DEFAULT_CAMERA_TARGET,
-    DEFAULT_GHOST_COLOR,
-    MeshcatExporter,
-    empty_scene_html,
-    export_animation_html,
-)
+from gtctlc.viz.assets import AssetStore
+from gtctlc.viz.exporter import empty_scene_html, export_animation_html, export_comparison
 from gtctlc.viz.notebook import html_iframe
-from gtctlc.viz.server import MeshcatServer
+from gtctlc.viz.scene import REFERENCE_LABEL, Arm
 
-__all__ = ["DEFAULT_CAMERA_POSITION", "DEFAULT_CAMERA_TARGET", "DEFAULT_GHOST_COLOR",
-           "MeshcatExporter", "MeshcatServer", "empty_scene_html", "export_animation_html",
-           "html_iframe"]
+__all__ = ["REFERENCE_LABEL", "Arm", "AssetStore", "empty_scene_html", "export_animation_html",
+           "export_comparison", "html_iframe"]

@@ -1,151 +1,220 @@
-"""Meshcat geometry for a Pinocchio visual model: meshes, primitives, materials, names.
+"""three.js geometry for a Pinocchio visual model, written without a Meshcat server.
 
-A ``pin.GeometryObject`` becomes a Meshcat geometry (:func:`load_geometry`: the mesh
-file's content, coal's triangles, or a primitive), a material (:func:`material`, the
-URDF colour or the ghost's) and a node name (:func:`node_names`).
-meshcat, coal and pinocchio are imported only inside the functions that need them.
+:func:`lower_geometry` turns one ``pin.GeometryObject`` into a :class:`Lowered`: the
+three.js JSON of its shape (a primitive, a mesh file's content for Meshcat's own
+``_meshfile_geometry`` loader, or coal's triangles), the static 4×4 matrix the mesh
+needs (mesh scale and the shape's own turn), its local bounding box and whether to
+shade it flat. The geometry's uuid is a hash of that JSON, so identical shapes are
+stored once however many arms or links use them. :class:`GeometryCache` reads each
+mesh file once per process.
+
+Units: lengths [m]. coal and pinocchio are imported only inside the functions that
+need them; meshcat is never imported (its viewer JS is read as a file, see
+:mod:`gtctlc.viz.assets`).
 """
 
 from __future__ import annotations
 
+import base64
+import hashlib
+import json
 import os
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    import pinocchio as pin
+from gtctlc.errors import ArgumentError, GtctlcWarning
 
-__all__ = ["MeshSource", "is_bvh_mesh", "load_geometry", "material", "node_names"]
+__all__ = ["GeometryCache", "Lowered", "MeshSource", "lower_geometry", "typed_array"]
 
 MeshSource = Literal["file", "triangles"]
 
 _MESH_EXTENSIONS = (".stl", ".obj", ".dae")
+#: three.js cylinders run along y; coal's (and URDF's) along z.
+_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+_TYPED_NAMES = {np.dtype("float32"): "Float32Array", np.dtype("uint16"): "Uint16Array",
+                np.dtype("uint32"): "Uint32Array", np.dtype("uint8"): "Uint8Array"}
 
 
-def material(geom: Any, color: tuple[float, ...] | None, flat: bool = False) -> Any:
-    """A Phong material in the URDF colour, or in ``color`` (RGBA) for the ghost.
+@dataclass(frozen=True)
+class Lowered:
+    """One visual geometry ready for the page.
+
+    Attributes:
+        uuid: ``g-<hash of payload>``: equal shapes share it.
+        payload: three.js geometry JSON (with ``uuid``), typed arrays as
+            :func:`typed_array` writes them.
+        intrinsic: 4×4 matrix between the geometry's frame and the mesh (mesh scale,
+            and the y→z turn of cylinders) [m].
+        box: Local axis-aligned bounding box (2, 3), min then max, intrinsic applied [m].
+        flat: Shade each face with its own normal (coal triangles carry no normals).
+    """
+
+    uuid: str
+    payload: dict
+    intrinsic: np.ndarray
+    box: np.ndarray
+    flat: bool
+
+
+def typed_array(arr: np.ndarray) -> dict:
+    """``{"$typed": "Float32Array", "b64": …}``: a little-endian typed array for the page."""
+    arr = np.ascontiguousarray(arr)
+    if arr.dtype not in _TYPED_NAMES:
+        raise ArgumentError(f"dtype {arr.dtype} has no JavaScript typed array here; "
+                            f"expected one of {sorted(str(d) for d in _TYPED_NAMES)}")
+    raw = arr.astype(arr.dtype.newbyteorder("<"), copy=False).tobytes()
+    return {"$typed": _TYPED_NAMES[arr.dtype], "b64": base64.b64encode(raw).decode("ascii")}
+
+
+def lower_geometry(geom: Any, mesh_source: MeshSource = "file") -> Lowered | None:
+    """The page's geometry for one pin.GeometryObject, or None (with a warning).
 
     Args:
-        geom: The pin.GeometryObject (for its URDF colour).
-        color: RGBA override, each in [0, 1], or None.
-        flat: Shade each face with its own normal (for meshes sent without normals).
+        geom: The pin.GeometryObject.
+        mesh_source: ``"file"``: a mesh file's content, parsed by three.js' own loaders
+            in the browser (faithful). ``"triangles"``: the vertices and faces coal
+            loaded, as binary arrays (only as right as coal's import). Either way a
+            geometry that lacks one source uses the other.
     """
-    import meshcat.geometry as mg
+    if mesh_source not in ("file", "triangles"):
+        raise ArgumentError(f"mesh_source={mesh_source!r}; expected one of: file, triangles")
+    import coal
 
-    rgba = np.asarray(geom.meshColor if color is None else color, dtype=float)
-    r, g, b = (int(round(255 * float(np.clip(c, 0, 1)))) for c in rgba[:3])
-    alpha = float(rgba[3]) if rgba.size > 3 else 1.0
-    extra: dict[str, Any] = {"flatShading": True} if flat else {}
-    if alpha < 1.0:  # translucent: no depth writes, so the arm shows through the ghost
-        extra.update(transparent=True, opacity=alpha, depthWrite=False)
-    return mg.MeshPhongMaterial(color=(r << 16) | (g << 8) | b, **extra)
-
-
-def load_geometry(geom: Any, mesh_source: MeshSource) -> tuple[Any, np.ndarray] | None:
-    """Meshcat geometry for one pin.GeometryObject, with the scale left to apply.
-
-    Returns:
-        (geometry, scale) where ``scale`` (3,) [-] multiplies the placement; or None
-        (with a warning) when Meshcat cannot draw it.
-    """
-
-    scale = np.asarray(geom.meshScale, dtype=float).reshape(3)
+    scale = np.diag([*np.asarray(geom.meshScale, dtype=float).reshape(3), 1.0])
+    shape = geom.geometry
+    if isinstance(shape, coal.ShapeBase):
+        found = _primitive(shape, coal)
+        if found is None:
+            _skip(geom, f"Meshcat cannot draw a {type(shape).__name__}")
+            return None
+        payload, turn, flat = found
+        return _finish(payload, scale @ turn, flat, _primitive_box(shape, np.diag(scale)[:3]))
     mesh_path = str(geom.meshPath or "")
     ext = Path(mesh_path).suffix.lower()
-    shape = geom.geometry
-    try:
-        import coal
-    except ImportError:  # pinocchio built without coal: only mesh files
-        coal = None
-
-    if coal is not None and isinstance(shape, coal.ShapeBase):
-        obj = _primitive(shape, coal)
-        if obj is None:
-            warnings.warn(
-                f"gtctlc.viz: skipping visual geometry {geom.name!r}: Meshcat cannot draw "
-                f"a {type(shape).__name__}",
-                stacklevel=3,
-            )
-            return None
-        return obj, scale
-
     has_file = ext in _MESH_EXTENSIONS and os.path.isfile(mesh_path)
-    is_bvh = coal is not None and isinstance(shape, coal.BVHModelBase) and shape.num_tris > 0
+    is_bvh = isinstance(shape, coal.BVHModelBase) and shape.num_tris > 0
     if is_bvh and (mesh_source == "triangles" or not has_file):
-        # coal has already applied meshScale to these vertices: no scale left to apply.
-        mesh = _compact_mesh(*_bvh_arrays(shape, mesh_path, scale))
-        mesh.from_bvh = True  # assimp merged its vertices across edges: shade flat
-        return mesh, np.ones(3)
+        # coal has applied meshScale to these vertices already: nothing left to scale.
+        vertices, faces = _bvh_arrays(shape)
+        return _finish(_triangles(vertices, faces), np.eye(4), True, _points_box(vertices))
     if has_file:
-        return _mesh_file(mesh_path, ext), scale
-    warnings.warn(
-        f"gtctlc.viz: skipping visual geometry {geom.name!r}: no drawable shape "
-        f"(mesh file {mesh_path!r} missing or not .stl/.obj/.dae)",
-        stacklevel=3,
-    )
+        box = _bvh_box(shape) if is_bvh else None  # coal's vertices are scaled already
+        return _finish(_mesh_file(mesh_path, ext), scale, False, box)
+    _skip(geom, f"no drawable shape (mesh file {mesh_path!r} missing or not "
+                f"{'/'.join(_MESH_EXTENSIONS)})")
     return None
 
 
-def _mesh_file(mesh_path: str, ext: str) -> Any:
-    """A meshcat MeshGeometry holding a mesh file's content, typed ``_meshfile_geometry``.
+class GeometryCache:
+    """Lowered geometries, each mesh file read and hashed once.
 
-    Meshcat 0.3.2's Python side still sends the deprecated type ``_meshfile`` (the
-    viewer then logs a deprecation warning per mesh); the content is the same.
+    Mesh files are keyed by file, modification time, mesh scale, shape type and mesh
+    source; primitives are cheap and lowered anew (never key on ``id(geom.geometry)``:
+    pybind hands out a fresh wrapper on each access, and ids are recycled).
+
+    Args:
+        mesh_source: See :func:`lower_geometry`.
     """
-    import meshcat.geometry as mg
 
-    class MeshFileGeometry(mg.MeshGeometry):
-        def lower(self, object_data: Any) -> dict[str, Any]:
-            data: dict[str, Any] = super().lower(object_data)
-            data["type"] = "_meshfile_geometry"
-            return data
+    def __init__(self, mesh_source: MeshSource = "file") -> None:
+        if mesh_source not in ("file", "triangles"):
+            raise ArgumentError(f"mesh_source={mesh_source!r}; expected one of: file, "
+                                "triangles")
+        self.mesh_source: MeshSource = mesh_source
+        self._cache: dict[tuple, Lowered | None] = {}
 
-    if ext == ".stl":  # binary or ASCII: sent as bytes, as StlMeshGeometry.from_file does
-        loaded = mg.StlMeshGeometry.from_file(mesh_path)
-    elif ext == ".obj":
-        loaded = mg.ObjMeshGeometry.from_file(mesh_path)
-    else:
-        loaded = mg.DaeMeshGeometry.from_file(mesh_path)
-    return MeshFileGeometry(loaded.contents, loaded.mesh_format)
+    def get(self, geom: Any) -> Lowered | None:
+        """The lowered geometry of a pin.GeometryObject (None: not drawable)."""
+        mesh_path = str(geom.meshPath or "")
+        if not os.path.isfile(mesh_path):
+            return lower_geometry(geom, self.mesh_source)
+        key = (mesh_path, os.path.getmtime(mesh_path),
+               tuple(np.asarray(geom.meshScale, dtype=float).reshape(3)),
+               type(geom.geometry).__name__, self.mesh_source)
+        if key not in self._cache:
+            self._cache[key] = lower_geometry(geom, self.mesh_source)
+        return self._cache[key]
 
 
-def _primitive(shape: Any, coal: Any) -> Any:
-    """Meshcat geometry of a coal primitive (coal's z axis is the axis of revolution)."""
-    import meshcat.geometry as mg
+def _skip(geom: Any, why: str) -> None:
+    warnings.warn(f"gtctlc.viz: skipping visual geometry {geom.name!r}: {why}",
+                  GtctlcWarning, stacklevel=4)
 
+
+def _finish(payload: dict, intrinsic: np.ndarray, flat: bool,
+            box: np.ndarray | None) -> Lowered:
+    digest = hashlib.sha1(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+    uuid = f"g-{digest}"
+    if box is None:  # a mesh file coal did not load: no box, a point at the origin
+        box = np.zeros((2, 3))
+    return Lowered(uuid, {**payload, "uuid": uuid}, intrinsic, box, flat)
+
+
+def _primitive(shape: Any, coal: Any) -> tuple[dict, np.ndarray, bool] | None:
+    """(three.js JSON, intrinsic turn, flat) of a coal primitive; None if not drawable."""
     if isinstance(shape, coal.Box):
-        return mg.Box([float(x) for x in 2.0 * np.asarray(shape.halfSide)])
+        w, h, d = (float(x) for x in 2.0 * np.asarray(shape.halfSide))
+        return {"type": "BoxGeometry", "width": w, "height": h, "depth": d}, np.eye(4), False
     if isinstance(shape, coal.Sphere):
-        return mg.Sphere(float(shape.radius))
+        return ({"type": "SphereGeometry", "radius": float(shape.radius),
+                 "widthSegments": 32, "heightSegments": 16}, np.eye(4), False)
     if isinstance(shape, coal.Ellipsoid):
-        return mg.Ellipsoid([float(x) for x in np.asarray(shape.radii)])
+        return ({"type": "SphereGeometry", "radius": 1.0, "widthSegments": 32,
+                 "heightSegments": 16}, np.diag([*np.asarray(shape.radii, float), 1.0]), False)
     if isinstance(shape, coal.Cylinder | coal.Cone):
-        height = 2.0 * float(shape.halfLength)
         radius = float(shape.radius)
         top = radius if isinstance(shape, coal.Cylinder) else 0.0  # cone: apex at +z
-        return _z_cylinder(height, radius, top)
+        return ({"type": "CylinderGeometry", "radiusTop": top, "radiusBottom": radius,
+                 "height": 2.0 * float(shape.halfLength), "radialSegments": 48},
+                _Y_TO_Z, False)
     if isinstance(shape, coal.Capsule):
-        return _compact_mesh(*_capsule_mesh(float(shape.radius), float(shape.halfLength)))
+        vertices, faces = capsule_mesh(float(shape.radius), float(shape.halfLength))
+        return _triangles(vertices, faces), np.eye(4), True
     return None
 
 
-def _z_cylinder(height: float, radius_bottom: float, radius_top: float) -> Any:
-    """A meshcat Cylinder (three.js: along y) turned to lie along z, as coal's are."""
-    import meshcat.geometry as mg
-
-    class ZCylinder(mg.Cylinder):
-        def intrinsic_transform(self) -> np.ndarray:
-            return np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
-
-    return ZCylinder(height, radius_bottom, radiusTop=radius_top, radiusBottom=radius_bottom)
+def _primitive_box(shape: Any, scale: np.ndarray) -> np.ndarray:
+    """coal's local box of a primitive (z along its axis), mesh scale applied [m]."""
+    shape.computeLocalAABB()
+    box = np.array([shape.aabb_local.min_, shape.aabb_local.max_], dtype=float)
+    return np.sort(box * scale, axis=0)
 
 
-def _capsule_mesh(radius: float, half_length: float, n_around: int = 24,
-                  n_cap: int = 6) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (V, 3) [m] and faces (M, 3) of a capsule along z (lat-long rings)."""
+def _points_box(points: np.ndarray) -> np.ndarray:
+    return np.array([points.min(axis=0), points.max(axis=0)], dtype=float)
+
+
+def _bvh_box(shape: Any) -> np.ndarray:
+    shape.computeLocalAABB()
+    return np.array([shape.aabb_local.min_, shape.aabb_local.max_], dtype=float)
+
+
+def _mesh_file(mesh_path: str, ext: str) -> dict:
+    """Meshcat's ``_meshfile_geometry``: STL as bytes, Collada/OBJ as plain text."""
+    if ext == ".stl":  # binary or ASCII alike: three.js' STLLoader takes the bytes
+        data: Any = typed_array(np.frombuffer(Path(mesh_path).read_bytes(), dtype=np.uint8))
+    else:
+        data = Path(mesh_path).read_text(encoding="utf-8", errors="replace")
+    return {"type": "_meshfile_geometry", "format": ext[1:], "data": data}
+
+
+def _triangles(vertices: np.ndarray, faces: np.ndarray) -> dict:
+    """A three.js BufferGeometry; face indices as Uint16 when they fit (a third smaller)."""
+    small = faces.size and int(faces.max()) < 1 << 16
+    index = faces.astype(np.uint16 if small else np.uint32).reshape(-1)
+    position = {"itemSize": 3, "normalized": False,
+                **typed_array(np.asarray(vertices, dtype=np.float32).reshape(-1))}
+    return {"type": "BufferGeometry",
+            "data": {"attributes": {"position": position}, "index": typed_array(index)}}
+
+
+def capsule_mesh(radius: float, half_length: float, n_around: int = 24,
+                 n_cap: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) float32 [m] and faces (M, 3) uint32 of a capsule along z."""
     phis = np.linspace(0.0, 0.5 * np.pi, n_cap + 1)
     rings = [(radius * np.cos(p), half_length + radius * np.sin(p)) for p in phis[::-1]]
     rings += [(radius * np.cos(p), -half_length - radius * np.sin(p)) for p in phis]
@@ -160,67 +229,15 @@ def _capsule_mesh(radius: float, half_length: float, n_around: int = 24,
     return vertices.astype(np.float32), np.array(faces, dtype=np.uint32)
 
 
-_BVH_CACHE: dict[tuple[Any, ...], tuple[np.ndarray, np.ndarray]] = {}
+def _bvh_arrays(shape: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) float32 [m] and faces (M, 3) uint32 of a coal BVH.
 
-
-def _bvh_arrays(shape: Any, mesh_path: str, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (V, 3) float32 [m] and faces (M, 3) uint32 of a coal BVH, cached.
-
-    coal exposes faces one by one (~5 us each, ~0.5 s for the 96k faces of the UR5
-    visual meshes), hence the process-wide cache keyed by mesh file, scale and size.
+    coal exposes faces one by one (~5 µs each, ~0.5 s for the UR5's 96k faces); callers
+    go through :class:`GeometryCache`, which does this once per mesh file.
     """
-    key = (mesh_path, tuple(scale), int(shape.num_vertices), int(shape.num_tris))
-    if not mesh_path or key not in _BVH_CACHE:
-        vertices = np.asarray(shape.vertices(), dtype=np.float32)
-        faces = np.empty((shape.num_tris, 3), dtype=np.uint32)
-        for k in range(shape.num_tris):
-            tri = shape.tri_indices(k)
-            faces[k] = (tri[0], tri[1], tri[2])
-        if not mesh_path:
-            return vertices, faces
-        _BVH_CACHE[key] = (vertices, faces)
-    return _BVH_CACHE[key]
-
-
-def is_bvh_mesh(geometry: Any) -> bool:
-    """Whether a geometry is a triangle mesh taken from a coal BVH (no normals)."""
-    return bool(getattr(geometry, "from_bvh", False))
-
-
-def _compact_mesh(vertices: np.ndarray, faces: np.ndarray) -> Any:
-    """A meshcat TriangularMeshGeometry whose face indices are sent as Uint16 if they fit.
-
-    Meshcat always sends faces as Uint32Array; three.js and Meshcat's msgpack codec
-    (ext type 0x14) take Uint16Array as well, which saves a third of a mesh's bytes.
-    """
-    import meshcat.geometry as mg
-    import umsgpack
-
-    class CompactTriangularMeshGeometry(mg.TriangularMeshGeometry):
-        def lower(self, object_data: Any) -> dict[str, Any]:
-            data: dict[str, Any] = super().lower(object_data)
-            if self.faces.size and int(self.faces.max()) < 1 << 16:
-                index = np.ascontiguousarray(self.faces, dtype=np.uint16)
-                data["data"]["index"] = {
-                    "itemSize": 3,
-                    "type": "Uint16Array",
-                    "array": umsgpack.Ext(0x14, index.tobytes()),
-                    "normalized": False,
-                }
-            return data
-
-    return CompactTriangularMeshGeometry(vertices, faces)
-
-
-
-
-def node_names(visual_model: pin.GeometryModel) -> list[str]:
-    """Unique Meshcat node names (no '/') for the visual geometries."""
-    names: list[str] = []
-    seen: set[str] = set()
-    for gid, geom in enumerate(visual_model.geometryObjects):
-        base = (geom.name or f"geom{gid}").replace("/", "_").replace("<", "_").replace(">", "_")
-        name = base if base not in seen else f"{base}_{gid}"
-        seen.add(name)
-        names.append(name)
-    return names
+    vertices = np.asarray(shape.vertices(), dtype=np.float32)
+    faces = np.empty((shape.num_tris, 3), dtype=np.uint32)
+    for k in range(shape.num_tris):
+        tri = shape.tri_indices(k)
+        faces[k] = (tri[0], tri[1], tri[2])
+    return vertices, faces

@@ -1,15 +1,16 @@
-"""A trace as Meshcat keyframes: checked, resampled at fps, posed link by link.
+"""A trace as keyframes: checked, resampled at fps, posed link by link.
 
-:func:`check_trace` validates the times and joint positions, :func:`placements` computes
-every visual geometry's world pose at each frame time (``pin.interpolate`` between the
-bracketing samples, then ``pin.forwardKinematics`` + ``pin.updateGeometryPlacements``),
-and :func:`keyframes` turns those into one track per moving Meshcat node.
+:func:`check_trace` validates the times and joint positions, :func:`frame_times` is the
+animation's timeline, :func:`placements` computes every visual geometry's world pose at
+each frame time (``pin.interpolate`` between the bracketing samples, then
+``pin.forwardKinematics`` + ``pin.updateGeometryPlacements``; a trace that ends early
+holds its last pose), and :func:`swept_box` bounds the geometries over every frame.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,18 +19,18 @@ from gtctlc.errors import ArgumentError, ShapeError
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pinocchio as pin
 
-__all__ = ["Drawn", "Layer", "check_trace", "keyframes", "placements"]
-
-#: (layer node, joint trajectory (N, nq), ghost RGBA or None) of the arm and its ghost.
-Layer = tuple[str, np.ndarray, "tuple[float, ...] | None"]
-#: (geometry id, layer node, Meshcat node name, mesh scale (3,)) of a drawn geometry.
-Drawn = tuple[int, str, str, np.ndarray]
+__all__ = ["check_fps", "check_trace", "frame_times", "placements", "rotation_matrices",
+           "swept_box"]
 
 
-def check_trace(
-    model: pin.Model, t: np.ndarray, q: np.ndarray, q_ghost: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Validate and convert a trace to float arrays; see :meth:`MeshcatExporter.export`."""
+def check_trace(model: pin.Model, t: np.ndarray, q: np.ndarray,
+                name: str = "q") -> tuple[np.ndarray, np.ndarray]:
+    """A trace as float arrays: t (N,) strictly increasing [s], q (N, nq) finite [rad or m].
+
+    Raises:
+        ShapeError: t is not (N,) with N ≥ 1, or q is not (N, nq).
+        ArgumentError: NaN or inf, or times not strictly increasing.
+    """
     t_arr = np.asarray(t, dtype=float)
     if t_arr.ndim != 1 or t_arr.size < 1:
         raise ShapeError(f"t has shape {t_arr.shape}; expected (N,) with N >= 1 [s]")
@@ -37,50 +38,28 @@ def check_trace(
         raise ArgumentError("t contains NaN or inf; expected finite sample times [s]")
     if t_arr.size > 1 and not np.all(np.diff(t_arr) > 0):
         raise ArgumentError("t is not strictly increasing; expected sample times [s]")
-    arrays: list[np.ndarray | None] = []
-    for name, value in (("q", q), ("q_ghost", q_ghost)):
-        if value is None:
-            arrays.append(None)
-            continue
-        arr = np.asarray(value, dtype=float)
-        if arr.shape != (t_arr.size, model.nq):
-            raise ShapeError(
-                f"{name} has shape {arr.shape}; expected (N, nq) = ({t_arr.size}, {model.nq})"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise ArgumentError(f"{name} contains NaN or inf; expected finite joint positions")
-        arrays.append(arr)
-    q_arr = arrays[0]
-    assert q_arr is not None  # q is required; only the ghost may be absent
-    return t_arr, q_arr, arrays[1]
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (t_arr.size, model.nq):
+        raise ShapeError(
+            f"{name} has shape {arr.shape}; expected (N, nq) = ({t_arr.size}, {model.nq})"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ArgumentError(f"{name} contains NaN or inf; expected finite joint positions")
+    return t_arr, arr
 
 
-def keyframes(vis: Any, model: pin.Model, visual_model: pin.GeometryModel,
-               t: np.ndarray, layers: list[Layer], drawn: list[Drawn],
-               fps: float) -> list[tuple[Any, np.ndarray]]:
-    """Keyframes at fps, resampled from the trace: (node, xyz+quat (F, 7)) per moving node.
+def check_fps(fps: float) -> float:
+    """fps as a float; ArgumentError unless finite and > 0 [frames/s]."""
+    value = float(fps)
+    if not (math.isfinite(value) and value > 0):
+        raise ArgumentError(f"fps={fps!r} frames/s; expected a finite number > 0")
+    return value
 
-    Every drawn node also gets its static transform (with the mesh scale), showing q[0].
-    """
-    import pinocchio as pin
 
-    n_frames = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
-    frame_times = t[0] + np.arange(n_frames) / fps
-    data = model.createData()
-    gdata = pin.GeometryData(visual_model)
-    tracks: list[tuple[Any, np.ndarray]] = []
-    for layer, traj, _ in layers:
-        mine = [d for d in drawn if d[1] == layer]
-        poses = placements(model, data, visual_model, gdata, t, traj, frame_times,
-                           [gid for gid, _, _, _ in mine])
-        for k_geom, (_, _, name, scale) in enumerate(mine):
-            node = vis[layer][name]
-            static = pin.XYZQUATToSE3(poses[0, k_geom]).homogeneous
-            static[:3, :3] = static[:3, :3] @ np.diag(scale)
-            node.set_transform(static)
-            if n_frames > 1 and np.ptp(poses[:, k_geom], axis=0).max() > 1e-9:
-                tracks.append((node, poses[:, k_geom]))
-    return tracks
+def frame_times(t_start: float, t_end: float, fps: float) -> np.ndarray:
+    """Frame k at t_start + k / fps, up to t_end [s] (one frame when t_end = t_start)."""
+    n_frames = int(math.floor((t_end - t_start) * fps + 1e-9)) + 1
+    return t_start + np.arange(n_frames) / fps
 
 
 def placements(
@@ -122,3 +101,22 @@ def placements(
         steps[steps == 0] = 1.0
         quat[1:] *= np.cumprod(steps, axis=0)[..., None]
     return poses
+
+
+def swept_box(poses: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """World box (2, 3) [m] of geometries with local boxes (G, 2, 3) at poses (F, G, 7)."""
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3)
+    local = boxes[:, corners, [0, 1, 2]]  # (G, 8, 3)
+    world = np.einsum("fgij,gkj->fgki", rotation_matrices(poses[..., 3:]), local)
+    points = (world + poses[..., None, :3]).reshape(-1, 3)
+    return np.array([points.min(axis=0), points.max(axis=0)])
+
+
+def rotation_matrices(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4) stored (x, y, z, w)."""
+    x, y, z, w = np.moveaxis(quat, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)

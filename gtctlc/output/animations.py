@@ -1,0 +1,95 @@
+"""A run folder's animations: one page per scenario comparing its controllers.
+
+``animations/<scenario>.html`` shows every controller's arm side by side (the colours of
+the figures), on one timeline, each with the translucent reference pose; with
+``[output] per_run_animations`` also ``animations/<scenario>-<controller>.html``, one arm
+each. The pages share ``animations/assets/`` (Meshcat's viewer, the player, the meshes:
+each stored once, see :mod:`gtctlc.viz.assets`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from gtctlc.errors import ArgumentError
+
+if TYPE_CHECKING:
+    from gtctlc.robot import Robot
+    from gtctlc.study.suite import SuiteResult
+    from gtctlc.viz import Arm
+
+__all__ = ["SCENARIO_TITLES", "scenario_arms", "write_animations"]
+
+#: What each scenario shows, in a few words (animation subtitles, report headings).
+SCENARIO_TITLES = {
+    "step": "step tracking from the home pose, no disturbance",
+    "disturbance": "step tracking with band-limited white noise at the torque input",
+    "model_error": "step tracking on a plant with model error (CTC and SMC keep the "
+                   "nominal model)",
+}
+
+
+def scenario_arms(result: SuiteResult, scenario: str,
+                  controllers: Sequence[str] | None = None) -> tuple[Robot, list[Arm], Arm]:
+    """The plant of a scenario, an Arm per run (the figures' colours; a diverged run
+    says when) and the reference (as an Arm: its label, t and q_d).
+
+    Args:
+        result: The suite.
+        scenario: Which scenario.
+        controllers: Which runs (default: all, in the suite's order).
+    """
+    from gtctlc.plots import controller_color
+    from gtctlc.viz import REFERENCE_LABEL, Arm
+
+    names = list(controllers) if controllers is not None else result.controllers()
+    if not names:
+        raise ArgumentError("no controller to animate; expected some of: "
+                            + ", ".join(result.controllers()))
+    traces = [result.trace(scenario, name) for name in names]
+    order = result.controllers()
+    diverged = {(f.scenario, f.controller): f.time for f in result.failures}
+    arms = []
+    for tr in traces:
+        stop = diverged.get((scenario, tr.controller))
+        arms.append(Arm(tr.controller, tr.t, tr.q,
+                        color=controller_color(tr.controller, order.index(tr.controller)),
+                        note="" if stop is None else f"diverged at {stop:.3g} s"))
+    longest = max(traces, key=lambda tr: tr.t.size)  # q_d is the same for every run
+    return result.experiment.plant(scenario), arms, Arm(REFERENCE_LABEL, longest.t,
+                                                        longest.q_d)
+
+
+def write_animations(result: SuiteResult, folder: Path, *, fps: float,
+                     per_run: bool = False) -> list[Path]:
+    """Write the comparison page of every scenario (and, if asked, one page per run).
+
+    Args:
+        result: The suite.
+        folder: The run folder's ``animations/``.
+        fps: Frames per second [frames/s].
+        per_run: Also one page per (scenario, controller).
+
+    Returns:
+        The pages written.
+    """
+    from gtctlc.viz import AssetStore, export_comparison
+
+    store = AssetStore(folder)
+    pages = []
+    for scenario in result.scenarios():
+        robot, arms, ref = scenario_arms(result, scenario)
+        subtitle = SCENARIO_TITLES.get(scenario, "")
+        pages.append(export_comparison(
+            robot.model, robot.visual_model, arms, folder / f"{scenario}.html",
+            reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}", subtitle=subtitle,
+            fps=fps, store=store))
+        for arm in arms if per_run else ():
+            tr = result.trace(scenario, arm.label)
+            pages.append(export_comparison(
+                robot.model, robot.visual_model, [arm], folder / f"{scenario}-{arm.label}.html",
+                reference=(tr.t, tr.q_d), title=f"{robot.name}: {tr.label}", subtitle=subtitle,
+                fps=fps, store=store))
+    return pages

@@ -1,0 +1,63 @@
+"""A run folder's figures: one per scenario, drawn once, on the suite's worker processes.
+
+``figures/<scenario>.png`` (and ``.svg``/``.pdf`` with ``[output] figure_formats``) shows,
+for every joint, the position against the reference and the tracking error over the
+config's ``figure_window`` (the transient), and the applied torque over the whole run
+(:func:`gtctlc.plots.plot_scenario`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from gtctlc.study.suite import SuiteResult
+
+__all__ = ["write_figures"]
+
+
+@dataclass(frozen=True)
+class _FigureTask:
+    """One scenario's figure: its traces, window, formats and where to save it."""
+
+    scenario: str
+    title: str
+    traces: tuple
+    window: float | None
+    formats: tuple[str, ...]
+    folder: Path
+
+
+def _draw_figure(task: _FigureTask) -> list[Path]:
+    from gtctlc.plots import plot_scenario, save_figure
+
+    fig = plot_scenario(task.traces, title=task.title, t_max=task.window)
+    return save_figure(fig, task.folder, task.scenario, formats=task.formats)
+
+
+def write_figures(result: SuiteResult, folder: Path) -> None:
+    """Every scenario's figure; on worker processes when the suite ran on several."""
+    from gtctlc.errors import TaskFailed
+    from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
+
+    out = result.experiment.config.output
+    robot = result.experiment.robot.name
+    tasks = [_FigureTask(scenario, f"{robot}, {scenario}: {SCENARIO_TITLES.get(scenario, '')}",
+                         tuple(t for t in result.traces if t.scenario == scenario),
+                         out.figure_window, tuple(out.figure_formats), folder)
+             for scenario in result.scenarios()]
+    if result.executor is not None:  # the caller's pool, still open: reuse its workers
+        done = result.executor.run(_draw_figure, tasks)
+    else:
+        executor = (ProcessExecutor(result.workers,
+                                    preload=("gtctlc.plots", "matplotlib.pyplot"))
+                    if result.workers > 1 else SerialExecutor())
+        with executor:
+            done = executor.run(_draw_figure, tasks)
+    if done.interrupted:
+        raise KeyboardInterrupt
+    if done.errors:
+        raise TaskFailed(done.errors[0])
