@@ -15,7 +15,8 @@ import platform
 import time
 from pathlib import Path
 
-MODULES = ("bench_control_step", "bench_fuzzy", "bench_suite", "bench_import", "bench_sweep")
+MODULES = ("bench_control_step", "bench_fuzzy", "bench_suite", "bench_import", "bench_sweep",
+           "bench_run_folder")
 
 
 def main() -> int:

@@ -2,7 +2,7 @@
 
 Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on the shipped paper
 config into a temporary folder and reports the wall time, split into simulation, metrics
-(tables and traces), HTML export (Meshcat animations) and figures (drawn on the worker
+(tables and traces), HTML export (the comparison animations) and figures (drawn on the worker
 processes at the same time as the other two, so the phases overlap).
 Target (issue 6): the whole suite ≤ 10 s on this machine.
 """
