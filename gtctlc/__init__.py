@@ -53,7 +53,8 @@ _WHERE = {
     "MamdaniSystem": "gtctlc.fuzzy",
     "paper_tau_fuzzy": "gtctlc.fuzzy", "default_alpha_supervisor": "gtctlc.fuzzy",
     # simulation
-    "simulate": "gtctlc.sim.engine", "SimulationSettings": "gtctlc.sim.settings",
+    "simulate": "gtctlc.sim.engine", "simulate_batch": "gtctlc.sim.engine",
+    "BatchResult": "gtctlc.sim.batch", "SimulationSettings": "gtctlc.sim.settings",
     "Trace": "gtctlc.sim.trace", "Step": "gtctlc.sim.reference",
     "Quintic": "gtctlc.sim.reference", "Sine": "gtctlc.sim.reference",
     # studies

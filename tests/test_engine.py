@@ -1,34 +1,36 @@
-"""The sampled-data simulator: energy, zero-order hold, saturation, divergence, the loop."""
+"""The sampled-data engine: energy, zero-order hold, saturation, divergence, the textbook
+loop, and batches: every member equals its run alone, a diverging member stops alone."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gtctlc.controllers import CTC, Controller
-from gtctlc.errors import ArgumentError, SimulationDiverged
-from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
+from gtctlc.errors import ArgumentError, ShapeError, SimulationDiverged
+from gtctlc.robot import Payload
+from gtctlc.sim import SimulationSettings, simulate, simulate_batch
 from gtctlc.sim.reference import Step
 
 from conftest import PUMA_HOME
 
 
 class Constant(Controller):
-    """τ = a constant vector (a test double, no model)."""
+    """τ = a constant vector on every member (a test double, no model, no gains)."""
 
     def __init__(self, tau, name="const"):
         super().__init__(len(tau), name)
         self.tau = np.asarray(tau, dtype=float)
 
     def torque(self, t, q, v, ref):
-        return self.tau.copy()
+        return np.broadcast_to(self.tau, q.shape).copy()
 
 
 class Clock(Controller):
     """τ = t on every joint: shows when the controller ran."""
 
     def torque(self, t, q, v, ref):
-        return np.full(self.n, t)
+        return np.full(q.shape, t)
 
 
 def _energy(robot, q, v):
@@ -139,8 +141,8 @@ def _plain_simulation(plant, controller, reference, s, q0, disturbance):
 
 
 @pytest.mark.parametrize("friction", [False, True])
-def test_optimised_loop_equals_plain_loop_sample_for_sample(puma, friction):
-    """The fused-buffer RK4 loop gives the same samples as the textbook loop."""
+def test_the_engine_equals_the_plain_loop_sample_for_sample(puma, friction):
+    """The batched engine, run alone, gives the samples of a textbook loop of one run."""
     from gtctlc.controllers import GTFSMC
 
     plant = puma.perturbed(viscous_friction=[2.0, 3.0, 1.0],
@@ -155,3 +157,119 @@ def test_optimised_loop_equals_plain_loop_sample_for_sample(puma, friction):
         assert np.any(tr.saturated)  # the comparison covers saturation
         np.testing.assert_allclose(tr.q, q_plain, atol=1e-11, rtol=0)
         np.testing.assert_allclose(tr.tau, tau_plain, atol=1e-8, rtol=0)
+
+
+# ---------------------------------------------------------------------- batches
+def _six_controllers(puma):
+    """One controller of each family on the PUMA (paper gains; a full M̂ for CTLC)."""
+    m_full = puma.mass_matrix(PUMA_HOME)  # not diagonal: the einsum path
+    m_diag = np.diag(m_full).copy()
+    fsmc = dict(lam=10.0, k=50.0, phi=0.5, input_scale=1.0)
+    ctlc = dict(kp=100.0, kv=13.15, input_scale=50.0)
+    return [CTC(puma), SMC(puma, lam=10.0, k=30.0, phi=1.0), FSMC(3, **fsmc),
+            CTLC(3, m_full, **ctlc), GTFSMC(3, alpha_input_scale=10.0, **fsmc),
+            GTCTLC(3, m_diag, alpha_input_scale=7.6, **ctlc)]
+
+
+def _mixed_plants(puma, rng):
+    """8 plants: 3 sharing one (friction), 3 of their own (stacked), 2 sharing a payload."""
+    fric = puma.perturbed(viscous_friction=[4.0, 6.0, 2.0], coulomb_friction=[1.0, 2.0, 0.5])
+    own = [puma.perturbed(mass_scale=s, viscous_friction=[1.0, 2.0, 3.0])
+           for s in rng.uniform(0.8, 1.3, (3, 3))]
+    heavy = puma.perturbed(mass_scale=1.2, payload=Payload(2.0, "wrist_centre"))
+    return [fric] * 3 + own + [heavy] * 2
+
+
+def _max_difference(a, b) -> float:
+    assert a.t.size == b.t.size and a.message == b.message
+    return max(float(np.max(np.abs(getattr(a, f).astype(float) - getattr(b, f))))
+               for f in ("q", "v", "tau_cmd", "tau", "saturated", "q_d", "tau_dist"))
+
+
+@pytest.mark.parametrize("family", range(6), ids=["CTC", "SMC", "FSMC", "CTLC", "GTFSMC",
+                                                   "GTCTLC"])
+def test_every_member_equals_its_run_alone_and_a_diverging_one_stops_alone(puma, family):
+    """All six laws: per-member gains, q0, plants (shared, stacked, perturbed, friction),
+    disturbances and saturation; member 4 is driven to diverge and stops alone."""
+    rng = np.random.default_rng(14 + family)
+    plants = _mixed_plants(puma, rng)
+    B = len(plants)
+    base = _six_controllers(puma)[family]
+    scaled = [k for k in base.gains() if k not in ("m_hat", "alpha_scales")]
+    ctrls = [base.with_gains(**{**base.gains(), **{
+        k: np.asarray(base.gains()[k]) * rng.uniform(0.8, 1.25, 3) for k in scaled}})
+        for _ in range(B)]
+    s = SimulationSettings(duration=0.6, plant_dt=5e-4)
+    N = s.n_steps
+    q0 = PUMA_HOME + rng.uniform(-0.05, 0.05, (B, 3))
+    dist = list(rng.normal(0.0, 5.0, (B, N + 1, 3)))
+    dist[4][N // 3:, 1] += 5e4  # member 4 leaves the sane bound after a third of the run
+    ref = Step(PUMA_HOME, 1.0)
+    batch = simulate_batch(plants, ctrls, ref, s, q0=q0, disturbance=dist)
+    assert sorted(batch.diverged) == [4]
+    worst = 0.0
+    for b in range(B):
+        alone = simulate_batch(plants[b], ctrls[b], ref, s, q0=q0[b], disturbance=[dist[b]])
+        worst = max(worst, _max_difference(batch.trace(b), alone.trace(0)))
+        if b == 4:
+            assert (batch.diverged[4].k, batch.diverged[4].joint) == (
+                alone.diverged[0].k, alone.diverged[0].joint)
+            assert N // 3 < batch.diverged[4].k < N and "sane bound" in batch.diverged[4].why
+        else:
+            assert batch.trace(b).success and batch.trace(b).t.size == N + 1
+    assert worst <= 1e-12
+    assert any(batch.trace(b).saturated.any() for b in range(B))  # saturation is covered
+
+
+def test_a_trace_of_a_batch_is_what_simulate_returns(puma):
+    """Same fields and values as the single run, including the gains of each member."""
+    s = SimulationSettings(duration=0.2)
+    ref = Step(PUMA_HOME, 1.0)
+    ctrls = [CTC(puma, kp=k, name=f"CTC{k}") for k in (50.0, 100.0)]
+    batch = simulate_batch(puma, ctrls, ref, s, scenario=["a", "b"])
+    for b, ctrl in enumerate(ctrls):
+        alone = simulate(puma, ctrl, ref, s, scenario="ab"[b])
+        got = batch.trace(b)
+        assert got.settings == alone.settings and got.settings["gains"]["kp"] == [ctrl.kp[0]] * 3
+        assert (got.controller, got.scenario, got.joint_names) == (alone.controller,
+                                                                   alone.scenario,
+                                                                   alone.joint_names)
+        assert _max_difference(got, alone) == 0.0
+
+
+def test_members_may_follow_their_own_references(puma):
+    from gtctlc.sim.reference import Sine
+
+    s = SimulationSettings(duration=0.3)
+    refs = [Step(PUMA_HOME, 0.5), Sine(PUMA_HOME, 0.2, 1.0)]
+    batch = simulate_batch(puma, CTC(puma), refs, s)
+    for b, ref in enumerate(refs):
+        assert _max_difference(batch.trace(b), simulate(puma, CTC(puma), ref, s)) <= 1e-12
+        np.testing.assert_array_equal(batch.trace(b).q_d, ref.evaluate(s.times).q)
+
+
+def test_the_adaptive_integrator_runs_members_alone_too(puma):
+    s = SimulationSettings(duration=0.05, integrator="scipy")
+    ref = Step(PUMA_HOME, 1.0)
+    plants = [puma, puma.perturbed(mass_scale=1.3)]
+    batch = simulate_batch(plants, CTC(puma), ref, s)
+    for b, plant in enumerate(plants):
+        assert _max_difference(batch.trace(b), simulate(plant, CTC(puma), ref, s)) == 0.0
+
+
+@pytest.mark.parametrize("call, error, match", [
+    (lambda p, c, r, s: simulate_batch(p, [c, c], r, s, q0=np.zeros((3, 3))), ShapeError,
+     "members per argument differ: controllers 2, q0 3"),
+    (lambda p, c, r, s: simulate_batch(p, c, r, s, disturbance=np.zeros((5, 3))),
+     ShapeError, r"disturbance has shape \(5, 3\); expected \(11, 3\)"),
+    (lambda p, c, r, s: simulate_batch(p, [c, Constant([0.0] * 3)], r, s), ArgumentError,
+     "one family per batch"),
+    (lambda p, c, r, s: simulate_batch(p, [c, CTC(p.copy())], r, s), ArgumentError,
+     "do not share their model"),
+    (lambda p, c, r, s: simulate(p, c, r, s, q0=np.zeros((2, 3))), ShapeError,
+     "a single run takes one value per joint"),
+    (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError, "at least one member"),
+])
+def test_bad_batches_are_errors_that_say_what_was_expected(puma, call, error, match):
+    with pytest.raises(error, match=match):
+        call(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC
+from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC
 from gtctlc.errors import GainError
 from gtctlc.fuzzy import paper_tau_fuzzy
 from gtctlc.output.metrics import trace_metrics
@@ -19,8 +19,8 @@ from conftest import PUMA_HOME
 
 FSMC_GAINS = dict(lam=10.0, k=50.0, phi=0.5, input_scale=1.0)
 CTLC_GAINS = dict(kp=100.0, kv=13.15, input_scale=50.0)
-MODEL_CALLS = ("crba", "rnea", "nonLinearEffects", "computeGeneralizedGravity",
-               "computeCoriolisMatrix", "computeAllTerms")
+MODEL_CALLS = ("crba", "rnea", "rneaInParallel", "nonLinearEffects",
+               "computeGeneralizedGravity", "computeCoriolisMatrix", "computeAllTerms")
 
 
 def ones(x):
@@ -172,19 +172,47 @@ def test_bad_fuzzy_controller_gains(build, match):
         build()
 
 
-def test_joint_vector_float_paths_equal_the_numpy_formulas(rng):
-    """ScaledFuzzy and Saturation on a joint vector (Python floats) == NumPy, bit for bit."""
+def test_scaled_fuzzy_and_saturation_are_the_formulas(rng):
+    """ScaledFuzzy = output_scale · F(x / input_scale) and sat = clip(S/φ, −1, 1), on a
+    joint vector and on (B, n) rows alike, NaN and ±inf included."""
     from gtctlc.controllers.fuzzy_common import ScaledFuzzy
     from gtctlc.controllers.smc import Saturation
 
     F = paper_tau_fuzzy()
     scaled = ScaledFuzzy(F, 3, input_scale=[0.5, 1.0, 2.0], output_scale=[1.0, 1.5, 0.3])
     sat = Saturation(np.array([0.5, 1.0, 2.0]))
-    for _ in range(500):
-        S = rng.normal(0, 2.0, 3)
-        np.testing.assert_array_equal(
-            scaled(S), scaled.output_scale * F(S / scaled.input_scale))
-        np.testing.assert_array_equal(sat(S), np.clip(S * sat.inv_phi, -1.0, 1.0))
+    for S in (rng.normal(0, 2.0, 3), rng.normal(0, 2.0, (40, 3))):
+        np.testing.assert_array_equal(scaled(S), scaled.output_scale * F(S / [0.5, 1.0, 2.0]))
+        np.testing.assert_array_equal(sat(S), np.clip(S / [0.5, 1.0, 2.0], -1.0, 1.0))
     special = np.array([np.nan, np.inf, -np.inf])
-    np.testing.assert_array_equal(sat(special), np.clip(special * sat.inv_phi, -1.0, 1.0))
+    np.testing.assert_array_equal(sat(special), [np.nan, 1.0, -1.0])
     assert np.isnan(scaled(special)[0])
+    mixed = Saturation(np.array([0.0, 2.0, 0.0]))  # φ = 0 selects sgn on those joints
+    np.testing.assert_array_equal(mixed(np.array([[-3.0, 1.0, 0.0]])), [[-1.0, 0.5, 0.0]])
+
+
+def _six(puma, m_hat):
+    return [CTC(puma), SMC(puma, lam=10.0, k=30.0, phi=1.0), FSMC(3, **FSMC_GAINS),
+            CTLC(3, m_hat, **CTLC_GAINS), GTFSMC(3, alpha_input_scale=10.0, **FSMC_GAINS),
+            GTCTLC(3, m_hat, alpha_input_scale=7.6, **CTLC_GAINS)]
+
+
+def test_a_stacked_controller_computes_each_member_as_its_own(puma, rng):
+    """Controller.stack: row b of the batch's torque is member b's torque alone, bit for
+    bit, with gains (and a full M̂) differing per member."""
+    m_full = puma.mass_matrix(PUMA_HOME)
+    for base in _six(puma, m_full):
+        scaled = [k for k in base.gains() if k not in ("m_hat", "alpha_scales")]
+        members = [base.with_gains(**{k: np.asarray(base.gains()[k]) * rng.uniform(0.8, 1.25, 3)
+                                      for k in scaled}) for _ in range(6)]
+        batch = type(base).stack(members)
+        assert type(batch) is type(base)
+        assert all(np.shape(batch.gains()[k])[0] == 6 for k in scaled)
+        q = PUMA_HOME + rng.normal(0, 0.4, (6, 3))
+        v = rng.normal(0, 2.0, (6, 3))
+        ref = RefSample(*(rng.normal(0, 1.0, (1, 3)) + [PUMA_HOME, 0, 0][i] for i in range(3)))
+        tau = batch.torque(0.0, q, v, ref)
+        one = RefSample(ref.q[0], ref.v[0], ref.a[0])
+        for b, m in enumerate(members):
+            np.testing.assert_array_equal(tau[b], m.torque(0.0, q[b], v[b], one),
+                                          err_msg=base.name)

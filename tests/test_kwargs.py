@@ -68,6 +68,8 @@ def _suite_plot():
 
 #: Each **kwargs callable, called with the unknown keyword ``bogus``.
 CALLS = {
+    "gtctlc.controllers.base.Controller.with_gains":
+        lambda: gtctlc.FSMC(3).with_gains(bogus=1),
     "gtctlc.controllers.tuned.GTFSMC": lambda: gtctlc.GTFSMC(3, bogus=1),
     "gtctlc.controllers.tuned.GTCTLC": lambda: gtctlc.GTCTLC(3, [1.0, 1.0, 1.0], bogus=1),
     "gtctlc.robot.model.Robot.from_example_robot_data":

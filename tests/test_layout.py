@@ -14,8 +14,6 @@ PACKAGE = ROOT / "gtctlc"
 SOURCES = sorted(PACKAGE.rglob("*.py"))
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
-#: The sampled-data loop, which the batched engine replaces next (DESIGN.md, "Simulation").
-LONG_FUNCTIONS_ALLOWED = {("sim/engine.py", "simulate"), ("sim/engine.py", "_plant_stepper")}
 
 
 def _rel(path: Path) -> str:
@@ -30,8 +28,7 @@ def test_module_and_function_sizes(path):
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
             start = min([d.lineno for d in node.decorator_list] + [node.lineno])
             length = node.end_lineno - start + 1
-            if (_rel(path), node.name) not in LONG_FUNCTIONS_ALLOWED:
-                assert length <= MAX_FUNCTION_LINES, f"{node.name}: {length} lines"
+            assert length <= MAX_FUNCTION_LINES, f"{node.name}: {length} lines"
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=_rel)

@@ -1,30 +1,37 @@
-"""The one abstract Controller every control law implements.
+"""The one abstract Controller every control law implements, in array form.
 
-The simulator calls every controller the same way, once per control period:
+The simulator calls every controller the same way, once per control period, for a batch
+of B closed loops at once (B = 1 for a single run):
 
     tau = controller.torque(t, q, v, ref)
 
-with ``t`` the sample time [s], ``q`` the measured joint positions (n,) [rad], ``v`` the
-measured joint velocities (n,) [rad/s] and ``ref`` the reference sample
-(:class:`~gtctlc.sim.reference.RefSample`: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²], each (n,)).
-It returns the commanded joint torques (n,) [N·m]; the simulator saturates them at the
-effort limits and holds them until the next sample (zero-order hold). ``q`` and ``v``
-are read-only views of the simulator's state, valid during the call: copy them to keep
-them.
+with ``t`` the sample time [s], ``q`` the measured joint positions (B, n) [rad] (one row
+per member), ``v`` the measured joint velocities (B, n) [rad/s] and ``ref`` the reference
+sample (:class:`~gtctlc.sim.reference.RefSample`: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²],
+each (1, n) when every member follows the same reference, else (B, n)). It returns the
+commanded joint torques (B, n) [N·m]; the simulator saturates them at the effort limits
+and holds them until the next sample (zero-order hold). ``q`` and ``v`` are read-only
+views of the simulator's state, valid during the call: copy them to keep them. A law
+written with element-wise operations also takes a single joint vector (n,) and returns
+one.
 
 Errors are e = q_d − q [rad] and ė = q̇_d − q̇ [rad/s]; every gain is per joint
-(diagonal), given as a scalar (broadcast) or a length-n vector.
+(diagonal), given as a scalar (broadcast) or a length-n vector. A controller built so
+holds (n,) gains; :meth:`Controller.stack` makes one controller of the same family out
+of B of them, holding (B, n) gains, one row per member: the same law on the whole
+batch.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
-from gtctlc.checks import joint_vector
-from gtctlc.errors import GainError
+from gtctlc.checks import Sign, joint_vector
+from gtctlc.errors import ArgumentError, GainError, ShapeError
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["Controller", "gain_vector"]
@@ -34,19 +41,28 @@ def gain_vector(value, n: int, what: str, *, allow_zero: bool = False) -> np.nda
     """Validate a per-joint gain: finite, > 0 (or ≥ 0), scalar broadcast to n joints.
 
     Args:
-        value: Scalar or sequence of n numbers.
+        value: Scalar, sequence of n numbers, or (B, n) rows (one per member of a batch).
         n: Number of joints.
         what: Name used in the error message, with its unit, e.g. ``"CTC kp [1/s²]"``.
         allow_zero: Accept 0 (e.g. a boundary-layer width φ = 0 selecting sgn).
 
     Returns:
-        A new read-only (n,) array.
+        A new read-only (n,) array, or (B, n) for rows.
 
     Raises:
         GainError: naming the value and what was expected.
     """
-    return joint_vector(value, n, what, error=GainError,
-                        sign="nonnegative" if allow_zero else "positive", readonly=True)
+    sign: Sign = "nonnegative" if allow_zero else "positive"
+    try:
+        rows = np.ndim(value) == 2
+    except ValueError:  # ragged: let joint_vector say what is wrong
+        rows = False
+    if rows:
+        arr = np.array([joint_vector(row, n, what, error=GainError, sign=sign)
+                        for row in value])
+        arr.setflags(write=False)
+        return arr
+    return joint_vector(value, n, what, error=GainError, sign=sign, readonly=True)
 
 
 class Controller(ABC):
@@ -72,12 +88,86 @@ class Controller(ABC):
 
     @abstractmethod
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
-        """Commanded joint torques [N·m], shape (n,), at sample time t [s]."""
+        """Commanded joint torques [N·m], shape (B, n), at sample time t [s]."""
 
-    def gains(self) -> dict[str, list[float]]:
+    def gains(self) -> dict[str, list]:
         """The controller's gains as plain lists (for configs, reports and the tuner)."""
         return {}
+
+    def shared(self) -> tuple[Any, ...]:
+        """What every member of a batch must share with this one (its model, its fuzzy
+        systems): the objects themselves, compared by identity."""
+        return ()
+
+    def with_gains(self, **gains) -> Controller:
+        """The same law with some gains replaced: per joint (n,), or per member (B, n).
+
+        Raises:
+            TypeError: a gain this law does not have.
+        """
+        known = self.gains()
+        unknown = sorted(set(gains) - set(known))
+        if unknown:
+            raise TypeError(f"{type(self).__name__}.with_gains() got unexpected gains "
+                            f"{unknown}; its gains are {sorted(known)}")
+        return self.rebuild({**known, **gains}) if known else self
+
+    def rebuild(self, gains: dict[str, Any]) -> Controller:
+        """A controller of this family with these gains (all of them), on the same model
+        and fuzzy systems: what :meth:`with_gains` and :meth:`stack` call. A law with
+        gains overrides it."""
+        raise ArgumentError(f"{type(self).__name__} does not say how to rebuild itself with "
+                            "other gains (override Controller.rebuild)")
+
+    @classmethod
+    def stack(cls, members: Sequence[Controller]) -> Controller:
+        """One controller running B members at once: member b's gains in row b.
+
+        Args:
+            members: B controllers of one family, on the same model and fuzzy systems.
+
+        A law that does not override :meth:`rebuild` runs a batch only as one object
+        (every member the same controller).
+
+        Raises:
+            ArgumentError: members of different families, or not sharing their parts.
+            ShapeError: members with different joint counts.
+        """
+        members = list(members)
+        if not members:
+            raise ArgumentError("a batch needs at least one controller")
+        first = members[0]
+        for m in members[1:]:
+            if type(m) is not type(first):
+                raise ArgumentError(f"one family per batch: {first.name!r} is a "
+                                    f"{type(first).__name__}, {m.name!r} a {type(m).__name__}")
+            if m.n != first.n:
+                raise ShapeError(f"controllers {first.name!r} and {m.name!r} have {first.n} "
+                                 f"and {m.n} joints; a batch has one joint count")
+            if any(a is not b for a, b in zip(m.shared(), first.shared(), strict=True)):
+                raise ArgumentError(f"controllers {first.name!r} and {m.name!r} do not share "
+                                    "their model or fuzzy systems; a batch needs one of each")
+        every = [m.gains() for m in members]
+        rebuilds = type(first).rebuild is not Controller.rebuild
+        if not every[0] or (not rebuilds and all(m is first for m in members)):
+            return first  # one object runs every member, its (n,) gains broadcast
+        if not rebuilds:
+            raise ArgumentError(f"{type(first).__name__} cannot run members with different "
+                                "gains in one batch (it does not override Controller.rebuild)")
+        return first.rebuild({k: _member_rows(k, [g[k] for g in every]) for k in every[0]})
 
     def __repr__(self) -> str:
         g = ", ".join(f"{k}={v}" for k, v in self.gains().items())
         return f"{type(self).__name__}({self.name!r}, {g})"
+
+
+def _member_rows(key: str, values: list) -> Any:
+    """One gain of every member: numbers as rows (B, n) (or (B, n, n)); a setting that is
+    not a number (e.g. GTCTLC's ``alpha_scales``) must be the same for all members."""
+    try:
+        return np.array(values, dtype=float)
+    except (TypeError, ValueError):
+        if any(v != values[0] for v in values):
+            raise ArgumentError(f"the members of a batch differ in {key} ({values[0]!r} and "
+                                f"others); it cannot vary within a batch") from None
+        return values[0]

@@ -8,8 +8,9 @@ On the exact model this linearises and decouples the arm: every joint's error ob
 The default gains K_p = 100 s⁻², K_v = 13.15 s⁻¹ (ω_n = 10 rad/s, ζ = 0.6575) give a
 step overshoot exp(−πζ/√(1−ζ²)) = 6.44 %, the paper's CTC figure.
 
-M(q)·a + N(q, q̇) is evaluated as one RNEA pass ``pin.rnea(q, v, a)``: the same
-quantity as CRBA's M times a plus the nonlinear effects, in O(n) and without forming M.
+M(q)·a + N(q, q̇) is evaluated as one RNEA pass: the same quantity as CRBA's M times a
+plus the nonlinear effects, in O(n) and without forming M; for a batch, one
+``pin.rneaInParallel`` call over every member (:class:`~gtctlc.sim.dynamics.SharedModel`).
 """
 
 from __future__ import annotations
@@ -17,10 +18,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
 from gtctlc.controllers.base import Controller, gain_vector
 from gtctlc.robot import Robot
+from gtctlc.sim.dynamics import SharedModel
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["CTC", "ctc_damping_for_overshoot"]
@@ -46,7 +47,7 @@ class CTC(Controller):
     Args:
         model: The robot model the controller believes in (nominal; may differ from the
             plant in the model-error scenario).
-        kp: Stiffness K_p per joint [1/s²] (scalar broadcast), > 0.
+        kp: Stiffness K_p per joint [1/s²] (scalar broadcast; (B, n) for a batch), > 0.
         kv: Damping K_v per joint [1/s], > 0.
         name: Label in tables and plots.
     """
@@ -58,12 +59,18 @@ class CTC(Controller):
         self.model = model
         self.kp = gain_vector(kp, self.n, f"{name} kp [1/s²]")
         self.kv = gain_vector(kv, self.n, f"{name} kv [1/s]")
-        self._pin_model = model.model
-        self._pin_data = model.model.createData()
+        self._dynamics = SharedModel(model.model)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
-        a = ref.a + self.kv * (ref.v - v) + self.kp * (ref.q - q)
-        return pin.rnea(self._pin_model, self._pin_data, q, v, a)  # a new array
+        tau = ref.a + self.kv * (ref.v - v) + self.kp * (ref.q - q)  # a = q̈_d + K_v ė + K_p e
+        self._dynamics.rnea(q, v, tau, tau)  # τ ← M(q)a + N(q, q̇), in place
+        return tau
 
-    def gains(self) -> dict[str, list[float]]:
+    def gains(self) -> dict[str, list]:
         return {"kp": self.kp.tolist(), "kv": self.kv.tolist()}
+
+    def shared(self) -> tuple[Robot]:
+        return (self.model,)
+
+    def rebuild(self, gains: dict) -> CTC:
+        return CTC(self.model, name=self.name, **gains)

@@ -19,20 +19,25 @@ from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
-__all__ = ["CTLC", "inertia_estimate"]
+__all__ = ["CTLC", "InertiaProduct", "inertia_estimate"]
 
 
 def inertia_estimate(m_hat, n: int, what: str = "m_hat") -> np.ndarray:
-    """Validate M̂ [kg·m²]: an (n,) diagonal or (n, n) symmetric positive-definite matrix.
+    """Validate M̂ [kg·m²]: an (n,) diagonal or (n, n) symmetric positive-definite matrix
+    (or (B, n, n), one per member of a batch).
 
     Returns:
-        The (n, n) matrix, read-only.
+        The (n, n) (or (B, n, n)) matrix, read-only.
     """
     try:
         arr = np.asarray(m_hat, dtype=float)
     except (TypeError, ValueError) as exc:
         raise GainError(f"{what} = {m_hat!r} is not a vector or a square matrix of numbers "
                         f"[kg·m²]") from exc
+    if arr.ndim == 3:  # one per member
+        arr = np.array([inertia_estimate(m, n, what) for m in arr])
+        arr.setflags(write=False)
+        return arr
     if arr.ndim <= 1:
         diag = gain_vector(arr, n, f"{what} [kg·m²]")
         arr = np.diag(diag)
@@ -45,6 +50,26 @@ def inertia_estimate(m_hat, n: int, what: str = "m_hat") -> np.ndarray:
     arr = arr.copy()
     arr.setflags(write=False)
     return arr
+
+
+class InertiaProduct:
+    """x ↦ M̂x for x (n,) or (B, n) [rad/s²] → [N·m], M̂ (n, n) or (B, n, n) per member.
+
+    A diagonal M̂ (the default, diag M(home)) is an element-wise product. A full one is
+    summed by ``einsum``, not a matrix product: BLAS may sum in an order that depends on
+    B, which would make a member of a batch differ in its last bits from the run alone.
+    """
+
+    def __init__(self, m_hat: np.ndarray) -> None:
+        self.m_hat = m_hat
+        diag = np.diagonal(m_hat, axis1=-2, axis2=-1)
+        is_diagonal = np.array_equal(m_hat, diag[..., :, None] * np.eye(m_hat.shape[-1]))
+        self._diag = np.ascontiguousarray(diag) if is_diagonal else None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self._diag is not None:
+            return self._diag * x
+        return np.einsum("...ij,...j->...i", self.m_hat, x)
 
 
 class CTLC(Controller):
@@ -73,12 +98,16 @@ class CTLC(Controller):
         self.kp = gain_vector(kp, n, f"{name} kp [1/s²]")
         self.kv = gain_vector(kv, n, f"{name} kv [1/s]")
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
+        self._m_hat = InertiaProduct(self.m_hat)
 
     def linear_part(self, e: np.ndarray, de: np.ndarray, a_d: np.ndarray,
-                    kp_factor: np.ndarray | float = 1.0,
-                    kv_factor: np.ndarray | float = 1.0) -> np.ndarray:
-        """L = M̂(q̈_d + f_v·K_v ė + f_p·K_p e) [N·m], the gains times factors f (eq. 26)."""
-        return self.m_hat @ (a_d + kv_factor * self.kv * de + kp_factor * self.kp * e)
+                    kp_factor: np.ndarray | None = None,
+                    kv_factor: np.ndarray | None = None) -> np.ndarray:
+        """L = M̂(q̈_d + f_v·K_v ė + f_p·K_p e) [N·m], the gains times factors f (eq. 26;
+        None: 1)."""
+        kv = self.kv if kv_factor is None else kv_factor * self.kv
+        kp = self.kp if kp_factor is None else kp_factor * self.kp
+        return self._m_hat(a_d + kv * de + kp * e)
 
     def law(self, L: np.ndarray) -> np.ndarray:
         """τ = τ_fuzzy(L) + L [N·m]."""
@@ -92,3 +121,9 @@ class CTLC(Controller):
                 "input_scale": self.tau_fuzzy.input_scale.tolist(),
                 "output_scale": self.tau_fuzzy.output_scale.tolist(),
                 "m_hat": self.m_hat.tolist()}
+
+    def shared(self) -> tuple:
+        return (self.tau_fuzzy.system,)
+
+    def rebuild(self, gains: dict) -> CTLC:
+        return CTLC(self.n, tau_fuzzy=self.tau_fuzzy.system, name=self.name, **gains)

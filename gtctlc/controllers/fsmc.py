@@ -55,7 +55,13 @@ class FSMC(Controller):
         S = (ref.v - v) + self.lam * (ref.q - q)
         return self.law(S)
 
-    def gains(self) -> dict[str, list[float]]:
+    def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "k": self.k.tolist(), "phi": self.phi.tolist(),
                 "input_scale": self.tau_fuzzy.input_scale.tolist(),
                 "output_scale": self.tau_fuzzy.output_scale.tolist()}
+
+    def shared(self) -> tuple:
+        return (self.tau_fuzzy.system,)
+
+    def rebuild(self, gains: dict) -> FSMC:
+        return FSMC(self.n, self.tau_fuzzy.system, name=self.name, **gains)

@@ -9,7 +9,6 @@ joint) stretches the torque range. α(S₀) = A(S₀ / alpha_input_scale) ∈ (0
 from __future__ import annotations
 
 from collections.abc import Callable
-from operator import mul
 
 import numpy as np
 
@@ -22,14 +21,17 @@ FuzzyMap = Callable[[np.ndarray], np.ndarray]
 
 
 class ScaledFuzzy:
-    """y = output_scale · F(x / input_scale), per joint.
+    """y = output_scale · F(x · (1 / input_scale)), per joint.
 
     Args:
         system: The fuzzy system F (normalised input); None for the paper's τ_fuzzy.
         n: Number of joints.
-        input_scale: |x| that maps to the edge of F's input universe, per joint, > 0.
+        input_scale: |x| that maps to the edge of F's input universe, per joint, > 0
+            ((n,), or (B, n) for a batch).
         output_scale: Factor on F's output, per joint, > 0.
         what: Name used in error messages.
+
+    A scale of 1 on every joint is skipped (multiplying by 1 is exact).
     """
 
     def __init__(self, system: FuzzyMap | None, n: int, input_scale=1.0, output_scale=1.0,
@@ -41,14 +43,10 @@ class ScaledFuzzy:
         self.system = system
         self.input_scale = gain_vector(input_scale, n, f"{what} input_scale")
         self.output_scale = gain_vector(output_scale, n, f"{what} output_scale")
-        self._inv_in = 1.0 / self.input_scale
-        # A joint vector through a MamdaniSystem runs on Python floats (no NumPy calls).
-        self._floats = getattr(system, "evaluate_floats", None) if n <= 8 else None
-        self._inv_in_list = self._inv_in.tolist()
-        self._out_list = self.output_scale.tolist()
+        inv_in = 1.0 / self.input_scale
+        self._inv_in = None if np.all(inv_in == 1.0) else inv_in
+        self._out = None if np.all(self.output_scale == 1.0) else self.output_scale
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        if self._floats is not None and x.ndim == 1:
-            ys = self._floats(list(map(mul, x.tolist(), self._inv_in_list)))
-            return np.array(list(map(mul, ys, self._out_list)))
-        return self.output_scale * self.system(x * self._inv_in)
+        y = self.system(x if self._inv_in is None else x * self._inv_in)
+        return y if self._out is None else self._out * y

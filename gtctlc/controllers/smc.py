@@ -5,16 +5,17 @@ S = ė + λe
 
 sat is the unit saturation (a boundary layer of width φ around S = 0); with φ = 0 it is
 ``sign(S)``, the discontinuous law whose chattering the fuzzy controllers aim to remove.
-The equivalent part M(q)(q̈_d + λė) + N is evaluated as one RNEA pass.
+The equivalent part M(q)(q̈_d + λė) + N is evaluated as one RNEA pass (for a batch, one
+``pin.rneaInParallel`` call over every member).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from gtctlc.controllers.base import Controller, gain_vector
 from gtctlc.robot import Robot
+from gtctlc.sim.dynamics import SharedModel
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["SMC", "Saturation", "saturation"]
@@ -31,28 +32,25 @@ def saturation(S: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 class Saturation:
-    """The switching function sat(S/φ) for fixed per-joint φ ≥ 0 (sign where φ = 0)."""
+    """The switching function sat(S/φ) for fixed per-joint φ ≥ 0 (sign where φ = 0).
+
+    φ is (n,) or (B, n); S any array that broadcasts against it. NaN stays NaN.
+    """
 
     def __init__(self, phi: np.ndarray) -> None:
         phi = np.asarray(phi, dtype=float)
-        self.sign_only = bool(np.all(phi == 0))
-        self.mixed = bool(np.any(phi == 0)) and not self.sign_only
         self.is_sign = phi == 0
-        self.inv_phi = np.where(phi > 0, 1.0 / np.where(phi > 0, phi, 1.0), 0.0)
-        self._inv_phi_list = self.inv_phi.tolist() if phi.size <= 8 else None
+        self.sign_only = bool(np.all(self.is_sign))
+        self.mixed = bool(np.any(self.is_sign)) and not self.sign_only
+        self.inv_phi = np.where(self.is_sign, 0.0, 1.0 / np.where(self.is_sign, 1.0, phi))
+        # bounds of φ's shape: a ufunc on equal shapes has the least overhead
+        self._one, self._minus_one = np.ones_like(self.inv_phi), -np.ones_like(self.inv_phi)
 
     def __call__(self, S: np.ndarray) -> np.ndarray:
         if self.sign_only:
             return np.sign(S)
-        if self._inv_phi_list is not None and not self.mixed and S.ndim == 1:
-            # a joint vector: clip on Python floats (NaN propagates as in NumPy)
-            return np.array([s * p if -1.0 <= s * p <= 1.0 or s != s else
-                             (1.0 if s * p > 1.0 else -1.0)
-                             for s, p in zip(S.tolist(), self._inv_phi_list)])  # noqa: B905
-        out = np.minimum(np.maximum(S * self.inv_phi, -1.0), 1.0)
-        if self.mixed:
-            out[self.is_sign] = np.sign(S[self.is_sign])
-        return out
+        out = np.minimum(np.maximum(S * self.inv_phi, self._minus_one), self._one)
+        return np.where(self.is_sign, np.sign(S), out) if self.mixed else out
 
 
 class SMC(Controller):
@@ -75,16 +73,22 @@ class SMC(Controller):
         self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
         self.k = gain_vector(k, self.n, f"{name} k [N·m]")
         self.phi = gain_vector(phi, self.n, f"{name} phi [rad/s]", allow_zero=True)
-        self._pin_model = model.model
-        self._pin_data = model.model.createData()
+        self._dynamics = SharedModel(model.model)
         self._sat = Saturation(self.phi)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         de = ref.v - v
         S = de + self.lam * (ref.q - q)
-        tau = pin.rnea(self._pin_model, self._pin_data, q, v, ref.a + self.lam * de)
+        tau = ref.a + self.lam * de
+        self._dynamics.rnea(q, v, tau, tau)  # τ ← M(q)(q̈_d + λė) + N(q, q̇), in place
         tau += self.k * self._sat(S)
         return tau
 
-    def gains(self) -> dict[str, list[float]]:
+    def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "k": self.k.tolist(), "phi": self.phi.tolist()}
+
+    def shared(self) -> tuple[Robot]:
+        return (self.model,)
+
+    def rebuild(self, gains: dict) -> SMC:
+        return SMC(self.model, name=self.name, **gains)

@@ -62,6 +62,13 @@ class GTFSMC(FSMC):
     def gains(self) -> dict[str, list]:
         return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist()}
 
+    def shared(self) -> tuple:
+        return (self.tau_fuzzy.system, self.alpha.system)
+
+    def rebuild(self, gains: dict) -> GTFSMC:
+        return GTFSMC(self.n, self.tau_fuzzy.system, self.alpha.system, name=self.name,
+                      **gains)
+
 
 #: The gains GTCTLC's α may multiply inside L (config ``alpha_scales``).
 ALPHA_SCALES = ("kp", "kv")
@@ -99,15 +106,23 @@ class GTCTLC(CTLC):
         super().__init__(n, m_hat, tau_fuzzy, name=name, **gains)
         self.alpha = _supervisor(alpha, n, alpha_input_scale, name)
         self.alpha_scales = check_alpha_scales(alpha_scales, f"{name} alpha_scales")
+        self._scales_kp, self._scales_kv = "kp" in self.alpha_scales, "kv" in self.alpha_scales
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(self.linear_part(e, de, ref.a))
-        L = self.linear_part(e, de, ref.a, a if "kp" in self.alpha_scales else 1.0,
-                             a if "kv" in self.alpha_scales else 1.0)
+        L = self.linear_part(e, de, ref.a, a if self._scales_kp else None,
+                             a if self._scales_kv else None)
         return self.law(L)
 
     def gains(self) -> dict[str, list]:
         return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist(),
                 "alpha_scales": list(self.alpha_scales)}
+
+    def shared(self) -> tuple:
+        return (self.tau_fuzzy.system, self.alpha.system)
+
+    def rebuild(self, gains: dict) -> GTCTLC:
+        return GTCTLC(self.n, tau_fuzzy=self.tau_fuzzy.system, alpha=self.alpha.system,
+                      name=self.name, **gains)

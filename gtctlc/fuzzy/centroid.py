@@ -24,10 +24,12 @@ from numpy.typing import NDArray
 
 from gtctlc.fuzzy.sets import Array, FuzzyVariable, inverse_widths, merge_points, triangle
 
-__all__ = ["ExactCentroid", "Segments"]
+__all__ = ["TINY", "ExactCentroid", "Segments"]
 
 _SMALL = 1024  # batches up to this size find their piece by bisection (less overhead)
-_TINY = 8  # batches up to this size (a joint vector) run in plain Python floats
+#: Inputs up to this size (the joints of one run) are best evaluated on Python floats
+#: (:meth:`ExactCentroid.floats`): NumPy's per-call overhead would dominate.
+TINY = 8
 _CHUNK = 1 << 15  # elements per block of the large-batch path (temporaries stay in cache)
 _DIRECT_CHUNK = 4096  # elements per block of the direct exact integration
 _GAUSS = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)])  # on [0, 1]
@@ -80,8 +82,6 @@ class ExactCentroid:
         """The centroid at every element of the 1-D array ``flat`` (saturated, NaN kept)."""
         if self._table is None:
             return self._call_direct(flat)
-        if flat.size <= _TINY:
-            return np.array(self.floats(flat.tolist()), dtype=np.float64)
         if flat.size <= _SMALL:
             return self._horner(*self._bisect(flat))
         y = np.empty(flat.size)

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from gtctlc.errors import FuzzyError, did_you_mean
-from gtctlc.fuzzy.centroid import ExactCentroid, Segments
+from gtctlc.fuzzy.centroid import TINY, ExactCentroid, Segments
 from gtctlc.fuzzy.sets import Array, FuzzyVariable, check_table, inverse_widths, merge_points
 
 __all__ = ["IMPLICATIONS", "MamdaniSystem"]
@@ -120,6 +120,8 @@ class MamdaniSystem:
             float64 array of ``x``'s shape, in the output's units (e.g. [N·m], or α [-]).
         """
         xa = np.asarray(x, dtype=np.float64)
+        if xa.size <= TINY:  # the joints of one run: Python floats, the same bits
+            return np.array(self._centroid.floats(xa.ravel().tolist())).reshape(xa.shape)
         return self._centroid(xa.reshape(-1)).reshape(xa.shape)
 
     def evaluate_floats(self, xs: list[float]) -> list[float]:

@@ -4,8 +4,12 @@
   ``[simulation]`` table).
 * :mod:`~gtctlc.sim.reference`: references (:class:`Step`, :class:`Quintic`, :class:`Sine`).
 * :mod:`~gtctlc.sim.disturbance`: band-limited white noise and its power (scenario 2).
-* :mod:`~gtctlc.sim.engine`: :func:`simulate`, controller at control_dt, plant in
-  between → :class:`Trace`.
+* :mod:`~gtctlc.sim.engine`: :func:`simulate` (one run → :class:`Trace`) and
+  :func:`simulate_batch` (B runs stepped at once → :class:`BatchResult`), controller at
+  control_dt, plant in between.
+* :mod:`~gtctlc.sim.dynamics`, :mod:`~gtctlc.sim.plant`, :mod:`~gtctlc.sim.integrator`,
+  :mod:`~gtctlc.sim.divergence`, :mod:`~gtctlc.sim.batch`: the engine's parts (batched
+  Pinocchio calls, the batch of plants, RK4, divergence per member, the batch's result).
 * :mod:`~gtctlc.sim.trace`: :class:`Trace`, the result, with npz/CSV/pandas I/O.
 
 Names are imported lazily, so that the settings can be used without Pinocchio.
@@ -23,6 +27,8 @@ _WHERE = {
     "band_limited_white_noise": "gtctlc.sim.disturbance",
     "noise_power": "gtctlc.sim.disturbance",
     "simulate": "gtctlc.sim.engine",
+    "simulate_batch": "gtctlc.sim.engine",
+    "BatchResult": "gtctlc.sim.batch",
     "Trace": "gtctlc.sim.trace",
 }
 __all__ = sorted(_WHERE)

@@ -1,39 +1,46 @@
-"""The sampled-data simulation loop: controller at control_dt, plant in between.
+"""The sampled-data engine: B closed loops stepped at once, controller at control_dt.
 
-Like a real digital controller, the controller runs every ``control_dt`` (default
-1 ms) on the measured state, and its torque is held until the next sample (zero-order
-hold). Torques saturate at the plant's effort limits (recorded in the Trace). The plant
-is integrated between samples by fixed-step RK4 with ``plant_dt`` dividing
-``control_dt``, or by SciPy's adaptive ``solve_ivp`` (``integrator="scipy"``).
+Like a real digital controller, the controller runs every ``control_dt`` (default 1 ms)
+on the measured state, and its torque is held until the next sample (zero-order hold).
+Torques saturate at the plant's effort limits (recorded in the Trace); a disturbance
+torque is added after saturation. The plant is integrated between samples by RK4 with
+``plant_dt`` dividing ``control_dt``, or by SciPy's adaptive DOP853
+(``integrator="scipy"``) (:mod:`gtctlc.sim.integrator`).
 
-A run that produces NaN/inf, or whose state leaves the sane bound
-(|q| ≤ ``max_position``, |q̇| ≤ ``max_velocity``), stops with
-:class:`~gtctlc.errors.SimulationDiverged` naming time, joint and controller, carrying the
-trace up to that point.
+:func:`simulate_batch` steps a batch of B runs: states are (2, B, n) arrays, the
+controller computes (B, n) torques in array form, and Pinocchio evaluates every member's
+dynamics in one call per RK4 stage (:mod:`gtctlc.sim.dynamics`). Members may differ in
+plant, gains, reference, initial state, disturbance and scenario; they share one
+controller family and the settings. Each member equals the same run simulated alone,
+and a member that diverges (NaN/inf, or a state outside the sane bound |q| ≤
+``max_position``, |q̇| ≤ ``max_velocity``) stops alone, recorded with its time and joint,
+while the others go on (:mod:`gtctlc.sim.divergence`).
+
+:func:`simulate` is one run: a batch of one. It returns the run's Trace, or raises
+:class:`~gtctlc.errors.SimulationDiverged` naming time, joint and controller, carrying
+the trace up to that point.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from gtctlc.checks import joint_vector
 from gtctlc.controllers.base import Controller
-from gtctlc.errors import ArgumentError, ShapeError, SimulationDiverged
+from gtctlc.errors import ArgumentError, ShapeError
 from gtctlc.robot import Robot
+from gtctlc.sim.batch import BatchResult, Member
+from gtctlc.sim.divergence import CHECK_EVERY, DivergenceWatch
+from gtctlc.sim.dynamics import DEFAULT_THREADS
+from gtctlc.sim.integrator import Integrator, make_integrator
+from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Reference, RefSample
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
 
-__all__ = ["simulate"]
-
-
-def _check_state(name: str, value, n: int, names: list[str]) -> np.ndarray:
-    return joint_vector(np.asarray(value, dtype=float).reshape(-1), n, name,
-                        error=ArgumentError, shape_error=ShapeError, names=names,
-                        broadcast=False)
+__all__ = ["simulate", "simulate_batch"]
 
 
 def simulate(
@@ -47,7 +54,7 @@ def simulate(
     disturbance: np.ndarray | None = None,
     scenario: str = "step",
 ) -> Trace:
-    """Run one closed-loop simulation.
+    """Run one closed-loop simulation (a batch of one).
 
     Args:
         plant: The arm being controlled (its dynamics integrate the motion; may be a
@@ -56,8 +63,8 @@ def simulate(
         reference: The desired trajectory (evaluated once on the sample grid).
         settings: Time steps, integrator, saturation, bounds. Defaults as in
             :class:`SimulationSettings`.
-        q0: Initial joint positions [rad]; defaults to the reference's start.
-        v0: Initial joint velocities [rad/s]; defaults to zero.
+        q0: Initial joint positions (n,) [rad]; defaults to the reference's start.
+        v0: Initial joint velocities (n,) [rad/s]; defaults to zero.
         disturbance: Joint torque disturbance [N·m], shape (N+1, n), value k held over
             [t_k, t_{k+1}) and added to the applied (saturated) torque.
         scenario: Scenario name recorded in the Trace.
@@ -70,209 +77,195 @@ def simulate(
         ArgumentError: a non-finite initial state.
         SimulationDiverged: NaN/inf or a state outside the sane bound.
     """
-    s = settings or SimulationSettings()
-    n = plant.nv
-    names = plant.joint_names
-    if controller.n != n or reference.n != n:
-        raise ShapeError(
-            f"controller {controller.name!r} has {controller.n} joints and the reference "
-            f"{reference.n}; the plant {plant.name!r} has {n}"
-        )
-    q = _check_state("q0", reference.start if q0 is None else q0, n, names).copy()
-    v = _check_state("v0", np.zeros(n) if v0 is None else v0, n, names).copy()
-    N = s.n_steps
-    t = s.times
-    ref = reference.evaluate(t)
-    dist = np.zeros((N + 1, n))
-    if disturbance is not None:
-        d = np.asarray(disturbance, dtype=float)
-        if d.shape != (N + 1, n):
-            raise ShapeError(
-                f"disturbance has shape {d.shape}; expected ({N + 1}, {n}) for "
-                f"{N} control periods of {n} joints"
-            )
-        dist[:] = d
-
-    QV = np.empty((N + 1, 2 * n))  # [q, v] per sample
-    TAU_CMD = np.empty((N + 1, n))
-    TAU = np.empty((N + 1, n))
-    limit = plant.effort_limits if s.saturate else np.full(n, np.inf)
-    limit = np.where(limit > 0, limit, np.inf)  # a URDF without effort limits gives 0
-    neg_limit = -limit
-    refs = [RefSample(a, b, c) for a, b, c in zip(ref.q, ref.v, ref.a, strict=True)]
-    controller.reset()
-
-    def diverged(k: int, why: str, bad: np.ndarray) -> SimulationDiverged:
-        j = int(np.flatnonzero(bad)[0]) if np.any(bad) else 0
-        trace = _trace(t, QV, ref, TAU_CMD, TAU, dist, limit, controller, scenario,
-                       names, s, plant, reference, k)
-        trace.success = False
-        trace.message = (f"{controller.name} diverged at t = {t[k]:.6g} s on joint "
-                         f"{names[j]!r}: {why}")
-        return SimulationDiverged(trace.message, time=float(t[k]), joint=names[j],
-                                  controller=controller.name, trace=trace)
-
-    def check(k0: int, k1: int) -> None:
-        """Raise for the first sample in [k0, k1) whose state is bad."""
-        block = QV[k0:k1]
-        bad_rows = ~np.all(np.isfinite(block), axis=1)
-        bad_rows |= np.any(np.abs(block[:, :n]) > s.max_position, axis=1)
-        bad_rows |= np.any(np.abs(block[:, n:]) > s.max_velocity, axis=1)
-        bad_tau = ~np.all(np.isfinite(TAU_CMD[k0:k1 - 1]), axis=1)
-        if np.any(bad_tau) and (not np.any(bad_rows)
-                                or np.argmax(bad_tau) < np.argmax(bad_rows)):
-            k = k0 + int(np.argmax(bad_tau))
-            raise diverged(k, f"controller torque is not finite ({TAU_CMD[k].tolist()})",
-                           ~np.isfinite(TAU_CMD[k]))
-        if not np.any(bad_rows):
-            return
-        k = k0 + int(np.argmax(bad_rows))
-        qk, vk = QV[k, :n], QV[k, n:]
-        if not (np.all(np.isfinite(qk)) and np.all(np.isfinite(vk))):
-            raise diverged(k, f"state is not finite (q = {qk.tolist()}, v = {vk.tolist()})",
-                           ~np.isfinite(qk) | ~np.isfinite(vk))
-        raise diverged(k, f"state left the sane bound |q| ≤ {s.max_position} rad, "
-                          f"|v| ≤ {s.max_velocity} rad/s (q = {qk.tolist()}, "
-                          f"v = {vk.tolist()})",
-                       (np.abs(qk) > s.max_position) | (np.abs(vk) > s.max_velocity))
-
-    step = _plant_stepper(plant, s, np.concatenate([q, v]))
-    X = step.state  # the plant state [q, v], advanced in place by step()
-    q_view, v_view = X[:n].view(), X[n:].view()
-    q_view.flags.writeable = False  # controllers read the state, never write it
-    v_view.flags.writeable = False
-    tau_in = np.empty(n)
-    has_dist = disturbance is not None
-    check_every = 64
-    last_checked = 0
-    torque = controller.torque
-    minimum, maximum, add, copyto = np.minimum, np.maximum, np.add, np.copyto
-    qv_rows, tau_rows, cmd_rows, dist_rows = list(QV), list(TAU), list(TAU_CMD), list(dist)
-    times = t.tolist()
-    for k in range(N + 1):
-        copyto(qv_rows[k], X)
-        if k - last_checked >= check_every:
-            check(last_checked, k + 1)
-            last_checked = k + 1
-        tau_cmd = torque(times[k], q_view, v_view, refs[k])
-        copyto(cmd_rows[k], tau_cmd)
-        tau = tau_rows[k]
-        minimum(tau_cmd, limit, out=tau)
-        maximum(tau, neg_limit, out=tau)
-        if k < N:
-            if has_dist:
-                add(tau, dist_rows[k], out=tau_in)
-                step(tau_in)
-            else:
-                step(tau)
-    check(last_checked, N + 2)
-    return _trace(t, QV, ref, TAU_CMD, TAU, dist, limit, controller, scenario, names, s,
-                  plant, reference, N + 1)
+    for name, value in (("q0", q0), ("v0", v0)):
+        if value is not None and np.ndim(value) > 1:
+            raise ShapeError(f"{name} has shape {np.shape(value)}; a single run takes one "
+                             "value per joint (simulate_batch takes one row per member)")
+    result = simulate_batch([plant], [controller], reference, settings, q0=q0, v0=v0,
+                            disturbance=None if disturbance is None else [disturbance],
+                            scenario=scenario)
+    error = result.error(0)
+    if error is not None:
+        raise error
+    return result.trace(0)
 
 
-def _trace(t, QV, ref, TAU_CMD, TAU, dist, limit, controller, scenario, names, s, plant,
-           reference, k) -> Trace:
-    n = len(names)
-    settings = {
-        **asdict(s),
-        "plant": plant.name,
-        "controller_class": type(controller).__name__,
-        "gains": controller.gains(),
-        "reference": reference.describe(),
-        "effort_limits": plant.effort_limits.tolist(),
-        "velocity_limits": plant.velocity_limits.tolist(),
-    }
-    return Trace(
-        t=t[:k].copy(), q=QV[:k, :n].copy(), v=QV[:k, n:].copy(), q_d=ref.q[:k].copy(),
-        v_d=ref.v[:k].copy(), tau_cmd=TAU_CMD[:k].copy(), tau=TAU[:k].copy(),
-        tau_dist=dist[:k].copy(), saturated=np.abs(TAU_CMD[:k]) > limit,
-        controller=controller.name, scenario=scenario, joint_names=list(names),
-        settings=settings,
-    )
+def simulate_batch(
+    plants: Robot | Sequence[Robot],
+    controllers: Controller | Sequence[Controller],
+    reference: Reference | Sequence[Reference],
+    settings: SimulationSettings | None = None,
+    *,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    disturbance: np.ndarray | Sequence[np.ndarray | None] | None = None,
+    scenario: str | Sequence[str] = "step",
+    threads: int = DEFAULT_THREADS,
+) -> BatchResult:
+    """Run B closed loops at once; member b is the run of ``controllers[b]`` on ``plants[b]``.
 
+    Shapes: every per-member argument is either one value shared by all members or a
+    sequence of B values (B is their common length; 1 when nothing is a sequence).
 
-def _plant_stepper(plant: Robot, s: SimulationSettings, X: np.ndarray):
-    """A function τ → None advancing the state [q, v] in place by one control period.
+    Args:
+        plants: One Robot, or B. Members given the same Robot object share its model in
+            one Pinocchio call; put them next to each other.
+        controllers: One controller, or B of one family sharing their model and fuzzy
+            systems (:meth:`Controller.stack`).
+        reference: One reference, or B.
+        settings: Shared by all members.
+        q0: Initial positions, (n,) shared or (B, n) [rad]; default each reference's start.
+        v0: Initial velocities, (n,) or (B, n) [rad/s]; default zero.
+        disturbance: Torque added after saturation [N·m]: (N+1, n) shared, (B, N+1, n),
+            or a sequence of B entries each None or (N+1, n).
+        scenario: One name, or B, recorded in the Traces.
+        threads: OpenMP threads inside each Pinocchio call of the plant (keep 1 when
+            other processes share the CPUs).
 
-    The state lives in ``step.state`` (initialised from X), a (2n,) array updated in place.
+    Returns:
+        The :class:`~gtctlc.sim.batch.BatchResult`: ``result.trace(b)`` is member b's
+        Trace, ``result.diverged`` the members that stopped early.
 
-    The torque is held over the period. Fixed-step RK4 keeps its four stages in one
-    (4, 3n) buffer whose row i is [q_i, v_i, a_i]: the stage derivative [v_i, a_i] is then
-    a contiguous slice of the same row, and the update X += h/6·(k1 + 2k2 + 2k3 + k4) is a
-    single dot product. No array is allocated per step apart from ABA's result.
+    Raises:
+        ShapeError: inconsistent joint counts, member counts or disturbance shapes.
+        ArgumentError: a non-finite initial state, or controllers that cannot share a batch.
     """
-    model = plant.model
-    data = model.createData()
-    n = plant.nv
-    has_friction = bool(np.any(plant.viscous_friction) or np.any(plant.coulomb_friction))
-    friction = plant.friction_torque
-    aba = pin.aba
+    s = settings or SimulationSettings()
+    members = _members(plants, controllers, reference, disturbance, scenario, q0, v0, s)
+    n, B, N = members[0].plant.nv, len(members), s.n_steps
+    x0 = _initial_state(members, q0, v0)
+    plant = BatchPlant([m.plant for m in members], threads)
+    law = type(members[0].controller).stack([m.controller for m in members])
+    q_d, v_d, a_d = _reference_rows(members, s)
+    limit = plant.effort if s.saturate else np.full((B, n), np.inf)
+    U = np.empty((B, n))  # the torque held over the control period
+    integrator = make_integrator(plant, U, s)
+    integrator.x[:] = x0
+    X = np.empty((N + 1, 2, B, n))
+    tau_cmd = np.empty((N + 1, B, n))
+    watch = DivergenceWatch(X, tau_cmd, integrator.x, s.times, s)
+    refs = [RefSample(*r) for r in zip(q_d, v_d, a_d, strict=True)]
+    law.reset()
+    _loop(law, integrator, refs, _disturbance_rows(members, N, n), limit, U, X, tau_cmd,
+          watch, s)
+    tau = np.maximum(np.minimum(tau_cmd, limit), -limit)  # as applied, in one pass
+    return BatchResult(s, members, s.times, X, tau_cmd, tau, limit, q_d, v_d, watch.found)
 
-    if s.integrator == "scipy":
-        from scipy.integrate import solve_ivp
 
-        def f(_t, x, tau):
-            v = x[n:]
-            u = tau - friction(v) if has_friction else tau
-            return np.concatenate([v, aba(model, data, x[:n], v, u)])
+def _loop(law: Controller, integrator: Integrator, refs: list[RefSample],
+          dist: np.ndarray | None, limit: np.ndarray, U: np.ndarray, X: np.ndarray,
+          tau_cmd: np.ndarray, watch: DivergenceWatch, s: SimulationSettings) -> None:
+    """The sampled-data loop: record, check, control, saturate, disturb, integrate."""
+    x = integrator.x
+    q, v = x[0].view(), x[1].view()
+    q.flags.writeable = v.flags.writeable = False  # controllers read the state only
+    N = len(refs) - 1
+    torque, advance, hold, dead = law.torque, integrator.advance, watch.hold, watch.dead
+    copyto, minimum, maximum, add = np.copyto, np.minimum, np.maximum, np.add
+    neg_limit = -limit
+    times = s.times.tolist()
+    x_rows, cmd_rows = list(X), list(tau_cmd)
+    dist_rows = None if dist is None else list(dist)
+    last = 0
+    for k in range(N + 1):
+        copyto(x_rows[k], x)
+        if k - last >= CHECK_EVERY:
+            watch.check(last, k + 1)
+            last = k + 1
+        copyto(cmd_rows[k], torque(times[k], q, v, refs[k]))
+        if k < N:
+            minimum(cmd_rows[k], limit, out=U)
+            maximum(U, neg_limit, out=U)
+            if dist_rows is not None:
+                add(U, dist_rows[k], out=U)
+            advance()
+            if dead:
+                hold()
+    watch.check(last, N + 2)
 
-        def step_scipy(tau):
-            sol = solve_ivp(f, (0.0, s.control_dt), X, method="DOP853", rtol=s.rtol,
-                            atol=s.atol, args=(tau.copy(),))
-            X[:] = sol.y[:, -1]
 
-        step_scipy.state = X  # type: ignore[attr-defined]
-        return step_scipy
+def _is_many(value, single: type | tuple[type, ...]) -> bool:
+    return isinstance(value, Sequence) and not isinstance(value, single | str)
 
-    h = s.control_dt / s.substeps
-    substeps = range(s.substeps)
-    W = np.zeros((4, 3 * n))
-    W[0, : 2 * n] = X
-    X_state = W[0, : 2 * n]  # the state is stage 0's [q, v]
-    Qs = [W[i, :n] for i in range(4)]
-    Vs = [W[i, n : 2 * n] for i in range(4)]
-    As = [W[i, 2 * n :] for i in range(4)]
-    Z = [W[i, : 2 * n] for i in range(4)]
-    # Z_i = X + c_i·D_{i−1} as one dot product: [1, c_i] · (2, 2n) strided view whose rows
-    # are X (offset 0) and D_{i−1} = [v_{i−1}, a_{i−1}] (offset 3n(i−1) + n).
-    item = W.itemsize
-    pairs = [np.lib.stride_tricks.as_strided(W, shape=(2, 2 * n),
-                                             strides=((3 * n * (i - 1) + n) * item, item),
-                                             writeable=False) for i in (1, 2, 3)]
-    coef = [np.array([1.0, 0.5 * h]), np.array([1.0, 0.5 * h]), np.array([1.0, h])]
-    derivs = W[:, n:]
-    weights = np.array([1.0, 2.0, 2.0, 1.0]) * (h / 6.0)
-    incr = np.empty(2 * n)
-    u = np.empty(n)
-    dot, add, subtract = np.dot, np.add, np.subtract
-    q0, v0, a0 = Qs[0], Vs[0], As[0]
-    q1, v1, a1 = Qs[1], Vs[1], As[1]
-    q2, v2, a2 = Qs[2], Vs[2], As[2]
-    q3, v3, a3 = Qs[3], Vs[3], As[3]
-    p1, p2, p3 = pairs
-    c1, c2, c3 = coef
-    z1, z2, z3 = Z[1], Z[2], Z[3]
 
-    def step_rk4(tau):
-        for _ in substeps:
-            if has_friction:
-                a0[:] = aba(model, data, q0, v0, subtract(tau, friction(v0), out=u))
-                dot(c1, p1, out=z1)
-                a1[:] = aba(model, data, q1, v1, subtract(tau, friction(v1), out=u))
-                dot(c2, p2, out=z2)
-                a2[:] = aba(model, data, q2, v2, subtract(tau, friction(v2), out=u))
-                dot(c3, p3, out=z3)
-                a3[:] = aba(model, data, q3, v3, subtract(tau, friction(v3), out=u))
-            else:
-                a0[:] = aba(model, data, q0, v0, tau)
-                dot(c1, p1, out=z1)
-                a1[:] = aba(model, data, q1, v1, tau)
-                dot(c2, p2, out=z2)
-                a2[:] = aba(model, data, q2, v2, tau)
-                dot(c3, p3, out=z3)
-                a3[:] = aba(model, data, q3, v3, tau)
-            dot(weights, derivs, out=incr)
-            add(X_state, incr, out=X_state)
+def _members(plants, controllers, reference, disturbance, scenario, q0, v0,
+             s: SimulationSettings) -> list[Member]:
+    """Every member's plant, controller, reference, scenario and disturbance, checked."""
+    many = {"plants": _is_many(plants, Robot), "controllers": _is_many(controllers, Controller),
+            "reference": _is_many(reference, Reference), "scenario": _is_many(scenario, str),
+            "disturbance": disturbance is not None and (
+                not isinstance(disturbance, np.ndarray) or disturbance.ndim == 3),
+            "q0": np.ndim(q0) == 2, "v0": np.ndim(v0) == 2}
+    given = {"plants": plants, "controllers": controllers, "reference": reference,
+             "scenario": scenario, "disturbance": disturbance, "q0": q0, "v0": v0}
+    sizes = {k: len(given[k]) for k, is_many in many.items() if is_many}
+    if len(set(sizes.values())) > 1:
+        raise ShapeError("members per argument differ: "
+                         + ", ".join(f"{k} {b}" for k, b in sizes.items()))
+    B = next(iter(sizes.values()), 1)
+    if B < 1:
+        raise ShapeError("a batch needs at least one member; got empty sequences")
 
-    step_rk4.state = X_state  # type: ignore[attr-defined]
-    return step_rk4
+    def each(key: str) -> list:
+        return list(given[key]) if many[key] else [given[key]] * B
+
+    members = []
+    for p, c, r, sc, d in zip(each("plants"), each("controllers"), each("reference"),
+                              each("scenario"), each("disturbance"), strict=True):
+        members.append(Member(p, c, r, str(sc), _checked_disturbance(d, s, p)))
+        if c.n != p.nv or r.n != p.nv or p.nv != members[0].plant.nv:
+            raise ShapeError(f"controller {c.name!r} has {c.n} joints and the reference "
+                             f"{r.n}; the plant {p.name!r} has {p.nv}"
+                             + ("" if p.nv == members[0].plant.nv else
+                                f" (and the first plant {members[0].plant.nv})"))
+    return members
+
+
+def _checked_disturbance(d, s: SimulationSettings, plant: Robot) -> np.ndarray | None:
+    if d is None:
+        return None
+    d = np.asarray(d, dtype=float)
+    N, n = s.n_steps, plant.nv
+    if d.shape != (N + 1, n):
+        raise ShapeError(f"disturbance has shape {d.shape}; expected ({N + 1}, {n}) for "
+                         f"{N} control periods of {n} joints")
+    return d
+
+
+def _initial_state(members: list[Member], q0, v0) -> np.ndarray:
+    """x0 = [q0, v0], (2, B, n): given, or each reference's start and rest."""
+    B, n = len(members), members[0].plant.nv
+    names = members[0].plant.joint_names
+    x0 = np.zeros((2, B, n))
+    for i, (name, given) in enumerate((("q0", q0), ("v0", v0))):
+        rows = ([m.reference.start for m in members] if given is None and i == 0
+                else [np.zeros(n)] * B if given is None
+                else list(given) if np.ndim(given) == 2 else [given] * B)
+        for b, row in enumerate(rows):
+            x0[i, b] = joint_vector(np.asarray(row, dtype=float).reshape(-1), n, name,
+                                    error=ArgumentError, shape_error=ShapeError, names=names,
+                                    broadcast=False)
+    return x0
+
+
+def _reference_rows(members: list[Member], s: SimulationSettings
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q_d, q̇_d, q̈_d on the sample grid: (N+1, 1, n) when shared, else (N+1, B, n)."""
+    refs = [m.reference for m in members]
+    if all(r is refs[0] for r in refs):
+        return tuple(np.ascontiguousarray(a[:, None, :])  # type: ignore[return-value]
+                     for a in refs[0].evaluate(s.times))
+    each = [r.evaluate(s.times) for r in refs]
+    return tuple(np.ascontiguousarray(np.stack([e[i] for e in each], axis=1))  # type: ignore
+                 for i in range(3))
+
+
+def _disturbance_rows(members: list[Member], N: int, n: int) -> np.ndarray | None:
+    """The disturbance per sample, (N+1, B, n), or None when no member has one."""
+    if all(m.disturbance is None for m in members):
+        return None
+    rows = np.zeros((N + 1, len(members), n))
+    for b, m in enumerate(members):
+        if m.disturbance is not None:
+            rows[:, b] = m.disturbance
+    return rows

@@ -1,0 +1,127 @@
+"""Integrating the batch of plants over one control period, torque held.
+
+The state of member b is x_b = [q_b, q̇_b]; the batch's state is one (2, B, n) array
+x = [q, q̇] (q and q̇ each (B, n)), and the plant is ẋ = f(x) = [q̇, q̈(q, q̇, u)] with u
+the torque held over the period.
+
+* :class:`RK4`: the classical fixed-step Runge–Kutta method, ``substeps`` steps of
+  h = control_dt / substeps, on the whole batch at once.
+* :class:`AdaptiveDOP853`: SciPy's adaptive ``solve_ivp`` (DOP853) per member, at the
+  settings' tolerances: the reference integrator, for checking RK4, not for speed.
+
+Every operation of RK4 is element-wise, so a member's result does not depend on the
+batch it is in (a matrix product or a reduction over members could round differently
+at different B).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gtctlc.sim.plant import BatchPlant
+from gtctlc.sim.settings import SimulationSettings
+
+__all__ = ["RK4", "AdaptiveDOP853", "Integrator", "make_integrator"]
+
+
+class Integrator:
+    """Advances the batch's state ``x`` (2, B, n) in place by one control period."""
+
+    x: np.ndarray
+
+    def advance(self) -> None:  # pragma: no cover - every integrator overrides it
+        """x ← x(t + control_dt), the torque held at ``u``."""
+        raise NotImplementedError
+
+
+class RK4(Integrator):
+    """Classical Runge–Kutta for ẋ = f(x) on the batch, as the textbook writes it::
+
+        k1 = f(x)
+        k2 = f(x + h/2·k1)
+        k3 = f(x + h/2·k2)
+        k4 = f(x + h·k3)
+        x ← x + h/6·(k1 + 2(k2 + k3) + k4)
+
+    Stage i lives in ``stages[i] = [q_i, q̇_i, q̈_i]`` (each (B, n)): its state
+    x_i = [q_i, q̇_i] is ``stages[i, :2]`` and its derivative k_i = f(x_i) = [q̇_i, q̈_i]
+    is ``stages[i, 1:]``, so no velocity is ever copied; stage 1's state is the state x.
+
+    Args:
+        plant: The batch of plants.
+        u: The held torque buffer, (B, n) [N·m], read at every stage.
+        h: The step [s].
+        substeps: Steps per control period.
+    """
+
+    def __init__(self, plant: BatchPlant, u: np.ndarray, h: float, substeps: int = 1) -> None:
+        self.stages = np.zeros((4, 3, plant.size, plant.n))
+        self.x = self.stages[0, :2]
+        self.xs = [stage[:2] for stage in self.stages]  # x_i = [q_i, q̇_i]
+        self.ks = [stage[1:] for stage in self.stages]  # k_i = [q̇_i, q̈_i]
+        self.f = [plant.acceleration(u, self.stages[i]) for i in range(4)]
+        self.substeps = range(substeps)
+        # constants of the operands' shapes: a ufunc on equal shapes has the least overhead
+        # (a Python float operand costs twice as much on a few numbers)
+        self.h, self.half_h, self.sixth_h, self.two = (np.full_like(self.x, c) for c in
+                                                       (h, h / 2, h / 6, 2.0))
+        self.total = np.empty_like(self.x)
+
+    def step(self) -> None:
+        """One RK4 step of h."""
+        x, total, (_, x2, x3, x4), (k1, k2, k3, k4) = self.x, self.total, self.xs, self.ks
+        f1, f2, f3, f4 = self.f
+        multiply, add = np.multiply, np.add
+        f1()                                                   # k1 = f(x)
+        add(x, multiply(self.half_h, k1, out=x2), out=x2)
+        f2()                                                   # k2 = f(x + h/2·k1)
+        add(x, multiply(self.half_h, k2, out=x3), out=x3)
+        f3()                                                   # k3 = f(x + h/2·k2)
+        add(x, multiply(self.h, k3, out=x4), out=x4)
+        f4()                                                   # k4 = f(x + h·k3)
+        add(k2, k3, out=total)
+        multiply(self.two, total, out=total)
+        add(k1, total, out=total)
+        add(total, k4, out=total)                              # k1 + 2(k2 + k3) + k4
+        add(x, multiply(self.sixth_h, total, out=total), out=x)
+
+    def advance(self) -> None:
+        for _ in self.substeps:
+            self.step()
+
+
+class AdaptiveDOP853(Integrator):
+    """SciPy's DOP853 over each control period, member by member.
+
+    Each member's plant is its own Robot's :meth:`~gtctlc.robot.Robot.forward_dynamics`
+    (friction included). Members whose state is no longer finite are left as they are
+    (the engine stops them at its next check).
+    """
+
+    def __init__(self, plant: BatchPlant, u: np.ndarray, settings: SimulationSettings) -> None:
+        self.plant, self.u, self.settings = plant, u, settings
+        self.x = np.zeros((2, plant.size, plant.n))
+
+    def advance(self) -> None:
+        from scipy.integrate import solve_ivp
+
+        s, n = self.settings, self.plant.n
+        for b, robot in enumerate(self.plant.robots):
+            if not np.all(np.isfinite(self.x[:, b])):
+                continue
+
+            def f(_t, y, tau, robot=robot):
+                return np.concatenate([y[n:], robot.forward_dynamics(y[:n], y[n:], tau)])
+
+            y0 = np.concatenate([self.x[0, b], self.x[1, b]])
+            sol = solve_ivp(f, (0.0, s.control_dt), y0, method="DOP853", rtol=s.rtol,
+                            atol=s.atol, args=(self.u[b].copy(),))
+            self.x[0, b], self.x[1, b] = sol.y[:n, -1], sol.y[n:, -1]
+
+
+def make_integrator(plant: BatchPlant, u: np.ndarray, settings: SimulationSettings
+                    ) -> Integrator:
+    """The settings' integrator for this batch, the torque held in ``u`` (B, n) [N·m]."""
+    if settings.integrator == "scipy":
+        return AdaptiveDOP853(plant, u, settings)
+    return RK4(plant, u, settings.control_dt / settings.substeps, settings.substeps)
