@@ -40,13 +40,15 @@ def test_compressed_npz_loads_back_bit_for_bit(puma, tmp_path):
 
     rng = np.random.default_rng(7)
     noise = rng.normal(0.0, 5.0, (51, 3))  # incompressible digits in tau_dist and q, v
-    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 1.0), SimulationSettings(duration=0.05),
+    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 0.05), SimulationSettings(duration=0.05),
                   disturbance=noise)
     tr.tau_dist[0, 0] = -0.0
     path = tr.save_npz(tmp_path / "t.npz")
     with zipfile.ZipFile(path) as zf:
         members = zf.infolist()
-    assert {m.filename for m in members} == {f"{a}.npy" for a in ARRAYS} | {"meta.npy"}
+    assert not tr.saturated.any()  # so tau is tau_cmd, left out of the file
+    assert {m.filename for m in members} == {f"{a}.npy" for a in ARRAYS if a != "tau"} | {
+        "meta.npy"}
     assert all(m.compress_type == zipfile.ZIP_DEFLATED for m in members)
     assert sum(m.compress_size for m in members) < sum(m.file_size for m in members)
     back = Trace.load(path)
@@ -59,6 +61,21 @@ def test_compressed_npz_loads_back_bit_for_bit(puma, tmp_path):
     assert Trace.load(tr.to_csv(tmp_path / "t.csv")).q.tobytes() == tr.q.tobytes()
     with pytest.raises(TraceFileError, match="expected .npz or .csv"):
         Trace.load(tmp_path / "t.txt")
+
+
+def test_a_saturated_run_keeps_its_own_tau(puma, tmp_path):
+    """tau differs from tau_cmd where the effort limit clipped it: then it is stored."""
+    import zipfile
+
+    tr = simulate(puma, CTC(puma, kp=5e4, kv=400.0), Step(PUMA_HOME, 1.0),
+                  SimulationSettings(duration=0.02))
+    assert tr.saturated.any() and not np.array_equal(tr.tau, tr.tau_cmd)
+    path = tr.save_npz(tmp_path / "sat.npz")
+    assert "tau.npy" in zipfile.ZipFile(path).namelist()
+    back = Trace.load(path)
+    assert back.tau.tobytes() == tr.tau.tobytes()
+    assert back.tau_cmd.tobytes() == tr.tau_cmd.tobytes()
+    np.testing.assert_array_equal(np.abs(back.tau).max(axis=0) <= puma.effort_limits, True)
 
 
 def test_a_missing_or_foreign_file_is_a_trace_file_error(tmp_path):

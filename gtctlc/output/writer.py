@@ -9,8 +9,8 @@
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
-    traces/*.npz         every trace, zlib-compressed and lossless (and .csv with
-                         output.trace_csv), the shared noise
+    traces/*.npz         every trace, zlib-compressed and lossless (tau left out when it
+                         is tau_cmd), .csv too with output.trace_csv; the shared noise
     config.toml          the config as it ran: every gain resolved, only the scenarios
                          and controllers that ran (plus the disturbance's signal one)
     versions.json        gtctlc, pin, numpy, python versions and the seed

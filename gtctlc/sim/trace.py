@@ -85,14 +85,17 @@ class Trace:
 
     # ------------------------------------------------------------------ I/O
     def save_npz(self, path: str | Path, *, compress: bool = True) -> Path:
-        """Save losslessly to an ``.npz`` file (zlib-compressed unless told not to)."""
+        """Save losslessly to an ``.npz`` file (zlib-compressed unless told not to).
+
+        One array per attribute, except ``tau`` when it is ``tau_cmd`` bit for bit (no
+        sample saturated): it is then left out and :meth:`load_npz` copies it back.
+        """
         path = Path(path)
-        meta = self._meta()
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        if _same_bits(self.tau, self.tau_cmd):
+            del arrays["tau"]
         (np.savez_compressed if compress else np.savez)(
-            path,
-            **{name: getattr(self, name) for name in _ARRAYS},
-            meta=np.array(json.dumps(meta, default=_json_default)),
-        )
+            path, **arrays, meta=np.array(json.dumps(self._meta(), default=_json_default)))
         return path
 
     @classmethod
@@ -109,11 +112,12 @@ class Trace:
         """Load a Trace written by :meth:`save_npz`."""
         path = _existing(path)
         with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in (*_ARRAYS, "meta") if k not in z.files]
+            missing = [k for k in (*_ARRAYS, "meta") if k not in z.files and k != "tau"]
             if missing:
                 raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: missing {missing}")
-            arrays = {name: np.array(z[name]) for name in _ARRAYS}
+            arrays = {name: np.array(z[name]) for name in _ARRAYS if name in z.files}
             meta = json.loads(str(z["meta"]))
+        arrays.setdefault("tau", arrays["tau_cmd"].copy())  # left out: nothing saturated
         return cls(**arrays, **meta)  # type: ignore[arg-type]
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -169,6 +173,11 @@ class Trace:
         import pandas as pd
 
         return pd.DataFrame(self.columns()).set_index("t")
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two arrays are equal bit for bit (so also in -0.0 and NaN payloads)."""
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
 def _existing(path: str | Path) -> Path:
