@@ -3,7 +3,8 @@
 The trace figures take a list of Traces (one per controller, same scenario) and draw one
 row of axes per joint: :func:`plot_scenario` (position, error and torque side by side:
 the run folder's one figure per scenario), or one kind alone (:func:`plot_tracking`,
-:func:`plot_error`, :func:`plot_torque`); :func:`plot_sweep` draws a sweep's table. Each
+:func:`plot_error`, :func:`plot_torque`); :func:`plot_sweep` draws a sweep's table and
+:func:`plot_convergence` a tuning's best cost per generation. Each
 returns its Figure; pass ``axes`` to draw into existing axes instead. Lines longer than
 :data:`MAX_POINTS` are drawn as min/max envelopes (what a pixel shows, at a fraction of
 the cost); the legend sits under the title, never over an axes. Nothing here displays a
@@ -22,8 +23,9 @@ import numpy as np
 from gtctlc.controllers.registry import FAMILIES
 from gtctlc.sim.trace import Trace
 
-__all__ = ["COLORS", "MAX_POINTS", "PANELS", "controller_color", "plot_error", "plot_scenario",
-           "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
+__all__ = ["COLORS", "MAX_POINTS", "PANELS", "controller_color", "plot_convergence",
+           "plot_error", "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking",
+           "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
@@ -263,6 +265,39 @@ def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint
     for i, d in enumerate(data):
         ax.plot(pos[i] + jitter.uniform(-0.15, 0.15, d.size), d, ".", ms=3,
                 color=controller_color(controllers[i], i))
+
+
+def plot_convergence(history: Sequence[float], start: float | None = None, axes=None,
+                     title: str = "Gain tuning: convergence"):
+    """The best cost J after each differential-evolution generation (and J of the
+    starting gains, dashed).
+
+    Args:
+        history: Best J after generations 1, 2, … [-].
+        start: J of the starting gains, or None.
+        axes: A matplotlib Axes to draw into (default: a new figure).
+        title: Figure title.
+    """
+    new = axes is None
+    if new:
+        fig, axes = _pyplot().subplots(figsize=(6.4, 3.6))
+        fig.suptitle(title)
+    fig = axes.figure
+    gens = np.arange(1, len(history) + 1)
+    axes.plot(gens, history, "o-", color=COLORS.get("GTCTLC", "#1f77b4"), ms=4,
+              label="best J so far")
+    if start is not None and np.isfinite(start):
+        axes.axhline(start, color="k", ls="--", lw=1.0, label="J of the starting gains")
+    axes.set_xlabel("generation")
+    axes.set_ylabel("cost J")
+    if len(gens):
+        axes.set_xticks(gens if len(gens) <= 12 else np.linspace(1, len(gens), 6).round())
+    axes.grid(True, alpha=0.3)
+    axes.legend(fontsize="small")
+    if new:
+        fig.tight_layout()
+        fig.set_layout_engine(None)  # laid out: let savefig draw it once
+    return fig
 
 
 def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:

@@ -119,3 +119,18 @@ def test_animate_shows_a_standalone_comparison_and_leaves_nothing_behind(suite, 
     assert kept.is_file() and list(scratch.iterdir()) == []
     with pytest.raises(ArgumentError, match="no run step/nope"):
         suite.animate("step", "nope")
+
+
+def test_suite_result_renders_as_tables_in_jupyter(suite):
+    import re
+
+    shown = suite._repr_html_()
+    tables = re.findall(r"<table>.*?</table>", shown)
+    assert len(tables) == len(suite.scenarios())
+    for scenario, html in zip(suite.scenarios(), tables, strict=True):
+        rows = re.findall(r"<tr[^>]*>(.*?)</tr>", html)
+        assert len(rows) == 1 + len(suite.controllers())  # the header, then the controllers
+        assert "overshoot [%]" in rows[0] and "worst joint" in rows[0]
+        worst = max(r["rms_error_rad"] for r in suite.records
+                    if r["scenario"] == scenario and r["controller"] == "CTC")
+        assert f">{worst:.4g}<" in rows[1]

@@ -17,6 +17,7 @@ signal run); both give identical traces.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.controllers.registry import family
-from gtctlc.errors import ArgumentError, ConfigError, TaskFailed, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError, GtctlcWarning, TaskFailed, did_you_mean
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import (
@@ -103,6 +104,24 @@ class SuiteResult:
 
         return compare_with_paper(self.records, families=self.families,
                                   reference_kind=self.experiment.config.reference.kind)
+
+    def _repr_html_(self) -> str:
+        """Per scenario, one row per controller (its key metrics on its worst joint), as
+        Jupyter shows this result; ``result.table`` has every metric and joint."""
+        import html
+
+        from gtctlc.output.html import table
+        from gtctlc.output.summary import scenario_summary, summary_columns
+
+        records = self.records
+        parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
+                 f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
+                 f"{len(self.failures)} diverged</p>"]
+        for scenario in self.scenarios():
+            parts.append(f"<p><b>{html.escape(scenario)}</b></p>")
+            parts.append(table(scenario_summary(records, scenario), summary_columns(),
+                               row_class="status"))
+        return "".join(parts)
 
     def runs(self) -> Runs:
         """Every run's (trace, failure or None), by (scenario, controller)."""
@@ -196,8 +215,10 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         workers: Local processes running the simulations (1: serially in this process).
             Default: serial when the suite simulates less than 30 s in total, else 2
             (or the usable CPUs, if fewer). Results are identical either way. Worker
-            processes start with the forkserver method: a script calling this must guard
-            it with ``if __name__ == "__main__":`` (Jupyter needs nothing).
+            processes start with the forkserver method, which runs the calling script
+            again in each of them: called from a script's top level outside
+            ``if __name__ == "__main__":``, the suite runs serially instead, with one
+            :class:`~gtctlc.errors.GtctlcWarning` (Jupyter needs nothing).
         executor: An open :class:`~gtctlc.study.executors.Executor` to run on instead (it
             is left open, e.g. for :func:`gtctlc.output.writer.write_run` to draw figures on).
 
@@ -211,6 +232,8 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         workers = executor.workers
     if workers is None:
         workers = suite_workers(exp.config, scenarios, names)
+    if executor is None and workers > 1:
+        workers = _serial_if_unguarded(workers)
     result = SuiteResult(exp, workers=workers, executor=executor)
     progress = Progress(len(scenarios) * len(names), quiet=quiet)
     t_start = time.perf_counter()
@@ -223,6 +246,21 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
     return result
+
+
+def _serial_if_unguarded(workers: int) -> int:
+    """1, with a warning, when worker processes would run the calling script again."""
+    from gtctlc.study.main_guard import unguarded_script_call
+
+    script = unguarded_script_call()
+    if script is None:
+        return workers
+    warnings.warn(f"run_suite is called at the top level of {script}, outside "
+                  f"`if __name__ == \"__main__\":`, where {workers} worker processes would "
+                  "each run the script again: running serially instead (same results); "
+                  "put the call under that guard to use the workers",
+                  GtctlcWarning, stacklevel=3)
+    return 1
 
 
 def _selection(exp: Experiment, scenarios: Sequence[str] | None,

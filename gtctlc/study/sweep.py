@@ -18,6 +18,7 @@ neither stops the sweep. Ctrl-C keeps the finished runs.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -164,6 +165,8 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     names = _controllers(exp, controllers)
     if plants is None:
         spec = spec or SweepSpec()
+        if spec.seed is None:  # the config's: recorded as the seed actually used
+            spec = dataclasses.replace(spec, seed=config.seed)
         plants = draw_plants(config, spec, exp.robot.nv)
     else:
         spec, plants = None, _explicit(plants)

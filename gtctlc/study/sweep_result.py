@@ -3,8 +3,9 @@
 Outputs of :meth:`SweepResult.write` (``gtctlc sweep --out DIR``): ``sweep.csv`` (one row
 per plant × controller × joint), ``summary.csv`` (per controller, joint and metric:
 counts, failure and divergence rates, mean, std, min, percentiles 5/25/50/75/95, max),
-``plants.csv`` (one row per plant), ``sweep.json``, ``config.toml`` and the box plot
-``sweep_box.png``/``.svg`` (:func:`gtctlc.plots.plot_sweep`).
+``plants.csv`` (one row per plant), ``sweep.json`` (the seed actually used among it),
+``config.toml``, the box plot ``sweep_box.png``/``.svg`` (:func:`gtctlc.plots.plot_sweep`)
+and ``report.html`` (all of it on one page). In Jupyter a SweepResult shows its summary.
 """
 
 from __future__ import annotations
@@ -96,7 +97,8 @@ class SweepResult:
         return plot_sweep(self.rows, self.controllers, metrics, axes=axes)
 
     def write(self, folder: str | Path, *, figures: bool = True) -> list[Path]:
-        """Write sweep.csv, summary.csv, plants.csv, sweep.json, config.toml, figures."""
+        """Write sweep.csv, summary.csv, plants.csv, sweep.json, config.toml, the box plot
+        and report.html."""
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         paths = [folder / "sweep.csv", folder / "summary.csv", folder / "plants.csv",
@@ -107,11 +109,23 @@ class SweepResult:
         paths[2].write_text(self._plants_csv())
         paths[3].write_text(json.dumps(self._meta(), indent=1) + "\n")
         paths[4].write_text(self.config.to_toml())
+        box = None
         if figures and self.rows:
             from gtctlc.plots import save_figure
 
             paths += save_figure(self.plot(), folder, "sweep_box")  # and closes it
+            box = "sweep_box.png"
+        from gtctlc.output.study_reports import sweep_report_html
+
+        paths.append(folder / "report.html")
+        paths[-1].write_text(sweep_report_html(self, box), encoding="utf-8")
         return paths
+
+    def _repr_html_(self) -> str:
+        """The summary table (all joints pooled), as Jupyter shows this result."""
+        from gtctlc.output.study_reports import sweep_result_html
+
+        return sweep_result_html(self)
 
     def _plants_csv(self) -> str:
         n = len(self._joint_names())

@@ -242,6 +242,8 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
     if isinstance(config, str | Path):
         config = load_config(config)
     ctype = config.controller(spec.controller).type  # did-you-mean on a wrong name
+    if spec.seed is None:  # the config's: recorded in tune.json as the seed actually used
+        spec = dataclasses.replace(spec, seed=config.seed)
     cost, fbounds = _cost(config, spec)
     executor = executor or SerialExecutor()
     t0 = time.perf_counter()

@@ -2,8 +2,9 @@
 
 :meth:`TuneResult.write` (``gtctlc tune --out DIR``) writes ``tuned.toml`` (the
 ``[controllers.NAME]`` snippet), ``config_tuned.toml`` (the whole config with it merged,
-which ``gtctlc run`` accepts), ``tune.md`` and ``tune.csv`` (the before/after table) and
-``tune.json``.
+which ``gtctlc run`` accepts), ``tune.md`` and ``tune.csv`` (the before/after table),
+``tune.json``, ``tune_convergence.png`` (the best cost per generation) and
+``report.html`` (all of it on one page). In Jupyter a TuneResult shows its table.
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ class TuneResult:
         name = self.spec.controller
         head = (f"# gtctlc tune {self.config.name} --controller {name}: cost "
                 f"{self.before.J:.6g} -> {self.after.J:.6g} over {self.before.plants} "
-                f"plant(s), horizon {self._horizon():g} s\n")
+                f"plant(s), horizon {self.horizon_s:g} s\n")
         return head + tomli_w.dumps({"controllers": {name: self.entry()}})
 
     def merged_config(self) -> dict:
@@ -137,10 +138,14 @@ class TuneResult:
                   for r in self.table()]
         return "\n".join(lines) + "\n"
 
-    def write(self, folder: str | Path) -> list[Path]:
-        """Write tuned.toml, config_tuned.toml, tune.md, tune.csv and tune.json."""
+    def write(self, folder: str | Path, *, figures: bool = True) -> list[Path]:
+        """Write tuned.toml, config_tuned.toml, tune.md, tune.csv, tune.json, the
+        convergence curve (tune_convergence.png, unless ``figures`` is False) and
+        report.html."""
         import csv
         import io
+
+        from gtctlc.output.study_reports import tune_report_html
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -158,17 +163,40 @@ class TuneResult:
         table.write_text(buf.getvalue(), encoding="utf-8")
         meta = folder / "tune.json"
         meta.write_text(json.dumps(self._meta(), indent=1, default=str) + "\n")
-        return [snippet, full, md, table, meta]
+        paths = [snippet, full, md, table, meta]
+        if figures and self.history:
+            from gtctlc.plots import save_figure
 
-    def _horizon(self) -> float:
+            paths += save_figure(self.plot(), folder, "tune_convergence", formats=("png",))
+        report = folder / "report.html"
+        report.write_text(tune_report_html(self, paths[-1].name if len(paths) > 5 else None),
+                          encoding="utf-8")
+        return [*paths, report]
+
+    @property
+    def horizon_s(self) -> float:
+        """The simulated horizon of each evaluation [s]."""
         return self.spec.duration or self.config.simulation.duration
+
+    def plot(self, axes=None):
+        """The convergence curve (see :func:`gtctlc.plots.plot_convergence`)."""
+        from gtctlc.plots import plot_convergence
+
+        return plot_convergence(self.history, start=self.before.J, axes=axes,
+                                title=f"Tuning {self.spec.controller}: convergence")
+
+    def _repr_html_(self) -> str:
+        """The before/after table, as Jupyter shows this result."""
+        from gtctlc.output.study_reports import tune_result_html
+
+        return tune_result_html(self)
 
     def _meta(self) -> dict:
         spec = dataclasses.asdict(self.spec)
         spec["bounds"] = {k: list(v) for k, v in self.spec.bounds.items()}
         return {
             "config": self.config.name, "controller": self.spec.controller,
-            "type": self.ctype, "spec": spec, "horizon_s": self._horizon(),
+            "type": self.ctype, "spec": spec, "horizon_s": self.horizon_s,
             "start": self.start, "tuned": self.tuned, "improved": self.improved,
             "before": dataclasses.asdict(self.before), "after": dataclasses.asdict(self.after),
             "factor_bounds": [list(b) for b in self.factor_bounds],
