@@ -30,13 +30,26 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
           "peak_torque_nm", "effort", "chattering", "torque_tv_per_s", "saturation_pct")
 
 
+#: Flags a short run may raise: 0.3 s is too short for a step to settle.
+SHORT_RUN_FLAGS = {"unsettled"}
+#: Flags the shipped configs' own gains raise, by (config, scenario, controller).
+KNOWN_FLAGS = {
+    # ur5.toml's FSMC (hand rule: os = 1.765, K = 88.2 N·m, so os·75.56 + K = 221 N·m
+    # against the 150 N·m limit) sits at the limit under the 2 kg payload; the budget
+    # rule R5 (DESIGN.md "Gains: the rules behind paper.toml") would keep it under 0.8·τ_max.
+    ("ur5", "model_error", "FSMC"): {"saturated"},
+}
+
+
 def _check_records(result, scenarios, n_joints):
     assert result.failures == []
     cfg = result.experiment.config
     recs = result.records
     assert len(recs) == len(scenarios) * len(cfg.controllers) * n_joints
     for r in recs:
-        assert r["status"] == "ok"
+        allowed = SHORT_RUN_FLAGS | KNOWN_FLAGS.get((cfg.name, r["scenario"], r["controller"]),
+                                                    set())
+        assert r["status"] in ("ok", "flagged") and set(r["flags"]) <= allowed, r
         for key in FINITE:
             assert math.isfinite(r[key]), (r["scenario"], r["controller"], r["joint"], key)
 
@@ -94,7 +107,8 @@ def test_two_dof_arm_end_to_end_through_the_cli(tmp_path, capsys):
     expected = set(itertools.product(SCENARIOS, [c.name for c in cfg.controllers], joints))
     assert len(records) == 2 * 6 * 3
     assert {(r["scenario"], r["controller"], r["joint"]) for r in records} == expected
-    assert all(r["status"] == "ok" for r in records)
+    assert all(r["status"] != "diverged" and set(r["flags"]) <= SHORT_RUN_FLAGS
+               for r in records)
     assert json.loads((out / "failures.json").read_text()) == []
     assert (out / "report.html").is_file()
     assert (out / "figures" / "step.png").is_file()

@@ -63,7 +63,9 @@ def test_suite_runs_every_scenario_and_controller(suite):
     labels = {t.label for t in suite.traces}
     assert len(labels) == 18 and not suite.failures
     recs = suite.records
-    assert len(recs) == 18 * 3 and all(r["status"] == "ok" for r in recs)
+    assert len(recs) == 18 * 3
+    # 0.5 s is too short for the undisturbed steps to settle; nothing else is flagged
+    assert all(r["status"] != "diverged" and set(r["flags"]) <= {"unsettled"} for r in recs)
     assert set(suite.table.index.get_level_values("scenario")) == {
         "step", "disturbance", "model_error"}
 
@@ -89,7 +91,9 @@ def test_diverged_signal_controller_stops_the_disturbance_scenario(tmp_path, wor
     from gtctlc.errors import ConfigError
 
     data = tomllib.loads(shipped_config("paper").read_text())
-    data["controllers"]["CTC"]["kp"] = 1e7  # with no saturation: a sampled-data blow-up
+    # K_v·control_dt = 2.2 > 2: the sampled velocity loop's pole is −1.2, and with no
+    # saturation it blows up (the gains are sane at t = 0: ≤ 83× the effort limits)
+    data["controllers"]["CTC"]["kv"] = 2200.0
     data["simulation"]["saturate"] = False
     data["simulation"]["duration"] = 0.2
     path = tmp_path / "blowup.toml"

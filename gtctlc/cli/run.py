@@ -8,7 +8,10 @@ from dataclasses import replace
 
 from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
 
-__all__ = ["register"]
+__all__ = ["EXIT_UNHEALTHY", "register"]
+
+#: Exit status when every run diverged, or with --strict when any is flagged or diverged.
+EXIT_UNHEALTHY = 3
 
 
 def register(subparsers) -> None:
@@ -18,7 +21,10 @@ def register(subparsers) -> None:
         description="Run every enabled scenario (step, disturbance, model_error) of CONFIG "
                     "for its controllers, print the metrics table and the paper comparison, "
                     "and write the run folder (metrics, figures, one animation per scenario "
-                    "comparing the controllers, report.html).")
+                    "comparing the controllers, report.html). Every run gets a status: ok, "
+                    "flagged (saturated, chattering, unsettled, over_velocity) or diverged. "
+                    "Exit status: 0, or 3 when every run diverged (with --strict: when any "
+                    "run is flagged or diverged), 2 for bad input.")
     add_config(p)
     add_out(p, "<config name>", noun="run folder")
     p.add_argument("--duration", metavar="SECONDS", type=positive_float,
@@ -30,6 +36,9 @@ def register(subparsers) -> None:
     add_workers(p, "local processes for the simulations and figures (default: serial for "
                    "suites simulating < 30 s, else 2 or the usable CPUs if fewer; results "
                    "are identical)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit with status 3 when any run is flagged or diverged (without "
+                        "it: only when every run diverged)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-animations", action="store_true",
@@ -43,6 +52,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the suite, print the tables, write the run folder."""
     from gtctlc.config import load_config
+    from gtctlc.output.health import run_statuses
     from gtctlc.output.runfolder import check_free, default_run_folder
     from gtctlc.output.writer import run_and_write
 
@@ -61,19 +71,26 @@ def run(args: argparse.Namespace) -> int:
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items())
     print(f"Results in {folder} (report: {folder / 'report.html'}); "
           f"{time.perf_counter() - t0:.1f} s ({timing})")
+    statuses = [s for s, _ in run_statuses(result.records).values()]
+    if statuses and all(s == "diverged" for s in statuses):
+        return EXIT_UNHEALTHY
+    if args.strict and any(s != "ok" for s in statuses):
+        return EXIT_UNHEALTHY
     return 0
 
 
 def print_tables(result) -> None:
     """The metrics table and the paper comparison of a suite result, on stdout."""
     from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+    from gtctlc.output.health import health_line
     from gtctlc.output.metrics import records_to_markdown
 
     records = result.records
     keys = ["scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
             "settling_time_s", "steady_state_error_rad", "rms_error_rad", "peak_torque_nm",
-            "chattering", "saturation_pct", "status"]
+            "chattering", "saturation_pct", "velocity_limit_pct", "status", "flags"]
     print(records_to_markdown(records, keys))
+    print(health_line(records) + "\n")
     print("The paper's claims (step scenario) beside ours:\n")
     kind = result.experiment.config.reference.kind
     print(comparison_markdown(compare_with_paper(records, reference_kind=kind,

@@ -14,6 +14,7 @@ from gtctlc.config.schema import (
     Config,
     ControllerConfig,
     DisturbanceScenario,
+    HealthConfig,
     ModelErrorScenario,
     OutputConfig,
     ReferenceConfig,
@@ -23,7 +24,7 @@ from gtctlc.config.schema import (
 )
 from gtctlc.config.shipped import shipped_config, shipped_configs
 
-__all__ = ["SCENARIOS", "Config", "ControllerConfig", "DisturbanceScenario",
+__all__ = ["SCENARIOS", "Config", "ControllerConfig", "DisturbanceScenario", "HealthConfig",
            "ModelErrorScenario", "OutputConfig", "ReferenceConfig", "RobotConfig",
            "ScenariosConfig", "StepScenario", "load_config", "parse_config",
            "shipped_config", "shipped_configs"]

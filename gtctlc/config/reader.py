@@ -22,6 +22,7 @@ from gtctlc.checks import integer
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
+    HealthConfig,
     OutputConfig,
     ReferenceConfig,
     RobotConfig,
@@ -118,7 +119,7 @@ def _read(cls, table, where: str, **extra):
 
 
 _TOP_KEYS = ("name", "description", "seed", "robot", "simulation", "reference",
-             "controllers", "fuzzy", "scenarios", "output")
+             "controllers", "fuzzy", "scenarios", "health", "output")
 
 
 def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
@@ -155,6 +156,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
             raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
     scenarios = _read(ScenariosConfig, data.get("scenarios", {}), "scenarios")
     _check_scenarios(scenarios, simulation, controllers)
+    health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     if output.animation_fps <= 0:
         raise ConfigError(f"output.animation_fps = {output.animation_fps}: expected > 0")
@@ -166,7 +168,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
         raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
     cfg = Config(name=name, description=description, seed=seed, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
-                 fuzzy=fuzzy, scenarios=scenarios, output=output,
+                 fuzzy=fuzzy, scenarios=scenarios, health=health, output=output,
                  source=str(source) if source else None)
     if fuzzy:
         _check_fuzzy(cfg)

@@ -28,6 +28,7 @@ __all__ = [
     "Config",
     "ControllerConfig",
     "DisturbanceScenario",
+    "HealthConfig",
     "ModelErrorScenario",
     "OutputConfig",
     "ReferenceConfig",
@@ -205,6 +206,46 @@ class OutputConfig:
 
 
 @dataclass(frozen=True)
+class HealthConfig:
+    """Thresholds of the run-health flags (:mod:`gtctlc.output.health` defines each).
+
+    Attributes:
+        window: Span of the windows that the shares below are taken over [s].
+        saturated_pct: ``saturated`` when |τ_cmd| exceeds the effort limit on more than
+            this share [%] of the samples of some window.
+        chattering_share: ``chattering`` when more than this share of the post-transient
+            samples reverse the torque increment by more than ``chattering_step_pct``.
+        chattering_step_pct: A reversal counts when |Δτ| exceeds this share [%] of the
+            effort limit.
+        over_velocity: Check ``over_velocity`` at all.
+        over_velocity_factor: ``over_velocity`` when the peak |q̇| exceeds this multiple
+            of the URDF velocity limit ...
+        over_velocity_pct: ... or |q̇| exceeds the limit on more than this share [%] of
+            the samples of some window.
+    """
+
+    window: float = 2.0
+    saturated_pct: float = 5.0
+    chattering_share: float = 0.10
+    chattering_step_pct: float = 1.0
+    over_velocity: bool = True
+    over_velocity_factor: float = 5.0
+    over_velocity_pct: float = 50.0
+
+    def __post_init__(self) -> None:
+        for name in ("window", "over_velocity_factor"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected > 0")
+        for name in ("saturated_pct", "chattering_step_pct", "over_velocity_pct"):
+            if not 0 <= getattr(self, name) <= 100:
+                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected a share "
+                                  "in [0, 100] %")
+        if not 0 <= self.chattering_share <= 1:
+            raise ConfigError(f"health.chattering_share = {self.chattering_share}: expected "
+                              "a share in [0, 1]")
+
+
+@dataclass(frozen=True)
 class Config:
     """A whole experiment.
 
@@ -220,6 +261,7 @@ class Config:
             :meth:`gtctlc.fuzzy.MamdaniSystem.from_dict`; absent ones take the paper's
             Table 1 (tau) and the default supervisor (alpha).
         scenarios: The paper's scenarios.
+        health: The thresholds of the run-health flags.
         output: What to write.
         source: The file it was read from (None for dicts).
     """
@@ -233,6 +275,7 @@ class Config:
     controllers: tuple[ControllerConfig, ...] = ()
     fuzzy: dict[str, dict] = field(default_factory=dict)
     scenarios: ScenariosConfig = field(default_factory=ScenariosConfig)
+    health: HealthConfig = field(default_factory=HealthConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     source: str | None = None
 
@@ -285,6 +328,7 @@ class Config:
             "reference": _plain(self.reference),
             "controllers": {"order": [c.name for c in self.controllers]},
             "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
+            "health": _plain(self.health),
             "output": _plain(self.output),
         }
         for c in self.controllers:

@@ -40,9 +40,11 @@ _MAX_OFFSET = 100.0
 def rest_torque(ctrl: Controller, q_d: np.ndarray, e: np.ndarray) -> np.ndarray:
     """The law's torque [N·m] at rest with error e [rad]: q = q_d − e, q̇ = 0, and the
     reference (q_d, 0, 0)."""
-    q_d = np.asarray(q_d, dtype=float)
+    q_d = np.asarray(q_d, dtype=float)[None, :]  # a batch of one
     zero = np.zeros_like(q_d)
-    return np.asarray(ctrl.torque(0.0, q_d - e, zero, RefSample(q_d, zero, zero)), float)
+    tau = ctrl.torque(0.0, q_d - np.asarray(e, dtype=float)[None, :], zero,
+                      RefSample(q_d, zero, zero))
+    return np.asarray(tau, dtype=float).reshape(-1)
 
 
 def _solve_joint(ctrl: Controller, q_d: np.ndarray, e: np.ndarray, j: int,

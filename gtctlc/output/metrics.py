@@ -194,6 +194,8 @@ def _keys(records: Sequence[dict]) -> list[str]:
 
 
 def _fmt(value) -> str:
+    if isinstance(value, list):  # flags
+        return ", ".join(map(str, value))
     if isinstance(value, float):
         if math.isnan(value):
             return "nan"
@@ -202,12 +204,14 @@ def _fmt(value) -> str:
 
 
 def records_to_csv(records: Sequence[dict]) -> str:
-    """The records as CSV text (full precision)."""
+    """The records as CSV text (full precision; a list, e.g. flags, joined by ";")."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=_keys(records), lineterminator="\n")
     writer.writeheader()
     for r in records:
-        writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+        writer.writerow({k: (repr(v) if isinstance(v, float) else
+                             ";".join(map(str, v)) if isinstance(v, list) else v)
+                         for k, v in r.items()})
     return buf.getvalue()
 
 

@@ -1,7 +1,9 @@
 """report.html: one page that links every artefact of a run folder.
 
-It shows the paper comparison, the runs that diverged, the metrics table (with links to
-its CSV/JSON/Markdown), every figure (PNG, linking the SVG) and every animation.
+It shows the run health (how many runs are ok, flagged and why, diverged), the paper
+comparison, the runs that diverged, the metrics table (with links to its CSV/JSON/Markdown;
+each row carries its run's status and flags), every figure (PNG, linking the SVG) and
+every animation.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ import html
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from gtctlc.output.health import health_line
 
 if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
@@ -40,6 +44,8 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
         f"<h1>gtctlc run: {esc(cfg.name)}</h1><p>{esc(cfg.description)}</p>",
         f"<p>Robot <b>{esc(result.experiment.robot.name)}</b>, seed {cfg.seed}, "
         f"{cfg.simulation.duration} s at control_dt = {cfg.simulation.control_dt} s.</p>",
+        f"<p>{esc(health_line(records))} (status and flags of every run: the metrics "
+        "table's last columns)</p>",
         "<h2>The paper's claims beside ours</h2>",
         _table(comparison, ["claim", "paper", "ours", "supported", "rule"]),
     ]
@@ -66,6 +72,8 @@ def _table(rows: list[dict], keys: list[str]) -> str:
             v = r.get(k, "")
             if isinstance(v, float):
                 v = "nan" if math.isnan(v) else f"{v:.4g}"
+            elif isinstance(v, list):  # flags
+                v = ", ".join(map(str, v))
             elif v is True or v is False or v is None:
                 v = {True: "yes", False: "no", None: "n/a"}[v]
             cells.append(f"<td>{esc(str(v))}</td>")

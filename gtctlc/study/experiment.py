@@ -24,6 +24,7 @@ import numpy as np
 from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
+from gtctlc.controllers.sanity import check_torque_demand
 from gtctlc.errors import ConfigError, RobotError, SimulationDiverged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
@@ -123,8 +124,10 @@ def build_experiment(cfg: Config | str) -> Experiment:
     m_hat = np.diag(robot.mass_matrix(home)).copy()
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
+    probes = [reference.sample(0.0), reference.sample(cfg.simulation.duration)]
     for cc in cfg.controllers:  # validate every gain now, not mid-suite
-        make_controller(cc, robot, exp)
+        check_torque_demand(make_controller(cc, robot, exp), home, probes,
+                            robot.effort_limits, robot.joint_names)
     if cfg.scenarios.model_error.enabled:
         exp.plant("model_error")  # validates the payload frame and scales
     return exp

@@ -76,14 +76,12 @@ class SuiteResult:
 
     @property
     def records(self) -> list[dict]:
-        """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`)."""
-        from gtctlc.output.metrics import metrics_table
+        """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`),
+        each with its run's ``status`` (ok / flagged / diverged) and ``flags``
+        (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds)."""
+        from gtctlc.output.health import records_with_health
 
-        failed = {(f.scenario, f.controller) for f in self.failures}
-        recs = metrics_table(self.traces)
-        for r in recs:
-            r["status"] = "diverged" if (r["scenario"], r["controller"]) in failed else "ok"
-        return recs
+        return records_with_health(self.traces, self.experiment.config.health)
 
     @property
     def table(self):
