@@ -1,9 +1,9 @@
 """The paper suite (6 controllers × 3 scenarios × 10 s at 1 kHz) wall time, by phase.
 
 Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on the shipped paper
-config into a temporary folder and reports the wall time, split into simulation, metrics
-(tables and traces), HTML export (the comparison animations) and figures (drawn on the worker
-processes at the same time as the other two, so the phases overlap).
+config into a temporary folder and reports the wall time, split into simulation and writing,
+and writing into tables and traces, the comparison animations and figures (drawn on the
+worker processes at the same time as the other two, so those parts overlap).
 Target (issue 6): the whole suite ≤ 10 s on this machine.
 """
 
@@ -29,8 +29,8 @@ def run(quick: bool = False) -> dict:
             t0 = time.perf_counter()
             result, _ = run_and_write(cfg, Path(tmp) / "run")  # what `gtctlc run` does
             total = time.perf_counter() - t0
-    phases = {k: result.timings.get(k, 0.0) for k in ("simulation", "metrics", "figures",
-                                                        "html")}
+    phases = {k: result.timings.get(k, 0.0) for k in ("simulation", "writing", "tables",
+                                                        "animations", "figures")}
     return {"name": "suite", "duration_s": cfg.simulation.duration, "total_s": total,
             "phases": phases, "target": TARGET_S, "met": total <= TARGET_S}
 

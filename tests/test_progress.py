@@ -5,13 +5,29 @@ from __future__ import annotations
 from gtctlc.study.progress import Progress
 
 
-def test_a_line_per_named_run(capsys):
-    p = Progress(2)
-    p.step(True, "ok (0.10 s)", label="step/CTC")
-    p.step(False, "diverged (0.20 s)", label="step/SMC")
+def test_a_line_per_named_run_with_the_time_since_the_phase_began(capsys):
+    clock = iter([10.0, 10.1, 10.35, 11.0]).__next__  # the start, then each step
+    p = Progress(3, clock=clock)
+    p.step(True, "ok", label="step/CTC")
+    p.step(False, "diverged", label="step/SMC")
+    p.step(True, label="figures/step.png")
     p.close()
     assert capsys.readouterr().err.splitlines() == [
-        "[1/2] step/CTC: ok (0.10 s)", "[2/2] step/SMC: diverged (0.20 s)"]
+        "[1/3] step/CTC: ok (at 0.10 s)", "[2/3] step/SMC: diverged (at 0.35 s)",
+        "[3/3] figures/step.png: at 1.00 s"]
+
+
+def test_steps_from_several_threads_are_all_counted(capsys):
+    import threading
+
+    p = Progress(400, every=1000)
+    threads = [threading.Thread(target=lambda: [p.step() for _ in range(100)])
+               for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert p.done == 400 and capsys.readouterr().err.splitlines() == ["[400/400] runs"]
 
 
 def test_count_lines_every_so_often_with_the_failures(capsys):

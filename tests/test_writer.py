@@ -137,3 +137,30 @@ def test_every_html_loads_offline_without_errors_and_draws_the_arms(run_folder, 
         page.close()
     report = render(browser, run_folder / "report.html")
     assert report.errors == []
+
+
+def test_every_phase_shows_progress_and_every_time_means_one_thing(tmp_path, capsys):
+    """Plain lines off a terminal: each run, then each file written, with the wall time
+    since its phase began (non-decreasing); the last line splits the total."""
+    import re
+
+    assert main(["run", "--out", str(tmp_path / "run"), "--duration", "0.05",
+                 "--controllers", "CTC,SMC", "--scenarios", "step,model_error"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    runs = [ln for ln in lines if re.fullmatch(
+        r"\[\d/4\] (step|model_error)/(CTC|SMC): ok \(at \d+\.\d\d s\)", ln)]
+    files = [ln for ln in lines if re.fullmatch(r"\[\d/7\] [^:]+: at \d+\.\d\d s", ln)]
+    assert len(runs) == 4 and len(files) == 7, lines
+    written = [ln.split("] ", 1)[1].split(":")[0] for ln in files]
+    assert written[:2] == ["metrics, comparison, config", "traces"]
+    assert set(written[2:]) == {"animations/step.html", "animations/model_error.html",
+                                "figures/step.png", "figures/model_error.png", "report.html"}
+    assert written[-1] == "report.html"
+    for group in (runs, files):
+        times = [float(re.search(r"at (\d+\.\d+) s", ln).group(1)) for ln in group]
+        assert times == sorted(times)
+    last = captured.out.splitlines()[-1]
+    assert re.fullmatch(r"\d+\.\d s in all: simulation \d+\.\d s, writing \d+\.\d s "
+                        r"\(tables and traces \d+\.\d s, animations \d+\.\d s, figures "
+                        r"\d+\.\d s\)", last), last

@@ -68,15 +68,29 @@ def run(args: argparse.Namespace) -> int:
         cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
         workers=args.workers, force=args.force, figures=False if args.no_figures else None,
         animations=False if args.no_animations else None, before_writing=print_tables)
-    timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items())
-    print(f"Results in {folder} (report: {folder / 'report.html'}); "
-          f"{time.perf_counter() - t0:.1f} s ({timing})")
+    print(f"Results in {folder} (report: {folder / 'report.html'})")
+    print(timing_line(result, time.perf_counter() - t0))
     statuses = [s for s, _ in run_statuses(result.records).values()]
     if statuses and all(s == "diverged" for s in statuses):
         return EXIT_UNHEALTHY
     if args.strict and any(s != "ok" for s in statuses):
         return EXIT_UNHEALTHY
     return 0
+
+
+def timing_line(result, total: float) -> str:
+    """Where the time went, each figure a wall time [s]: in all, simulating, writing,
+    and the parts of writing (figures drawn alongside the others on worker processes)."""
+    t = result.timings
+    parts = [f"tables and traces {t.get('tables', 0.0):.1f} s"]
+    if "animations" in t:
+        parts.append(f"animations {t['animations']:.1f} s")
+    if "figures" in t:
+        alongside = (f" on {result.workers} worker processes, alongside"
+                     if result.workers > 1 else "")
+        parts.append(f"figures {t['figures']:.1f} s{alongside}")
+    return (f"{total:.1f} s in all: simulation {t.get('simulation', 0.0):.1f} s, writing "
+            f"{t.get('writing', 0.0):.1f} s ({', '.join(parts)})")
 
 
 def print_tables(result) -> None:

@@ -9,7 +9,7 @@ each stored once, see :mod:`gtctlc.viz.assets`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -63,7 +63,8 @@ def scenario_arms(result: SuiteResult, scenario: str,
 
 
 def write_animations(result: SuiteResult, folder: Path, *, fps: float,
-                     per_run: bool = False) -> list[Path]:
+                     per_run: bool = False,
+                     on_page: Callable[[Path], None] | None = None) -> list[Path]:
     """Write the comparison page of every scenario (and, if asked, one page per run).
 
     Args:
@@ -71,6 +72,7 @@ def write_animations(result: SuiteResult, folder: Path, *, fps: float,
         folder: The run folder's ``animations/``.
         fps: Frames per second [frames/s].
         per_run: Also one page per (scenario, controller).
+        on_page: Called with each page as it is written.
 
     Returns:
         The pages written.
@@ -78,17 +80,23 @@ def write_animations(result: SuiteResult, folder: Path, *, fps: float,
     from gtctlc.viz import AssetStore, export_comparison
 
     store = AssetStore(folder)
-    pages = []
+    pages: list[Path] = []
+
+    def wrote(page: Path) -> None:
+        pages.append(page)
+        if on_page is not None:
+            on_page(page)
+
     for scenario in result.scenarios():
         robot, arms, ref = scenario_arms(result, scenario)
         subtitle = SCENARIO_TITLES.get(scenario, "")
-        pages.append(export_comparison(
+        wrote(export_comparison(
             robot.model, robot.visual_model, arms, folder / f"{scenario}.html",
             reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}", subtitle=subtitle,
             fps=fps, store=store))
         for arm in arms if per_run else ():
             tr = result.trace(scenario, arm.label)
-            pages.append(export_comparison(
+            wrote(export_comparison(
                 robot.model, robot.visual_model, [arm], folder / f"{scenario}-{arm.label}.html",
                 reference=(tr.t, tr.q_d), title=f"{robot.name}: {tr.label}", subtitle=subtitle,
                 fps=fps, store=store))

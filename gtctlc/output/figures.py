@@ -8,6 +8,7 @@ config's ``figure_window`` (the transient), and the applied torque over the whol
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,8 +38,15 @@ def _draw_figure(task: _FigureTask) -> list[Path]:
     return save_figure(fig, task.folder, task.scenario, formats=task.formats)
 
 
-def write_figures(result: SuiteResult, folder: Path) -> None:
-    """Every scenario's figure; on worker processes when the suite ran on several."""
+def write_figures(result: SuiteResult, folder: Path,
+                  on_figure: Callable[[Path], None] | None = None) -> None:
+    """Every scenario's figure; on worker processes when the suite ran on several.
+
+    Args:
+        result: The suite.
+        folder: The run folder's ``figures/``.
+        on_figure: Called with each figure's first file as it is done (from a thread).
+    """
     from gtctlc.errors import TaskFailed
     from gtctlc.output.animations import SCENARIO_TITLES
     from gtctlc.study.executors import ProcessExecutor, SerialExecutor
@@ -49,14 +57,18 @@ def write_figures(result: SuiteResult, folder: Path) -> None:
                          tuple(t for t in result.traces if t.scenario == scenario),
                          out.figure_window, tuple(out.figure_formats), folder)
              for scenario in result.scenarios()]
+    def done_one(i: int, paths) -> None:
+        if on_figure is not None and isinstance(paths, list) and paths:
+            on_figure(paths[0])
+
     if result.executor is not None:  # the caller's pool, still open: reuse its workers
-        done = result.executor.run(_draw_figure, tasks)
+        done = result.executor.run(_draw_figure, tasks, on_result=done_one)
     else:
         executor = (ProcessExecutor(result.workers,
                                     preload=("gtctlc.plots", "matplotlib.pyplot"))
                     if result.workers > 1 else SerialExecutor())
         with executor:
-            done = executor.run(_draw_figure, tasks)
+            done = executor.run(_draw_figure, tasks, on_result=done_one)
     if done.interrupted:
         raise KeyboardInterrupt
     if done.errors:

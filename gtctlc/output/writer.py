@@ -84,20 +84,36 @@ def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
                             signal_power=result.signal_power)
 
 
+def _file_count(result: SuiteResult, figures: bool, animations: bool, traces: bool) -> int:
+    """How many progress steps writing takes: tables, traces, pages, figures, report."""
+    per_run = result.experiment.config.output.per_run_animations
+    pages = len(result.scenarios()) * (1 + (len(result.controllers()) if per_run else 0))
+    return (2 + int(traces) + (pages if animations else 0)
+            + (len(result.scenarios()) if figures else 0))
+
+
 def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
               figures: bool | None = None, animations: bool | None = None,
-              traces: bool | None = None) -> Path:
+              traces: bool | None = None, quiet: bool = True) -> Path:
     """Write the whole run folder for a suite result (staged, renamed when complete).
+
+    ``result.timings`` gains the wall time [s] of each part: ``tables`` (metrics,
+    comparison, config, and the traces), ``animations``, ``figures`` (on worker
+    processes alongside the others when the suite used workers) and ``writing`` (all
+    of it, from start to the folder renamed into place).
 
     Args:
         result: What :func:`gtctlc.study.suite.run_suite` returned.
         dest: The run folder to create.
         force: Replace an existing folder.
         figures, animations, traces: Override the config's ``[output]`` switches.
+        quiet: No progress output (else a line, or a bar on a terminal, per file).
 
     Returns:
         The run folder's path.
     """
+    from gtctlc.study.progress import Progress
+
     cfg = result.experiment.config
     out = cfg.output
     figures = out.figures if figures is None else figures
@@ -108,33 +124,48 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
                                     families=result.families)
     run = {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
            "controllers": result.controllers()}
-    with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \
-            ThreadPoolExecutor(1) as background:
-        t_start = time.perf_counter()
-        # Figures on worker processes (when the suite used them) while this process
-        # writes the tables, traces and animations; otherwise here, after them.
-        parallel = figures and result.workers > 1
-        drawing = (background.submit(write_figures, result, folder / "figures") if parallel
-                   else None)
-        t0 = time.perf_counter()
-        _write_tables(result, folder, records, comparison)
-        if traces:
-            _save_traces(result, folder / "traces", out.trace_csv)
-        result.timings["metrics"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        if animations:
-            write_animations(result, folder / "animations", fps=out.animation_fps,
-                             per_run=out.per_run_animations)
-        result.timings["html"] = time.perf_counter() - t0
-        if drawing is not None:
-            drawing.result()  # re-raises a failure
-            result.timings["figures"] = time.perf_counter() - t_start  # overlapped
-        elif figures:
+    progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
+                        desc="writing", unit="file")
+    timings = result.timings
+    t_start = time.perf_counter()
+    try:
+        with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \
+                ThreadPoolExecutor(1) as background:
+            # Figures on worker processes (when the suite used them) while this process
+            # writes the tables, traces and animations; otherwise here, after them.
+            drawing = (background.submit(_figures, result, folder, progress)
+                       if figures and result.workers > 1 else None)
             t0 = time.perf_counter()
-            write_figures(result, folder / "figures")
-            result.timings["figures"] = time.perf_counter() - t0
-        (folder / "report.html").write_text(report_html(result, folder, comparison))
+            _write_tables(result, folder, records, comparison)
+            progress.step(label="metrics, comparison, config")
+            if traces:
+                _save_traces(result, folder / "traces", out.trace_csv)
+                progress.step(label="traces")
+            timings["tables"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            if animations:
+                write_animations(result, folder / "animations", fps=out.animation_fps,
+                                 per_run=out.per_run_animations,
+                                 on_page=lambda p: progress.step(label=f"animations/{p.name}"))
+                timings["animations"] = time.perf_counter() - t0
+            if drawing is not None:
+                timings["figures"] = drawing.result()  # re-raises a failure
+            elif figures:
+                timings["figures"] = _figures(result, folder, progress)
+            (folder / "report.html").write_text(report_html(result, folder, comparison))
+            progress.step(label="report.html")
+    finally:
+        progress.close()
+    timings["writing"] = time.perf_counter() - t_start
     return Path(dest).expanduser().resolve()
+
+
+def _figures(result: SuiteResult, folder: Path, progress) -> float:
+    """Draw the figures (a progress step each); their wall time [s]."""
+    t0 = time.perf_counter()
+    write_figures(result, folder / "figures",
+                  on_figure=lambda p: progress.step(label=f"figures/{p.name}"))
+    return time.perf_counter() - t0
 
 
 def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
@@ -151,7 +182,8 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
         cfg: A validated Config.
         dest: The run folder.
         scenarios, controllers, quiet, workers: As for
-            :func:`gtctlc.study.suite.run_suite` (workers default: serial for short suites).
+            :func:`gtctlc.study.suite.run_suite` (workers default: serial for short
+            suites); ``quiet`` also for :func:`write_run`.
         force, figures, animations: As for :func:`write_run`.
         before_writing: Called with the SuiteResult before the folder is written.
 
@@ -162,9 +194,11 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
 
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES, build_experiment
+    from gtctlc.study.main_guard import serial_if_unguarded
     from gtctlc.study.suite import run_suite, suite_workers
 
-    workers = workers or suite_workers(cfg, scenarios, controllers)
+    workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
+                                  "run_and_write")
     pool_cm = ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1 else nullcontext()
     with pool_cm as pool:
         if pool is not None:
@@ -174,6 +208,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
                            workers=workers, executor=pool)
         if before_writing is not None:
             before_writing(result)
-        folder = write_run(result, dest, force=force, figures=figures, animations=animations)
+        folder = write_run(result, dest, force=force, figures=figures, animations=animations,
+                           quiet=quiet)
     return result, folder
 

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from types import FrameType
 
-__all__ = ["unguarded_script_call"]
+__all__ = ["serial_if_unguarded", "unguarded_script_call"]
 
 
 def _is_main_test(test: ast.expr) -> bool:
@@ -42,9 +42,9 @@ def _guarded(tree: ast.Module, line: int) -> bool:
     return True  # not found: assume the best
 
 
-def unguarded_script_call() -> str | None:
-    """The script's file name when the current call comes from its top level outside a
-    main guard (so worker processes would run it again), else None."""
+def unguarded_script_call() -> tuple[str, int] | None:
+    """(the script's file, the line) when the current call comes from the script's top
+    level outside a main guard (so worker processes would run it again), else None."""
     main = sys.modules.get("__main__")
     path = getattr(main, "__file__", None)
     if main is None or not path or not Path(path).is_file():
@@ -59,4 +59,28 @@ def unguarded_script_call() -> str | None:
         tree = ast.parse(Path(path).read_text(encoding="utf-8"))
     except (OSError, SyntaxError, UnicodeDecodeError):
         return None
-    return None if _guarded(tree, frame.f_lineno) else str(path)
+    return None if _guarded(tree, frame.f_lineno) else (str(path), frame.f_lineno)
+
+
+def serial_if_unguarded(workers: int, what: str) -> int:
+    """``workers``, or 1 with one :class:`~gtctlc.errors.GtctlcWarning` (at the script's
+    line) when worker processes would run the calling script again.
+
+    Args:
+        workers: The worker processes asked for.
+        what: The function being called, for the message (e.g. ``"run_suite"``).
+    """
+    import warnings
+
+    from gtctlc.errors import GtctlcWarning
+
+    found = unguarded_script_call() if workers > 1 else None
+    if found is None:
+        return workers
+    path, line = found
+    warnings.warn_explicit(
+        f"{what} is called at the top level of {path}, outside `if __name__ == "
+        f"\"__main__\":`, where {workers} worker processes would each run the script "
+        "again: running serially instead (same results); put the call under that guard "
+        "to use the workers", GtctlcWarning, path, line)
+    return 1

@@ -17,7 +17,6 @@ signal run); both give identical traces.
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.controllers.registry import family
-from gtctlc.errors import ArgumentError, ConfigError, GtctlcWarning, TaskFailed, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError, TaskFailed, did_you_mean
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import (
@@ -39,6 +38,7 @@ from gtctlc.study.experiment import (
     run_one,
     signal_trace,
 )
+from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
 
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "run_suite", "suite_workers"]
@@ -230,8 +230,8 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         workers = executor.workers
     if workers is None:
         workers = suite_workers(exp.config, scenarios, names)
-    if executor is None and workers > 1:
-        workers = _serial_if_unguarded(workers)
+    if executor is None:
+        workers = serial_if_unguarded(workers, "run_suite")
     result = SuiteResult(exp, workers=workers, executor=executor)
     progress = Progress(len(scenarios) * len(names), quiet=quiet)
     t_start = time.perf_counter()
@@ -244,21 +244,6 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
     return result
-
-
-def _serial_if_unguarded(workers: int) -> int:
-    """1, with a warning, when worker processes would run the calling script again."""
-    from gtctlc.study.main_guard import unguarded_script_call
-
-    script = unguarded_script_call()
-    if script is None:
-        return workers
-    warnings.warn(f"run_suite is called at the top level of {script}, outside "
-                  f"`if __name__ == \"__main__\":`, where {workers} worker processes would "
-                  "each run the script again: running serially instead (same results); "
-                  "put the call under that guard to use the workers",
-                  GtctlcWarning, stacklevel=3)
-    return 1
 
 
 def _selection(exp: Experiment, scenarios: Sequence[str] | None,
@@ -290,14 +275,12 @@ def _run_serial(exp: Experiment, scenarios: list[str], names: list[str],
             noise, result.signal_power = disturbance_for(exp, signal_trace(exp, result.runs()))
             result.disturbance = noise
         for name in names:
-            t0 = time.perf_counter()
             tr, failure = run_one(exp, scenario, name, plant, noise)
             result.traces.append(tr)
             if failure is not None:
                 result.failures.append(failure)
             progress.step(failure is None, label=f"{scenario}/{name}",
-                          note=f"{'diverged' if failure else 'ok'} "
-                               f"({time.perf_counter() - t0:.2f} s)")
+                          note="diverged" if failure else "ok")
 
 
 @dataclass(frozen=True)
@@ -334,16 +317,15 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
     if need_signal:  # the signal run, not counted as a run of the suite
         first.append(_RunTask(cfg, "step", signal_name))
     runs: Runs = {}
-    t0 = time.perf_counter()
     pool = (nullcontext(executor) if executor is not None
             else ProcessExecutor(workers, preload=WORKER_MODULES))
     with pool as ex:
-        _batch(ex, first, len(first) - int(need_signal), runs, progress, t0)
+        _batch(ex, first, len(first) - int(need_signal), runs, progress)
         if "disturbance" in scenarios:
             noise, result.signal_power = disturbance_for(exp, signal_trace(exp, runs))
             result.disturbance = noise
             _batch(ex, [_RunTask(cfg, "disturbance", n, noise) for n in by_cost], len(names),
-                   runs, progress, t0)
+                   runs, progress)
     for s in scenarios:
         for n in names:
             tr, failure = runs[(s, n)]
@@ -352,14 +334,13 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
                 result.failures.append(failure)
 
 
-def _batch(ex, tasks: list[_RunTask], counted: int, runs: Runs, progress: Progress,
-           t0: float) -> None:
+def _batch(ex, tasks: list[_RunTask], counted: int, runs: Runs, progress: Progress) -> None:
     """Run tasks on the executor into ``runs``; the first ``counted`` count as progress."""
     def on_result(i: int, r) -> None:
         if i < counted:
             status = "error" if not isinstance(r, tuple) else ("diverged" if r[1] else "ok")
             progress.step(status == "ok", label=f"{tasks[i].scenario}/{tasks[i].controller}",
-                          note=f"{status} ({time.perf_counter() - t0:.2f} s)")
+                          note=status)
 
     done = ex.run(_run_task, tasks, on_result=on_result)
     if done.interrupted:
