@@ -126,7 +126,6 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
            "controllers": result.controllers()}
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
-    timings = result.timings
     t_start = time.perf_counter()
     try:
         with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \
@@ -135,29 +134,38 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
             # writes the tables, traces and animations; otherwise here, after them.
             drawing = (background.submit(_figures, result, folder, progress)
                        if figures and result.workers > 1 else None)
-            t0 = time.perf_counter()
-            _write_tables(result, folder, records, comparison)
-            progress.step(label="metrics, comparison, config")
-            if traces:
-                _save_traces(result, folder / "traces", out.trace_csv)
-                progress.step(label="traces")
-            timings["tables"] = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            if animations:
-                write_animations(result, folder / "animations", fps=out.animation_fps,
-                                 per_run=out.per_run_animations,
-                                 on_page=lambda p: progress.step(label=f"animations/{p.name}"))
-                timings["animations"] = time.perf_counter() - t0
+            _tables_traces_animations(result, folder, records, comparison, progress,
+                                      traces=traces, animations=animations)
             if drawing is not None:
-                timings["figures"] = drawing.result()  # re-raises a failure
+                result.timings["figures"] = drawing.result()  # re-raises a failure
             elif figures:
-                timings["figures"] = _figures(result, folder, progress)
+                result.timings["figures"] = _figures(result, folder, progress)
             (folder / "report.html").write_text(report_html(result, folder, comparison))
             progress.step(label="report.html")
     finally:
         progress.close()
-    timings["writing"] = time.perf_counter() - t_start
+    result.timings["writing"] = time.perf_counter() - t_start
     return Path(dest).expanduser().resolve()
+
+
+def _tables_traces_animations(result: SuiteResult, folder: Path, records: list[dict],
+                              comparison: list[dict], progress, *, traces: bool,
+                              animations: bool) -> None:
+    """The tables and traces, then the animations, each a progress step; their times."""
+    out = result.experiment.config.output
+    t0 = time.perf_counter()
+    _write_tables(result, folder, records, comparison)
+    progress.step(label="metrics, comparison, config")
+    if traces:
+        _save_traces(result, folder / "traces", out.trace_csv)
+        progress.step(label="traces")
+    result.timings["tables"] = time.perf_counter() - t0
+    if animations:
+        t0 = time.perf_counter()
+        write_animations(result, folder / "animations", fps=out.animation_fps,
+                         per_run=out.per_run_animations,
+                         on_page=lambda p: progress.step(label=f"animations/{p.name}"))
+        result.timings["animations"] = time.perf_counter() - t0
 
 
 def _figures(result: SuiteResult, folder: Path, progress) -> float:
