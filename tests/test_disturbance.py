@@ -47,3 +47,65 @@ def test_the_suite_and_the_sweep_use_the_same_noise_power():
     d = cfg.scenarios.disturbance
     expected = noise_power(suite.signal_power, d.power_fraction, d.sample_time)
     assert signal_noise_power(build_and_cache(cfg)) == tuple(float(x) for x in expected)
+
+
+def test_a_shorter_run_sees_the_same_noise_as_the_configs_own_horizon(paper_suite):
+    """DESIGN: the signal is measured once per config over its own horizon, never over a
+    --duration override; a 3 s run gets the first 3 s of the 10 s run's noise."""
+    cfg = load_config("paper").with_duration(3.0)
+    short = run_suite(cfg, scenarios=["disturbance"], controllers=["CTC", "GTFSMC"],
+                      workers=1)
+    full = paper_suite.disturbance
+    assert short.disturbance.shape == (3001, 3) and full.shape == (10001, 3)
+    np.testing.assert_array_equal(short.disturbance, full[:3001])
+    np.testing.assert_array_equal(short.signal_power, paper_suite.signal_power)
+    # the power is CTC's mean-square torque over the 10 s step, and the std its √(0.4·P)
+    tau = paper_suite.trace("step", "CTC").tau
+    np.testing.assert_allclose(paper_suite.signal_power, np.mean(tau**2, axis=0), rtol=1e-12)
+    np.testing.assert_allclose(np.sqrt(0.4 * paper_suite.signal_power),
+                               [4.6232, 18.1174, 3.1837], atol=5e-4)  # the memo's numbers
+
+
+def test_a_given_signal_power_is_used_as_is():
+    """scenarios.disturbance.signal_power: no signal run; Simulink's noise by hand."""
+    import dataclasses
+
+    cfg = load_config("paper").with_duration(0.5)
+    p = [1.0, 4.0, 9.0]
+    d = dataclasses.replace(cfg.scenarios.disturbance, signal_power=p)
+    cfg = dataclasses.replace(cfg, scenarios=dataclasses.replace(cfg.scenarios, disturbance=d))
+    result = run_suite(cfg, scenarios=["disturbance"], controllers=["SMC"], workers=1)
+    draws = np.random.default_rng(cfg.seed).standard_normal((51, 3))  # 501 samples / 10
+    expected = np.repeat(draws * np.sqrt(0.4 * np.array(p)), 10, axis=0)[:501]
+    np.testing.assert_allclose(result.disturbance, expected, rtol=1e-12)
+    assert [t.controller for t in result.traces] == ["SMC"]  # CTC never ran
+
+
+@pytest.mark.parametrize("value, match", [
+    ([1.0, -2.0, 3.0], r"signal_power \[N²·m²\] = \[1.0, -2.0, 3.0\] must be finite and ≥ 0"),
+    ([1.0, 2.0], r"signal_power \[N²·m²\] has 2 values; expected a scalar or 3 values")])
+def test_a_bad_signal_power_is_a_config_error(value, match):
+    import dataclasses
+
+    from gtctlc.errors import ConfigError
+
+    cfg = load_config("paper").with_duration(0.1)
+    d = dataclasses.replace(cfg.scenarios.disturbance, signal_power=value)
+    cfg = dataclasses.replace(cfg, scenarios=dataclasses.replace(cfg.scenarios, disturbance=d))
+    with pytest.raises(ConfigError, match=match):
+        run_suite(cfg, scenarios=["disturbance"], controllers=["SMC"], workers=1)
+
+
+def test_the_run_folders_config_carries_the_power_and_reproduces_the_noise(tmp_path):
+    from gtctlc.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "paper", "--duration", "0.3", "--scenarios", "disturbance",
+                 "--controllers", "SMC", "--no-figures", "--no-animations", "--quiet",
+                 "--out", str(out)]) == 0
+    saved = np.load(out / "traces" / "disturbance.npz")
+    again = load_config(out / "config.toml")
+    np.testing.assert_array_equal(again.scenarios.disturbance.signal_power,
+                                  saved["signal_power"])
+    rerun = run_suite(again, scenarios=["disturbance"], controllers=["SMC"], workers=1)
+    np.testing.assert_array_equal(rerun.disturbance, saved["tau_dist"])

@@ -19,10 +19,12 @@ def suite():
     return run_suite(cfg)
 
 
-def test_disturbance_power_is_the_requested_fraction_of_the_signal(suite):
+def test_disturbance_power_is_the_requested_fraction_of_the_signal(suite, paper_suite):
+    """The signal is CTC's undisturbed step over the config's own 10 s, not this 0.5 s."""
     exp = suite.experiment
     d = exp.config.scenarios.disturbance
-    signal = suite.trace("step", d.signal_controller)
+    signal = paper_suite.trace("step", d.signal_controller)  # the 10 s run
+    assert signal.t[-1] == pytest.approx(10.0)
     p_signal = np.mean(signal.tau**2, axis=0)
     np.testing.assert_allclose(suite.signal_power, p_signal, rtol=1e-12)
     noise = suite.disturbance

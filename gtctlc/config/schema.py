@@ -135,16 +135,25 @@ class DisturbanceScenario:
     Simulink power parameter is power_fraction · P_signal · T_s.
 
     Attributes:
+    The signal is measured once per config, over the config's own horizon
+    (:attr:`Config.horizon`), never over a ``--duration`` override: a shorter run sees the
+    first samples of the same noise. A run folder's config.toml carries the power it
+    used as ``signal_power``, so that the folder's config reproduces the same noise.
+
+    Attributes:
         enabled: Run it.
         power_fraction: Noise variance / signal power (0.4 in the paper).
         sample_time: T_s [s], a whole multiple of control_dt.
         signal_controller: Controller whose undisturbed torque defines the signal.
+        signal_power: P_signal per joint [N²·m²], used as given instead of measured
+            (None: measure it).
     """
 
     enabled: bool = True
     power_fraction: float = 0.4
     sample_time: float = 0.01
     signal_controller: str = "CTC"
+    signal_power: PerJoint | None = None
 
 
 @dataclass(frozen=True)
@@ -264,6 +273,8 @@ class Config:
         health: The thresholds of the run-health flags.
         output: What to write.
         source: The file it was read from (None for dicts).
+        own_duration: The config's own simulated duration [s] when
+            :meth:`with_duration` overrode it (not a config key), else None.
     """
 
     name: str = "unnamed"
@@ -278,6 +289,13 @@ class Config:
     health: HealthConfig = field(default_factory=HealthConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     source: str | None = None
+    own_duration: float | None = None
+
+    @property
+    def horizon(self) -> float:
+        """The config's own simulated duration [s], whatever a run overrides: the horizon
+        over which the disturbance's signal is measured."""
+        return self.simulation.duration if self.own_duration is None else self.own_duration
 
     def controller(self, name: str) -> ControllerConfig:
         """The controller config called name."""
@@ -306,9 +324,10 @@ class Config:
         return dataclasses.replace(self, controllers=kept)
 
     def with_duration(self, duration: float) -> Config:
-        """A copy with another simulated duration [s]."""
+        """A copy with another simulated duration [s]; it keeps the config's own horizon
+        (:attr:`horizon`) for the disturbance's signal."""
         sim = dataclasses.replace(self.simulation, duration=float(duration))
-        return dataclasses.replace(self, simulation=sim)
+        return dataclasses.replace(self, simulation=sim, own_duration=self.horizon)
 
     def resolve_path(self, path: str) -> Path:
         """A path given in the config, relative to the config file's folder."""

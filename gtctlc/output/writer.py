@@ -12,7 +12,8 @@
     traces/*.npz         every trace, zlib-compressed and lossless (tau left out when it
                          is tau_cmd), .csv too with output.trace_csv; the shared noise
     config.toml          the config as it ran: every gain resolved, only the scenarios
-                         and controllers that ran (plus the disturbance's signal one)
+                         and controllers that ran (plus the disturbance's signal one),
+                         the disturbance's signal_power as measured
     versions.json        gtctlc, pin, numpy, python versions and the seed
     manifest.json        every artefact with its path, size and SHA-256
 
@@ -68,7 +69,8 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
     (folder / "failures.json").write_text(json.dumps(
         [f.__dict__ for f in result.failures], indent=1) + "\n")
     (folder / "config.toml").write_text(resolved_config(
-        result.experiment, result.scenarios(), result.controllers()).to_toml())
+        result.experiment, result.scenarios(), result.controllers(),
+        result.signal_power).to_toml())
     (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
 
 

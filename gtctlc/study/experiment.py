@@ -9,7 +9,8 @@ CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
 :func:`run_one` simulates one controller on one plant and returns a divergence as data.
 The disturbance of scenario 2 is scaled by "the signal": the undisturbed step run of the
 config's ``signal_controller`` on the nominal robot (:func:`signal_trace`), measured once
-per config, over the config's own horizon.
+per config, over the config's own horizon (a ``--duration`` override runs on the first
+samples of the same noise), unless the config gives its power.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gtctlc.checks import joint_vector
 from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
@@ -38,7 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
            "build_robot", "disturbance_for", "make_controller", "resolved_config",
-           "run_controller", "run_one", "signal_trace"]
+           "run_controller", "run_one", "signal_power_of", "signal_trace"]
 
 #: Modules a worker process that runs experiments wants imported before its first task
 #: (Pinocchio, the URDF parser and the fuzzy layer: about 1 s otherwise); callers hand
@@ -210,14 +212,20 @@ def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Co
 
 
 def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
-                    controllers: Sequence[str] | None = None) -> Config:
+                    controllers: Sequence[str] | None = None,
+                    signal_power: np.ndarray | None = None) -> Config:
     """The config as it runs: every gain as the controllers use it (defaults, M̂), the
-    fuzzy tables, and, when given, only those scenarios and controllers enabled.
+    fuzzy tables, and, when given, only those scenarios and controllers enabled and the
+    disturbance's signal power [N²·m²] that was used (so that the config reproduces the
+    same noise on any horizon).
 
     The disturbance's signal controller stays in when the disturbance scenario runs.
     """
     cfg = exp.config
     sc = cfg.scenarios
+    if signal_power is not None:
+        sc = dataclasses.replace(sc, disturbance=dataclasses.replace(
+            sc.disturbance, signal_power=[float(x) for x in signal_power]))
     if scenarios is not None:
         sc = dataclasses.replace(sc, **{
             s: dataclasses.replace(getattr(sc, s), enabled=s in scenarios) for s in SCENARIOS})
@@ -286,19 +294,26 @@ def run_controller(exp: Experiment, ctrl: Controller, scenario: str, plant: Robo
 def signal_trace(exp: Experiment, runs: Mapping[tuple[str, str],
                                                 tuple[Trace, RunFailure | None]] | None = None
                  ) -> Trace:
-    """The undisturbed step run of the disturbance's signal controller, nominal robot.
+    """The undisturbed step run of the disturbance's signal controller, nominal robot,
+    over the config's own horizon (:attr:`Config.horizon
+    <gtctlc.config.Config.horizon>`), whatever duration this experiment runs.
 
     Args:
         exp: The experiment.
         runs: Runs already made, by (scenario, controller); the step run is taken from
-            them when it is there, else run here.
+            them when it is there and spans the config's own horizon, else run here.
 
     Raises:
         ConfigError: the signal run diverged, so the noise power is undefined.
     """
     name = exp.config.scenarios.disturbance.signal_controller
-    done = (runs or {}).get(("step", name))
-    tr, failure = done if done is not None else run_one(exp, "step", name, exp.robot)
+    own = exp.config.horizon
+    done = (runs or {}).get(("step", name)) if exp.settings.duration == own else None
+    if done is None:
+        at_own = exp if exp.settings.duration == own else dataclasses.replace(
+            exp, settings=dataclasses.replace(exp.settings, duration=own))
+        done = run_one(at_own, "step", name, exp.robot)
+    tr, failure = done
     if failure is not None:
         raise ConfigError(f"the disturbance's signal controller {name!r} diverged on the "
                           f"undisturbed step, so the noise power is undefined: "
@@ -306,13 +321,31 @@ def signal_trace(exp: Experiment, runs: Mapping[tuple[str, str],
     return tr
 
 
-def disturbance_for(exp: Experiment, signal: Trace) -> tuple[np.ndarray, np.ndarray]:
-    """The scenario-2 noise: variance = power_fraction × mean-square torque of ``signal``.
+def signal_power_of(exp: Experiment, runs: Mapping[tuple[str, str],
+                                                   tuple[Trace, RunFailure | None]] | None = None
+                    ) -> np.ndarray:
+    """P_signal per joint [N²·m²]: the config's ``scenarios.disturbance.signal_power`` when
+    it gives one, else the mean-square torque of :func:`signal_trace` (measured once per
+    config, over its own horizon)."""
+    given = exp.config.scenarios.disturbance.signal_power
+    if given is None:
+        return signal_power(signal_trace(exp, runs).tau)
+    return joint_vector(given, exp.robot.nv, "scenarios.disturbance.signal_power [N²·m²]",
+                        error=ConfigError, names=exp.robot.joint_names, sign="nonnegative")
+
+
+def disturbance_for(exp: Experiment, runs: Mapping[tuple[str, str],
+                                                   tuple[Trace, RunFailure | None]] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario-2 noise: variance = power_fraction × P_signal (:func:`signal_power_of`).
+
+    The draws are seeded with the config's seed and taken in order, one every sample
+    time, so that a run of any duration sees the first samples of the same realisation.
 
     Returns:
-        (noise (N+1, n) [N·m], the signal power per joint [N²·m²]).
+        (noise (N+1, n) [N·m] over this experiment's run, P_signal per joint [N²·m²]).
     """
     d = exp.config.scenarios.disturbance
-    p_signal = signal_power(signal.tau)
+    p_signal = signal_power_of(exp, runs)
     return exp.noise(noise_power(p_signal, d.power_fraction, d.sample_time),
                      exp.config.seed), p_signal

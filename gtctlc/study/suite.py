@@ -36,7 +36,6 @@ from gtctlc.study.experiment import (
     build_experiment,
     disturbance_for,
     run_one,
-    signal_trace,
 )
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
@@ -272,7 +271,7 @@ def _run_serial(exp: Experiment, scenarios: list[str], names: list[str],
         plant = exp.plant(scenario)
         noise = None
         if scenario == "disturbance":
-            noise, result.signal_power = disturbance_for(exp, signal_trace(exp, result.runs()))
+            noise, result.signal_power = disturbance_for(exp, result.runs())
             result.disturbance = noise
         for name in names:
             tr, failure = run_one(exp, scenario, name, plant, noise)
@@ -312,8 +311,10 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
     by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
     first = [_RunTask(cfg, s, n) for s in scenarios if s != "disturbance" for n in by_cost]
     signal_name = cfg.scenarios.disturbance.signal_controller
-    need_signal = "disturbance" in scenarios and not (
-        "step" in scenarios and signal_name in names)
+    d = cfg.scenarios.disturbance
+    need_signal = ("disturbance" in scenarios and d.signal_power is None
+                   and cfg.simulation.duration == cfg.horizon  # else measured apart, once
+                   and not ("step" in scenarios and signal_name in names))
     if need_signal:  # the signal run, not counted as a run of the suite
         first.append(_RunTask(cfg, "step", signal_name))
     runs: Runs = {}
@@ -322,7 +323,7 @@ def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
     with pool as ex:
         _batch(ex, first, len(first) - int(need_signal), runs, progress)
         if "disturbance" in scenarios:
-            noise, result.signal_power = disturbance_for(exp, signal_trace(exp, runs))
+            noise, result.signal_power = disturbance_for(exp, runs)
             result.disturbance = noise
             _batch(ex, [_RunTask(cfg, "disturbance", n, noise) for n in by_cost], len(names),
                    runs, progress)

@@ -74,11 +74,11 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
     Raises:
         ConfigError: the signal controller is missing or diverged.
     """
-    from gtctlc.sim.disturbance import noise_power, signal_power
-    from gtctlc.study.experiment import signal_trace
+    from gtctlc.sim.disturbance import noise_power
+    from gtctlc.study.experiment import signal_power_of
 
     d = exp.config.scenarios.disturbance
-    power = noise_power(signal_power(signal_trace(exp).tau), d.power_fraction, d.sample_time)
+    power = noise_power(signal_power_of(exp), d.power_fraction, d.sample_time)
     return tuple(float(x) for x in power)
 
 
