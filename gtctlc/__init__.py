@@ -29,6 +29,7 @@ from gtctlc.errors import (
     ExecutorError,
     FuzzyError,
     GainError,
+    GainSofteningWarning,
     GtctlcError,
     GtctlcWarning,
     PhysicalInertiaWarning,
@@ -75,9 +76,9 @@ _WHERE = {
     "html_iframe": "gtctlc.viz",
 }
 _ERRORS = ["ArgumentError", "ConfigError", "ExecutorError", "FuzzyError", "GainError",
-           "GtctlcError", "GtctlcWarning", "PhysicalInertiaWarning", "RobotError",
-           "RunFolderError", "ShapeError", "SimulationDiverged", "TaskFailed", "TraceFileError",
-           "TrajectoryError", "VizError"]
+           "GainSofteningWarning", "GtctlcError", "GtctlcWarning", "PhysicalInertiaWarning",
+           "RobotError", "RunFolderError", "ShapeError", "SimulationDiverged", "TaskFailed",
+           "TraceFileError", "TrajectoryError", "VizError"]
 __all__ = sorted([*_WHERE, *_ERRORS, "__version__"])
 
 _getattr, _dir = lazy_exports(__name__, _WHERE)

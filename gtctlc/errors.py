@@ -21,7 +21,8 @@ may catch either. The type says what went wrong::
     └── VizError (RuntimeError)         the Meshcat server did not start or answer
 
     GtctlcWarning (UserWarning)
-    └── PhysicalInertiaWarning          a link inertia that is not a physical rigid body
+    ├── PhysicalInertiaWarning          a link inertia that is not a physical rigid body
+    └── GainSofteningWarning            automatic gains softened for the sampling rate
 
 The command line prints any GtctlcError as one line and exits with status 2.
 """
@@ -38,6 +39,7 @@ __all__ = [
     "ExecutorError",
     "FuzzyError",
     "GainError",
+    "GainSofteningWarning",
     "GtctlcError",
     "GtctlcWarning",
     "PhysicalInertiaWarning",
@@ -153,6 +155,12 @@ class GtctlcWarning(UserWarning):
 
 class PhysicalInertiaWarning(GtctlcWarning):
     """A link inertia violates the triangle inequality (not a physical rigid body)."""
+
+
+class GainSofteningWarning(GtctlcWarning):
+    """The automatic gains softened a model-free law so that its fast mode stays stable at
+    control_dt (the static offset grows; the message gives it and a control_dt that would
+    not need it)."""
 
 
 def did_you_mean(name: str, choices: Iterable[str]) -> str:

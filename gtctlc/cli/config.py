@@ -18,7 +18,9 @@ def register(subparsers) -> None:
     v = actions.add_parser("validate", help="check a config file; exit 2 with the error if bad")
     v.add_argument("file")
     s = actions.add_parser("show", help="print the fully resolved config as TOML (every "
-                                        "gain as used, the fuzzy tables)")
+                                        "gain as used, the fuzzy tables; a comment under "
+                                        "each controller gives the rule of every automatic "
+                                        "gain and the predicted static offsets)")
     s.add_argument("file")
     p.set_defaults(handler=config)
 
@@ -36,5 +38,9 @@ def config(args: argparse.Namespace) -> int:
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
               f"{len(cfg.controllers)} controllers)")
     else:
-        print(resolved_config(build_experiment(cfg)).to_toml(), end="")
+        from gtctlc.gains.notes import annotate_toml
+
+        exp = build_experiment(cfg)
+        lines = {name: auto.lines() for name, auto in exp.auto_gains.items()}
+        print(annotate_toml(resolved_config(exp).to_toml(), lines), end="")
     return 0

@@ -3,7 +3,8 @@
 * :mod:`~gtctlc.config.schema`: :class:`Config` and its tables.
 * :mod:`~gtctlc.config.reader`: :func:`load_config` (a file or a shipped name) and
   :func:`parse_config` (a dict), with did-you-mean errors.
-* :mod:`~gtctlc.config.shipped`: ``paper``, ``ur5``, ``panda``, ``double_pendulum``.
+* :mod:`~gtctlc.config.shipped`: ``paper``, ``ur10``, ``panda7``, ``ur5``, ``panda``,
+  ``double_pendulum``.
 
 Nothing here imports the simulator's engine (Pinocchio).
 """

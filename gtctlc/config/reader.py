@@ -30,8 +30,9 @@ from gtctlc.config.schema import (
     config_fields,
 )
 from gtctlc.config.shipped import shipped_configs
-from gtctlc.controllers.registry import family
+from gtctlc.controllers.registry import TYPES, family
 from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.gains.rules import GainRules
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
@@ -119,7 +120,9 @@ def _read(cls, table, where: str, **extra):
 
 
 _TOP_KEYS = ("name", "description", "seed", "robot", "simulation", "reference",
-             "controllers", "fuzzy", "scenarios", "health", "output")
+             "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
+#: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
+AUTO = "auto"
 
 
 def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
@@ -150,6 +153,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
             f"reference.kind = {reference.kind!r}{did_you_mean(reference.kind, kinds)}"
         )
     controllers = _read_controllers(data.get("controllers", {}))
+    auto_gains = _read(GainRules, data.get("auto_gains", {}), "auto_gains")
     fuzzy = _coerce(data.get("fuzzy", {}), dict[str, dict], "fuzzy")
     for key in fuzzy:
         if key not in ("tau", "alpha"):
@@ -168,42 +172,34 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
         raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
     cfg = Config(name=name, description=description, seed=seed, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
-                 fuzzy=fuzzy, scenarios=scenarios, health=health, output=output,
-                 source=str(source) if source else None)
+                 auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
+                 output=output, source=str(source) if source else None)
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg
 
 
+def _check_auto(value, where: str) -> None:
+    if value != AUTO:
+        raise ConfigError(
+            f"{where} = {value!r}: expected \"auto\" (every gain not given is derived from "
+            "the arm by the rules of gtctlc.gains; numbers given beside it win, gain by gain)")
+
+
 def _read_controllers(table) -> tuple[ControllerConfig, ...]:
+    """The controllers; none given means the six families with automatic gains."""
     if not isinstance(table, dict):
         raise ConfigError(f"controllers = {table!r}: expected a table of controllers")
     order = table.get("order")
-    entries = {k: v for k, v in table.items() if k != "order"}
-    out = []
-    for name, body in entries.items():
-        if not isinstance(body, dict):
-            raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
-        ctype = body.get("type", name)
-        try:
-            allowed = family(ctype).gain_keys
-        except ConfigError as exc:
-            raise ConfigError(f"controllers.{name}: {exc}") from None
-        gains = {}
-        for key, value in body.items():
-            if key == "type":
-                continue
-            if key not in allowed:
-                raise ConfigError(
-                    f"unknown key controllers.{name}.{key} for a {ctype} controller"
-                    f"{did_you_mean(key, allowed)}"
-                )
-            where = f"controllers.{name}.{key}"
-            gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
-                          else _check_gain_value(value, where))
-        out.append(ControllerConfig(name=name, type=ctype, gains=gains))
     if order is not None:
         order = _coerce(order, list[str], "controllers.order")
+    if "gains" in table:
+        _check_auto(table["gains"], "controllers.gains")
+    entries = {k: v for k, v in table.items() if k not in ("order", "gains")}
+    if not entries:  # a config that names only its arm: all six, gains = "auto"
+        entries = {t: {} for t in (TYPES if order is None else order)}
+    out = [_read_controller(name, body) for name, body in entries.items()]
+    if order is not None:
         known = [c.name for c in out]
         for n in order:
             if n not in known:
@@ -217,6 +213,32 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
 
 #: Gain keys whose value is a list of names, not numbers (checked by the controller).
 _NAME_GAINS = ("alpha_scales",)
+
+
+def _read_controller(name: str, body) -> ControllerConfig:
+    if not isinstance(body, dict):
+        raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
+    ctype = body.get("type", name)
+    try:
+        allowed = family(ctype).gain_keys
+    except ConfigError as exc:
+        raise ConfigError(f"controllers.{name}: {exc}") from None
+    gains = {}
+    for key, value in body.items():
+        if key == "type":
+            continue
+        if key == "gains":
+            _check_auto(value, f"controllers.{name}.gains")
+            continue
+        if key not in allowed:
+            raise ConfigError(
+                f"unknown key controllers.{name}.{key} for a {ctype} controller"
+                f"{did_you_mean(key, (*allowed, 'gains'))}"
+            )
+        where = f"controllers.{name}.{key}"
+        gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
+                      else _check_gain_value(value, where))
+    return ControllerConfig(name=name, type=ctype, gains=gains)
 
 
 def _check_gain_value(value, where: str):

@@ -6,8 +6,9 @@ their gains, the fuzzy systems, the scenarios and the outputs. The reader
 dataclasses' type hints are what it checks values against. Per-joint values may be given
 as a scalar (broadcast to every joint) or a list of one value per joint.
 
-The ``[simulation]`` table is :class:`gtctlc.sim.settings.SimulationSettings` itself;
-the schema imports nothing of the simulator beyond it (no Pinocchio).
+The ``[simulation]`` table is :class:`gtctlc.sim.settings.SimulationSettings` itself and
+the ``[auto_gains]`` table :class:`gtctlc.gains.rules.GainRules`; the schema imports
+nothing of the simulator or the gain rules beyond them (no Pinocchio).
 
 See ``gtctlc/config/shipped/paper.toml`` for a complete, commented example, and
 ``gtctlc config show FILE`` for the fully resolved form of any config.
@@ -21,6 +22,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.gains.rules import GainRules
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = [
@@ -101,7 +103,10 @@ class ReferenceConfig:
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """One controller: its family and gains (unset gains take the family's defaults).
+    """One controller: its family and the gains its config gives.
+
+    Every gain not given is automatic (``gains = "auto"``, the default): derived from the
+    arm by the rules of :mod:`gtctlc.gains` when the experiment is built.
 
     Attributes:
         name: Label in tables and plots (the config table's key).
@@ -265,7 +270,9 @@ class Config:
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.
-        controllers: The controllers, in run order.
+        controllers: The controllers, in run order (default: the six families, every
+            gain automatic).
+        auto_gains: The constants of the automatic gain rules.
         fuzzy: Fuzzy systems by name (``tau``, ``alpha``), as dicts for
             :meth:`gtctlc.fuzzy.MamdaniSystem.from_dict`; absent ones take the paper's
             Table 1 (tau) and the default supervisor (alpha).
@@ -284,6 +291,7 @@ class Config:
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
     controllers: tuple[ControllerConfig, ...] = ()
+    auto_gains: GainRules = field(default_factory=GainRules)
     fuzzy: dict[str, dict] = field(default_factory=dict)
     scenarios: ScenariosConfig = field(default_factory=ScenariosConfig)
     health: HealthConfig = field(default_factory=HealthConfig)
@@ -352,6 +360,8 @@ class Config:
         }
         for c in self.controllers:
             out["controllers"][c.name] = {"type": c.type, **c.gains}
+        if self.auto_gains != GainRules():
+            out["auto_gains"] = _plain(self.auto_gains)
         if self.fuzzy:
             out["fuzzy"] = dict(self.fuzzy)
         return out

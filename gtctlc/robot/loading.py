@@ -23,7 +23,8 @@ from gtctlc.errors import PhysicalInertiaWarning, RobotError, did_you_mean
 
 __all__ = ["example_robot_urdfs", "load_urdf", "shipped_urdf"]
 
-#: Short names of example-robot-data robots, beside their file stems.
+#: Short names of example-robot-data robots, beside their file stems (an alias wins over a
+#: file of the same stem: example-robot-data's ur3.urdf is an empty xacro stub).
 ALIASES = {
     "ur5": "ur5_robot",
     "ur3": "ur3_robot",
@@ -73,7 +74,7 @@ def example_robot_urdfs() -> dict[str, Path]:
             found[path.stem] = path
     for alias, stem in ALIASES.items():
         if stem in found:
-            found.setdefault(alias, found[stem])
+            found[alias] = found[stem]
     return dict(sorted(found.items()))
 
 

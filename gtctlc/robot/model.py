@@ -65,9 +65,13 @@ class Robot:
         coulomb_friction: ArrayLike | None = None,
     ) -> None:
         if model.nq != model.nv:
+            odd = [model.names[j] for j in range(1, model.njoints)
+                   if model.joints[j].nq != model.joints[j].nv]
             raise RobotError(
-                f"robot {name!r} has nq = {model.nq} != nv = {model.nv}: only revolute and "
-                "prismatic joints are supported (continuous or free joints are not)"
+                f"robot {name!r} has nq = {model.nq} != nv = {model.nv}: joints "
+                f"{', '.join(odd)} are continuous (or free), which gtctlc does not simulate "
+                "(it integrates q as one angle per joint); keep the other joints "
+                "(robot.joints) so that these are locked at 0, or use another arm"
             )
         if model.nv == 0:
             raise RobotError(f"robot {name!r} has no actuated joint left")

@@ -14,7 +14,7 @@ import threading
 import warnings
 from typing import TYPE_CHECKING
 
-from gtctlc.errors import PhysicalInertiaWarning
+from gtctlc.errors import GainSofteningWarning, PhysicalInertiaWarning
 
 if TYPE_CHECKING:
     from gtctlc.config import Config
@@ -36,8 +36,8 @@ def _key(config: Config) -> str:
 def experiment_for(config: Config) -> Experiment:
     """The Experiment of a config, built once per process (cached by its TOML text).
 
-    The link-inertia warnings are not repeated here: the process that made the tasks
-    showed them when it built the config.
+    The link-inertia and gain-softening warnings are not repeated here: the process that
+    made the tasks showed them when it built the config.
     """
     key = _key(config)
     with _LOCK:
@@ -47,6 +47,7 @@ def experiment_for(config: Config) -> Experiment:
 
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PhysicalInertiaWarning)
+                warnings.simplefilter("ignore", GainSofteningWarning)
                 exp = build_experiment(config)
             _store(key, exp)
     return exp

@@ -1,8 +1,10 @@
 """An experiment: a config made concrete, and one run of it.
 
 A :class:`~gtctlc.config.Config` becomes an :class:`Experiment`: the nominal Robot, the
-reference, the simulation settings, the fuzzy systems and a factory of controllers
-(:func:`make_controller`, driven by the registry of families). Model-based controllers
+reference, the simulation settings, the fuzzy systems, the automatic gains of every
+controller whose config leaves gains to the rules (:mod:`gtctlc.gains`, derived once
+here) and a factory of controllers (:func:`make_controller`, driven by the registry of
+families; given gains win over derived ones, gain by gain). Model-based controllers
 (CTC, SMC) are handed the nominal Robot; the fuzzy ones get only the joint count (and
 CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
 
@@ -28,6 +30,7 @@ from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
 from gtctlc.controllers.sanity import check_torque_demand
 from gtctlc.errors import ConfigError, RobotError, SimulationDiverged
+from gtctlc.gains.auto import auto_gains, check_torque_room, merged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
 from gtctlc.sim.engine import simulate
@@ -37,6 +40,7 @@ from gtctlc.sim.trace import Trace
 
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
+    from gtctlc.gains.derive import AutoGains
 
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
            "build_robot", "disturbance_for", "make_controller", "resolved_config",
@@ -61,6 +65,8 @@ class Experiment:
         m_hat: The constant inertia estimate for CTLC/GTCTLC: diag of M(home) [kg·m²].
         tau_fuzzy: The τ_fuzzy system (the config's, or the paper's Table 1).
         alpha: The gain supervisor A (the config's, or the default).
+        auto_gains: The derived gains (and their rules) of every controller that leaves
+            some to the rules, by controller name.
     """
 
     config: Config
@@ -71,6 +77,7 @@ class Experiment:
     m_hat: np.ndarray
     tau_fuzzy: MamdaniSystem | None = field(repr=False, default=None)
     alpha: MamdaniSystem | None = field(repr=False, default=None)
+    auto_gains: dict[str, AutoGains] = field(repr=False, default_factory=dict)
 
     @property
     def controller_names(self) -> list[str]:
@@ -123,9 +130,11 @@ def build_experiment(cfg: Config | str) -> Experiment:
     robot = build_robot(cfg)
     home = _home(cfg, robot)
     reference = build_reference(cfg, robot, home)
+    check_torque_room(cfg, robot, home, reference)
     m_hat = np.diag(robot.mass_matrix(home)).copy()
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
+    exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
     probes = [reference.sample(0.0), reference.sample(cfg.simulation.duration)]
     for cc in cfg.controllers:  # validate every gain now, not mid-suite
         check_torque_demand(make_controller(cc, robot, exp), home, probes,
@@ -200,10 +209,11 @@ def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Co
 
     Model-based families get ``nominal`` (the Robot they believe in), the others only the
     joint count; each family gets the inputs it lists (the fuzzy systems, the default M̂)
-    unless the config's gains set them.
+    unless the config's gains set them, and the experiment's automatic gains under the
+    given ones.
     """
     fam = family(cc.type)
-    kwargs: dict[str, Any] = dict(cc.gains)
+    kwargs: dict[str, Any] = merged(cc, exp.auto_gains)
     inputs = {"tau_fuzzy": exp.tau_fuzzy, "alpha": exp.alpha, "m_hat": exp.m_hat}
     for key in fam.inputs:
         kwargs.setdefault(key, inputs[key])
