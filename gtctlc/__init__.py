@@ -46,6 +46,7 @@ from gtctlc.errors import (
 _WHERE = {
     # the arm
     "Robot": "gtctlc.robot", "Payload": "gtctlc.robot", "example_robot_urdfs": "gtctlc.robot",
+    "arms": "gtctlc.robot", "robot_catalog": "gtctlc.robot",
     # configs
     "Config": "gtctlc.config", "load_config": "gtctlc.config", "parse_config": "gtctlc.config",
     "shipped_config": "gtctlc.config", "shipped_configs": "gtctlc.config",

@@ -5,7 +5,7 @@
                [--per-run-animations]
     gtctlc config validate FILE
     gtctlc config show FILE
-    gtctlc robots
+    gtctlc robots [--all] [--json]
     gtctlc sweep [CONFIG] --n N [--workers W | --dask ADDRESS] …
     gtctlc tune [CONFIG] --controller NAME …
 
