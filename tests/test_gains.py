@@ -276,17 +276,10 @@ def test_ur10_wrist_fast_mode_is_softened():
     assert abs(auto.offsets[5]) < 1e-6
 
 
-#: paper.toml's controllers whose explicit gains are not yet the rules' (issue 10 gives
-#: paper.toml the rules' numbers; CTLC and GTCTLC have them already).
-PAPER_PENDING = ("CTC", "SMC", "FSMC", "GTFSMC")
-
-
 @pytest.mark.parametrize("name", ["CTC", "SMC", "FSMC", "CTLC", "GTFSMC", "GTCTLC"])
 def test_paper_toml_gains_are_the_rules(puma, name):
     """paper.toml writes its gains out (rounded to 5–6 figures); they are what the rules
     give for the PUMA."""
-    if name in PAPER_PENDING:
-        pytest.skip("paper.toml's gains of this controller are still issue 10's to set")
     written = load_config("paper").controller(name).gains
     derived = puma.auto_gains[name].gains
     numeric = {k: v for k, v in written.items() if k not in ("m_hat", "alpha_scales")}
@@ -294,3 +287,14 @@ def test_paper_toml_gains_are_the_rules(puma, name):
     for key, value in numeric.items():
         np.testing.assert_allclose(np.broadcast_to(value, (3,)), derived[key], rtol=5e-5,
                                    err_msg=f"{name}.{key}")
+
+
+@pytest.mark.parametrize("name", ["FSMC", "GTFSMC", "CTLC", "GTCTLC"])
+def test_predicted_offsets_agree_with_the_controllers_own_rest_point(puma, name):
+    """gains.offsets (the laws' closed forms) and controllers.static_offset (the
+    controller's own torque) solve τ_law(e) = g(q_d − e) independently: same rest point."""
+    from gtctlc.controllers.static_offset import static_offset
+
+    ctrl = puma.controller(name)
+    e = static_offset(ctrl, puma.home + 1.0, puma.robot.gravity)
+    np.testing.assert_allclose(e, puma.auto_gains[name].offsets, atol=1e-9)

@@ -37,9 +37,6 @@ ARMS = {"paper": 3, "ur5": 3, "panda": 3, "double_pendulum": 2, "ur10": 6, "pand
 #: The horizons of the health test [s] (see the module docstring): the undisturbed
 #: scenarios need the settling, the disturbance only its transient.
 HEALTH_HORIZON = {"step": 2.0, "model_error": 2.0, "disturbance": 1.0}
-#: Shipped configs whose gains are not yet the rules' (paper.toml's belong to issue 10,
-#: which gives it the rules' numbers; until then its CTC, SMC and FSMC saturate).
-HEALTH_PENDING = {"paper": "paper.toml's CTC/SMC/FSMC gains are issue 10's to set"}
 #: Metrics that must be finite on any horizon (rise and settling times may be NaN when
 #: the run ends before the joint gets there).
 FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "itae",
@@ -88,8 +85,6 @@ def test_config_validates(name, capsys):
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_every_controller_is_healthy_on_every_scenario(name, processes):
-    if name in HEALTH_PENDING:
-        pytest.skip(HEALTH_PENDING[name])
     traces = []
     for scenarios in (["step", "model_error"], ["disturbance"]):
         cfg = load_config(SHIPPED[name]).with_duration(HEALTH_HORIZON[scenarios[0]])

@@ -94,13 +94,15 @@ def limit_fast_mode(k: np.ndarray, inverse_inertias: Sequence[np.ndarray], dt: f
                     *measure(limited, inverse_inertias, dt))
 
 
-def room_factor(k: np.ndarray, inverse_inertias: Sequence[np.ndarray], dt: float,
+def room_factor(fast: FastMode, inverse_inertias: Sequence[np.ndarray], dt: float,
                 bound: float, joints: np.ndarray) -> float:
-    """By how much control_dt must shrink (at the same k) for ``joints`` to keep slopes k.
+    """By how much control_dt must shrink for ``joints`` to keep their unsoftened slopes.
 
-    With every other joint's slope free to go to 0, those joints' fast mode is
-    dt·λ_max((M⁻¹)_JJ·K_J) (the block of M⁻¹ on them); the factor brings it to the bound.
+    The slopes are those ``joints`` wanted before softening and the others' softened ones;
+    at the same k the fast mode scales with dt, so the factor brings it to the bound.
     """
-    sub = [m[np.ix_(joints, joints)] for m in inverse_inertias]
-    worst, _ = coupled_fast_mode(np.asarray(k)[joints], sub, dt)
+    k = np.where(joints, fast.k_before, fast.k)
+    worst, _ = coupled_fast_mode(k, inverse_inertias, dt)
+    m_inv_diag = np.max([np.diag(m) for m in inverse_inertias], axis=0)
+    worst = max(worst, float(np.max(k * dt * m_inv_diag)))
     return bound / worst

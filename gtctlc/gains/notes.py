@@ -71,7 +71,7 @@ def softening_note(choice, facts: ArmFacts, rules: GainRules) -> str:
     if not over.any():
         return note + (f"the predicted static offsets stay within "
                        f"{100 * rules.offset_share:g} % of the step")
-    factor = room_factor(fast.k_before, facts.inverse_inertias, facts.control_dt,
+    factor = room_factor(fast, facts.inverse_inertias, facts.control_dt,
                          rules.fast_mode_bound, over)
     return note + (
         f"predicted static offsets now up to {100 * share[worst]:.3g} % of the step "
