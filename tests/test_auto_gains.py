@@ -202,21 +202,16 @@ def test_bad_input_is_one_line_on_the_command_line(tmp_path, capsys):
 
 def test_continuous_joints_are_refused_naming_them():
     """gtctlc integrates q as one angle per joint (no pin.integrate): a continuous joint
-    (nq = 2, nv = 1) is refused, with the way out."""
+    (nq = 2, nv = 1) is refused, with the way out, which works."""
+    from gtctlc.robot import Robot
+
     with pytest.raises(RobotError, match=r"joints j2s6s200_joint_1, j2s6s200_joint_4, "
                                          r"j2s6s200_joint_6 are continuous.*keep the other "
                                          r"joints \(robot.joints\)"):
-        parse_and_build({"robot": {"example_robot_data": "kinova"}})
+        Robot.from_example_robot_data("kinova", load_visuals=False)
     kept = ["j2s6s200_joint_2", "j2s6s200_joint_3", "j2s6s200_joint_5"]
-    exp = parse_and_build({"robot": {"example_robot_data": "kinova", "joints": kept,
-                                     "home": [3.14, 3.14, 3.14]},
-                           "controllers": {"CTC": {"kp": 10.0, "kv": 6.0}},
-                           "reference": {"amplitude": 0.1}, "scenarios": QUIET})
-    assert exp.robot.nv == 3
-
-
-def parse_and_build(data: dict):
-    return build_experiment(parse_config(data))
+    robot = Robot.from_example_robot_data("kinova", joints=kept, load_visuals=False)
+    assert robot.joint_names == kept and robot.model.nq == robot.nv == 3
 
 
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")

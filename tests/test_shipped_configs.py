@@ -1,11 +1,12 @@
 """The shipped configs: each validates, and every controller on every scenario is healthy.
 
-Horizons are short to keep the suite quick: 2 s for the health of every run (every shipped
+Horizons are short to keep the suite quick. The health of every run (every shipped
 config × six controllers × three scenarios, at the config's own control_dt, on two
-worker processes), 0.3 s and 0.5 s (through the CLI) for the rest. 2 s is the shortest
-horizon on which every undisturbed run has settled (the slowest, SMC on panda7, at
-1.4 s), so that the "unsettled" flag means something; saturation, chattering and
-over-speed show in the transient. The long-run metrics are in the configs' comments.
+worker processes): the undisturbed step and model error over 1.6 s (2 s for the whole
+arms ur10 and panda7), the shortest horizons on which every such run settles, so that
+the "unsettled" flag means something; the disturbance over 1 s, as saturation, chattering
+and over-speed show in the transient. 0.3 s and 0.5 s (through the CLI) for the rest.
+The long-run metrics are in the configs' comments.
 
 Health is judged by tests/health_flags.py (the research memo's definitions) until the
 run-health module of issue 10 lands.
@@ -35,8 +36,11 @@ SHIPPED = shipped_configs()
 #: kept); each must run all six controllers.
 ARMS = {"paper": 3, "ur5": 3, "panda": 3, "double_pendulum": 2, "ur10": 6, "panda7": 7}
 #: The horizons of the health test [s] (see the module docstring): the undisturbed
-#: scenarios need the settling, the disturbance only its transient.
-HEALTH_HORIZON = {"step": 2.0, "model_error": 2.0, "disturbance": 1.0}
+#: scenarios need the settling (the slowest settles at 1.46 s, 2.0 s on the whole arms),
+#: the disturbance only its transient.
+SETTLE_HORIZON = {"ur10": 2.0, "panda7": 2.0}
+DEFAULT_SETTLE_HORIZON = 1.6
+DISTURBANCE_HORIZON = 1.0
 #: Metrics that must be finite on any horizon (rise and settling times may be NaN when
 #: the run ends before the joint gets there).
 FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "itae",
@@ -86,8 +90,10 @@ def test_config_validates(name, capsys):
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_every_controller_is_healthy_on_every_scenario(name, processes):
     traces = []
-    for scenarios in (["step", "model_error"], ["disturbance"]):
-        cfg = load_config(SHIPPED[name]).with_duration(HEALTH_HORIZON[scenarios[0]])
+    settle = SETTLE_HORIZON.get(name, DEFAULT_SETTLE_HORIZON)
+    for scenarios, horizon in ((["step", "model_error"], settle),
+                               (["disturbance"], DISTURBANCE_HORIZON)):
+        cfg = load_config(SHIPPED[name]).with_duration(horizon)
         result = run_suite(cfg, scenarios=scenarios, executor=processes)
         if name in ARMS:
             assert result.experiment.robot.nv == ARMS[name]
