@@ -217,15 +217,12 @@ def test_continuous_joints_are_refused_naming_them():
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")
 def test_the_readme_config_runs_all_six_healthy():
     """README's "Any arm": a UR3 (no shipped config) from its name and a step alone; every
-    controller's undisturbed step is healthy over 2 s (health_flags.py)."""
+    controller's undisturbed step is healthy over 2 s (gtctlc.output.health)."""
     from gtctlc.study.suite import run_suite
-
-    from health_flags import flags
 
     cfg = parse_config({"robot": {"example_robot_data": "ur3"},
                         "reference": {"amplitude": 0.5}, "simulation": {"duration": 2.0}})
     result = run_suite(cfg, scenarios=["step"], workers=1)
     assert [tr.controller for tr in result.traces] == list(TYPES) and not result.failures
-    limits = result.experiment.robot.velocity_limits
-    assert {tr.controller: flags(tr, limits, undisturbed=True) for tr in result.traces} == \
-        {name: [] for name in TYPES}
+    assert {(r["controller"], r["status"]) for r in result.records} == \
+        {(name, "ok") for name in TYPES}

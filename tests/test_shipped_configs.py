@@ -8,8 +8,8 @@ the "unsettled" flag means something; the disturbance over 1 s, as saturation, c
 and over-speed show in the transient. 0.3 s and 0.5 s (through the CLI) for the rest.
 The long-run metrics are in the configs' comments.
 
-Health is judged by tests/health_flags.py (the research memo's definitions) until the
-run-health module of issue 10 lands.
+Health is the run-health module's (gtctlc.output.health, the config's [health]
+thresholds): every run of the health test must be ``ok``.
 """
 
 from __future__ import annotations
@@ -24,9 +24,8 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import SCENARIOS, load_config, shipped_configs
 from gtctlc.controllers.registry import TYPES
+from gtctlc.output.health import FLAGS
 from gtctlc.study.suite import run_suite
-
-from health_flags import flags
 
 pytestmark = [pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning"),
               pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")]
@@ -49,23 +48,14 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
 
 #: Flags a short run may raise: 0.3 s is too short for a step to settle.
 SHORT_RUN_FLAGS = {"unsettled"}
-#: Flags the shipped configs' own gains raise, by (config, scenario, controller).
-KNOWN_FLAGS = {
-    # ur5.toml's FSMC (hand rule: os = 1.765, K = 88.2 N·m, so os·75.56 + K = 221 N·m
-    # against the 150 N·m limit) sits at the limit under the 2 kg payload; the budget
-    # rule R5 (DESIGN.md "Gains: the rules behind paper.toml") would keep it under 0.8·τ_max.
-    ("ur5", "model_error", "FSMC"): {"saturated"},
-}
 
 
-def _check_records(result, scenarios, n_joints):
+def _check_records(result, scenarios, n_joints, allowed=SHORT_RUN_FLAGS):
     assert result.failures == []
     cfg = result.experiment.config
     recs = result.records
     assert len(recs) == len(scenarios) * len(cfg.controllers) * n_joints
     for r in recs:
-        allowed = SHORT_RUN_FLAGS | KNOWN_FLAGS.get((cfg.name, r["scenario"], r["controller"]),
-                                                    set())
         assert r["status"] in ("ok", "flagged") and set(r["flags"]) <= allowed, r
         for key in FINITE:
             assert math.isfinite(r[key]), (r["scenario"], r["controller"], r["joint"], key)
@@ -89,7 +79,7 @@ def test_config_validates(name, capsys):
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_every_controller_is_healthy_on_every_scenario(name, processes):
-    traces = []
+    traces, flagged = [], {}
     settle = SETTLE_HORIZON.get(name, DEFAULT_SETTLE_HORIZON)
     for scenarios, horizon in ((["step", "model_error"], settle),
                                (["disturbance"], DISTURBANCE_HORIZON)):
@@ -97,11 +87,10 @@ def test_every_controller_is_healthy_on_every_scenario(name, processes):
         result = run_suite(cfg, scenarios=scenarios, executor=processes)
         if name in ARMS:
             assert result.experiment.robot.nv == ARMS[name]
-        _check_records(result, scenarios, result.experiment.robot.nv)
+        _check_records(result, scenarios, result.experiment.robot.nv, allowed=set(FLAGS))
+        flagged |= {(r["scenario"], r["controller"]): r["flags"] for r in result.records
+                    if r["status"] != "ok"}
         traces += result.traces
-    speed_limits = result.experiment.robot.velocity_limits
-    flagged = {(tr.scenario, tr.controller): f for tr in traces
-               if (f := flags(tr, speed_limits, undisturbed=tr.scenario != "disturbance"))}
     assert flagged == {}
     for tr in traces:  # on the nominal step every joint ends near its target
         if tr.scenario == "step":  # (under model error, budget gains leave large offsets)
