@@ -14,6 +14,7 @@ Labels carry the unit where there is one; joint names are listed when known.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from typing import Literal
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from gtctlc.errors import ArgumentError, GtctlcError
 
-__all__ = ["Sign", "integer", "is_finite_number", "joint_vector", "number"]
+__all__ = ["Sign", "integer", "is_finite_number", "joint_vector", "number", "usable_cpus"]
 
 Sign = Literal["positive", "nonnegative"]
 _NEED = {"positive": "> 0", "nonnegative": "≥ 0"}
@@ -128,3 +129,11 @@ def _length_message(arr: np.ndarray, n: int, what: str, names: Sequence[str] | N
     want = f"a scalar or {n} values" if broadcast else f"{n} values"
     joints = f" ({', '.join(names)})" if names else ""
     return f"{what} has {got}; expected {want}, one per joint{joints}"
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (the bound on worker processes × threads)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from gtctlc.checks import usable_cpus
 from gtctlc.errors import ArgumentError
 from gtctlc.robot import Payload
 from gtctlc.sim.dynamics import (
@@ -15,7 +16,6 @@ from gtctlc.sim.dynamics import (
     batch_dynamics,
     check_threads,
     stack_models,
-    usable_cpus,
 )
 
 from conftest import random_states

@@ -109,3 +109,21 @@ def test_make_executor_picks_the_backend():
     assert isinstance(make_executor(2), ProcessExecutor)
     ex = make_executor(2, dask="local")
     assert isinstance(ex, DaskExecutor) and ex.address is None and ex.workers == 2
+
+
+def _thread_settings(_: int) -> dict:
+    from gtctlc.study.executors.base import WORKER_THREADS
+
+    return {k: os.environ.get(k) for k in WORKER_THREADS}
+
+
+def test_worker_processes_start_with_one_thread_each():
+    """The engine's parallelism is the processes: workers start with OMP/BLAS at one
+    thread (unless this process set its own), so workers × threads ≤ the CPUs."""
+    from gtctlc.study.executors.base import WORKER_THREADS
+
+    given = {k: os.environ.get(k) for k in WORKER_THREADS}
+    with ProcessExecutor(2) as ex:
+        seen = ex.map(_thread_settings, range(2))
+    want = {k: given[k] or "1" for k in WORKER_THREADS}
+    assert seen == [want, want]

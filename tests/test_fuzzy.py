@@ -494,7 +494,8 @@ def test_fuzzy_error_is_a_value_error() -> None:
 
 @pytest.mark.parametrize("factory", [paper_tau_fuzzy, default_alpha_supervisor])
 def test_tiny_batch_path_is_bit_identical_to_the_vectorised_path(factory):
-    """Joint-vector calls (≤ 8 elements) run in Python floats; same numbers to the bit."""
+    """Calls on a few runs' joints (≤ 32 elements) run in Python floats; the same numbers
+    to the bit as the vectorised paths."""
     system = factory()
     rng = np.random.default_rng(11)
     x = rng.uniform(-1.5, 1.5, (3000, 3))
@@ -502,4 +503,5 @@ def test_tiny_batch_path_is_bit_identical_to_the_vectorised_path(factory):
     x[1] = [-1.0, 0.0, 1.0]  # universe edges and the centre
     rows = np.array([system(r) for r in x])  # 3 elements each: the tiny path
     np.testing.assert_array_equal(rows, system(x))  # 9000 elements: the vectorised path
+    np.testing.assert_array_equal(rows[:100], system(x[:100]))  # 300: bisection
     assert system(np.float64(0.3)).shape == ()

@@ -22,10 +22,11 @@ def test_a_failed_run_leaves_nothing_that_looks_complete(tmp_path):
 
 
 def test_interrupt_mid_suite_leaves_no_folder(tmp_path, monkeypatch, capsys):
-    """A run that raises mid-suite (here: Ctrl-C during the 3rd simulation) leaves nothing."""
+    """A run that raises mid-suite (here: Ctrl-C during the 3rd batch of simulations)
+    leaves nothing."""
     import gtctlc.study.experiment as experiments
 
-    real = experiments.simulate
+    real = experiments.simulate_batch
     calls = {"n": 0}
 
     def flaky(*args, **kwargs):
@@ -34,7 +35,7 @@ def test_interrupt_mid_suite_leaves_no_folder(tmp_path, monkeypatch, capsys):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(experiments, "simulate", flaky)
+    monkeypatch.setattr(experiments, "simulate_batch", flaky)
     out = tmp_path / "run"
     status = main(["run", "--out", str(out), "--duration", "0.1", "--quiet",
                    "--no-animations", "--no-figures"])

@@ -126,21 +126,32 @@ def test_a_raising_worker_and_a_diverging_plant_are_recorded_per_run(processes):
 
 def test_ctrl_c_keeps_the_finished_runs(tmp_path):
     class Interrupted(SerialExecutor):
-        """A serial executor whose user presses Ctrl-C after three runs."""
+        """A serial executor whose user presses Ctrl-C after two tasks."""
 
         def imap(self, fn, items):
             for k, pair in enumerate(super().imap(fn, items)):
-                if k == 3:
+                if k == 2:
                     raise KeyboardInterrupt
                 yield pair
 
-    res = run_sweep(CFG, SweepSpec(n=3), controllers=TWO, executor=Interrupted())
-    assert res.interrupted and res.finished_runs == 3 and res.total_runs == 6
-    assert len(res.rows) == 3 * 3
+    # one plant per task: two tasks are two plants × two controllers = 4 runs
+    res = run_sweep(CFG, SweepSpec(n=3), controllers=TWO, executor=Interrupted(),
+                    batch_size=1)
+    assert res.interrupted and res.finished_runs == 4 and res.total_runs == 6
+    assert len(res.rows) == 4 * 3 and {r["plant"] for r in res.rows} == {0, 1}
     res.write(tmp_path, figures=False)
     meta = json.loads((tmp_path / "sweep.json").read_text())
     assert meta["complete"] is False and meta["interrupted"] is True
-    assert meta["finished_runs"] == 3
+    assert meta["finished_runs"] == 4
+
+
+def test_the_table_does_not_depend_on_the_blocks():
+    """One plant per task, two, or all in one batch: the same rows (a batch member
+    equals its run alone)."""
+    spec = SweepSpec(n=5)
+    tables = [run_sweep(CFG, spec, controllers=TWO, batch_size=b).table for b in (1, 2, 5)]
+    assert tables[0].equals(tables[1]) and tables[0].equals(tables[2])
+    assert set(tables[0].status) == {"ok"}
 
 
 # ---------------------------------------------------------------------- distribution

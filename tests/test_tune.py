@@ -92,6 +92,24 @@ def test_a_diverged_plant_costs_the_penalty():
     assert cost([0.0]) == b.J
 
 
+def test_a_batch_of_gain_sets_costs_what_each_costs_alone():
+    """GainCost.batch: every gain set × plant as one batch of the engine (disturbed Monte
+    Carlo plants, a diverging one) gives each set the J it has evaluated alone."""
+    exp = experiment_for(CFG.with_duration(0.3))
+    plants = (PlantSpec(), PlantSpec(mass_scale=1.2, disturbance_seed=3),
+              PlantSpec(payload_mass=1.0, disturbance_seed=4),
+              PlantSpec(extra_viscous_friction=-200.0))
+    cost = GainCost(config=exp.config, controller="GTFSMC", ctype="GTFSMC", fixed={},
+                    start={"lam": (10.0,) * 3, "k": (30.0,) * 3}, variables=(
+                        ("lam", None), ("k", 0)), plants=plants,
+                    noise_power=(50.0, 50.0, 20.0), weights=CostWeights())
+    xs = [[0.0, 0.0], [0.5, -0.3], [-0.7, 0.9], [0.2, 0.2]]
+    together = cost.batch(xs)
+    assert together == [cost(x) for x in xs]
+    assert len(set(together)) == 4
+    assert cost.breakdown(cost.gains(xs[1])).diverged == 1
+
+
 def test_the_same_tuning_on_processes_and_with_a_monte_carlo_set(ctc_result):
     with ProcessExecutor(2, preload=WORKER_MODULES) as ex:
         again = tune(CFG, TuneSpec("CTC", **QUICK), executor=ex)

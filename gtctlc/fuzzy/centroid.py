@@ -27,9 +27,10 @@ from gtctlc.fuzzy.sets import Array, FuzzyVariable, inverse_widths, merge_points
 __all__ = ["TINY", "ExactCentroid", "Segments"]
 
 _SMALL = 1024  # batches up to this size find their piece by bisection (less overhead)
-#: Inputs up to this size (the joints of one run) are best evaluated on Python floats
-#: (:meth:`ExactCentroid.floats`): NumPy's per-call overhead would dominate.
-TINY = 8
+#: Inputs up to this size (the joints of a few runs) are evaluated on Python floats
+#: (:meth:`ExactCentroid.floats`, ~0.6 µs per element): below it NumPy's per-call
+#: overhead (~20 µs for the look-up and Horner steps) costs more.
+TINY = 32
 _CHUNK = 1 << 15  # elements per block of the large-batch path (temporaries stay in cache)
 _DIRECT_CHUNK = 4096  # elements per block of the direct exact integration
 _GAUSS = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)])  # on [0, 1]

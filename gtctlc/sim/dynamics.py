@@ -24,7 +24,6 @@ the partner thread is descheduled on a shared machine.
 
 from __future__ import annotations
 
-import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from functools import partial
@@ -32,25 +31,17 @@ from functools import partial
 import numpy as np
 import pinocchio as pin
 
-from gtctlc.checks import integer
+from gtctlc.checks import integer, usable_cpus
 from gtctlc.errors import ArgumentError
 
 __all__ = ["DEFAULT_THREADS", "STACK_NV", "WORLD", "BatchDynamics", "Grouped", "SharedModel",
-           "StackedModels", "batch_dynamics", "check_threads", "stack_models", "usable_cpus"]
+           "StackedModels", "batch_dynamics", "check_threads", "stack_models"]
 
 WORLD = pin.Convention.WORLD
 #: OpenMP threads inside one Pinocchio call, unless told otherwise.
 DEFAULT_THREADS = 1
 #: Most joints in one stacked model (its Data grows like nv³).
 STACK_NV = 64
-
-
-def usable_cpus() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def check_threads(threads) -> int:

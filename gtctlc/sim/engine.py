@@ -91,7 +91,7 @@ def simulate(
 
 
 def simulate_batch(
-    plants: Robot | Sequence[Robot],
+    plants: Robot | Sequence[Robot] | BatchPlant,
     controllers: Controller | Sequence[Controller],
     reference: Reference | Sequence[Reference],
     settings: SimulationSettings | None = None,
@@ -109,7 +109,9 @@ def simulate_batch(
 
     Args:
         plants: One Robot, or B. Members given the same Robot object share its model in
-            one Pinocchio call; put them next to each other.
+            one Pinocchio call; put them next to each other. Or a
+            :class:`~gtctlc.sim.plant.BatchPlant` of B, built once to run several
+            controllers on the same plants (``threads`` is then the plant's).
         controllers: One controller, or B of one family sharing their model and fuzzy
             systems (:meth:`Controller.stack`).
         reference: One reference, or B.
@@ -131,10 +133,17 @@ def simulate_batch(
         ArgumentError: a non-finite initial state, or controllers that cannot share a batch.
     """
     s = settings or SimulationSettings()
-    members = _members(plants, controllers, reference, disturbance, scenario, q0, v0, s)
-    n, B, N = members[0].plant.nv, len(members), s.n_steps
+    built = plants if isinstance(plants, BatchPlant) else None
+    members = _members(plants if built is None else built.robots, controllers, reference,
+                       disturbance, scenario, q0, v0, s)
     x0 = _initial_state(members, q0, v0)
-    plant = BatchPlant([m.plant for m in members], threads)
+    return _run(members, x0, built or BatchPlant([m.plant for m in members], threads), s)
+
+
+def _run(members: list[Member], x0: np.ndarray, plant: BatchPlant,
+         s: SimulationSettings) -> BatchResult:
+    """Set up the batch's buffers, run the loop, and collect the result."""
+    n, B, N = members[0].plant.nv, len(members), s.n_steps
     law = type(members[0].controller).stack([m.controller for m in members])
     q_d, v_d, a_d = _reference_rows(members, s)
     limit = plant.effort if s.saturate else np.full((B, n), np.inf)

@@ -1,8 +1,9 @@
 """Studies: experiments built from configs, and the many runs made of them.
 
 * :mod:`~gtctlc.study.experiment`: a config made concrete (:class:`Experiment`), one run.
-* :mod:`~gtctlc.study.suite`: the paper's scenarios for every controller
-  (:func:`run_suite`).
+* :mod:`~gtctlc.study.suite`, :mod:`~gtctlc.study.suite_runs`: the paper's scenarios for
+  every controller (:func:`run_suite`), one batch of the engine per controller.
+* :mod:`~gtctlc.study.batching`: how many runs go into one batch, and equal blocks.
 * :mod:`~gtctlc.study.plants`, :mod:`~gtctlc.study.sweep`,
   :mod:`~gtctlc.study.sweep_result`: Monte Carlo robustness (:func:`run_sweep`).
 * :mod:`~gtctlc.study.tune`, :mod:`~gtctlc.study.tune_cost`,

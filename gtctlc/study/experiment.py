@@ -8,7 +8,8 @@ families; given gains win over derived ones, gain by gain). Model-based controll
 (CTC, SMC) are handed the nominal Robot; the fuzzy ones get only the joint count (and
 CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
 
-:func:`run_one` simulates one controller on one plant and returns a divergence as data.
+:func:`run_one` simulates one controller on one plant, :func:`run_batch` many runs of one
+controller family as one batch of the engine; both return a divergence as data.
 The disturbance of scenario 2 is scaled by "the signal": the undisturbed step run of the
 config's ``signal_controller`` on the nominal robot (:func:`signal_trace`), measured once
 per config, over the config's own horizon (a ``--duration`` override runs on the first
@@ -18,7 +19,7 @@ samples of the same noise), unless the config gives its power.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -29,11 +30,12 @@ from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
 from gtctlc.controllers.sanity import check_torque_demand
-from gtctlc.errors import ConfigError, RobotError, SimulationDiverged
+from gtctlc.errors import ConfigError, RobotError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
-from gtctlc.sim.engine import simulate
+from gtctlc.sim.engine import simulate_batch
+from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Quintic, Reference, Sine, Step
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
@@ -44,7 +46,7 @@ if TYPE_CHECKING:
 
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
            "build_robot", "disturbance_for", "make_controller", "resolved_config",
-           "run_controller", "run_one", "signal_power_of", "signal_trace"]
+           "run_batch", "run_controller", "run_one", "signal_power_of", "signal_trace"]
 
 #: Modules a worker process that runs experiments wants imported before its first task
 #: (Pinocchio, the URDF parser and the fuzzy layer: about 1 s otherwise); callers hand
@@ -293,12 +295,35 @@ def run_controller(exp: Experiment, ctrl: Controller, scenario: str, plant: Robo
                    disturbance: np.ndarray | None = None) -> tuple[Trace, RunFailure | None]:
     """Simulate a controller on a plant with the experiment's reference, settings and home
     pose; a divergence is returned (with the trace up to it), not raised."""
-    try:
-        tr = simulate(plant, ctrl, exp.reference, exp.settings, q0=exp.home,
-                      disturbance=disturbance, scenario=scenario)
-        return tr, None
-    except SimulationDiverged as exc:
-        return exc.trace, RunFailure(scenario, ctrl.name, exc.time, exc.joint, str(exc))
+    return next(run_batch(exp, [ctrl], [scenario], [plant], [disturbance]))
+
+
+def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Sequence[str],
+              plants: Sequence[Robot] | BatchPlant,
+              disturbances: Sequence[np.ndarray | None]
+              ) -> Iterator[tuple[Trace, RunFailure | None]]:
+    """Simulate B runs as one batch (:func:`~gtctlc.sim.engine.simulate_batch`) with the
+    experiment's reference, settings and home pose.
+
+    Args:
+        exp: The experiment.
+        controllers: One per member, of one family (CTC/SMC on the nominal model).
+        scenarios: The scenario name of each member.
+        plants: One Robot per member (the same object where members share a plant), or a
+            :class:`~gtctlc.sim.plant.BatchPlant` built once for several batches.
+        disturbances: Each member's torque noise (N+1, n) [N·m], or None.
+
+    Yields:
+        Each member's (trace, failure or None), in order; a divergence is data.
+    """
+    result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
+                            q0=exp.home, disturbance=list(disturbances),
+                            scenario=list(scenarios))
+    for b, m in enumerate(result.members):
+        tr, found = result.trace(b), result.diverged.get(b)
+        yield tr, (None if found is None else RunFailure(
+            m.scenario, m.controller.name, found.time, m.plant.joint_names[found.joint],
+            tr.message))
 
 
 def signal_trace(exp: Experiment, runs: Mapping[tuple[str, str],

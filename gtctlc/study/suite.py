@@ -10,8 +10,9 @@ The paper's scenarios (section 6):
    CTC and SMC keep the nominal model (fig. 14).
 
 :func:`run_suite` runs them serially, or on worker processes when the suite simulates
-30 s or more (undisturbed runs first, then the disturbed ones, whose noise needs the
-signal run); both give identical traces.
+30 s or more: the signal run first (the noise needs it), then one batch of the engine per
+controller over its scenarios (:mod:`gtctlc.study.suite_runs`); both give identical
+traces.
 """
 
 from __future__ import annotations
@@ -25,28 +26,24 @@ from typing import Any
 import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
-from gtctlc.controllers.registry import family
-from gtctlc.errors import ArgumentError, ConfigError, TaskFailed, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
 from gtctlc.sim.trace import Trace
-from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import (
     WORKER_MODULES,
     Experiment,
     RunFailure,
     build_experiment,
     disturbance_for,
-    run_one,
 )
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
+from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
 
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "run_suite", "suite_workers"]
 
 #: Suites simulating less than this in total [s] run serially: starting worker
 #: processes (about 1 s) would cost more than it saves.
 PARALLEL_THRESHOLD_S = 30.0
-
-Runs = dict[tuple[str, str], tuple[Trace, RunFailure | None]]
 
 
 @dataclass
@@ -223,6 +220,8 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         The SuiteResult. Diverged runs are recorded in ``failures`` with their traces
         truncated, and do not stop the suite.
     """
+    from gtctlc.study.executors import ProcessExecutor
+
     exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
     scenarios, names = _selection(exp, scenarios, controllers)
     if executor is not None:
@@ -236,9 +235,12 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
     t_start = time.perf_counter()
     try:
         if workers == 1:
-            _run_serial(exp, scenarios, names, result, progress)
+            _run(exp, scenarios, names, result, progress, run_serially)
         else:
-            _run_parallel(exp, scenarios, names, result, progress, workers, executor)
+            pool = (nullcontext(executor) if executor is not None
+                    else ProcessExecutor(workers, preload=WORKER_MODULES))
+            with pool as ex:
+                _run(exp, scenarios, names, result, progress, run_on(ex))
     finally:
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
@@ -265,88 +267,20 @@ def _selection(exp: Experiment, scenarios: Sequence[str] | None,
     return chosen, names
 
 
-def _run_serial(exp: Experiment, scenarios: list[str], names: list[str],
-                result: SuiteResult, progress: Progress) -> None:
-    for scenario in scenarios:
-        plant = exp.plant(scenario)
-        noise = None
-        if scenario == "disturbance":
-            noise, result.signal_power = disturbance_for(exp, result.runs())
-            result.disturbance = noise
-        for name in names:
-            tr, failure = run_one(exp, scenario, name, plant, noise)
-            result.traces.append(tr)
-            if failure is not None:
-                result.failures.append(failure)
-            progress.step(failure is None, label=f"{scenario}/{name}",
-                          note="diverged" if failure else "ok")
-
-
-@dataclass(frozen=True)
-class _RunTask:
-    """One (scenario, controller) run, small and picklable for worker processes."""
-
-    config: Config
-    scenario: str
-    controller: str
-    disturbance: np.ndarray | None = None
-
-
-def _run_task(task: _RunTask) -> tuple[Trace, RunFailure | None]:
-    """Run one task in a worker (the Experiment built once per process and config)."""
-    exp = experiment_for(task.config)
-    return run_one(exp, task.scenario, task.controller, exp.plant(task.scenario),
-                   task.disturbance)
-
-
-def _run_parallel(exp: Experiment, scenarios: list[str], names: list[str],
-                  result: SuiteResult, progress: Progress, workers: int,
-                  executor=None) -> None:
-    """Undisturbed runs first, then the disturbance runs (their noise needs the signal)."""
-    from gtctlc.study.executors import ProcessExecutor
-
-    cfg = exp.config
-    # Longest first (model-free fuzzy laws cost most per step), so no worker idles long
-    # at the end of a batch; results are filed by name, so the order changes nothing.
-    by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
-    first = [_RunTask(cfg, s, n) for s in scenarios if s != "disturbance" for n in by_cost]
-    signal_name = cfg.scenarios.disturbance.signal_controller
-    d = cfg.scenarios.disturbance
-    need_signal = ("disturbance" in scenarios and d.signal_power is None
-                   and cfg.simulation.duration == cfg.horizon  # else measured apart, once
-                   and not ("step" in scenarios and signal_name in names))
-    if need_signal:  # the signal run, not counted as a run of the suite
-        first.append(_RunTask(cfg, "step", signal_name))
+def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteResult,
+         progress: Progress, run_batches) -> None:
+    """The signal run, the noise it scales, then every controller's batch (suite_runs)."""
+    first, second = plan(exp.config, scenarios, names)
     runs: Runs = {}
-    pool = (nullcontext(executor) if executor is not None
-            else ProcessExecutor(workers, preload=WORKER_MODULES))
-    with pool as ex:
-        _batch(ex, first, len(first) - int(need_signal), runs, progress)
-        if "disturbance" in scenarios:
-            noise, result.signal_power = disturbance_for(exp, runs)
-            result.disturbance = noise
-            _batch(ex, [_RunTask(cfg, "disturbance", n, noise) for n in by_cost], len(names),
-                   runs, progress)
+    run_batches(exp, first, runs, progress)
+    if "disturbance" in scenarios:
+        noise, result.signal_power = disturbance_for(exp, runs)
+        result.disturbance = noise
+        second = with_noise(second, noise)
+    run_batches(exp, second, runs, progress)
     for s in scenarios:
         for n in names:
             tr, failure = runs[(s, n)]
             result.traces.append(tr)
             if failure is not None:
                 result.failures.append(failure)
-
-
-def _batch(ex, tasks: list[_RunTask], counted: int, runs: Runs, progress: Progress) -> None:
-    """Run tasks on the executor into ``runs``; the first ``counted`` count as progress."""
-    def on_result(i: int, r) -> None:
-        if i < counted:
-            status = "error" if not isinstance(r, tuple) else ("diverged" if r[1] else "ok")
-            progress.step(status == "ok", label=f"{tasks[i].scenario}/{tasks[i].controller}",
-                          note=status)
-
-    done = ex.run(_run_task, tasks, on_result=on_result)
-    if done.interrupted:
-        raise KeyboardInterrupt
-    for i, r in done.ordered():
-        if not isinstance(r, tuple):
-            raise TaskFailed(r)
-        runs[(tasks[i].scenario, tasks[i].controller)] = r

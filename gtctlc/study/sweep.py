@@ -8,12 +8,16 @@ plant changes: CTC and SMC keep the NOMINAL model (``Experiment.controller`` han
 them), so their errors grow with the perturbation while a model-free law's may not.
 Explicit plants (``run_sweep(cfg, plants=[PlantSpec(...)])``) skip the distribution.
 
-Each run (plant × controller) is one task of an
-:class:`~gtctlc.study.executors.Executor`: the payload is the config and a
-:class:`~gtctlc.study.plants.PlantSpec`; every worker process builds the Experiment once
-(:mod:`gtctlc.study.cache`). A run that diverges gives rows with status ``"diverged"``
-and NaN metrics; a task that raises gives rows with status ``"error"`` and the message;
-neither stops the sweep. Ctrl-C keeps the finished runs.
+The plants are cut into blocks (:mod:`gtctlc.study.batching`: equal blocks, a multiple
+of the worker count, each within the engine's batch limit), and each block is one task of
+an :class:`~gtctlc.study.executors.Executor`: the payload is the config and the block's
+:class:`~gtctlc.study.plants.PlantSpec` s; the worker builds the Experiment once
+(:mod:`gtctlc.study.cache`) and the block's plants once, and runs every controller on all
+of them as one batch of the engine. A member of a batch equals its run alone, so the
+table does not depend on the blocks, the backend or the worker count. A run that
+diverges gives rows with status ``"diverged"`` and NaN metrics; a plant that cannot be
+built (or a block whose task raises) gives rows with status ``"error"`` and the message;
+neither stops the sweep. Ctrl-C keeps the finished blocks.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gtctlc.checks import integer
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
 from gtctlc.study.cache import build_and_cache, experiment_for
 from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
@@ -35,27 +40,30 @@ if TYPE_CHECKING:
     from gtctlc.study.executors import Completed, Executor
     from gtctlc.study.experiment import Experiment
 
-__all__ = ["STATUSES", "SUMMARY_METRICS", "SweepTask", "plant_noise", "run_sweep", "run_task",
+__all__ = ["STATUSES", "SUMMARY_METRICS", "SweepBlock", "plant_noise", "run_block", "run_sweep",
            "signal_noise_power"]
 
 
 @dataclass(frozen=True)
-class SweepTask:
-    """The picklable payload of one run: config, plant, controller, noise power.
+class SweepBlock:
+    """The picklable payload of one task: a block of plants, every controller on each.
 
     Attributes:
         config: The (frozen) config; the worker builds its Experiment once.
-        plant: The perturbation.
-        plant_index: Row key of the plant in the table.
-        controller: Controller name in the config.
+        plants: (row key, perturbation) of each plant of the block.
+        controllers: Controller names in the config.
         noise_power: Simulink noise power per joint [N²·m²·s], or None (no noise).
     """
 
     config: Config
-    plant: PlantSpec
-    plant_index: int
-    controller: str
+    plants: tuple[tuple[int, PlantSpec], ...]
+    controllers: tuple[str, ...]
     noise_power: tuple[float, ...] | None = None
+
+    @property
+    def runs(self) -> int:
+        """Plant × controller runs in the block."""
+        return len(self.plants) * len(self.controllers)
 
 
 def plant_noise(exp: Experiment, plant: PlantSpec, power) -> Any:
@@ -82,23 +90,53 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
     return tuple(float(x) for x in power)
 
 
-def run_task(task: SweepTask) -> list[dict]:
-    """Run one controller on one plant; one row per joint (status ok or diverged).
+def run_block(block: SweepBlock) -> list[list[dict]]:
+    """Every controller on every plant of a block, one batch per controller.
 
     This is the function the executor ships to the workers.
-    """
-    from gtctlc.output.metrics import METRIC_KEYS, trace_metrics
-    from gtctlc.study.experiment import run_one
 
-    exp = experiment_for(task.config)
-    plant = task.plant.build(exp)
-    noise = plant_noise(exp, task.plant, task.noise_power)
-    trace, failure = run_one(exp, "sweep", task.controller, plant, noise)
+    Returns:
+        The rows (one per joint, status ok, diverged or error) of each run, in plant ×
+        controller order.
+    """
+    from gtctlc.sim.plant import BatchPlant
+    from gtctlc.study.experiment import run_batch
+
+    exp = experiment_for(block.config)
     joints = exp.robot.joint_names
+    built, broken = [], {}
+    for key, spec in block.plants:
+        try:
+            built.append((key, spec, spec.build(exp)))
+        except Exception as exc:  # noqa: BLE001 - a plant that cannot be built is data
+            broken[key] = f"{type(exc).__name__}: {exc}"
+    rows: dict[tuple[int, str], list[dict]] = {}
+    if built:
+        plants = BatchPlant([robot for _, _, robot in built])  # stacked once, for all laws
+        noises = [plant_noise(exp, spec, block.noise_power) for _, spec, _ in built]
+        for name in block.controllers:
+            outcomes = run_batch(exp, [exp.controller(name)] * len(built),
+                                 ["sweep"] * len(built), plants, noises)
+            for (key, spec, _), outcome in zip(built, outcomes, strict=True):
+                rows[key, name] = _run_rows(key, spec, name, joints, outcome)
+    for key, spec in block.plants:
+        for name in block.controllers:
+            if key in broken:
+                rows[key, name] = _rows(key, spec, name, joints, "error", broken[key],
+                                        _nan_metrics(len(joints)))
+    return [rows[key, name] for key, _ in block.plants for name in block.controllers]
+
+
+def _run_rows(key: int, spec: PlantSpec, name: str, joints: list[str], outcome) -> list[dict]:
+    """The rows of one finished run: its metrics, or NaN and the divergence."""
+    from gtctlc.output.metrics import METRIC_KEYS, trace_metrics
+
+    trace, failure = outcome
     if failure is None:
         metrics = [{k: m[k] for k in METRIC_KEYS} for m in trace_metrics(trace)]
-        return _rows(task, joints, "ok", "", metrics)
-    return _rows(task, joints, "diverged", failure.message, _nan_metrics(len(joints)))
+        return _rows(key, spec, name, joints, "ok", "", metrics)
+    return _rows(key, spec, name, joints, "diverged", failure.message,
+                 _nan_metrics(len(joints)))
 
 
 def _nan_metrics(n: int) -> list[dict]:
@@ -107,26 +145,26 @@ def _nan_metrics(n: int) -> list[dict]:
     return [dict.fromkeys(METRIC_KEYS, math.nan) for _ in range(n)]
 
 
-def _rows(task: SweepTask, joints: list[str], status: str, message: str,
-          metrics: list[dict]) -> list[dict]:
+def _rows(key: int, plant: PlantSpec, controller: str, joints: list[str], status: str,
+          message: str, metrics: list[dict]) -> list[dict]:
     """One table row per joint: the run, the plant's perturbation, the metrics."""
     try:
-        pj = task.plant.per_joint(len(joints))
+        pj = plant.per_joint(len(joints))
     except ConfigError:  # a plant of the wrong length: the error rows still get written
         pj = {k: [math.nan] * len(joints)
               for k in ("mass_scale", "inertia_scale", "extra_viscous_friction")}
     return [{
-        "plant": task.plant_index,
-        "label": task.plant.label or f"plant{task.plant_index}",
-        "controller": task.controller,
+        "plant": key,
+        "label": plant.label or f"plant{key}",
+        "controller": controller,
         "joint": joint,
         "status": status,
         "message": message,
         "mass_scale": pj["mass_scale"][j],
         "inertia_scale": pj["inertia_scale"][j],
-        "payload_mass": task.plant.payload_mass,
+        "payload_mass": plant.payload_mass,
         "extra_viscous_friction": pj["extra_viscous_friction"][j],
-        "disturbance_seed": task.plant.disturbance_seed,
+        "disturbance_seed": plant.disturbance_seed,
         **metrics[j],
     } for j, joint in enumerate(joints)]
 
@@ -134,7 +172,8 @@ def _rows(task: SweepTask, joints: list[str], status: str, message: str,
 def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
               plants: Sequence[PlantSpec] | None = None,
               controllers: Sequence[str] | None = None,
-              executor: Executor | None = None, quiet: bool = True) -> SweepResult:
+              executor: Executor | None = None, quiet: bool = True,
+              batch_size: int | None = None) -> SweepResult:
     """Run every controller on every plant.
 
     Args:
@@ -147,13 +186,18 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             :class:`~gtctlc.study.executors.SerialExecutor`). The caller keeps ownership
             (it is not closed here).
         quiet: No progress output (tqdm on a terminal, plain lines otherwise).
+        batch_size: Plants per task at most (default: the engine's batch limit for the
+            horizon, :func:`gtctlc.study.batching.batch_limit`); the plants are split into
+            equal blocks, a multiple of the executor's workers. The table is the same for
+            every value.
 
     Returns:
         The SweepResult; rows in plant × controller × joint order whatever the backend.
 
     Raises:
         ConfigError: bad config, spec, or an unknown controller name.
-        ArgumentError: an empty plant list, or plants that are not PlantSpecs.
+        ArgumentError: an empty plant list, plants that are not PlantSpecs, or a
+            batch_size < 1.
     """
     from gtctlc.config import load_config
     from gtctlc.study.executors import SerialExecutor, TaskError
@@ -163,28 +207,46 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
         config = load_config(config)
     exp = build_and_cache(config)
     names = _controllers(exp, controllers)
-    if plants is None:
-        spec = spec or SweepSpec()
-        if spec.seed is None:  # the config's: recorded as the seed actually used
-            spec = dataclasses.replace(spec, seed=config.seed)
-        plants = draw_plants(config, spec, exp.robot.nv)
-    else:
-        spec, plants = None, _explicit(plants)
+    spec, plants = _plants(config, exp, spec, plants)
     power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
              else None)
-    tasks = [SweepTask(config, p, i, name, power)
-             for i, p in enumerate(plants) for name in names]
     executor = executor or SerialExecutor()
-    progress = Progress(len(tasks), quiet=quiet, desc="sweep")
+    tasks = _blocks(config, exp, plants, names, power, executor.workers, batch_size)
+    progress = Progress(len(plants) * len(names), quiet=quiet, desc="sweep")
 
     def on_result(i: int, r) -> None:
-        progress.step(not isinstance(r, TaskError) and all(row["status"] == "ok" for row in r))
+        for run in range(tasks[i].runs):
+            progress.step(not isinstance(r, TaskError)
+                          and all(row["status"] == "ok" for row in r[run]))
 
     try:
-        done = executor.run(run_task, tasks, on_result=on_result)
+        done = executor.run(run_block, tasks, on_result=on_result)
     finally:
         progress.close()
     return _collect(config, spec, plants, names, tasks, done, exp, executor, power)
+
+
+def _plants(config: Config, exp: Experiment, spec: SweepSpec | None,
+            plants: Sequence[PlantSpec] | None) -> tuple[SweepSpec | None, list[PlantSpec]]:
+    """The spec (with the seed it uses) and its draws, or the explicit plants (no spec)."""
+    if plants is not None:
+        return None, _explicit(plants)
+    spec = spec or SweepSpec()
+    if spec.seed is None:  # the config's: recorded as the seed actually used
+        spec = dataclasses.replace(spec, seed=config.seed)
+    return spec, draw_plants(config, spec, exp.robot.nv)
+
+
+def _blocks(config: Config, exp: Experiment, plants: list[PlantSpec], names: list[str],
+            power, workers: int, batch_size: int | None) -> list[SweepBlock]:
+    """The plants in equal blocks, a multiple of the workers, each within the batch limit
+    (or ``batch_size``)."""
+    from gtctlc.study.batching import batch_limit, blocks
+
+    limit = batch_limit(exp.settings, exp.robot.nv) if batch_size is None else int(
+        integer(batch_size, "sweep batch_size", minimum=1))  # type: ignore[arg-type]
+    return [SweepBlock(config, tuple((i, plants[i]) for i in block), tuple(names), power)
+            for block in blocks(len(plants), workers, limit)]
 
 
 def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str]:
@@ -210,19 +272,23 @@ def _explicit(plants: Sequence[PlantSpec]) -> list[PlantSpec]:
     return plants
 
 
-def _collect(config, spec, plants, names, tasks, done: Completed, exp, executor,
-             power) -> SweepResult:
+def _collect(config, spec, plants, names, tasks: list[SweepBlock], done: Completed, exp,
+             executor, power) -> SweepResult:
     from gtctlc.study.executors import TaskError
 
     rows: list[dict] = []
     joints = exp.robot.joint_names
     for i, r in done.ordered():
-        if isinstance(r, TaskError):
-            rows += _rows(tasks[i], joints, "error", str(r), _nan_metrics(len(joints)))
+        if isinstance(r, TaskError):  # the whole block: every run of it is an error
+            for key, plant in tasks[i].plants:
+                for name in tasks[i].controllers:
+                    rows += _rows(key, plant, name, joints, "error", str(r),
+                                  _nan_metrics(len(joints)))
         else:
-            rows += r
+            rows += [row for run in r for row in run]
     return SweepResult(config=config, plants=list(plants), controllers=names, rows=rows,
                        spec=spec, backend=f"{executor.name}×{executor.workers}",
-                       total_runs=len(tasks), finished_runs=len(done.results),
+                       total_runs=len(plants) * len(names),
+                       finished_runs=sum(tasks[i].runs for i in done.results),
                        interrupted=done.interrupted, seconds=done.seconds,
                        noise_power=power)

@@ -199,7 +199,7 @@ def summarize(rows: Sequence[dict], controllers: Sequence[str] | None = None) ->
     the percentiles :data:`PERCENTILES` (linear interpolation) and max.
 
     Args:
-        rows: Table rows as :func:`run_task` makes them.
+        rows: Table rows as :func:`~gtctlc.study.sweep.run_block` makes them.
         controllers: Order of the controllers (default: first appearance).
     """
     import numpy as np

@@ -160,20 +160,36 @@ def _round(v: float, digits: int = 6) -> float:
 
 
 class _DEMap:
-    """The ``workers=`` map for DE: the executor's ordered map, tracking the best J."""
+    """The ``workers=`` map for DE: a generation's gain sets in batches, tracking the best J.
 
-    def __init__(self, executor: Executor) -> None:
-        self.executor = executor
+    The population is cut into equal blocks (a multiple of the executor's workers, each
+    within the engine's batch limit for gain sets × plants), and each block is one task:
+    one batch of the engine (:meth:`GainCost.batch`).
+    """
+
+    def __init__(self, executor: Executor, cost: GainCost, per_task: int) -> None:
+        self.executor, self.cost, self.per_task = executor, cost, per_task
         self.best = math.inf
         self.nfev = 0
 
     def __call__(self, func, iterable) -> list[float]:
-        values = self.executor.map(func, iterable)
+        from gtctlc.study.batching import blocks
+
+        xs = list(iterable)  # func is DE's wrapper of self.cost
+        parts = blocks(len(xs), self.executor.workers, self.per_task)
+        done = self.executor.map(_evaluate, [(self.cost, [xs[i] for i in p]) for p in parts])
+        values = [v for chunk in done for v in chunk]
         self.nfev += len(values)
         finite = [v for v in values if math.isfinite(v)]
         if finite:
             self.best = min(self.best, min(finite))
         return values
+
+
+def _evaluate(task) -> list[float]:
+    """One task of the DE map: J of a block of points x (in a worker)."""
+    cost, xs = task
+    return cost.batch(xs)
 
 
 def _variables(spec: TuneSpec, ctype: str, start: dict[str, list[float]], n: int,
@@ -303,7 +319,7 @@ def _search(cost: GainCost, spec: TuneSpec, fbounds: list[tuple[float, float]],
     log_bounds = [(math.log(lo), math.log(hi)) for lo, hi in fbounds]
     x0 = np.zeros(len(cost.variables))
     inside = all(lo <= 0.0 <= hi for lo, hi in log_bounds)
-    demap = _DEMap(executor)
+    demap = _DEMap(executor, cost, cost.sets_per_batch())
     history: list[float] = []
 
     def progress(xk, convergence=0.0) -> None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -114,37 +114,72 @@ class GainCost:
 
     def breakdown(self, gains: Mapping[str, Any]) -> CostBreakdown:
         """Simulate every plant with these gains (tuned keys; the rest fixed)."""
+        return self.breakdowns([gains])[0]
+
+    def breakdowns(self, gain_sets: Sequence[Mapping[str, Any]]) -> list[CostBreakdown]:
+        """The cost of several gain sets, every plant with every set as one batch of the
+        engine (members ordered plant by plant, so that each plant's runs share one
+        Pinocchio pool). A member equals its run alone: the costs do not depend on which
+        gain sets are evaluated together."""
         from gtctlc.config import ControllerConfig
-        from gtctlc.output.metrics import trace_metrics
         from gtctlc.study.cache import experiment_for
-        from gtctlc.study.experiment import make_controller, run_controller
+        from gtctlc.study.experiment import make_controller, run_batch
         from gtctlc.study.sweep import plant_noise
 
+        per = self.sets_per_batch()
+        if len(gain_sets) > per:
+            return [b for i in range(0, len(gain_sets), per)
+                    for b in self.breakdowns(gain_sets[i:i + per])]
         exp = experiment_for(self.config)
-        cc = ControllerConfig(self.controller, self.ctype, {**self.fixed, **dict(gains)})
+        ctrls = [make_controller(ControllerConfig(self.controller, self.ctype,
+                                                  {**self.fixed, **dict(g)}),
+                                 exp.robot, exp)  # CTC/SMC: the nominal model
+                 for g in gain_sets]
+        robots = [p.build(exp) for p in self.plants]
+        noises = [plant_noise(exp, p, self.noise_power) for p in self.plants]
+        members = [(p, g) for p in range(len(self.plants)) for g in range(len(ctrls))]
+        outcomes = run_batch(exp, [ctrls[g] for _, g in members], ["tune"] * len(members),
+                             [robots[p] for p, _ in members], [noises[p] for p, _ in members])
+        runs: list[list] = [[] for _ in ctrls]
+        for (_, g), (trace, failure) in zip(members, outcomes, strict=True):
+            runs[g].append(None if failure is not None else _parts(trace))
+        return [self._summary(r) for r in runs]
+
+    def sets_per_batch(self) -> int:
+        """Gain sets one batch holds with all the plants (the engine's batch limit)."""
+        from gtctlc.study.batching import batch_limit
+
+        n = len(next(iter(self.start.values())))
+        return max(1, batch_limit(self.config.simulation, n) // len(self.plants))
+
+    def _summary(self, runs: list[tuple[float, float, float] | None]) -> CostBreakdown:
+        """The mean cost over the plants of (ITAE, overshoot, chattering) per run, None for
+        a diverged one."""
         w = self.weights
-        costs, parts, diverged = [], [], 0
-        for p in self.plants:
-            ctrl = make_controller(cc, exp.robot, exp)  # CTC/SMC: the nominal model
-            tr, failure = run_controller(exp, ctrl, "tune", p.build(exp),
-                                         plant_noise(exp, p, self.noise_power))
-            if failure is not None:
-                diverged += 1
-                costs.append(w.diverged)
-                continue
-            m = trace_metrics(tr)
-            itae = sum(r["itae"] for r in m)
-            os_ = sum(_zero_nan(r["overshoot_pct"]) for r in m)
-            ch = sum(_zero_nan(r["chattering"]) for r in m)
-            parts.append((itae, os_, ch))
-            costs.append(w.itae * itae + w.overshoot * os_ / 100.0 + w.chattering * ch)
+        parts = [r for r in runs if r is not None]
+        costs = [w.diverged if r is None else
+                 w.itae * r[0] + w.overshoot * r[1] / 100.0 + w.chattering * r[2] for r in runs]
         mean = ([sum(v) / len(parts) for v in zip(*parts, strict=True)] if parts
                 else [math.nan] * 3)
         return CostBreakdown(J=sum(costs) / len(costs), itae=mean[0], overshoot_pct=mean[1],
-                             chattering=mean[2], diverged=diverged, plants=len(self.plants))
+                             chattering=mean[2], diverged=len(runs) - len(parts),
+                             plants=len(self.plants))
 
     def __call__(self, x) -> float:
         return self.breakdown(self.gains(x)).J
+
+    def batch(self, xs: Sequence) -> list[float]:
+        """J at several points x (ln factors), evaluated as one batch."""
+        return [b.J for b in self.breakdowns([self.gains(x) for x in xs])]
+
+
+def _parts(trace) -> tuple[float, float, float]:
+    """Σ_j ITAE_j [rad·s²], Σ_j overshoot_j [%] and Σ_j chattering_j [N·m] of one run."""
+    from gtctlc.output.metrics import trace_metrics
+
+    m = trace_metrics(trace)
+    return (sum(r["itae"] for r in m), sum(_zero_nan(r["overshoot_pct"]) for r in m),
+            sum(_zero_nan(r["chattering"]) for r in m))
 
 
 def _zero_nan(v: float) -> float:

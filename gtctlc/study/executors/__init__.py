@@ -10,9 +10,9 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 
+from gtctlc.checks import usable_cpus
 from gtctlc.study.executors.base import (
     Completed,
     Executor,
@@ -28,11 +28,8 @@ __all__ = ["Completed", "DaskExecutor", "Executor", "ProcessExecutor", "SerialEx
 
 
 def default_workers() -> int:
-    """Local processes by default: the CPUs this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    """Local processes by default: the CPUs this process may use (one thread each)."""
+    return usable_cpus()
 
 
 def make_executor(workers: int | None = None, dask: str | None = None, *,

@@ -39,8 +39,8 @@ from typing import Any
 from gtctlc.checks import integer
 from gtctlc.errors import TaskFailed
 
-__all__ = ["Completed", "Executor", "SerialExecutor", "TaskError", "call_task",
-           "capture_error", "check_workers"]
+__all__ = ["WORKER_THREADS", "Completed", "Executor", "SerialExecutor", "TaskError", "call_task",
+           "capture_error", "check_workers", "single_threaded_workers"]
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,27 @@ def call_task(fn: Callable[[Any], Any], index: int, item: Any) -> tuple[bool, An
         return True, fn(item)
     except Exception as exc:  # noqa: BLE001 - every task failure is data
         return False, capture_error(index, exc)
+
+
+#: Thread counts a worker process starts with: the engine's Pinocchio calls run on one
+#: OpenMP thread and the parallelism comes from the processes, so that workers × threads
+#: stays within the CPUs (DESIGN.md, "One engine, vectorised over runs").
+WORKER_THREADS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                  "MKL_NUM_THREADS": "1"}
+
+
+def single_threaded_workers() -> None:
+    """Give the worker processes started from now on one thread each (OpenMP, BLAS).
+
+    Sets :data:`WORKER_THREADS` in this process's environment, where not set already:
+    worker processes (and the forkserver, started once per process) inherit it when
+    they start, and libraries read it when they load. This process's own, already
+    loaded libraries keep their threads.
+    """
+    import os
+
+    for key, value in WORKER_THREADS.items():
+        os.environ.setdefault(key, value)
 
 
 def check_workers(workers) -> int:

@@ -15,6 +15,7 @@ from gtctlc.study.executors.base import (
     call_task,
     capture_error,
     check_workers,
+    single_threaded_workers,
 )
 
 __all__ = ["DaskExecutor"]
@@ -53,6 +54,7 @@ class DaskExecutor(Executor):
                 raise ExecutorError("the Dask backend needs dask[distributed]: "
                                   "pip install 'gtctlc[dask]'") from None
             if self.address is None:
+                single_threaded_workers()  # the LocalCluster's processes inherit it
                 with _sigint_ignored():  # inherited: Ctrl-C is this process's to handle
                     self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                  processes=True, host="127.0.0.1",

@@ -11,6 +11,7 @@ from gtctlc.study.executors.base import (
     call_task,
     capture_error,
     check_workers,
+    single_threaded_workers,
 )
 
 __all__ = ["ProcessExecutor"]
@@ -79,6 +80,7 @@ class ProcessExecutor(Executor):
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
+            single_threaded_workers()  # before the forkserver and the workers start
             ctx = mp.get_context(self.start_method)
             if self.start_method == "forkserver" and self.preload:
                 ctx.set_forkserver_preload(list(self.preload))

@@ -1,0 +1,127 @@
+"""How a suite's runs are batched: one batch per controller, over its scenarios.
+
+The runs of one controller on the suite's scenarios (its step on the nominal arm, the
+disturbed step on the same arm, the model-error plant) are stepped together as one
+batch of the engine (:func:`gtctlc.study.experiment.run_batch`): the nominal members
+share one Pinocchio pool, and a member equals its run alone, so the suite's numbers do
+not depend on the batching. The disturbance's noise is scaled by the signal
+controller's undisturbed step run, so that run goes first, alone (it counts as the
+suite's own step run when the suite has one); then every controller's batch, the
+costliest first so that no worker idles at the end. The batches run in this process
+(:func:`run_serially`) or on an executor's workers (:func:`run_on`), with identical
+traces.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from gtctlc.config import Config
+from gtctlc.controllers.registry import family
+from gtctlc.errors import TaskFailed
+from gtctlc.sim.trace import Trace
+from gtctlc.study.cache import experiment_for
+from gtctlc.study.experiment import Experiment, RunFailure, run_batch
+from gtctlc.study.progress import Progress
+
+__all__ = ["Runs", "SuiteBatch", "plan", "run_on", "run_serially", "run_suite_batch",
+           "with_noise"]
+
+Runs = dict[tuple[str, str], tuple[Trace, RunFailure | None]]
+
+
+@dataclass(frozen=True)
+class SuiteBatch:
+    """One controller's runs on some scenarios, as one batch (picklable for workers).
+
+    Attributes:
+        config: The (frozen) config; a worker builds its Experiment once.
+        controller: The controller's name in the config.
+        scenarios: The scenarios, one member each.
+        disturbance: The scenario-2 noise (N+1, n) [N·m], for a ``disturbance`` member.
+        counted: The runs are the suite's (False: the signal run the suite did not ask for).
+    """
+
+    config: Config
+    controller: str
+    scenarios: tuple[str, ...]
+    disturbance: np.ndarray | None = None
+    counted: bool = True
+
+
+def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
+    """Simulate one batch: (trace, failure or None) per scenario, in order."""
+    ctrl = exp.controller(batch.controller)
+    k = len(batch.scenarios)
+    return list(run_batch(exp, [ctrl] * k, batch.scenarios,
+                          [exp.plant(s) for s in batch.scenarios],
+                          [batch.disturbance if s == "disturbance" else None
+                           for s in batch.scenarios]))
+
+
+def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
+    """A batch in a worker (the Experiment built once per process and config)."""
+    return run_suite_batch(experiment_for(batch.config), batch)
+
+
+def plan(cfg: Config, scenarios: list[str], names: list[str]
+         ) -> tuple[list[SuiteBatch], list[SuiteBatch]]:
+    """The batches before the noise is known, and those that need it (without it yet).
+
+    The signal controller's undisturbed step run goes first, alone, when the noise needs
+    it: when the config gives no ``signal_power`` and the suite runs over its own horizon.
+    """
+    by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
+    d = cfg.scenarios.disturbance
+    if "disturbance" not in scenarios:
+        return [SuiteBatch(cfg, n, tuple(scenarios)) for n in by_cost], []
+    if d.signal_power is not None or cfg.simulation.duration != cfg.horizon:
+        # the noise does not need a run of this suite (given, or measured apart, once)
+        return [], [SuiteBatch(cfg, n, tuple(scenarios)) for n in by_cost]
+    signal = d.signal_controller
+    counted = "step" in scenarios and signal in names
+    first = [SuiteBatch(cfg, signal, ("step",), counted=counted)]
+    rest = [SuiteBatch(cfg, n, tuple(s for s in scenarios
+                                     if not (counted and n == signal and s == "step")))
+            for n in by_cost]
+    return first, [b for b in rest if b.scenarios]
+
+
+def run_serially(exp: Experiment, batches: list[SuiteBatch], runs: Runs,
+                 progress: Progress) -> None:
+    """Run batches in this process, on the caller's Experiment, into ``runs``."""
+    for batch in batches:
+        _file(batch, run_suite_batch(exp, batch), runs, progress)
+
+
+def run_on(executor) -> Callable[[Experiment, list[SuiteBatch], Runs, Progress], None]:
+    """Run batches on an executor's workers into ``runs`` (a task error stops the suite)."""
+    def run(exp: Experiment, batches: list[SuiteBatch], runs: Runs,
+            progress: Progress) -> None:
+        done = executor.run(_run_task, batches, on_result=lambda i, r: _file(
+            batches[i], r, runs, progress) if isinstance(r, list) else None)
+        if done.interrupted:
+            raise KeyboardInterrupt
+        for _, r in done.ordered():
+            if not isinstance(r, list):
+                raise TaskFailed(r)
+
+    return run
+
+
+def with_noise(batches: list[SuiteBatch], noise: np.ndarray) -> list[SuiteBatch]:
+    """The batches with the scenario-2 noise filled in."""
+    return [dataclasses.replace(b, disturbance=noise) for b in batches]
+
+
+def _file(batch: SuiteBatch, outcomes: list[tuple[Trace, RunFailure | None]], runs: Runs,
+          progress: Progress) -> None:
+    for scenario, outcome in zip(batch.scenarios, outcomes, strict=True):
+        runs[(scenario, batch.controller)] = outcome
+        if batch.counted:
+            progress.step(outcome[1] is None, label=f"{scenario}/{batch.controller}",
+                          note="diverged" if outcome[1] else "ok")
