@@ -1,12 +1,22 @@
-"""Control step cost of each controller, RK4 plant included, over the Pinocchio floor.
+"""Cost of a run-step (one control period of one run) at B = 1, 8, 64, 256, per controller.
 
-For each of the six controllers, a 10 s, 1 kHz step run of the paper's PUMA arm is
-timed through :func:`gtctlc.sim.engine.simulate`, and divided by the *floor*: a loop making
-the same Pinocchio calls per control step (the controller's model calls — one RNEA for
-CTC and SMC, none for the fuzzy controllers — plus 4 × ABA for the RK4 stages) with no
-other work. Both are timed in the same process, interleaved, best of ``repeats``.
+For each of the six controllers on the paper's PUMA (RK4 plant, 1 kHz, one OpenMP
+thread), the engine steps a batch of B runs on one shared plant, and B = 64 runs on
+plants of their own (perturbed masses: stacked models); the cost per run-step is the
+batch's CPU time over B × (N + 1), with N ≥ 1000 steps so that the batch's setup
+(each member's gains stacked into rows) counts for at most a few per cent. Beside it, in
+the same process and interleaved (best of ``repeats``, process CPU time, so that a
+descheduled moment does not count):
 
-Target (issue 6): ratio ≤ 2.5 for every controller.
+* the *floor*: a Python loop of one run's Pinocchio calls per step and nothing else
+  (4 × ABA; plus 1 CRBA + 1 NLE for the model-based CTC and SMC);
+* *today*: the single-run loop before the batched engine (``benchmarks/legacy.py``,
+  its hand-strided RK4 and float paths), at B = 1.
+
+Targets (issue 14): at B = 64 on a shared plant every controller ≤ 0.7 × the floor (the
+compiled loop's 3.4 µs on the machine that target was set on; this one is slower, so the
+ratio is the measure); on plants of their own ≤ 1.5 × the floor; at B = 1 no slower than
+today (ratio ≤ 1.0, ±5 % is this machine's noise).
 """
 
 from __future__ import annotations
@@ -17,66 +27,122 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-TARGET_RATIO = 2.5
+TARGET_SHARED = 0.7  # × floor, B = 64 on one plant
+TARGET_OWN = 1.5  # × floor, B = 64 on plants of their own
+BATCHES = (1, 8, 64, 256)
 
 
-def _floor_per_step(model, n_steps: int, model_calls: int) -> float:
+def _floor(model, steps: int, model_based: bool):
+    """A loop of one run's Pinocchio calls per step (nothing else)."""
     data = model.createData()
-    q = np.zeros(model.nq)
-    v = np.zeros(model.nv)
-    tau = np.zeros(model.nv)
-    aba, rnea = pin.aba, pin.rnea
-    t0 = time.perf_counter()
-    for _ in range(n_steps):
-        for _ in range(model_calls):
-            rnea(model, data, q, v, tau)
-        aba(model, data, q, v, tau)
-        aba(model, data, q, v, tau)
-        aba(model, data, q, v, tau)
-        aba(model, data, q, v, tau)
-    return (time.perf_counter() - t0) / n_steps
+    q, v, tau = np.array([-0.5, -0.5, -1.0]), np.zeros(model.nv), np.zeros(model.nv)
+    aba, crba, nle = pin.aba, pin.crba, pin.nonLinearEffects
+
+    def loop() -> None:
+        for _ in range(steps):
+            if model_based:
+                crba(model, data, q)
+                nle(model, data, q, v)
+            aba(model, data, q, v, tau)
+            aba(model, data, q, v, tau)
+            aba(model, data, q, v, tau)
+            aba(model, data, q, v, tau)
+    return loop
+
+
+def _best(fns: dict, repeats: int) -> dict:
+    """Best process CPU time of each function [s]; every repeat runs each once."""
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(repeats):
+        for key, fn in fns.items():
+            t0 = time.process_time()
+            fn()
+            best[key] = min(best[key], time.process_time() - t0)
+    return best
+
+
+def _timed(exp, name: str, quick: bool) -> tuple[dict, dict]:
+    """The functions to time for one controller, and the run-steps each makes."""
+    from benchmarks.legacy import legacy_controller, legacy_simulate
+    from gtctlc.sim import SimulationSettings, simulate_batch
+
+    ctrl, robot = exp.controller(name), exp.robot
+    rng = np.random.default_rng(14)
+    own = [robot.perturbed(mass_scale=s) for s in rng.uniform(0.8, 1.2, (64, robot.nv))]
+    fns, steps = {}, {}
+
+    def settings(B: int) -> SimulationSettings:
+        # ≥ 1000 steps: a batch's setup (stacking B members' gains) is then ≤ 2 % of it
+        N = max(100 if quick else 1000, 2000 // B)
+        return SimulationSettings(duration=N * 1e-3)
+
+    for B in BATCHES:
+        s = settings(B)
+        fns[f"B{B}"] = (lambda s=s, B=B: simulate_batch(robot, [ctrl] * B, exp.reference, s,
+                                                       q0=exp.home))
+        steps[f"B{B}"] = B * (s.n_steps + 1)
+    s64, s1 = settings(64), settings(1)
+    fns["own64"] = lambda: simulate_batch(own, ctrl, exp.reference, s64, q0=exp.home)
+    steps["own64"] = 64 * (s64.n_steps + 1)
+    fns["today"] = lambda: legacy_simulate(robot, legacy_controller(ctrl), exp.reference, s1,
+                                           exp.home)
+    steps["today"] = s1.n_steps + 1
+    fns["floor"] = _floor(robot.model, 2000, ctrl.uses_model)
+    steps["floor"] = 2000
+    return fns, steps
 
 
 def run(quick: bool = False, repeats: int = 3) -> dict:
-    """Time each controller's control step and its floor; returns the numbers.
+    """Time every controller at every batch size, its floor and today's loop.
 
     Args:
-        quick: 1 s runs instead of 10 s.
-        repeats: Best of this many timings for each.
+        quick: Fewer steps and one repeat (a smoke test).
+        repeats: Best of this many interleaved timings.
     """
-    from gtctlc import SimulationSettings, build_experiment, simulate
+    import os
+
+    from gtctlc import build_experiment
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         exp = build_experiment("paper")
-    duration = 1.0 if quick else 10.0
-    settings = SimulationSettings(duration=duration, control_dt=1e-3, plant_dt=1e-3)
-    n_steps = settings.n_steps
     rows = []
+    load = os.getloadavg()[0]
     for name in exp.controller_names:
-        ctrl = exp.controller(name)
-        calls = 1 if ctrl.uses_model else 0
-        best_sim, best_floor = float("inf"), float("inf")
-        for _ in range(repeats):
-            best_floor = min(best_floor, _floor_per_step(exp.robot.model, n_steps, calls))
-            t0 = time.perf_counter()
-            simulate(exp.robot, exp.controller(name), exp.reference, settings)
-            best_sim = min(best_sim, (time.perf_counter() - t0) / (n_steps + 1))
-        ratio = best_sim / best_floor
-        rows.append({"controller": name, "step_us": best_sim * 1e6,
-                     "floor_us": best_floor * 1e6, "ratio": ratio,
-                     "target": TARGET_RATIO, "met": ratio <= TARGET_RATIO})
-    return {"name": "control_step", "duration_s": duration, "rows": rows}
+        fns, steps = _timed(exp, name, quick)
+        best = _best(fns, 1 if quick else repeats)
+        us = {k: best[k] / steps[k] * 1e6 for k in fns}
+        floor = us["floor"]
+        rows.append({"controller": name, "floor_us": floor, "today_us": us["today"],
+                     **{f"B{B}_us": us[f"B{B}"] for B in BATCHES}, "own64_us": us["own64"],
+                     **{f"B{B}_floor": us[f"B{B}"] / floor for B in BATCHES},
+                     "own64_floor": us["own64"] / floor,
+                     "B1_today": us["B1"] / us["today"]})
+    return {"name": "control_step", "rows": rows, "load_before": load,
+            "load_after": os.getloadavg()[0], "target_shared": TARGET_SHARED,
+            "target_own": TARGET_OWN}
+
+
+def _verdict(ratio: float, target: float) -> str:
+    return "ok" if ratio <= target else f"MISSED by {ratio / target:.2f}×"
 
 
 def report(result: dict) -> str:
-    lines = [f"Control step (PUMA, {result['duration_s']:g} s at 1 kHz, RK4 plant), "
-             f"target ≤ {TARGET_RATIO}× floor:",
-             f"  {'controller':<8} {'step µs':>9} {'floor µs':>9} {'ratio':>6}  verdict"]
+    lines = [f"Run-step cost (PUMA, 1 kHz RK4, 1 thread; load {result['load_before']:.1f} → "
+             f"{result['load_after']:.1f}), µs per run-step and × the floor of one run's "
+             "Pinocchio calls:",
+             f"  {'law':<7} {'floor':>6} {'today':>6} {'B=1':>6} {'×today':>6} "
+             + " ".join(f"{'B=' + str(B):>12}" for B in BATCHES[1:])
+             + f" {'own B=64':>12}  verdicts (B=64 ≤ {result['target_shared']}, "
+             f"own ≤ {result['target_own']}, B=1 ≤ today)"]
     for r in result["rows"]:
-        verdict = "ok" if r["met"] else f"MISSED by {r['ratio'] / r['target']:.2f}×"
-        lines.append(f"  {r['controller']:<8} {r['step_us']:9.1f} {r['floor_us']:9.1f} "
-                     f"{r['ratio']:6.2f}  {verdict}")
+        cells = " ".join(f"{r[f'B{B}_us']:6.2f} {r[f'B{B}_floor']:4.2f}×" for B in BATCHES[1:])
+        verdicts = ", ".join([_verdict(r["B64_floor"], result["target_shared"]),
+                              _verdict(r["own64_floor"], result["target_own"]),
+                              _verdict(r["B1_today"], 1.0)])
+        lines.append(f"  {r['controller']:<7} {r['floor_us']:6.2f} {r['today_us']:6.2f} "
+                     f"{r['B1_us']:6.2f} {r['B1_today']:6.2f} {cells} "
+                     f"{r['own64_us']:6.2f} {r['own64_floor']:4.2f}×  {verdicts}")
     return "\n".join(lines)
 
 

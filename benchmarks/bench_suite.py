@@ -4,11 +4,16 @@ Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on th
 config into a temporary folder and reports the wall time, split into simulation and writing,
 and writing into tables and traces, the comparison animations and figures (drawn on the
 worker processes at the same time as the other two, so those parts overlap).
-Target (issue 6): the whole suite ≤ 10 s on this machine.
+Beside it, the suite's 18 runs simulated serially in this process (process CPU time, best
+of ``repeats``, interleaved): through ``run_suite`` (the engine: one batch per controller)
+and one by one through the loop before the batched engine (``benchmarks/legacy.py``).
+Targets: the whole suite ≤ 10 s on this machine (issue 6); its simulation no slower than
+today's loop (issue 14).
 """
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 import warnings
@@ -17,7 +22,34 @@ from pathlib import Path
 TARGET_S = 10.0
 
 
-def run(quick: bool = False) -> dict:
+def _simulation_side_by_side(cfg, repeats: int) -> dict:
+    """CPU seconds of the suite's runs: the engine (serially) and today's loop, one by one."""
+    from benchmarks.legacy import legacy_controller, legacy_simulate
+    from gtctlc import run_suite
+    from gtctlc.study.experiment import build_experiment
+
+    exp = build_experiment(cfg)
+    suite = run_suite(exp, workers=1)
+    noise = {name: suite.trace("disturbance", name).tau_dist for name in suite.controllers()}
+
+    def today() -> None:
+        for scenario in suite.scenarios():
+            for name in suite.controllers():
+                legacy_simulate(exp.plant(scenario), legacy_controller(exp.controller(name)),
+                                exp.reference, exp.settings, exp.home,
+                                noise[name] if scenario == "disturbance" else None, scenario)
+
+    best = {"engine": math.inf, "today": math.inf}
+    for _ in range(repeats):
+        for key, fn in (("engine", lambda: run_suite(exp, workers=1)), ("today", today)):
+            t0 = time.process_time()
+            fn()
+            best[key] = min(best[key], time.process_time() - t0)
+    return {"engine_cpu_s": best["engine"], "today_cpu_s": best["today"],
+            "ratio": best["engine"] / best["today"]}
+
+
+def run(quick: bool = False, repeats: int = 2) -> dict:
     from gtctlc import load_config, run_and_write
 
     with warnings.catch_warnings():
@@ -29,17 +61,23 @@ def run(quick: bool = False) -> dict:
             t0 = time.perf_counter()
             result, _ = run_and_write(cfg, Path(tmp) / "run")  # what `gtctlc run` does
             total = time.perf_counter() - t0
+        side = _simulation_side_by_side(cfg, 1 if quick else repeats)
     phases = {k: result.timings.get(k, 0.0) for k in ("simulation", "writing", "tables",
                                                         "animations", "figures")}
     return {"name": "suite", "duration_s": cfg.simulation.duration, "total_s": total,
-            "phases": phases, "target": TARGET_S, "met": total <= TARGET_S}
+            "phases": phases, "target": TARGET_S, "met": total <= TARGET_S,
+            "simulation_serial": side}
 
 
 def report(result: dict) -> str:
     verdict = "ok" if result["met"] else f"MISSED by {result['total_s'] / TARGET_S:.2f}×"
     phases = ", ".join(f"{k} {v:.2f} s" for k, v in result["phases"].items())
+    side = result["simulation_serial"]
+    side_verdict = "ok" if side["ratio"] <= 1.0 else f"MISSED by {side['ratio']:.2f}×"
     return (f"Paper suite (6 × 3 runs of {result['duration_s']:g} s), target ≤ {TARGET_S:g} "
-            f"s:\n  total {result['total_s']:.2f} s ({phases})  {verdict}")
+            f"s:\n  total {result['total_s']:.2f} s ({phases})  {verdict}\n"
+            f"  its runs serially, CPU time: the engine {side['engine_cpu_s']:.2f} s, today's "
+            f"loop {side['today_cpu_s']:.2f} s ({side['ratio']:.2f}× today's)  {side_verdict}")
 
 
 if __name__ == "__main__":

@@ -118,13 +118,16 @@ def legacy_controller(ctrl) -> _Legacy:
     return _Legacy(ctrl)
 
 
-def legacy_simulate(plant, controller, reference, settings, q0) -> np.ndarray:
-    """Today's single-run loop (RK4, no disturbance); returns the (N+1, 2n) states."""
+def legacy_simulate(plant, controller, reference, settings, q0, disturbance=None,
+                    scenario: str = "step"):
+    """Today's single-run loop (RK4): the run's Trace (no divergence handling)."""
     from gtctlc.sim.reference import RefSample
+    from gtctlc.sim.trace import Trace
 
     s, n = settings, plant.nv
     N = s.n_steps
     ref = reference.evaluate(s.times)
+    dist = np.zeros((N + 1, n)) if disturbance is None else np.asarray(disturbance, float)
     QV, TAU_CMD, TAU = np.empty((N + 1, 2 * n)), np.empty((N + 1, n)), np.empty((N + 1, n))
     limit = np.where(plant.effort_limits > 0, plant.effort_limits, np.inf)
     neg_limit = -limit
@@ -134,7 +137,8 @@ def legacy_simulate(plant, controller, reference, settings, q0) -> np.ndarray:
     q_view, v_view = X[:n].view(), X[n:].view()
     q_view.flags.writeable = v_view.flags.writeable = False
     torque, minimum, maximum, copyto = controller.torque, np.minimum, np.maximum, np.copyto
-    qv_rows, tau_rows, cmd_rows = list(QV), list(TAU), list(TAU_CMD)
+    qv_rows, tau_rows, cmd_rows, dist_rows = list(QV), list(TAU), list(TAU_CMD), list(dist)
+    tau_in = np.empty(n)
     times = s.times.tolist()
     last = 0
     for k in range(N + 1):
@@ -149,8 +153,16 @@ def legacy_simulate(plant, controller, reference, settings, q0) -> np.ndarray:
         minimum(tau_cmd, limit, out=tau)
         maximum(tau, neg_limit, out=tau)
         if k < N:
-            step(tau)
-    return QV
+            if disturbance is not None:
+                np.add(tau, dist_rows[k], out=tau_in)
+                step(tau_in)
+            else:
+                step(tau)
+    return Trace(t=s.times, q=QV[:, :n].copy(), v=QV[:, n:].copy(), q_d=ref.q, v_d=ref.v,
+                 tau_cmd=TAU_CMD, tau=TAU, tau_dist=dist, saturated=np.abs(TAU_CMD) > limit,
+                 controller=controller.name, scenario=scenario,
+                 joint_names=list(plant.joint_names),
+                 settings={"velocity_limits": plant.velocity_limits.tolist()})
 
 
 def _plant_stepper(plant, s, X):

@@ -56,8 +56,8 @@ if TYPE_CHECKING:
     from gtctlc.study.executors import Executor
     from gtctlc.study.plants import SweepSpec
 
-__all__ = ["CostBreakdown", "CostWeights", "GainCost", "TuneResult", "TuneSpec", "read_bounds",
-           "tune"]
+__all__ = ["CostBreakdown", "CostWeights", "GainCost", "TuneResult", "TuneSpec", "cost_of",
+           "read_bounds", "tune"]
 
 
 @dataclass(frozen=True)
@@ -260,7 +260,7 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
     ctype = config.controller(spec.controller).type  # did-you-mean on a wrong name
     if spec.seed is None:  # the config's: recorded in tune.json as the seed actually used
         spec = dataclasses.replace(spec, seed=config.seed)
-    cost, fbounds = _cost(config, spec)
+    cost, fbounds = cost_of(config, spec)
     executor = executor or SerialExecutor()
     t0 = time.perf_counter()
     before = cost.breakdown(cost.start)
@@ -280,8 +280,9 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
         seconds=time.perf_counter() - t0, backend=f"{executor.name}×{executor.workers}")
 
 
-def _cost(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float, float]]]:
-    """The cost function over the spec's variables, and their factor bounds."""
+def cost_of(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float, float]]]:
+    """The cost :func:`tune` minimises for a spec (a GainCost of x, the ln factors of the
+    spec's variables), and each variable's bounds on its factor (lo, hi), x = ln(factor)."""
     from gtctlc.study.cache import build_and_cache
     from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
     from gtctlc.study.sweep import signal_noise_power
