@@ -50,6 +50,16 @@ def paper_suite():
     return _quiet(run_suite, "paper", workers=1)
 
 
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """Headless Chromium with the network off (tests/browser.py), one per test module."""
+    from browser import open_browser
+
+    chromium = open_browser(tmp_path_factory.mktemp("profile"))
+    yield chromium
+    chromium.close()
+
+
 @pytest.fixture()
 def rng() -> np.random.Generator:
     return np.random.default_rng(20111)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from html.parser import HTMLParser
 
 import pytest
 
@@ -11,39 +10,10 @@ from gtctlc.cli import main
 from gtctlc.config import load_config
 from gtctlc.study.tune import TuneSpec, tune
 
-from browser import Page, open_browser
+from browser import Page
+from html_tables import Tables
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
-
-
-class Tables(HTMLParser):
-    """The tables of an HTML text: a list of rows (lists of cell texts) per table."""
-
-    def __init__(self, text: str) -> None:
-        super().__init__()
-        self.tables: list[list[list[str]]] = []
-        self.images: list[str] = []
-        self._cell: list[str] | None = None
-        self.feed(text)
-
-    def handle_starttag(self, tag, attrs):
-        if tag == "table":
-            self.tables.append([])
-        elif tag == "tr":
-            self.tables[-1].append([])
-        elif tag in ("td", "th"):
-            self._cell = []
-        elif tag == "img":
-            self.images.append(dict(attrs)["src"])
-
-    def handle_data(self, data):
-        if self._cell is not None:
-            self._cell.append(data)
-
-    def handle_endtag(self, tag):
-        if tag in ("td", "th") and self._cell is not None:
-            self.tables[-1][-1].append("".join(self._cell))
-            self._cell = None
 
 
 @pytest.fixture(scope="module")
@@ -122,13 +92,6 @@ def test_results_render_as_tables_in_jupyter(sweep_folder, tuned):
     (table,) = Tables(result._repr_html_()).tables
     assert table[0] == ["item", "unit", "before", "after"] and len(table) == 1 + len(
         result.table())
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    chromium = open_browser(tmp_path_factory.mktemp("profile"))
-    yield chromium
-    chromium.close()
 
 
 @pytest.mark.parametrize("which", ["sweep", "tune"])

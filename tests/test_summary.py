@@ -52,16 +52,16 @@ def test_each_cell_is_the_worst_joint():
     assert ctc["steady_state_error_rad"] == pytest.approx(3e-3)  # largest |e|, sign kept
     assert smc["steady_state_error_rad"] == pytest.approx(6e-3)
     assert ctc["rms_error_rad"] == 0.05 and ctc["worst_joint"] == "j2"
-    assert ctc["status"] == "ok" and smc["status"] == "diverged"
+    assert ctc["status"] == ctc["health"] == "ok" and smc["health"] == "diverged"
     assert scenario_summary(_records(), "disturbance")[0]["controller"] == "CTC"
 
 
 def test_console_summary_is_compact_and_aligned():
     text = summary_text(_records(), "step")
     lines = text.splitlines()
-    assert len(lines) == 3 and max(len(line) for line in lines) < 100
+    assert len(lines) == 3 and max(len(line) for line in lines) < 90
     assert lines[0].split("  ")[:3] == ["controller", "overshoot [%]", "rise [s]"]
-    assert lines[1].split() == ["CTC", "3", "0.3", "2.5", "0.003", "0.05", "j2", "ok"]
+    assert lines[1].split() == ["CTC", "3", "0.3", "2.5", "0.003", "0.05", "ok"]
     assert lines[2].split()[-1] == "diverged"
     # numbers right-aligned under their heading
     end = lines[0].index("rise [s]") + len("rise [s]")

@@ -27,7 +27,6 @@ from browser import (  # noqa: E402
     changed_fraction,
     decode_png,
     open_animation,
-    open_browser,
 )
 from conftest import step_lags as lags  # noqa: E402
 from conftest import ur5_models  # noqa: E402
@@ -47,13 +46,6 @@ SCENE = """(() => { let meshes = 0, transparent = 0; const geoms = new Set();
     geoms.add(o.geometry.uuid); if (o.material.transparent) transparent++; } });
   return {meshes, transparent, geometries: geoms.size,
           actions: viewer.animator.actions.length, duration: gtctlc.duration}; })()"""
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    chromium = open_browser(tmp_path_factory.mktemp("profile"))
-    yield chromium
-    chromium.close()
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from gtctlc.cli import main
 from gtctlc.output.comparison import PAPER_CLAIMS
 from gtctlc.viz import empty_scene_html
 
-from browser import Page, changed_fraction, decode_png, open_animation, open_browser, render
+from browser import Page, changed_fraction, decode_png, open_animation, render
 
 MIN_CHANGED_FRACTION = 0.01  # the arm must change ≥ 1 % of the pixels of the empty scene
 METRIC_KEYS = ("scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
@@ -111,13 +111,6 @@ def test_pngs_decode_and_are_not_blank(run_folder):
         assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20  # several line colours
 
 
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    chromium = open_browser(tmp_path_factory.mktemp("profile"))
-    yield chromium
-    chromium.close()
-
-
 def test_every_html_loads_offline_without_errors_and_draws_the_arms(run_folder, browser):
     empty = Page(browser, empty_scene_html(run_folder.parent / "empty" / "empty.html"))
     empty.wait_for("window.gtctlc && window.gtctlc.ready")
@@ -160,7 +153,10 @@ def test_every_phase_shows_progress_and_every_time_means_one_thing(tmp_path, cap
     for group in (runs, files):
         times = [float(re.search(r"at (\d+\.\d+) s", ln).group(1)) for ln in group]
         assert times == sorted(times)
-    last = captured.out.splitlines()[-1]
+    out = captured.out.splitlines()
+    assert max(len(line) for line in out if not line.startswith("Results in")) <= 100
+    last = " ".join(line.strip() for line in out[out.index(next(
+        line for line in out if line.startswith("Results in"))) + 1:])
     assert re.fullmatch(r"\d+\.\d s in all: simulation \d+\.\d s, writing \d+\.\d s "
-                        r"\(tables and traces \d+\.\d s, animations \d+\.\d s, figures "
+                        r"\(tables, traces \d+\.\d s, animations \d+\.\d s, figures "
                         r"\d+\.\d s\)", last), last

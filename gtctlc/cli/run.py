@@ -8,8 +8,10 @@ from dataclasses import replace
 
 from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
 
-__all__ = ["EXIT_UNHEALTHY", "register"]
+__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register"]
 
+#: The console summary's longest line [characters].
+CONSOLE_WIDTH = 100
 #: Exit status when every run diverged, or with --strict when any is flagged or diverged.
 EXIT_UNHEALTHY = 3
 
@@ -19,7 +21,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "run", help="run a config's scenarios for its controllers and write a run folder",
         description="Run every enabled scenario (step, disturbance, model_error) of CONFIG "
-                    "for its controllers, print the metrics table and the paper comparison, "
+                    "for its controllers, print a summary per scenario (and, for the paper's "
+                    "config, the paper comparison), "
                     "and write the run folder (metrics, figures, one animation per scenario "
                     "comparing the controllers, report.html). Every run gets a status: ok, "
                     "flagged (saturated, chattering, unsettled, over_velocity) or diverged. "
@@ -68,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
         workers=args.workers, force=args.force, figures=False if args.no_figures else None,
         animations=False if args.no_animations else None, before_writing=print_tables)
-    print(f"Results in {folder} (report: {folder / 'report.html'})")
+    print(f"Results in {folder} (start with report.html)")
     print(timing_line(result, time.perf_counter() - t0))
     statuses = [s for s, _ in run_statuses(result.records).values()]
     if statuses and all(s == "diverged" for s in statuses):
@@ -80,34 +83,51 @@ def run(args: argparse.Namespace) -> int:
 
 def timing_line(result, total: float) -> str:
     """Where the time went, each figure a wall time [s]: in all, simulating, writing,
-    and the parts of writing (figures drawn alongside the others on worker processes)."""
+    and the parts of writing (figures drawn alongside the others on worker processes);
+    the parts on a second line if one would be over :data:`CONSOLE_WIDTH` characters."""
     t = result.timings
-    parts = [f"tables and traces {t.get('tables', 0.0):.1f} s"]
+    parts = [f"tables, traces {t.get('tables', 0.0):.1f} s"]
     if "animations" in t:
         parts.append(f"animations {t['animations']:.1f} s")
     if "figures" in t:
-        alongside = (f" on {result.workers} worker processes, alongside"
-                     if result.workers > 1 else "")
+        alongside = f" on {result.workers} workers alongside" if result.workers > 1 else ""
         parts.append(f"figures {t['figures']:.1f} s{alongside}")
-    return (f"{total:.1f} s in all: simulation {t.get('simulation', 0.0):.1f} s, writing "
-            f"{t.get('writing', 0.0):.1f} s ({', '.join(parts)})")
+    head = (f"{total:.1f} s in all: simulation {t.get('simulation', 0.0):.1f} s, writing "
+            f"{t.get('writing', 0.0):.1f} s")
+    tail = f"({', '.join(parts)})"
+    fits = len(head) + 1 + len(tail) <= CONSOLE_WIDTH
+    return f"{head} {tail}" if fits else f"{head}\n  {tail}"
 
 
 def print_tables(result) -> None:
-    """The metrics table and the paper comparison of a suite result, on stdout."""
-    from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+    """The console summary of a suite result on stdout, no line over 100 characters: per
+    scenario one row per controller (its key metrics on its worst joint, its status), the
+    run health (each flagged run with its flags), and for the paper's config the paper's
+    claims beside ours. Every metric of every joint is in the run folder
+    (metrics.md, .csv, .json, report.html)."""
+    import textwrap
+
+    from gtctlc.output.comparison import compare_with_paper
     from gtctlc.output.health import health_line
-    from gtctlc.output.metrics import records_to_markdown
+    from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
+    from gtctlc.output.summary import summary_text
 
     records = result.records
-    keys = ["scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
-            "settling_time_s", "steady_state_error_rad", "rms_error_rad", "peak_torque_nm",
-            "chattering", "saturation_pct", "velocity_limit_pct", "status", "flags"]
-    print(records_to_markdown(records, keys))
-    print(health_line(records) + "\n")
-    print("The paper's claims (step scenario) beside ours:\n")
-    kind = result.experiment.config.reference.kind
-    print(comparison_markdown(compare_with_paper(records, reference_kind=kind,
-                                                 families=result.families)))
+    for scenario in scenario_order(result.scenarios()):
+        print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each controller's "
+              "worst joint:")
+        print(summary_text(records, scenario))
+    print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
+    print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
+    cfg = result.experiment.config
+    if is_paper_config(cfg):
+        print("The paper's claims (step scenario) beside ours:")
+        verdict = {True: "yes", False: "no", None: "n/a"}
+        for row in compare_with_paper(records, reference_kind=cfg.reference.kind,
+                                      families=result.families):
+            line = (f"{verdict[row['supported']]:>4}  {row['claim']}: {row['ours']} "
+                    f"(paper: {row['paper']}; rule: {row['rule']})")
+            print(textwrap.fill(line, CONSOLE_WIDTH, subsequent_indent=" " * 6))
+        print()
     for f in result.failures:
-        print(f"diverged: {f.message}")
+        print(textwrap.fill(f"diverged: {f.message}", CONSOLE_WIDTH, subsequent_indent="  "))

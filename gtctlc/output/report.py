@@ -1,101 +1,190 @@
-"""report.html: one page that links every artefact of a run folder.
+"""report.html: a run folder on one page, in the order of the paper.
 
-It shows the run health (how many runs are ok, flagged and why, diverged), the paper
-comparison, the runs that diverged, the metrics table (with links to its CSV/JSON/Markdown;
-each row carries its run's status and flags), every figure (PNG, linking the SVG) and
-every animation.
+After a few lines about the run (arm, horizon, controllers, their health) come the
+scenarios in the paper's order (step, disturbance, model error), each with a summary
+(one row per controller: its key metrics on its worst joint, the worst joint, its
+health), its figure, and a still of its animation linking to it; then the paper's
+claims beside ours (for the paper's config only), the runs that diverged, every metric
+of every joint in a table that scrolls inside its own box, what each metric means with
+its unit, and the files. Nothing is wider than the window.
 """
 
 from __future__ import annotations
 
 import html
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gtctlc.output.health import health_line
+from gtctlc.output.html import Column, figure, page, table
 
 if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
 
-__all__ = ["report_html"]
+__all__ = ["SCENARIO_HEADINGS", "is_paper_config", "report_html", "scenario_order"]
 
-_STYLE = ("<style>body{font-family:sans-serif;margin:2em;max-width:1200px}"
-          "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
-          "padding:2px 6px}img{max-width:100%}</style></head><body>")
+#: Each scenario's section heading, as the paper names it.
+SCENARIO_HEADINGS = {"step": "Step tracking", "disturbance": "Disturbance rejection",
+                     "model_error": "Model error"}
+
+
+def is_paper_config(cfg) -> bool:
+    """Whether a config is the paper's (the shipped ``paper``, by name): only its runs are
+    set beside the paper's claims."""
+    return cfg.name == "paper"
+
+
+def scenario_order(scenarios: list[str]) -> list[str]:
+    """The scenarios that ran in the paper's order (step, disturbance, model error), any
+    others after them."""
+    from gtctlc.config import SCENARIOS
+
+    return [s for s in SCENARIOS if s in scenarios] + [s for s in scenarios
+                                                        if s not in SCENARIOS]
 
 
 def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> str:
-    """The page of a run folder being written (its figures/ and animations/ listed).
+    """The page of a run folder being written (its figures/ and animations/ linked).
 
     Args:
         result: The suite that ran.
         folder: The (staging) run folder, whose figures and animations it links.
         comparison: The rows of :func:`gtctlc.output.comparison.compare_with_paper`.
     """
-    cfg = result.experiment.config
-    esc = html.escape
     records = result.records
-    keys = list(records[0].keys()) if records else []
-    parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
-        f"<title>gtctlc run: {esc(cfg.name)}</title>",
-        _STYLE,
-        f"<h1>gtctlc run: {esc(cfg.name)}</h1><p>{esc(cfg.description)}</p>",
-        f"<p>Robot <b>{esc(result.experiment.robot.name)}</b>, seed {cfg.seed}, "
-        f"{cfg.simulation.duration} s at control_dt = {cfg.simulation.control_dt} s.</p>",
-        f"<p>{esc(health_line(records))} (status and flags of every run: the metrics "
-        "table's last columns)</p>",
-        "<h2>The paper's claims beside ours</h2>",
-        _table(comparison, ["claim", "paper", "ours", "supported", "rule"]),
-    ]
+    order = scenario_order(result.scenarios())
+    if not is_paper_config(result.experiment.config):
+        comparison = []
+    parts = [_intro(result, records), _contents(order, bool(comparison))]
+    for i, scenario in enumerate(order, 1):
+        parts.append(_scenario(result, records, folder, scenario, i))
+    if comparison:
+        parts.append(_comparison(comparison))
     if result.failures:
-        parts.append("<h2>Runs that diverged</h2><ul>" + "".join(
-            f"<li>{esc(f.message)}</li>" for f in result.failures) + "</ul>")
-    parts += ["<h2>Metrics</h2>",
-              "<p><a href='metrics.csv'>metrics.csv</a> · <a href='metrics.json'>metrics.json"
-              "</a> · <a href='metrics.md'>metrics.md</a></p>", _table(records, keys)]
-    parts += _media(folder)
-    parts.append("<p><a href='config.toml'>config.toml</a> · <a href='versions.json'>"
-                 "versions.json</a> · <a href='manifest.json'>manifest.json</a></p>")
-    parts.append("</body></html>")
+        parts.append("<h2 id='diverged'>Runs that diverged</h2><ul>" + "".join(
+            f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "</ul>")
+    parts += [_every_metric(records), _definitions(records), _files(folder)]
+    return page(f"gtctlc run: {result.experiment.config.name}", parts)
+
+
+def _intro(result: SuiteResult, records: list[dict]) -> str:
+    from gtctlc.output.health import health_line
+
+    esc = html.escape
+    cfg, robot = result.experiment.config, result.experiment.robot
+    sim = cfg.simulation
+    return (f"<p>{esc(cfg.description)}</p>"
+            f"<p>Arm <b>{esc(robot.name)}</b> ({robot.nv} joints: "
+            f"{esc(', '.join(robot.joint_names))}); {sim.duration:g} s per run, control every "
+            f"{sim.control_dt * 1e3:g} ms; seed {cfg.seed}. Controllers: "
+            f"{esc(', '.join(result.controllers()))}.</p>"
+            f"<p><b>{esc(health_line(records))}</b></p>")
+
+
+def _contents(order: list[str], comparison: bool) -> str:
+    links = [(f"#{s}", f"{i}. {SCENARIO_HEADINGS.get(s, s)}") for i, s in enumerate(order, 1)]
+    if comparison:
+        links.append(("#paper", "the paper's claims"))
+    links += [("#metrics", "every metric"), ("#definitions", "what the metrics mean"),
+              ("#files", "files")]
+    return "<p class='muted'>" + " · ".join(
+        f"<a href='{h}'>{html.escape(t)}</a>" for h, t in links) + "</p>"
+
+
+def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: str,
+              number: int) -> str:
+    """One scenario: heading, what it is, the summary, the figure, the animation."""
+    from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.output.summary import scenario_summary, summary_columns
+
+    esc = html.escape
+    heading = SCENARIO_HEADINGS.get(scenario, scenario)
+    parts = [f"<h2 id='{esc(scenario)}'>{number}. {esc(heading)}</h2>"
+             f"<p>{esc(SCENARIO_TITLES.get(scenario, scenario))}. One row per "
+             "controller: each metric on its worst joint (the largest; the steady-state "
+             "error largest in magnitude, with its sign).</p>",
+             table(scenario_summary(records, scenario), summary_columns(), scroll=True,
+                   row_class="status")]
+    png = folder / "figures" / f"{scenario}.png"
+    if png.is_file():
+        svg = png.with_suffix(".svg")
+        link = f"figures/{svg.name}" if svg.is_file() else f"figures/{png.name}"
+        parts.append(figure(f"figures/{png.name}", "Per joint (rows): the position against "
+                            "the reference and the tracking error over the transient, the "
+                            "applied torque over the whole run", link=link))
+    page_file = folder / "animations" / f"{scenario}.html"
+    if page_file.is_file():
+        parts.append(_animation(result, scenario, page_file, folder))
     return "\n".join(parts)
 
 
-def _table(rows: list[dict], keys: list[str]) -> str:
+def _animation(result: SuiteResult, scenario: str, page_file: Path, folder: Path) -> str:
+    """The still of the animation, linking to it, and the per-run pages if any."""
+    from gtctlc.output.thumbnail import thumbnail_svg
+
     esc = html.escape
-    head = "".join(f"<th>{esc(k)}</th>" for k in keys)
-    body = []
-    for r in rows:
-        cells = []
-        for k in keys:
-            v = r.get(k, "")
-            if isinstance(v, float):
-                v = "nan" if math.isnan(v) else f"{v:.4g}"
-            elif isinstance(v, list):  # flags
-                v = ", ".join(map(str, v))
-            elif v is True or v is False or v is None:
-                v = {True: "yes", False: "no", None: "n/a"}[v]
-            cells.append(f"<td>{esc(str(v))}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+    href = f"animations/{page_file.name}"
+    runs = sorted(p for p in (folder / "animations").glob(f"{scenario}-*.html"))
+    more = (" One controller per page: " + ", ".join(
+        f"<a href='animations/{esc(p.name)}'>{esc(p.stem.split('-', 1)[1])}</a>" for p in runs)
+        + ".") if runs else ""
+    return (f"<p><a class='thumb' href='{esc(href)}' title='play the animation'>"
+            f"{thumbnail_svg(result, scenario)}</a><br><a href='{esc(href)}'>Play the "
+            "animation</a>: every controller's arm side by side on one timeline, the "
+            "reference pose as a translucent ghost, with play/pause, a slider and looping "
+            f"(offline; keep animations/assets/ next to it).{more}</p>")
 
 
-def _media(folder: Path) -> list[str]:
-    """The figures (PNG linking SVG) and animations sections, when there are any."""
+def _comparison(comparison: list[dict]) -> str:
+    keys = list(dict.fromkeys(k for row in comparison for k in row))
+    rows = [{k: "n/a" if v is None else v for k, v in row.items()} for row in comparison]
+    return ("<h2 id='paper'>The paper's claims beside ours</h2><p>The paper's numbers for "
+            "the step scenario, ours at each controller's worst joint, and the verdict "
+            "with the rule it follows (comparison.md, comparison.json).</p>"
+            + table(rows, keys, scroll=True))
+
+
+def _every_metric(records: list[dict]) -> str:
+    from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS
+    from gtctlc.output.summary import RESOLUTION
+
+    cols: list[Column | str] = ["scenario", "controller", "joint"]
+    cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
+             for k in METRIC_KEYS if any(k in r for r in records)]
+    cols += ["status", "flags"]
+    rows = [{**r, "flags": ", ".join(r.get("flags") or [])} for r in records]
+    return ("<h2 id='metrics'>Every metric of every joint</h2><p>"
+            "<a href='metrics.csv'>metrics.csv</a> · <a href='metrics.json'>metrics.json</a>"
+            " · <a href='metrics.md'>metrics.md</a>; values under a metric's resolution "
+            "are shown as 0.</p>" + table(rows, cols, scroll=True, row_class="status"))
+
+
+def _definitions(records: list[dict]) -> str:
+    from gtctlc.output.definitions import FLAG_DEFINITIONS, METRIC_DEFINITIONS
+    from gtctlc.output.metrics import METRIC_UNITS
+
     esc = html.escape
-    figs = sorted((folder / "figures").glob("*.png")) if (folder / "figures").is_dir() else []
-    anims = (sorted((folder / "animations").glob("*.html"))
-             if (folder / "animations").is_dir() else [])
-    parts = []
-    if figs:
-        parts.append("<h2>Figures</h2>")
-        for p in figs:
-            svg = p.with_suffix(".svg").name
-            parts.append(f"<h3>{esc(p.stem)}</h3><a href='figures/{esc(svg)}'>"
-                         f"<img src='figures/{esc(p.name)}' alt='{esc(p.stem)}'></a>")
-    if anims:
-        parts.append("<h2>Animations (Meshcat, offline)</h2><ul>" + "".join(
-            f"<li><a href='animations/{esc(p.name)}'>{esc(p.stem)}</a></li>" for p in anims)
-            + "</ul>")
-    return parts
+    items = []
+    for key, (short, text) in METRIC_DEFINITIONS.items():
+        if any(key in r for r in records):
+            unit = METRIC_UNITS.get(key)
+            items.append(f"<dt>{esc(key)}{f' [{esc(unit)}]' if unit else ''}</dt>"
+                         f"<dd>{esc(short)}: {esc(text)}</dd>")
+    flags = "".join(f"<dt>{esc(f)}</dt><dd>{esc(text)}</dd>"
+                    for f, text in FLAG_DEFINITIONS.items())
+    return ("<h2 id='definitions'>What the metrics mean</h2><p>Per joint, with e = q_d − q "
+            "[rad], y₀ = q(0), y_f the settled value (the mean of q over the last 5 % of the "
+            "samples), r = q_d(T) and τ the applied torque. "
+            "In the summaries, each metric is the controller's worst joint.</p>"
+            f"<dl class='defs'>{''.join(items)}</dl><p>A run's health is <b>ok</b>, "
+            "<b>diverged</b> (it stopped early; its metrics cover what it ran) or "
+            "<b>flagged</b> with each check it fails (thresholds: the config's [health]):"
+            f"</p><dl class='defs'>{flags}</dl>")
+
+
+def _files(folder: Path) -> str:
+    names = ["config.toml", "comparison.md", "failures.json", "versions.json",
+             "manifest.json"]
+    if (folder / "traces").is_dir():
+        names.append("traces/")
+    return "<h2 id='files'>Files</h2><p>" + " · ".join(
+        f"<a href='{n}'>{n}</a>" for n in names) + "</p>"

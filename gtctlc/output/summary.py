@@ -3,7 +3,8 @@
 The console, report.html and Jupyter show the same summary: per scenario and
 controller, the overshoot, rise and settling time, steady-state and RMS error, each the
 worst over the joints (the largest; for the steady-state error the largest in
-magnitude, with its sign), the joint with the largest RMS error, and the run's status.
+magnitude, with its sign), the joint with the largest RMS error, and the run's health
+(``ok``, ``flagged: <flags>`` or ``diverged``, :mod:`gtctlc.output.health`).
 Numbers have 4 significant digits; a value below the metric's resolution
 (:data:`RESOLUTION`) is printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
 """
@@ -40,7 +41,7 @@ def summary_columns() -> list[Column]:
     return [Column("controller"),
             *[Column(k, _SHORT[k], METRIC_UNITS.get(k, ""), RESOLUTION[k])
               for k in SUMMARY_KEYS],
-            Column("worst_joint", "worst joint"), Column("status")]
+            Column("worst_joint", "worst joint"), Column("health")]
 
 
 def _worst(values: list[float], signed: bool = False) -> float:
@@ -72,20 +73,26 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         row["worst_joint"] = max(finite)[1] if finite else ""
         statuses = [str(r.get("status", "ok")) for r in recs]
         row["status"] = next((s for s in ("diverged", "flagged") if s in statuses), "ok")
+        flags = list(dict.fromkeys(f for r in recs for f in (r.get("flags") or [])))
+        row["health"] = f"flagged: {', '.join(flags)}" if row["status"] == "flagged" and \
+            flags else row["status"]
         rows.append(row)
     return rows
 
 
 def summary_text(records: Sequence[dict], scenario: str) -> str:
-    """:func:`scenario_summary` as an aligned plain-text table for the console (about 90
-    characters wide with short joint names): numbers right-aligned, names left."""
-    cols = summary_columns()
+    """:func:`scenario_summary` as an aligned plain-text table for the console (about 80
+    characters wide): numbers right-aligned, names left; the controller, the five key
+    metrics and the status alone (the worst joints: report.html; the flags: the run
+    health line, :func:`gtctlc.output.health.health_line`)."""
+    cols = [*summary_columns()[:-2], Column("status", "health")]
     rows = scenario_summary(records, scenario)
     cells = [[c.heading() for c in cols]] + [
         [number(r.get(c.key), resolution=c.resolution) for c in cols] for r in rows]
     widths = [max(len(line[i]) for line in cells) for i in range(len(cols))]
-    text_cols = {0, len(cols) - 2, len(cols) - 1}
+    text_cols = {0, len(cols) - 1}
     lines = ["  ".join(v.ljust(w) if i in text_cols else v.rjust(w)
                        for i, (v, w) in enumerate(zip(line, widths, strict=True))).rstrip()
              for line in cells]
     return "\n".join(lines) + "\n"
+

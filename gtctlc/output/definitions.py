@@ -1,0 +1,53 @@
+"""What every column of the metrics tables means, with its unit, in words.
+
+The one place the report (and anyone else) reads a metric's definition from; the
+formulas are :mod:`gtctlc.output.metrics`' and :mod:`gtctlc.output.health`'s, and a test
+checks that every metric key and every health flag has its line here.
+"""
+
+from __future__ import annotations
+
+__all__ = ["FLAG_DEFINITIONS", "METRIC_DEFINITIONS"]
+
+#: Per metric key: (short name, definition). e = q_d − q, y₀ = q(0), y_f the settled value
+#: (mean of q over the last 5 % of the samples), r = q_d(T), τ the applied torque.
+METRIC_DEFINITIONS = {
+    "overshoot_pct": ("overshoot",
+                      "peak past the settled value y_f in the step's direction, over the "
+                      "step y_f − y₀ (as MATLAB's stepinfo: a steady offset is not "
+                      "overshoot)"),
+    "overshoot_vs_reference_pct": ("overshoot vs r",
+                                   "peak past the final reference r over r − y₀ (an offset "
+                                   "beyond r counts)"),
+    "rise_time_s": ("rise", "from 10 % to 90 % of y_f − y₀ (first crossings, interpolated); "
+                            "— if it never reaches 90 %"),
+    "settling_time_s": ("settling",
+                        "the first time after which |q − y_f| stays within 2 % of |y_f − y₀|; "
+                        "— if it is outside the band at the end"),
+    "steady_state_error_rad": ("e_ss", "mean of e = q_d − q over the last 5 % of the samples"),
+    "rms_error_rad": ("RMS", "root mean square of e over the run"),
+    "iae": ("IAE", "∫|e| dt over the run"),
+    "itae": ("ITAE", "∫ t·|e| dt over the run"),
+    "peak_torque_nm": ("peak τ", "max |τ| of the applied (saturated) torque"),
+    "effort": ("effort", "∫ τ² dt over the run"),
+    "chattering": ("chattering",
+                   "RMS of the control-step torque increment Δτ_k = τ_{k+1} − τ_k after the "
+                   "transient (from the settling time on, else the second half): ≈ 0 for a "
+                   "smooth torque, about the switching amplitude for a switching one"),
+    "torque_tv_per_s": ("torque TV", "total variation Σ|Δτ_k| per second, same window"),
+    "saturation_pct": ("saturation", "share of samples where |τ_cmd| exceeded the effort "
+                                     "limit"),
+    "velocity_limit_pct": ("over v_max", "share of samples with |q̇| over the URDF velocity "
+                                         "limit (— where the URDF gives none)"),
+}
+#: Per health flag: what it means (thresholds: the config's [health] table).
+FLAG_DEFINITIONS = {
+    "saturated": "|τ_cmd| over the effort limit on more than saturated_pct of some 2 s "
+                 "window",
+    "chattering": "large torque-increment reversals (not the disturbance's steps) on more "
+                  "than chattering_share of the post-transient samples",
+    "unsettled": "an undisturbed step that does not settle, settles only in the last 5 %, "
+                 "or still drifts there",
+    "over_velocity": "|q̇| far over the URDF velocity limit (peak or share of a window)",
+}
+
