@@ -25,6 +25,10 @@ from conftest import DATA
 
 ZETA = -math.log(0.0644) / math.sqrt(math.pi**2 + math.log(0.0644) ** 2)
 PLANAR = str(DATA / "planar2.urdf")
+#: M_11 of planar2.urdf at home (0.3, 0.5), closed form: I1 + m1·lc1² + I2 + m2·(l1² + lc2² +
+#: 2·l1·lc2·cos q2) [kg·m²] (the link numbers of test_gains.py).
+PLANAR_M11 = (0.21 + 3.0 * 0.35**2 + 0.065
+              + 1.7 * (0.8**2 + 0.22**2 + 2 * 0.8 * 0.22 * math.cos(0.5)))
 QUIET = {"disturbance": {"enabled": False}, "model_error": {"enabled": False}}
 
 
@@ -128,6 +132,10 @@ def test_config_show_prints_every_rule_and_the_offsets(tmp_path, capsys):
             np.testing.assert_allclose(shown["controllers"][name][key], auto.gains[key])
         if auto.offsets is not None:
             assert "# predicted static offset" in block
+        if name in ("CTLC", "GTCTLC"):  # M̂ = diag M(home): M_11 by hand, as in test_gains
+            m11 = re.search(r"# m_hat \(default\): M̂ = diag M\(home\), armature included = "
+                            r"\(([0-9.]+),", block)
+            assert m11 and float(m11.group(1)) == pytest.approx(PLANAR_M11, rel=1e-3)
     assert "K_p = ω² with ω = min(ω_τ, ω_s) (R1)" in out
     assert re.search(r"note: fast mode softened on joint1, joint2", out)
 

@@ -49,10 +49,13 @@ class AutoGains:
         offsets: Predicted static offset at the coupled rest point [rad] (model-free laws).
         offset_text: The offsets in words (rad and % of the step).
         notes: One line per softened fast mode (also issued as a warning).
+        defaults: Per key the rules read but leave to the controller's own default (CTLC's
+            M̂), what that default is, with its numbers.
     """
 
     gains: dict[str, np.ndarray] = field(default_factory=dict)
     rules: dict[str, str] = field(default_factory=dict)
+    defaults: dict[str, str] = field(default_factory=dict)
     offsets: np.ndarray | None = None
     offset_text: str = ""
     notes: list[str] = field(default_factory=list)
@@ -60,7 +63,8 @@ class AutoGains:
     def lines(self) -> list[str]:
         """What ``gtctlc config show`` prints: each derived gain's rule, the offsets, the
         notes."""
-        out = [f"{key} (auto): {rule}" for key, rule in self.rules.items()]
+        out = [f"{key} (default): {text}" for key, text in self.defaults.items()]
+        out += [f"{key} (auto): {rule}" for key, rule in self.rules.items()]
         if self.offset_text:
             out.append(self.offset_text)
         return out + [f"note: {note}" for note in self.notes]
@@ -195,6 +199,9 @@ def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
     kp, kv = _kp_kv(out, given, ctx)
     m_hat = np.asarray(given.get("m_hat", ctx.m_hat), dtype=float)
     m_diag = np.diag(m_hat) if m_hat.ndim == 2 else np.broadcast_to(m_hat, (f.n,))
+    if "m_hat" not in given:
+        out.defaults["m_hat"] = (f"M̂ = diag M(home), armature included = {fmt(m_diag)} "
+                                 "kg·m² (the inertia estimate in L = M̂(q̈_d + K_v ė + K_p e))")
     l0 = m_diag * kp * f.step
     os_ = _pick(out, given, "output_scale", ctx,
                 lambda: (r.ctlc_ceiling * f.effort_limits - l0) / ctx.shape.plateau,
