@@ -177,7 +177,8 @@ def _home(cfg: Config, robot: Robot) -> np.ndarray:
         if not lo[i] <= home[i] <= hi[i]:
             raise ConfigError(
                 f"robot.home on joint {name!r} = {home[i]:.4g} rad is outside the joint "
-                f"limits [{lo[i]:.4g}, {hi[i]:.4g}] rad"
+                f"limits [{lo[i]:.4g}, {hi[i]:.4g}] rad: give robot.home = [...] inside "
+                "them, one angle per kept joint [rad] (the default is 0 on every joint)"
             )
     return home
 
