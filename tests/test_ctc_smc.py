@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from gtctlc.controllers import CTC, SMC
-from gtctlc.controllers.ctc import ctc_damping_for_overshoot
+from gtctlc.controllers import CTC, SMC, Controller
+from gtctlc.controllers.ctc import DEFAULT_KP, DEFAULT_KV, ctc_damping_for_overshoot
+from gtctlc.controllers.smc import Saturation, saturation
 from gtctlc.errors import GainError
 from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Sine, Step
 
-from conftest import PUMA_HOME
+from conftest import PUMA_HOME, random_states
 
 
 def second_order_step_error(t, kp, kv):
@@ -51,7 +52,6 @@ def test_ctc_reproduces_linear_error_dynamics(puma):
         np.testing.assert_allclose(tr.e[:, j], e_expected, atol=1e-3, rtol=0)
     zeta = kv / (2 * math.sqrt(kp))
     os_expected = 100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
-    assert os_expected == pytest.approx(6.44, abs=0.01)  # the paper's CTC figure
     for rec in trace_metrics(tr):
         assert rec["overshoot_pct"] == pytest.approx(os_expected, abs=0.1)
 
@@ -64,9 +64,18 @@ def test_ctc_tracks_a_sine_on_the_exact_model(puma):
 
 
 def test_damping_for_overshoot_inverts_the_formula():
-    kv = ctc_damping_for_overshoot(100.0, 6.44)
-    zeta = kv / 20.0
-    assert 100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) == pytest.approx(6.44)
+    for kp, os_pct in ((100.0, 6.44), (30.0, 1.32), (2.5, 20.0)):
+        kv = ctc_damping_for_overshoot(kp, os_pct)
+        zeta = kv / (2 * math.sqrt(kp))
+        assert 100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) == pytest.approx(
+            os_pct, rel=1e-12)
+
+
+def test_the_default_ctc_gains_are_the_papers_6_44_percent():
+    """K_p = 100, K_v = 13.15 (module docstring): ζ = 0.6575, 6.44 % overshoot."""
+    assert DEFAULT_KV == pytest.approx(ctc_damping_for_overshoot(DEFAULT_KP, 6.44), abs=5e-3)
+    ctc = CTC.__init__.__defaults__
+    assert ctc[:2] == (DEFAULT_KP, DEFAULT_KV)
 
 
 def test_smc_tracks_the_step(puma):
@@ -101,3 +110,117 @@ def test_smc_rejects_negative_phi_but_accepts_zero(puma):
     SMC(puma, phi=0.0)
     with pytest.raises(GainError, match=r"phi.*≥ 0"):
         SMC(puma, phi=-0.1)
+
+
+# ---------------------------------------------------------------------- SMC's law
+def _sat_by_hand(S, phi):
+    """sat(S/φ) by np.clip where φ > 0 and np.sign where φ = 0, element by element."""
+    S, phi = np.broadcast_arrays(np.asarray(S, float), np.asarray(phi, float))
+    out = np.empty(S.shape)
+    for idx in np.ndindex(S.shape):
+        out[idx] = np.sign(S[idx]) if phi[idx] == 0 else np.clip(S[idx] / phi[idx], -1, 1)
+    return out
+
+
+def _smc_by_hand(robot, lam, k, phi, q, v, ref):
+    """M(q)(q̈_d + λė) + N(q, q̇) + K·sat(S/φ) with M from CRBA and N from NLE."""
+    de = ref.v - v
+    S = de + lam * (ref.q - q)
+    a = ref.a + lam * de
+    return (robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v)
+            + k * _sat_by_hand(S, phi))
+
+
+PHIS = {"phi > 0": [0.4, 1.0, 2.5], "phi = 0 (sgn)": [0.0, 0.0, 0.0],
+        "mixed": [0.0, 0.7, 0.0]}
+
+
+@pytest.mark.parametrize("phi", PHIS.values(), ids=PHIS.keys())
+def test_smc_torque_is_the_law_from_crba_and_nle(puma, rng, phi):
+    """Single runs: τ at random states (inside and outside the boundary layer) equals
+    eq. 8 with M(q) from CRBA and N(q, q̇) from NLE, not the one-RNEA evaluation."""
+    lam, k = np.array([8.0, 12.0, 20.0]), np.array([30.0, 45.0, 15.0])
+    smc = SMC(puma, lam=lam, k=k, phi=phi)
+    for q, v, a in random_states(puma, rng, 12):
+        ref = RefSample(q + rng.normal(0, 0.3, 3), v + rng.normal(0, 1.0, 3), a)
+        expected = _smc_by_hand(puma, lam, k, np.asarray(phi), q, v, ref)
+        np.testing.assert_allclose(smc.torque(0.0, q, v, ref), expected, rtol=1e-12,
+                                   atol=1e-9)
+
+
+@pytest.mark.parametrize("phi", PHIS.values(), ids=PHIS.keys())
+def test_smc_on_a_batch_is_each_members_law(puma, rng, phi):
+    """A stacked SMC (per-member gains in rows) on (B, n) states and a per-member or a
+    shared reference row gives each member's eq. 8 by hand."""
+    B = 7
+    lam = rng.uniform(5.0, 20.0, (B, 3))
+    k = rng.uniform(10.0, 60.0, (B, 3))
+    phis = np.asarray(phi) * rng.uniform(0.5, 2.0, (B, 3))
+    law = Controller.stack([SMC(puma, lam=lam[b], k=k[b], phi=phis[b]) for b in range(B)])
+    states = list(random_states(puma, rng, B))
+    q, v = (np.array([s[i] for s in states]) for i in (0, 1))
+    for shared in (False, True):
+        rows = 1 if shared else B
+        ref = RefSample(*(rng.normal(0.0, 0.5, (rows, 3)) + (q[:rows] if i == 0 else 0)
+                          for i in range(3)))
+        tau = law.torque(0.0, q, v, ref)
+        assert tau.shape == (B, 3)
+        for b in range(B):
+            rb = RefSample(*(x[0 if shared else b] for x in ref))
+            np.testing.assert_allclose(
+                tau[b], _smc_by_hand(puma, lam[b], k[b], phis[b], q[b], v[b], rb),
+                rtol=1e-12, atol=1e-9)
+
+
+def test_smc_switching_term_is_k_times_the_saturation_at_the_surface(puma):
+    """On the surface's both sides and inside the layer: τ − (M(q̈_d + λė) + N) = K·sat."""
+    smc = SMC(puma, lam=5.0, k=[10.0, 20.0, 40.0], phi=[1.0, 1.0, 0.0])
+    q, v = PUMA_HOME, np.zeros(3)
+    for e, expected in ((0.05, [2.5, 5.0, 40.0]), (-1.0, [-10.0, -20.0, -40.0]),
+                        (0.0, [0.0, 0.0, 0.0])):
+        ref = RefSample(q + e, np.zeros(3), np.zeros(3))  # S = λe = 5e
+        tau = smc.torque(0.0, q, v, ref)
+        eq = puma.mass_matrix(q) @ (5.0 * np.zeros(3)) + puma.nonlinear_effects(q, v)
+        np.testing.assert_allclose(tau - eq, expected, atol=1e-9)
+
+
+SAT_CASES = {
+    "phi > 0, n = 3": (np.array([0.5, 1.0, 2.0]), (3,)),
+    "phi = 0, n = 3": (np.zeros(3), (3,)),
+    "mixed, n = 3": (np.array([0.0, 1.0, 0.3]), (3,)),
+    "mixed, n = 12": (np.array([0.0, 0.2, 1.0, 0.0, 5.0, 0.5, 0.0, 1e-3, 2.0, 0.0, 0.7, 9.0]),
+                      (12,)),
+    "phi > 0, n = 12, 2-D": (np.linspace(0.1, 3.0, 12), (6, 12)),
+    "mixed rows (B, n), 2-D": (np.array([[0.0, 1.0, 0.5], [2.0, 0.0, 0.0],
+                                         [0.3, 0.3, 0.3], [0.0, 0.0, 0.0]]), (4, 3)),
+    "phi = 0 rows (B, n), 2-D": (np.zeros((5, 9)), (5, 9)),
+}
+
+
+@pytest.mark.parametrize("phi, shape", SAT_CASES.values(), ids=SAT_CASES.keys())
+def test_saturation_is_clip_and_sign_element_by_element(rng, phi, shape):
+    """sat(S/φ) against np.clip / np.sign, for S inside and outside the layer, on every
+    path (all sgn, all sat, mixed), long joint vectors and 2-D (batch) input."""
+    draws = rng.normal(0.0, 2.0, (40, *shape)) * np.where(
+        rng.uniform(size=(40, *shape)) < 0.5, 0.1, 3.0)
+    draws[0].flat[0] = 0.0  # sign(0) = 0 and sat(0) = 0
+    expected = _sat_by_hand(draws, phi)
+    sat = np.asarray(phi) > 0
+    inside = np.abs(expected) < 1.0
+    assert np.all(np.isin(expected[..., ~sat] if sat.ndim == 1 else expected[:, ~sat],
+                          (-1.0, 0.0, 1.0)))
+    if sat.any():  # both sides of the boundary layer are exercised
+        got = expected[..., sat] if sat.ndim == 1 else expected[:, sat]
+        assert np.any(np.abs(got) == 1.0) and np.any(np.abs(got) < 1.0)
+    assert inside.any()
+    for S, want in zip(draws, expected, strict=True):  # one (n,) or (B, n) call each
+        # S·(1/φ) may round one ulp away from S/φ
+        np.testing.assert_allclose(Saturation(phi)(S), want, rtol=1e-15, atol=0)
+        np.testing.assert_allclose(saturation(S, phi), want, rtol=1e-15, atol=0)
+
+
+def test_saturation_keeps_nan():
+    """A NaN surface stays NaN on every path, so the engine sees the divergence."""
+    for phi in ([0.0, 1.0, 0.5], [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]):
+        out = Saturation(np.array(phi))(np.array([np.nan, 0.5, np.nan]))
+        assert np.isnan(out[0]) and np.isnan(out[2]) and not np.isnan(out[1])

@@ -10,7 +10,7 @@ from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
 from gtctlc.errors import ArgumentError, ShapeError, SimulationDiverged
 from gtctlc.robot import Payload
 from gtctlc.sim import SimulationSettings, simulate, simulate_batch
-from gtctlc.sim.reference import Step
+from gtctlc.sim.reference import Quintic, RefSample, Sine, Step
 
 from conftest import PUMA_HOME
 
@@ -24,6 +24,19 @@ class Constant(Controller):
 
     def torque(self, t, q, v, ref):
         return np.broadcast_to(self.tau, q.shape).copy()
+
+
+class Recorder(Controller):
+    """τ = 0; keeps every (t, q_d, q̇_d, q̈_d) it was handed, as (B, n) rows."""
+
+    def __init__(self, n, name="recorder"):
+        super().__init__(n, name)
+        self.seen = []
+
+    def torque(self, t, q, v, ref):
+        rows = [np.broadcast_to(x, q.shape).copy() for x in ref]
+        self.seen.append((t, *rows))
+        return np.zeros(q.shape)
 
 
 class Clock(Controller):
@@ -113,19 +126,17 @@ def test_nan_in_q0_is_rejected(planar2):
 
 
 def _plain_simulation(plant, controller, reference, s, q0, disturbance):
-    """The straightforward sampled-data loop: ZOH, saturation, textbook RK4 substeps."""
+    """The straightforward sampled-data loop: ZOH, saturation, textbook RK4 substeps; the
+    controller at t_k gets the reference sampled at t_k alone."""
     t = s.times
-    ref = reference.evaluate(t)
     q, v = np.array(q0, float), np.zeros(plant.nv)
     lim = plant.effort_limits
     h = s.control_dt / s.substeps
     qs, taus = [], []
     for k in range(t.size):
         qs.append(q.copy())
-        from gtctlc.sim.reference import RefSample
-
-        tau = np.clip(controller.torque(t[k], q.copy(), v.copy(),
-                                        RefSample(ref.q[k], ref.v[k], ref.a[k])), -lim, lim)
+        tau = np.clip(controller.torque(t[k], q.copy(), v.copy(), reference.sample(t[k])),
+                      -lim, lim)
         taus.append(tau)
         u = tau + disturbance[k]
         for _ in range(s.substeps):
@@ -140,23 +151,56 @@ def _plain_simulation(plant, controller, reference, s, q0, disturbance):
     return np.array(qs), np.array(taus)
 
 
-@pytest.mark.parametrize("friction", [False, True])
-def test_the_engine_equals_the_plain_loop_sample_for_sample(puma, friction):
-    """The batched engine, run alone, gives the samples of a textbook loop of one run."""
-    from gtctlc.controllers import GTFSMC
+REFERENCES = {
+    "step": lambda: Step(PUMA_HOME, 1.0),
+    "sine": lambda: Sine(PUMA_HOME, amplitude=0.4, frequency=[1.5, 2.0, 2.5]),
+    "quintic": lambda: Quintic(PUMA_HOME, PUMA_HOME + [0.6, -0.4, 0.5], duration=0.25),
+}
 
+
+@pytest.mark.parametrize("reference", REFERENCES.values(), ids=REFERENCES.keys())
+@pytest.mark.parametrize("friction", [False, True], ids=["no friction", "friction"])
+def test_the_engine_equals_the_plain_loop_sample_for_sample(puma, friction, reference):
+    """The batched engine, run alone, gives the samples of a textbook loop of one run, on
+    a step and on moving references (where a reference sample off by one shows)."""
     plant = puma.perturbed(viscous_friction=[2.0, 3.0, 1.0],
                            coulomb_friction=[1.0, 2.0, 0.5]) if friction else puma
     s = SimulationSettings(duration=0.3, control_dt=2e-3, plant_dt=1e-3)
     rng = np.random.default_rng(5)
     dist = rng.normal(0, 20.0, (s.n_steps + 1, 3))
-    ref = Step(PUMA_HOME, 1.0)
+    ref = reference()
     for ctrl in (CTC(puma), GTFSMC(3, lam=10.0, k=50.0, phi=0.5, input_scale=1.0)):
         tr = simulate(plant, ctrl, ref, s, disturbance=dist)
         q_plain, tau_plain = _plain_simulation(plant, ctrl, ref, s, PUMA_HOME, dist)
         assert np.any(tr.saturated)  # the comparison covers saturation
         np.testing.assert_allclose(tr.q, q_plain, atol=1e-11, rtol=0)
         np.testing.assert_allclose(tr.tau, tau_plain, atol=1e-8, rtol=0)
+
+
+def test_the_controller_at_t_k_sees_the_reference_at_t_k(planar2):
+    """Every call gets t_k = k·control_dt and q_d(t_k), q̇_d(t_k), q̈_d(t_k) from the
+    reference's own formula, alone and as each member of a batch with its own reference."""
+    s = SimulationSettings(duration=0.05, control_dt=5e-3, plant_dt=5e-3, saturate=False)
+    refs = [Sine(np.zeros(2), amplitude=[0.3, 0.5], frequency=[3.0, 7.0], phase=[0.0, 1.0]),
+            Quintic(np.zeros(2), [0.4, -0.2], duration=0.04, t0=0.005)]
+    k = np.arange(s.n_steps + 1)
+    for ref in refs:
+        rec = Recorder(2)
+        simulate(planar2, rec, ref, s)
+        times = np.array([r[0] for r in rec.seen])
+        np.testing.assert_allclose(times, k * 5e-3, rtol=0, atol=1e-15)
+        for i in range(3):
+            by_formula = np.array([ref.sample(t)[i] for t in times])
+            np.testing.assert_allclose(np.array([r[1 + i][0] for r in rec.seen]),
+                                       by_formula, rtol=1e-13, atol=1e-15)
+    rec = Recorder(2)
+    simulate_batch(planar2, rec, refs, s)
+    assert len(rec.seen) == s.n_steps + 1
+    for b, ref in enumerate(refs):
+        for t, *rows in rec.seen:
+            want = ref.sample(t)
+            for i in range(3):
+                np.testing.assert_allclose(rows[i][b], want[i], rtol=1e-13, atol=1e-15)
 
 
 # ---------------------------------------------------------------------- batches
