@@ -10,7 +10,7 @@ from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC, Controller
 from gtctlc.errors import ArgumentError, ShapeError, SimulationDiverged
 from gtctlc.robot import Payload
 from gtctlc.sim import SimulationSettings, simulate, simulate_batch
-from gtctlc.sim.reference import Quintic, RefSample, Sine, Step
+from gtctlc.sim.reference import Quintic, Sine, Step
 
 from conftest import PUMA_HOME
 

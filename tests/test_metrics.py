@@ -122,3 +122,71 @@ def test_a_run_that_diverges_at_its_first_sample_gives_nan_metrics():
     empty = np.empty(0)
     m = joint_metrics(empty, empty, empty, empty, empty.astype(bool))
     assert set(m) == set(METRIC_KEYS) and all(math.isnan(v) for v in m.values())
+
+
+# ---------------------------------------------------------------------- random signals
+def _trapezoid_by_hand(y, t):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_metrics_of_random_signals_against_numpy(seed):
+    """Random e, τ (never settling: the window is the second half): RMS, mean-abs (as
+    ∫|e|), totals, chattering as RMS of Δτ and TV as Σ|Δτ| per second, by hand; RMS and
+    mean |Δτ| differ for these signals, so one cannot pass for the other."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(200, 900))
+    t = np.sort(rng.uniform(0.0, 3.0, n))
+    t[0] = 0.0
+    q_d = np.ones(n)
+    q = rng.normal(0.5, 0.3, n)
+    tau = rng.normal(0.0, 5.0, n) * rng.choice([0.1, 1.0, 4.0], n)
+    sat = rng.uniform(size=n) < 0.3
+    m = joint_metrics(t, q, q_d, tau, sat)
+    e = q_d - q
+    assert math.isnan(m["settling_time_s"])
+    d = np.diff(tau[n // 2:])
+    assert m["chattering"] == pytest.approx(np.sqrt(np.mean(d**2)), rel=1e-12)
+    assert m["chattering"] > 1.05 * np.mean(np.abs(d))
+    assert m["torque_tv_per_s"] == pytest.approx(np.abs(d).sum() / (t[-1] - t[n // 2]),
+                                                 rel=1e-12)
+    assert m["rms_error_rad"] == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-12)
+    assert m["rms_error_rad"] > 1.01 * np.mean(np.abs(e))
+    assert m["iae"] == pytest.approx(_trapezoid_by_hand(np.abs(e), t), rel=1e-12)
+    assert m["itae"] == pytest.approx(_trapezoid_by_hand(t * np.abs(e), t), rel=1e-12)
+    assert m["effort"] == pytest.approx(_trapezoid_by_hand(tau**2, t), rel=1e-12)
+    assert m["peak_torque_nm"] == np.max(np.abs(tau))
+    tail = n - math.ceil(0.05 * n)
+    assert m["steady_state_error_rad"] == pytest.approx(np.mean(e[tail:]), rel=1e-12)
+    assert m["saturation_pct"] == pytest.approx(100 * np.count_nonzero(sat) / n, rel=1e-12)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0], ids=["up", "down"])
+def test_chattering_window_from_the_settling_time_on_random_torque(direction):
+    """q ramps y₀ → y₀ ± 1 in D = 1.0003 s (enters the 2 % band at 0.98·D = 0.98029 s,
+    between samples 980 and 981); τ random: chattering and TV over samples 981 … N by
+    hand, upward and downward alike."""
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, 2.0 + 5e-4, 1e-3)
+    q = 0.3 + direction * np.clip(t / 1.0003, 0.0, 1.0)
+    tau = rng.normal(0.0, 2.0, t.size) ** 3
+    m = joint_metrics(t, q, np.full_like(t, q[-1]), tau)
+    assert m["settling_time_s"] == pytest.approx(0.98 * 1.0003, abs=1e-9)
+    assert m["rise_time_s"] == pytest.approx(0.8 * 1.0003, abs=1e-9)
+    assert m["overshoot_pct"] == 0.0
+    d = np.diff(tau[981:])
+    assert m["chattering"] == pytest.approx(np.sqrt(np.mean(d**2)), rel=1e-12)
+    assert m["torque_tv_per_s"] == pytest.approx(np.abs(d).sum() / (t[-1] - t[981]),
+                                                 rel=1e-12)
+
+
+def test_a_downward_step_overshoot_is_measured_downward():
+    """1 → 0 with a 20 % dip below 0: overshoot 20 %, and none for the same dip upward."""
+    t = np.linspace(0.0, 2.0, 2001)
+    dip = 0.2 * np.sin(np.pi * np.clip(t - 0.5, 0.0, 0.5) / 0.5)
+    down = np.where(t < 0.5, 1.0 - 2 * t, 0.0) - dip
+    m = joint_metrics(t, down, np.zeros_like(t), np.zeros_like(t))
+    assert m["overshoot_pct"] == pytest.approx(20.0, abs=1e-3)
+    assert m["overshoot_vs_reference_pct"] == pytest.approx(20.0, abs=1e-3)
+    up = np.where(t < 0.5, 1.0 - 2 * t, 0.0) + dip  # the bump stays on the start's side
+    assert joint_metrics(t, up, np.zeros_like(t), np.zeros_like(t))["overshoot_pct"] == 0.0

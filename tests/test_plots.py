@@ -14,8 +14,16 @@ def test_torque_plot_envelope_keeps_every_extreme():
     tt, yy = _envelope(t, y)
     assert yy.size <= 4000
     assert yy.max() == y.max() and yy.min() == y.min()
-    # every bin of the original lies within the envelope drawn for it
-    assert np.all(np.diff(tt) >= 0)
+    # every sample of the original lies within the envelope drawn for its bin, and each
+    # bin's low and high are its own samples' min and max
+    assert np.all(np.diff(tt) >= 0) and np.array_equal(tt[0::2], tt[1::2])
+    starts = tt[0::2]
+    bin_of = np.searchsorted(starts, t, side="right") - 1
+    assert bin_of[0] == 0 and np.all(np.diff(bin_of) >= 0)
+    for b in range(starts.size):
+        members = y[bin_of == b]
+        assert members.size >= 1
+        assert (yy[2 * b], yy[2 * b + 1]) == (members.min(), members.max())
     short_t, short_y = _envelope(t[:100], y[:100])
     assert np.array_equal(short_y, y[:100])
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import tomllib
 
 import numpy as np
@@ -20,18 +19,23 @@ def suite():
 
 
 def test_disturbance_power_is_the_requested_fraction_of_the_signal(suite, paper_suite):
-    """The signal is CTC's undisturbed step over the config's own 10 s, not this 0.5 s."""
+    """The noise rebuilt from the seed and DESIGN's formula equals the sample bit for bit:
+    Simulink's band-limited white noise, a standard normal draw per joint every T_s, held,
+    scaled to variance = power / T_s with power = fraction · mean(τ_signal²) · T_s, the
+    signal being CTC's undisturbed step over the config's own 10 s, not this 0.5 s."""
     exp = suite.experiment
     d = exp.config.scenarios.disturbance
     signal = paper_suite.trace("step", d.signal_controller)  # the 10 s run
     assert signal.t[-1] == pytest.approx(10.0)
     p_signal = np.mean(signal.tau**2, axis=0)
     np.testing.assert_allclose(suite.signal_power, p_signal, rtol=1e-12)
-    noise = suite.disturbance
-    draws = noise[:: int(round(d.sample_time / exp.settings.control_dt))]
-    ratio = np.mean(draws**2, axis=0) / (d.power_fraction * p_signal)
-    # mean of m squared Gaussian draws: relative std √(2/m); m = 51 here, allow 4 σ
-    assert np.all(np.abs(ratio - 1) < 4 * math.sqrt(2 / draws.shape[0]))
+    hold = int(round(d.sample_time / exp.settings.control_dt))
+    rows = exp.settings.n_steps + 1
+    draws = np.random.default_rng(exp.config.seed).standard_normal((-(-rows // hold), 3))
+    variance = d.power_fraction * p_signal * d.sample_time / d.sample_time
+    expected = np.repeat(draws * np.sqrt(variance), hold, axis=0)[:rows]
+    np.testing.assert_allclose(suite.disturbance, expected, rtol=1e-12, atol=0)
+    assert hold > 1 and np.all(suite.disturbance[:hold] == suite.disturbance[0])
 
 
 def test_the_same_noise_reaches_every_controller(suite):

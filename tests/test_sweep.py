@@ -20,6 +20,7 @@ from gtctlc.sim.engine import simulate
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.executors import DaskExecutor, SerialExecutor
 from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
+from gtctlc.study.suite import run_suite
 from gtctlc.study.sweep import run_sweep
 from gtctlc.study.sweep_result import summarize
 
@@ -188,7 +189,12 @@ def test_disturbed_plants_get_their_own_noise():
     plants = [PlantSpec(label="quiet"), PlantSpec(disturbance_seed=1),
               PlantSpec(disturbance_seed=2)]
     res = run_sweep(CFG, plants=plants, controllers=["CTC"])
-    assert res.noise_power is not None and all(p > 0 for p in res.noise_power)
+    # the power by DESIGN's formula, fraction · mean(τ_signal²) · T_s, in NumPy
+    d = CFG.scenarios.disturbance
+    signal = run_suite(CFG, scenarios=["step"]).trace("step", d.signal_controller)
+    by_hand = d.power_fraction * np.mean(signal.tau**2, axis=0) * d.sample_time
+    assert res.noise_power is not None
+    np.testing.assert_allclose(res.noise_power, by_hand, rtol=1e-12, atol=0)
     itae = res.table.groupby("plant").itae.sum().to_numpy()
     assert len(set(np.round(itae, 12))) == 3
 

@@ -9,12 +9,12 @@ import math
 import re
 import tomllib
 
+import numpy as np
 import pytest
 
 from gtctlc.cli import main
 from gtctlc.config import load_config, parse_config, shipped_config
 from gtctlc.errors import ConfigError
-from gtctlc.output.metrics import trace_metrics
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.executors import ProcessExecutor
 from gtctlc.study.experiment import WORKER_MODULES, run_one
@@ -52,8 +52,31 @@ def test_tuning_lowers_the_cost(ctc_result):
     assert r.after.J == pytest.approx(_cost_by_hand("CTC", r.tuned, 0.3), rel=1e-12)
 
 
+def _step_terms_by_hand(t, q, q_d, tau) -> tuple[float, float, float]:
+    """(ITAE, overshoot [%], chattering) of one joint in NumPy, from DESIGN's definitions:
+    ∫ t|e| dt (trapezoids); the peak past y_f (the mean of the last 5 %) in the step's
+    direction over y_f − y₀ (0 without a step); the RMS of Δτ from the first sample at or
+    after the 2 % settling time (the second half if it never settles)."""
+    e = np.abs(q_d - q)
+    itae = float(np.sum(0.5 * (t[1:] * e[1:] + t[:-1] * e[:-1]) * np.diff(t)))
+    y0, y_f = q[0], np.mean(q[-math.ceil(0.05 * q.size):])
+    if q_d[-1] == y0 or y_f == y0:
+        return itae, 0.0, float(np.sqrt(np.mean(np.diff(tau[t.size // 2:]) ** 2)))
+    x = (q - y0) / (y_f - y0)
+    overshoot = 100 * max(0.0, x.max() - 1)
+    outside = np.flatnonzero(np.abs(x - 1) > 0.02)
+    if outside.size == 0:
+        k0 = 0
+    elif outside[-1] == t.size - 1:
+        k0 = t.size // 2
+    else:  # the band's exit lies between samples outside[-1] and outside[-1] + 1
+        k0 = int(outside[-1]) + 1
+    return itae, overshoot, float(np.sqrt(np.mean(np.diff(tau[k0:]) ** 2)))
+
+
 def _cost_by_hand(name: str, gains: dict, duration: float, w: CostWeights | None = None) -> float:
-    """J on the nominal plant from the config's run_one and trace_metrics."""
+    """J on the nominal plant: the config's run_one, then ITAE, overshoot and chattering
+    in NumPy (not the metrics under test)."""
     w = w or CostWeights()
     data = copy.deepcopy(PAPER)
     data["controllers"][name].update(gains)
@@ -62,9 +85,9 @@ def _cost_by_hand(name: str, gains: dict, duration: float, w: CostWeights | None
     tr, failure = run_one(exp, "step", name, exp.robot)
     assert failure is None
     j = 0.0
-    for m in trace_metrics(tr):
-        os_ = 0.0 if math.isnan(m["overshoot_pct"]) else m["overshoot_pct"]
-        j += w.itae * m["itae"] + w.overshoot * os_ / 100 + w.chattering * m["chattering"]
+    for i in range(tr.n):
+        itae, os_, chat = _step_terms_by_hand(tr.t, tr.q[:, i], tr.q_d[:, i], tr.tau[:, i])
+        j += w.itae * itae + w.overshoot * os_ / 100 + w.chattering * chat
     return j
 
 

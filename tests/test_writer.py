@@ -13,6 +13,7 @@ from gtctlc.output.comparison import PAPER_CLAIMS
 from gtctlc.viz import empty_scene_html
 
 from browser import Page, changed_fraction, decode_png, open_animation, render
+from test_comparison import verdicts_by_hand
 
 MIN_CHANGED_FRACTION = 0.01  # the arm must change ≥ 1 % of the pixels of the empty scene
 METRIC_KEYS = ("scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
@@ -93,7 +94,8 @@ def test_versions_seed_and_config_used(run_folder):
 def test_comparison_sets_the_paper_beside_ours(run_folder):
     rows = json.loads((run_folder / "comparison.json").read_text())
     assert len(rows) == 6
-    assert all(r["supported"] in (True, False) for r in rows)
+    metrics = json.loads((run_folder / "metrics.json").read_text())
+    assert [r["supported"] for r in rows] == verdicts_by_hand(metrics)
     text = (run_folder / "comparison.md").read_text()
     assert str(PAPER_CLAIMS["overshoot_gt_pct"]) in text and "6.44" in text
 
