@@ -127,3 +127,33 @@ def test_worker_processes_start_with_one_thread_each():
         seen = ex.map(_thread_settings, range(2))
     want = {k: given[k] or "1" for k in WORKER_THREADS}
     assert seen == [want, want]
+
+
+def _join_warm_up_threads() -> None:
+    import threading
+
+    for thread in threading.enumerate():
+        if thread.name == "gtctlc-pool-start":
+            thread.join(timeout=30)
+            assert not thread.is_alive()
+
+
+def test_closing_a_pool_while_it_warms_up_raises_in_no_thread(monkeypatch):
+    """start() warms the workers from a thread; a close() (or restart) that shuts the pool
+    down before that thread has submitted must not make it raise (forced here: the pool is
+    shut down before the thread starts; then plain start/close pairs, which race so)."""
+    import threading
+
+    raised = []
+    monkeypatch.setattr(threading, "excepthook", lambda args: raised.append(args.exc_value))
+    ex = ProcessExecutor(workers=2)
+    ex._ensure_pool().shutdown(wait=True)
+    ex.start()
+    _join_warm_up_threads()
+    ex._pool = None
+    for _ in range(3):
+        ex = ProcessExecutor(workers=2)
+        ex.start()
+        ex.close()
+        _join_warm_up_threads()
+    assert raised == []

@@ -70,8 +70,13 @@ class ProcessExecutor(Executor):
         pool = self._ensure_pool()  # created here, so no other thread makes a second one
 
         def warm() -> None:  # submit blocks until the forkserver has preloaded
-            for _ in range(self.workers):
-                pool.submit(int)
+            from concurrent.futures.process import BrokenProcessPool
+
+            try:
+                for _ in range(self.workers):
+                    pool.submit(int)
+            except (RuntimeError, BrokenProcessPool):
+                return  # closed or restarted before it was warm: nothing left to warm
 
         threading.Thread(target=warm, name="gtctlc-pool-start", daemon=True).start()
 
