@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 CONFIG ?=
 ARGS ?=
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench mutate clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -23,12 +23,21 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 run: $(VENV)/.installed
 	$(BIN)/gtctlc run $(CONFIG) $(ARGS)
 
+# Both cores (pytest-xdist; a module's tests stay on one worker, see tests/conftest.py)
+# and branch coverage of gtctlc, worker processes included; under 90 % fails the run.
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest $(ARGS)
+	$(BIN)/python -m pytest -n 2 --dist loadgroup --cov --cov-report=term-missing:skip-covered \
+		--cov-fail-under=90 $(ARGS)
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check gtctlc tests benchmarks
 	$(BIN)/mypy gtctlc
+
+# Mutation testing of the core (mutation/README.md); MUTANTS="gtctlc.sim.disturbance*" for
+# a subset. Long: not part of CI.
+mutate: $(VENV)/.installed-test
+	$(BIN)/mutmut run --max-children 2 $(MUTANTS)
+	$(BIN)/python mutation/report.py
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m benchmarks $(ARGS)

@@ -124,3 +124,15 @@ def step_lags(model, n_arms: int, duration: float = 1.0, dt: float = 1e-3):
     qs = [home + (target - home) * (1 - np.exp(-t / (0.05 + 0.05 * i)))[:, None]
           for i in range(n_arms)]
     return t, q_d, qs
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """Under ``pytest -n 2 --dist loadgroup`` (``make test``): a module's tests run on one
+    worker, so its module-scoped fixtures (a suite, a worker pool, a browser) are built
+    once; the modules that share the session-scoped paper suite run on one worker too."""
+    for item in items:
+        shares_suite = "paper_suite" in getattr(item, "fixturenames", ())
+        if shares_suite:  # `make mutate` leaves these out (-m "not paper_suite"): slow
+            item.add_marker(pytest.mark.paper_suite)
+        group = "paper_suite" if shares_suite else item.module.__name__
+        item.add_marker(pytest.mark.xdist_group(group))
