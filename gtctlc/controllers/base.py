@@ -58,11 +58,26 @@ def gain_vector(value, n: int, what: str, *, allow_zero: bool = False) -> np.nda
     except ValueError:  # ragged: let joint_vector say what is wrong
         rows = False
     if rows:
-        arr = np.array([joint_vector(row, n, what, error=GainError, sign=sign)
-                        for row in value])
+        arr = _valid_rows(value, n, sign)
+        if arr is None:  # something is wrong: the first bad row's own check says what
+            arr = np.array([joint_vector(row, n, what, error=GainError, sign=sign)
+                            for row in value])
         arr.setflags(write=False)
         return arr
     return joint_vector(value, n, what, error=GainError, sign=sign, readonly=True)
+
+
+def _valid_rows(value, n: int, sign: Sign) -> np.ndarray | None:
+    """(B, n) rows as a new float array when every entry is a finite number of the sign
+    (checked at once, not row by row: a batch's setup), else None."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if arr.ndim != 2 or arr.shape[1] != n or np.asarray(value).dtype == bool:
+        return None
+    good = arr > 0 if sign == "positive" else arr >= 0
+    return arr if bool(np.all(np.isfinite(arr) & good)) else None
 
 
 class Controller(ABC):

@@ -250,10 +250,13 @@ def _initial_state(members: list[Member], q0, v0) -> np.ndarray:
         rows = ([m.reference.start for m in members] if given is None and i == 0
                 else [np.zeros(n)] * B if given is None
                 else list(given) if np.ndim(given) == 2 else [given] * B)
+        checked: dict[int, np.ndarray] = {}  # a row shared by members is checked once
         for b, row in enumerate(rows):
-            x0[i, b] = joint_vector(np.asarray(row, dtype=float).reshape(-1), n, name,
-                                    error=ArgumentError, shape_error=ShapeError, names=names,
-                                    broadcast=False)
+            if id(row) not in checked:
+                checked[id(row)] = joint_vector(
+                    np.asarray(row, dtype=float).reshape(-1), n, name, error=ArgumentError,
+                    shape_error=ShapeError, names=names, broadcast=False)
+            x0[i, b] = checked[id(row)]
     return x0
 
 
