@@ -115,12 +115,13 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
     else:
         grid = np.asarray(axes, dtype=object).reshape(n, len(kinds))
         fig = grid[0, 0].figure
+    t_end = max(float(tr.t[-1]) for tr in traces)
     for c, (kind, t_max) in enumerate(zip(kinds, windows, strict=True)):
         for j in range(n):
             _panel(grid[j, c], kind, traces, j, t_max)
         grid[-1, c].set_xlabel("time [s]")
         if len(kinds) > 1:
-            span = f" (first {t_max:g} s)" if t_max is not None else ""
+            span = f" (first {t_max:g} s)" if t_max is not None and t_max < t_end else ""
             # y given: matplotlib then skips measuring every axes to place the title
             grid[0, c].set_title(PANELS[kind][1] + span, fontsize="medium", y=1.0, pad=5)
     if axes is None:

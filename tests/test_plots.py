@@ -90,10 +90,10 @@ def test_plot_sweep_draws_into_given_axes():
     plt.close("all")
 
 
-def _many_joints(n: int = 7):
+def _many_joints(n: int = 7, duration: float = 3.0):
     from gtctlc.sim.trace import Trace
 
-    t = np.linspace(0.0, 3.0, 3001)
+    t = np.linspace(0.0, duration, round(duration * 1000) + 1)
     out = []
     for name, tau in (("CTC", 0.1), ("SMC", 0.2), ("GTCTLC", 0.3)):
         q = (1 - np.exp(-t / tau))[:, None] * np.linspace(0.2, 1.0, n) * (
@@ -119,6 +119,11 @@ def test_scenario_figure_legend_covers_neither_title_nor_axes():
     traces = _many_joints(7)
     fig = plot_scenario(traces, title="panda, step: a long title", t_max=2.0)
     assert len(fig.axes) == 21 and len(fig.legends) == 1
+    assert [ax.get_title() for ax in fig.axes[:3]] == [
+        "position q and reference q_d (first 2 s)", "tracking error e = q_d − q (first 2 s)",
+        "applied torque τ"]
+    short = plot_scenario(_many_joints(7, duration=1.5), t_max=2.0)  # all of it shown
+    assert short.axes[0].get_title() == "position q and reference q_d"
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     legend = fig.legends[0].get_window_extent(renderer)
