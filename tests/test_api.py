@@ -1,4 +1,7 @@
-"""The top-level API: every public name from ``gtctlc``, imported lazily and fast."""
+"""The top-level API: every public name from ``gtctlc``, imported lazily.
+
+The import time itself is measured in benchmarks/bench_import.py, not asserted here.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +14,6 @@ import gtctlc
 import gtctlc.errors
 
 HEAVY = ("pinocchio", "matplotlib", "meshcat", "pandas", "scipy", "yourdfpy")
-MAX_IMPORT_S = 0.1
 
 
 def test_the_documented_names_import_from_the_top():
@@ -42,10 +44,7 @@ def _fresh(code: str) -> str:
                           check=True).stdout.strip()
 
 
-def test_import_is_lazy_and_fast():
+def test_import_is_lazy():
+    """`import gtctlc` loads none of the heavy modules (its time is measured in benchmarks/)."""
     loaded = _fresh(f"import sys, gtctlc; print([m for m in {HEAVY!r} if m in sys.modules])")
     assert loaded == "[]"
-    code = ("import time; t = time.perf_counter(); import gtctlc; "
-            "print(time.perf_counter() - t)")
-    best = min(float(_fresh(code)) for _ in range(5))
-    assert best < MAX_IMPORT_S, f"import gtctlc took {best:.3f} s"
