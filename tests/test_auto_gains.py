@@ -18,7 +18,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import load_config, parse_config
 from gtctlc.controllers.registry import TYPES
-from gtctlc.errors import ConfigError, GainSofteningWarning, RobotError
+from gtctlc.errors import ConfigError, GainError, GainSofteningWarning, RobotError
 from gtctlc.study.experiment import build_experiment, resolved_config
 
 from conftest import DATA
@@ -185,6 +185,17 @@ def test_gravity_within_the_limit_but_beyond_the_margin_names_the_margin():
                                           r"needs 25\.\d+ N·m, beyond 0.8 × its effort limit "
                                           r"30 N·m = 24 N·m"):
         build_experiment(parse_config(planar(effort_limits=[30.0, 50.0])))
+
+
+def test_gravity_the_fuzzy_laws_cannot_hold_names_the_joint():
+    """example-robot-data's hextilt_flying_arm_5 (the drone body as the base) from q = 0 with
+    a 0.5 rad step: GTFSMC's rest-point iteration runs away on the first arm joint."""
+    data = {"robot": {"example_robot_data": "hextilt_flying_arm_5"},
+            "reference": {"amplitude": 0.5}, "scenarios": QUIET}
+    with pytest.raises(GainError, match=r"controllers.GTFSMC \(automatic gains\): the static "
+                                        r"offsets under gravity do not settle to a rest point "
+                                        r"\(joint 'flying_arm_5__j_link_1_link_2' moves most"):
+        build(data)
 
 
 def test_a_joint_without_a_step_or_a_sine_reference_cannot_use_the_rules():

@@ -81,15 +81,20 @@ def scale_for_offset(law: Law, g: float, target: float, cap: float) -> float:
 
 
 def coupled_offsets(laws: Sequence[Law], scales: Sequence[float] | np.ndarray, goal: np.ndarray,
-                    gravity: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+                    gravity: Callable[[np.ndarray], np.ndarray],
+                    names: Sequence[str] | None = None) -> np.ndarray:
     """The rest point e [rad] with τ_law,j(e_j; s_j) = g_j(goal − e) for all joints.
 
     Solved from the per-joint offsets under g(goal) (the first-order answer) with SciPy's
     hybrid Powell method, accepted when every torque residual is within :data:`RESIDUAL`;
     where it is not, by fixed-point iteration e ← τ_law⁻¹(g(goal − e)).
 
+    Args:
+        names: The joints' names, for the error (default: their indices).
+
     Raises:
-        GainError: neither settles (the laws are too soft for the gravity coupling).
+        GainError: neither settles (the laws are too soft for the gravity coupling),
+            naming the joint whose offset moved most in the last iteration.
     """
     from scipy.optimize import root
 
@@ -102,15 +107,19 @@ def coupled_offsets(laws: Sequence[Law], scales: Sequence[float] | np.ndarray, g
     found = root(residual, first, method="hybr", options={"xtol": 1e-14})
     if np.all(np.isfinite(found.x)) and np.max(np.abs(residual(found.x))) <= RESIDUAL:
         return _clean(np.asarray(found.x, dtype=float))
-    e = first
+    e, moved = first, np.zeros(len(laws))
     for _ in range(MAX_ITERATIONS):
         new = _fixed_point_step(laws, scales, goal, gravity, e)
         if np.max(np.abs(new - e)) <= TOLERANCE + 1e-12 * np.max(np.abs(new)):
             return _clean(new)
-        e = new
-    raise GainError("the static offsets under gravity do not settle to a rest point: the "
+        moved, e = np.abs(new - e), new
+    worst = int(np.argmax(moved))
+    joint = repr(names[worst]) if names is not None else f"#{worst}"
+    raise GainError(f"the static offsets under gravity do not settle to a rest point (joint "
+                    f"{joint} moves most, {moved[worst]:.3g} rad per iteration): the "
                     "model-free laws are too soft for this arm's gravity; give their "
-                    "input_scale explicitly")
+                    "input_scale explicitly, or choose a home pose and step that load that "
+                    "joint less")
 
 
 def _clean(e: np.ndarray) -> np.ndarray:

@@ -55,7 +55,7 @@ def predict(laws: Sequence[Law], scales: np.ndarray, facts: ArmFacts) -> ScaleCh
     fast = FastMode(k, k, np.zeros(facts.n, dtype=bool), per_joint, coupled, per_joint,
                     coupled)
     return ScaleChoice(np.asarray(scales, dtype=float),
-                       coupled_offsets(laws, scales, facts.goal, facts.gravity),
+                       coupled_offsets(laws, scales, facts.goal, facts.gravity, facts.joint_names),
                        _first_order(laws, scales, facts), fast,
                        np.zeros(facts.n, dtype=bool))
 
@@ -80,7 +80,7 @@ def choose_scales(laws: Sequence[Law], caps: np.ndarray, facts: ArmFacts,
         fast = limit_fast_mode(k, facts.inverse_inertias, facts.control_dt,
                                rules.fast_mode_bound)
         scales = np.where(fast.softened, _soft_scales(laws, fast, facts), scales)
-        offsets = coupled_offsets(laws, scales, facts.goal, facts.gravity)
+        offsets = coupled_offsets(laws, scales, facts.goal, facts.gravity, facts.joint_names)
         g_new = facts.gravity(facts.goal - offsets)
         if np.allclose(g_new, g_rest, rtol=1e-9, atol=1e-10):
             break
