@@ -71,11 +71,10 @@ def test_damping_for_overshoot_inverts_the_formula():
             os_pct, rel=1e-12)
 
 
-def test_the_default_ctc_gains_are_the_papers_6_44_percent():
+def test_the_default_ctc_gains_are_the_papers_6_44_percent(puma):
     """K_p = 100, K_v = 13.15 (module docstring): ζ = 0.6575, 6.44 % overshoot."""
     assert DEFAULT_KV == pytest.approx(ctc_damping_for_overshoot(DEFAULT_KP, 6.44), abs=5e-3)
-    ctc = CTC.__init__.__defaults__
-    assert ctc[:2] == (DEFAULT_KP, DEFAULT_KV)
+    assert CTC(puma).gains() == {"kp": [100.0] * 3, "kv": [13.15] * 3}
 
 
 def test_smc_tracks_the_step(puma):

@@ -190,3 +190,49 @@ def test_a_downward_step_overshoot_is_measured_downward():
     assert m["overshoot_vs_reference_pct"] == pytest.approx(20.0, abs=1e-3)
     up = np.where(t < 0.5, 1.0 - 2 * t, 0.0) + dip  # the bump stays on the start's side
     assert joint_metrics(t, up, np.zeros_like(t), np.zeros_like(t))["overshoot_pct"] == 0.0
+
+
+def test_tables_as_text_exactly():
+    """CSV (full precision, flags joined by ;), Markdown (4 digits, nan, flags joined by
+    ", ") and JSON (NaN as null, one-space indent) of two records, character by character;
+    written into a folder that does not exist yet, under the default stem."""
+    from gtctlc.output.metrics import records_to_csv, records_to_markdown
+
+    records = [{"scenario": "step", "controller": "C", "joint": "a", "overshoot_pct": 1 / 3,
+                "flags": ["saturated", "unsettled"]},
+               {"scenario": "step", "controller": "C", "joint": "b",
+                "overshoot_pct": math.nan, "flags": []}]
+    assert records_to_csv(records) == (
+        "scenario,controller,joint,overshoot_pct,flags\n"
+        "step,C,a,0.3333333333333333,saturated;unsettled\n"
+        "step,C,b,nan,\n")
+    assert records_to_markdown(records) == (
+        "| scenario | controller | joint | overshoot_pct | flags |\n"
+        "|---|---|---|---|---|\n"
+        "| step | C | a | 0.3333 | saturated, unsettled |\n"
+        "| step | C | b | nan |  |\n")
+    assert records_to_markdown(records, ["joint", "missing"]) == (
+        "| joint | missing |\n|---|---|\n| a |  |\n| b |  |\n")
+
+
+def test_metric_files_exactly(tmp_path):
+    records = [{"scenario": "step", "controller": "C", "joint": "a", "iae": math.nan,
+                "itae": 2.5}]
+    folder = tmp_path / "new" / "deeper"
+    paths = write_metrics(records, folder)
+    assert [p.name for p in paths] == ["metrics.json", "metrics.csv", "metrics.md"]
+    assert paths[0].read_text() == (
+        '[\n {\n  "scenario": "step",\n  "controller": "C",\n  "joint": "a",\n'
+        '  "iae": null,\n  "itae": 2.5\n }\n]\n')
+    assert paths[1].read_text() == "scenario,controller,joint,iae,itae\nstep,C,a,nan,2.5\n"
+    assert paths[2].read_text().endswith("| step | C | a | nan | 2.5 |\n")
+
+
+def test_velocity_limits_come_from_the_trace_settings():
+    t = np.linspace(0.0, 1.0, 11)
+    arr = np.zeros((11, 2))
+    v = np.column_stack([np.full(11, 3.0), np.full(11, 1.0)])
+    tr = Trace(t=t, q=arr, v=v, q_d=arr + 1, v_d=arr, tau_cmd=arr, tau=arr, tau_dist=arr,
+               saturated=arr.astype(bool), controller="X", scenario="step",
+               joint_names=["a", "b"], settings={"velocity_limits": [2.0, 2.0]})
+    assert [r["velocity_limit_pct"] for r in metrics_table([tr])] == [100.0, 0.0]

@@ -57,3 +57,63 @@ def test_a_reference_that_leaves_the_limits_is_an_error(puma):
 def test_bad_references(build, match):
     with pytest.raises(TrajectoryError, match=match):
         build()
+
+
+@pytest.mark.parametrize("build, match", [
+    (lambda: Step("x"), r"step start = 'x' is not a number"),
+    (lambda: Step([0.0, 0.0], [1.0, 2.0, 3.0]), r"^step amplitude has 3 values"),
+    (lambda: Step([0.0], 1.0, t0=np.nan), r"step time t0 = nan must be a finite value ≥ 0 s"),
+    (lambda: Quintic("x", 1.0, 1.0), r"quintic start = 'x' is not a number"),
+    (lambda: Quintic([0.0, 0.0], [1.0, 2.0, 3.0], 1.0),
+     r"^quintic goal has 3 values; expected a scalar or 2 values"),
+    (lambda: Quintic([0.0], [1.0], duration=np.inf),
+     r"quintic duration = inf must be a finite value > 0 s"),
+    (lambda: Quintic([0.0], [1.0], duration=-0.5), r"quintic duration = -0.5 must be"),
+    (lambda: Quintic([0.0], [1.0], 1.0, t0=-1e-3),
+     r"quintic t0 = -0.001 must be a finite value ≥ 0 s"),
+    (lambda: Quintic([0.0], [1.0], 1.0, t0=np.nan), r"quintic t0 = nan must be"),
+    (lambda: Sine("x"), r"sine centre = 'x' is not a number"),
+    (lambda: Sine([0.0, 0.0], amplitude=[1.0, 2.0, 3.0]), r"^sine amplitude has 3 values"),
+    (lambda: Sine([0.0, 0.0], frequency=[1.0, 2.0, 3.0]), r"^sine frequency has 3 values"),
+    (lambda: Sine([0.0, 0.0], phase=[1.0, 2.0, 3.0]), r"^sine phase has 3 values"),
+    (lambda: Sine([0.0, 0.0], frequency=[1.0, 0.0]),
+     r"sine frequency \[1.0, 0.0\] must be > 0 Hz"),
+])
+def test_bad_references_name_the_argument(build, match):
+    with pytest.raises(TrajectoryError, match=match):
+        build()
+
+
+def test_the_edges_of_the_valid_ranges_are_accepted():
+    """t0 = 0 and short transfers are valid; a tiny positive frequency too."""
+    assert Quintic([0.0], [1.0], duration=0.5, t0=0.0).duration == 0.5
+    assert Quintic([0.0], [1.0], duration=1e-3).t0 == 0.0
+    assert Step([0.0], 1.0, t0=0.0).t0 == 0.0
+    assert Sine([0.0], frequency=1e-6).frequency.tolist() == [1e-6]
+
+
+def test_defaults_and_descriptions():
+    """Each reference's defaults (docstrings) and its describe() record, key by key."""
+    step = Step([0.1, 0.2])
+    assert step.describe() == {"kind": "step", "start": [0.1, 0.2], "amplitude": [1.0, 1.0],
+                               "t0": 0.0}
+    np.testing.assert_array_equal(step.sample(0.0).q, [1.1, 1.2])  # the step is at t0 = 0
+    quintic = Quintic([0.0, 1.0], 2.0, 0.5)
+    assert quintic.describe() == {"kind": "quintic", "start": [0.0, 1.0], "goal": [2.0, 2.0],
+                                  "duration": 0.5, "t0": 0.0}
+    np.testing.assert_allclose(quintic.sample(0.25).q, [1.0, 1.5], rtol=1e-15)  # s = ½
+    sine = Sine([0.3])
+    assert sine.describe() == {"kind": "sine", "start": [0.3], "amplitude": [0.5],
+                               "frequency": [0.5], "phase": [0.0]}
+    np.testing.assert_allclose(sine.sample(0.5).q, [0.3 + 0.5 * np.sin(np.pi / 2)],
+                               rtol=1e-15)
+    shifted = Sine([0.0], amplitude=2.0, frequency=3.0, phase=0.5).sample(0.1)
+    w = 2 * np.pi * 3.0
+    np.testing.assert_allclose([shifted.q[0], shifted.v[0], shifted.a[0]],
+                               [2 * np.sin(w * 0.1 + 0.5), 2 * w * np.cos(w * 0.1 + 0.5),
+                                -2 * w**2 * np.sin(w * 0.1 + 0.5)], rtol=1e-12)
+    lo, hi = Sine([0.3, 0.0], amplitude=[-0.2, 0.1]).position_range()
+    np.testing.assert_allclose(lo, [0.1, -0.1])
+    np.testing.assert_allclose(hi, [0.5, 0.1])
+    lo, hi = Quintic([0.0, 1.0], [1.0, -1.0], 1.0).position_range()
+    assert lo.tolist() == [0.0, -1.0] and hi.tolist() == [1.0, 1.0]
