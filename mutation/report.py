@@ -10,40 +10,42 @@ observable result); the others are marked "not yet killed".
 from __future__ import annotations
 
 import json
-import re
-import subprocess
+import os
 import sys
 import tomllib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-MUTMUT = [sys.executable, "-m", "mutmut"]
 KILLED = ("killed", "caught by type check")
 UNKILLED = ("survived", "no tests", "timeout", "suspicious", "segfault")
 
 
-def _mutmut(*args: str) -> str:
-    return subprocess.run([*MUTMUT, *args], check=True, capture_output=True,
-                          text=True).stdout
+ROOT = HERE.parent
 
 
-def statuses() -> dict[str, str]:
-    """Every mutant of the last run → its status, from ``mutmut results --all``."""
+def _diff(mutant: str, module: str) -> str:
+    """The mutant's diff against the source, by mutmut (run from the repository root)."""
+    from mutmut.mutation.diff_apply import get_diff_for_mutant
+
+    return get_diff_for_mutant(mutant, path=Path(module.replace(".", "/") + ".py")).strip()
+
+
+def statuses() -> dict[str, dict[str, str]]:
+    """Module → {mutant: status} for every mutated file of the last run (mutants/*.meta)."""
+    from mutmut.stats import status_by_exit_code
+
     out = {}
-    for line in _mutmut("results", "--all", "true").splitlines():
-        m = re.match(r"\s*(\S+): (.+)$", line)
-        if m:
-            out[m.group(1)] = m.group(2).strip()
+    for meta in sorted((ROOT / "mutants").rglob("*.py.meta")):
+        module = meta.relative_to(ROOT / "mutants").as_posix()[:-len(".py.meta")]
+        codes = json.loads(meta.read_text()).get("exit_code_by_key", {})
+        out[module.replace("/", ".")] = {k: status_by_exit_code[v] for k, v in codes.items()}
     return out
 
 
-def module_of(mutant: str) -> str:
-    """gtctlc.sim.engine.x__mutmut_3 → gtctlc.sim.engine."""
-    return mutant.split(".x")[0].split(".x_")[0] if ".x" in mutant else mutant
-
-
 def main() -> int:
-    status = statuses()
+    os.chdir(ROOT)
+    by_module = statuses()
+    status = {k: v for mutants in by_module.values() for k, v in mutants.items()}
     checked = {k: v for k, v in status.items() if v in KILLED + UNKILLED}
     killed = [k for k, v in checked.items() if v in KILLED]
     equivalent = tomllib.loads((HERE / "equivalent.toml").read_text()).get("equivalent", {})
@@ -52,26 +54,27 @@ def main() -> int:
     score = 100.0 * len(killed) / len(checked) if checked else float("nan")
     adjusted = (100.0 * (len(killed) + len(explained)) / len(checked) if checked
                 else float("nan"))
-    per_module: dict[str, list[int]] = {}
-    for k, v in checked.items():
-        row = per_module.setdefault(module_of(k), [0, 0])
-        row[0 if v in KILLED else 1] += 1
     lines = ["# Mutation testing: the last run", "",
              "Written by `make mutate` (mutation/report.py); see mutation/README.md.", "",
-             f"- mutants checked: {len(checked)} (not checked: {len(status) - len(checked)})",
-             f"- killed: {len(killed)} — score {score:.1f} %",
-             f"- survivors listed as equivalent: {len(explained)} — killed or equivalent "
+             f"- mutants checked: {len(checked)} of {len(status)} generated",
+             f"- killed: {len(killed)}: score {score:.1f} %",
+             f"- survivors listed as equivalent: {len(explained)}: killed or equivalent "
              f"{adjusted:.1f} %",
              f"- survivors not yet killed: {len(survivors) - len(explained)}", "",
-             "| module | killed | not killed | score |", "|---|---|---|---|"]
-    for mod, (k, s) in sorted(per_module.items()):
-        lines.append(f"| {mod} | {k} | {s} | {100 * k / (k + s):.1f} % |")
+             "| module | mutants | checked | killed | not killed | score |",
+             "|---|---|---|---|---|---|"]
+    for mod, mutants in by_module.items():
+        k = sum(v in KILLED for v in mutants.values())
+        n = sum(v in KILLED + UNKILLED for v in mutants.values())
+        score_mod = f"{100 * k / n:.1f} %" if n else "not run"
+        lines.append(f"| {mod} | {len(mutants)} | {n} | {k} | {n - k} | {score_mod} |")
     lines += ["", "## Survivors", ""]
+    module_of = {k: mod for mod, mutants in by_module.items() for k in mutants}
     for k in survivors:
         why = equivalent.get(k)
         lines += [f"### {k} ({status[k]})", "",
                   f"Equivalent: {why}" if why else "Not yet killed.", "", "```diff",
-                  _mutmut("show", k).split("\n", 1)[-1].strip(), "```", ""]
+                  _diff(k, module_of[k]), "```", ""]
     (HERE / "REPORT.md").write_text("\n".join(lines) + "\n")
     print(f"mutation score: {score:.1f} % killed ({len(killed)}/{len(checked)}); "
           f"{adjusted:.1f} % killed or equivalent; report: mutation/REPORT.md")

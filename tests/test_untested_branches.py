@@ -87,3 +87,71 @@ def test_a_window_of_one_sample_has_no_chattering():
     assert math.isnan(m["chattering"]) and math.isnan(m["torque_tv_per_s"])
     one = joint_metrics(np.zeros(1), np.zeros(1), np.ones(1), np.ones(1))
     assert math.isnan(one["chattering"]) and one["peak_torque_nm"] == 1.0
+
+
+# ---------------------------------------------------------------------- mutmut's survivors
+def test_noise_sample_time_must_be_a_whole_multiple_of_control_dt():
+    from gtctlc.errors import ArgumentError
+    from gtctlc.sim.disturbance import band_limited_white_noise
+
+    rng = np.random.default_rng(0)
+    x = band_limited_white_noise(5, 1e-3, 1e-3, np.array([2e-3]), rng)  # T_s = dt: hold 1
+    assert x.shape == (5, 1) and len(set(x[:, 0])) == 5
+    for ts in (0.0015, 0.01 + 1e-9, 4e-4):  # off by half a step, by 1e-7 of T_s, hold 0
+        with pytest.raises(ArgumentError, match=rf"noise sample_time {ts} s is not a whole "
+                                                r"multiple of control_dt 0.001 s"):
+            band_limited_white_noise(5, 1e-3, ts, np.array([1.0]), rng)
+
+
+def test_limits_are_inclusive_and_the_joint_count_is_named(planar2):
+    from gtctlc.errors import TrajectoryError
+
+    lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    Step([-1.0, -1.0], 2.0).check_limits(lo, hi, ["a", "b"])  # exactly -1 → 1: inside
+    with pytest.raises(TrajectoryError, match=r"joint 'a' spans \[-1.5, 0.5\] rad"):
+        Step([-1.5, 0.0], 2.0).check_limits(lo, hi, ["a", "b"])
+    with pytest.raises(TrajectoryError, match=r"reference has 2 joints; the robot has 3 "
+                                              r"\(a, b, c\)"):
+        Step([0.0, 0.0], 0.1).check_limits(np.zeros(3) - 1, np.ones(3), ["a", "b", "c"])
+
+
+def test_a_reference_subclass_describes_itself_by_its_class_name():
+    from gtctlc.sim.reference import Reference
+
+    class Hold(Reference):
+        def __init__(self):
+            self.start = np.zeros(2)
+
+        def evaluate(self, t):
+            return Step(self.start, 0.0).evaluate(t)
+
+        def position_range(self):
+            return self.start, self.start
+
+    assert Hold().describe() == {"kind": "hold"}
+
+
+def test_two_samples_and_the_speed_limit_edge():
+    t = np.array([0.0, 2.0])
+    m = joint_metrics(t, np.zeros(2), np.ones(2), np.array([1.0, 4.0]),
+                      np.array([True, False]), np.array([1.0, 0.5]), 1.0)
+    assert m["iae"] == 2.0 and m["itae"] == 2.0 and m["effort"] == 17.0  # trapezoids
+    assert math.isnan(m["chattering"])  # never settles: the window, the second half, is 1 sample
+    assert m["saturation_pct"] == 50.0
+    assert m["velocity_limit_pct"] == 0.0  # |v| = limit is not over it
+    slow = joint_metrics(t, np.zeros(2), np.ones(2), np.ones(2), None, np.array([0.6, 0.1]),
+                         0.5)
+    assert slow["velocity_limit_pct"] == 50.0  # a limit under 1 rad/s still counts
+    one = joint_metrics(np.zeros(1), np.zeros(1), np.ones(1), np.ones(1))
+    assert one["iae"] == 0.0 and one["effort"] == 0.0
+
+
+def test_trace_metrics_reads_the_saturation_flags():
+    from gtctlc.output.metrics import trace_metrics
+
+    t = np.linspace(0.0, 1.0, 4)
+    z = np.zeros((4, 1))
+    tr = Trace(t=t, q=z, v=z, q_d=z + 1, v_d=z, tau_cmd=z, tau=z, tau_dist=z,
+               saturated=np.array([[True], [True], [False], [False]]), controller="X",
+               scenario="step", joint_names=["a"])
+    assert trace_metrics(tr)[0]["saturation_pct"] == 50.0
