@@ -29,6 +29,41 @@ def _mutate(path: tuple, value):
     return data
 
 
+class _PumaEdit:
+    """paper.toml on a copy of the shipped PUMA URDF (tmp/arm/arm.urdf) with text edits,
+    and edits of the config data (None deletes a key)."""
+
+    def __init__(self, edits: dict[str, str], config: dict | None = None) -> None:
+        self.edits, self.config = edits, config or {}
+
+    def write(self, tmp_path) -> dict:
+        from gtctlc.robot import shipped_urdf
+
+        text = shipped_urdf("puma560_3dof.urdf").read_text()
+        for old, new in self.edits.items():
+            assert old in text, old
+            text = text.replace(old, new)
+        (tmp_path / "arm").mkdir()
+        (tmp_path / "outside.stl").write_text("solid x\nendsolid x\n")
+        (tmp_path / "arm" / "arm.urdf").write_text(text)
+        data = _mutate(("robot", "urdf"), "arm/arm.urdf")
+        _merge(data, self.config)
+        return data
+
+
+def _merge(data: dict, edits: dict) -> None:
+    for key, value in edits.items():
+        if value is None:
+            data.pop(key, None)
+        elif isinstance(value, dict):
+            _merge(data.setdefault(key, {}), value)
+        else:
+            data[key] = value
+
+
+_MESH = ('<link name="wrist_centre"><visual><geometry><mesh filename="{}"/></geometry>'
+         '</visual></link>')
+
 BAD_CONFIGS = [
     # (what, config data or raw text, message that must appear)
     ("typo'd top key", _mutate(("simulaton",), {"duration": 1.0}),
@@ -99,16 +134,60 @@ BAD_CONFIGS = [
         "rules": {"N": "S", "Z": "L", "P": "S"}}}),
      r"fuzzy.alpha: output universe \[-2, 3\] must lie within \[0, 1\]"),
     ("not TOML", "name = [unclosed", r"is not valid TOML"),
-    ("malformed URDF", "MALFORMED_URDF", r"malformed URDF"),
+    ("malformed URDF", _PumaEdit({"<link name=\"wrist_centre\"/>": "<link name='a'>"}),
+     r"malformed URDF .*mismatched tag"),
+    ("NaN mass in the URDF", _PumaEdit({'<mass value="17.4"/>': '<mass value="nan"/>'}),
+     r"link 'link2' of arm.urdf: mass = nan kg; expected a finite number ≥ 0"),
+    ("negative mass in the URDF", _PumaEdit({'<mass value="4.8"/>': '<mass value="-4.8"/>'}),
+     r"link 'link3' of arm.urdf: mass = -4.8 kg is negative"),
+    ("negative inertia in the URDF", _PumaEdit({'ixx="0.13"': 'ixx="-0.13"'}),
+     r"link 'link2' of arm.urdf: inertia has a negative principal moment \(-0.13, "),
+    ("a mass only yourdfpy reads", _PumaEdit({'<mass value="17.4"/>': '<mass value="17_4"/>'}),
+     r"the URDF parser does not fully understand .*arm.urdf': Inertial: mass \[17_4\] is not "
+     r"a float; Could not parse inertial element for Link \[link2\]$"),
+    ("a mesh in a system folder", _PumaEdit({"<link name=\"wrist_centre\"/>": _MESH.format(
+        "file:///etc/shadow")}),
+     r"mesh 'file:///etc/shadow' of link 'wrist_centre' in arm.urdf leads to '/etc/shadow', "
+     r"outside the URDF's folder .*robot.allow_external_meshes"),
+    ("a mesh above the URDF's folder", _PumaEdit({"<link name=\"wrist_centre\"/>": _MESH.format(
+        "../outside.stl")}), r"mesh '../outside.stl' .* outside the URDF's folder"),
+    ("a package path with ..", _PumaEdit({"<link name=\"wrist_centre\"/>": _MESH.format(
+        "package://x/../../etc/shadow")}), r"a package path may not contain '.' or '..' parts"),
+    ("a DOCTYPE in the URDF", _PumaEdit({"<robot name": '<!DOCTYPE r [<!ENTITY x SYSTEM '
+                                                        '"file:///etc/shadow">]><robot name'}),
+     r"has a DOCTYPE declaration"),
+    ("zero-mass arm, CTC only", _PumaEdit(
+        {'<mass value="17.4"/>': '<mass value="0"/>', '<mass value="4.8"/>': '<mass value="0"/>',
+         'izz="0.35"': 'izz="0"', 'ixx="0.13" ixy="0" ixz="0" iyy="0.524" iyz="0" izz="0.539"':
+         'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"', 'ixx="0.066" ixy="0" ixz="0" '
+         'iyy="0.0125" iyz="0" izz="0.086"': 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"'},
+        config={"robot": {"armature": None, "known_nonphysical_inertias": None},
+                "controllers": {"order": ["CTC"], "SMC": None, "FSMC": None, "CTLC": None,
+                                "GTFSMC": None, "GTCTLC": None},
+                "scenarios": {"disturbance": {"enabled": False}}}),
+     r"arm: M\(q\) at the home pose \[-0.5, -0.5, -1.0\] rad is singular: joint\(s\) "
+     r"joint1, joint2, joint3 move no mass, inertia or armature"),
+    ("acknowledging a link that does not exist",
+     _mutate(("robot", "known_nonphysical_inertias"), ["link1", "link9"]),
+     r"known_nonphysical_inertias names 'link9', which is not a link of puma560_3dof.urdf "
+     r"\(did you mean 'link3'\?\)"),
+    ("acknowledging a physical link",
+     _mutate(("robot", "known_nonphysical_inertias"), ["link1", "link2", "link3"]),
+     r"names link 'link2', whose inertia in puma560_3dof.urdf is physical"),
+    ("a duration no memory holds", _mutate(("simulation", "duration"), 1e9),
+     r"duration = 1e\+09 s at control_dt = 0.001 s is 1e\+12 samples per run: one run would "
+     r"need at least 59.1 TiB of traces \(65 B per sample on one joint\), over the bound of "
+     r"4 GiB"),
+    ("a suite no memory holds", _mutate(("simulation", "duration"), 3000.0),
+     r"a suite of 18 runs would need 9 GiB of traces \(179 B per sample on 3 joints\), over "
+     r"the bound of 4 GiB"),
 ]
 
 
 def _write(tmp_path, data):
     p = tmp_path / "paper.toml"
-    if data == "MALFORMED_URDF":
-        bad = tmp_path / "broken.urdf"
-        bad.write_text("<robot name='x'><link name='a'></robot>")
-        data = _mutate(("robot", "urdf"), str(bad))
+    if isinstance(data, _PumaEdit):
+        data = data.write(tmp_path)
     if isinstance(data, str):
         p.write_text(data)
     else:
@@ -223,3 +302,103 @@ def test_run_folder_config_is_what_ran(tmp_path, capsys):
     manifest = __import__("json").loads((out / "manifest.json").read_text())
     assert manifest["scenarios"] == ["step", "model_error"]
     assert manifest["controllers"] == ["SMC", "GTFSMC"]
+
+
+# ---------------------------------------------------------------------- random edits
+def _key_paths(data: dict, prefix: tuple = ()) -> list[tuple]:
+    """Every key path of a TOML document, tables and values alike."""
+    paths = []
+    for key, value in data.items():
+        paths.append((*prefix, key))
+        if isinstance(value, dict):
+            paths += _key_paths(value, (*prefix, key))
+    return paths
+
+
+def _random_edits():
+    """(shipped config name, its data with 1-3 random edits): mostly a value replaced by one
+    a user might type instead (a scaled, negated, zero, huge, NaN number, a list of another
+    length, another type), sometimes a key deleted or a new key added."""
+    from hypothesis import strategies as st
+
+    from gtctlc.config import shipped_configs
+
+    shipped = {name: tomllib.loads(path.read_text()) for name, path in shipped_configs().items()}
+    scalars = st.one_of(st.booleans(), st.integers(-2**63, 2**63 - 1), st.floats(),
+                        st.text(max_size=12))
+    anything = st.one_of(scalars, st.lists(scalars, max_size=4),
+                         st.dictionaries(st.text(max_size=6), scalars, max_size=2))
+    numbers = st.one_of(st.sampled_from([0.0, -1.0, 1e-12, 1e9, 1e300, float("nan"),
+                                         float("inf")]), st.floats(-1e3, 1e3))
+
+    def near(value):
+        if isinstance(value, bool):
+            return st.one_of(st.booleans(), anything)
+        if isinstance(value, int | float):
+            return st.one_of(numbers, numbers.map(lambda f: value * f), st.integers(-5, 5),
+                             st.lists(numbers, min_size=1, max_size=7))
+        if isinstance(value, list):
+            return st.one_of(st.lists(numbers, max_size=7), st.lists(st.text(max_size=8),
+                                                                      max_size=4), numbers)
+        if isinstance(value, str):
+            return st.one_of(st.text(max_size=12), st.sampled_from(["", "CTC", "step", "rk4"]))
+        return anything
+
+    # the fast arms more often: ur5 and panda load Collada meshes (about 1.5 s each)
+    names = st.sampled_from(["paper"] * 6 + ["double_pendulum"] * 3 + ["ur5", "panda"])
+
+    @st.composite
+    def edited(draw):
+        name = draw(names)
+        data = copy.deepcopy(shipped[name])
+        for _ in range(draw(st.integers(1, 3))):
+            path = draw(st.sampled_from(_key_paths(data) or [("name",)]))
+            how = draw(st.sampled_from(["near"] * 6 + ["delete", "new key", "anything"]))
+            if how == "new key" and isinstance(_get(data, path[:-1]), dict):
+                path = (*path[:-1], draw(st.text(min_size=1, max_size=8)))
+            value = (None if how == "delete" else draw(anything) if how != "near"
+                     else draw(near(_get(data, path))))
+            _set(data, path, value)
+        return name, data
+
+    return edited()
+
+
+def _get(data, path):
+    for key in path:
+        data = data.get(key) if isinstance(data, dict) else None
+    return data
+
+
+def _set(data, path, value):
+    node = _get(data, path[:-1])
+    if not isinstance(node, dict):
+        return
+    if value is None:
+        node.pop(path[-1], None)
+    else:
+        node[path[-1]] = value
+
+
+def test_random_edits_of_the_shipped_configs_never_give_a_traceback(tmp_path, capsys):
+    """`config validate` on any edit: exit 0, or exit 2 and one line; never an exception."""
+    from hypothesis import HealthCheck, given, settings
+
+    @settings(max_examples=30, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                     HealthCheck.too_slow])
+    @given(_random_edits())
+    def check(case):
+        name, data = case
+        path = tmp_path / f"{name}.toml"
+        path.write_text(tomli_w.dumps(data))
+        status = main(["config", "validate", str(path)])
+        out, err = capsys.readouterr()
+        assert status in (0, 2), (status, err)
+        if status == 0:
+            assert err == "" and out.startswith(f"{path}: ok (")
+        else:
+            assert err.count("\n") == 1 and err.startswith("gtctlc: error: "), err
+            assert "Traceback" not in err
+
+    check()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -14,7 +15,9 @@ from gtctlc.robot import (
     Payload,
     Robot,
     example_robot_urdfs,
+    shipped_urdf,
 )
+from gtctlc.robot.model import PUMA560_NONPHYSICAL_INERTIAS
 
 from conftest import DATA, random_states
 
@@ -66,8 +69,18 @@ def test_puma_limits_are_real_values(puma):
 
 
 def test_inertia_warning_names_link_and_values():
-    with pytest.warns(PhysicalInertiaWarning, match=r"link 'link3'.*0\.0125.*0\.086"):
+    """A user's copy of the PUMA warns for both links; the shipped arm acknowledges them."""
+    with pytest.warns(PhysicalInertiaWarning) as caught:
+        Robot.from_urdf(shipped_urdf("puma560_3dof.urdf"))
+    messages = [str(w.message) for w in caught]
+    assert len(messages) == 2
+    assert re.search(r"link 'link1'.*\(0, 0, 0\.35\).*0 \+ 0 < 0\.35", messages[0])
+    assert re.search(r"link 'link3'.*0\.0125.*0\.086", messages[1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         Robot.puma560()
+        Robot.from_urdf(shipped_urdf("puma560_3dof.urdf"),
+                        known_nonphysical_inertias=PUMA560_NONPHYSICAL_INERTIAS)
 
 
 def test_reduced_model_keeps_named_joints_and_locks_the_rest():

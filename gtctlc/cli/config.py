@@ -29,12 +29,14 @@ def config(args: argparse.Namespace) -> int:
     """Validate (build the robot, joints, home pose, reference, gains) or show a config."""
     from gtctlc.config import load_config
     from gtctlc.study.experiment import build_experiment, resolved_config
+    from gtctlc.study.suite import check_suite_memory
 
     if args.config_command is None:
         raise GtctlcError("config needs an action: validate FILE or show FILE")
     cfg = load_config(args.file)
     if args.config_command == "validate":
         exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
+        check_suite_memory(exp)  # what `gtctlc run` would hold
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
               f"{len(cfg.controllers)} controllers)")
     else:

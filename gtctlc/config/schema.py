@@ -65,6 +65,11 @@ class RobotConfig:
         effort_limits: Override of the URDF effort limits [N·m].
         lower_limits: Override of the lower position limits [rad].
         upper_limits: Override of the upper position limits [rad].
+        known_nonphysical_inertias: Links whose inertia is known to break the triangle
+            inequality and kept on purpose: they do not warn (a listed link that does
+            not exist, or whose inertia is physical, is an error).
+        allow_external_meshes: Load mesh files outside the URDF's folder or package
+            (absolute paths, ``file://``, ``..``); default false.
     """
 
     urdf: str | None = None
@@ -78,6 +83,8 @@ class RobotConfig:
     effort_limits: PerJoint | None = None
     lower_limits: PerJoint | None = None
     upper_limits: PerJoint | None = None
+    known_nonphysical_inertias: list[str] = field(default_factory=list)
+    allow_external_meshes: bool = False
 
 
 @dataclass(frozen=True)

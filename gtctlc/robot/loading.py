@@ -1,25 +1,29 @@
-"""Loading an arm: shipped URDFs, example-robot-data, the yourdfpy pre-parse, inertia
-checks, and the reduction to the kept joints.
+"""Loading an arm: shipped URDFs, example-robot-data, the checks, and the reduction to the
+kept joints.
 
-The URDF is parsed by ``yourdfpy`` before Pinocchio sees it, so that a broken file gives
-a clear message, and every link's inertia is checked against the triangle inequality: a
-violation is reported with a :class:`~gtctlc.errors.PhysicalInertiaWarning` naming link
-and values, never corrected silently. Joints that are not kept are locked at a given
-pose with ``pinocchio.buildReducedModel``.
+Before Pinocchio builds a model, the URDF's text and mesh paths are checked
+(:mod:`gtctlc.robot.urdf_checks`: nothing outside its folder or package is opened),
+yourdfpy parses it so that a broken file gives a clear message, and every link's mass
+and inertia is checked (:mod:`gtctlc.robot.physical`: NaN or negative values are
+errors, a non-physical inertia a :class:`~gtctlc.errors.PhysicalInertiaWarning` unless
+acknowledged). What urdfdom writes to stderr while Pinocchio parses is captured
+(:mod:`gtctlc.robot.native_output`): its ``Error:`` lines are an error too. Joints that
+are not kept are locked at a given pose with ``pinocchio.buildReducedModel``.
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import warnings
 from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
-import numpy as np
 import pinocchio as pin
 
-from gtctlc.errors import PhysicalInertiaWarning, RobotError, did_you_mean
+from gtctlc.errors import RobotError, did_you_mean
+from gtctlc.robot.native_output import native_stderr, urdfdom_errors, without_source_paths
+from gtctlc.robot.physical import check_link_inertias
+from gtctlc.robot.urdf_checks import check_mesh_paths, package_dirs, read_urdf_xml
 
 __all__ = ["example_robot_urdfs", "load_urdf", "shipped_urdf"]
 
@@ -80,25 +84,37 @@ def example_robot_urdfs() -> dict[str, Path]:
 
 def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
               locked: Mapping[str, float] | None = None, load_visuals: bool = True,
+              known_nonphysical_inertias: Sequence[str] = (),
+              allow_external_meshes: bool = False,
               ) -> tuple[pin.Model, pin.GeometryModel | None, Path]:
     """Parse, check and build a URDF, reduced to the kept joints.
+
+    The checks come before Pinocchio opens anything but the file: the XML and its mesh
+    paths (:mod:`gtctlc.robot.urdf_checks`), then every link's mass and inertia as
+    yourdfpy reads them (:mod:`gtctlc.robot.physical`); what urdfdom still reports on
+    stderr while Pinocchio builds the model is an error too.
 
     Args:
         urdf: Path of the URDF file.
         joints: Joints to keep, in model order; None keeps all.
         locked: Positions of locked joints [rad or m], by name (default 0).
         load_visuals: Also build the visual geometry (for animations).
+        known_nonphysical_inertias: Links whose inertia is known to break the triangle
+            inequality (no warning for them).
+        allow_external_meshes: Allow mesh paths outside the URDF's folder or package.
 
     Returns:
         (model, visual model or None, the URDF's path).
 
     Raises:
-        RobotError: missing or malformed URDF, unknown joint name.
+        RobotError: missing, malformed or partly understood URDF, a mesh path outside
+            its folder, a NaN or negative mass or inertia, an unknown joint name.
     """
     path = Path(urdf).expanduser()
     if not path.is_file():
         raise RobotError(f"URDF file not found: {str(path)!r}")
-    check_link_inertias(parse_with_yourdfpy(path), path)
+    check_mesh_paths(read_urdf_xml(path), path, allow_external=allow_external_meshes)
+    check_link_inertias(parse_with_yourdfpy(path), path, known_nonphysical_inertias)
     model, visual = _build_models(path, load_visuals)
     locked = dict(locked or {})
     all_joints = [model.names[j] for j in range(1, model.njoints)]
@@ -109,18 +125,10 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
 
 
 def parse_with_yourdfpy(urdf: Path):
-    """Parse the URDF with yourdfpy so that a broken file gets a clear message."""
-    import xml.etree.ElementTree as ET
-
+    """Parse a checked URDF (:func:`~gtctlc.robot.urdf_checks.read_urdf_xml`) with
+    yourdfpy, for the link inertias; a value it cannot read is a clear error."""
     import yourdfpy
 
-    try:  # yourdfpy recovers from broken XML; a broken file must not pass silently
-        root = ET.parse(urdf).getroot()
-    except ET.ParseError as exc:
-        raise RobotError(f"malformed URDF {str(urdf)!r}: {exc}") from exc
-    if root.tag != "robot":
-        raise RobotError(f"malformed URDF {str(urdf)!r}: root element is <{root.tag}>, "
-                         "expected <robot>")
     try:
         return yourdfpy.URDF.load(
             str(urdf),
@@ -133,45 +141,26 @@ def parse_with_yourdfpy(urdf: Path):
         raise RobotError(f"malformed URDF {str(urdf)!r}: {exc}") from exc
 
 
-def check_link_inertias(parsed, urdf: Path) -> None:
-    """Warn for every link whose principal moments break the triangle inequality."""
-    for link in parsed.robot.links:
-        inertial = link.inertial
-        if inertial is None or inertial.inertia is None:
-            continue
-        moments = np.linalg.eigvalsh(np.asarray(inertial.inertia, dtype=float))
-        a, b, c = np.sort(moments)
-        scale = max(c, 1e-12)
-        if a < -1e-12 * scale or a + b < c - 1e-9 * scale:
-            warnings.warn(
-                f"link {link.name!r} of {urdf.name}: principal inertia moments "
-                f"({a:.6g}, {b:.6g}, {c:.6g}) kg·m² break the triangle inequality "
-                f"({a:.6g} + {b:.6g} < {c:.6g}): not a physical rigid body; kept as given",
-                PhysicalInertiaWarning,
-                stacklevel=4,  # the caller of Robot.from_urdf
-            )
-
-
-def _package_dirs(urdf: Path) -> list[str]:
-    """Folders against which ``package://`` mesh URIs of a URDF are resolved."""
-    dirs = [str(urdf.parent), str(urdf.parent.parent)]
-    for parent in urdf.parents:  # .../share/example-robot-data/robots/x/urdf/y.urdf
-        if parent.name == "share":
-            dirs.append(str(parent))
-            break
-    return dirs
-
-
 def _build_models(path: Path, load_visuals: bool):
-    """Pinocchio's model (and visual model) of a checked URDF."""
-    try:
-        if load_visuals:
-            model, _, visual = pin.buildModelsFromUrdf(str(path),
-                                                       package_dirs=_package_dirs(path))
-            return model, visual
-        return pin.buildModelFromUrdf(str(path)), None
-    except Exception as exc:
-        raise RobotError(f"Pinocchio cannot build a model from {str(path)!r}: {exc}") from exc
+    """Pinocchio's model (and visual model) of a checked URDF; urdfdom's stderr errors
+    and Pinocchio's exceptions become one RobotError without C++ source paths."""
+    dirs = [str(d) for d in package_dirs(path)]
+    failure = None
+    with native_stderr() as native:
+        try:
+            if load_visuals:
+                model, _, visual = pin.buildModelsFromUrdf(str(path), package_dirs=dirs)
+            else:
+                model, visual = pin.buildModelFromUrdf(str(path)), None
+        except Exception as exc:  # noqa: BLE001 - reported below, with urdfdom's lines
+            failure = without_source_paths(str(exc))
+    errors = urdfdom_errors(native.text)
+    if errors:
+        raise RobotError(f"the URDF parser does not fully understand {str(path)!r}: "
+                         + "; ".join(errors))
+    if failure is not None:
+        raise RobotError(f"Pinocchio cannot build a model from {str(path)!r}: {failure}")
+    return model, visual
 
 
 def _check_joint_names(all_joints: list[str], joints: Sequence[str] | None,

@@ -30,7 +30,7 @@ from gtctlc.errors import RobotError, did_you_mean
 from gtctlc.robot.loading import example_robot_urdfs, load_urdf, shipped_urdf
 from gtctlc.robot.perturb import Payload, attach_payload, scale_inertias
 
-__all__ = ["COULOMB_SMOOTHING", "PUMA560_ARMATURE", "Robot"]
+__all__ = ["COULOMB_SMOOTHING", "PUMA560_ARMATURE", "PUMA560_NONPHYSICAL_INERTIAS", "Robot"]
 
 #: Friction smoothing velocity for the Coulomb term tanh(v / v_eps) [rad/s].
 COULOMB_SMOOTHING = 1e-2
@@ -38,6 +38,9 @@ COULOMB_SMOOTHING = 1e-2
 #: Reflected motor inertia Jm·G² of the PUMA 560's joints 1-3 [kg·m²] (Corke's Puma560:
 #: Jm = 2.0e-4 kg·m², G = −62.6111, 107.815, −53.7063).
 PUMA560_ARMATURE = tuple(2.0e-4 * g**2 for g in (-62.6111, 107.815, -53.7063))
+
+#: The shipped PUMA's links whose consensus inertia breaks the triangle inequality.
+PUMA560_NONPHYSICAL_INERTIAS = ("link1", "link3")
 
 
 class Robot:
@@ -106,6 +109,8 @@ class Robot:
         coulomb_friction: float | Sequence[float] | None = None,
         name: str | None = None,
         load_visuals: bool = True,
+        known_nonphysical_inertias: Sequence[str] = (),
+        allow_external_meshes: bool = False,
     ) -> Robot:
         """Load a URDF, optionally keeping only some joints.
 
@@ -122,12 +127,18 @@ class Robot:
                 Tc·tanh(v / 0.01 rad/s).
             name: Short name; defaults to the URDF file stem.
             load_visuals: Load the visual geometry (needed only for animations).
+            known_nonphysical_inertias: Links whose inertia is known to break the
+                triangle inequality and kept on purpose: no warning for them.
+            allow_external_meshes: Load mesh files outside the URDF's folder or package.
 
         Raises:
-            RobotError: missing or malformed URDF, unknown joint name, bad vector length.
+            RobotError: a bad URDF (see :func:`~gtctlc.robot.loading.load_urdf`), an
+                unknown joint name, a bad vector length.
         """
         model, visual, path = load_urdf(urdf, joints=joints, locked=locked,
-                                        load_visuals=load_visuals)
+                                        load_visuals=load_visuals,
+                                        known_nonphysical_inertias=known_nonphysical_inertias,
+                                        allow_external_meshes=allow_external_meshes)
         robot = cls(model, name=name or path.stem, visual_model=visual, urdf_path=path,
                     viscous_friction=viscous_friction, coulomb_friction=coulomb_friction)
         if armature is not None:
@@ -154,6 +165,9 @@ class Robot:
     def puma560(cls, *, armature: bool = True, **kwargs) -> Robot:
         """The paper's arm: the PUMA 560's first three joints (shipped URDF).
 
+        Its non-physical consensus inertias (:data:`PUMA560_NONPHYSICAL_INERTIAS`) are
+        acknowledged: they do not warn.
+
         Args:
             armature: Add the reflected motor inertias Jm·G² = (0.784, 2.325, 0.577)
                 kg·m² (Corke's Puma560 model) to the joint diagonal.
@@ -161,6 +175,7 @@ class Robot:
         """
         if armature:
             kwargs.setdefault("armature", PUMA560_ARMATURE)
+        kwargs.setdefault("known_nonphysical_inertias", PUMA560_NONPHYSICAL_INERTIAS)
         kwargs.setdefault("name", "puma560_3dof")
         return cls.from_urdf(shipped_urdf("puma560_3dof.urdf"), **kwargs)
 
@@ -373,22 +388,12 @@ class Robot:
 
     # pin.Model pickles; GeometryModel holds meshes, keep it too (for process pools)
     def __getstate__(self):
-        return {
-            "model": self.model,
-            "name": self.name,
-            "visual_model": self.visual_model,
-            "urdf_path": self.urdf_path,
-            "viscous_friction": self.viscous_friction,
-            "coulomb_friction": self.coulomb_friction,
-        }
+        return {key: getattr(self, key) for key in _PICKLED}
 
     def __setstate__(self, state):
-        self.__init__(
-            state["model"],
-            name=state["name"],
-            visual_model=state["visual_model"],
-            urdf_path=state["urdf_path"],
-            viscous_friction=state["viscous_friction"],
-            coulomb_friction=state["coulomb_friction"],
-        )
+        self.__init__(state["model"], **{key: state[key] for key in _PICKLED[1:]})
 
+
+#: What a pickled Robot carries: the model first, then the constructor's keywords.
+_PICKLED = ("model", "name", "visual_model", "urdf_path", "viscous_friction",
+            "coulomb_friction")

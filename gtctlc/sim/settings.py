@@ -15,11 +15,61 @@ import numpy as np
 from gtctlc.checks import number
 from gtctlc.errors import ConfigError
 
-__all__ = ["ENGINE_ONLY", "INTEGRATORS", "SimulationSettings"]
+__all__ = ["ENGINE_ONLY", "INTEGRATORS", "MEMORY_BOUND", "SimulationSettings",
+           "check_trace_memory", "format_bytes", "trace_bytes_per_sample"]
 
 INTEGRATORS = ("rk4", "scipy")
 #: Field metadata of the settings a config does not set (they keep their defaults).
 ENGINE_ONLY = {"config": False}
+
+#: Bound on the memory the traces of one command may need at once [bytes]: 4 GiB. A
+#: suite holds one trace per scenario × controller, a sweep or tuning worker one at a
+#: time; a config beyond it is refused before anything is allocated.
+MEMORY_BOUND = 4 * 2**30
+
+
+def trace_bytes_per_sample(joints: int) -> int:
+    """Memory of one control sample of a Trace on ``joints`` joints [bytes]: t, q, v,
+    q_d, v_d, tau_cmd, tau and tau_dist as float64 (1 + 7n numbers) and the saturation
+    flags (n bools)."""
+    return 8 * (1 + 7 * joints) + joints
+
+
+def format_bytes(size: float) -> str:
+    """A byte count for people: ``"7.3 TiB"``."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if size < 1024 or unit == "PiB":
+            return f"{size:.3g} {unit}"
+        size /= 1024
+    raise AssertionError("unreachable")
+
+
+def check_trace_memory(settings: SimulationSettings, joints: int | None = None,
+                       runs: int = 1, what: str = "one run") -> None:
+    """Refuse a horizon whose traces would need more than :data:`MEMORY_BOUND`.
+
+    Args:
+        settings: The duration and control period.
+        joints: Joints per trace; None when the arm is not known yet (one joint: the
+            least any arm needs).
+        runs: Traces held at once (a suite: scenarios × controllers).
+        what: What holds them, for the message (``"a suite of 18 runs"``).
+
+    Raises:
+        ConfigError: naming the samples, the bytes per sample, the total and the bound.
+    """
+    samples = settings.duration / settings.control_dt + 1
+    per_sample = trace_bytes_per_sample(joints or 1)
+    need = samples * per_sample * runs
+    if need > MEMORY_BOUND:
+        arm = "at least " if joints is None else ""
+        per = "on one joint" if joints is None else f"on {joints} joints"
+        raise ConfigError(
+            f"duration = {settings.duration:g} s at control_dt = {settings.control_dt:g} s "
+            f"is {samples:.4g} samples per run: {what} would need {arm}{format_bytes(need)} "
+            f"of traces ({per_sample} B per sample {per}), over the bound of "
+            f"{format_bytes(MEMORY_BOUND)} (gtctlc.sim.settings.MEMORY_BOUND); shorten the "
+            "duration or lengthen control_dt")
 
 
 @dataclass(frozen=True)
@@ -76,6 +126,7 @@ class SimulationSettings:
                 f"duration = {self.duration!r} s is not a whole number of control periods "
                 f"({self.control_dt!r} s)"
             )
+        check_trace_memory(self)
 
     @property
     def n_steps(self) -> int:

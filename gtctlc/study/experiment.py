@@ -33,11 +33,12 @@ from gtctlc.controllers.sanity import check_torque_demand
 from gtctlc.errors import ConfigError, RobotError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
+from gtctlc.robot.physical import check_mass_matrix
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
 from gtctlc.sim.engine import simulate_batch
 from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Quintic, Reference, Sine, Step
-from gtctlc.sim.settings import SimulationSettings
+from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
 
 if TYPE_CHECKING:
@@ -130,10 +131,14 @@ def build_experiment(cfg: Config | str) -> Experiment:
     if not isinstance(cfg, Config):
         cfg = load_config(cfg)
     robot = build_robot(cfg)
+    check_trace_memory(cfg.simulation, robot.nv)
     home = _home(cfg, robot)
     reference = build_reference(cfg, robot, home)
+    M_home = robot.mass_matrix(home)
+    check_mass_matrix(M_home, robot.joint_names, robot.name,
+                      f"the home pose {np.round(home, 6).tolist()} rad")
     check_torque_room(cfg, robot, home, reference)
-    m_hat = np.diag(robot.mass_matrix(home)).copy()
+    m_hat = np.diag(M_home).copy()
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
@@ -152,6 +157,8 @@ def build_robot(cfg: Config) -> Robot:
     kwargs: dict[str, Any] = dict(
         joints=rc.joints, locked=rc.locked, armature=rc.armature,
         viscous_friction=rc.viscous_friction, coulomb_friction=rc.coulomb_friction,
+        known_nonphysical_inertias=tuple(rc.known_nonphysical_inertias),
+        allow_external_meshes=rc.allow_external_meshes,
     )
     if rc.example_robot_data is not None:
         robot = Robot.from_example_robot_data(rc.example_robot_data, **kwargs)

@@ -27,6 +27,7 @@ import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import (
     WORKER_MODULES,
@@ -39,7 +40,8 @@ from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
 from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
 
-__all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "run_suite", "suite_workers"]
+__all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "check_suite_memory", "run_suite",
+           "suite_workers"]
 
 #: Suites simulating less than this in total [s] run serially: starting worker
 #: processes (about 1 s) would cost more than it saves.
@@ -224,6 +226,7 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
 
     exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
     scenarios, names = _selection(exp, scenarios, controllers)
+    check_suite_memory(exp, scenarios, names)
     if executor is not None:
         workers = executor.workers
     if workers is None:
@@ -245,6 +248,20 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
     return result
+
+
+def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
+                       controllers: Sequence[str] | None = None) -> None:
+    """Refuse a suite whose traces (one per scenario × controller, all held until the
+    run folder is written) would need more than
+    :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
+
+    Raises:
+        ConfigError: as :func:`~gtctlc.sim.settings.check_trace_memory` says.
+    """
+    scenarios, names = _selection(exp, scenarios, controllers)
+    runs = len(scenarios) * len(names)
+    check_trace_memory(exp.settings, exp.robot.nv, runs, f"a suite of {runs} runs")
 
 
 def _selection(exp: Experiment, scenarios: Sequence[str] | None,

@@ -40,8 +40,13 @@ if TYPE_CHECKING:
     from gtctlc.study.executors import Completed, Executor
     from gtctlc.study.experiment import Experiment
 
-__all__ = ["STATUSES", "SUMMARY_METRICS", "SweepBlock", "plant_noise", "run_block", "run_sweep",
-           "signal_noise_power"]
+__all__ = ["ROW_BYTES", "STATUSES", "SUMMARY_METRICS", "SweepBlock", "check_table_memory",
+           "plant_noise", "run_block", "run_sweep", "signal_noise_power"]
+
+
+#: Memory of one row of a sweep's table, a dict of about 25 numbers and labels [bytes]
+#: (an estimate with headroom: ``sys.getsizeof`` gives about 1.5 kB).
+ROW_BYTES = 2048
 
 
 @dataclass(frozen=True)
@@ -207,6 +212,8 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
         config = load_config(config)
     exp = build_and_cache(config)
     names = _controllers(exp, controllers)
+    check_table_memory(len(plants) if plants is not None else (spec or SweepSpec()).n,
+                       len(names), exp.robot.nv)
     spec, plants = _plants(config, exp, spec, plants)
     power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
              else None)
@@ -247,6 +254,25 @@ def _blocks(config: Config, exp: Experiment, plants: list[PlantSpec], names: lis
         integer(batch_size, "sweep batch_size", minimum=1))  # type: ignore[arg-type]
     return [SweepBlock(config, tuple((i, plants[i]) for i in block), tuple(names), power)
             for block in blocks(len(plants), workers, limit)]
+
+
+def check_table_memory(plants: int, controllers: int, joints: int) -> None:
+    """Refuse a sweep whose table (one row of about :data:`ROW_BYTES` per plant ×
+    controller × joint, held in memory) would need more than
+    :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
+
+    Raises:
+        ConfigError: naming the rows, their size and the bound.
+    """
+    from gtctlc.sim.settings import MEMORY_BOUND, format_bytes
+
+    rows = plants * controllers * joints
+    if rows * ROW_BYTES > MEMORY_BOUND:
+        raise ConfigError(
+            f"sweep: {plants} plants × {controllers} controllers × {joints} joints is "
+            f"{rows:.4g} table rows, about {format_bytes(rows * ROW_BYTES)} at {ROW_BYTES} B "
+            f"per row, over the bound of {format_bytes(MEMORY_BOUND)} "
+            "(gtctlc.sim.settings.MEMORY_BOUND); use fewer plants")
 
 
 def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str]:
