@@ -14,7 +14,8 @@ may catch either. The type says what went wrong::
     ├── ArgumentError (ValueError)      a value passed to a function (range, count, type)
     │   └── ShapeError                  an array of the wrong shape
     ├── TraceFileError (OSError)        a trace file missing or not a gtctlc trace
-    ├── RunFolderError (OSError)        a run folder that exists or cannot be written
+    ├── RunFolderError (OSError)        an output that exists, is not gtctlc's to replace,
+    │                                   cannot be written, or was taken by another run
     ├── SimulationDiverged (RuntimeError)  a run that produced NaN/inf or left its bound
     ├── ExecutorError (RuntimeError)    a parallel backend missing or unreachable
     │   └── TaskFailed                  a task that raised, as Executor.map reports it
@@ -93,7 +94,10 @@ class TraceFileError(GtctlcError, OSError):
 
 
 class RunFolderError(GtctlcError, OSError):
-    """A run folder already exists (and ``force`` was not given) or cannot be made."""
+    """A run folder (or tune's config file) already exists and ``force`` was not given, or
+    ``force`` may not replace it (not provably gtctlc's), or it cannot be written (a
+    read-only file system, a full disk, a path under a file), or another run created it
+    while this one ran."""
 
 
 class SimulationDiverged(GtctlcError, RuntimeError):

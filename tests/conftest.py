@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -136,3 +138,38 @@ def pytest_collection_modifyitems(items) -> None:
             item.add_marker(pytest.mark.paper_suite)
         group = "paper_suite" if shares_suite else item.module.__name__
         item.add_marker(pytest.mark.xdist_group(group))
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process exists and is not a zombie."""
+    done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)
+    stat = done.stdout.strip()
+    return bool(stat) and not stat.startswith("Z")
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (children, grandchildren …), read from /proc."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            parent = int(stat[stat.rindex(")") + 2:].split()[1])
+            children.setdefault(parent, []).append(int(entry))
+    found, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    return found
+
+
+def gtctlc_process(args, cwd, **kwargs) -> subprocess.Popen:
+    """``python -m gtctlc.cli ARGS`` in cwd, stdout and stderr piped (text)."""
+    import sys
+
+    return subprocess.Popen([sys.executable, "-m", "gtctlc.cli", *map(str, args)], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            **kwargs)

@@ -157,3 +157,48 @@ def test_closing_a_pool_while_it_warms_up_raises_in_no_thread(monkeypatch):
         ex.close()
         _join_warm_up_threads()
     assert raised == []
+
+
+def _sleep_or_return(x: int) -> int:
+    if x > 0:
+        time.sleep(600)
+    return x
+
+
+def test_an_interrupt_stops_running_tasks_instead_of_waiting_for_them():
+    from conftest import descendants, pid_alive
+
+    already = set(descendants(os.getpid()))  # other fixtures' pools and clusters
+    workers: list[int] = []
+
+    def record_then_stop(i, r):
+        workers.extend(p for p in descendants(os.getpid()) if p not in already
+                       and "resource_tracker" not in _cmdline(p))
+        raise KeyboardInterrupt
+
+    t0 = time.monotonic()
+    with ProcessExecutor(2) as ex:
+        done = ex.run(_sleep_or_return, [0, 1, 2, 3], on_result=record_then_stop)
+        assert done.interrupted and done.results == {0: 0}
+        assert time.monotonic() - t0 < 300  # the tasks still running sleep 600 s: not awaited
+        # The workers are the forkserver's children; the forkserver (this process's child,
+        # shared by every pool here) may stay.
+        forked = [p for p in workers if _parent(p) != os.getpid()]
+        assert len(forked) >= 2 and not [p for p in forked if pid_alive(p)]
+
+
+def _parent(pid: int) -> int | None:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            stat = f.read()
+    except OSError:
+        return None
+    return int(stat[stat.rindex(")") + 2:].split()[1])
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""

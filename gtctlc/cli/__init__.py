@@ -13,6 +13,8 @@ One module per sub-command (:data:`COMMANDS`), each with ``register(subparsers)`
 options they share are in :mod:`gtctlc.cli.options`. Bad input (config, URDF, gain,
 trajectory, an existing run folder …: any :class:`~gtctlc.errors.GtctlcError`) prints
 one line ``gtctlc: error: …`` on stderr, with no traceback, and exits with status 2.
+SIGTERM is handled like Ctrl-C (:mod:`gtctlc.cli.interrupts`): one line, exit status 143
+(SIGTERM) or 130 (SIGINT), no staging folder and no worker process left behind.
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from gtctlc.cli.interrupts import exit_status, interrupted, signals_as_interrupts
 from gtctlc.cli.options import Parser
-from gtctlc.errors import GtctlcError
+from gtctlc.errors import GtctlcError, GtctlcWarning
 
 __all__ = ["COMMANDS", "main"]
 
@@ -63,13 +66,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     shown = warnings.formatwarning
     warnings.formatwarning = _one_line_warning  # warnings, like errors, on one line
     try:
-        return args.handler(args)
+        with warnings.catch_warnings(), signals_as_interrupts():
+            warnings.filterwarnings("once", category=GtctlcWarning)  # each one once
+            try:
+                return args.handler(args)
+            except KeyboardInterrupt:  # SIGINT or SIGTERM (interrupts.py)
+                print(f"gtctlc: {interrupted()}; no partial run folder was left behind",
+                      file=sys.stderr)
+                return exit_status()
     except GtctlcError as exc:
         message = " ".join(str(exc).split())
         print(f"gtctlc: error: {message}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("gtctlc: interrupted; no run folder was left behind", file=sys.stderr)
-        return 130
     finally:
         warnings.formatwarning = shown

@@ -84,15 +84,20 @@ def add_out(p: argparse.ArgumentParser, default: str, *, noun: str = "output fol
             replaces: str | None = None) -> None:
     """--out DIR and --force; ``default`` names the default folder in the help.
 
-    The default path and the "already exists" check are
+    The default path and the one guard of every output are
     :func:`gtctlc.output.runfolder.default_run_folder` and
     :func:`gtctlc.output.runfolder.check_free`.
     """
     p.add_argument("--out", metavar="DIR", type=Path,
                    help=f"{noun} (default: runs/<timestamp>-{default}); an existing "
-                        "folder is an error unless --force")
+                        "folder is an error unless --force. The folder appears only when "
+                        "complete; if another run creates it meanwhile, nothing is "
+                        "overwritten and this run's results are kept beside it as "
+                        "DIR.conflict-<time>-<pid> (exit 2)")
     p.add_argument("--force", action="store_true",
-                   help=f"replace an existing {replaces or noun}")
+                   help=f"replace an existing {replaces or noun}, only if gtctlc wrote it "
+                        "(its manifest says so and it holds nothing else); never the "
+                        "current directory, a parent of it, or a file")
 
 
 def add_workers(p: argparse.ArgumentParser, help: str) -> None:

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the suite, print the tables, write the run folder."""
     from gtctlc.config import load_config
     from gtctlc.output.health import run_statuses
-    from gtctlc.output.runfolder import check_free, default_run_folder
+    from gtctlc.output.runfolder import default_run_folder
     from gtctlc.output.writer import run_and_write
 
     cfg = load_config(args.config)
@@ -65,12 +65,12 @@ def run(args: argparse.Namespace) -> int:
     if args.per_run_animations:
         cfg = replace(cfg, output=replace(cfg.output, per_run_animations=True))
     out = args.out or default_run_folder(cfg.name)
-    check_free(out, force=args.force)
     t0 = time.perf_counter()
     result, folder = run_and_write(
         cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
         workers=args.workers, force=args.force, figures=False if args.no_figures else None,
-        animations=False if args.no_animations else None, before_writing=print_tables)
+        animations=False if args.no_animations else None, before_writing=print_tables,
+        command="run")
     print(f"Results in {folder} (start with report.html)")
     print(timing_line(result, time.perf_counter() - t0))
     statuses = [s for s, _ in run_statuses(result.records).values()]

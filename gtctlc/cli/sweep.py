@@ -41,8 +41,9 @@ def register(subparsers) -> None:
 
 def sweep(args: argparse.Namespace) -> int:
     """Run the sweep, write its folder, print the summary."""
+    from gtctlc.cli.interrupts import exit_status, interrupted
     from gtctlc.config import load_config
-    from gtctlc.output.runfolder import check_free, default_run_folder, staged_run_folder
+    from gtctlc.output.runfolder import default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.sweep import run_sweep
@@ -52,17 +53,17 @@ def sweep(args: argparse.Namespace) -> int:
         cfg = cfg.with_duration(args.duration)
     spec = options.spec_from_args(args, args.n)
     out = args.out or default_run_folder(cfg.name, "-sweep")
-    check_free(out, force=args.force)
-    with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
-        result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
-                           quiet=args.quiet)
-    with staged_run_folder(out, force=args.force,
-                           manifest_extra={"command": "sweep", "config": cfg.name}) as stage:
+    with staged_run_folder(out, force=args.force, command="sweep", what="output folder",
+                           manifest_extra={"config": cfg.name}) as stage:
+        with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+            result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
+                               quiet=args.quiet)
         result.write(stage, figures=not args.no_figures)
     _print_summary(result, out)
     if result.interrupted:
-        print("gtctlc: sweep interrupted; the finished runs were written", file=sys.stderr)
-        return 130
+        print(f"gtctlc: sweep {interrupted()}; its {result.finished_runs} finished runs "
+              f"were written to {str(out)!r}", file=sys.stderr)
+        return exit_status()
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from gtctlc.cli import options
@@ -77,34 +78,41 @@ def _add_cost(p: argparse.ArgumentParser) -> None:
 
 def tune(args: argparse.Namespace) -> int:
     """Tune, write the folder (and --write-config), print the tables and the snippet."""
+    from gtctlc.cli.interrupts import exit_status, interrupted
     from gtctlc.config import load_config
     from gtctlc.output.runfolder import check_free, default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.tune import tune as tune_gains
+    from gtctlc.study.tune_result import tuned_config_problem
 
     cfg = load_config(args.config)
     cc = cfg.controller(args.controller)
     spec = _spec(args, cfg, cc)
     out = args.out or default_run_folder(cfg.name, f"-tune-{cc.name}")
-    check_free(out, force=args.force)
     if args.write_config is not None:
-        check_free(args.write_config, force=args.force, what="config file")
-    with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
-        result = tune_gains(cfg, spec, executor=ex, quiet=args.quiet)
-    with staged_run_folder(out, force=args.force,
-                           manifest_extra={"command": "tune", "config": cfg.name,
+        check_free(args.write_config, force=args.force, what="config file",
+                   proof=tuned_config_problem)
+    with staged_run_folder(out, force=args.force, command="tune", what="output folder",
+                           manifest_extra={"config": cfg.name,
                                            "controller": cc.name}) as stage:
+        with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+            result = tune_gains(cfg, spec, executor=ex, quiet=args.quiet)
         result.write(stage)
     print(result.markdown())
     print(result.snippet())
     if args.write_config is not None:
-        result.write_config(args.write_config)
+        result.write_config(args.write_config, replace=args.force)
         print(f"Full config with the tuned gains: {args.write_config} "
               f"(gtctlc run {args.write_config})")
     note = "" if result.improved else " (no improvement: the starting gains are kept)"
+    where = Path(out).expanduser().resolve()
+    if result.interrupted:
+        print(f"gtctlc: tune {interrupted()} after {result.nfev} evaluations; the best gains "
+              f"so far{note} are in {str(where)!r}", file=sys.stderr)
+        return exit_status()
     print(f"Tuned {cc.name} in {result.seconds:.1f} s, {result.nfev} evaluations on "
-          f"{result.backend}{note}; results in {Path(out).expanduser().resolve()}")
+          f"{result.backend}{note}; results in {where}")
     return 0
 
 

@@ -1,32 +1,58 @@
-"""Run folders that appear only when complete.
+"""Run folders that appear only when complete, and never replace what gtctlc did not write.
 
-A run writes into a hidden staging folder next to its destination
-(``.<name>.partial-<random>``) and renames it into place only after every artefact and
-the manifest are written, so an interrupted or failed run never leaves a folder that
-looks finished. An existing destination is an error unless ``force`` is given, in which
-case it is replaced only at the very end.
+:func:`staged_run_folder` is the one way ``run``, ``sweep`` and ``tune`` write a folder:
+
+1. The destination is checked by :func:`check_free` (the one guard): an existing one is
+   an error, unless ``force`` is given and it is provably a gtctlc run folder
+   (:func:`run_folder_problem`: its ``manifest.json`` carries ``"gtctlc_run_folder": 1``
+   and lists every file in it). ``--force`` never replaces the current directory, one
+   of its parents, a file, a symbolic link, or a folder holding anything else.
+2. Before any work, the parent folder is made and a staging folder created in it
+   (:mod:`gtctlc.output.staging`), which proves the location writable: a read-only
+   file system, a path under a file or a full disk is a one-line
+   :class:`~gtctlc.errors.RunFolderError` before anything is simulated. Abandoned
+   staging folders of killed runs in that parent are removed, with a line on stderr.
+3. On success the manifest is written (every file with its size and SHA-256) and the
+   staging folder renamed into place only if the destination does not exist at that
+   moment (:func:`~gtctlc.output.rename.rename_noreplace`). If another run created it
+   meanwhile, nothing is overwritten: this run's folder is kept beside it as
+   ``<name>.conflict-<time>-<pid>`` and the error says so.
+4. On any failure or interrupt the staging folder is removed; an ``OSError`` from
+   writing (``ENOSPC``, ``EROFS`` …) becomes a one-line RunFolderError.
+
+Folders and files get the user's umask (``os.mkdir``, not ``tempfile.mkdtemp``).
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import shutil
-import tempfile
+import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from gtctlc.errors import RunFolderError
+from gtctlc.errors import GtctlcError, RunFolderError
+from gtctlc.output.rename import rename_noreplace
+from gtctlc.output.staging import MARKER, mark, remove_stale, stage_name, unmark
 
-__all__ = ["MANIFEST", "check_free", "default_run_folder", "staged_run_folder",
-           "write_manifest"]
+__all__ = ["MANIFEST", "RUN_FOLDER_MARKER", "check_free", "default_run_folder",
+           "run_folder_problem", "staged_run_folder", "write_manifest"]
 
 MANIFEST = "manifest.json"
+#: The manifest key that marks a folder as a gtctlc run folder (value 1).
+RUN_FOLDER_MARKER = "gtctlc_run_folder"
 #: Where run folders go by default, relative to the working directory.
 RUNS = Path("runs")
+#: errno values of a write that failed for want of space or permission.
+_STORAGE = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO,
+            errno.EFBIG, errno.ENOTDIR, errno.ENAMETOOLONG}
+
+Proof = Callable[[Path], "str | None"]
 
 
 def default_run_folder(name: str, suffix: str = "") -> Path:
@@ -34,21 +60,94 @@ def default_run_folder(name: str, suffix: str = "") -> Path:
     return RUNS / f"{time.strftime('%Y%m%d-%H%M%S')}-{name}{suffix}"
 
 
-def check_free(dest: str | Path, *, force: bool = False, what: str = "run folder") -> None:
-    """Refuse an existing destination unless ``force`` is given.
+def _absolute(path: str | Path) -> Path:
+    """The path made absolute through its parent's real path (the last part kept as is)."""
+    p = Path(path).expanduser()
+    if p.name in ("", ".", ".."):
+        return p.resolve()
+    return p.parent.resolve() / p.name
+
+
+def _strays(folder: Path, listed: dict[str, int]) -> tuple[list[str], list[str]]:
+    """(files or links not in the manifest, files whose size differs from it)."""
+    extra, changed = [], []
+    for top, dirs, files in os.walk(folder):
+        for name in dirs + files:
+            path = Path(top) / name
+            rel = path.relative_to(folder).as_posix()
+            if path.is_symlink():
+                extra.append(rel)
+            elif name in files and rel not in (MANIFEST, MARKER):
+                if rel not in listed:
+                    extra.append(rel)
+                elif path.stat().st_size != listed[rel]:
+                    changed.append(rel)
+    return sorted(extra), sorted(changed)
+
+
+def run_folder_problem(path: Path) -> str | None:
+    """Why ``path`` is not provably a gtctlc run folder, or None when it is.
+
+    It is one when its ``manifest.json`` carries the marker and lists every file in it,
+    each with the size it has (the files' contents are not hashed).
+    """
+    if path.is_symlink():
+        return "it is a symbolic link"
+    if not path.is_dir():
+        return "it is a file, not a gtctlc run folder" if path.exists() else "it is not a folder"
+    try:
+        manifest = json.loads((path / MANIFEST).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return f"it has no {MANIFEST}, so it is not a gtctlc run folder"
+    except (OSError, ValueError):
+        return f"its {MANIFEST} cannot be read"
+    if not isinstance(manifest, dict) or manifest.get(RUN_FOLDER_MARKER) != 1:
+        return f"its {MANIFEST} does not mark it as a gtctlc run folder"
+    try:
+        listed = {a["path"]: int(a["size"]) for a in manifest.get("artefacts", [])}
+    except (TypeError, KeyError, ValueError):
+        return f"its {MANIFEST} does not list its files"
+    extra, changed = _strays(path, listed)
+    if extra:
+        more = f" and {len(extra) - 3} more" if len(extra) > 3 else ""
+        return f"it holds files gtctlc did not write ({', '.join(extra[:3])}{more})"
+    if changed:
+        return f"{changed[0]!r} changed since gtctlc wrote it"
+    return None
+
+
+def check_free(dest: str | Path, *, force: bool = False, what: str = "run folder",
+               proof: Proof = run_folder_problem) -> None:
+    """The one guard of an output path: absent, or replaceable with ``force``.
+
+    Args:
+        dest: The path as the user gave it.
+        force: Replacing is asked for.
+        what: Its name in messages (``"run folder"``, ``"config file"``).
+        proof: Why the existing path is not gtctlc's to replace (None: it is).
 
     Raises:
-        RunFolderError: ``"<what> '<dest>' already exists; pass --force to replace it"``.
+        RunFolderError: it exists and force is False; or force would replace the current
+            directory, a parent of it, or something the proof refuses.
     """
-    if Path(dest).exists() and not force:
+    path = _absolute(dest)
+    if not os.path.lexists(path):
+        return
+    if not force:
         raise RunFolderError(f"{what} {str(dest)!r} already exists; pass --force to replace it")
+    cwd, real = Path.cwd().resolve(), path.resolve()
+    problem = ("it is the current directory" if real == cwd else
+               "it is a parent of the current directory" if real in cwd.parents else
+               proof(path))
+    if problem is not None:
+        raise RunFolderError(f"--force will not replace {what} {str(dest)!r}: {problem}")
 
 
 def write_manifest(folder: Path, extra: dict | None = None) -> Path:
     """List every file below folder with its relative path, size [bytes] and SHA-256."""
     entries = []
     for p in sorted(folder.rglob("*")):
-        if p.is_file() and p.name != MANIFEST:
+        if p.is_file() and p.name not in (MANIFEST, MARKER):
             entries.append({
                 "path": p.relative_to(folder).as_posix(),
                 "size": p.stat().st_size,
@@ -59,33 +158,96 @@ def write_manifest(folder: Path, extra: dict | None = None) -> Path:
     return path
 
 
+def _prepare(dest: Path, shown: str, what: str) -> Path:
+    """Make dest's parent, remove abandoned staging folders there, create the staging."""
+    for folder in (dest.parent, *dest.parent.parents):
+        if os.path.lexists(folder):
+            if not folder.is_dir():
+                raise RunFolderError(f"cannot create {what} {shown!r}: {str(folder)!r} is a "
+                                     "file, not a folder")
+            break
+    staging = stage_name(dest)
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        for old in remove_stale(dest.parent):
+            print(f"gtctlc: removed {str(old)!r}, the staging folder of a run that was "
+                  "killed", file=sys.stderr)
+        os.mkdir(staging)
+        mark(staging, dest)
+    except OSError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise RunFolderError(f"cannot write {what} {shown!r}: {exc.strerror} "
+                             f"({exc.filename or dest.parent})") from None
+    return staging
+
+
+def _commit(staging: Path, dest: Path, force: bool, shown: str, what: str) -> None:
+    """Rename the finished staging folder into place (see the module docstring)."""
+    aside = None
+    if force and os.path.lexists(dest):
+        problem = run_folder_problem(dest)  # again: it may have changed since the start
+        if problem is not None:
+            raise RunFolderError(f"--force will not replace {what} {shown!r}: {problem}")
+        aside = stage_name(dest, "replaced")
+        rename_noreplace(dest, aside)
+        mark(aside, dest)
+    try:
+        rename_noreplace(staging, dest)
+        unmark(dest)
+    except FileExistsError:
+        kept = dest.parent / f"{dest.name}.conflict-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+        rename_noreplace(staging, kept)
+        unmark(kept)
+        raise RunFolderError(f"{what} {shown!r} was created by another run while this one "
+                             f"ran; nothing was overwritten, and this run's results are in "
+                             f"{str(kept)!r}") from None
+    finally:
+        if aside is not None:
+            shutil.rmtree(aside, ignore_errors=True)
+
+
+def _storage_error(exc: BaseException, staging: Path) -> OSError | None:
+    if not isinstance(exc, OSError) or isinstance(exc, GtctlcError):
+        return None
+    name = str(exc.filename or "")
+    return exc if exc.errno in _STORAGE or name.startswith(str(staging)) else None
+
+
 @contextmanager
-def staged_run_folder(dest: str | Path, *, force: bool = False,
-                      manifest_extra: dict | None = None) -> Iterator[Path]:
+def staged_run_folder(dest: str | Path, *, force: bool = False, command: str = "python",
+                      manifest_extra: dict | None = None,
+                      what: str = "run folder") -> Iterator[Path]:
     """Yield a staging folder; on success write the manifest and move it to ``dest``.
 
     Args:
         dest: The final run folder.
-        force: Replace an existing ``dest`` (only once the new run is complete).
-        manifest_extra: Extra top-level keys for ``manifest.json``.
+        force: Replace an existing gtctlc run folder at ``dest`` (only at the very end).
+        command: What wrote it (``"run"``, ``"sweep"``, ``"tune"``; ``"python"`` for the
+            API), recorded in the manifest beside the marker.
+        manifest_extra: Extra top-level keys for ``manifest.json``, read when the folder
+            is complete (the caller may fill it in meanwhile).
+        what: The folder's name in messages.
 
     Raises:
-        RunFolderError: dest exists and force is False (checked before any work).
+        RunFolderError: dest exists (without force) or is not replaceable, its location
+            cannot be written (checked before the block runs), writing failed, or
+            another run created dest meanwhile (see the module docstring).
     """
-    dest = Path(dest).expanduser().resolve()
-    check_free(dest, force=force)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{dest.name}.partial-", dir=dest.parent))
+    shown = str(dest)
+    final = _absolute(dest)
+    check_free(dest, force=force, what=what)
+    staging = _prepare(final, shown, what)
     try:
         yield staging
-        write_manifest(staging, manifest_extra)
-        if dest.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old-", dir=dest.parent))
-            os.replace(dest, old / dest.name)
-            os.replace(staging, dest)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(staging, dest)
-    except BaseException:
+        write_manifest(staging, {RUN_FOLDER_MARKER: 1, "command": command,
+                                 **(manifest_extra or {})})
+        _commit(staging, final, force, shown, what)
+    except BaseException as exc:
         shutil.rmtree(staging, ignore_errors=True)
-        raise
+        failed = _storage_error(exc, staging)
+        if failed is None:
+            raise
+        where = str(failed.filename or "").removeprefix(str(staging)).lstrip("/")
+        raise RunFolderError(f"cannot write {what} {shown!r}: {failed.strerror}"
+                             f"{f' ({where})' if where else ''}; nothing was left "
+                             "behind") from None

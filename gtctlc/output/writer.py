@@ -42,7 +42,7 @@ from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.study.experiment import resolved_config
 from gtctlc.study.suite import SuiteResult
 
-__all__ = ["run_and_write", "write_run"]
+__all__ = ["run_and_write", "write_contents", "write_run"]
 
 
 def _versions(result: SuiteResult) -> dict:
@@ -107,12 +107,30 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
     Args:
         result: What :func:`gtctlc.study.suite.run_suite` returned.
         dest: The run folder to create.
-        force: Replace an existing folder.
+        force: Replace an existing gtctlc run folder
+            (:func:`gtctlc.output.runfolder.check_free`).
         figures, animations, traces: Override the config's ``[output]`` switches.
         quiet: No progress output (else a line, or a bar on a terminal, per file).
 
     Returns:
         The run folder's path.
+    """
+    manifest: dict = {}
+    t_start = time.perf_counter()
+    with staged_run_folder(dest, force=force, manifest_extra=manifest) as folder:
+        manifest.update(write_contents(result, folder, figures=figures,
+                                       animations=animations, traces=traces, quiet=quiet))
+    result.timings["writing"] = time.perf_counter() - t_start
+    return Path(dest).expanduser().resolve()
+
+
+def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = None,
+                   animations: bool | None = None, traces: bool | None = None,
+                   quiet: bool = True) -> dict:
+    """Write a suite result's artefacts into a (staging) folder; see :func:`write_run`.
+
+    Returns:
+        What the manifest records of the run: config, seed, scenarios, controllers.
     """
     from gtctlc.study.progress import Progress
 
@@ -124,14 +142,10 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
     records = result.records
     comparison = compare_with_paper(records, reference_kind=cfg.reference.kind,
                                     families=result.families)
-    run = {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
-           "controllers": result.controllers()}
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
-    t_start = time.perf_counter()
     try:
-        with staged_run_folder(dest, force=force, manifest_extra=run) as folder, \
-                ThreadPoolExecutor(1) as background:
+        with ThreadPoolExecutor(1) as background:
             # Figures on worker processes (when the suite used them) while this process
             # writes the tables, traces and animations; otherwise here, after them.
             drawing = (background.submit(_figures, result, folder, progress)
@@ -146,8 +160,8 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
             progress.step(label="report.html")
     finally:
         progress.close()
-    result.timings["writing"] = time.perf_counter() - t_start
-    return Path(dest).expanduser().resolve()
+    return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
+            "controllers": result.controllers()}
 
 
 def _tables_traces_animations(result: SuiteResult, folder: Path, records: list[dict],
@@ -182,11 +196,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
                   controllers: Sequence[str] | None = None, quiet: bool = True,
                   workers: int | None = None, force: bool = False,
                   figures: bool | None = None, animations: bool | None = None,
-                  before_writing=None) -> tuple[SuiteResult, Path]:
+                  before_writing=None, command: str = "python") -> tuple[SuiteResult, Path]:
     """Run a config's suite and write its run folder: what ``gtctlc run`` does.
 
-    One pool of worker processes serves the simulations and then the figures; it starts
-    (its forkserver importing Pinocchio) while this process builds the arm.
+    The staging folder is made first, so that an output location that cannot be
+    written is an error before anything is simulated. One pool of worker processes
+    serves the simulations and then the figures; it starts (its forkserver importing
+    Pinocchio) while this process builds the arm.
 
     Args:
         cfg: A validated Config.
@@ -196,6 +212,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             suites); ``quiet`` also for :func:`write_run`.
         force, figures, animations: As for :func:`write_run`.
         before_writing: Called with the SuiteResult before the folder is written.
+        command: What runs it, for the manifest (``"run"`` from the command line).
 
     Returns:
         (the SuiteResult, the run folder's path).
@@ -209,16 +226,21 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
 
     workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
                                   "run_and_write")
-    pool_cm = ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1 else nullcontext()
-    with pool_cm as pool:
-        if pool is not None:
-            pool.start()
-        exp = build_experiment(cfg)
-        result = run_suite(exp, scenarios=scenarios, controllers=controllers, quiet=quiet,
-                           workers=workers, executor=pool)
-        if before_writing is not None:
-            before_writing(result)
-        folder = write_run(result, dest, force=force, figures=figures, animations=animations,
-                           quiet=quiet)
-    return result, folder
-
+    manifest: dict = {}
+    with staged_run_folder(dest, force=force, command=command,
+                           manifest_extra=manifest) as folder:
+        pool_cm = (ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1
+                   else nullcontext())
+        with pool_cm as pool:
+            if pool is not None:
+                pool.start()
+            exp = build_experiment(cfg)
+            result = run_suite(exp, scenarios=scenarios, controllers=controllers,
+                               quiet=quiet, workers=workers, executor=pool)
+            if before_writing is not None:
+                before_writing(result)
+            t_start = time.perf_counter()
+            manifest.update(write_contents(result, folder, figures=figures,
+                                           animations=animations, quiet=quiet))
+    result.timings["writing"] = time.perf_counter() - t_start
+    return result, Path(dest).expanduser().resolve()

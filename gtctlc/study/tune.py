@@ -43,7 +43,7 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from gtctlc.checks import integer, is_finite_number, number
 from gtctlc.controllers.registry import GAIN_UNITS, family
@@ -160,7 +160,8 @@ def _round(v: float, digits: int = 6) -> float:
 
 
 class _DEMap:
-    """The ``workers=`` map for DE: a generation's gain sets in batches, tracking the best J.
+    """The ``workers=`` map for DE: a generation's gain sets in batches, tracking the best
+    candidate (its ln-factors x and J) so that an interrupted tuning can keep it.
 
     The population is cut into equal blocks (a multiple of the executor's workers, each
     within the engine's batch limit for gain sets × plants), and each block is one task:
@@ -170,6 +171,7 @@ class _DEMap:
     def __init__(self, executor: Executor, cost: GainCost, per_task: int) -> None:
         self.executor, self.cost, self.per_task = executor, cost, per_task
         self.best = math.inf
+        self.best_x = None
         self.nfev = 0
 
     def __call__(self, func, iterable) -> list[float]:
@@ -180,9 +182,9 @@ class _DEMap:
         done = self.executor.map(_evaluate, [(self.cost, [xs[i] for i in p]) for p in parts])
         values = [v for chunk in done for v in chunk]
         self.nfev += len(values)
-        finite = [v for v in values if math.isfinite(v)]
-        if finite:
-            self.best = min(self.best, min(finite))
+        for x, v in zip(xs, values, strict=True):
+            if math.isfinite(v) and v < self.best:
+                self.best, self.best_x = v, x
         return values
 
 
@@ -264,20 +266,46 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
     executor = executor or SerialExecutor()
     t0 = time.perf_counter()
     before = cost.breakdown(cost.start)
-    res, history = _search(cost, spec, fbounds, before, executor, config.seed, quiet)
+    demap = _DEMap(executor, cost, cost.sets_per_batch())
+    history: list[float] = []
+    common: dict[str, Any] = dict(config=config, spec=spec, ctype=ctype, before=before,
+                  start={k: list(v) for k, v in cost.start.items()},
+                  factor_bounds=[(k, j, lo, hi) for (k, j), (lo, hi) in
+                                 zip(cost.variables, fbounds, strict=True)],
+                  history=history, backend=f"{executor.name}×{executor.workers}")
+    try:
+        res = _search(cost, spec, fbounds, before, demap, history, config.seed, quiet)
+    except KeyboardInterrupt:
+        if demap.best_x is None:
+            raise
+        return _interrupted(cost, demap, common, time.perf_counter() - t0)
     tuned = {k: [_round(v) for v in vals] for k, vals in cost.gains(res.x).items()}
     after = cost.breakdown(tuned)
     improved = after.J < before.J
     if not improved:
         tuned, after = {k: list(v) for k, v in cost.start.items()}, before
-    return TuneResult(
-        config=config, spec=spec, ctype=ctype,
-        start={k: list(v) for k, v in cost.start.items()}, tuned=tuned, before=before,
-        after=after, improved=improved,
-        factor_bounds=[(k, j, lo, hi) for (k, j), (lo, hi) in
-                       zip(cost.variables, fbounds, strict=True)],
-        nfev=int(res.nfev), nit=int(res.nit), message=str(res.message), history=history,
-        seconds=time.perf_counter() - t0, backend=f"{executor.name}×{executor.workers}")
+    return TuneResult(**common, tuned=tuned, after=after, improved=improved,
+                      nfev=int(res.nfev), nit=int(res.nit), message=str(res.message),
+                      seconds=time.perf_counter() - t0)
+
+
+def _interrupted(cost: GainCost, demap: _DEMap, common: dict, seconds: float) -> TuneResult:
+    """The best gains evaluated before an interrupt (SIGINT/SIGTERM), not re-evaluated.
+
+    Only the cost J of that candidate is known; its parts are NaN. If it does not beat
+    the starting gains, those are kept.
+    """
+    before = common["before"]
+    improved = demap.best < before.J
+    tuned = (cost.gains(demap.best_x) if improved
+             else {k: list(v) for k, v in cost.start.items()})
+    after = (CostBreakdown(J=demap.best, itae=math.nan, overshoot_pct=math.nan,
+                           chattering=math.nan, diverged=-1, plants=before.plants)
+             if improved else before)
+    return TuneResult(**common, tuned=tuned, after=after, improved=improved,
+                      nfev=demap.nfev, nit=len(common["history"]),
+                      message="interrupted: the best gains evaluated so far",
+                      seconds=seconds, interrupted=True)
 
 
 def cost_of(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float, float]]]:
@@ -312,16 +340,16 @@ def cost_of(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float,
 
 
 def _search(cost: GainCost, spec: TuneSpec, fbounds: list[tuple[float, float]],
-            before: CostBreakdown, executor: Executor, config_seed: int, quiet: bool):
-    """Differential evolution on ln-factors: (SciPy's result, the best J per generation)."""
+            before: CostBreakdown, demap: _DEMap, history: list[float], config_seed: int,
+            quiet: bool):
+    """Differential evolution on ln-factors: SciPy's result; the best J per generation is
+    appended to ``history``, the best candidate kept by ``demap``."""
     import numpy as np
     from scipy.optimize import differential_evolution
 
     log_bounds = [(math.log(lo), math.log(hi)) for lo, hi in fbounds]
     x0 = np.zeros(len(cost.variables))
     inside = all(lo <= 0.0 <= hi for lo, hi in log_bounds)
-    demap = _DEMap(executor, cost, cost.sets_per_batch())
-    history: list[float] = []
 
     def progress(xk, convergence=0.0) -> None:
         history.append(demap.best)
@@ -335,4 +363,4 @@ def _search(cost: GainCost, spec: TuneSpec, fbounds: list[tuple[float, float]],
         popsize=spec.popsize, maxiter=spec.maxiter, tol=spec.tol, polish=False,
         updating="deferred", workers=demap, init="latinhypercube",
         x0=x0 if inside else None, callback=progress)
-    return res, history
+    return res

@@ -23,7 +23,10 @@ if TYPE_CHECKING:
     from gtctlc.study.tune import TuneSpec
     from gtctlc.study.tune_cost import CostBreakdown
 
-__all__ = ["TuneResult"]
+__all__ = ["TUNED_BY", "TuneResult", "tuned_config_problem"]
+
+#: The words in the first line of every config file ``gtctlc tune`` writes.
+TUNED_BY = "tuned by `gtctlc tune`"
 
 
 @dataclass
@@ -46,6 +49,9 @@ class TuneResult:
         history: Best J after each generation.
         seconds: Wall time [s].
         backend: Executor name × workers.
+        interrupted: SIGINT/SIGTERM stopped the search: ``tuned`` are the best gains
+            evaluated so far (not rounded, not re-evaluated: ``after`` holds only their
+            J, its parts NaN and ``diverged`` −1).
     """
 
     config: Config
@@ -63,6 +69,7 @@ class TuneResult:
     history: list[float] = field(default_factory=list)
     seconds: float = 0.0
     backend: str = "serial×1"
+    interrupted: bool = False
 
     def entry(self) -> dict[str, Any]:
         """The ``[controllers.NAME]`` table: type, the config's other gains, the tuned ones."""
@@ -80,6 +87,9 @@ class TuneResult:
         head = (f"# gtctlc tune {self.config.name} --controller {name}: cost "
                 f"{self.before.J:.6g} -> {self.after.J:.6g} over {self.before.plants} "
                 f"plant(s), horizon {self.horizon_s:g} s\n")
+        if self.interrupted:
+            head += ("# INTERRUPTED: the best gains evaluated before the interrupt, after "
+                     f"{self.nfev} evaluations\n")
         return head + tomli_w.dumps({"controllers": {name: self.entry()}})
 
     def merged_config(self) -> dict:
@@ -97,17 +107,34 @@ class TuneResult:
                 data["robot"]["urdf"] = str(resolved.resolve())
         return data
 
-    def write_config(self, path: str | Path) -> Path:
-        """Write :meth:`merged_config` as TOML (checked by ``load_config``) to path."""
+    def write_config(self, path: str | Path, *, replace: bool = False) -> Path:
+        """Write :meth:`merged_config` as TOML (checked by ``load_config``) to path.
+
+        Args:
+            path: The file.
+            replace: Replace an existing file (the caller proved it gtctlc's, see
+                :func:`tuned_config_problem`); otherwise an existing file is an error.
+
+        Raises:
+            RunFolderError: the file exists and ``replace`` is False (nothing written).
+        """
         import tomli_w
 
         from gtctlc.config import load_config
+        from gtctlc.errors import RunFolderError
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        head = (f"# {self.config.name} with {self.spec.controller}'s gains tuned by "
-                "`gtctlc tune` (see tune.md for the before/after table)\n")
-        path.write_text(head + tomli_w.dumps(self.merged_config()), encoding="utf-8")
+        state = " (INTERRUPTED: the best gains so far)" if self.interrupted else ""
+        head = (f"# {self.config.name} with {self.spec.controller}'s gains {TUNED_BY}"
+                f"{state} (see tune.md for the before/after table)\n")
+        text = head + tomli_w.dumps(self.merged_config())
+        try:
+            with open(path, "w" if replace else "x", encoding="utf-8") as f:
+                f.write(text)
+        except FileExistsError:
+            raise RunFolderError(f"config file {str(path)!r} already exists; it was not "
+                                 "overwritten") from None
         load_config(path)  # it must round-trip
         return path
 
@@ -126,14 +153,17 @@ class TuneResult:
                                  ("overshoot (Σ joints)", "%", "overshoot_pct"),
                                  ("chattering (Σ joints)", "N·m", "chattering"),
                                  ("diverged runs", "", "diverged")):
-            rows.append({"item": item, "unit": unit,
+                rows.append({"item": item, "unit": unit,
                          "before": _fmt_num(getattr(self.before, attr)),
                          "after": _fmt_num(getattr(self.after, attr))})
         return rows
 
     def markdown(self) -> str:
-        """:meth:`table` as Markdown."""
+        """:meth:`table` as Markdown (headed by a note when the tuning was interrupted)."""
         lines = ["| item | unit | before | after |", "|---|---|---|---|"]
+        if self.interrupted:
+            lines.insert(0, f"Interrupted after {self.nfev} evaluations: 'after' is the best "
+                            "candidate so far, of which only J was kept.\n")
         lines += [f"| {r['item']} | {r['unit']} | {r['before']} | {r['after']} |"
                   for r in self.table()]
         return "\n".join(lines) + "\n"
@@ -202,10 +232,27 @@ class TuneResult:
             "factor_bounds": [list(b) for b in self.factor_bounds],
             "nfev": self.nfev, "nit": self.nit, "message": self.message,
             "history": self.history, "seconds": self.seconds, "backend": self.backend,
+            "interrupted": self.interrupted,
         }
+
+
+def tuned_config_problem(path: Path) -> str | None:
+    """Why ``path`` is not a config file that ``gtctlc tune --write-config`` wrote (None
+    when it is: a regular file whose first line says so), for
+    :func:`gtctlc.output.runfolder.check_free`."""
+    if path.is_symlink() or not path.is_file():
+        return "it is not a regular file"
+    try:
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+    except (OSError, UnicodeDecodeError):
+        return "it cannot be read"
+    if not (first.startswith("# ") and TUNED_BY in first):
+        return "it is not a config file that gtctlc tune wrote"
+    return None
 
 
 def _fmt_num(v) -> str:
     if isinstance(v, int):
-        return str(v)
+        return str(v) if v >= 0 else "n/a"  # −1: not evaluated (an interrupted tuning)
     return "nan" if not math.isfinite(v) else f"{v:.6g}"

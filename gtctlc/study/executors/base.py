@@ -19,8 +19,9 @@ used the same way:
 Results arrive in completion order, each tagged with its task's index, so a caller that
 files them by index gets the same table from every backend. An exception raised by a
 task (or a worker process that died under it) is captured as a :class:`TaskError` for
-that task only; the others carry on. Ctrl-C (KeyboardInterrupt) cancels the pending
-tasks, lets the running ones stop, and :meth:`Executor.run` returns what finished with
+that task only; the others carry on. Ctrl-C (KeyboardInterrupt, which the command line
+also raises for SIGTERM) cancels the pending tasks, stops the running ones (local worker
+processes are terminated), and :meth:`Executor.run` returns what finished with
 ``interrupted=True``.
 
 ``fn`` and the items must be picklable for the process and Dask backends: a module-level

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
@@ -14,7 +15,7 @@ from gtctlc.study.executors.base import (
     single_threaded_workers,
 )
 
-__all__ = ["ProcessExecutor"]
+__all__ = ["ProcessExecutor", "stop_pool"]
 
 
 def _ignore_sigint() -> None:
@@ -24,12 +25,45 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def stop_pool(pool, timeout: float = 5.0) -> None:
+    """Shut a ``ProcessPoolExecutor`` down now: pending tasks cancelled, its worker
+    processes terminated (SIGTERM; SIGKILL after ``timeout`` s) and reaped, so that none
+    outlives an interrupt.
+
+    A worker killed while it sends a result leaves half a message in the result pipe,
+    and the pool's manager thread would wait for the rest for ever (and, at exit, the
+    interpreter for that thread). Once the workers are dead, this process's own copy of
+    the pipe's write end is closed, so that the thread reads end-of-file, marks the pool
+    broken and exits. (CPython keeps the processes, the result queue and the manager
+    thread in private attributes; each is used only if present.)
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    results = getattr(pool, "_result_queue", None)
+    manager = getattr(pool, "_executor_manager_thread", None)
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    for p in processes:
+        p.join(timeout)
+        if p.is_alive():
+            p.kill()
+            p.join(timeout)
+    writer = getattr(results, "_writer", None)
+    if writer is not None:
+        writer.close()
+    if manager is not None:
+        manager.join(timeout)
+
+
 class ProcessExecutor(Executor):
     """Runs the tasks on local processes (``concurrent.futures.ProcessPoolExecutor``).
 
     The pool starts on first use and lives until :meth:`close`, so per-process caches
     (e.g. the Experiment built once per worker) survive across calls. Workers ignore
-    SIGINT: Ctrl-C reaches this process, which cancels the pending tasks. A worker
+    SIGINT: Ctrl-C (or SIGTERM, which the command line turns into the same interrupt)
+    reaches this process, which cancels the pending tasks and terminates the worker
+    processes, so that none is left running (:func:`stop_pool`). A worker
     process that dies (a crash in native code, ``os._exit``, the OOM killer) breaks the
     pool: the pool is restarted and the tasks that were in flight are re-run one at a
     time, so that only the task that kills its worker alone is recorded as a
@@ -65,7 +99,6 @@ class ProcessExecutor(Executor):
         """Start the worker processes now, in the background (they otherwise start on the
         first task), so that their start-up (the forkserver's preload, about 1 s) overlaps
         the caller's own work. Returns at once."""
-        import threading
 
         pool = self._ensure_pool()  # created here, so no other thread makes a second one
 
@@ -134,11 +167,11 @@ class ProcessExecutor(Executor):
                     running.clear()
                     self._restart()
                     suspects = sorted(set(suspects) | set(lost), reverse=True)
-        except BaseException:  # KeyboardInterrupt or generator closed early
+        except BaseException:  # KeyboardInterrupt (SIGINT/SIGTERM) or generator closed early
             for fut in running:
                 fut.cancel()
-            if self._pool is not None:
-                self._pool.shutdown(wait=True, cancel_futures=True)
+            if self._pool is not None:  # the running tasks are stopped, not waited for
+                stop_pool(self._pool)
                 self._pool = None
             raise
 

@@ -1,0 +1,400 @@
+"""The faults of issue 12, one row each: what a new user, and then a fault, does to gtctlc.
+
+Every row was a probe that once went wrong (the row's name says what was observed); each
+now checks what must hold. Signals go to real ``gtctlc`` processes, and the process tree
+is read from /proc before and after; the rest runs in-process through ``main``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from functools import partial
+from pathlib import Path
+
+import pytest
+
+from gtctlc.cli import main
+from gtctlc.output.runfolder import MANIFEST, run_folder_problem
+from gtctlc.robot import shipped_urdf
+
+from conftest import descendants, gtctlc_process, pid_alive
+
+pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+
+SHORT = ["--duration", "0.05", "--quiet", "--no-animations", "--no-figures",
+         "--controllers", "CTC"]
+#: Long enough that a signal lands mid-run (the signal is sent as soon as work starts).
+LONG_RUN = ["--duration", "4", "--no-animations", "--no-figures", "--workers", "2",
+            "--controllers", "CTC,GTCTLC"]
+
+
+def _cli(capsys, *args) -> tuple[int, str, str]:
+    status = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def _one_error(err: str, match: str) -> None:
+    assert err.count("\n") == 1 and err.startswith("gtctlc: error: "), err
+    assert re.search(match, err), err
+
+
+def _listing(folder: Path) -> list:
+    return sorted((p.relative_to(folder), p.is_dir() or p.read_bytes())
+                  for p in folder.rglob("*"))
+
+
+# ---------------------------------------------------------------------- --force
+def force_onto_source_folder(tmp_path, capsys):
+    (tmp_path / "proj" / "src").mkdir(parents=True)
+    (tmp_path / "proj" / "src" / "main.py").write_text("print('mine')\n")
+    before = _listing(tmp_path)
+    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "proj", "--force")
+    assert status == 2 and out == ""
+    _one_error(err, r"--force will not replace run folder '.*proj': it has no manifest.json")
+    assert _listing(tmp_path) == before
+
+
+def force_onto_a_file(tmp_path, capsys):
+    (tmp_path / "notes").write_text("my notes\n")
+    for command in (["run", *SHORT], ["sweep", "--n", "1", "--duration", "0.05", "--quiet",
+                                      "--workers", "1", "--controllers", "CTC"]):
+        status, out, err = _cli(capsys, *command, "--out", tmp_path / "notes", "--force")
+        assert status == 2 and out == ""
+        _one_error(err, r"--force will not replace .*'.*notes': it is a file, not a gtctlc run "
+                        r"folder")
+    assert (tmp_path / "notes").read_text() == "my notes\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes"]
+
+
+# ---------------------------------------------------------------------- concurrency
+def two_runs_at_once(tmp_path, capsys):
+    """Both pass the start check (the folder is absent), both simulate, one renames first."""
+    args = ["run", "--out", "same", "--duration", "1", "--quiet", "--no-animations",
+            "--no-figures", "--workers", "1", "--scenarios", "step,model_error"]
+    runs = {c: gtctlc_process([*args, "--controllers", c], tmp_path) for c in ("CTC", "SMC")}
+    done = {c: (*p.communicate(timeout=300), p.returncode) for c, p in runs.items()}
+    (winner,) = [c for c, (_, _, rc) in done.items() if rc == 0]
+    (loser,) = [c for c, (_, _, rc) in done.items() if rc == 2]
+    same = tmp_path / "same"
+    assert f"Results in {same} " in done[winner][0]
+    assert json.loads((same / MANIFEST).read_text())["controllers"] == [winner]
+    err = done[loser][1]
+    _one_error(err, r"run folder 'same' was created by another run while this one ran; "
+                    r"nothing was overwritten")
+    kept = Path(re.search(r"results are in '(.*)'", err)[1])
+    assert "Results in" not in done[loser][0]  # the loser names no folder of the winner's
+    assert json.loads((kept / MANIFEST).read_text())["controllers"] == [loser]
+    assert run_folder_problem(kept) is None and run_folder_problem(same) is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["same", kept.name]
+
+
+# ---------------------------------------------------------------------- signals
+def _signal_when(proc: subprocess.Popen, ready, sig: int, timeout: float = 240):
+    """Send ``sig`` once ``ready(stderr_so_far, proc)`` holds; return (stdout, stderr, the
+    process tree just before the signal). SIGINT goes to the process group, as Ctrl-C at a
+    terminal does (the process must lead its own session); other signals to the process."""
+    import selectors
+
+    seen, deadline = "", time.monotonic() + timeout
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stderr, selectors.EVENT_READ)
+    while not ready(seen, proc):
+        assert time.monotonic() < deadline and proc.poll() is None, seen
+        if sel.select(0.05):
+            seen += proc.stderr.readline()
+    tree = descendants(proc.pid)
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)
+    else:
+        proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    return out, seen + err, tree
+
+
+def _no_orphans(tree: list[int]) -> None:
+    deadline = time.monotonic() + 20
+    while [p for p in tree if pid_alive(p)] and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert [p for p in tree if pid_alive(p)] == []
+
+
+def _workers_running(seen: str, proc) -> bool:
+    """The pool's workers exist (forked by the forkserver: grandchildren)."""
+    tree = descendants(proc.pid)
+    return len(tree) - len([p for p in tree if _parent(p) == proc.pid]) >= 2
+
+
+def _parent(pid: int) -> int | None:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return int(stat[stat.rindex(")") + 2:].split()[1])
+
+
+def _interrupted_run(tmp_path, capsys, sig):
+    proc = gtctlc_process(["run", "--out", "r", "--quiet", *LONG_RUN], tmp_path,
+                          start_new_session=True)
+    out, err, tree = _signal_when(proc, _workers_running, sig)
+    name = signal.Signals(sig).name
+    assert proc.returncode == 128 + sig
+    assert err == f"gtctlc: interrupted by {name}; no partial run folder was left behind\n"
+    assert list(tmp_path.iterdir()) == []  # no run folder, no staging folder
+    assert len(tree) >= 3
+    _no_orphans(tree)
+
+
+
+
+def _interrupted_sweep(tmp_path, capsys, sig):
+    args = ["sweep", "--n", "30", "--out", "sw", "--workers", "2", "--duration", "0.5",
+            "--controllers", "CTC,GTCTLC", "--no-figures"]
+    proc = gtctlc_process(args, tmp_path, start_new_session=True)
+    out, err, tree = _signal_when(proc, lambda seen, p: "] sweep" in seen, sig)
+    assert proc.returncode == 128 + sig
+    last = err.splitlines()[-1]
+    finished = int(re.fullmatch(rf"gtctlc: sweep interrupted by {signal.Signals(sig).name}; its "
+                                r"(\d+) finished runs were written to 'sw'", last)[1])
+    assert all(line.startswith("[") for line in err.splitlines()[:-1]), err  # progress only
+    assert 3 <= finished < 60 and "INTERRUPTED (finished runs kept)" in out
+    rows = (tmp_path / "sw" / "sweep.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 * finished  # header, then one row per run and joint
+    assert run_folder_problem(tmp_path / "sw") is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sw"]
+    _no_orphans(tree)
+
+
+
+
+def _interrupted_tune(tmp_path, capsys, sig):
+    args = ["tune", "--controller", "CTC", "--out", "tu", "--workers", "2", "--duration",
+            "0.2", "--popsize", "3", "--maxiter", "200", "--write-config", "tuned.toml"]
+    proc = gtctlc_process(args, tmp_path, start_new_session=True)
+    out, err, tree = _signal_when(proc, lambda seen, p: "generation 1/200" in seen, sig)
+    assert proc.returncode == 128 + sig
+    assert re.fullmatch(rf"gtctlc: tune interrupted by {signal.Signals(sig).name} after \d+ "
+                        r"evaluations; the best gains so far.* are in '.*tu'",
+                        err.splitlines()[-1]), err
+    meta = json.loads((tmp_path / "tu" / "tune.json").read_text())
+    assert meta["interrupted"] is True and meta["nfev"] >= 6
+    history_best = min(meta["history"])
+    assert meta["after"]["J"] <= history_best + 1e-12  # the best candidate seen is kept
+    if meta["improved"]:
+        assert meta["after"]["J"] < meta["before"]["J"]
+        assert meta["tuned"] != meta["start"]
+    assert "INTERRUPTED" in (tmp_path / "tu" / "tuned.toml").read_text()
+    assert "INTERRUPTED" in (tmp_path / "tuned.toml").read_text().splitlines()[0]
+    assert run_folder_problem(tmp_path / "tu") is None
+    _no_orphans(tree)
+
+
+
+
+def sigkill_then_the_next_run(tmp_path, capsys):
+    proc = gtctlc_process(["run", "--out", "killed", *LONG_RUN], tmp_path)
+    _signal_when(proc, lambda seen, p: any(tmp_path.glob(".killed.partial-*")), signal.SIGKILL)
+    (stale,) = tmp_path.glob(".killed.partial-*")
+    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "next")
+    assert status == 0
+    assert err == (f"gtctlc: removed {str(stale)!r}, the staging folder of a run that was "
+                   "killed\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["next"]
+
+
+# ---------------------------------------------------------------------- file systems
+def _namespace_available() -> bool:
+    try:
+        return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "true"],
+                              capture_output=True, timeout=30).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def _on_tmpfs(tmp_path, options: str, *args) -> subprocess.CompletedProcess:
+    """gtctlc ARGS with a fresh tmpfs (mount options) at tmp_path/mnt, in a user and mount
+    namespace of its own (no root needed, nothing mounted outside it)."""
+    if not _namespace_available():
+        pytest.skip("user namespaces (unshare --user --mount) are not available here")
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    script = f'mount -t tmpfs -o {options} tmpfs "$1" && shift && exec "$@"'
+    return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c", script,
+                           "sh", str(mnt), sys.executable, "-m", "gtctlc.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+
+
+def out_on_a_read_only_file_system(tmp_path, capsys):
+    done = _on_tmpfs(tmp_path, "ro,size=1m", "run", *SHORT, "--out", tmp_path / "mnt" / "run")
+    assert done.returncode == 2 and done.stdout == ""  # refused before simulating
+    _one_error(done.stderr, r"cannot write run folder '.*mnt/run': Read-only file system")
+
+
+def out_under_a_file(tmp_path, capsys):
+    (tmp_path / "afile").write_text("x")
+    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "afile" / "run")
+    assert status == 2 and out == ""  # refused before simulating
+    _one_error(err, r"cannot create run folder '.*afile/run': '.*afile' is a file, not a folder")
+
+
+def out_on_a_full_disk(tmp_path, capsys):
+    done = _on_tmpfs(tmp_path, "size=64k", "run", "--duration", "1", "--quiet",
+                     "--no-animations", "--no-figures", "--controllers", "CTC",
+                     "--out", tmp_path / "mnt" / "run")
+    assert done.returncode == 2, done.stderr
+    _one_error(done.stderr, r"cannot write run folder '.*mnt/run': No space left on device"
+                            r"( \(.+\))?; nothing was left behind$")
+    assert "Traceback" not in done.stderr
+    assert list((tmp_path / "mnt").iterdir()) == []  # the namespace's tmpfs is gone: its
+    # mount point outside is empty, and nothing was written beside it
+
+
+# ---------------------------------------------------------------------- sizes and arms
+def duration_1e9(tmp_path, capsys):
+    status, out, err = _cli(capsys, "run", "--duration", "1e9", "--out", tmp_path / "r")
+    assert status == 2 and out == ""
+    _one_error(err, r"1e\+12 samples per run: .* over the bound of 4 GiB "
+                    r"\(gtctlc.sim.settings.MEMORY_BOUND\)")
+    config = tmp_path / "long.toml"
+    config.write_text(shipped_config_text().replace("duration = 10.0 ", "duration = 1e9 "))
+    status, out, err = _cli(capsys, "config", "validate", config)
+    assert status == 2
+    _one_error(err, r"simulation: duration = 1e\+09 s .* over the bound of 4 GiB")
+    assert list(tmp_path.iterdir()) == [config]
+
+
+def shipped_config_text() -> str:
+    from gtctlc.config import shipped_config
+
+    return shipped_config("paper").read_text()
+
+
+def _user_puma(tmp_path, edits: dict[str, str] | None = None, ack: bool = True) -> Path:
+    """paper.toml on a copy of the PUMA URDF (the user's arm), edited."""
+    text = shipped_urdf("puma560_3dof.urdf").read_text()
+    for old, new in (edits or {}).items():
+        assert old in text
+        text = text.replace(old, new)
+    (tmp_path / "arm").mkdir(exist_ok=True)
+    (tmp_path / "arm" / "arm.urdf").write_text(text)
+    config = shipped_config_text().replace('urdf = "puma560_3dof.urdf"',
+                                           'urdf = "arm/arm.urdf"')
+    if not ack:
+        config = config.replace('known_nonphysical_inertias = ["link1", "link3"]', "")
+    (tmp_path / "arm.toml").write_text(config)
+    return tmp_path / "arm.toml"
+
+
+def nan_mass(tmp_path, capsys):
+    config = _user_puma(tmp_path, {'<mass value="17.4"/>': '<mass value="nan"/>'})
+    for command in (["config", "validate", config], ["run", config, *SHORT, "--out",
+                                                     tmp_path / "r"]):
+        status, out, err = _cli(capsys, *command)
+        assert status == 2 and out == ""
+        _one_error(err, r"link 'link2' of arm.urdf: mass = nan kg; expected a finite number")
+    assert not (tmp_path / "r").exists()
+
+
+def zero_mass_ctc_only(tmp_path, capsys):
+    config = _user_puma(tmp_path, {'<mass value="17.4"/>': '<mass value="0"/>',
+                                   '<mass value="4.8"/>': '<mass value="0"/>'}, ack=False)
+    urdf = tmp_path / "arm" / "arm.urdf"
+    urdf.write_text(re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" '
+                                               'iyz="0" izz="0"/>', urdf.read_text()))
+    text = config.read_text().replace("armature = [0.784, 2.325, 0.577]", "")
+    config.write_text(text.replace('order = ["CTC", "SMC", "FSMC", "CTLC", "GTFSMC", "GTCTLC"]',
+                                   'order = ["CTC"]'))
+    for command in (["config", "validate", config],
+                    ["run", config, *SHORT, "--out", tmp_path / "r"]):
+        status, out, err = _cli(capsys, *command)
+        assert status == 2 and out == ""
+        _one_error(err, r"arm: M\(q\) at the home pose .* is singular: joint\(s\) joint1, "
+                        r"joint2, joint3 move no mass, inertia or armature")
+
+
+def mesh_file_etc_shadow(tmp_path, capsys):
+    from test_urdf_checks import OpenWatch
+
+    secret = tmp_path / "secret.stl"  # stands for /etc/shadow: nobody else opens it
+    secret.write_text("solid s\nendsolid s\n")
+    for target in ("/etc/shadow", str(secret)):
+        mesh = (f'<link name="wrist_centre"><visual><geometry><mesh filename="file://{target}"/>'
+                '</geometry></visual></link>')
+        config = _user_puma(tmp_path, {'<link name="wrist_centre"/>': mesh})
+        watch = OpenWatch(secret)
+        try:
+            status, out, err = _cli(capsys, "config", "validate", config)
+            assert not watch.opened()
+        finally:
+            watch.close()
+        assert status == 2 and ".cpp" not in err and "From file" not in err
+        _one_error(err, rf"mesh 'file://{target}' of link 'wrist_centre' in arm.urdf leads to "
+                        rf"'{target}', outside the URDF's folder")
+
+
+def every_command_on_the_shipped_puma(tmp_path, capsys):
+    for command in (["config", "validate", "paper"], ["config", "show", "paper"],
+                    ["run", *SHORT, "--out", tmp_path / "r"]):
+        status, out, err = _cli(capsys, *command)
+        assert status == 0 and err == "", (command, err)
+    config = tmp_path / "bad.toml"
+    config.write_text(shipped_config_text().replace("kp = 100.0 ", "kp = -100.0 ", 1))
+    status, out, err = _cli(capsys, "config", "validate", config)
+    assert status == 2
+    _one_error(err, r"CTC kp \[1/s²\] = \[-100.0, -100.0, -100.0\] must be finite and > 0")
+    # A user's arm still warns, each warning once, on one line (a real process: pytest
+    # would record the warnings instead of printing them).
+    user = _user_puma(tmp_path, ack=False)
+    proc = gtctlc_process(["tune", user, "--controller", "CTC", "--workers", "1", "--duration",
+                           "0.05", "--popsize", "2", "--maxiter", "1", "--quiet", "--out",
+                           tmp_path / "t"], tmp_path)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert err.splitlines() == [
+        "gtctlc: warning: link 'link1' of arm.urdf: principal inertia moments (0, 0, 0.35) "
+        "kg·m² break the triangle inequality (0 + 0 < 0.35): not a physical rigid body; kept "
+        "as given (list it in robot.known_nonphysical_inertias to acknowledge it)",
+        "gtctlc: warning: link 'link3' of arm.urdf: principal inertia moments (0.0125, 0.066, "
+        "0.086) kg·m² break the triangle inequality (0.0125 + 0.066 < 0.086): not a physical "
+        "rigid body; kept as given (list it in robot.known_nonphysical_inertias to acknowledge "
+        "it)"]
+
+
+# (the probe and what the issue observed, the check)
+PROBES = [
+    ("--force onto a folder holding src/main.py: src/ deleted, traceback",
+     force_onto_source_folder),
+    ("--force onto a plain file: replaced by a run folder", force_onto_a_file),
+    ("two runs at once to one --out: both ok, the first lost", two_runs_at_once),
+    ("SIGTERM to gtctlc run: exit -15, staging left, orphaned workers",
+     partial(_interrupted_run, sig=signal.SIGTERM)),
+    ("SIGINT (Ctrl-C) to gtctlc run", partial(_interrupted_run, sig=signal.SIGINT)),
+    ("SIGTERM to gtctlc sweep: nothing kept, orphaned workers",
+     partial(_interrupted_sweep, sig=signal.SIGTERM)),
+    ("SIGINT (Ctrl-C) to gtctlc sweep", partial(_interrupted_sweep, sig=signal.SIGINT)),
+    ("SIGINT (Ctrl-C) to gtctlc tune: best gains discarded",
+     partial(_interrupted_tune, sig=signal.SIGINT)),
+    ("SIGTERM to gtctlc tune", partial(_interrupted_tune, sig=signal.SIGTERM)),
+    ("SIGKILL, then the next run into the same parent", sigkill_then_the_next_run),
+    ("--out on a read-only file system: traceback after simulating",
+     out_on_a_read_only_file_system),
+    ("--out under a file: traceback after simulating", out_under_a_file),
+    ("--out on a full disk: traceback", out_on_a_full_disk),
+    ("--duration 1e9: a MemoryError; such a config validates", duration_1e9),
+    ('mass="nan" in a URDF: parser noise, 0 kg, "ok"', nan_mass),
+    ("zero-mass links, CTC only: validates, every joint diverges", zero_mass_ctc_only),
+    ("mesh file:///etc/shadow: C++ source path, the file opened", mesh_file_etc_shadow),
+    ("every command on the shipped PUMA: two warnings first", every_command_on_the_shipped_puma),
+]
+
+
+@pytest.mark.parametrize("probe", [p[1] for p in PROBES], ids=[p[0] for p in PROBES])
+def test_fault(probe, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    probe(tmp_path, capsys)
