@@ -14,10 +14,12 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from functools import partial
 from pathlib import Path
 
 import pytest
+import tomli_w
 
 from gtctlc.cli import main
 from gtctlc.output.runfolder import MANIFEST, run_folder_problem
@@ -343,8 +345,10 @@ def every_command_on_the_shipped_puma(tmp_path, capsys):
                     ["run", *SHORT, "--out", tmp_path / "r"]):
         status, out, err = _cli(capsys, *command)
         assert status == 0 and err == "", (command, err)
+    data = tomllib.loads(shipped_config_text())
+    data["controllers"]["CTC"]["kp"] = -100.0
     config = tmp_path / "bad.toml"
-    config.write_text(shipped_config_text().replace("kp = 100.0 ", "kp = -100.0 ", 1))
+    config.write_text(tomli_w.dumps(data))
     status, out, err = _cli(capsys, "config", "validate", config)
     assert status == 2
     _one_error(err, r"CTC kp \[1/s²\] = \[-100.0, -100.0, -100.0\] must be finite and > 0")
