@@ -269,6 +269,14 @@ def duration_1e9(tmp_path, capsys):
     assert status == 2
     _one_error(err, r"simulation: duration = 1e\+09 s .* over the bound of 4 GiB")
     assert list(tmp_path.iterdir()) == [config]
+    for command, match in ((["sweep", "--n", 10**9], r"sweep: 1000000000 plants × 6 "
+                            r"controllers × 3 joints is 1.8e\+10 table rows"),
+                           (["tune", "--controller", "CTC", "--mc", 10**9],
+                            r"1000000000 plants would need about 954 GiB")):
+        status, out, err = _cli(capsys, *command, "--workers", "1", "--out", tmp_path / "x")
+        assert status == 2
+        _one_error(err, match + r".* over the bound of 4 GiB")
+    assert list(tmp_path.iterdir()) == [config]
 
 
 def shipped_config_text() -> str:
@@ -390,7 +398,8 @@ PROBES = [
      out_on_a_read_only_file_system),
     ("--out under a file: traceback after simulating", out_under_a_file),
     ("--out on a full disk: traceback", out_on_a_full_disk),
-    ("--duration 1e9: a MemoryError; such a config validates", duration_1e9),
+    ("--duration 1e9 (and --n, --mc 1e9): a MemoryError; such a config validates",
+     duration_1e9),
     ('mass="nan" in a URDF: parser noise, 0 kg, "ok"', nan_mass),
     ("zero-mass links, CTC only: validates, every joint diverges", zero_mass_ctc_only),
     ("mesh file:///etc/shadow: C++ source path, the file opened", mesh_file_etc_shadow),

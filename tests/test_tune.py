@@ -178,6 +178,20 @@ def test_snippet_and_written_config_round_trip_through_run(tmp_path, capsys):
     assert main(["tune", "paper", "--controller", "CTC", "--out", str(tmp_path / "new"),
                  "--write-config", str(merged), "--quiet"]) == 2
     assert "already exists; pass --force" in capsys.readouterr().err
+    # --force replaces a config file that gtctlc tune wrote, and nothing else
+    from gtctlc.study.tune_result import tuned_config_problem
+
+    assert tuned_config_problem(merged) is None
+    mine = tmp_path / "mine.toml"
+    mine.write_text(shipped_config("paper").read_text())
+    assert tuned_config_problem(mine) == "it is not a config file that gtctlc tune wrote"
+    assert tuned_config_problem(tmp_path) == "it is not a regular file"
+    assert main(["tune", "paper", "--controller", "CTC", "--out", str(tmp_path / "new"),
+                 "--write-config", str(mine), "--quiet", "--force"]) == 2
+    assert re.search(r"--force will not replace config file '.*mine.toml': it is not a "
+                     r"config file that gtctlc tune wrote", capsys.readouterr().err)
+    assert mine.read_text() == shipped_config("paper").read_text()
+    assert not (tmp_path / "new").exists()
 
 
 def test_bounds_file_and_per_joint_factors(tmp_path):

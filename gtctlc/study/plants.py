@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from gtctlc.robot import Robot
     from gtctlc.study.experiment import Experiment
 
-__all__ = ["PlantSpec", "SweepSpec", "draw_plants"]
+__all__ = ["PLANT_BYTES", "PlantSpec", "SweepSpec", "check_plant_count", "draw_plants"]
 
 PerJoint = float | tuple[float, ...]
 
@@ -156,6 +156,27 @@ class SweepSpec:
         integer(self.seed, "sweep seed", error=ConfigError, optional=True)
 
 
+#: Memory of one drawn plant while the plants are drawn and held: its PlantSpec and
+#: SeedSequence (about 0.6 kB by ``sys.getsizeof``; 1 kB with headroom) [bytes].
+PLANT_BYTES = 1024
+
+
+def check_plant_count(n: int) -> None:
+    """Refuse drawing more plants (a sweep's ``--n``, tune's ``--mc``) than
+    :data:`~gtctlc.sim.settings.MEMORY_BOUND` holds at :data:`PLANT_BYTES` each.
+
+    Raises:
+        ConfigError: naming the count, the memory and the bound.
+    """
+    from gtctlc.sim.settings import MEMORY_BOUND, format_bytes
+
+    if n * PLANT_BYTES > MEMORY_BOUND:
+        raise ConfigError(
+            f"{n} plants would need about {format_bytes(n * PLANT_BYTES)} to draw and hold "
+            f"({PLANT_BYTES} B each), over the bound of {format_bytes(MEMORY_BOUND)} "
+            "(gtctlc.sim.settings.MEMORY_BOUND); draw fewer")
+
+
 def draw_plants(config: Config, spec: SweepSpec, n_joints: int) -> list[PlantSpec]:
     """The spec's N plants, drawn deterministically from the seed.
 
@@ -169,6 +190,7 @@ def draw_plants(config: Config, spec: SweepSpec, n_joints: int) -> list[PlantSpe
     """
     import numpy as np
 
+    check_plant_count(spec.n)
     seed = config.seed if spec.seed is None else spec.seed
     disturbance = (config.scenarios.disturbance.enabled if spec.disturbance is None
                    else spec.disturbance)
