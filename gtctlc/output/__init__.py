@@ -3,7 +3,9 @@
 * :mod:`~gtctlc.output.metrics`: per-joint metrics of a Trace, tables, CSV/JSON/Markdown.
 * :mod:`~gtctlc.output.comparison`: the paper's claims beside ours, judged by family.
 * :mod:`~gtctlc.output.report`: report.html, the index of a run folder.
-* :mod:`~gtctlc.output.runfolder`: run folders staged and renamed into place.
+* :mod:`~gtctlc.output.runfolder`: run folders staged, guarded (what ``--force`` may
+  replace) and renamed into place; :mod:`~gtctlc.output.staging` (abandoned staging
+  folders) and :mod:`~gtctlc.output.rename` (no-replace rename) serve it.
 * :mod:`~gtctlc.output.writer`: a suite's whole run folder (:func:`write_run`) and
   ``gtctlc run``'s :func:`run_and_write`.
 """
