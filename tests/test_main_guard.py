@@ -48,6 +48,19 @@ def test_a_guarded_script_uses_its_workers(tmp_path):
     assert "GtctlcWarning" not in done.stderr, done.stderr
 
 
+def test_a_package_main_run_with_dash_m_uses_its_workers(tmp_path):
+    """`python -m pkg` runs pkg/__main__.py, which multiprocessing never re-imports in a
+    worker: the unguarded call is safe there (as in `python -m gtctlc.cli run`)."""
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "__init__.py").write_text("")
+    (tmp_path / "pkg" / "__main__.py").write_text(SUITE.format(call=CALL))
+    done = subprocess.run([sys.executable, "-m", "pkg"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["workers", "2", "2"]
+    assert "GtctlcWarning" not in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
 @pytest.mark.parametrize(("source", "line", "guarded"), [
     ("run()\n", 1, False),
     ('if __name__ == "__main__":\n    run()\n', 2, True),

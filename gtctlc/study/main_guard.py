@@ -6,8 +6,9 @@ started them (as ``__mp_main__``), running its top-level code again: a call to
 (Python refuses, the pool breaks, and every worker prints the script's warnings). The
 parent can tell beforehand: :func:`unguarded_script_call` finds the line of the script's
 top level that the call comes from and reads, with :mod:`ast`, whether that line sits
-inside an ``if __name__ == "__main__":`` block. Jupyter, ``python -c`` and the
-interactive prompt have no script to re-import: never unguarded.
+inside an ``if __name__ == "__main__":`` block. Jupyter, ``python -c``, the
+interactive prompt and ``python -m package`` (multiprocessing never re-imports a
+package's ``__main__``) have no script to re-import: never unguarded.
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ def unguarded_script_call() -> tuple[str, int] | None:
     path = getattr(main, "__file__", None)
     if main is None or not path or not Path(path).is_file():
         return None  # Jupyter, python -c, the interactive prompt: nothing re-imported
+    spec_name = getattr(getattr(main, "__spec__", None), "name", None) or ""
+    if spec_name == "__main__" or spec_name.endswith(".__main__"):
+        return None  # python -m package (e.g. gtctlc.cli): multiprocessing skips it
     frame: FrameType | None = sys._getframe(1)
     while frame is not None and not (frame.f_globals is main.__dict__
                                      and frame.f_code.co_name == "<module>"):
