@@ -151,6 +151,9 @@ BAD_CONFIGS = [
      r"outside the URDF's folder .*robot.allow_external_meshes"),
     ("a mesh above the URDF's folder", _PumaEdit({"<link name=\"wrist_centre\"/>": _MESH.format(
         "../outside.stl")}), r"mesh '../outside.stl' .* outside the URDF's folder"),
+    ("a mesh above the URDF's folder that is not there", _PumaEdit(
+        {"<link name=\"wrist_centre\"/>": _MESH.format("../../nowhere/x.stl")}),
+     r"mesh '../../nowhere/x.stl' .* leads to '.*/nowhere/x.stl', outside the URDF's folder"),
     ("a package path with ..", _PumaEdit({"<link name=\"wrist_centre\"/>": _MESH.format(
         "package://x/../../etc/shadow")}), r"a package path may not contain '.' or '..' parts"),
     ("a DOCTYPE in the URDF", _PumaEdit({"<robot name": '<!DOCTYPE r [<!ENTITY x SYSTEM '

@@ -131,8 +131,10 @@ def check_mesh_paths(root: ET.Element, urdf: Path, *, allow_external: bool = Fal
                              "supported (nothing is downloaded)")
         plain = unquote(name.removeprefix("file://")) if name.startswith("file://") else name
         path = Path(plain)
-        target = path if path.is_absolute() else _first_existing([d / path for d in dirs])
-        if target is not None and not allow_external and not _inside(target, roots):
+        # a relative path that leads nowhere is judged where the URDF's folder puts it
+        target = path if path.is_absolute() else (_first_existing([d / path for d in dirs])
+                                                  or dirs[0] / path)
+        if not allow_external and not _inside(target, roots):
             inside = " or ".join(repr(str(r)) for r in roots)
             raise RobotError(f"{where} leads to {os.path.realpath(target)!r}, outside the "
                              f"URDF's folder {inside}{hint}")
