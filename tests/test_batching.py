@@ -28,4 +28,6 @@ def test_the_batch_limit_bounds_members_and_memory():
     long = SimulationSettings(duration=100.0)
     per_member = (long.n_steps + 1) * 3 * 8 * 5  # q, q̇, τ_cmd, τ, disturbance
     assert batch_limit(long, 3) == MAX_BATCH_BYTES // per_member < MAX_BATCH
-    assert batch_limit(SimulationSettings(duration=1e5), 7) == 1
+    # 1000 s on 7 joints: 280 MB a member, over MAX_BATCH_BYTES (a longer run is refused
+    # by the settings' memory bound, gtctlc.sim.settings.MEMORY_BOUND)
+    assert batch_limit(SimulationSettings(duration=1e3), 7) == 1

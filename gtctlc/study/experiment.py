@@ -134,14 +134,16 @@ def build_experiment(cfg: Config | str) -> Experiment:
     check_trace_memory(cfg.simulation, robot.nv)
     home = _home(cfg, robot)
     reference = build_reference(cfg, robot, home)
-    M_home = robot.mass_matrix(home)
-    check_mass_matrix(M_home, robot.joint_names, robot.name,
-                      f"the home pose {np.round(home, 6).tolist()} rad")
     check_torque_room(cfg, robot, home, reference)
+    M_home = robot.mass_matrix(home)
     m_hat = np.diag(M_home).copy()
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
+    # automatic gains name a joint without inertia first (gains/facts.py); this catches
+    # every other singular or indefinite M, with or without automatic gains
+    check_mass_matrix(M_home, robot.joint_names, robot.name,
+                      f"the home pose {np.round(home, 6).tolist()} rad")
     probes = [reference.sample(0.0), reference.sample(cfg.simulation.duration)]
     for cc in cfg.controllers:  # validate every gain now, not mid-suite
         check_torque_demand(make_controller(cc, robot, exp), home, probes,
