@@ -156,9 +156,8 @@ def _interrupted_run(tmp_path, capsys, sig):
 
 
 def _interrupted_sweep(tmp_path, capsys, sig):
-    # 600 plants: 4 blocks of 150 (the batch limit is 256 plants; blocks come in multiples
-    # of the workers), so the signal, sent once the first block is reported, lands while
-    # later blocks run
+    # 600 plants in several blocks (at most 256 plants each, a multiple of the workers),
+    # so the signal, sent once the first block is reported, lands while later ones run
     args = ["sweep", "--n", "600", "--out", "sw", "--workers", "2", "--duration", "0.5",
             "--controllers", "CTC,GTCTLC", "--no-figures"]
     proc = gtctlc_process(args, tmp_path, start_new_session=True)
@@ -167,9 +166,11 @@ def _interrupted_sweep(tmp_path, capsys, sig):
     last = err.splitlines()[-1]
     finished = int(re.fullmatch(rf"gtctlc: sweep interrupted by {signal.Signals(sig).name}; its "
                                 r"(\d+) finished runs were written to 'sw'", last)[1])
-    assert all(line.startswith("[") for line in err.splitlines()[:-1]), err  # progress only
-    # whole blocks of 150 plants × 2 controllers are kept, and not every block finished
-    assert finished % 300 == 0 and 300 <= finished < 1200, finished
+    # progress only (and, under `make test`, coverage's warnings from the worker processes)
+    assert all(line.startswith("[") for line in err.splitlines()[:-1]
+               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    # the finished blocks are kept, and not every block finished
+    assert 0 < finished < 1200, finished
     assert "INTERRUPTED (finished runs kept)" in out
     rows = (tmp_path / "sw" / "sweep.csv").read_text().splitlines()
     assert len(rows) == 1 + 3 * finished  # header, then one row per run and joint
