@@ -91,6 +91,7 @@ def test_only_the_papers_config_is_compared_with_the_paper(paper_run, tmp_path, 
     data = tomllib.loads(shipped_config("paper").read_text())
     other = copy.deepcopy(data)
     other["name"] = "my_puma"
+    other["paper_experiment"] = False  # a copy that no longer declares itself the paper's
     path = tmp_path / "my_puma.toml"
     path.write_text(tomli_w.dumps(other))
     console = _run(tmp_path / "mine", path, capsys)

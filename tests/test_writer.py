@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gtctlc.cli import main
-from gtctlc.output.comparison import PAPER_CLAIMS
+from gtctlc.output.comparison import COLUMNS, PAPER_CLAIMS
 from gtctlc.viz import empty_scene_html
 
 from browser import Page, changed_fraction, decode_png, open_animation, render
@@ -93,11 +93,17 @@ def test_versions_seed_and_config_used(run_folder):
 
 def test_comparison_sets_the_paper_beside_ours(run_folder):
     rows = json.loads((run_folder / "comparison.json").read_text())
-    assert len(rows) == 6
+    # per controller: overshoot 2 + 2, gain-tuned below a baseline 2 × 2, rise time 6,
+    # steady-state error 2 + 2
+    assert len(rows) == 18
+    assert all(tuple(r) == COLUMNS and r["why"] for r in rows)
     metrics = json.loads((run_folder / "metrics.json").read_text())
-    assert [r["supported"] for r in rows] == verdicts_by_hand(metrics)
+    assert {(r["claim"], r["controller"]): r["verdict"] for r in rows} \
+        == verdicts_by_hand(metrics)
     text = (run_folder / "comparison.md").read_text()
     assert str(PAPER_CLAIMS["overshoot_gt_pct"]) in text and "6.44" in text
+    assert "not reproduced" in (run_folder / "report.html").read_text()
+    assert tomllib.loads((run_folder / "config.toml").read_text())["paper_experiment"] is True
 
 
 def test_pngs_decode_and_are_not_blank(run_folder):

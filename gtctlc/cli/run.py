@@ -110,7 +110,6 @@ def print_tables(result) -> None:
     (metrics.md, .csv, .json, report.html)."""
     import textwrap
 
-    from gtctlc.output.comparison import compare_with_paper
     from gtctlc.output.health import health_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
     from gtctlc.output.summary import summary_text
@@ -122,15 +121,13 @@ def print_tables(result) -> None:
         print(summary_text(records, scenario))
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
     print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
-    cfg = result.experiment.config
-    if is_paper_config(cfg):
-        print("The paper's claims (step scenario) beside ours:")
-        verdict = {True: "yes", False: "no", None: "n/a"}
-        for row in compare_with_paper(records, reference_kind=cfg.reference.kind,
-                                      families=result.families):
-            line = (f"{verdict[row['supported']]:>4}  {row['claim']}: {row['ours']} "
-                    f"(paper: {row['paper']}; rule: {row['rule']})")
-            print(textwrap.fill(line, CONSOLE_WIDTH, subsequent_indent=" " * 6))
+    if is_paper_config(result.experiment.config):
+        print("The paper's claims (step scenario) beside ours, per controller (why: "
+              "comparison.md):")
+        for row in result.comparison():
+            line = (f"{row['verdict']:>14}  {row['claim']}, {row['controller']}: "
+                    f"{row['ours']} (rule: {row['rule']})")
+            print(textwrap.fill(line, CONSOLE_WIDTH, subsequent_indent=" " * 16))
         print()
     for f in result.failures:
         print(textwrap.fill(f"diverged: {f.message}", CONSOLE_WIDTH, subsequent_indent="  "))

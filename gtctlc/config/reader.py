@@ -119,8 +119,8 @@ def _read(cls, table, where: str, **extra):
         raise type(exc)(f"{where}: {exc}") from None
 
 
-_TOP_KEYS = ("name", "description", "seed", "robot", "simulation", "reference",
-             "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
+_TOP_KEYS = ("name", "description", "seed", "paper_experiment", "robot", "simulation",
+             "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
 #: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
 AUTO = "auto"
 
@@ -139,6 +139,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
     integer(seed, "seed", error=ConfigError)
+    paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
     if (robot.urdf is None) == (robot.example_robot_data is None):
         raise ConfigError(
@@ -170,7 +171,8 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
                               f"; expected some of: {', '.join(FIGURE_FORMATS)}")
     if output.figure_window is not None and output.figure_window <= 0:
         raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
-    cfg = Config(name=name, description=description, seed=seed, robot=robot,
+    cfg = Config(name=name, description=description, seed=seed, paper_experiment=paper,
+                 robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
                  output=output, source=str(source) if source else None)

@@ -274,6 +274,9 @@ class Config:
         name: Short name (used in run folder names).
         description: Free text.
         seed: Seed of every random draw (disturbance noise, Monte Carlo).
+        paper_experiment: The config declares itself the paper's experiment (paper.toml
+            does): only then are its step runs judged against the paper's claims
+            (:mod:`gtctlc.output.comparison`).
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.
@@ -294,6 +297,7 @@ class Config:
     name: str = "unnamed"
     description: str = ""
     seed: int = 0
+    paper_experiment: bool = False
     robot: RobotConfig = field(default_factory=RobotConfig)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
@@ -357,6 +361,7 @@ class Config:
             "name": self.name,
             "description": self.description,
             "seed": self.seed,
+            "paper_experiment": self.paper_experiment,
             "robot": _plain(self.robot),
             "simulation": _plain(self.simulation),
             "reference": _plain(self.reference),

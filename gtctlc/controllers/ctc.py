@@ -24,7 +24,7 @@ from gtctlc.robot import Robot
 from gtctlc.sim.dynamics import SharedModel
 from gtctlc.sim.reference import RefSample
 
-__all__ = ["CTC", "ctc_damping_for_overshoot"]
+__all__ = ["CTC", "ctc_damping_for_overshoot", "damping_for_overshoot", "overshoot_for_damping"]
 
 #: Default CTC stiffness K_p [1/s²] and damping K_v [1/s] (ζ = 0.6575 → 6.44 % overshoot).
 DEFAULT_KP = 100.0
@@ -34,11 +34,24 @@ DEFAULT_KV = 13.15
 def ctc_damping_for_overshoot(kp: float, overshoot_pct: float) -> float:
     """K_v [1/s] that gives a step overshoot ``overshoot_pct`` [%] with stiffness kp [1/s²].
 
-    From ζ = −ln(OS)/√(π² + ln²(OS)) and K_v = 2ζ√K_p.
+    K_v = 2ζ√K_p with ζ = :func:`damping_for_overshoot`.
     """
+    return 2.0 * damping_for_overshoot(overshoot_pct) * math.sqrt(kp)
+
+
+def damping_for_overshoot(overshoot_pct: float) -> float:
+    """The damping ratio whose second-order step overshoots by ``overshoot_pct`` [%]:
+    ζ = −ln(OS)/√(π² + ln²(OS)), OS = overshoot_pct/100."""
     ln_os = math.log(overshoot_pct / 100.0)
-    zeta = -ln_os / math.sqrt(math.pi**2 + ln_os**2)
-    return 2.0 * zeta * math.sqrt(kp)
+    return -ln_os / math.sqrt(math.pi**2 + ln_os**2)
+
+
+def overshoot_for_damping(zeta: float) -> float:
+    """The overshoot [%] of a second-order step with damping ratio ζ: 100·exp(−πζ/√(1−ζ²)),
+    0 for ζ ≥ 1 (NaN for NaN)."""
+    if not zeta < 1.0:
+        return 0.0 if zeta >= 1.0 else math.nan
+    return 100.0 * math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta**2))
 
 
 class CTC(Controller):

@@ -14,15 +14,23 @@ the same equations. Nothing here is written per family: :func:`rest_torque` asks
 controller itself for its torque in the rest state, so the solve holds for any law that
 is a function of (e, ė, q̈_d), and for the model-based CTC and SMC it returns 0.
 
+About that rest point the closed loop is, to first order, a PD on each joint: with
+P_j = ∂(τ_j − g_j)/∂e_j (the law's stiffness net of gravity's), D_j = ∂τ_j/∂ė_j and the
+arm's M_jj, the error obeys M_jj·ë + D_j·ė + P_j·e = 0, whose damping ratio
+ζ_j = D_j/(2√(P_j·M_jj)) says how the step ends (:func:`rest_damping_ratio`;
+ζ_j = K_v/(2√K_p) for CTC, 1 for the shipped SMC, whose K/φ = λM_jj).
+
 This is what the comparison with the paper puts beside each model-free law's measured
-steady-state error, and what a gain rule uses to choose the fuzzy input scale (the
-largest scale whose predicted offset stays under a share of the step).
+steady-state error (and each law's overshoot beside its ζ), and what a gain rule uses to
+choose the fuzzy input scale (the largest scale whose predicted offset stays under a
+share of the step).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,19 +38,24 @@ from gtctlc.controllers.base import Controller
 from gtctlc.errors import ArgumentError
 from gtctlc.sim.reference import RefSample
 
-__all__ = ["rest_torque", "static_offset"]
+if TYPE_CHECKING:
+    from gtctlc.robot.model import Robot
+
+__all__ = ["rest_damping_ratio", "rest_torque", "static_offset"]
 
 Gravity = Callable[[np.ndarray], np.ndarray]
 #: Largest |e| [rad] searched: a law that cannot hold gravity within it has no rest point.
 _MAX_OFFSET = 100.0
 
 
-def rest_torque(ctrl: Controller, q_d: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """The law's torque [N·m] at rest with error e [rad]: q = q_d − e, q̇ = 0, and the
-    reference (q_d, 0, 0)."""
+def rest_torque(ctrl: Controller, q_d: np.ndarray, e: np.ndarray,
+                e_dot: np.ndarray | None = None) -> np.ndarray:
+    """The law's torque [N·m] at rest with error e [rad]: q = q_d − e, q̇ = 0 (or −ė for
+    an error rate ``e_dot`` [rad/s]), and the reference (q_d, 0, 0)."""
     q_d = np.asarray(q_d, dtype=float)[None, :]  # a batch of one
     zero = np.zeros_like(q_d)
-    tau = ctrl.torque(0.0, q_d - np.asarray(e, dtype=float)[None, :], zero,
+    v = zero if e_dot is None else -np.asarray(e_dot, dtype=float)[None, :]
+    tau = ctrl.torque(0.0, q_d - np.asarray(e, dtype=float)[None, :], v,
                       RefSample(q_d, zero, zero))
     return np.asarray(tau, dtype=float).reshape(-1)
 
@@ -103,3 +116,33 @@ def static_offset(ctrl: Controller, q_d, gravity: Gravity, *, coupled: bool = Tr
             return e
     raise ArgumentError(f"the static offset of {ctrl.name} did not converge in {max_iter} "
                         f"iterations (last e = {e.tolist()} rad)")
+
+
+def rest_damping_ratio(ctrl: Controller, q_d, e, robot: Robot, *,
+                       step: float = 1e-6) -> np.ndarray:
+    """ζ_j = D_j/(2√(P_j·M_jj)) of the closed loop linearised at rest with error e.
+
+    Per joint j, with the other joints held: P_j = ∂(τ_j − g_j)/∂e_j (the law's stiffness
+    net of the plant's gravity) and D_j = ∂τ_j/∂ė_j, by central differences of ``step``
+    [rad, rad/s] about the rest state q = q_d − e, q̇ = 0 (ė = −q̇); M_jj = M(q)_jj
+    [kg·m²] of ``robot``, whose gravity g(q) [N·m] the plant feels.
+
+    Returns:
+        ζ per joint; NaN where P_j ≤ 0 (no restoring torque: no oscillator).
+    """
+    q_d = np.asarray(q_d, dtype=float)
+    e = np.asarray(e, dtype=float)
+    m_jj = np.diag(robot.mass_matrix(q_d - e))
+
+    def net(err: np.ndarray) -> np.ndarray:
+        return rest_torque(ctrl, q_d, err) - robot.gravity(q_d - err)
+
+    zeta = np.full(q_d.size, math.nan)
+    for j in range(q_d.size):
+        h = np.zeros_like(q_d)
+        h[j] = step
+        p = (net(e + h)[j] - net(e - h)[j]) / (2 * step)
+        d = (rest_torque(ctrl, q_d, e, h)[j] - rest_torque(ctrl, q_d, e, -h)[j]) / (2 * step)
+        if p > 0:
+            zeta[j] = d / (2 * math.sqrt(p * m_jj[j]))
+    return zeta

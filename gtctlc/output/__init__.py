@@ -2,6 +2,8 @@
 
 * :mod:`~gtctlc.output.metrics`: per-joint metrics of a Trace, tables, CSV/JSON/Markdown.
 * :mod:`~gtctlc.output.comparison`: the paper's claims beside ours, judged by family.
+* :mod:`~gtctlc.output.paper_evidence`: the comparison's ``why``, from the run and its
+  laws at rest (static offsets, damping ratios; no simulation).
 * :mod:`~gtctlc.output.report`: report.html, the index of a run folder.
 * :mod:`~gtctlc.output.runfolder`: run folders staged, guarded (what ``--force`` may
   replace) and renamed into place; :mod:`~gtctlc.output.staging` (abandoned staging

@@ -220,7 +220,8 @@ def records_to_markdown(records: Sequence[dict], keys: Sequence[str] | None = No
     keys = list(keys or _keys(records))
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     for r in records:
-        lines.append("| " + " | ".join(_fmt(r.get(k, "")) for k in keys) + " |")
+        lines.append("| " + " | ".join(_fmt(r.get(k, "")).replace("|", "\\|") for k in keys)
+                     + " |")
     return "\n".join(lines) + "\n"
 
 

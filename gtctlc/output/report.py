@@ -28,9 +28,10 @@ SCENARIO_HEADINGS = {"step": "Step tracking", "disturbance": "Disturbance reject
 
 
 def is_paper_config(cfg) -> bool:
-    """Whether a config is the paper's (the shipped ``paper``, by name): only its runs are
-    set beside the paper's claims."""
-    return cfg.name == "paper"
+    """Whether a config declares itself the paper's experiment (``paper_experiment =
+    true``, as the shipped ``paper`` does): only its runs are set beside the paper's
+    claims."""
+    return bool(cfg.paper_experiment)
 
 
 def scenario_order(scenarios: list[str]) -> list[str]:
@@ -138,8 +139,9 @@ def _comparison(comparison: list[dict]) -> str:
     keys = list(dict.fromkeys(k for row in comparison for k in row))
     rows = [{k: "n/a" if v is None else v for k, v in row.items()} for row in comparison]
     return ("<h2 id='paper'>The paper's claims beside ours</h2><p>The paper's numbers for "
-            "the step scenario, ours at each controller's worst joint, and the verdict "
-            "with the rule it follows (comparison.md, comparison.json).</p>"
+            "the step scenario, ours per controller and joint, the verdict with the "
+            "two-sided rule it follows (on every joint), and why, computed from the run "
+            "(comparison.md, comparison.json).</p>"
             + table(rows, keys, scroll=True))
 
 

@@ -4,7 +4,8 @@
 
     report.html          index linking everything below
     metrics.json/.csv/.md  scenario × controller × joint, every metric
-    comparison.json/.md  the paper's claims beside ours, each judged
+    comparison.json/.md  the paper's claims beside ours, per controller: reproduced, not
+                         reproduced or n/a, and why (only for the paper's experiment)
     failures.json        runs that diverged (time, joint, message)
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
@@ -34,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from gtctlc.output.animations import write_animations
-from gtctlc.output.comparison import compare_with_paper, comparison_markdown
+from gtctlc.output.comparison import comparison_markdown
 from gtctlc.output.figures import write_figures
 from gtctlc.output.metrics import write_metrics
 from gtctlc.output.report import report_html
@@ -140,8 +141,7 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     animations = out.animations if animations is None else animations
     traces = out.traces if traces is None else traces
     records = result.records
-    comparison = compare_with_paper(records, reference_kind=cfg.reference.kind,
-                                    families=result.families)
+    comparison = result.comparison()
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
     try:

@@ -94,12 +94,19 @@ class SuiteResult:
         return {c.name: c.type for c in self.experiment.config.controllers}
 
     def comparison(self) -> list[dict]:
-        """The paper's claims beside this suite's numbers
-        (:func:`gtctlc.output.comparison.compare_with_paper`, controllers taken by family)."""
+        """The paper's claims beside this suite's step runs, each judged with a ``why``
+        computed from them (:func:`gtctlc.output.comparison.compare_with_paper`,
+        controllers taken by family); [] unless the config declares itself the paper's
+        experiment (``paper_experiment = true``)."""
         from gtctlc.output.comparison import compare_with_paper
+        from gtctlc.output.paper_evidence import paper_evidence
 
+        cfg = self.experiment.config
+        if not cfg.paper_experiment:
+            return []
         return compare_with_paper(self.records, families=self.families,
-                                  reference_kind=self.experiment.config.reference.kind)
+                                  reference_kind=cfg.reference.kind,
+                                  evidence=paper_evidence(self))
 
     def _repr_html_(self) -> str:
         """Per scenario, one row per controller (its key metrics on its worst joint), as
