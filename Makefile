@@ -25,8 +25,10 @@ run: $(VENV)/.installed
 
 # Both cores (pytest-xdist; a module's tests stay on one worker, see tests/conftest.py)
 # and branch coverage of gtctlc, worker processes included; under 90 % fails the run.
+# COVERAGE_FILE is absolute so that processes started in a test's own folder (the CLI's
+# workers) write their data here, where it is combined, and not into that folder.
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest -n 2 --dist loadgroup --cov --cov-report=term-missing:skip-covered \
+	COVERAGE_FILE=$(CURDIR)/.coverage $(BIN)/python -m pytest -n 2 --dist loadgroup --cov --cov-report=term-missing:skip-covered \
 		--cov-fail-under=90 $(ARGS)
 
 lint: $(VENV)/.installed-test
