@@ -207,7 +207,9 @@ def _interrupted_tune(tmp_path, capsys, sig):
 
 def sigkill_then_the_next_run(tmp_path, capsys):
     proc = gtctlc_process(["run", "--out", "killed", *LONG_RUN], tmp_path)
-    _signal_when(proc, lambda seen, p: any(tmp_path.glob(".killed.partial-*")), signal.SIGKILL)
+    _, _, tree = _signal_when(proc, lambda seen, p: any(tmp_path.glob(".killed.partial-*"))
+                              and _workers_running(seen, p), signal.SIGKILL)
+    _no_orphans(tree)  # the workers end with their parent, though its clean-up never ran
     (stale,) = tmp_path.glob(".killed.partial-*")
     status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "next")
     assert status == 0

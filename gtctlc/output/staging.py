@@ -28,7 +28,8 @@ import socket
 import time
 from pathlib import Path
 
-__all__ = ["MARKER", "mark", "process_start", "remove_stale", "stage_name", "unmark"]
+__all__ = ["MARKER", "mark", "own_start", "process_gone", "process_start", "remove_stale",
+           "stage_name", "unmark"]
 
 #: The marker file inside a staging folder (removed once the folder is in place).
 MARKER = ".gtctlc-staging.json"
@@ -55,14 +56,14 @@ def _process_state(pid: int) -> str | None:
     return text[text.rindex(")") + 2:].split()[0]
 
 
-def _own_start() -> str:
+def own_start() -> str:
     """This process's start token: its start time, or 'r' + random where unknown."""
     return process_start(os.getpid()) or f"r{secrets.token_hex(4)}"
 
 
 def stage_name(dest: Path, kind: str = "partial") -> Path:
     """A new staging path beside ``dest`` for this process (``kind``: partial or replaced)."""
-    return dest.parent / f".{dest.name}.{kind}-{os.getpid()}-{_own_start()}-{next(_COUNTER)}"
+    return dest.parent / f".{dest.name}.{kind}-{os.getpid()}-{own_start()}-{next(_COUNTER)}"
 
 
 def mark(folder: Path, dest: Path) -> None:
@@ -83,8 +84,9 @@ def unmark(folder: Path) -> None:
         pass
 
 
-def _abandoned(pid: int, start: str) -> bool:
-    """Whether the process that made a staging folder is provably gone."""
+def process_gone(pid: int, start: str) -> bool:
+    """Whether the process ``pid`` that had start token ``start`` (:func:`own_start`) is
+    provably gone: ended (a zombie counts), or its pid now another process's."""
     if start.startswith("r"):  # made where /proc was not readable: pid alone
         try:
             os.kill(pid, 0)
@@ -112,7 +114,7 @@ def _is_stale(path: Path) -> bool:
     ours = (marker.get("gtctlc_staging") == 1 and marker.get("dest") == match["dest"]
             and marker.get("pid") == int(match["pid"]) and marker.get("start") == match["start"]
             and marker.get("host") == socket.gethostname())
-    return ours and _abandoned(int(match["pid"]), match["start"])
+    return ours and process_gone(int(match["pid"]), match["start"])
 
 
 def remove_stale(parent: Path) -> list[Path]:

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
+from gtctlc.output.staging import own_start, process_gone
 from gtctlc.study.executors.base import (
     Executor,
     TaskError,
@@ -18,11 +20,31 @@ from gtctlc.study.executors.base import (
 __all__ = ["ProcessExecutor", "stop_pool"]
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the tasks)."""
+def _exit_with(parent: tuple[int, str], poll_s: float = 0.5) -> None:
+    """Ends this worker once the process ``parent`` (pid, start token) has ended (polled
+    every ``poll_s`` s).
+
+    A pool worker waits for tasks on a pipe whose write end it holds itself, so a parent
+    killed by SIGKILL, whose clean-up never runs, would leave it (and the forkserver,
+    whose life it keeps) waiting for ever.
+    """
+    import time
+
+    def watch() -> None:
+        while not process_gone(*parent):
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="gtctlc-parent-watch", daemon=True).start()
+
+
+def _init_worker(parent: tuple[int, str]) -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the tasks), and the
+    worker ends with its parent, whatever ended it."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with(parent)
 
 
 def stop_pool(pool, timeout: float = 5.0) -> None:
@@ -123,7 +145,8 @@ class ProcessExecutor(Executor):
             if self.start_method == "forkserver" and self.preload:
                 ctx.set_forkserver_preload(list(self.preload))
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                             initializer=_ignore_sigint)
+                                             initializer=_init_worker,
+                                             initargs=((os.getpid(), own_start()),))
         return self._pool
 
     def imap(self, fn: Callable[[Any], Any],
