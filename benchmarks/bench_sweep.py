@@ -19,7 +19,7 @@ config's own 10 s horizon, which sets the noise power (one run, in the calling p
 The tables must be identical on every backend. Target (issue 14): the 100-plant sweep at
 least 1.8× faster on 2 cores than on 1.
 
-    python benchmarks/bench_sweep.py [--quick]
+    python -m benchmarks.bench_sweep [--quick]    (from the repository root)
 """
 
 from __future__ import annotations
