@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -41,10 +42,15 @@ def test_no_module_imports_another_modules_private_names(path):
 
 
 def _repository_files():
-    for path in sorted(ROOT.rglob("*")):
+    """The repository's own files (tracked, or new and not ignored by .gitignore: a local
+    mutants/ or .venv/ is not the repository's), of the kinds that could cite a path."""
+    listed = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard",
+                             "-z"], cwd=ROOT, capture_output=True, text=True, check=True)
+    for name in sorted(set(listed.stdout.split("\0")) - {""}):
+        path = ROOT / name
         parts = path.relative_to(ROOT).parts
-        if path.is_file() and not {".git", ".venv", "build", "dist", "runs"} & set(parts) and \
-                not any(p.startswith(".") or p.endswith(".egg-info") for p in parts) and \
+        if path.is_file() and not any(p.startswith(".") or p.endswith(".egg-info")
+                                      for p in parts) and \
                 path.suffix in {".py", ".md", ".toml", ".urdf", ".ipynb", ".cfg", ""}:
             yield path
 
