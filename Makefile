@@ -27,8 +27,11 @@ run: $(VENV)/.installed
 # and branch coverage of gtctlc, worker processes included; under 90 % fails the run.
 # COVERAGE_FILE is absolute so that processes started in a test's own folder (the CLI's
 # workers) write their data here, where it is combined, and not into that folder.
+# PYTHONDONTWRITEBYTECODE is unset: the many Python processes a run starts (the CLI's,
+# its workers, the notebooks') then import gtctlc's compiled modules, and pytest keeps
+# its assertion-rewritten test modules, instead of compiling them again in each.
 test: $(VENV)/.installed-test
-	COVERAGE_FILE=$(CURDIR)/.coverage $(BIN)/python -m pytest -n 2 --dist loadgroup --cov --cov-report=term-missing:skip-covered \
+	env -u PYTHONDONTWRITEBYTECODE COVERAGE_FILE=$(CURDIR)/.coverage $(BIN)/python -m pytest -n 2 --dist loadgroup --cov --cov-report=term-missing:skip-covered \
 		--cov-fail-under=90 $(ARGS)
 
 lint: $(VENV)/.installed-test

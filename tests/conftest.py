@@ -128,16 +128,27 @@ def step_lags(model, n_arms: int, duration: float = 1.0, dt: float = 1e-3):
     return t, q_d, qs
 
 
+def _shares_a_fixture(item) -> bool:
+    """Whether a test uses a fixture built once per module (a worker pool, a browser, a
+    module's suite): its module's tests that do then run on one worker."""
+    defs = getattr(item, "_fixtureinfo", None)
+    return defs is not None and any(
+        d.scope in ("module", "package") for name in item.fixturenames
+        for d in defs.name2fixturedefs.get(name, ()))
+
+
 def pytest_collection_modifyitems(items) -> None:
-    """Under ``pytest -n 2 --dist loadgroup`` (``make test``): a module's tests run on one
-    worker, so its module-scoped fixtures (a suite, a worker pool, a browser) are built
-    once; the modules that share the session-scoped paper suite run on one worker too."""
+    """Under ``pytest -n 2 --dist loadgroup`` (``make test``): the tests that share the
+    session-scoped paper suite run on one worker, and so do a module's tests that share a
+    module-scoped fixture (a suite, a worker pool, a browser), so that it is built once;
+    every other test goes to whichever worker is free."""
     for item in items:
         shares_suite = "paper_suite" in getattr(item, "fixturenames", ())
         if shares_suite:  # `make mutate` leaves these out (-m "not paper_suite"): slow
             item.add_marker(pytest.mark.paper_suite)
-        group = "paper_suite" if shares_suite else item.module.__name__
-        item.add_marker(pytest.mark.xdist_group(group))
+            item.add_marker(pytest.mark.xdist_group("paper_suite"))
+        elif _shares_a_fixture(item):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
 
 def pid_alive(pid: int) -> bool:

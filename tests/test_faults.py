@@ -158,7 +158,7 @@ def _interrupted_run(tmp_path, capsys, sig):
 def _interrupted_sweep(tmp_path, capsys, sig):
     # 600 plants in several blocks (at most 256 plants each, a multiple of the workers),
     # so the signal, sent once the first block is reported, lands while later ones run
-    args = ["sweep", "--n", "600", "--out", "sw", "--workers", "2", "--duration", "0.5",
+    args = ["sweep", "--n", "600", "--out", "sw", "--workers", "2", "--duration", "0.2",
             "--controllers", "CTC,GTCTLC", "--no-figures"]
     proc = gtctlc_process(args, tmp_path, start_new_session=True)
     out, err, tree = _signal_when(proc, lambda seen, p: "] sweep" in seen, sig)
