@@ -4,11 +4,17 @@ A run is one controller on one Monte Carlo plant (paper config, all six controll
 disturbance on); a run-step is one control period of one run. Each backend first runs a
 small warm-up sweep (workers started, Experiment built); the timed sweep, repeated,
 gives the wall time (best and median; the machine is shared, the best repeat is the one
-least disturbed). Beside it:
+least disturbed). The 1- and 2-worker sweeps run in back-to-back pairs, and the speed-up
+is the median of the pairs' ratios: on this shared machine a single sweep's time drifts by
+±10 % from one repeat to the next, and a pair sees the same drift on both sides. Beside
+it:
 
 * a CPU-time account of the same blocks (each task reports its process CPU time): the
   1-worker CPU time over the busiest 2-worker process's, a speed-up that other jobs on
   the machine do not change;
+* the machine's own ceiling: two copies of a pure-Python CPU-bound task on 2 processes
+  against one after the other (two busy cores share the clock's boost and the caches, so
+  this ratio can stay below 2);
 * per core, against the loop before the batched engine: the same 72 runs (n = 12, 1 s)
   through ``benchmarks/legacy.py`` one by one, and as the sweep's blocks serially.
 
@@ -65,26 +71,70 @@ def _cpu_account(cfg, n: int, executor) -> float:
     return max(per_worker.values())
 
 
-def _backend(cfg, n: int, workers: int, repeats: int) -> tuple[dict, object]:
+def _sweeps(cfg, n: int, repeats: int) -> tuple[dict, dict, list[float], list]:
+    """The n-plant sweep on 1 and on 2 workers, repeated in pairs (1 then 2 workers, back
+    to back), so that a change in the machine's load or clock falls on both sides of a
+    pair; the ratio of each pair is the speed-up it measured."""
     from gtctlc import SweepSpec, run_sweep
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES
 
-    with ProcessExecutor(workers, preload=WORKER_MODULES) as ex:
-        t0 = time.perf_counter()
-        run_sweep(cfg, SweepSpec(n=2 * workers), executor=ex)  # warm-up
-        cold = time.perf_counter() - t0
-        times = []
+    with ProcessExecutor(1, preload=WORKER_MODULES) as ex1, \
+            ProcessExecutor(2, preload=WORKER_MODULES) as ex2:
+        pools = {1: ex1, 2: ex2}
+        cold, times, results = {}, {1: [], 2: []}, {}
+        for workers, ex in pools.items():
+            t0 = time.perf_counter()
+            run_sweep(cfg, SweepSpec(n=2 * workers), executor=ex)  # warm-up
+            cold[workers] = time.perf_counter() - t0
         for _ in range(repeats):
-            result = run_sweep(cfg, SweepSpec(n=n), executor=ex)
-            times.append(result.seconds)
-        cpu = _cpu_account(cfg, n, ex)
-    steps = result.finished_runs * (cfg.simulation.n_steps + 1)
-    return {"runs": result.finished_runs, "run_steps": steps,
-            "best_seconds": round(min(times), 3),
-            "run_steps_per_s": round(steps / min(times)),
-            "median_run_steps_per_s": round(steps / statistics.median(times)),
-            "busiest_worker_cpu_s": round(cpu, 3), "warm_up_seconds": round(cold, 3)}, result
+            for workers, ex in pools.items():
+                results[workers] = run_sweep(cfg, SweepSpec(n=n), executor=ex)
+                times[workers].append(results[workers].seconds)
+        cpu = {w: _cpu_account(cfg, n, ex) for w, ex in pools.items()}
+    ratios = [a / b for a, b in zip(times[1], times[2], strict=True)]
+    out = {}
+    for workers in pools:
+        r = results[workers]
+        steps = r.finished_runs * (cfg.simulation.n_steps + 1)
+        out[workers] = {"runs": r.finished_runs, "run_steps": steps,
+                        "best_seconds": round(min(times[workers]), 3),
+                        "run_steps_per_s": round(steps / min(times[workers])),
+                        "median_run_steps_per_s": round(steps / statistics.median(
+                            times[workers])),
+                        "busiest_worker_cpu_s": round(cpu[workers], 3),
+                        "warm_up_seconds": round(cold[workers], 3)}
+    return out[1], out[2], ratios, [results[1].table, results[2].table]
+
+
+def _spin(_: int) -> float:
+    """A fixed CPU-bound task that touches little memory (a pure-Python loop) [s]."""
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(6_000_000):
+        s += i * i
+    return time.perf_counter() - t0
+
+
+def _machine_scaling(repeats: int) -> dict:
+    """How much faster two copies of a CPU-bound task run on two processes than one after
+    the other, on this machine now: the ceiling for any 2-worker speed-up here (two busy
+    cores share the clock's boost and the caches)."""
+    from gtctlc.study.executors import ProcessExecutor
+
+    ratios = []
+    with ProcessExecutor(2) as ex:
+        list(ex.map(_spin, [0, 1]))  # workers started
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            list(ex.map(_spin, [0]))
+            list(ex.map(_spin, [1]))
+            serial = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            list(ex.map(_spin, [0, 1]))
+            ratios.append(serial / (time.perf_counter() - t0))
+    return {"pure_python_speedup_median": round(statistics.median(ratios), 3),
+            "pure_python_speedup_best": round(max(ratios), 3)}
 
 
 def _per_core(cfg, n: int) -> dict:
@@ -130,21 +180,20 @@ def run(quick: bool = False) -> dict:
 
     warnings.simplefilter("ignore", PhysicalInertiaWarning)
     cases = ((6, 0.3), (12, 0.3)) if quick else ((12, 3.0), (100, 1.0))
-    repeats = 1 if quick else 3
+    repeats = 1 if quick else 5
     out: dict = {"name": "sweep", "load_before": os.getloadavg()[0], "cases": [],
                  "target_speedup": TARGET_SPEEDUP}
     for n, duration in cases:
         cfg = load_config("paper").with_duration(duration)
-        case: dict = {"plants": n, "duration_s": duration}
-        tables = []
-        for workers in (1, 2):
-            case[f"workers_{workers}"], result = _backend(cfg, n, workers, repeats)
-            tables.append(result.table)  # type: ignore[attr-defined]
-        w1, w2 = case["workers_1"], case["workers_2"]
-        case["speedup_wall"] = round(w1["best_seconds"] / w2["best_seconds"], 3)
-        case["speedup_cpu"] = round(w1["busiest_worker_cpu_s"] / w2["busiest_worker_cpu_s"], 3)
-        case["tables_identical"] = tables[0].equals(tables[1])
-        out["cases"].append(case)
+        w1, w2, ratios, tables = _sweeps(cfg, n, repeats)
+        out["cases"].append({
+            "plants": n, "duration_s": duration, "workers_1": w1, "workers_2": w2,
+            "speedup_wall": round(statistics.median(ratios), 3),
+            "speedup_wall_pairs": [round(r, 3) for r in ratios],
+            "speedup_wall_best_over_best": round(w1["best_seconds"] / w2["best_seconds"], 3),
+            "speedup_cpu": round(w1["busiest_worker_cpu_s"] / w2["busiest_worker_cpu_s"], 3),
+            "tables_identical": tables[0].equals(tables[1])})
+    out["machine"] = _machine_scaling(repeats)
     quick_cfg = load_config("paper").with_duration(0.3 if quick else 1.0)
     out["per_core"] = _per_core(quick_cfg, 6 if quick else 12)
     out["load_after"] = os.getloadavg()[0]
@@ -163,8 +212,14 @@ def report(result: dict) -> str:
             f"  n = {c['plants']:3d}, {c['duration_s']:g} s: 1 worker {w1['run_steps_per_s']:,} "
             f"run-steps/s, 2 workers {w2['run_steps_per_s']:,} (medians "
             f"{w1['median_run_steps_per_s']:,} / {w2['median_run_steps_per_s']:,}); 2 vs 1: "
-            f"{c['speedup_wall']:.2f}× wall, {c['speedup_cpu']:.2f}× by CPU time; tables "
-            f"identical: {c['tables_identical']}{verdict}")
+            f"{c['speedup_wall']:.2f}× wall (median of {len(c['speedup_wall_pairs'])} "
+            f"back-to-back pairs; best over best {c['speedup_wall_best_over_best']:.2f}×), "
+            f"{c['speedup_cpu']:.2f}× by CPU time; tables identical: "
+            f"{c['tables_identical']}{verdict}")
+    m = result["machine"]
+    lines.append(f"  this machine's own 2-process ceiling, a pure-Python CPU-bound task: "
+                 f"{m['pure_python_speedup_median']:.2f}× (median; best "
+                 f"{m['pure_python_speedup_best']:.2f}×)")
     p = result["per_core"]
     lines.append(f"  per core, n = {p['plants']}, {p['duration_s']:g} s: today's loop "
                  f"{p['today_run_steps_per_cpu_s']:,} run-steps per CPU-s, the engine "
