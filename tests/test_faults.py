@@ -1,7 +1,7 @@
-"""The faults of issue 12, one row each: what a new user, and then a fault, does to gtctlc.
+"""The faults of issue 12, one test each: what a new user, and then a fault, does to gtctlc.
 
-Every row was a probe that once went wrong (the row's name says what was observed); each
-now checks what must hold. Signals go to real ``gtctlc`` processes, and the process tree
+Every test was a probe that once went wrong (its docstring says what the issue observed);
+each now checks what must hold. Signals go to real ``gtctlc`` processes, and the process tree
 is read from /proc before and after; the rest runs in-process through ``main``.
 """
 
@@ -15,7 +15,6 @@ import subprocess
 import sys
 import time
 import tomllib
-from functools import partial
 from pathlib import Path
 
 import pytest
@@ -52,8 +51,15 @@ def _listing(folder: Path) -> list:
                   for p in folder.rglob("*"))
 
 
+@pytest.fixture(autouse=True)
+def _in_tmp_path(tmp_path, monkeypatch):
+    """Every probe runs in its own empty folder (relative --out paths land there)."""
+    monkeypatch.chdir(tmp_path)
+
+
 # ---------------------------------------------------------------------- --force
-def force_onto_source_folder(tmp_path, capsys):
+def test_force_onto_source_folder(tmp_path, capsys):
+    """The issue saw: --force onto a folder holding src/main.py: src/ deleted, traceback."""
     (tmp_path / "proj" / "src").mkdir(parents=True)
     (tmp_path / "proj" / "src" / "main.py").write_text("print('mine')\n")
     before = _listing(tmp_path)
@@ -63,7 +69,8 @@ def force_onto_source_folder(tmp_path, capsys):
     assert _listing(tmp_path) == before
 
 
-def force_onto_a_file(tmp_path, capsys):
+def test_force_onto_a_file(tmp_path, capsys):
+    """The issue saw: --force onto a plain file: replaced by a run folder."""
     (tmp_path / "notes").write_text("my notes\n")
     for command in (["run", *SHORT], ["sweep", "--n", "1", "--duration", "0.05", "--quiet",
                                       "--workers", "1", "--controllers", "CTC"]):
@@ -76,8 +83,9 @@ def force_onto_a_file(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------- concurrency
-def two_runs_at_once(tmp_path, capsys):
-    """Both pass the start check (the folder is absent), both simulate, one renames first."""
+def test_two_runs_at_once(tmp_path, capsys):
+    """The issue saw: two runs at once to one --out: both ok, the first lost. Both pass the
+    start check (the folder is absent), both simulate, one renames first."""
     args = ["run", "--out", "same", "--duration", "1", "--quiet", "--no-animations",
             "--no-figures", "--workers", "1", "--scenarios", "step,model_error"]
     runs = {c: gtctlc_process([*args, "--controllers", c], tmp_path) for c in ("CTC", "SMC")}
@@ -141,7 +149,10 @@ def _parent(pid: int) -> int | None:
     return int(stat[stat.rindex(")") + 2:].split()[1])
 
 
-def _interrupted_run(tmp_path, capsys, sig):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_interrupted_run(tmp_path, capsys, sig):
+    """The issue saw, on SIGTERM to gtctlc run: exit -15, staging left, orphaned workers
+    (and tested SIGINT, Ctrl-C, too)."""
     proc = gtctlc_process(["run", "--out", "r", "--quiet", *LONG_RUN], tmp_path,
                           start_new_session=True)
     out, err, tree = _signal_when(proc, _workers_running, sig)
@@ -153,9 +164,10 @@ def _interrupted_run(tmp_path, capsys, sig):
     _no_orphans(tree)
 
 
-
-
-def _interrupted_sweep(tmp_path, capsys, sig):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_interrupted_sweep(tmp_path, capsys, sig):
+    """The issue saw, on SIGTERM to gtctlc sweep: nothing kept, orphaned workers (and
+    tested SIGINT, Ctrl-C, too)."""
     # 600 plants in several blocks (at most 256 plants each, a multiple of the workers),
     # so the signal, sent once the first block is reported, lands while later ones run
     args = ["sweep", "--n", "600", "--out", "sw", "--workers", "2", "--duration", "0.2",
@@ -179,9 +191,10 @@ def _interrupted_sweep(tmp_path, capsys, sig):
     _no_orphans(tree)
 
 
-
-
-def _interrupted_tune(tmp_path, capsys, sig):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_tune(tmp_path, capsys, sig):
+    """The issue saw, on SIGINT (Ctrl-C) to gtctlc tune: best gains discarded (and tested
+    SIGTERM too)."""
     args = ["tune", "--controller", "CTC", "--out", "tu", "--workers", "2", "--duration",
             "0.2", "--popsize", "3", "--maxiter", "200", "--write-config", "tuned.toml"]
     proc = gtctlc_process(args, tmp_path, start_new_session=True)
@@ -203,9 +216,8 @@ def _interrupted_tune(tmp_path, capsys, sig):
     _no_orphans(tree)
 
 
-
-
-def sigkill_then_the_next_run(tmp_path, capsys):
+def test_sigkill_then_the_next_run(tmp_path, capsys):
+    """The issue saw: SIGKILL, then the next run into the same parent."""
     proc = gtctlc_process(["run", "--out", "killed", *LONG_RUN], tmp_path)
     _, _, tree = _signal_when(proc, lambda seen, p: any(tmp_path.glob(".killed.partial-*"))
                               and _workers_running(seen, p), signal.SIGKILL)
@@ -240,20 +252,23 @@ def _on_tmpfs(tmp_path, options: str, *args) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, cwd=tmp_path, timeout=300)
 
 
-def out_on_a_read_only_file_system(tmp_path, capsys):
+def test_out_on_a_read_only_file_system(tmp_path, capsys):
+    """The issue saw: --out on a read-only file system: traceback after simulating."""
     done = _on_tmpfs(tmp_path, "ro,size=1m", "run", *SHORT, "--out", tmp_path / "mnt" / "run")
     assert done.returncode == 2 and done.stdout == ""  # refused before simulating
     _one_error(done.stderr, r"cannot write run folder '.*mnt/run': Read-only file system")
 
 
-def out_under_a_file(tmp_path, capsys):
+def test_out_under_a_file(tmp_path, capsys):
+    """The issue saw: --out under a file: traceback after simulating."""
     (tmp_path / "afile").write_text("x")
     status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "afile" / "run")
     assert status == 2 and out == ""  # refused before simulating
     _one_error(err, r"cannot create run folder '.*afile/run': '.*afile' is a file, not a folder")
 
 
-def out_on_a_full_disk(tmp_path, capsys):
+def test_out_on_a_full_disk(tmp_path, capsys):
+    """The issue saw: --out on a full disk: traceback."""
     done = _on_tmpfs(tmp_path, "size=64k", "run", "--duration", "1", "--quiet",
                      "--no-animations", "--no-figures", "--controllers", "CTC",
                      "--out", tmp_path / "mnt" / "run")
@@ -266,7 +281,9 @@ def out_on_a_full_disk(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------- sizes and arms
-def duration_1e9(tmp_path, capsys):
+def test_duration_1e9(tmp_path, capsys):
+    """The issue saw: --duration 1e9 (and --n, --mc 1e9): a MemoryError; such a config
+    validates."""
     status, out, err = _cli(capsys, "run", "--duration", "1e9", "--out", tmp_path / "r")
     assert status == 2 and out == ""
     _one_error(err, r"1e\+12 samples per run: .* over the bound of 4 GiB "
@@ -309,7 +326,8 @@ def _user_puma(tmp_path, edits: dict[str, str] | None = None, ack: bool = True) 
     return tmp_path / "arm.toml"
 
 
-def nan_mass(tmp_path, capsys):
+def test_nan_mass(tmp_path, capsys):
+    """The issue saw: mass="nan" in a URDF: parser noise, 0 kg, "ok"."""
     config = _user_puma(tmp_path, {'<mass value="17.4"/>': '<mass value="nan"/>'})
     for command in (["config", "validate", config], ["run", config, *SHORT, "--out",
                                                      tmp_path / "r"]):
@@ -319,7 +337,8 @@ def nan_mass(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
-def zero_mass_ctc_only(tmp_path, capsys):
+def test_zero_mass_ctc_only(tmp_path, capsys):
+    """The issue saw: zero-mass links, CTC only: validates, every joint diverges."""
     config = _user_puma(tmp_path, {'<mass value="17.4"/>': '<mass value="0"/>',
                                    '<mass value="4.8"/>': '<mass value="0"/>'}, ack=False)
     urdf = tmp_path / "arm" / "arm.urdf"
@@ -336,7 +355,8 @@ def zero_mass_ctc_only(tmp_path, capsys):
                         r"joint2, joint3 move no mass, inertia or armature")
 
 
-def mesh_file_etc_shadow(tmp_path, capsys):
+def test_mesh_file_etc_shadow(tmp_path, capsys):
+    """The issue saw: mesh file:///etc/shadow: C++ source path, the file opened."""
     from test_urdf_checks import OpenWatch
 
     secret = tmp_path / "secret.stl"  # stands for /etc/shadow: nobody else opens it
@@ -356,7 +376,8 @@ def mesh_file_etc_shadow(tmp_path, capsys):
                         rf"'{target}', outside the URDF's folder")
 
 
-def every_command_on_the_shipped_puma(tmp_path, capsys):
+def test_every_command_on_the_shipped_puma(tmp_path, capsys):
+    """The issue saw: every command on the shipped PUMA: two warnings first."""
     for command in (["config", "validate", "paper"], ["config", "show", "paper"],
                     ["run", *SHORT, "--out", tmp_path / "r"]):
         status, out, err = _cli(capsys, *command)
@@ -384,38 +405,3 @@ def every_command_on_the_shipped_puma(tmp_path, capsys):
         "0.086) kg·m² break the triangle inequality (0.0125 + 0.066 < 0.086): not a physical "
         "rigid body; kept as given (list it in robot.known_nonphysical_inertias to acknowledge "
         "it)"]
-
-
-# (the probe and what the issue observed, the check)
-PROBES = [
-    ("--force onto a folder holding src/main.py: src/ deleted, traceback",
-     force_onto_source_folder),
-    ("--force onto a plain file: replaced by a run folder", force_onto_a_file),
-    ("two runs at once to one --out: both ok, the first lost", two_runs_at_once),
-    ("SIGTERM to gtctlc run: exit -15, staging left, orphaned workers",
-     partial(_interrupted_run, sig=signal.SIGTERM)),
-    ("SIGINT (Ctrl-C) to gtctlc run", partial(_interrupted_run, sig=signal.SIGINT)),
-    ("SIGTERM to gtctlc sweep: nothing kept, orphaned workers",
-     partial(_interrupted_sweep, sig=signal.SIGTERM)),
-    ("SIGINT (Ctrl-C) to gtctlc sweep", partial(_interrupted_sweep, sig=signal.SIGINT)),
-    ("SIGINT (Ctrl-C) to gtctlc tune: best gains discarded",
-     partial(_interrupted_tune, sig=signal.SIGINT)),
-    ("SIGTERM to gtctlc tune", partial(_interrupted_tune, sig=signal.SIGTERM)),
-    ("SIGKILL, then the next run into the same parent", sigkill_then_the_next_run),
-    ("--out on a read-only file system: traceback after simulating",
-     out_on_a_read_only_file_system),
-    ("--out under a file: traceback after simulating", out_under_a_file),
-    ("--out on a full disk: traceback", out_on_a_full_disk),
-    ("--duration 1e9 (and --n, --mc 1e9): a MemoryError; such a config validates",
-     duration_1e9),
-    ('mass="nan" in a URDF: parser noise, 0 kg, "ok"', nan_mass),
-    ("zero-mass links, CTC only: validates, every joint diverges", zero_mass_ctc_only),
-    ("mesh file:///etc/shadow: C++ source path, the file opened", mesh_file_etc_shadow),
-    ("every command on the shipped PUMA: two warnings first", every_command_on_the_shipped_puma),
-]
-
-
-@pytest.mark.parametrize("probe", [p[1] for p in PROBES], ids=[p[0] for p in PROBES])
-def test_fault(probe, tmp_path, capsys, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    probe(tmp_path, capsys)
