@@ -236,3 +236,35 @@ def test_velocity_limits_come_from_the_trace_settings():
                saturated=arr.astype(bool), controller="X", scenario="step",
                joint_names=["a", "b"], settings={"velocity_limits": [2.0, 2.0]})
     assert [r["velocity_limit_pct"] for r in metrics_table([tr])] == [100.0, 0.0]
+
+
+def test_a_run_that_starts_late():
+    """On t = 5 … 7 s (steps of 0.25 s, exact in binary): the post-transient window
+    starts at the first sample at or after t₀ + the settling time, ITAE weighs the
+    error by the time since t₀ (∫₀² s·1 ds = 2 for e ≡ 1), and no saturation flags mean
+    0 % saturated."""
+    t = 5.0 + 0.25 * np.arange(9)
+    assert post_transient_start(t, 0.5) == 2
+    assert post_transient_start(t, 0.6) == 3
+    assert post_transient_start(t, 0.0) == 0
+    m = joint_metrics(t, np.zeros(9), np.ones(9), np.zeros(9))
+    assert m["iae"] == pytest.approx(2.0, abs=1e-12)
+    assert m["itae"] == pytest.approx(2.0, abs=1e-12)
+    assert m["saturation_pct"] == 0.0
+
+
+def test_one_increment_in_the_window():
+    """Three samples of a joint with no step: the window is the second half (samples
+    1 and 2), one increment Δτ = 4 − 1 = 3 N·m over 0.5 s: RMS 3, TV 6 N·m/s."""
+    t = np.array([0.0, 0.5, 1.0])
+    m = joint_metrics(t, np.zeros(3), np.zeros(3), np.array([0.0, 1.0, 4.0]))
+    assert math.isnan(m["settling_time_s"])
+    assert m["chattering"] == pytest.approx(3.0, abs=1e-12)
+    assert m["torque_tv_per_s"] == pytest.approx(6.0, abs=1e-12)
+
+
+def test_a_pipe_in_a_markdown_cell_is_escaped():
+    from gtctlc.output.metrics import records_to_markdown
+
+    text = records_to_markdown([{"scenario": "a|b", "controller": "C", "joint": "j"}])
+    assert text.splitlines()[2] == "| a\\|b | C | j |"

@@ -145,3 +145,53 @@ def test_the_paper_ctc_shows_its_designed_overshoot_out_of_saturation(paper_suit
         assert rec["saturation_pct"] == 0.0, rec
     for rec in trace_metrics(paper_suite.trace("step", "SMC")):  # critically damped
         assert rec["overshoot_pct"] < 1e-3 and rec["saturation_pct"] == 0.0, rec
+
+
+def _ramp_on_an_uneven_grid(t0=5.0, R=0.5, seed=0):
+    """y = clip((t − t0)/R, 0, 1) sampled on a random, uneven grid from t0 that holds
+    t0 + R: linear interpolation between samples of the ramp is the ramp itself."""
+    inner = np.random.default_rng(seed).uniform(t0, t0 + 4 * R, 600)
+    t = np.unique(np.r_[t0, t0 + R, inner])
+    return t, np.clip((t - t0) / R, 0.0, 1.0)
+
+
+def test_crossings_of_a_ramp_on_an_uneven_grid_that_starts_late():
+    """Interpolated crossings are exact on a ramp: 10 → 90 % takes 0.8 R, the 2 % band is
+    entered at 0.98 R after t₀ (settling is measured from t₀ = 5 s, not from t = 0), a
+    0 → 90 % rise starts at t₀ itself and a 10 → 100 % rise ends where the ramp reaches
+    its final value exactly (it never exceeds it)."""
+    t, y = _ramp_on_an_uneven_grid()
+    assert np.ptp(np.diff(t)) > 0.5 * np.mean(np.diff(t))  # uneven indeed
+    assert rise_time(t, y, 0.0, 1.0) == pytest.approx(0.8 * 0.5, abs=1e-12)
+    assert settling_time(t, y, 0.0, 1.0) == pytest.approx(0.98 * 0.5, abs=1e-12)
+    assert rise_time(t, y, 0.0, 1.0, low=0.0) == pytest.approx(0.9 * 0.5, abs=1e-12)
+    assert rise_time(t, y, 0.0, 1.0, high=1.0) == pytest.approx(0.9 * 0.5, abs=1e-12)
+
+
+def test_a_crossing_between_the_first_two_samples_is_interpolated():
+    """y = 0, 0.5, 1, 1 …: 10 % is crossed at t = 0.2 and 90 % at t = 1.8."""
+    t = np.arange(10.0)
+    y = np.minimum(0.5 * t, 1.0)
+    assert rise_time(t, y, 0.0, 1.0) == pytest.approx(1.6, abs=1e-12)
+    assert rise_time(t, y, 0.0, 1.0, low=0.3, high=0.4) == pytest.approx(0.2, abs=1e-12)
+
+
+def test_one_sample_and_no_sample():
+    """One sample is a response like any other (its peak, settled if in the band); no
+    sample has no overshoot and no settling time."""
+    assert step_overshoot(np.array([1.5]), 0.0, 1.0) == 50.0
+    assert settling_time(np.array([0.0]), np.array([1.0]), 0.0, 1.0) == 0.0
+    assert math.isnan(settling_time(np.array([0.0]), np.array([0.5]), 0.0, 1.0))
+    empty = np.array([])
+    assert math.isnan(step_overshoot(empty, 0.0, 1.0))
+    assert math.isnan(settling_time(empty, empty, 0.0, 1.0))
+
+
+def test_a_response_on_the_edge_of_the_band_has_settled():
+    """|y − y_f| ≤ band: a response that stays exactly on the band's edge (1.25 with a
+    band of 0.25, both exact in binary) settled when it got there."""
+    t = np.arange(5.0)
+    y = np.array([0.0, 1.25, 1.25, 1.25, 1.25])
+    assert settling_time(t, y, 0.0, 1.0, band=0.25) == 1.0
+    y[-1] = 1.2500001
+    assert math.isnan(settling_time(t, y, 0.0, 1.0, band=0.25))
