@@ -217,3 +217,275 @@ def test_health_thresholds_are_config_keys():
     tr = trace(saturated=np.r_[np.ones(30, bool), np.zeros(9971, bool)])
     assert records_with_health([tr], cfg.health)[0]["flags"] == ["saturated"]  # 1.5 % > 1 %
     assert records_with_health([tr])[0]["flags"] == []
+
+
+# ---------------------------------------------------------------- each rule at its edges
+def make(t, q, q_d=None, *, tau=None, dist=None, v=None, sat=None, vlimits=(VLIMIT,)):
+    """A trace of n = q.shape[1] joints from columns (2-D arrays, zeros by default); one
+    effort limit LIMIT, and velocity limits vlimits (one for every joint if one given)."""
+    q = np.asarray(q, float).reshape(len(t), -1)
+    zero = np.zeros_like(q)
+
+    def col(a):
+        return zero.copy() if a is None else np.asarray(a, float).reshape(q.shape)
+    n = q.shape[1]
+    return Trace(t=np.asarray(t, float), q=q, v=col(v), q_d=col(q_d), v_d=zero.copy(),
+                 tau_cmd=col(tau), tau=col(tau), tau_dist=col(dist),
+                 saturated=(zero != 0) if sat is None else np.asarray(sat).reshape(q.shape),
+                 controller="X", scenario="step", joint_names=[f"j{i}" for i in range(n)],
+                 settings={"effort_limits": [LIMIT] * n, "velocity_limits":
+                           None if vlimits is None else list(vlimits) * (n // len(vlimits))})
+
+
+def ref_worst_window_pct(mask, dt, window):
+    """The definition, one column and one sample at a time: windows of w = window/dt
+    samples from the first; a last one shorter than w/2 joins the one before; a share is
+    over at least w samples."""
+    n = len(mask)
+    w = max(1, round(window / dt))
+    spans = [[a, min(a + w, n)] for a in range(0, n, w)]
+    if len(spans) > 1 and spans[-1][1] - spans[-1][0] < w / 2:
+        last = spans.pop()
+        spans[-1][1] = last[1]
+    best = 0.0
+    for a, b in spans:
+        count = 0
+        for k in range(a, b):
+            count += bool(mask[k])
+        best = max(best, 100.0 * count / max(b - a, w))
+    return best
+
+
+def test_worst_window_against_a_per_sample_reference():
+    rng = np.random.default_rng(7)
+    for n, dt, window in ((2500, 1e-3, 2.0), (3000, 1e-3, 2.0), (3001, 1e-3, 2.0),
+                          (4999, 1e-3, 2.0), (1, 1e-3, 2.0), (7, 1.0, 1.0), (10, 1.0, 3.0),
+                          (11, 1.0, 4.0), (4000, 1e-3, 0.5)):
+        mask = rng.random((n, 3)) < rng.uniform(0.0, 1.0, 3)
+        got = worst_window_pct(mask, dt, window)
+        assert got.shape == (3,)
+        for j in range(3):
+            assert got[j] == pytest.approx(ref_worst_window_pct(mask[:, j], dt, window),
+                                           rel=1e-12), (n, dt, window, j)
+
+
+def test_worst_window_edges():
+    assert np.array_equal(worst_window_pct(np.zeros((0, 3), bool), DT, 2.0), np.zeros(3))
+    assert worst_window_pct(np.ones((1, 1), bool), 1.0, 1.0)[0] == 100.0  # one sample
+    # windows of one sample each: one True sample is a whole window
+    assert worst_window_pct(np.array([[True], [False], [False], [False]]), 1.0, 1.0)[0] == 100
+    mask = np.zeros((2500, 1), bool)  # [0, 2000) and 500 < 1000: one window of 2500
+    mask[:100] = True
+    assert worst_window_pct(mask, DT, 2.0)[0] == pytest.approx(4.0)
+    mask = np.zeros((3000, 1), bool)  # [0, 2000) and exactly 1000 = w/2: two windows
+    mask[2000:2300] = True
+    assert worst_window_pct(mask, DT, 2.0)[0] == pytest.approx(15.0)
+
+
+def ref_reversal_share(tr, j, settling, step_pct):
+    """The chattering share by its definition, sample by sample: over the post-transient
+    window (from the first sample at or after the settling time, else the second half),
+    the share of samples m with Δτ_m·Δτ_{m−1} < 0, |Δτ_m| > step_pct % of τ_max and no
+    step of the held disturbance at m (Δτ_m = τ_{m+1} − τ_m)."""
+    t, tau, dist = tr.t, tr.tau[:, j], tr.tau_dist[:, j]
+    if math.isfinite(settling):
+        k0 = next((k for k in range(t.size) if t[k] - t[0] >= settling), t.size)
+    else:
+        k0 = t.size // 2
+    limit = tr.settings["effort_limits"][j]
+    count = total = 0
+    for m in range(k0 + 1, t.size - 1):
+        now, before = tau[m + 1] - tau[m], tau[m] - tau[m - 1]
+        total += 1
+        count += bool(now * before < 0 and abs(now) > step_pct / 100 * limit
+                      and dist[m] == dist[m - 1])
+    return count / total if total else 0.0
+
+
+def chattering(tr, settling, cfg=None):
+    return "chattering" in run_health(tr, settling, cfg)[1]
+
+
+def test_chattering_share_against_a_per_sample_reference():
+    """Random torques (some samples held, some increments small) with and without a held
+    disturbance: the flag is raised exactly when the reference share exceeds the
+    threshold (set just below and at the share)."""
+    rng = np.random.default_rng(11)
+    n = 3001
+    t = DT * np.arange(n)
+    for case in range(12):
+        tau = rng.normal(0.0, rng.choice([0.5, 2.0, 5.0]), n)
+        for k in np.flatnonzero(rng.random(n) < rng.uniform(0.0, 0.5)):
+            tau[k] = tau[k - 1]  # held: Δτ = 0 there, no reversal on either side
+        dist = np.repeat(rng.normal(0.0, 3.0, n // 7 + 1), 7)[:n] if case % 2 else None
+        tr = make(t, np.zeros(n), tau=tau, dist=dist)
+        settling = [rng.choice([0.0, 0.4, 1.2345, math.nan])]
+        share = ref_reversal_share(tr, 0, settling[0], 1.0)
+        assert 0.0 < share < 1.0, case
+        assert chattering(tr, settling, HealthConfig(chattering_share=share * (1 - 1e-9)))
+        assert not chattering(tr, settling, HealthConfig(chattering_share=share))
+
+
+def test_chattering_at_its_thresholds():
+    n = 10002
+    t = DT * np.arange(n)  # the window from t = 0.5 s: samples 500 … 10001, m = 501 … 10000
+    spikes = np.zeros(n)
+    spikes[505:10000:10] = 5.0  # 950 spikes, one reversal each: 950 of 9500 = 0.10
+    tr = make(t, np.zeros(n), tau=spikes)
+    assert ref_reversal_share(tr, 0, 0.5, 1.0) == 0.1
+    assert not chattering(tr, [0.5])  # a share of exactly 0.10 is not more than 0.10
+    spikes[501] = 5.0
+    assert ref_reversal_share(tr := make(t, np.zeros(n), tau=spikes), 0, 0.5, 1.0) > 0.1
+    assert chattering(tr, [0.5])
+    # |Δτ| of exactly 1 % of τ_max (1 N·m) is not larger than 1 %; 0.995 N·m neither
+    for amplitude, flagged in ((0.4975, False), (0.5, False), (0.5005, True)):
+        assert chattering(make(t, np.zeros(n), tau=_alternating(n, amplitude, 0)),
+                          [0.5]) is flagged, amplitude
+
+
+def test_chattering_window_and_short_windows():
+    n = 10001
+    t = DT * np.arange(n)
+    early = _alternating(n, 5.0, 0)
+    early[5000:] = 0.0  # a period-2 oscillation up to 5 s, quiet after
+    assert not chattering(make(t, np.zeros(n), tau=early), [5.0])
+    assert chattering(make(t, np.zeros(n), tau=early), [1.0])
+    late = _alternating(n, 5.0, 0)
+    late[:5000] = 0.0
+    assert chattering(make(t, np.zeros(n), tau=late), [5.0])
+    assert chattering(make(t, np.zeros(n), tau=late), [math.nan])  # the second half
+    # a window of three samples: one increment pair, reversed: share 1
+    assert chattering(make(DT * np.arange(3), np.zeros(3), tau=[0.0, 5.0, 0.0]), [0.0])
+    # two samples or fewer in the window: no pair of increments, no share
+    assert not chattering(make(DT * np.arange(2), np.zeros(2), tau=[0.0, 5.0]), [0.0])
+    assert not chattering(make(t, np.zeros(n), tau=_alternating(n, 5.0, 0)), [t[-2]])
+
+
+def test_a_torque_held_over_several_samples_does_not_reverse():
+    """A square wave of ±5 N·m held 4 samples: Δτ is zero between its steps, so no two
+    consecutive increments have opposite signs (a slow zero-order hold is not chatter)."""
+    n = 4001
+    tau = np.repeat(5.0 * (-1.0) ** np.arange(n // 4 + 1), 4)[:n]
+    tr = make(DT * np.arange(n), np.zeros(n), tau=tau)
+    assert ref_reversal_share(tr, 0, 0.0, 1.0) == 0.0
+    assert not chattering(tr, [0.0])
+
+
+def unsettled(tr, settling):
+    return "unsettled" in run_health(tr, settling)[1]
+
+
+def test_unsettled_only_towards_a_constant_final_reference():
+    n = 10001
+    t = DT * np.arange(n)
+    wobble = 0.5 + 0.3 * np.sin(5 * t)  # never settles
+    assert unsettled(make(t, wobble, np.ones(n)), [math.nan])
+    q_d = np.ones(n)
+    q_d[9800:] = 1.2  # the reference still moves in the last 5 %: nothing to judge
+    assert not unsettled(make(t, wobble, q_d), [math.nan])
+    q_d = np.ones(n)
+    q_d[:10] = wobble[0]  # a step 10 ms after the start is a step
+    assert unsettled(make(t, wobble, q_d), [math.nan])
+    # ten samples: the last 5 % is the last sample, where the reference steps to 1
+    q_d = np.zeros(10)
+    q_d[-1] = 1.0
+    assert unsettled(make(DT * np.arange(10), np.zeros(10), q_d), [math.nan])
+
+
+def test_unsettled_skips_joints_without_a_step():
+    n = 10001
+    t = DT * np.arange(n)
+    ramp = np.clip(t / 0.51, 0.0, 1.0)
+    wobble = 0.01 * np.sin(50 * t)  # moves from the second sample on, around q_d = 0
+    assert not unsettled(make(t, np.c_[wobble, ramp], np.c_[0 * t, 1 + 0 * t]),
+                         [math.nan, 0.5])
+    never = 0.5 + 0.3 * np.sin(5 * t)
+    assert unsettled(make(t, np.c_[0 * t, never], np.c_[0 * t, 1 + 0 * t]),
+                     [math.nan, math.nan])
+
+
+def test_unsettled_in_the_last_five_percent_of_a_run_that_starts_late():
+    """On t = 100 … 110 s, settling times (from t₀) after 0.95·T flag, at or before it
+    do not."""
+    t = 100.0 + DT * np.arange(10001)
+    tr = make(t, np.clip((t - t[0]) / 0.51, 0.0, 1.0), np.ones(t.size))
+    T = t[-1] - t[0]
+    assert unsettled(tr, [9.6])
+    assert not unsettled(tr, [0.95 * T])
+    assert unsettled(tr, [np.nextafter(0.95 * T, 20.0)])
+    assert not unsettled(tr, [0.95 * T - 0.5 * 0.95 * DT])
+
+
+def _step_with_tail(y0, y_f, tail, first=None):
+    """10001 samples: y0, (optionally first), a ramp to y_f by 0.5 s, the 501-sample tail."""
+    n = 10001
+    t = DT * np.arange(n)
+    y = y0 + (y_f - y0) * np.clip(t / 0.5, 0.0, 1.0)
+    if first is not None:
+        y[1] = first
+    y[-501:] = tail
+    return make(t, y, np.full(n, y_f))
+
+
+def test_unsettled_drift_against_two_percent_of_the_step():
+    """The drift over the last 5 % (its peak to peak) against 2 % of |y_f − y₀|."""
+    creep = np.linspace(-0.5, 0.5, 501)  # peak to peak 1
+    assert unsettled(_step_with_tail(1.0, 2.0, 2.0 + 0.03 * creep), [0.5])  # 3 % of 1
+    assert not unsettled(_step_with_tail(1.0, 2.0, 2.0 + 0.015 * creep), [0.5])
+    # the step is from y₀ = y(0), even when y is already halfway at the second sample
+    assert not unsettled(_step_with_tail(0.0, 1.0, 1.0 + 0.015 * creep, first=0.5), [0.5])
+    # exactly 2 %: 49.5, 50, 50.5 … (mean 50, peak to peak 1 = 0.02·50, exact) is not more
+    tail = np.tile([49.5, 50.0, 50.5], 167)
+    assert np.mean(tail) == 50.0 and np.ptp(tail) == 0.02 * 50.0
+    assert not unsettled(_step_with_tail(0.0, 50.0, tail), [0.5])
+    tail[-1] = 50.5000001
+    assert unsettled(_step_with_tail(0.0, 50.0, tail), [0.5])
+
+
+def over_velocity(tr, cfg=None):
+    return "over_velocity" in run_health(tr, [math.nan] * tr.n, cfg)[1]
+
+
+def test_over_velocity_limits_and_edges():
+    n = 10001
+    t = DT * np.arange(n)
+    fast = np.full(n, 100.0)
+    for limits in (None, [0.0], [math.inf], [None]):  # no limit given
+        assert not over_velocity(make(t, np.zeros(n), v=fast, vlimits=limits)), limits
+    tr = make(t, np.zeros(n), v=fast)
+    del tr.settings["velocity_limits"]
+    assert not over_velocity(tr)
+    assert over_velocity(make(t, np.zeros((n, 2)), v=np.c_[fast, fast], vlimits=[None, 2.0]))
+    spike = np.zeros(n)
+    spike[100] = 3.0
+    assert over_velocity(make(t, np.zeros(n), v=spike, vlimits=[0.5]))  # 6 × a small limit
+    spike[100] = 5 * VLIMIT  # exactly 5 × is not more
+    assert not over_velocity(make(t, np.zeros(n), v=spike))
+    assert not over_velocity(make(t, np.zeros(n), v=np.full(n, VLIMIT)))  # at, not over
+    # each joint's peak against its own limit: 4 × 1 rad/s and 0.1 × 100 rad/s
+    spike[100] = 4.0
+    assert not over_velocity(make(t, np.zeros((n, 2)), v=np.c_[spike, np.full(n, 10.0)],
+                                  vlimits=[1.0, 100.0]))
+
+
+def test_runs_of_one_and_two_samples():
+    one = make(np.array([0.0]), np.zeros(1), sat=np.ones(1, bool))
+    assert run_health(one, [math.nan]) == ("ok", [])
+    two = make(np.array([0.0, 1.0]), np.zeros(2), sat=np.ones(2, bool))
+    assert run_health(two, [math.nan], HealthConfig(window=2.0)) == ("flagged", ["saturated"])
+
+
+def test_records_of_several_runs_and_the_health_line():
+    from gtctlc.output.health import health_line
+
+    bad = trace(saturated=np.ones(10001, bool))
+    bad.controller = "Y"
+    records = records_with_health([trace(), bad])
+    assert [(r["controller"], r["status"], r["flags"]) for r in records] == [
+        ("X", "ok", []), ("Y", "flagged", ["saturated"])]
+    runs = [("step", "A", "flagged", ["saturated", "chattering"]), ("step", "B", "ok", []),
+            ("noise", "A", "flagged", ["unsettled"]), ("noise", "B", "diverged", [])]
+    records = [{"scenario": s, "controller": c, "joint": j, "status": st, "flags": fl}
+               for s, c, st, fl in runs for j in ("j1", "j2")]
+    assert health_line(records) == ("Run health: 1 ok, 2 flagged (step/A: saturated, "
+                                    "chattering; noise/A: unsettled), 1 diverged.")
