@@ -8,9 +8,15 @@ import numpy as np
 import pytest
 
 from gtctlc.controllers import CTC, SMC, Controller
-from gtctlc.controllers.ctc import DEFAULT_KP, DEFAULT_KV, ctc_damping_for_overshoot
+from gtctlc.controllers.ctc import (
+    DEFAULT_KP,
+    DEFAULT_KV,
+    ctc_damping_for_overshoot,
+    damping_for_overshoot,
+    overshoot_for_damping,
+)
 from gtctlc.controllers.smc import Saturation, saturation
-from gtctlc.errors import GainError
+from gtctlc.errors import ArgumentError, GainError
 from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Sine, Step
@@ -223,3 +229,119 @@ def test_saturation_keeps_nan():
     for phi in ([0.0, 1.0, 0.5], [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]):
         out = Saturation(np.array(phi))(np.array([np.nan, 0.5, np.nan]))
         assert np.isnan(out[0]) and np.isnan(out[2]) and not np.isnan(out[1])
+
+
+# ------------------------------------------------ the overshoot of a second-order step
+@pytest.mark.parametrize("zeta", [0.0, 0.05, 0.2, 0.45, 0.6575, 0.8, 0.95, 0.999])
+def test_overshoot_for_damping_is_the_closed_form(zeta):
+    """100·exp(−πζ/√(1−ζ²)) for 0 ≤ ζ < 1, and the inverse of damping_for_overshoot."""
+    expected = 100.0 * math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+    assert overshoot_for_damping(zeta) == pytest.approx(expected, rel=1e-12, abs=0)
+    if zeta > 0:
+        assert damping_for_overshoot(overshoot_for_damping(zeta)) == pytest.approx(zeta,
+                                                                                   rel=1e-9)
+
+
+def test_overshoot_for_damping_matches_python_control_step_info():
+    """The peak of the simulated step of ω²/(s² + 2ζωs + ω²) (python-control)."""
+    control = pytest.importorskip("control")
+    for zeta in (0.3, 0.6575):
+        sys_ = control.tf([100.0], [1.0, 2.0 * zeta * 10.0, 100.0])
+        t = np.linspace(0.0, 3.0, 30001)
+        info = control.step_info(sys_, T=t)
+        assert overshoot_for_damping(zeta) == pytest.approx(info["Overshoot"], abs=1e-3)
+
+
+@pytest.mark.parametrize("zeta, expected", [(1.0, 0.0), (1.0 + 1e-12, 0.0), (1.5, 0.0),
+                                            (2.5, 0.0), (math.inf, 0.0)])
+def test_no_overshoot_at_or_above_critical_damping(zeta, expected):
+    assert overshoot_for_damping(zeta) == expected
+
+
+def test_overshoot_for_nan_damping_is_nan():
+    assert math.isnan(overshoot_for_damping(math.nan))
+
+
+# ------------------------------------------------ what every Controller does
+class _Gainless(Controller):
+    """A law with no gains: τ = 0."""
+
+    def torque(self, t, q, v, ref):
+        return np.zeros_like(q)
+
+
+class _Stiff(Controller):
+    """A law with a gain that does not override rebuild: τ = kp·e."""
+
+    def __init__(self, n, kp=1.0):
+        super().__init__(n, "stiff")
+        self.kp = np.full(n, float(kp))
+
+    def torque(self, t, q, v, ref):
+        return self.kp * (ref.q - q)
+
+    def gains(self):
+        return {"kp": self.kp.tolist()}
+
+
+def test_with_gains_of_a_law_without_gains_is_the_law_itself():
+    law = _Gainless(3, "zero")
+    assert law.with_gains() is law
+
+
+def test_a_law_that_does_not_say_how_to_rebuild_itself_is_an_argument_error():
+    with pytest.raises(ArgumentError, match=r"^_Stiff does not say how to rebuild itself "
+                                            r"with other gains \(override Controller"
+                                            r"\.rebuild\)$"):
+        _Stiff(3).with_gains(kp=2.0)
+
+
+def test_with_gains_replaces_only_the_named_gains(puma, rng):
+    ctc = CTC(puma, kp=[100.0, 80.0, 60.0], kv=[13.0, 12.0, 11.0], name="mine")
+    new = ctc.with_gains(kp=[10.0, 20.0, 30.0])
+    assert new is not ctc and type(new) is CTC and new.name == "mine"
+    assert new.gains() == {"kp": [10.0, 20.0, 30.0], "kv": [13.0, 12.0, 11.0]}
+    assert ctc.gains()["kp"] == [100.0, 80.0, 60.0]  # the original is unchanged
+    q, v = PUMA_HOME, rng.normal(0, 1, 3)
+    ref = RefSample(PUMA_HOME + 0.3, np.zeros(3), np.zeros(3))
+    a = [10.0, 20.0, 30.0] * (ref.q - q) + np.array([13.0, 12.0, 11.0]) * (ref.v - v)
+    expected = puma.mass_matrix(q) @ a + puma.nonlinear_effects(q, v)
+    np.testing.assert_allclose(new.torque(0.0, q, v, ref), expected, atol=1e-9)
+
+
+def test_with_an_unknown_gain_is_a_type_error_naming_the_gains(puma):
+    with pytest.raises(TypeError, match=r"^CTC\.with_gains\(\) got unexpected gains "
+                                        r"\['kd', 'ki'\]; its gains are \['kp', 'kv'\]$"):
+        CTC(puma).with_gains(ki=1.0, kp=5.0, kd=2.0)
+
+
+def test_repr_names_the_class_the_label_and_the_gains(puma):
+    assert repr(CTC(puma, kp=[1.0, 2.0, 3.0], kv=4.0, name="mine")) == (
+        "CTC('mine', kp=[1.0, 2.0, 3.0], kv=[4.0, 4.0, 4.0])")
+    assert repr(SMC(puma, lam=1.0, k=2.0, phi=0.0)) == (
+        "SMC('SMC', lam=[1.0, 1.0, 1.0], k=[2.0, 2.0, 2.0], phi=[0.0, 0.0, 0.0])")
+
+
+@pytest.mark.parametrize("cls, gains, other", [
+    (CTC, dict(kp=[100.0, 80.0, 60.0], kv=[13.0, 12.0, 11.0]),
+     dict(kp=[50.0, 40.0, 30.0], kv=[9.0, 8.0, 7.0])),
+    (SMC, dict(lam=[8.0, 12.0, 20.0], k=[30.0, 45.0, 15.0], phi=[0.4, 0.0, 2.5]),
+     dict(lam=[4.0, 6.0, 10.0], k=[10.0, 20.0, 30.0], phi=[0.0, 1.0, 0.5])),
+])
+def test_rebuild_is_the_controller_built_with_those_gains(puma, rng, cls, gains, other):
+    """rebuild(g) keeps the model and the label and equals cls(model, **g, name=...)."""
+    base = cls(puma, name="mine", **gains)
+    rebuilt = base.rebuild(other)
+    direct = cls(puma, name="mine", **other)
+    assert type(rebuilt) is cls and rebuilt.name == "mine" and rebuilt.model is puma
+    assert rebuilt.gains() == direct.gains() == {k: list(v) for k, v in other.items()}
+    for q, v, a in random_states(puma, rng, 5):
+        ref = RefSample(q + rng.normal(0, 0.3, 3), v + rng.normal(0, 1.0, 3), a)
+        np.testing.assert_array_equal(rebuilt.torque(0.0, q, v, ref),
+                                      direct.torque(0.0, q, v, ref))
+
+
+def test_the_default_labels_are_the_family_names(puma):
+    """A controller named like its family gets the family's colour (registry)."""
+    assert CTC(puma).name == "CTC"
+    assert SMC(puma).name == "SMC"

@@ -216,3 +216,184 @@ def test_a_stacked_controller_computes_each_member_as_its_own(puma, rng):
         for b, m in enumerate(members):
             np.testing.assert_array_equal(tau[b], m.torque(0.0, q[b], v[b], one),
                                           err_msg=base.name)
+
+
+# ------------------------------------------------ defaults, labels, messages, rebuild
+def test_the_documented_default_gains():
+    """FSMC: λ = 10 1/s, K = 50 N·m, φ = 0.5 rad/s, unit scales. CTLC: CTC's ω = 10 rad/s,
+    ζ = 0.6575 (K_p = ω², K_v = 2ζω), a fuzzy universe of ±50 N·m, unit output scale.
+    GTFSMC's α input scale: λ·1 rad = 10 rad/s; GTCTLC's: CTLC's input scale, 50 N·m."""
+    fsmc = dict(lam=[10.0] * 3, k=[50.0] * 3, phi=[0.5] * 3, input_scale=[1.0] * 3,
+                output_scale=[1.0] * 3)
+    assert FSMC(3).gains() == fsmc
+    assert GTFSMC(3).gains() == {**fsmc, "alpha_input_scale": [10.0] * 3}
+    omega, zeta = 10.0, 0.6575
+    ctlc = CTLC(3, [1.0, 2.0, 3.0]).gains()
+    assert ctlc.pop("m_hat") == np.diag([1.0, 2.0, 3.0]).tolist()
+    assert ctlc.pop("kp") == pytest.approx([omega**2] * 3, rel=1e-15)
+    assert ctlc.pop("kv") == pytest.approx([2 * zeta * omega] * 3, rel=1e-15)
+    assert ctlc == {"input_scale": [50.0] * 3, "output_scale": [1.0] * 3}
+    gt = GTCTLC(3, [1.0, 2.0, 3.0]).gains()
+    assert gt["alpha_input_scale"] == [50.0] * 3 and gt["alpha_scales"] == ["kp", "kv"]
+
+
+def test_the_default_labels_are_the_family_names():
+    m_hat = [1.0, 2.0, 3.0]
+    assert [c.name for c in (FSMC(3), CTLC(3, m_hat), GTFSMC(3), GTCTLC(3, m_hat))] == [
+        "FSMC", "CTLC", "GTFSMC", "GTCTLC"]
+    assert [c.name for c in (FSMC(3, name="a"), CTLC(3, m_hat, name="b"),
+                             GTFSMC(3, name="c"), GTCTLC(3, m_hat, name="d"))] == list("abcd")
+
+
+@pytest.mark.parametrize("build, match", [
+    (lambda: FSMC(3, k=[1.0, 2.0], name="F"),
+     r"^F k \[N·m\] has 2 values; expected a scalar or 3 values"),
+    (lambda: FSMC(3, phi=[1.0, 2.0], name="F"), r"^F phi \[rad/s\] has 2 values"),
+    (lambda: FSMC(3, phi=-0.5, name="F"),
+     r"^F phi \[rad/s\] = \[-0.5, -0.5, -0.5\] must be finite and ≥ 0"),
+    (lambda: FSMC(3, k=0.0, name="F"), r"^F k \[N·m\] = \[0.0, 0.0, 0.0\] must be finite"),
+    (lambda: GTFSMC(3, lam=[1.0, 2.0], name="G"), r"^G lam \[1/s\] has 2 values"),
+    (lambda: GTFSMC(3, alpha_input_scale=[1.0, 2.0], name="G"),
+     r"^G alpha input_scale has 2 values"),
+    (lambda: CTLC(3, [1.0] * 3, kp=[1.0, 2.0], name="C"), r"^C kp \[1/s²\] has 2 values"),
+    (lambda: CTLC(3, [1.0] * 3, kp=-1.0, name="C"), r"^C kp \[1/s²\] = \[-1.0, -1.0, -1.0\]"),
+    (lambda: CTLC(3, [1.0] * 3, kv=[1.0, 2.0], name="C"), r"^C kv \[1/s\] has 2 values"),
+    (lambda: CTLC(3, [1.0] * 3, kv=0.0, name="C"), r"^C kv \[1/s\] = \[0.0, 0.0, 0.0\]"),
+    (lambda: CTLC(3, [1.0] * 3, input_scale=[1.0, 2.0], name="C"),
+     r"^C input_scale has 2 values"),
+    (lambda: CTLC(3, [1.0] * 3, output_scale=-1.0, name="C"), r"^C output_scale = \[-1.0"),
+    (lambda: CTLC(3, np.array([np.eye(3), -np.eye(3)]), name="C"),
+     r"^C m_hat = .* must be positive definite"),
+    (lambda: GTCTLC(3, [1.0] * 3, kp=[1.0, 2.0], name="H"), r"^H kp \[1/s²\] has 2 values"),
+    (lambda: GTCTLC(3, [1.0] * 3, input_scale=0.0, name="H"), r"^H input_scale = \[0.0"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_input_scale=[1.0, 2.0], name="H"),
+     r"^H alpha input_scale has 2 values"),
+    (lambda: GTCTLC(3, [1.0] * 3, alpha_input_scale=-2.0, name="H"),
+     r"^H alpha input_scale = \[-2.0, -2.0, -2.0\]"),
+])
+def test_a_bad_gain_names_the_controller_and_the_gain(build, match):
+    with pytest.raises(GainError, match=match):
+        build()
+
+
+def test_fsmc_with_phi_zero_switches_by_sign(rng):
+    """φ = 0 is allowed and selects sgn: τ = F(S/s) + K·sign(S)."""
+    F = paper_tau_fuzzy()
+    law = FSMC(3, F, lam=4.0, k=[20.0, 30.0, 40.0], phi=0.0, input_scale=2.0)
+    for _ in range(5):
+        q, v = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+        ref = RefSample(rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), np.zeros(3))
+        S = (ref.v - v) + 4.0 * (ref.q - q)
+        np.testing.assert_allclose(law.torque(0.0, q, v, ref),
+                                   F(S / 2.0) + np.array([20.0, 30.0, 40.0]) * np.sign(S),
+                                   atol=1e-12)
+
+
+def _built(puma, m_hat, F, A, cls, gains):
+    """cls with these gains, the label "mine" and the given fuzzy systems."""
+    if cls in (CTC, SMC):
+        return cls(puma, name="mine", **gains)
+    if cls is FSMC:
+        return FSMC(3, F, name="mine", **gains)
+    if cls is GTFSMC:
+        return GTFSMC(3, F, A, name="mine", **gains)
+    if cls is CTLC:
+        return CTLC(3, tau_fuzzy=F, name="mine", **{"m_hat": m_hat, **gains})
+    return GTCTLC(3, tau_fuzzy=F, alpha=A, name="mine", **{"m_hat": m_hat, **gains})
+
+
+def test_rebuild_is_the_controller_built_directly_with_those_gains(puma, rng):
+    """rebuild(g) of each family with a label of its own: the same label, fuzzy systems,
+    gains and torques as the constructor called with g."""
+    F, A = paper_tau_fuzzy(), lambda x: 0.5 + 0.4 * np.cos(np.clip(x, -1, 1))
+    m_hat = puma.mass_matrix(PUMA_HOME)
+    for c in _six(puma, m_hat):
+        base = _built(puma, m_hat, F, A, type(c), {
+            k: v for k, v in c.gains().items() if k != "m_hat"})
+        other = {k: v if k in ("m_hat", "alpha_scales")
+                 else (np.asarray(v) * rng.uniform(0.8, 1.25, 3)).tolist()
+                 for k, v in base.gains().items()}
+        other["m_hat"] = (1.1 * m_hat).tolist() if "m_hat" in other else None
+        other = {k: v for k, v in other.items() if v is not None}
+        rebuilt, direct = base.rebuild(other), _built(puma, m_hat, F, A, type(c), other)
+        assert type(rebuilt) is type(c) and rebuilt.name == "mine", c.name
+        assert rebuilt.gains() == direct.gains() == {
+            k: np.asarray(v).tolist() if k != "alpha_scales" else v
+            for k, v in other.items()}, c.name
+        assert all(a is b for a, b in zip(rebuilt.shared(), direct.shared(), strict=True))
+        q, v = PUMA_HOME + rng.normal(0, 0.4, 3), rng.normal(0, 2.0, 3)
+        ref = RefSample(PUMA_HOME + rng.normal(0, 0.5, 3), rng.normal(0, 1, 3),
+                        rng.normal(0, 1, 3))
+        np.testing.assert_array_equal(rebuilt.torque(0.0, q, v, ref),
+                                      direct.torque(0.0, q, v, ref), err_msg=c.name)
+
+
+# ------------------------------------------------ M̂ and the product M̂x
+def test_an_inertia_estimate_is_read_only_whatever_its_form():
+    from gtctlc.controllers.ctlc import inertia_estimate
+
+    full = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 0.3]])
+    for m_hat in (full, full.tolist(), [1.0, 2.0, 3.0], np.array([1.0, 2.0, 3.0])):
+        arr = inertia_estimate(m_hat, 3)
+        assert arr.shape == (3, 3) and not arr.flags.writeable
+    src = full.copy()
+    inertia_estimate(src, 3)
+    assert src.flags.writeable  # the caller's array is left alone
+
+
+def test_a_singular_inertia_estimate_is_not_positive_definite():
+    from gtctlc.controllers.ctlc import inertia_estimate
+
+    with pytest.raises(GainError, match=r"^M = \[\[1.0, 0.0, 0.0\], \[0.0, 0.0, 0.0\], "
+                                        r"\[0.0, 0.0, 2.0\]\] must be positive definite"):
+        inertia_estimate(np.diag([1.0, 0.0, 2.0]), 3, "M")
+
+
+def test_a_bad_member_of_a_batch_of_inertia_estimates_is_named_by_the_callers_label():
+    from gtctlc.controllers.ctlc import inertia_estimate
+
+    with pytest.raises(GainError, match=r"^GT m_hat = \[\[-1.0, -0.0, -0.0\]"):
+        inertia_estimate(np.array([np.eye(3), -np.eye(3)]), 3, "GT m_hat")
+
+
+def _product_by_hand(m_hat, x):
+    """Σ_j M̂_ij x_j, skipping the zero entries of M̂ (what an element-wise product of a
+    diagonal M̂ gives, inf and NaN included)."""
+    m_hat, x = np.asarray(m_hat), np.asarray(x)
+    out = np.zeros(np.broadcast_shapes(m_hat.shape[:-1], x.shape))
+    for idx in np.ndindex(out.shape):
+        *b, i = idx
+        mb = m_hat[tuple(b)] if m_hat.ndim == 3 else m_hat
+        xb = x[tuple(b)] if x.ndim == 2 else x
+        out[idx] = sum(mb[i, j] * xb[j] for j in range(mb.shape[1]) if mb[i, j] != 0)
+    return out
+
+
+@pytest.mark.parametrize("B", [None, 2, 3, 4])
+def test_a_diagonal_inertia_estimate_multiplies_joint_by_joint(rng, B):
+    """A diagonal M̂ (one, or one per member) is an element-wise product: an inf or NaN on
+    one joint stays on that joint (a matrix product would spread 0·inf = NaN)."""
+    from gtctlc.controllers.ctlc import InertiaProduct
+
+    shape = (3,) if B is None else (B, 3)
+    d = rng.uniform(0.5, 4.0, shape)
+    m_hat = d[..., :, None] * np.eye(3)
+    x = rng.normal(0.0, 3.0, shape)
+    x[..., 0] = np.inf
+    x[..., 2] = np.nan
+    got = InertiaProduct(m_hat)(x)
+    np.testing.assert_array_equal(got, d * x)
+    np.testing.assert_array_equal(got, _product_by_hand(m_hat, x))
+    assert np.all(np.isfinite(got[..., 1]))
+
+
+@pytest.mark.parametrize("B", [None, 3, 5])
+def test_a_full_inertia_estimate_is_the_matrix_product(rng, B):
+    from gtctlc.controllers.ctlc import InertiaProduct
+
+    shape = (3,) if B is None else (B, 3)
+    a = rng.normal(0.0, 1.0, (*shape, 3))
+    m_hat = a @ np.swapaxes(a, -1, -2) + np.eye(3)  # SPD, not diagonal
+    x = rng.normal(0.0, 3.0, shape)
+    np.testing.assert_allclose(InertiaProduct(m_hat)(x), _product_by_hand(m_hat, x),
+                               rtol=1e-13, atol=1e-13)

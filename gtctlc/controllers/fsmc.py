@@ -33,7 +33,8 @@ class FSMC(Controller):
         output_scale: Factor on F's output torque (dimensionless).
         name: Label.
 
-    The default gains are paper.toml's (chosen there for the PUMA 560).
+    The defaults are generic (λ = 10 1/s, K = 50 N·m, φ = 0.5 rad/s, both scales 1);
+    paper.toml gives the PUMA 560's per-joint gains and the rules behind them.
     """
 
     uses_model = False

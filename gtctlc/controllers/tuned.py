@@ -43,7 +43,8 @@ class GTFSMC(FSMC):
         tau_fuzzy: As for :class:`~gtctlc.controllers.fsmc.FSMC`.
         alpha: The supervisor A on a normalised input (default:
             :func:`gtctlc.fuzzy.default_alpha_supervisor`).
-        alpha_input_scale: |S₀| [rad/s] mapped to the edge of A's input universe.
+        alpha_input_scale: |S₀| [rad/s] mapped to the edge of A's input universe
+            (default 10 rad/s: |S₀(0)| = λ·1 rad for a unit step with FSMC's default λ).
         **gains: lam, k, phi, input_scale, output_scale as for FSMC.
     """
 
@@ -92,7 +93,7 @@ class GTCTLC(CTLC):
         tau_fuzzy: As for :class:`~gtctlc.controllers.ctlc.CTLC`.
         alpha: The supervisor A on a normalised input (default supervisor).
         alpha_input_scale: |S₀| = |L| with the base gains [N·m] mapped to the edge of A's
-            input universe.
+            input universe (default 50 N·m, CTLC's default input scale).
         alpha_scales: Which gains α multiplies: ``["kp", "kv"]`` (default, eqs. 31-32:
             the PD as a whole) or one of them (``["kp"]`` raises the damping far from
             the surface, the analogue of GTFSMC's αλ).
