@@ -345,3 +345,30 @@ def test_the_default_labels_are_the_family_names(puma):
     """A controller named like its family gets the family's colour (registry)."""
     assert CTC(puma).name == "CTC"
     assert SMC(puma).name == "SMC"
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(lam=[1.0, 2.0]), r"^S lam \[1/s\] has 2 values; expected a scalar or 3 values"),
+    (dict(lam=0.0), r"^S lam \[1/s\] = \[0.0, 0.0, 0.0\] must be finite and > 0"),
+    (dict(k=[1.0, 2.0, 3.0, 4.0]), r"^S k \[N·m\] has 4 values"),
+    (dict(k=-1.0), r"^S k \[N·m\] = \[-1.0, -1.0, -1.0\] must be finite and > 0"),
+    (dict(phi=[1.0, 2.0]), r"^S phi \[rad/s\] has 2 values"),
+    (dict(phi=[0.0, -1.0, 0.0]), r"^S phi \[rad/s\] = \[0.0, -1.0, 0.0\] must be finite and ≥ 0"),
+])
+def test_a_bad_smc_gain_names_the_controller_and_the_gain(puma, kwargs, match):
+    with pytest.raises(GainError, match=match):
+        SMC(puma, name="S", **kwargs)
+
+
+def test_scalar_smc_gains_are_per_joint(puma):
+    assert SMC(puma, lam=2.0, k=3.0, phi=0.0).gains() == {
+        "lam": [2.0] * 3, "k": [3.0] * 3, "phi": [0.0] * 3}
+
+
+@pytest.mark.parametrize("dtype", [np.float16, np.float32])
+def test_saturation_uses_phi_at_double_precision(rng, dtype):
+    """φ given in a narrow float type counts at its exact value, in float64 arithmetic."""
+    phi = np.array([0.3, 0.0, 1.7, 0.01], dtype=dtype)
+    S = rng.normal(0.0, 0.5, (50, 4))
+    np.testing.assert_allclose(Saturation(phi)(S), _sat_by_hand(S, phi.astype(float)),
+                               rtol=1e-15, atol=0)

@@ -397,3 +397,28 @@ def test_a_full_inertia_estimate_is_the_matrix_product(rng, B):
     x = rng.normal(0.0, 3.0, shape)
     np.testing.assert_allclose(InertiaProduct(m_hat)(x), _product_by_hand(m_hat, x),
                                rtol=1e-13, atol=1e-13)
+
+
+def test_scaled_fuzzy_defaults_are_unit_scales():
+    from gtctlc.controllers.fuzzy_common import ScaledFuzzy
+
+    F = paper_tau_fuzzy()
+    x = np.linspace(-2.0, 2.0, 41)
+    unit = ScaledFuzzy(F, 3)
+    assert unit.input_scale.tolist() == [1.0] * 3 and unit.output_scale.tolist() == [1.0] * 3
+    np.testing.assert_array_equal(unit(x[:, None] * np.ones(3)), F(x[:, None] * np.ones(3)))
+    with pytest.raises(GainError, match=r"^fuzzy input_scale = \[0.0, 0.0, 0.0\]"):
+        ScaledFuzzy(F, 3, input_scale=0.0)
+
+
+@pytest.mark.parametrize("input_scale, output_scale", [
+    (0.5, 1.0), (1.0, 2.0), (0.5, 2.0), (2.0, 0.5), ([0.5, 0.5, 1.0], [2.0, 2.0, 1.0])])
+def test_scaled_fuzzy_with_equal_scales_on_every_joint(rng, input_scale, output_scale):
+    """output_scale · F(x / input_scale) when every joint has the same scale (not 1)."""
+    from gtctlc.controllers.fuzzy_common import ScaledFuzzy
+
+    F = paper_tau_fuzzy()
+    x = rng.normal(0.0, 0.6, (30, 3))
+    np.testing.assert_allclose(
+        ScaledFuzzy(F, 3, input_scale, output_scale)(x),
+        np.asarray(output_scale) * F(x / np.asarray(input_scale)), rtol=1e-15, atol=1e-13)
