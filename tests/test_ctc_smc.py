@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -372,3 +373,29 @@ def test_saturation_uses_phi_at_double_precision(rng, dtype):
     S = rng.normal(0.0, 0.5, (50, 4))
     np.testing.assert_allclose(Saturation(phi)(S), _sat_by_hand(S, phi.astype(float)),
                                rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("phi", [[0.0, 0.0, 0.0], [0.0, 1.0, 0.5], [0.3, 1.0, 0.5],
+                                 [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+                                 [[0.0, 1.0, 0.0], [2.0, 0.0, 1.0]]])
+def test_saturation_is_float_in_the_broadcast_shape_on_every_path(phi):
+    """sat(S/φ) element-wise on S and φ broadcast together, whichever φ = 0 joints (the
+    all-sgn, all-sat and mixed paths alike), for an integer S too."""
+    phi = np.asarray(phi)
+    for S in (np.array([2, -3, 0]), np.array([[0.2, -0.1, 4.0]]), np.array([-0.5, 0.0, 9.0])):
+        out = saturation(S, phi)
+        shape = np.broadcast_shapes(S.shape, phi.shape)
+        assert out.dtype == np.float64 and out.shape == shape
+        np.testing.assert_array_equal(out, _sat_by_hand(np.broadcast_to(S, shape),
+                                                        np.broadcast_to(phi, shape)))
+
+
+@pytest.mark.parametrize("phi", [[0.0, 0.0, 0.0], [0.0, 1.0, 0.5], [0.3, 1.0, 0.5]])
+def test_saturation_of_an_infinite_surface_is_one_without_warnings(phi):
+    """±inf (a diverging run) gives ±1 on every joint, and no 0·inf or 1/0 warning,
+    neither when the law is built with φ = 0 joints nor when it is called."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sat = Saturation(np.array(phi))
+        out = sat(np.array([[np.inf, -np.inf, np.inf], [-np.inf, np.inf, -np.inf]]))
+    np.testing.assert_array_equal(out, [[1.0, -1.0, 1.0], [-1.0, 1.0, -1.0]])

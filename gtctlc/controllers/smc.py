@@ -34,7 +34,8 @@ def saturation(S: np.ndarray, phi: np.ndarray) -> np.ndarray:
 class Saturation:
     """The switching function sat(S/φ) for fixed per-joint φ ≥ 0 (sign where φ = 0).
 
-    φ is (n,) or (B, n); S any array that broadcasts against it. NaN stays NaN.
+    φ is (n,) or (B, n); S any array that broadcasts against it; the result is float64 in
+    their broadcast shape. NaN stays NaN, ±inf gives ±1.
     """
 
     def __init__(self, phi: np.ndarray) -> None:
@@ -42,13 +43,15 @@ class Saturation:
         self.is_sign = phi == 0
         self.sign_only = bool(np.all(self.is_sign))
         self.mixed = bool(np.any(self.is_sign)) and not self.sign_only
-        self.inv_phi = np.where(self.is_sign, 0.0, 1.0 / np.where(self.is_sign, 1.0, phi))
+        # 1/φ, and 1 where φ = 0 (those joints take sign(S); S·1 is finite where S is, so a
+        # diverging S = ±inf gives no 0·inf warning)
+        self.inv_phi = 1.0 / np.where(self.is_sign, 1.0, phi)
         # bounds of φ's shape: a ufunc on equal shapes has the least overhead
         self._one, self._minus_one = np.ones_like(self.inv_phi), -np.ones_like(self.inv_phi)
 
     def __call__(self, S: np.ndarray) -> np.ndarray:
-        if self.sign_only:
-            return np.sign(S)
+        if self.sign_only:  # in φ's broadcast shape and float64, like the other paths
+            return np.sign(S * self._one)
         out = np.minimum(np.maximum(S * self.inv_phi, self._minus_one), self._one)
         return np.where(self.is_sign, np.sign(S), out) if self.mixed else out
 
