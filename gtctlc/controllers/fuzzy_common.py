@@ -31,7 +31,9 @@ class ScaledFuzzy:
         output_scale: Factor on F's output, per joint, > 0.
         what: Name used in error messages.
 
-    A scale of 1 on every joint is skipped (multiplying by 1 is exact).
+    Called on x of the scales' shape, or on any (..., n) array for (n,) scales (the
+    controllers pass S or L, shaped like the state). A scale of 1 on every joint is
+    skipped (multiplying by 1 is exact).
     """
 
     def __init__(self, system: FuzzyMap | None, n: int, input_scale=1.0, output_scale=1.0,
