@@ -505,3 +505,189 @@ def test_tiny_batch_path_is_bit_identical_to_the_vectorised_path(factory):
     np.testing.assert_array_equal(rows, system(x))  # 9000 elements: the vectorised path
     np.testing.assert_array_equal(rows[:100], system(x[:100]))  # 300: bisection
     assert system(np.float64(0.3)).shape == ()
+
+
+# --- the aggregate (plots) and the float-list path ---------------------------------------
+
+
+def aggregate_reference(d: dict, x: float, y: float) -> float:
+    """mu(y | x) per element: max over the fired rules of min(w, T(y)) (or w T(y))."""
+    out = 0.0
+    for w, s in _fired(d, x):  # x saturated there
+        t = _tri(y, *s)
+        out = max(out, min(w, t) if d["implication"] == "min" else w * t)
+    return out
+
+
+def _aggregate_points(d: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs (beyond both edges and infinite included) and outputs (vertices, outside)."""
+    lo, hi = d["input"]["universe"]
+    x = np.concatenate([_inputs(d, n=6, seed=13), [lo - 0.5, hi + 0.5, -np.inf, np.inf]])
+    olo, ohi = d["output"]["universe"]
+    vertices = [v for s in d["output"]["sets"].values() for v in s]
+    y = np.concatenate([np.linspace(olo - 1.0, ohi + 1.0, 23), vertices])
+    return x, y
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_aggregate_matches_a_per_element_max_min_reference(case: str) -> None:
+    d = CASES[case]
+    system = MamdaniSystem.from_dict(d)
+    x, y = _aggregate_points(d)
+    got = system.aggregate(x, y)
+    assert got.shape == x.shape + y.shape and got.dtype == np.float64
+    ref = np.array([[aggregate_reference(d, float(xi), float(yj)) for yj in y] for xi in x])
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+def test_aggregate_shape_is_x_shape_then_y_shape() -> None:
+    d = CASES["uneven"]
+    system = MamdaniSystem.from_dict(d)
+    x, y = _aggregate_points(d)
+    x, y = x[:24], y[:30]
+    full = np.array([[aggregate_reference(d, float(xi), float(yj)) for yj in y] for xi in x])
+    for xs, ys in (((2, 12), (3, 10)), ((24,), (5, 3, 2)), ((4, 3, 2), (30,))):
+        got = system.aggregate(x.reshape(xs), y.reshape(ys))
+        assert got.shape == xs + ys
+        np.testing.assert_allclose(got.reshape(24, 30), full, rtol=0, atol=1e-12)
+    # 0-d inputs and outputs, Python scalars and lists
+    assert system.aggregate(0.3, 2.5).shape == ()
+    assert system.aggregate(x[5], y[7]) == pytest.approx(full[5, 7], abs=1e-12)
+    np.testing.assert_allclose(system.aggregate(float(x[5]), y), full[5], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(system.aggregate(x.tolist(), float(y[7])), full[:, 7],
+                               rtol=0, atol=1e-12)
+
+
+def test_aggregate_converts_its_arguments_like_a_call() -> None:
+    """Inputs are converted to float64 as in a call: integers, and numbers as text."""
+    tau = paper_tau_fuzzy()
+    x, y = np.array([-3, -1, 0, 1, 2]), np.array([-85, -30, 0, 20, 85])
+    want = np.array([[aggregate_reference(CASES["paper"], float(a), float(b)) for b in y]
+                     for a in x])
+    np.testing.assert_allclose(tau.aggregate(x, y), want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tau.aggregate(x.astype(str), y.astype(str)), want,
+                               rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(tau(x.astype(str)), tau(x))
+
+
+@pytest.mark.parametrize("case", ["paper", "alpha", "uneven_product"])
+def test_evaluate_floats_is_a_call_on_python_floats(case: str) -> None:
+    d = CASES[case]
+    system = MamdaniSystem.from_dict(d)
+    x = _inputs(d, n=10, seed=17)
+    got = system.evaluate_floats(x.tolist())
+    assert isinstance(got, list) and all(isinstance(v, float) for v in got)
+    ref = [exact_reference(d, float(xi)) for xi in x]
+    lo, hi = d["output"]["universe"]
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * (hi - lo))
+    assert system.evaluate_floats([]) == []
+
+
+# --- tables: default names, messages naming the place -------------------------------------
+
+
+def _nameless(d: dict) -> dict:
+    return {k: v for k, v in d.items() if k != "name"}
+
+
+def test_from_dict_defaults_names_and_implication() -> None:
+    d = paper_dict()
+    del d["implication"]
+    d["input"], d["output"] = _nameless(d["input"]), _nameless(d["output"])
+    system = MamdaniSystem.from_dict(d)
+    assert (system.input.name, system.output.name) == ("input", "output")
+    assert system.implication == "min"
+    np.testing.assert_array_equal(system(np.linspace(-1.2, 1.2, 41)),
+                                  paper_tau_fuzzy()(np.linspace(-1.2, 1.2, 41)))
+    var = FuzzyVariable.from_dict({"universe": [0, 4], "evenly_spaced": ["a", "b", "c"]})
+    assert var.name == "x"
+    assert FuzzyVariable.from_dict({"universe": [0, 4], "evenly_spaced": ["a", "b"]},
+                                   "speed").name == "speed"
+    assert FuzzyVariable.from_dict({"name": "v", "universe": [0, 4],
+                                    "evenly_spaced": ["a", "b"]}, "speed").name == "v"
+
+
+def _input(**d) -> dict:
+    """The paper system with its input variable's table replaced by ``d``."""
+    return paper_dict(input=d)
+
+
+_SETS = {"a": [-1.0, -1.0, 1.0], "b": [-1.0, 1.0, 1.0]}
+BAD_TABLES = {
+    "a system that is not a table": ([1, 2], "fuzzy system: expected a table, got [1, 2]"),
+    "a variable that is not a table": (paper_dict(output=("a", "b")),
+                                       "variable 'output': expected a table, got ('a', 'b')"),
+    "an unknown system key": (paper_dict(implicaton="min"),
+                              "fuzzy system: unknown key 'implicaton'"),
+    "an unknown input key": (_input(universe=[-1, 1], sets=_SETS, evenly=[]),
+                             "variable 'input': unknown key 'evenly'"),
+    "an unknown output key": (paper_dict(output={"universe": [-1, 1], "sets": _SETS,
+                                                 "set": []}),
+                              "variable 'output': unknown key 'set'"),
+    "a missing rule table": ({k: v for k, v in paper_dict().items() if k != "rules"},
+                             "fuzzy system: missing key(s) ['rules']; "
+                             "got ['implication', 'input', 'output']"),
+    "a missing universe": (_input(name="S", sets=_SETS),
+                           "variable 'S': expected 'universe' and exactly one of 'sets', "
+                           "'evenly_spaced'; got keys ['name', 'sets']"),
+    "both sets and evenly spaced": (_input(universe=[-1, 1], sets=_SETS,
+                                           evenly_spaced=["a", "b"]),
+                                    "variable 'input': expected 'universe' and exactly one"),
+    "a universe of one number": (_input(name="S", universe=[-1], sets=_SETS),
+                                 "variable 'S': universe [-1] must be two numbers [lo, hi]"),
+    "sets as a list": (_input(universe=[-1, 1], sets=[[-1, -1, 1]]),
+                       "variable 'input': 'sets' must map names to [left, peak, right], "
+                       "got [[-1, -1, 1]]"),
+    "a set given as a number": (_input(universe=[-1, 1], sets={**_SETS, "a": 5}),
+                                "variable 'input': set 'a' = 5; expected [left, peak, right]"),
+    "a set given as text": (_input(universe=[-1, 1], sets={**_SETS, "a": "123"}),
+                            "variable 'input': set 'a' = '123'; expected [left, peak, right]"),
+    "a set of two numbers": (_input(universe=[-1, 1], sets={**_SETS, "a": [-1, 1]}),
+                             "variable 'input': set 'a' = [-1, 1]; expected [left, peak, "
+                             "right]"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_TABLES))
+def test_bad_tables_raise_fuzzy_error_naming_the_place(case: str) -> None:
+    d, message = BAD_TABLES[case]
+    with pytest.raises(FuzzyError, match=re.escape(message)):
+        MamdaniSystem.from_dict(d)
+
+
+def test_a_variable_iterates_over_its_sets_and_memberships_are_float64() -> None:
+    var = FuzzyVariable("x", (0.0, 4.0), evenly_spaced_sets(["a", "b", "c"], (0.0, 4.0)))
+    assert list(var) == list(var.sets) and [s.name for s in var] == ["a", "b", "c"]
+    assert len(var) == 3
+    # float32 data is evaluated in float64: the same numbers as its float64 values
+    y = np.random.default_rng(2).uniform(-0.5, 4.5, 64).astype(np.float32)
+    for s in var:
+        ref = [_tri(float(v), s.left, s.peak, s.right) for v in y]
+        got = s.membership(y)
+        assert got.dtype == np.float64
+        np.testing.assert_allclose(got, ref, rtol=1e-15, atol=1e-15)
+        # numbers as text are converted as by a call
+        text = y.astype(np.float64).astype(str)
+        np.testing.assert_array_equal(s.membership(text), s.membership(y))
+
+
+def test_the_tables_are_the_documented_data() -> None:
+    """Names, sets and rules of Table 1 and of the supervisor, as their docstrings give."""
+    tau, alpha = paper_tau_fuzzy(), default_alpha_supervisor()
+    pk = np.linspace(-1.0, 1.0, 7)
+    assert tau.to_dict()["input"] == {
+        "name": "S", "universe": [-1.0, 1.0],
+        "sets": {n: pytest.approx([pk[max(i - 1, 0)], pk[i], pk[min(i + 1, 6)]], abs=1e-15)
+                 for i, n in enumerate(PAPER_INPUT_SETS)}}
+    assert (tau.output.name, tau.output.universe, tau.output.names) == (
+        "tau", (-85.0, 85.0), PAPER_OUTPUT_SETS)
+    assert tau.rules == dict(zip(PAPER_INPUT_SETS, PAPER_OUTPUT_SETS, strict=True))
+    assert tau.implication == "min"
+    assert alpha.to_dict() == {
+        "input": {**tau.to_dict()["input"], "name": "S0"},
+        "output": {"name": "alpha", "universe": [0.2, 1.0], "sets": {
+            "VS": [0.2, 0.2, 0.5], "S": [0.2, 0.5, 0.75], "M": [0.5, 0.75, 1.0],
+            "L": [0.85, 1.0, 1.0]}},
+        "rules": {"NB": "VS", "NM": "S", "NS": "M", "Z": "L", "PS": "M", "PM": "S",
+                  "PB": "VS"},
+        "implication": "min"}
