@@ -125,7 +125,7 @@ class ExactCentroid:
         cell = np.fmax(t, 0.0).astype(np.intp)  # fmax sends NaN to cell 0 (NaN out anyway)
         piece = self._cell_start.take(cell)
         for row in self._cell_next:  # at most a few breakpoints inside one cell
-            piece += t >= row.take(cell)
+            piece += xs >= row.take(cell)
         return xs, piece
 
     def _horner(self, xs: Array, piece: NDArray[np.intp]) -> Array:
@@ -248,19 +248,19 @@ class ExactCentroid:
         coef /= w[:, None, None] ** np.arange(4)[None, :, None]  # powers of u = x - x0
         self._table = np.ascontiguousarray(np.vstack([x0, coef[:, :3, 0].T, coef[:, :, 1].T]))
         self._inner = np.ascontiguousarray(edges[1:-1])
-        # uniform cells: piece = start[cell] + number of the cell's inner breakpoints <= t
+        # uniform cells: piece = start[cell] + number of the cell's breakpoints <= x, those
+        # compared in x as bisection does; t = (x - lo) * scale is monotone in x, so every
+        # breakpoint of an earlier cell is < x: the same piece as bisection, to the bit
         g = 64
         while True:
             t_b = (self._inner - lo) * (g / (hi - lo))
             cell = np.floor(t_b).astype(np.intp)
-            inner = t_b > cell
-            most = int(np.bincount(cell[inner], minlength=1).max())
+            most = int(np.bincount(cell, minlength=1).max())
             if (g >= 2 * edges.size and most <= 1) or g >= 1 << 16:
                 break
             g *= 2
         self._scale = g / (hi - lo)
-        self._cell_start = np.searchsorted(t_b, np.arange(g + 1.0), side="right")
-        c, t = cell[inner], t_b[inner]  # sorted by cell
-        rank = np.arange(c.size) - np.searchsorted(c, c, side="left")
+        self._cell_start = np.searchsorted(t_b, np.arange(g + 1.0), side="left")
+        rank = np.arange(cell.size) - np.searchsorted(cell, cell, side="left")  # sorted
         self._cell_next = np.full((most, g + 1), np.inf)
-        self._cell_next[rank, c] = t
+        self._cell_next[rank, cell] = self._inner
