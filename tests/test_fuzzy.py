@@ -35,6 +35,7 @@ from gtctlc.fuzzy import (
     evenly_spaced_sets,
     paper_tau_fuzzy,
 )
+from gtctlc.fuzzy.centroid import _CHUNK
 
 PROPS = settings(max_examples=150, derandomize=True, deadline=None)
 TAU_MAX = 85.0 - 170.0 / 6.0 / 3.0  # [N·m] centroid of the fully fired end shoulder
@@ -691,3 +692,85 @@ def test_the_tables_are_the_documented_data() -> None:
         "rules": {"NB": "VS", "NM": "S", "NS": "M", "Z": "L", "PS": "M", "PM": "S",
                   "PB": "VS"},
         "implication": "min"}
+
+
+# --- the look-up paths: bisection, uniform cells, blocks, Python floats ---------------------
+
+
+def _near(values, ulps: int = 6) -> np.ndarray:
+    """Every value and its ``ulps`` float neighbours on each side."""
+    out = []
+    for v in values:
+        lo = hi = float(v)
+        out.append(lo)
+        for _ in range(ulps):
+            lo, hi = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+            out += [lo, hi]
+    return np.array(out)
+
+
+@pytest.mark.parametrize("case", ["paper", "permuted", "uneven", "alpha"])
+def test_every_path_gives_the_same_bits_at_and_next_to_breakpoints(case: str) -> None:
+    """The input set vertices are breakpoints of the table; next to them a rounding of the
+    cell position must not pick the neighbouring piece: every batch size, the same bits."""
+    d = CASES[case]
+    system = MamdaniSystem.from_dict(d)
+    lo, hi = d["input"]["universe"]
+    vertices = {v for s in d["input"]["sets"].values() for v in s} | {0.5 * (lo + hi)}
+    x = _near(sorted(vertices))
+    want = system.evaluate_floats(x.tolist())  # Python floats, bisection
+    ref = np.array([exact_reference(d, float(v)) for v in x])
+    np.testing.assert_allclose(want, ref, rtol=0, atol=1e-9 * np.ptp(d["output"]["universe"]))
+    rng = np.random.default_rng(23)
+    for n in (1024, 1025, 5000):  # bisection up to 1024 elements, the cells above
+        batch = rng.uniform(lo, hi, n)
+        batch[:x.size] = x
+        np.testing.assert_array_equal(system(batch)[:x.size], want)
+
+
+def test_a_breakpoint_in_the_first_cell_of_the_look_up() -> None:
+    """Sets much narrower than the universe at its lower edge: a breakpoint at 0.01 of the
+    range, inside the first cell (1/64 of it) of the uniform look-up."""
+    d = {"input": {"universe": [0.0, 1.0], "sets": {"A": [0.0, 0.0, 0.01],
+                                                     "B": [0.0, 0.01, 1.0],
+                                                     "C": [0.01, 1.0, 1.0]}},
+         "output": {"universe": [-1.0, 1.0], "evenly_spaced": ["n", "z", "p"]},
+         "rules": {"A": "n", "B": "z", "C": "p"}, "implication": "min"}
+    system = MamdaniSystem.from_dict(d)
+    x = np.linspace(-0.01, 0.03, 2001)  # > 1024: the cell look-up
+    dd = {**d, "input": system.input.to_dict(), "output": system.output.to_dict()}
+    ref = np.array([exact_reference(dd, float(v)) for v in x])
+    np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-11)
+    np.testing.assert_array_equal(system(x), system.evaluate_floats(x.tolist()))
+
+
+def test_large_batches_are_evaluated_in_blocks(monkeypatch) -> None:
+    """Above 2**15 elements the look-up runs on consecutive blocks of 2**15 (its temporaries
+    stay in cache): three blocks for 2 * 2**15 + 5 elements, the same numbers."""
+    system = paper_tau_fuzzy()
+    x = np.random.default_rng(29).uniform(-1.2, 1.2, 2 * _CHUNK + 5)
+    centroid = system._centroid
+    blocks = []
+    cells = centroid._cells
+
+    def spy(block):
+        start = len(blocks) * _CHUNK
+        blocks.append(block.size)
+        assert len(blocks) <= 3 and np.array_equal(block, x[start:start + _CHUNK])
+        return cells(block)
+
+    monkeypatch.setattr(centroid, "_cells", spy)
+    y = system(x)
+    assert blocks == [_CHUNK, _CHUNK, 5]
+    monkeypatch.undo()
+    np.testing.assert_array_equal(y, system.evaluate_floats(x.tolist()))
+
+
+def test_evaluate_floats_saturates_python_ints_of_any_size() -> None:
+    """Python ints, however large, saturate as in a call, with either implication."""
+    xs = [2**70, -2**70, 3, 0, -1]
+    for system in (paper_tau_fuzzy(), MamdaniSystem.from_dict(CASES["paper_product"])):
+        got = system.evaluate_floats(xs)
+        np.testing.assert_allclose(got, [TAU_MAX, -TAU_MAX, TAU_MAX, 0.0, -TAU_MAX],
+                                   rtol=0, atol=1e-11)
+        np.testing.assert_array_equal(got, system(np.array(xs, dtype=float)))
