@@ -774,3 +774,12 @@ def test_evaluate_floats_saturates_python_ints_of_any_size() -> None:
         np.testing.assert_allclose(got, [TAU_MAX, -TAU_MAX, TAU_MAX, 0.0, -TAU_MAX],
                                    rtol=0, atol=1e-11)
         np.testing.assert_array_equal(got, system(np.array(xs, dtype=float)))
+
+
+def test_evenly_spaced_sets_name_themselves_in_errors() -> None:
+    with pytest.raises(FuzzyError, match=re.escape(
+            "evenly spaced sets ['a', 'b']: universe [1.0, -1.0] is empty or not finite")):
+        evenly_spaced_sets(["a", "b"], (1.0, -1.0))
+    with pytest.raises(FuzzyError, match=re.escape(
+            "evenly spaced sets ['a']: need at least two names")):
+        evenly_spaced_sets(["a"], (-1.0, 1.0))
