@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+import warnings
 
 import numpy as np
 import pytest
@@ -783,3 +784,30 @@ def test_evenly_spaced_sets_name_themselves_in_errors() -> None:
     with pytest.raises(FuzzyError, match=re.escape(
             "evenly spaced sets ['a']: need at least two names")):
         evenly_spaced_sets(["a"], (-1.0, 1.0))
+
+
+@pytest.mark.parametrize("universe", [(-0.7, 0.9), (2.3, 2.9), (-3.1, 0.7), (0.0, 4.0)])
+@pytest.mark.parametrize("n", [2, 3, 4, 7])
+def test_evenly_spaced_sets_run_exactly_from_lo_to_hi(universe, n: int) -> None:
+    """Shoulders on both edges, each foot at the neighbour's peak, peaks (n - 1) equal steps
+    apart, also on universes where 0.5 (lo + hi) + 0.5 (hi - lo) rounds away from hi."""
+    lo, hi = universe
+    names = [f"s{i}" for i in range(n)]
+    sets = evenly_spaced_sets(names, universe)
+    assert [s.name for s in sets] == names
+    assert (sets[0].left, sets[0].peak, sets[-1].peak, sets[-1].right) == (lo, lo, hi, hi)
+    peaks = np.array([s.peak for s in sets])
+    np.testing.assert_allclose(peaks, np.linspace(lo, hi, n), rtol=0, atol=1e-15 * (hi - lo))
+    for a, b in zip(sets, sets[1:], strict=False):
+        assert (a.right, b.left) == (b.peak, a.peak)
+    FuzzyVariable("v", universe, sets)  # a valid variable: shoulders only on the edges
+
+
+def test_building_a_system_emits_no_warning() -> None:
+    """Parallel or vertical lines in the construction are expected, not warned about."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for d in CASES.values():
+            MamdaniSystem.from_dict(d)
+        paper_tau_fuzzy()
+        default_alpha_supervisor()
