@@ -194,7 +194,14 @@ class ExactCentroid:
 
     # --- the table ----------------------------------------------------------------------
     def _events(self) -> Array:
-        """Inputs at which two kink positions of the aggregate meet (min implication)."""
+        """Inputs at which two moving kinks of the aggregate meet (min implication).
+
+        A moving kink is where a sloped edge of an output set meets a clip level a x + b.
+        The fixed kinks need no events of their own: a moving kink, at height h > 0, reaches
+        a foot only at h = 0 and a peak only at h = 1 (input breakpoints both), stays inside
+        the universe, and passes the crossing of two edges (or a level equal to another)
+        exactly where it meets another moving kink.
+        """
         out = self._output
         ir, if_ = inverse_widths(out.left, out.peak, out.right)
         events = [self._seg_edges]
@@ -205,17 +212,10 @@ class ExactCentroid:
                 m, y0 = np.concatenate([ir[js], -if_[js]]), np.concatenate([out.left[js],
                                                                             out.right[js]])
                 m, y0 = m[np.isfinite(m)], y0[np.isfinite(m)]
-                i, j = np.triu_indices(m.size, 1)
-                const = np.concatenate([out.universe, out.left[js], out.peak[js],
-                                        out.right[js],
-                                        (m[i] * y0[i] - m[j] * y0[j]) / (m[i] - m[j])])
                 # kink y = alpha + beta x where a sloped line meets a clip level a x + b
-                alpha = np.concatenate([const, (y0[:, None] + b / m[:, None]).ravel()])
-                beta = np.concatenate([np.zeros(const.size), (a / m[:, None]).ravel()])
+                alpha, beta = (y0[:, None] + b / m[:, None]).ravel(), (a / m[:, None]).ravel()
                 p, q = np.triu_indices(alpha.size, 1)
-                ia, ib = np.triu_indices(js.size, 1)
-                xs = np.concatenate([(alpha[q] - alpha[p]) / (beta[p] - beta[q]),
-                                     (b[ib] - b[ia]) / (a[ia] - a[ib])])  # two levels equal
+                xs = (alpha[q] - alpha[p]) / (beta[p] - beta[q])
                 x0, x1 = self._seg_edges[s], self._seg_edges[s + 1]
                 events.append(xs[np.isfinite(xs) & (xs > x0) & (xs < x1)])
         return merge_points(np.concatenate(events), *self._universe)
