@@ -811,3 +811,45 @@ def test_building_a_system_emits_no_warning() -> None:
             MamdaniSystem.from_dict(d)
         paper_tau_fuzzy()
         default_alpha_supervisor()
+
+
+# --- the compiled table on random systems -------------------------------------------------
+
+
+def random_system(seed: int) -> dict:
+    """A random SISO system: 2-5 input and output sets, random overlaps and feet (a foot is
+    the neighbour's peak or a random point), shoulders on the edges, random rules."""
+    rng = np.random.default_rng(seed)
+
+    def variable(n: int, lo: float, hi: float) -> dict:
+        pk = np.sort(rng.uniform(lo, hi, n))
+        pk[0], pk[-1] = lo, hi
+        sets = {}
+        for k in range(n):
+            left = lo if k == 0 else pk[k - 1] if rng.random() < 0.5 else rng.uniform(lo, pk[k])
+            right = (hi if k == n - 1 else pk[k + 1] if rng.random() < 0.5
+                     else rng.uniform(pk[k], hi))
+            sets[f"s{k}"] = [float(left), float(pk[k]), float(right)]
+        return {"universe": [lo, hi], "sets": sets}
+
+    n_in, n_out = (int(v) for v in rng.integers(2, 6, 2))
+    return {"input": variable(n_in, -1.0, 1.0), "output": variable(n_out, -2.0, 3.0),
+            "rules": {f"s{k}": f"s{rng.integers(n_out)}" for k in range(n_in)},
+            "implication": "min"}
+
+
+@settings(max_examples=25, derandomize=True, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_random_tables_are_exact_and_need_no_split(seed: int) -> None:
+    """The analysis finds every interval on which A(x) and M(x) are polynomials (no piece
+    of the table had to be split after its check) and the table is exact to rounding."""
+    d = random_system(seed)
+    try:
+        system = MamdaniSystem.from_dict(d)
+    except FuzzyError:  # some input left without a rule: not a system
+        return
+    centroid = system._centroid
+    assert system.n_pieces == centroid._events().size - 1
+    x = np.linspace(-1.0, 1.0, 101)
+    ref = np.array([exact_reference(d, float(v)) for v in x])
+    np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-13 * 5.0)
