@@ -853,3 +853,21 @@ def test_random_tables_are_exact_and_need_no_split(seed: int) -> None:
     x = np.linspace(-1.0, 1.0, 101)
     ref = np.array([exact_reference(d, float(v)) for v in x])
     np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-13 * 5.0)
+
+
+def test_a_piece_failing_its_check_is_split(monkeypatch) -> None:
+    """The safety net of the table: with the events withheld (only the input breakpoints),
+    every piece holding an event fails its check and is halved until it passes; the table
+    is then still exact to 1e-10 of the range."""
+    from gtctlc.fuzzy.centroid import ExactCentroid
+
+    monkeypatch.setattr(ExactCentroid, "_events", lambda self: self._seg_edges)
+    for d in (CASES["uneven"], CASES["alpha"], random_system(4), random_system(11)):
+        system = MamdaniSystem.from_dict(d)
+        segments = system._centroid._seg_edges.size - 1
+        assert system.n_pieces > segments + 4  # split
+        lo, hi = d["input"]["universe"]
+        x = np.linspace(lo, hi, 401)
+        ref = np.array([exact_reference(d, float(v)) for v in x])
+        olo, ohi = d["output"]["universe"]
+        np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-10 * (ohi - olo))
