@@ -125,7 +125,7 @@ class ExactCentroid:
         cell = np.fmax(t, 0.0).astype(np.intp)  # fmax sends NaN to cell 0 (NaN out anyway)
         piece = self._cell_start.take(cell)
         for row in self._cell_next:  # at most a few breakpoints inside one cell
-            piece += t >= row.take(cell)
+            piece += xs >= row.take(cell)
         return xs, piece
 
     def _horner(self, xs: Array, piece: NDArray[np.intp]) -> Array:
@@ -194,7 +194,14 @@ class ExactCentroid:
 
     # --- the table ----------------------------------------------------------------------
     def _events(self) -> Array:
-        """Inputs at which two kink positions of the aggregate meet (min implication)."""
+        """Inputs at which two moving kinks of the aggregate meet (min implication).
+
+        A moving kink is where a sloped edge of an output set meets a clip level a x + b.
+        The fixed kinks need no events of their own: a moving kink, at height h > 0, reaches
+        a foot only at h = 0 and a peak only at h = 1 (input breakpoints both), stays inside
+        the universe, and passes the crossing of two edges (or a level equal to another)
+        exactly where it meets another moving kink.
+        """
         out = self._output
         ir, if_ = inverse_widths(out.left, out.peak, out.right)
         events = [self._seg_edges]
@@ -205,17 +212,10 @@ class ExactCentroid:
                 m, y0 = np.concatenate([ir[js], -if_[js]]), np.concatenate([out.left[js],
                                                                             out.right[js]])
                 m, y0 = m[np.isfinite(m)], y0[np.isfinite(m)]
-                i, j = np.triu_indices(m.size, 1)
-                const = np.concatenate([out.universe, out.left[js], out.peak[js],
-                                        out.right[js],
-                                        (m[i] * y0[i] - m[j] * y0[j]) / (m[i] - m[j])])
                 # kink y = alpha + beta x where a sloped line meets a clip level a x + b
-                alpha = np.concatenate([const, (y0[:, None] + b / m[:, None]).ravel()])
-                beta = np.concatenate([np.zeros(const.size), (a / m[:, None]).ravel()])
+                alpha, beta = (y0[:, None] + b / m[:, None]).ravel(), (a / m[:, None]).ravel()
                 p, q = np.triu_indices(alpha.size, 1)
-                ia, ib = np.triu_indices(js.size, 1)
-                xs = np.concatenate([(alpha[q] - alpha[p]) / (beta[p] - beta[q]),
-                                     (b[ib] - b[ia]) / (a[ia] - a[ib])])  # two levels equal
+                xs = (alpha[q] - alpha[p]) / (beta[p] - beta[q])
                 x0, x1 = self._seg_edges[s], self._seg_edges[s + 1]
                 events.append(xs[np.isfinite(xs) & (xs > x0) & (xs < x1)])
         return merge_points(np.concatenate(events), *self._universe)
@@ -248,19 +248,19 @@ class ExactCentroid:
         coef /= w[:, None, None] ** np.arange(4)[None, :, None]  # powers of u = x - x0
         self._table = np.ascontiguousarray(np.vstack([x0, coef[:, :3, 0].T, coef[:, :, 1].T]))
         self._inner = np.ascontiguousarray(edges[1:-1])
-        # uniform cells: piece = start[cell] + number of the cell's inner breakpoints <= t
+        # uniform cells: piece = start[cell] + number of the cell's breakpoints <= x, those
+        # compared in x as bisection does; t = (x - lo) * scale is monotone in x, so every
+        # breakpoint of an earlier cell is < x: the same piece as bisection, to the bit
         g = 64
         while True:
             t_b = (self._inner - lo) * (g / (hi - lo))
             cell = np.floor(t_b).astype(np.intp)
-            inner = t_b > cell
-            most = int(np.bincount(cell[inner], minlength=1).max())
+            most = int(np.bincount(cell, minlength=1).max())
             if (g >= 2 * edges.size and most <= 1) or g >= 1 << 16:
                 break
             g *= 2
         self._scale = g / (hi - lo)
-        self._cell_start = np.searchsorted(t_b, np.arange(g + 1.0), side="right")
-        c, t = cell[inner], t_b[inner]  # sorted by cell
-        rank = np.arange(c.size) - np.searchsorted(c, c, side="left")
+        self._cell_start = np.searchsorted(t_b, np.arange(g + 1.0), side="left")
+        rank = np.arange(cell.size) - np.searchsorted(cell, cell, side="left")  # sorted
         self._cell_next = np.full((most, g + 1), np.inf)
-        self._cell_next[rank, c] = t
+        self._cell_next[rank, cell] = self._inner
