@@ -125,11 +125,12 @@ def test_nan_in_q0_is_rejected(planar2):
                  SimulationSettings(duration=0.01), q0=[np.nan, 0.0])
 
 
-def _plain_simulation(plant, controller, reference, s, q0, disturbance):
+def _plain_simulation(plant, controller, reference, s, q0, disturbance, v0=None):
     """The straightforward sampled-data loop: ZOH, saturation, textbook RK4 substeps; the
     controller at t_k gets the reference sampled at t_k alone."""
     t = s.times
-    q, v = np.array(q0, float), np.zeros(plant.nv)
+    q = np.array(q0, float)
+    v = np.zeros(plant.nv) if v0 is None else np.array(v0, float)
     lim = plant.effort_limits
     h = s.control_dt / s.substeps
     qs, taus = [], []
@@ -312,8 +313,117 @@ def test_the_adaptive_integrator_runs_members_alone_too(puma):
      "do not share their model"),
     (lambda p, c, r, s: simulate(p, c, r, s, q0=np.zeros((2, 3))), ShapeError,
      "a single run takes one value per joint"),
+    (lambda p, c, r, s: simulate(p, c, r, s, q0=np.zeros((2, 3))), ShapeError,
+     r"^q0 has shape \(2, 3\); a single run"),
+    (lambda p, c, r, s: simulate(p, c, r, s, v0=np.zeros((4, 3))), ShapeError,
+     r"^v0 has shape \(4, 3\); a single run takes one value per joint"),
     (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError, "at least one member"),
 ])
 def test_bad_batches_are_errors_that_say_what_was_expected(puma, call, error, match):
     with pytest.raises(error, match=match):
         call(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))
+
+
+def test_a_single_run_starts_from_the_given_velocity_and_names_the_step_scenario(puma):
+    """simulate's v0 is the first recorded q̇ and the plain loop from (q0, v0) gives the
+    same samples; an unnamed run is recorded as scenario "step"."""
+    s = SimulationSettings(duration=0.02, control_dt=2e-3, plant_dt=1e-3)
+    v0 = np.array([0.7, -1.1, 2.0])
+    ctrl, ref = CTC(puma), Step(PUMA_HOME, 1.0)
+    tr = simulate(puma, ctrl, ref, s, v0=v0)
+    assert tr.scenario == "step"
+    np.testing.assert_array_equal(tr.v[0], v0)
+    q_plain, tau_plain = _plain_simulation(puma, ctrl, ref, s, PUMA_HOME,
+                                           np.zeros((s.n_steps + 1, 3)), v0=v0)
+    np.testing.assert_allclose(tr.q, q_plain, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(tr.tau, tau_plain, atol=1e-9, rtol=0)
+
+
+def test_traces_and_iteration_give_every_member_in_batch_order(puma):
+    """BatchResult.traces() and iterating the result both give member b's run alone, in
+    order, one Trace per member."""
+    s = SimulationSettings(duration=0.02)
+    ref = Step(PUMA_HOME, 1.0)
+    ctrls = [CTC(puma, kp=k, name=f"CTC{k:g}") for k in (40.0, 90.0, 160.0)]
+    batch = simulate_batch(puma, ctrls, ref, s)
+    alone = [simulate(puma, c, ref, s) for c in ctrls]
+    for got in (batch.traces(), list(batch)):
+        assert [tr.controller for tr in got] == ["CTC40", "CTC90", "CTC160"]
+        for tr, want in zip(got, alone, strict=True):
+            assert _max_difference(tr, want) == 0.0
+
+
+def _dop853_member(robot, x, u, s):
+    """One control period of one member by SciPy's DOP853 at the settings' tolerances."""
+    from scipy.integrate import solve_ivp
+
+    n = robot.nv
+
+    def f(_t, y):
+        return np.concatenate([y[n:], robot.forward_dynamics(y[:n], y[n:], u)])
+
+    sol = solve_ivp(f, (0.0, s.control_dt), np.concatenate(x), method="DOP853",
+                    rtol=s.rtol, atol=s.atol)
+    return sol.y[:n, -1], sol.y[n:, -1]
+
+
+def _rk4_member(robot, x, u, T, steps):
+    """T seconds of the textbook RK4 on one member, torque u held."""
+    q, v = (np.array(a, float) for a in x)
+    h = T / steps
+    for _ in range(steps):
+        def f(q_, v_):
+            return v_, robot.forward_dynamics(q_, v_, u)
+        k1q, k1v = f(q, v)
+        k2q, k2v = f(q + h / 2 * k1q, v + h / 2 * k1v)
+        k3q, k3v = f(q + h / 2 * k2q, v + h / 2 * k2v)
+        k4q, k4v = f(q + h * k3q, v + h * k3v)
+        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return q, v
+
+
+def test_the_adaptive_integrator_is_dop853_at_the_settings_tolerances(puma):
+    """One period of AdaptiveDOP853 on two plants is, member by member, SciPy's DOP853
+    from 0 to control_dt at the settings' rtol/atol (not SciPy's default method or
+    tolerances), and agrees with a fine RK4 of the held torque."""
+    from gtctlc.sim.integrator import AdaptiveDOP853
+    from gtctlc.sim.plant import BatchPlant
+
+    plants = [puma, puma.perturbed(mass_scale=1.3, viscous_friction=[2.0, 1.0, 0.5])]
+    # a long period at tight tolerances: the steps (and so the result, to ~1e-8) depend
+    # on both rtol and atol here, unlike on one short 1 ms period
+    s = SimulationSettings(duration=0.2, control_dt=0.2, integrator="scipy",
+                           rtol=1e-9, atol=1e-12)
+    u = np.array([[5.0, -20.0, 3.0], [-4.0, 10.0, 1.0]])
+    x0 = np.array([[PUMA_HOME, PUMA_HOME + 0.2], [[0.5, -1.0, 2.0], [-0.3, 0.0, 1.0]]])
+    integ = AdaptiveDOP853(BatchPlant(plants), u, s)
+    integ.x[:] = x0
+    integ.advance()
+    for b, robot in enumerate(plants):
+        want = _dop853_member(robot, x0[:, b], u[b], s)
+        np.testing.assert_allclose(integ.x[:, b], want, rtol=0, atol=1e-13)
+        fine = _rk4_member(robot, x0[:, b], u[b], s.control_dt, 400)
+        np.testing.assert_allclose(integ.x[:, b], fine, rtol=0, atol=1e-9)
+        assert np.max(np.abs(integ.x[:, b] - x0[:, b])) > 0.01  # the arm really moved
+
+
+def test_the_adaptive_integrator_leaves_a_non_finite_member_and_steps_the_others(puma):
+    """A member whose state is no longer finite is left as it is; the members after it
+    are still stepped (each as DOP853 alone)."""
+    from gtctlc.sim.integrator import AdaptiveDOP853
+    from gtctlc.sim.plant import BatchPlant
+
+    plants = [puma, puma, puma.perturbed(mass_scale=0.8)]
+    s = SimulationSettings(duration=0.01, control_dt=0.01, integrator="scipy")
+    u = np.zeros((3, 3))
+    x0 = np.array([[PUMA_HOME] * 3, [[0.1, 0.2, 0.3]] * 3])
+    x0[1, 0, 2] = np.nan
+    integ = AdaptiveDOP853(BatchPlant(plants), u, s)
+    integ.x[:] = x0
+    integ.advance()
+    np.testing.assert_array_equal(integ.x[:, 0], x0[:, 0])
+    for b in (1, 2):
+        want = _dop853_member(plants[b], x0[:, b], u[b], s)
+        np.testing.assert_allclose(integ.x[:, b], want, rtol=0, atol=1e-13)
+        assert np.max(np.abs(integ.x[:, b] - x0[:, b])) > 1e-4
