@@ -427,3 +427,46 @@ def test_the_adaptive_integrator_leaves_a_non_finite_member_and_steps_the_others
         want = _dop853_member(plants[b], x0[:, b], u[b], s)
         np.testing.assert_allclose(integ.x[:, b], want, rtol=0, atol=1e-13)
         assert np.max(np.abs(integ.x[:, b] - x0[:, b])) > 1e-4
+
+
+def test_a_trace_records_the_plant_controller_class_reference_and_limits(puma):
+    """Trace.settings names what the member ran: the settings' fields, the plant, the
+    controller's class and gains, the reference's description and the plant's limits."""
+    from dataclasses import asdict
+
+    s = SimulationSettings(duration=0.01)
+    heavy = puma.perturbed(mass_scale=1.2)
+    refs = [Step(PUMA_HOME, 0.5), Sine(PUMA_HOME, amplitude=0.2, frequency=1.0)]
+    ctrls = [CTC(puma, kp=60.0), SMC(puma, lam=10.0, k=30.0, phi=1.0)]
+    for plant, ctrl, ref in zip([puma, heavy], ctrls, refs, strict=True):
+        got = simulate(plant, ctrl, ref, s).settings
+        assert {k: got[k] for k in asdict(s)} == asdict(s)
+        assert got["plant"] == plant.name
+        assert got["controller_class"] == type(ctrl).__name__
+        assert got["reference"] == ref.describe()
+        assert got["effort_limits"] == list(plant.effort_limits)
+        assert got["velocity_limits"] == list(plant.velocity_limits)
+    assert [simulate(puma, c, refs[0], s).settings["controller_class"] for c in ctrls] == [
+        "CTC", "SMC"]
+
+
+def test_a_command_exactly_at_the_limit_is_applied_and_not_saturated(puma):
+    """saturated flags |τ_cmd| > limit only: a command equal to ± the limit passes
+    unchanged and is not flagged."""
+    lim = puma.effort_limits
+    cmd = [lim[0], -lim[1], lim[2] * (1 + 1e-9)]
+    tr = simulate(puma, Constant(cmd), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))
+    np.testing.assert_array_equal(tr.tau[0], [lim[0], -lim[1], lim[2]])
+    np.testing.assert_array_equal(tr.saturated, np.tile([False, False, True], (11, 1)))
+
+
+def test_a_diverged_member_reports_success_false_alone(planar2):
+    """The diverged member's Trace has success False (the bool) and its message; the
+    other member's has True and no message."""
+    s = SimulationSettings(duration=0.2, saturate=False, max_velocity=50.0)
+    push = np.tile([0.0, 5e3], (s.n_steps + 1, 1))
+    batch = simulate_batch(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                           disturbance=[None, push])
+    calm, wild = batch.traces()
+    assert calm.success is True and calm.message == ""
+    assert wild.success is False and "diverged at t = " in wild.message
