@@ -470,3 +470,38 @@ def test_a_diverged_member_reports_success_false_alone(planar2):
     calm, wild = batch.traces()
     assert calm.success is True and calm.message == ""
     assert wild.success is False and "diverged at t = " in wild.message
+
+
+def test_integrator_scipy_is_adaptive_not_one_rk4_step_per_period(puma):
+    """integrator="scipy" integrates each held period accurately (a 400-step RK4 per
+    period agrees to 1e-9), where one RK4 step of a 50 ms period is off by far more."""
+    s = SimulationSettings(duration=0.1, control_dt=0.05, integrator="scipy",
+                           rtol=1e-10, atol=1e-12, saturate=False)
+    u = np.array([5.0, -20.0, 3.0])
+    tr = simulate(puma, Constant(u), Step(PUMA_HOME, 0.0), s)
+    x = (PUMA_HOME, np.zeros(3))
+    coarse = x
+    for k in range(1, 3):
+        x = _rk4_member(puma, x, u, s.control_dt, 400)
+        coarse = _rk4_member(puma, coarse, u, s.control_dt, 1)
+        np.testing.assert_allclose(tr.q[k], x[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(tr.v[k], x[1], rtol=0, atol=1e-9)
+    assert np.max(np.abs(coarse[1] - x[1])) > 1e-6  # one RK4 step would show
+
+
+def test_rk4_takes_one_textbook_step_per_advance_by_default(puma):
+    """RK4(plant, u, h) advances each member by one classical RK4 step of h; with
+    substeps=3, by three."""
+    from gtctlc.sim.integrator import RK4
+    from gtctlc.sim.plant import BatchPlant
+
+    plants = [puma, puma.perturbed(mass_scale=1.2)]
+    u = np.array([[5.0, -20.0, 3.0], [-4.0, 10.0, 1.0]])
+    x0 = np.array([[PUMA_HOME, PUMA_HOME + 0.2], [[0.5, -1.0, 2.0], [-0.3, 0.0, 1.0]]])
+    for kwargs, steps in (({}, 1), ({"substeps": 3}, 3)):
+        rk4 = RK4(BatchPlant(plants), u, 0.01, **kwargs)
+        rk4.x[:] = x0
+        rk4.advance()
+        for b, robot in enumerate(plants):
+            want = _rk4_member(robot, x0[:, b], u[b], 0.01 * steps, steps)
+            np.testing.assert_allclose(rk4.x[:, b], want, rtol=0, atol=1e-13)
