@@ -399,3 +399,51 @@ def test_saturation_of_an_infinite_surface_is_one_without_warnings(phi):
         sat = Saturation(np.array(phi))
         out = sat(np.array([[np.inf, -np.inf, np.inf], [-np.inf, np.inf, -np.inf]]))
     np.testing.assert_array_equal(out, [[1.0, -1.0, 1.0], [-1.0, 1.0, -1.0]])
+
+
+# ------------------------------------------------ gains as (B, n) rows, one per member
+ROWS_BAD = {
+    "a zero (positive)": ([[1.0, 2.0, 3.0], [1.0, 0.0, 2.0]], "positive",
+                          r"^g \[1/s\] = \[1.0, 0.0, 2.0\] must be finite and > 0 on every joint"),
+    "negative": ([[1.0, -2.0, 3.0], [1.0, 1.0, 2.0]], "nonnegative",
+                 r"^g \[1/s\] = \[1.0, -2.0, 3.0\] must be finite and ≥ 0 on every joint"),
+    "NaN": ([[1.0, 2.0, 3.0], [np.nan, 1.0, 2.0]], "positive", r"^g \[1/s\] = \[nan, 1.0"),
+    "inf": ([[1.0, 2.0, np.inf], [1.0, 1.0, 2.0]], "nonnegative", r"^g \[1/s\] = \[1.0, 2.0, inf"),
+    "bool": ([[True, True, True], [True, True, True]], "positive",
+             r"^g \[1/s\] = \[True, True, True\] is not a number"),
+    "3 joints of 2": ([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], "positive",
+                      r"^g \[1/s\] has 3 values; expected a scalar or 2 values"),
+}
+
+
+@pytest.mark.parametrize("rows, sign, match", ROWS_BAD.values(), ids=ROWS_BAD.keys())
+def test_a_bad_member_row_of_a_gain_is_a_gain_error(rows, sign, match):
+    """(B, n) gains are checked like a joint vector, row by row: the first bad row says."""
+    from gtctlc.controllers.base import gain_vector
+
+    n = 2 if "or 2 values" in match else 3
+    with pytest.raises(GainError, match=match):
+        gain_vector(rows, n, "g [1/s]", allow_zero=sign == "nonnegative")
+
+
+def test_member_rows_of_a_gain_are_a_read_only_float_array():
+    from gtctlc.controllers.base import gain_vector
+
+    for rows, allow_zero in (([[1, 2, 3], [4, 5, 6]], False), ([[0, 2, 0], [4, 0, 6]], True),
+                             (np.array([[0.5, 1e-300, 7.0]]), False)):
+        arr = gain_vector(rows, 3, "g", allow_zero=allow_zero)
+        assert arr.dtype == np.float64 and not arr.flags.writeable
+        assert arr.tolist() == np.asarray(rows, dtype=float).tolist()
+        assert all(isinstance(x, float) for row in arr.tolist() for x in row)
+
+
+def test_members_with_different_alpha_scales_are_an_argument_error():
+    from gtctlc.controllers import GTCTLC
+
+    a = GTCTLC(3, [1.0, 2.0, 3.0], alpha_scales=["kp"])
+    b = GTCTLC(3, [1.0, 2.0, 3.0], alpha=a.alpha.system, tau_fuzzy=a.tau_fuzzy.system,
+               alpha_scales=["kp", "kv"])
+    with pytest.raises(ArgumentError, match=r"^the members of a batch differ in alpha_scales "
+                                            r"\(\['kp'\] and others\); it cannot vary "
+                                            r"within a batch$"):
+        Controller.stack([a, b])
