@@ -447,3 +447,73 @@ def test_members_with_different_alpha_scales_are_an_argument_error():
                                             r"\(\['kp'\] and others\); it cannot vary "
                                             r"within a batch$"):
         Controller.stack([a, b])
+
+
+def test_a_ragged_gain_is_not_a_list_of_numbers():
+    from gtctlc.controllers.base import gain_vector
+
+    with pytest.raises(GainError, match=r"^g = \[\[1.0, 2.0, 3.0\], \[1.0, 2.0\]\] is not a "
+                                        r"number or list of numbers$"):
+        gain_vector([[1.0, 2.0, 3.0], [1.0, 2.0]], 3, "g")
+
+
+# ------------------------------------------------ Controller.stack
+def test_an_empty_batch_of_controllers_is_an_argument_error():
+    with pytest.raises(ArgumentError, match=r"^a batch needs at least one controller$"):
+        Controller.stack([])
+
+
+def test_a_batch_of_two_families_is_an_argument_error(puma):
+    with pytest.raises(ArgumentError, match=r"^one family per batch: 'a' is a CTC, 'b' a SMC$"):
+        Controller.stack([CTC(puma, name="a"), SMC(puma, name="b")])
+
+
+def test_a_batch_of_two_joint_counts_is_a_shape_error(puma, planar2):
+    from gtctlc.errors import ShapeError
+
+    with pytest.raises(ShapeError, match=r"^controllers 'a' and 'b' have 3 and 2 joints; a "
+                                         r"batch has one joint count$"):
+        Controller.stack([CTC(puma, name="a"), CTC(planar2, name="b")])
+
+
+class _Parts(_Gainless):
+    """A gainless law whose shared parts are whatever it is given."""
+
+    def __init__(self, n, parts):
+        super().__init__(n, "parts")
+        self.parts = tuple(parts)
+
+    def shared(self):
+        return self.parts
+
+
+def test_members_must_share_every_part():
+    model = object()
+    with pytest.raises(ArgumentError, match=r"^controllers 'parts' and 'parts' do not share"):
+        Controller.stack([_Parts(3, [model]), _Parts(3, [object()])])
+    with pytest.raises(ValueError):  # one has a part more: not the same parts
+        Controller.stack([_Parts(3, [model]), _Parts(3, [model, object()])])
+    first = _Parts(3, [model])
+    assert Controller.stack([first, _Parts(3, [model])]) is first
+
+
+def test_a_law_without_gains_runs_a_batch_as_one_object():
+    first = _Gainless(3, "zero")
+    assert Controller.stack([first, _Gainless(3, "zero"), _Gainless(3, "zero")]) is first
+
+
+def test_a_law_that_cannot_rebuild_runs_a_batch_only_as_one_object():
+    one = _Stiff(3)
+    assert Controller.stack([one, one, one]) is one
+    with pytest.raises(ArgumentError, match=r"^_Stiff cannot run members with different gains "
+                                            r"in one batch \(it does not override "
+                                            r"Controller\.rebuild\)$"):
+        Controller.stack([one, _Stiff(3, kp=2.0)])
+
+
+def test_a_batch_of_one_object_holds_its_gains_in_rows(puma):
+    """A family that rebuilds gets (B, n) rows even when every member is one object."""
+    ctc = CTC(puma, kp=[100.0, 80.0, 60.0], kv=[13.0, 12.0, 11.0])
+    batch = Controller.stack([ctc, ctc])
+    assert batch is not ctc and batch.kp.shape == (2, 3)
+    assert batch.gains() == {"kp": [[100.0, 80.0, 60.0]] * 2, "kv": [[13.0, 12.0, 11.0]] * 2}
