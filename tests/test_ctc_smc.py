@@ -517,3 +517,17 @@ def test_a_batch_of_one_object_holds_its_gains_in_rows(puma):
     batch = Controller.stack([ctc, ctc])
     assert batch is not ctc and batch.kp.shape == (2, 3)
     assert batch.gains() == {"kp": [[100.0, 80.0, 60.0]] * 2, "kv": [[13.0, 12.0, 11.0]] * 2}
+
+
+def test_a_joint_vector_gain_is_read_only():
+    from gtctlc.controllers.base import gain_vector
+
+    for value in (2.0, [1.0, 2.0, 3.0], np.array([0.0, 1.0, 2.0])):
+        arr = gain_vector(value, 3, "g", allow_zero=True)
+        assert arr.shape == (3,) and not arr.flags.writeable
+
+
+def test_a_controller_has_at_least_one_joint():
+    assert _Gainless(1, "one").n == 1
+    with pytest.raises(GainError, match=r"^controller 'none' needs n ≥ 1 joints, got 0$"):
+        _Gainless(0, "none")
