@@ -248,7 +248,7 @@ def test_overshoot_for_damping_matches_python_control_step_info():
     control = pytest.importorskip("control")
     for zeta in (0.3, 0.6575):
         sys_ = control.tf([100.0], [1.0, 2.0 * zeta * 10.0, 100.0])
-        t = np.linspace(0.0, 3.0, 30001)
+        t = np.linspace(0.0, 3.0, 3001)
         info = control.step_info(sys_, T=t)
         assert overshoot_for_damping(zeta) == pytest.approx(info["Overshoot"], abs=1e-3)
 
