@@ -248,7 +248,7 @@ def test_overshoot_for_damping_matches_python_control_step_info():
     control = pytest.importorskip("control")
     for zeta in (0.3, 0.6575):
         sys_ = control.tf([100.0], [1.0, 2.0 * zeta * 10.0, 100.0])
-        t = np.linspace(0.0, 3.0, 30001)
+        t = np.linspace(0.0, 3.0, 3001)
         info = control.step_info(sys_, T=t)
         assert overshoot_for_damping(zeta) == pytest.approx(info["Overshoot"], abs=1e-3)
 
@@ -399,3 +399,135 @@ def test_saturation_of_an_infinite_surface_is_one_without_warnings(phi):
         sat = Saturation(np.array(phi))
         out = sat(np.array([[np.inf, -np.inf, np.inf], [-np.inf, np.inf, -np.inf]]))
     np.testing.assert_array_equal(out, [[1.0, -1.0, 1.0], [-1.0, 1.0, -1.0]])
+
+
+# ------------------------------------------------ gains as (B, n) rows, one per member
+ROWS_BAD = {
+    "a zero (positive)": ([[1.0, 2.0, 3.0], [1.0, 0.0, 2.0]], "positive",
+                          r"^g \[1/s\] = \[1.0, 0.0, 2.0\] must be finite and > 0 on every joint"),
+    "negative": ([[1.0, -2.0, 3.0], [1.0, 1.0, 2.0]], "nonnegative",
+                 r"^g \[1/s\] = \[1.0, -2.0, 3.0\] must be finite and ≥ 0 on every joint"),
+    "NaN": ([[1.0, 2.0, 3.0], [np.nan, 1.0, 2.0]], "positive", r"^g \[1/s\] = \[nan, 1.0"),
+    "inf": ([[1.0, 2.0, np.inf], [1.0, 1.0, 2.0]], "nonnegative", r"^g \[1/s\] = \[1.0, 2.0, inf"),
+    "bool": ([[True, True, True], [True, True, True]], "positive",
+             r"^g \[1/s\] = \[True, True, True\] is not a number"),
+    "3 joints of 2": ([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], "positive",
+                      r"^g \[1/s\] has 3 values; expected a scalar or 2 values"),
+}
+
+
+@pytest.mark.parametrize("rows, sign, match", ROWS_BAD.values(), ids=ROWS_BAD.keys())
+def test_a_bad_member_row_of_a_gain_is_a_gain_error(rows, sign, match):
+    """(B, n) gains are checked like a joint vector, row by row: the first bad row says."""
+    from gtctlc.controllers.base import gain_vector
+
+    n = 2 if "or 2 values" in match else 3
+    with pytest.raises(GainError, match=match):
+        gain_vector(rows, n, "g [1/s]", allow_zero=sign == "nonnegative")
+
+
+def test_member_rows_of_a_gain_are_a_read_only_float_array():
+    from gtctlc.controllers.base import gain_vector
+
+    for rows, allow_zero in (([[1, 2, 3], [4, 5, 6]], False), ([[0, 2, 0], [4, 0, 6]], True),
+                             (np.array([[0.5, 1e-300, 7.0]]), False)):
+        arr = gain_vector(rows, 3, "g", allow_zero=allow_zero)
+        assert arr.dtype == np.float64 and not arr.flags.writeable
+        assert arr.tolist() == np.asarray(rows, dtype=float).tolist()
+        assert all(isinstance(x, float) for row in arr.tolist() for x in row)
+
+
+def test_members_with_different_alpha_scales_are_an_argument_error():
+    from gtctlc.controllers import GTCTLC
+
+    a = GTCTLC(3, [1.0, 2.0, 3.0], alpha_scales=["kp"])
+    b = GTCTLC(3, [1.0, 2.0, 3.0], alpha=a.alpha.system, tau_fuzzy=a.tau_fuzzy.system,
+               alpha_scales=["kp", "kv"])
+    with pytest.raises(ArgumentError, match=r"^the members of a batch differ in alpha_scales "
+                                            r"\(\['kp'\] and others\); it cannot vary "
+                                            r"within a batch$"):
+        Controller.stack([a, b])
+
+
+def test_a_ragged_gain_is_not_a_list_of_numbers():
+    from gtctlc.controllers.base import gain_vector
+
+    with pytest.raises(GainError, match=r"^g = \[\[1.0, 2.0, 3.0\], \[1.0, 2.0\]\] is not a "
+                                        r"number or list of numbers$"):
+        gain_vector([[1.0, 2.0, 3.0], [1.0, 2.0]], 3, "g")
+
+
+# ------------------------------------------------ Controller.stack
+def test_an_empty_batch_of_controllers_is_an_argument_error():
+    with pytest.raises(ArgumentError, match=r"^a batch needs at least one controller$"):
+        Controller.stack([])
+
+
+def test_a_batch_of_two_families_is_an_argument_error(puma):
+    with pytest.raises(ArgumentError, match=r"^one family per batch: 'a' is a CTC, 'b' a SMC$"):
+        Controller.stack([CTC(puma, name="a"), SMC(puma, name="b")])
+
+
+def test_a_batch_of_two_joint_counts_is_a_shape_error(puma, planar2):
+    from gtctlc.errors import ShapeError
+
+    with pytest.raises(ShapeError, match=r"^controllers 'a' and 'b' have 3 and 2 joints; a "
+                                         r"batch has one joint count$"):
+        Controller.stack([CTC(puma, name="a"), CTC(planar2, name="b")])
+
+
+class _Parts(_Gainless):
+    """A gainless law whose shared parts are whatever it is given."""
+
+    def __init__(self, n, parts):
+        super().__init__(n, "parts")
+        self.parts = tuple(parts)
+
+    def shared(self):
+        return self.parts
+
+
+def test_members_must_share_every_part():
+    model = object()
+    with pytest.raises(ArgumentError, match=r"^controllers 'parts' and 'parts' do not share"):
+        Controller.stack([_Parts(3, [model]), _Parts(3, [object()])])
+    with pytest.raises(ValueError):  # one has a part more: not the same parts
+        Controller.stack([_Parts(3, [model]), _Parts(3, [model, object()])])
+    first = _Parts(3, [model])
+    assert Controller.stack([first, _Parts(3, [model])]) is first
+
+
+def test_a_law_without_gains_runs_a_batch_as_one_object():
+    first = _Gainless(3, "zero")
+    assert Controller.stack([first, _Gainless(3, "zero"), _Gainless(3, "zero")]) is first
+
+
+def test_a_law_that_cannot_rebuild_runs_a_batch_only_as_one_object():
+    one = _Stiff(3)
+    assert Controller.stack([one, one, one]) is one
+    with pytest.raises(ArgumentError, match=r"^_Stiff cannot run members with different gains "
+                                            r"in one batch \(it does not override "
+                                            r"Controller\.rebuild\)$"):
+        Controller.stack([one, _Stiff(3, kp=2.0)])
+
+
+def test_a_batch_of_one_object_holds_its_gains_in_rows(puma):
+    """A family that rebuilds gets (B, n) rows even when every member is one object."""
+    ctc = CTC(puma, kp=[100.0, 80.0, 60.0], kv=[13.0, 12.0, 11.0])
+    batch = Controller.stack([ctc, ctc])
+    assert batch is not ctc and batch.kp.shape == (2, 3)
+    assert batch.gains() == {"kp": [[100.0, 80.0, 60.0]] * 2, "kv": [[13.0, 12.0, 11.0]] * 2}
+
+
+def test_a_joint_vector_gain_is_read_only():
+    from gtctlc.controllers.base import gain_vector
+
+    for value in (2.0, [1.0, 2.0, 3.0], np.array([0.0, 1.0, 2.0])):
+        arr = gain_vector(value, 3, "g", allow_zero=True)
+        assert arr.shape == (3,) and not arr.flags.writeable
+
+
+def test_a_controller_has_at_least_one_joint():
+    assert _Gainless(1, "one").n == 1
+    with pytest.raises(GainError, match=r"^controller 'none' needs n ≥ 1 joints, got 0$"):
+        _Gainless(0, "none")
