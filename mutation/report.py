@@ -61,13 +61,15 @@ def main() -> int:
              f"- survivors listed as equivalent: {len(explained)}: killed or equivalent "
              f"{adjusted:.1f} %",
              f"- survivors not yet killed: {len(survivors) - len(explained)}", "",
-             "| module | mutants | checked | killed | not killed | score |",
-             "|---|---|---|---|---|---|"]
+             "| module | mutants | not run | checked | killed | not killed | equivalent | score |",
+             "|---|---|---|---|---|---|---|---|"]
     for mod, mutants in by_module.items():
         k = sum(v in KILLED for v in mutants.values())
         n = sum(v in KILLED + UNKILLED for v in mutants.values())
+        e = sum(v in UNKILLED and m in equivalent for m, v in mutants.items())
         score_mod = f"{100 * k / n:.1f} %" if n else "not run"
-        lines.append(f"| {mod} | {len(mutants)} | {n} | {k} | {n - k} | {score_mod} |")
+        lines.append(f"| {mod} | {len(mutants)} | {len(mutants) - n} | {n} | {k} | {n - k} | "
+                     f"{e} | {score_mod} |")
     lines += ["", "## Survivors", ""]
     module_of = {k: mod for mod, mutants in by_module.items() for k in mutants}
     for k in survivors:

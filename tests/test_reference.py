@@ -117,3 +117,23 @@ def test_defaults_and_descriptions():
     np.testing.assert_allclose(hi, [0.5, 0.1])
     lo, hi = Quintic([0.0, 1.0], [1.0, -1.0], 1.0).position_range()
     assert lo.tolist() == [0.0, -1.0] and hi.tolist() == [1.0, 1.0]
+
+
+@pytest.mark.parametrize("build", [lambda: Step(0.25, 0.5, t0=0.1),
+                                   lambda: Quintic(0.25, 0.75, duration=0.2, t0=0.1),
+                                   lambda: Sine(0.25, amplitude=0.5, frequency=2.5)])
+def test_a_scalar_start_is_a_one_joint_reference(build):
+    """A scalar start pose stands for one joint: every per-joint attribute is (1,), every
+    sample (N, 1), as for a list of one."""
+    ref = build()
+    assert ref.n == 1
+    for name in ("start", "final", "amplitude", "goal", "frequency", "phase"):
+        if hasattr(ref, name):
+            assert getattr(ref, name).shape == (1,), name
+    lo, hi = ref.position_range()
+    assert lo.shape == hi.shape == (1,)
+    t = np.linspace(0.0, 0.4, 5)
+    sample = ref.evaluate(t)
+    for part in sample:
+        assert part.shape == (5, 1)
+    assert sample.q[0, 0] == 0.25  # every reference starts at its start pose at t = 0
