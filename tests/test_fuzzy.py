@@ -871,3 +871,11 @@ def test_a_piece_failing_its_check_is_split(monkeypatch) -> None:
         ref = np.array([exact_reference(d, float(v)) for v in x])
         olo, ohi = d["output"]["universe"]
         np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-10 * (ohi - olo))
+
+
+def test_the_paper_table_has_one_piece_per_input_interval() -> None:
+    """Table 1: the input breakpoints are the vertices k/3 and the crossings (2k + 1)/6 of
+    neighbouring edges, 12 intervals. On each, two adjacent sets fire with h + h' = 1;
+    their edges' lines cross at heights 1/2, 1 (the peaks) and 3/2, and the levels reach
+    1/2 and 1 only at input breakpoints: the aggregate keeps its shape, one piece each."""
+    assert paper_tau_fuzzy().n_pieces == 12

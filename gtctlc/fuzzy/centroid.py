@@ -194,13 +194,13 @@ class ExactCentroid:
 
     # --- the table ----------------------------------------------------------------------
     def _events(self) -> Array:
-        """Inputs at which two moving kinks of the aggregate meet (min implication).
+        """Inputs at which two kinks of the aggregate meet (min implication).
 
-        A moving kink is where a sloped edge of an output set meets a clip level a x + b.
-        The fixed kinks need no events of their own: a moving kink, at height h > 0, reaches
-        a foot only at h = 0 and a peak only at h = 1 (input breakpoints both), stays inside
-        the universe, and passes the crossing of two edges (or a level equal to another)
-        exactly where it meets another moving kink.
+        A kink moves where a sloped edge of an output set meets a clip level a x + b. Two
+        kinks on one level meet where the level passes the crossing of their two lines;
+        kinks on different levels are at different heights, except where the levels are
+        equal: an input breakpoint (two input edges cross), as are the levels 0 and 1 at
+        which a kink reaches a foot or a peak. Kinks never leave the universe.
         """
         out = self._output
         ir, if_ = inverse_widths(out.left, out.peak, out.right)
@@ -213,9 +213,9 @@ class ExactCentroid:
                                                                             out.right[js]])
                 m, y0 = m[np.isfinite(m)], y0[np.isfinite(m)]
                 # kink y = alpha + beta x where a sloped line meets a clip level a x + b
-                alpha, beta = (y0[:, None] + b / m[:, None]).ravel(), (a / m[:, None]).ravel()
-                p, q = np.triu_indices(alpha.size, 1)
-                xs = (alpha[q] - alpha[p]) / (beta[p] - beta[q])
+                alpha, beta = y0[:, None] + b / m[:, None], a / m[:, None]  # (line, level)
+                p, q = np.triu_indices(m.size, 1)  # two lines, the same level
+                xs = ((alpha[q] - alpha[p]) / (beta[p] - beta[q])).ravel()
                 x0, x1 = self._seg_edges[s], self._seg_edges[s + 1]
                 events.append(xs[np.isfinite(xs) & (xs > x0) & (xs < x1)])
         return merge_points(np.concatenate(events), *self._universe)
