@@ -879,3 +879,88 @@ def test_the_paper_table_has_one_piece_per_input_interval() -> None:
     their edges' lines cross at heights 1/2, 1 (the peaks) and 3/2, and the levels reach
     1/2 and 1 only at input breakpoints: the aggregate keeps its shape, one piece each."""
     assert paper_tau_fuzzy().n_pieces == 12
+
+
+_AB = evenly_spaced_sets(["a", "b"], (0.0, 1.0))
+_V = FuzzyVariable("v", (0.0, 1.0), _AB)
+BAD_OBJECTS = {
+    "an infinite universe": (lambda: FuzzyVariable("v", (-math.inf, 1.0), _AB),
+                             "variable 'v': universe [-inf, 1.0] is empty or not finite; "
+                             "expected finite lo < hi"),
+    "a universe of one number": (lambda: FuzzyVariable("v", 5, _AB),
+                                 "variable 'v': universe 5 must be two numbers [lo, hi]"),
+    "a set of text": (lambda: TriangularSet("a", "x", 0, 1),
+                      "set 'a': ('x', 0, 1) must be three numbers"),
+    "a set with None": (lambda: TriangularSet("a", None, 0, 1),
+                        "set 'a': (None, 0, 1) must be three numbers"),
+    "a peak beyond the right foot": (lambda: TriangularSet("a", 0, 2, 1),
+                                     "set 'a': (0.0, 2.0, 1.0) is not a triangle; expected a "
+                                     "str name and finite left <= peak <= right with left < "
+                                     "right"),
+    "a set of zero width": (lambda: TriangularSet("a", 1, 1, 1),
+                            "set 'a': (1.0, 1.0, 1.0) is not a triangle"),
+    "a NaN peak": (lambda: TriangularSet("a", 0, math.nan, 1),
+                   "set 'a': (0.0, nan, 1.0) is not a triangle"),
+    "a name that is not text": (lambda: TriangularSet(1, 0, 1, 2),
+                                "set 1: (0.0, 1.0, 2.0) is not a triangle"),
+    "no sets": (lambda: FuzzyVariable("v", (0, 1), ()),
+                "variable 'v': expected a non-empty sequence of TriangularSet, got ()"),
+    "a set that is not a TriangularSet": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], "b")),
+        "variable 'v': expected a non-empty sequence of TriangularSet, got (TriangularSet("),
+    "duplicate names": (lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("a", 0, 1, 1))),
+                        "variable 'v': duplicate set names in ['a', 'a']"),
+    "a set left of the universe": (
+        lambda: FuzzyVariable("v", (0, 1), (TriangularSet("a", -0.5, 0, 1), _AB[1])),
+        "variable 'v': set 'a' (-0.5, 0.0, 1.0) leaves the universe [0.0, 1.0]"),
+    "a set right of the universe": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("b", 0, 1, 1.5))),
+        "variable 'v': set 'b' (0.0, 1.0, 1.5) leaves the universe [0.0, 1.0]"),
+    "a vertical right edge inside": (
+        lambda: FuzzyVariable("v", (0, 1), (TriangularSet("a", 0, 0.5, 0.5), _AB[1])),
+        "variable 'v': set 'a' (0.0, 0.5, 0.5) has a vertical edge inside the universe "
+        "[0.0, 1.0]; half triangles only on its edges"),
+    "a vertical left edge inside": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("b", 0.5, 0.5, 1))),
+        "variable 'v': set 'b' (0.5, 0.5, 1.0) has a vertical edge inside the universe"),
+    "peaks in the wrong order": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[1], _AB[0])),
+        "variable 'v': set peaks must increase strictly in the order given, but 'b' "
+        "(peak 1.0) comes before 'a' (peak 0.0)"),
+    "an unknown set": (lambda: _V.index("c"), "variable 'v': unknown set 'c'; expected one "
+                                              "of: a, b"),
+    "a misspelt set": (lambda: _V["bb"], "variable 'v': unknown set 'bb' (did you mean 'b'?)"),
+    "an unhashable set name": (lambda: _V.index(["a"]), "variable 'v': unknown set ['a']"),
+    "an output that is not a variable": (lambda: MamdaniSystem(_V, "w", {"a": "a"}),
+                                         "expected two FuzzyVariable, got FuzzyVariable("),
+    "an input that is not a variable": (lambda: MamdaniSystem("w", _V, {"a": "a"}),
+                                        "expected two FuzzyVariable, got 'w', "),
+    "rules as a list": (lambda: MamdaniSystem(_V, _V, [("a", "a")]),
+                        "rules must be a non-empty table {input set: output set}, "
+                        "got [('a', 'a')]"),
+    "no rules": (lambda: MamdaniSystem(_V, _V, {}), "rules must be a non-empty table"),
+    "the upper edge without a rule": (
+        lambda: MamdaniSystem(_V, _V, {"a": "a"}),
+        "input 'v' = 1.0 fires no rule (input sets without a rule: b); every input in "
+        "[0.0, 1.0] must lie inside a ruled set"),
+    "the lower edge without a rule": (lambda: MamdaniSystem(_V, _V, {"b": "a"}),
+                                      "input 'v' = 0.0 fires no rule (input sets without a "
+                                      "rule: a)"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_OBJECTS))
+def test_bad_objects_raise_fuzzy_error_saying_what_is_wrong(case: str) -> None:
+    make, message = BAD_OBJECTS[case]
+    with pytest.raises(FuzzyError, match=re.escape(message)):
+        make()
+
+
+def test_sets_on_the_universe_edges_and_names_are_accepted() -> None:
+    """Feet exactly on the universe's edges, shoulders there, indices by name."""
+    var = FuzzyVariable("v", [0, 1], (TriangularSet("a", 0, 0, 1), TriangularSet("m", 0, 0.5, 1),
+                                      TriangularSet("b", 0, 1, 1)))
+    assert var.universe == (0.0, 1.0) and var.name == "v"
+    assert [var.index(n) for n in ("a", "m", "b")] == [0, 1, 2] and var["m"].peak == 0.5
+    np.testing.assert_array_equal(var.peak, [0.0, 0.5, 1.0])
+    assert not var.peak.flags.writeable
