@@ -964,3 +964,44 @@ def test_sets_on_the_universe_edges_and_names_are_accepted() -> None:
     assert [var.index(n) for n in ("a", "m", "b")] == [0, 1, 2] and var["m"].peak == 0.5
     np.testing.assert_array_equal(var.peak, [0.0, 0.5, 1.0])
     assert not var.peak.flags.writeable
+
+
+def _with_sets(sets: dict, rules: dict) -> dict:
+    return paper_dict(input={"universe": [-1, 1], "sets": sets}, rules=rules)
+
+
+COVERAGE = {
+    "no set at the lower edge": ({"a": [-1, -0.5, 0.5], "b": [-1, 1, 1]}, "= -1.0"),
+    "no set at the upper edge": ({"a": [-1, -1, 1], "b": [-0.5, 0.5, 1]}, "= 1.0"),
+    "two sets that only touch": ({"a": [-1, -1, 0], "b": [0, 1, 1]}, "= 0.0"),
+}
+
+
+@pytest.mark.parametrize("case", list(COVERAGE))
+def test_an_input_firing_no_rule_is_named(case: str) -> None:
+    sets, where = COVERAGE[case]
+    with pytest.raises(FuzzyError, match=re.escape(
+            f"input 'input' {where} fires no rule (the sets leave a gap there); every input "
+            "in [-1.0, 1.0] must lie inside a ruled set")):
+        MamdaniSystem.from_dict(_with_sets(sets, {"a": "LL", "b": "LR"}))
+
+
+def test_overlapping_ruled_sets_may_leave_a_set_without_a_rule() -> None:
+    sets = {"a": [-1, -1, 0.5], "m": [-0.5, 0, 0.6], "b": [-0.5, 1, 1]}
+    system = MamdaniSystem.from_dict(_with_sets(sets, {"b": "LR", "a": "LL"}))
+    rules = system.rules
+    assert list(rules) == ["a", "b"]  # in the input sets' order
+    rules["a"] = "Z"  # a copy
+    assert system.rules == {"a": "LL", "b": "LR"}
+    sets["b"] = [0.55, 1, 1]  # now m is needed on (0.5, 0.55]
+    with pytest.raises(FuzzyError, match=re.escape(
+            "input 'input' = 0.5 fires no rule (input sets without a rule: m)")):
+        MamdaniSystem.from_dict(_with_sets(sets, {"b": "LR", "a": "LL"}))
+
+
+@pytest.mark.parametrize("case", ["paper", "uneven", "many_to_one", "alpha"])
+def test_max_active_rules_counts_the_rules_firing_at_once(case: str) -> None:
+    d = CASES[case]
+    lo, hi = d["input"]["universe"]
+    most = max(len(_fired(d, float(x))) for x in np.linspace(lo, hi, 2001))
+    assert MamdaniSystem.from_dict(d).max_active_rules == most
