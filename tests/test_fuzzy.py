@@ -62,7 +62,7 @@ def many_to_one_dict() -> dict:
 
 
 def uneven_dict(implication: str = "min") -> dict:
-    """Uneven, overlapping sets: up to three rules fire at once; two rules share "B"."""
+    """Uneven, overlapping sets: up to four rules fire at once (on 0 < x < 0.5)."""
     return {
         "input": {"name": "e", "universe": [-2.0, 3.0], "sets": {
             "A": [-2.0, -2.0, 0.5], "B": [-1.5, -0.5, 1.0], "C": [-1.0, 0.2, 2.0],
