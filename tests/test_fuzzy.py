@@ -1005,3 +1005,21 @@ def test_max_active_rules_counts_the_rules_firing_at_once(case: str) -> None:
     lo, hi = d["input"]["universe"]
     most = max(len(_fired(d, float(x))) for x in np.linspace(lo, hi, 2001))
     assert MamdaniSystem.from_dict(d).max_active_rules == most
+
+
+def test_sets_and_variables_store_floats_and_read_only_arrays() -> None:
+    s = TriangularSet("a", 0, 1, np.float32(2))
+    assert all(type(v) is float for v in (s.left, s.peak, s.right))
+    var = FuzzyVariable(7, (np.int64(0), 2), [TriangularSet("z", 0, 0, 1), s,
+                                              TriangularSet("c", 1, 2, 2)])
+    assert var.name == "7" and var.universe == (0.0, 2.0) and var["a"] is s
+    assert all(type(v) is float for v in var.universe)
+    assert isinstance(var.sets, tuple) and var.names == ("z", "a", "c") and len(var) == 3
+    for attr, want in (("left", [0, 0, 1]), ("peak", [0, 1, 2]), ("right", [1, 2, 2])):
+        arr = getattr(var, attr)
+        assert arr.dtype == np.float64 and not arr.flags.writeable
+        np.testing.assert_array_equal(arr, want)
+    mu = var.membership([[0.5, 1.5]])
+    assert mu.shape == (3, 1, 2)
+    np.testing.assert_array_equal(mu[:, 0], [[0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
+    assert var.membership(1.0).shape == (3,)
