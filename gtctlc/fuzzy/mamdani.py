@@ -161,7 +161,8 @@ class MamdaniSystem:
                     bad = reach
                     break
                 reach = max(reach, s.right)
-            if bad is None and (reach < hi or not any(s.peak == hi for s in ruled)):
+            # a set peaking at hi also reaches it: no such set covers reach < hi as well
+            if bad is None and not any(s.peak == hi for s in ruled):
                 bad = reach
         if bad is not None:
             missing = [n for n in self._input.names if n not in self._rules]
