@@ -205,7 +205,7 @@ class ExactCentroid:
         out = self._output
         ir, if_ = inverse_widths(out.left, out.peak, out.right)
         events = [self._seg_edges]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore"):  # parallel lines: an infinite x, dropped
             for s in range(self._seg_edges.size - 1):
                 js = np.unique(self._seg_idx[s])
                 a, b = self._seg_a[s, :js.size], self._seg_b[s, :js.size]

@@ -186,7 +186,7 @@ class MamdaniSystem:
         m, x0 = np.concatenate([ir, -if_]), np.concatenate([inp.left, inp.right])
         m, x0 = m[np.isfinite(m)], x0[np.isfinite(m)]
         i, j = np.triu_indices(m.size, 1)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore"):  # parallel edges: an infinite x, dropped
             cross = (m[i] * x0[i] - m[j] * x0[j]) / (m[i] - m[j])  # two input edges meet
         pts = np.concatenate([inp.left, inp.peak, inp.right, cross])
         edges = merge_points(pts[np.isfinite(pts)], lo, hi)
