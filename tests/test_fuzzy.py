@@ -1023,3 +1023,26 @@ def test_sets_and_variables_store_floats_and_read_only_arrays() -> None:
     assert mu.shape == (3, 1, 2)
     np.testing.assert_array_equal(mu[:, 0], [[0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
     assert var.membership(1.0).shape == (3,)
+
+
+def test_merge_points_sorts_clips_and_drops_near_duplicates() -> None:
+    from gtctlc.fuzzy.sets import merge_points
+
+    got = merge_points(np.array([5e5 + 1e-7, 3e5, 5e5, -7.0, 2e6, 1e6 - 1e-7]), 0.0, 1e6)
+    np.testing.assert_array_equal(got, [0.0, 3e5, 5e5, 1e6])  # 1e-7 < 1e-12 of 1e6
+    np.testing.assert_array_equal(merge_points(np.array([5e5 + 2e-6]), 0.0, 1e6),
+                                  [0.0, 5e5 + 2e-6, 1e6])
+    # exactly 1e-12 of the range above the last point (a power-of-two range: no rounding)
+    span = 2.0**40
+    tol = 1e-12 * span
+    np.testing.assert_array_equal(merge_points(np.array([tol, 2.5 * tol]), 0.0, span),
+                                  [0.0, 2.5 * tol, span])
+
+
+def test_triangle_clips_to_the_unit_interval() -> None:
+    """The helper takes inverse widths, not a peak: steeper ones give a trapezoid, cut at 1."""
+    from gtctlc.fuzzy.sets import triangle
+
+    y = np.array([-1.0, 0.5, 2.0, 5.0, 9.0, 9.5, 11.0])
+    np.testing.assert_array_equal(triangle(y, 0.0, 1.0, 10.0, 1.0),
+                                  [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0])

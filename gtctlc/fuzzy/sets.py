@@ -62,7 +62,7 @@ def check_table(d: Any, keys: Sequence[str], what: str) -> None:
 
 
 def merge_points(points: Array, lo: float, hi: float) -> Array:
-    """Sorted points from lo to hi, near-duplicates (< 1e-12 of the range) dropped."""
+    """Sorted points from lo to hi, each kept more than 1e-12 of the range above the last."""
     tol = 1e-12 * (hi - lo)
     kept = [lo]
     for p in np.unique(np.clip(np.append(points, hi), lo, hi)):
