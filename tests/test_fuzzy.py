@@ -1046,3 +1046,22 @@ def test_triangle_clips_to_the_unit_interval() -> None:
     y = np.array([-1.0, 0.5, 2.0, 5.0, 9.0, 9.5, 11.0])
     np.testing.assert_array_equal(triangle(y, 0.0, 1.0, 10.0, 1.0),
                                   [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0])
+
+
+def test_a_table_with_events_inside_its_segments() -> None:
+    """Inputs A, B, C evenly spaced on [0, 1] (breakpoints 0, 1/4, 1/2, 3/4, 1); outputs
+    P (0, 0.2, 0.8) and Q (0.4, 0.9, 1); rules A, C -> P and B -> Q. P's falling and Q's
+    rising edge cross at y = 32/55, height 4/11; the other crossings of their lines lie at
+    heights 1 (the peaks) or outside [0, 1]. A clip level passes 4/11 at x = 2/11 and 9/11
+    (h_Q) and 7/22 and 15/22 (h_P), where the aggregate changes shape (one level above
+    the crossing, the other reaching it): 4 segments, 4 events inside, 8 pieces."""
+    d = {"input": {"universe": [0.0, 1.0], "evenly_spaced": ["A", "B", "C"]},
+         "output": {"universe": [0.0, 1.0], "sets": {"P": [0.0, 0.2, 0.8],
+                                                    "Q": [0.4, 0.9, 1.0]}},
+         "rules": {"A": "P", "B": "Q", "C": "P"}}
+    system = MamdaniSystem.from_dict(d)
+    assert system.n_pieces == 8
+    dd = system.to_dict()
+    x = np.concatenate([np.linspace(0.0, 1.0, 201), [2 / 11, 9 / 11, 7 / 22, 15 / 22]])
+    ref = np.array([exact_reference(dd, float(v)) for v in x])
+    np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-14)
