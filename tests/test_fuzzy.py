@@ -1065,3 +1065,19 @@ def test_a_table_with_events_inside_its_segments() -> None:
     x = np.concatenate([np.linspace(0.0, 1.0, 201), [2 / 11, 9 / 11, 7 / 22, 15 / 22]])
     ref = np.array([exact_reference(dd, float(v)) for v in x])
     np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-14)
+
+
+def test_a_table_that_cannot_be_fitted_raises_soon(monkeypatch) -> None:
+    """If every check failed (areas that are no polynomials), the pieces would double on
+    every round: construction stops at a cap and says so instead of running for ever."""
+    from gtctlc.fuzzy.centroid import ExactCentroid
+
+    rng = np.random.default_rng(0)
+
+    def noise(self, x):
+        return rng.uniform(1.0, 2.0, x.size), rng.uniform(1.0, 2.0, x.size)
+
+    monkeypatch.setattr(ExactCentroid, "_exact_area_moment", noise)
+    with pytest.raises(RuntimeError, match=re.escape(
+            "gtctlc.fuzzy: could not compile the centroid table")):
+        paper_tau_fuzzy()

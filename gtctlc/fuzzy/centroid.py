@@ -228,7 +228,8 @@ class ExactCentroid:
         fit_a, fit_m = np.linalg.pinv(powers[:, :3]), np.linalg.inv(powers)
         check = _CHECK[:, None] ** np.arange(4)
         y_scale = np.array([1.0, max(map(abs, self._output.universe))])
-        for _ in range(40):
+        cap = 8 * edges.size + 1024  # a check failing everywhere must not double for ever
+        while edges.size <= cap:
             x0, w = edges[:-1], np.diff(edges)
             p = x0.size
             pts = np.concatenate([(x0[:, None] + w[:, None] * _CHEB).ravel(),
@@ -243,7 +244,7 @@ class ExactCentroid:
             if not bad.any():
                 break
             edges = np.sort(np.concatenate([edges, x0[bad] + 0.5 * w[bad]]))
-        else:  # pragma: no cover - would mean the piecewise-polynomial analysis is wrong
+        else:  # the piecewise-polynomial analysis would be wrong
             raise RuntimeError("gtctlc.fuzzy: could not compile the centroid table")
         coef /= w[:, None, None] ** np.arange(4)[None, :, None]  # powers of u = x - x0
         self._table = np.ascontiguousarray(np.vstack([x0, coef[:, :3, 0].T, coef[:, :, 1].T]))
