@@ -194,7 +194,7 @@ class MamdaniSystem:
         h1, h2 = self._heights(x1), self._heights(x2)
         a = (h2 - h1) / (x2 - x1)
         b = h1 - a * x1
-        active = (h1 > 0) | (h2 > 0)  # (n_out, S): sets that fire inside each segment
+        active = h1 > 0  # (n_out, S): a set firing in a segment is > 0 at every inner point
         w1 = inp.membership(x1)[[inp.index(n) for n in self._rules]]
         self._k = int((w1 > 0).sum(axis=0).max())
         n_seg, kk = edges.size - 1, int(active.sum(axis=0).max())
