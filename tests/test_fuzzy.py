@@ -62,7 +62,7 @@ def many_to_one_dict() -> dict:
 
 
 def uneven_dict(implication: str = "min") -> dict:
-    """Uneven, overlapping sets: up to three rules fire at once; two rules share "B"."""
+    """Uneven, overlapping sets: up to four rules fire at once (on 0 < x < 0.5)."""
     return {
         "input": {"name": "e", "universe": [-2.0, 3.0], "sets": {
             "A": [-2.0, -2.0, 0.5], "B": [-1.5, -0.5, 1.0], "C": [-1.0, 0.2, 2.0],
@@ -871,3 +871,213 @@ def test_a_piece_failing_its_check_is_split(monkeypatch) -> None:
         ref = np.array([exact_reference(d, float(v)) for v in x])
         olo, ohi = d["output"]["universe"]
         np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-10 * (ohi - olo))
+
+
+def test_the_paper_table_has_one_piece_per_input_interval() -> None:
+    """Table 1: the input breakpoints are the vertices k/3 and the crossings (2k + 1)/6 of
+    neighbouring edges, 12 intervals. On each, two adjacent sets fire with h + h' = 1;
+    their edges' lines cross at heights 1/2, 1 (the peaks) and 3/2, and the levels reach
+    1/2 and 1 only at input breakpoints: the aggregate keeps its shape, one piece each."""
+    assert paper_tau_fuzzy().n_pieces == 12
+
+
+_AB = evenly_spaced_sets(["a", "b"], (0.0, 1.0))
+_V = FuzzyVariable("v", (0.0, 1.0), _AB)
+BAD_OBJECTS = {
+    "an infinite universe": (lambda: FuzzyVariable("v", (-math.inf, 1.0), _AB),
+                             "variable 'v': universe [-inf, 1.0] is empty or not finite; "
+                             "expected finite lo < hi"),
+    "a universe of one number": (lambda: FuzzyVariable("v", 5, _AB),
+                                 "variable 'v': universe 5 must be two numbers [lo, hi]"),
+    "a set of text": (lambda: TriangularSet("a", "x", 0, 1),
+                      "set 'a': ('x', 0, 1) must be three numbers"),
+    "a set with None": (lambda: TriangularSet("a", None, 0, 1),
+                        "set 'a': (None, 0, 1) must be three numbers"),
+    "a peak beyond the right foot": (lambda: TriangularSet("a", 0, 2, 1),
+                                     "set 'a': (0.0, 2.0, 1.0) is not a triangle; expected a "
+                                     "str name and finite left <= peak <= right with left < "
+                                     "right"),
+    "a set of zero width": (lambda: TriangularSet("a", 1, 1, 1),
+                            "set 'a': (1.0, 1.0, 1.0) is not a triangle"),
+    "a NaN peak": (lambda: TriangularSet("a", 0, math.nan, 1),
+                   "set 'a': (0.0, nan, 1.0) is not a triangle"),
+    "a name that is not text": (lambda: TriangularSet(1, 0, 1, 2),
+                                "set 1: (0.0, 1.0, 2.0) is not a triangle"),
+    "no sets": (lambda: FuzzyVariable("v", (0, 1), ()),
+                "variable 'v': expected a non-empty sequence of TriangularSet, got ()"),
+    "a set that is not a TriangularSet": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], "b")),
+        "variable 'v': expected a non-empty sequence of TriangularSet, got (TriangularSet("),
+    "duplicate names": (lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("a", 0, 1, 1))),
+                        "variable 'v': duplicate set names in ['a', 'a']"),
+    "a set left of the universe": (
+        lambda: FuzzyVariable("v", (0, 1), (TriangularSet("a", -0.5, 0, 1), _AB[1])),
+        "variable 'v': set 'a' (-0.5, 0.0, 1.0) leaves the universe [0.0, 1.0]"),
+    "a set right of the universe": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("b", 0, 1, 1.5))),
+        "variable 'v': set 'b' (0.0, 1.0, 1.5) leaves the universe [0.0, 1.0]"),
+    "a vertical right edge inside": (
+        lambda: FuzzyVariable("v", (0, 1), (TriangularSet("a", 0, 0.5, 0.5), _AB[1])),
+        "variable 'v': set 'a' (0.0, 0.5, 0.5) has a vertical edge inside the universe "
+        "[0.0, 1.0]; half triangles only on its edges"),
+    "a vertical left edge inside": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[0], TriangularSet("b", 0.5, 0.5, 1))),
+        "variable 'v': set 'b' (0.5, 0.5, 1.0) has a vertical edge inside the universe"),
+    "peaks in the wrong order": (
+        lambda: FuzzyVariable("v", (0, 1), (_AB[1], _AB[0])),
+        "variable 'v': set peaks must increase strictly in the order given, but 'b' "
+        "(peak 1.0) comes before 'a' (peak 0.0)"),
+    "an unknown set": (lambda: _V.index("c"), "variable 'v': unknown set 'c'; expected one "
+                                              "of: a, b"),
+    "a misspelt set": (lambda: _V["bb"], "variable 'v': unknown set 'bb' (did you mean 'b'?)"),
+    "an unhashable set name": (lambda: _V.index(["a"]), "variable 'v': unknown set ['a']"),
+    "an output that is not a variable": (lambda: MamdaniSystem(_V, "w", {"a": "a"}),
+                                         "expected two FuzzyVariable, got FuzzyVariable("),
+    "an input that is not a variable": (lambda: MamdaniSystem("w", _V, {"a": "a"}),
+                                        "expected two FuzzyVariable, got 'w', "),
+    "rules as a list": (lambda: MamdaniSystem(_V, _V, [("a", "a")]),
+                        "rules must be a non-empty table {input set: output set}, "
+                        "got [('a', 'a')]"),
+    "no rules": (lambda: MamdaniSystem(_V, _V, {}), "rules must be a non-empty table"),
+    "the upper edge without a rule": (
+        lambda: MamdaniSystem(_V, _V, {"a": "a"}),
+        "input 'v' = 1.0 fires no rule (input sets without a rule: b); every input in "
+        "[0.0, 1.0] must lie inside a ruled set"),
+    "the lower edge without a rule": (lambda: MamdaniSystem(_V, _V, {"b": "a"}),
+                                      "input 'v' = 0.0 fires no rule (input sets without a "
+                                      "rule: a)"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_OBJECTS))
+def test_bad_objects_raise_fuzzy_error_saying_what_is_wrong(case: str) -> None:
+    make, message = BAD_OBJECTS[case]
+    with pytest.raises(FuzzyError, match=re.escape(message)):
+        make()
+
+
+def test_sets_on_the_universe_edges_and_names_are_accepted() -> None:
+    """Feet exactly on the universe's edges, shoulders there, indices by name."""
+    var = FuzzyVariable("v", [0, 1], (TriangularSet("a", 0, 0, 1), TriangularSet("m", 0, 0.5, 1),
+                                      TriangularSet("b", 0, 1, 1)))
+    assert var.universe == (0.0, 1.0) and var.name == "v"
+    assert [var.index(n) for n in ("a", "m", "b")] == [0, 1, 2] and var["m"].peak == 0.5
+    np.testing.assert_array_equal(var.peak, [0.0, 0.5, 1.0])
+    assert not var.peak.flags.writeable
+
+
+def _with_sets(sets: dict, rules: dict) -> dict:
+    return paper_dict(input={"universe": [-1, 1], "sets": sets}, rules=rules)
+
+
+COVERAGE = {
+    "no set at the lower edge": ({"a": [-1, -0.5, 0.5], "b": [-1, 1, 1]}, "= -1.0"),
+    "no set at the upper edge": ({"a": [-1, -1, 1], "b": [-0.5, 0.5, 1]}, "= 1.0"),
+    "two sets that only touch": ({"a": [-1, -1, 0], "b": [0, 1, 1]}, "= 0.0"),
+}
+
+
+@pytest.mark.parametrize("case", list(COVERAGE))
+def test_an_input_firing_no_rule_is_named(case: str) -> None:
+    sets, where = COVERAGE[case]
+    with pytest.raises(FuzzyError, match=re.escape(
+            f"input 'input' {where} fires no rule (the sets leave a gap there); every input "
+            "in [-1.0, 1.0] must lie inside a ruled set")):
+        MamdaniSystem.from_dict(_with_sets(sets, {"a": "LL", "b": "LR"}))
+
+
+def test_overlapping_ruled_sets_may_leave_a_set_without_a_rule() -> None:
+    sets = {"a": [-1, -1, 0.5], "m": [-0.5, 0, 0.6], "b": [-0.5, 1, 1]}
+    system = MamdaniSystem.from_dict(_with_sets(sets, {"b": "LR", "a": "LL"}))
+    rules = system.rules
+    assert list(rules) == ["a", "b"]  # in the input sets' order
+    rules["a"] = "Z"  # a copy
+    assert system.rules == {"a": "LL", "b": "LR"}
+    sets["b"] = [0.55, 1, 1]  # now m is needed on (0.5, 0.55]
+    with pytest.raises(FuzzyError, match=re.escape(
+            "input 'input' = 0.5 fires no rule (input sets without a rule: m)")):
+        MamdaniSystem.from_dict(_with_sets(sets, {"b": "LR", "a": "LL"}))
+
+
+@pytest.mark.parametrize("case", ["paper", "uneven", "many_to_one", "alpha"])
+def test_max_active_rules_counts_the_rules_firing_at_once(case: str) -> None:
+    d = CASES[case]
+    lo, hi = d["input"]["universe"]
+    most = max(len(_fired(d, float(x))) for x in np.linspace(lo, hi, 2001))
+    assert MamdaniSystem.from_dict(d).max_active_rules == most
+
+
+def test_sets_and_variables_store_floats_and_read_only_arrays() -> None:
+    s = TriangularSet("a", 0, 1, np.float32(2))
+    assert all(type(v) is float for v in (s.left, s.peak, s.right))
+    var = FuzzyVariable(7, (np.int64(0), 2), [TriangularSet("z", 0, 0, 1), s,
+                                              TriangularSet("c", 1, 2, 2)])
+    assert var.name == "7" and var.universe == (0.0, 2.0) and var["a"] is s
+    assert all(type(v) is float for v in var.universe)
+    assert isinstance(var.sets, tuple) and var.names == ("z", "a", "c") and len(var) == 3
+    for attr, want in (("left", [0, 0, 1]), ("peak", [0, 1, 2]), ("right", [1, 2, 2])):
+        arr = getattr(var, attr)
+        assert arr.dtype == np.float64 and not arr.flags.writeable
+        np.testing.assert_array_equal(arr, want)
+    mu = var.membership([[0.5, 1.5]])
+    assert mu.shape == (3, 1, 2)
+    np.testing.assert_array_equal(mu[:, 0], [[0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
+    assert var.membership(1.0).shape == (3,)
+
+
+def test_merge_points_sorts_clips_and_drops_near_duplicates() -> None:
+    from gtctlc.fuzzy.sets import merge_points
+
+    got = merge_points(np.array([5e5 + 1e-7, 3e5, 5e5, -7.0, 2e6, 1e6 - 1e-7]), 0.0, 1e6)
+    np.testing.assert_array_equal(got, [0.0, 3e5, 5e5, 1e6])  # 1e-7 < 1e-12 of 1e6
+    np.testing.assert_array_equal(merge_points(np.array([5e5 + 2e-6]), 0.0, 1e6),
+                                  [0.0, 5e5 + 2e-6, 1e6])
+    # exactly 1e-12 of the range above the last point (a power-of-two range: no rounding)
+    span = 2.0**40
+    tol = 1e-12 * span
+    np.testing.assert_array_equal(merge_points(np.array([tol, 2.5 * tol]), 0.0, span),
+                                  [0.0, 2.5 * tol, span])
+
+
+def test_triangle_clips_to_the_unit_interval() -> None:
+    """The helper takes inverse widths, not a peak: steeper ones give a trapezoid, cut at 1."""
+    from gtctlc.fuzzy.sets import triangle
+
+    y = np.array([-1.0, 0.5, 2.0, 5.0, 9.0, 9.5, 11.0])
+    np.testing.assert_array_equal(triangle(y, 0.0, 1.0, 10.0, 1.0),
+                                  [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0])
+
+
+def test_a_table_with_events_inside_its_segments() -> None:
+    """Inputs A, B, C evenly spaced on [0, 1] (breakpoints 0, 1/4, 1/2, 3/4, 1); outputs
+    P (0, 0.2, 0.8) and Q (0.4, 0.9, 1); rules A, C -> P and B -> Q. P's falling and Q's
+    rising edge cross at y = 32/55, height 4/11; the other crossings of their lines lie at
+    heights 1 (the peaks) or outside [0, 1]. A clip level passes 4/11 at x = 2/11 and 9/11
+    (h_Q) and 7/22 and 15/22 (h_P), where the aggregate changes shape (one level above
+    the crossing, the other reaching it): 4 segments, 4 events inside, 8 pieces."""
+    d = {"input": {"universe": [0.0, 1.0], "evenly_spaced": ["A", "B", "C"]},
+         "output": {"universe": [0.0, 1.0], "sets": {"P": [0.0, 0.2, 0.8],
+                                                    "Q": [0.4, 0.9, 1.0]}},
+         "rules": {"A": "P", "B": "Q", "C": "P"}}
+    system = MamdaniSystem.from_dict(d)
+    assert system.n_pieces == 8
+    dd = system.to_dict()
+    x = np.concatenate([np.linspace(0.0, 1.0, 201), [2 / 11, 9 / 11, 7 / 22, 15 / 22]])
+    ref = np.array([exact_reference(dd, float(v)) for v in x])
+    np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-14)
+
+
+def test_a_table_that_cannot_be_fitted_raises_soon(monkeypatch) -> None:
+    """If every check failed (areas that are no polynomials), the pieces would double on
+    every round: construction stops at a cap and says so instead of running for ever."""
+    from gtctlc.fuzzy.centroid import ExactCentroid
+
+    rng = np.random.default_rng(0)
+
+    def noise(self, x):
+        return rng.uniform(1.0, 2.0, x.size), rng.uniform(1.0, 2.0, x.size)
+
+    monkeypatch.setattr(ExactCentroid, "_exact_area_moment", noise)
+    with pytest.raises(RuntimeError, match=re.escape(
+            "gtctlc.fuzzy: could not compile the centroid table")):
+        paper_tau_fuzzy()

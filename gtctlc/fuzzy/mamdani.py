@@ -161,7 +161,8 @@ class MamdaniSystem:
                     bad = reach
                     break
                 reach = max(reach, s.right)
-            if bad is None and (reach < hi or not any(s.peak == hi for s in ruled)):
+            # a set peaking at hi also reaches it: no such set covers reach < hi as well
+            if bad is None and not any(s.peak == hi for s in ruled):
                 bad = reach
         if bad is not None:
             missing = [n for n in self._input.names if n not in self._rules]
@@ -185,7 +186,7 @@ class MamdaniSystem:
         m, x0 = np.concatenate([ir, -if_]), np.concatenate([inp.left, inp.right])
         m, x0 = m[np.isfinite(m)], x0[np.isfinite(m)]
         i, j = np.triu_indices(m.size, 1)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore"):  # parallel edges: an infinite x, dropped
             cross = (m[i] * x0[i] - m[j] * x0[j]) / (m[i] - m[j])  # two input edges meet
         pts = np.concatenate([inp.left, inp.peak, inp.right, cross])
         edges = merge_points(pts[np.isfinite(pts)], lo, hi)
@@ -193,7 +194,7 @@ class MamdaniSystem:
         h1, h2 = self._heights(x1), self._heights(x2)
         a = (h2 - h1) / (x2 - x1)
         b = h1 - a * x1
-        active = (h1 > 0) | (h2 > 0)  # (n_out, S): sets that fire inside each segment
+        active = h1 > 0  # (n_out, S): a set firing in a segment is > 0 at every inner point
         w1 = inp.membership(x1)[[inp.index(n) for n in self._rules]]
         self._k = int((w1 > 0).sum(axis=0).max())
         n_seg, kk = edges.size - 1, int(active.sum(axis=0).max())
