@@ -505,3 +505,66 @@ def test_rk4_takes_one_textbook_step_per_advance_by_default(puma):
         for b, robot in enumerate(plants):
             want = _rk4_member(robot, x0[:, b], u[b], 0.01 * steps, steps)
             np.testing.assert_allclose(rk4.x[:, b], want, rtol=0, atol=1e-13)
+
+
+def test_an_integer_disturbance_is_taken_as_float_newton_metres(planar2):
+    """A disturbance given as whole N·m (an int array) is kept as float64 in the member
+    and gives the run of the same float disturbance."""
+    s = SimulationSettings(duration=0.02, control_dt=0.01, saturate=False)
+    d_int = np.array([[1, 2], [0, -3], [0, 0]])
+    got = simulate_batch(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                         disturbance=[d_int])
+    want = simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                    disturbance=d_int.astype(float))
+    assert got.members[0].disturbance.dtype == np.float64
+    np.testing.assert_array_equal(got.members[0].disturbance, d_int)
+    assert _max_difference(got.trace(0), want) == 0.0
+
+
+def test_a_batch_shares_one_reference_row_and_names_the_step_scenario(puma):
+    """With one reference for all members, q_d and q̇_d are stored once, (N+1, 1, n); with
+    a reference per member, (N+1, B, n). An unnamed batch's scenario is "step"."""
+    s = SimulationSettings(duration=0.01)
+    ref = Step(PUMA_HOME, 1.0)
+    ctrls = [CTC(puma, kp=k) for k in (50.0, 80.0, 120.0)]
+    shared = simulate_batch(puma, ctrls, ref, s)
+    want = ref.evaluate(s.times)
+    for a, w in ((shared.q_d, want.q), (shared.v_d, want.v)):
+        assert a.shape == (s.n_steps + 1, 1, 3)
+        np.testing.assert_array_equal(a[:, 0], w)
+    own = simulate_batch(puma, ctrls, [ref, Step(PUMA_HOME, 0.5), ref], s)
+    assert own.q_d.shape == own.v_d.shape == (s.n_steps + 1, 3, 3)
+    assert [tr.scenario for tr in shared] == ["step"] * 3
+
+
+def test_a_batch_starts_from_the_given_velocities(puma):
+    """v0 given per member, (B, n), is each member's first recorded q̇, and each member is
+    then the run that starts there alone."""
+    s = SimulationSettings(duration=0.01)
+    ref = Step(PUMA_HOME, 1.0)
+    v0 = np.array([[0.5, -1.0, 2.0], [-0.3, 0.0, 1.0]])
+    batch = simulate_batch(puma, CTC(puma), ref, s, v0=v0)
+    np.testing.assert_array_equal(batch.v[0], v0)
+    for b in range(2):
+        assert _max_difference(batch.trace(b), simulate(puma, CTC(puma), ref, s, v0=v0[b])) == 0
+
+
+def test_a_prebuilt_batch_plant_runs_its_robots(puma):
+    """A BatchPlant built once gives the same runs as its list of Robots."""
+    from gtctlc.sim.plant import BatchPlant
+
+    s = SimulationSettings(duration=0.02)
+    ref = Step(PUMA_HOME, 1.0)
+    robots = [puma, puma.perturbed(mass_scale=1.3)]
+    built = simulate_batch(BatchPlant(robots), CTC(puma), ref, s)
+    listed = simulate_batch(robots, CTC(puma), ref, s)
+    assert [m.plant for m in built.members] == robots
+    for b in range(2):
+        assert _max_difference(built.trace(b), listed.trace(b)) == 0.0
+
+
+def test_the_thread_count_is_checked_by_the_plant(puma):
+    """threads goes to the plant's Pinocchio calls, which refuse more threads than CPUs."""
+    with pytest.raises(ArgumentError, match="threads = 100000"):
+        simulate_batch(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                       threads=100000)
