@@ -568,3 +568,51 @@ def test_the_thread_count_is_checked_by_the_plant(puma):
     with pytest.raises(ArgumentError, match="threads = 100000"):
         simulate_batch(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
                        threads=100000)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"q0": [0.1, 0.2]}, r"^q0 has 2 values; expected 3 values, one per joint "
+                         r"\(joint1, joint2, joint3\)$"),
+    ({"q0": [0.1]}, r"^q0 has 1 values; expected 3 values, one per joint "
+                    r"\(joint1, joint2, joint3\)$"),
+    ({"q0": 0.1}, r"^q0 has 1 values; expected 3 values, one per joint"),
+    ({"v0": [0.1, 0.2, 0.3, 0.4]}, r"^v0 has 4 values; expected 3 values, one per joint"),
+    ({"v0": np.zeros((2, 4))}, r"^v0 has 4 values; expected 3 values, one per joint"),
+])
+def test_an_initial_state_of_the_wrong_length_is_a_shape_error_naming_the_joints(
+        puma, kwargs, match):
+    """q0 and v0 take exactly one value per joint (no scalar broadcast), a ShapeError
+    naming the joints otherwise."""
+    with pytest.raises(ShapeError, match=match):
+        simulate_batch(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                       **kwargs)
+
+
+@pytest.mark.parametrize("q0", [[True, False, True], ["a", "b", "c"]])
+def test_an_initial_state_that_is_not_numbers_is_an_argument_error(puma, q0):
+    with pytest.raises(ArgumentError, match="q0 = .* is not a number or list of numbers"):
+        simulate(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                 q0=q0)
+
+
+def test_a_batch_result_has_the_documented_shapes(puma):
+    """t (N+1,), X (N+1, 2, B, n), tau_cmd and tau (N+1, B, n), limit (B, n)."""
+    s = SimulationSettings(duration=0.01)
+    batch = simulate_batch(puma, [CTC(puma, kp=k) for k in (50.0, 80.0)], Step(PUMA_HOME, 1.0), s)
+    N = s.n_steps
+    assert batch.t.shape == (N + 1,) and batch.X.shape == (N + 1, 2, 2, 3)
+    assert batch.tau_cmd.shape == batch.tau.shape == (N + 1, 2, 3)
+    assert batch.limit.shape == (2, 3) and len(batch) == 2
+
+
+class Ragged(Step):
+    """A reference breaking its contract: q̇_d has one row fewer than the time grid."""
+
+    def evaluate(self, t):
+        q, v, a = super().evaluate(t)
+        return type(super().evaluate(t))(q, v[:-1], a)
+
+
+def test_a_reference_whose_rows_do_not_match_is_an_error_not_a_shorter_run(puma):
+    with pytest.raises(ValueError, match="zip"):
+        simulate(puma, CTC(puma), Ragged(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))

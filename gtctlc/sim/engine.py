@@ -254,7 +254,7 @@ def _initial_state(members: list[Member], q0, v0) -> np.ndarray:
         for b, row in enumerate(rows):
             if id(row) not in checked:
                 checked[id(row)] = joint_vector(
-                    np.asarray(row, dtype=float).reshape(-1), n, name, error=ArgumentError,
+                    np.asarray(row).reshape(-1), n, name, error=ArgumentError,
                     shape_error=ShapeError, names=names, broadcast=False)
             x0[i, b] = checked[id(row)]
     return x0
