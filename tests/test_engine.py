@@ -616,3 +616,69 @@ class Ragged(Step):
 def test_a_reference_whose_rows_do_not_match_is_an_error_not_a_shorter_run(puma):
     with pytest.raises(ValueError, match="zip"):
         simulate(puma, CTC(puma), Ragged(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))
+
+
+class NaNAt(Controller):
+    """τ = 0, except a NaN torque at sample j alone (t_j = j·dt)."""
+
+    def __init__(self, n, j, dt):
+        super().__init__(n, f"nan-at-{j}")
+        self.j, self.dt = j, dt
+
+    def torque(self, t, q, v, ref):
+        return np.full(q.shape, np.nan if round(t / self.dt) == self.j else 0.0)
+
+
+BOUNDARY_SAMPLES = [0, 1, 62, 63, 64, 65, 66, 127, 128, 129, 130, 191, 192, 193, 199, 200]
+
+
+@pytest.mark.parametrize("j", BOUNDARY_SAMPLES)
+def test_a_bad_torque_stops_the_run_at_its_sample_wherever_the_checks_fall(planar2, j):
+    """The engine checks the recorded samples in blocks; a NaN torque computed at sample j
+    is found as such, at t_j, whether j is inside a block, on its edge or the last one:
+    the trace holds samples 0 … j − 1."""
+    s = SimulationSettings(duration=0.2, saturate=False)
+    batch = simulate_batch(planar2, NaNAt(2, j, s.control_dt), Step(np.zeros(2), 0.0), s)
+    found = batch.diverged[0]
+    assert (found.k, found.joint, found.time) == (j, 0, s.times[j])
+    assert found.why.startswith("controller torque is not finite")
+    assert batch.trace(0).t.size == j
+
+
+@pytest.mark.parametrize("j", [k for k in BOUNDARY_SAMPLES if k > 0])
+def test_a_state_out_of_bounds_stops_the_run_at_its_sample_wherever_the_checks_fall(
+        planar2, j):
+    """A 1e9 N·m kick over period j − 1 sends q̇ past the sane bound at sample j exactly;
+    the run stops there (its own batch member, next to one that goes on)."""
+    s = SimulationSettings(duration=0.2, saturate=False)
+    kick = np.zeros((s.n_steps + 1, 2))
+    kick[j - 1, 1] = 1e9
+    batch = simulate_batch(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                           disturbance=[None, kick])
+    assert list(batch.diverged) == [1]
+    found = batch.diverged[1]
+    assert found.k == j and "sane bound" in found.why
+    assert np.all(np.abs(batch.trace(1).v) <= s.max_velocity)
+    assert batch.trace(1).t.size == j and batch.trace(0).t.size == s.n_steps + 1
+
+
+def test_a_start_outside_the_sane_bound_stops_at_sample_zero(planar2):
+    s = SimulationSettings(duration=0.01, max_position=10.0)
+    with pytest.raises(SimulationDiverged, match="sane bound") as info:
+        simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s, q0=[0.0, 12.0])
+    assert info.value.time == 0.0 and info.value.joint == "joint2"
+    assert info.value.trace.t.size == 0
+
+
+class Meddler(Controller):
+    """A controller that tries to write into the measured state."""
+
+    def torque(self, t, q, v, ref):
+        q[:] = 0.0
+        return np.zeros(q.shape)
+
+
+def test_a_controller_cannot_write_into_the_state(planar2):
+    with pytest.raises(ValueError, match="read-only"):
+        simulate(planar2, Meddler(2, "meddler"), Step(np.zeros(2), 0.0),
+                 SimulationSettings(duration=0.01), q0=[0.1, 0.2])

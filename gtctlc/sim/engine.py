@@ -180,7 +180,7 @@ def _loop(law: Controller, integrator: Integrator, refs: list[RefSample],
         copyto(x_rows[k], x)
         if k - last >= CHECK_EVERY:
             watch.check(last, k + 1)
-            last = k + 1
+            last = k  # torque k is computed below: the next block starts with it
         copyto(cmd_rows[k], torque(times[k], q, v, refs[k]))
         if k < N:
             minimum(cmd_rows[k], limit, out=U)
