@@ -318,6 +318,12 @@ def test_the_adaptive_integrator_runs_members_alone_too(puma):
     (lambda p, c, r, s: simulate(p, c, r, s, v0=np.zeros((4, 3))), ShapeError,
      r"^v0 has shape \(4, 3\); a single run takes one value per joint"),
     (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError, "at least one member"),
+    (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError,
+     "^a batch needs at least one member; got empty sequences$"),
+    (lambda p, c, r, s: simulate(p, c, Step(np.zeros(2), 0.0), s), ShapeError,
+     r"^controller 'CTC' has 3 joints and the reference 2; the plant 'puma560_3dof' has 3$"),
+    (lambda p, c, r, s: simulate(p, Constant([0.0] * 2), r, s), ShapeError,
+     r"^controller 'const' has 2 joints and the reference 3; the plant 'puma560_3dof' has 3$"),
 ])
 def test_bad_batches_are_errors_that_say_what_was_expected(puma, call, error, match):
     with pytest.raises(error, match=match):
@@ -682,3 +688,27 @@ def test_a_controller_cannot_write_into_the_state(planar2):
     with pytest.raises(ValueError, match="read-only"):
         simulate(planar2, Meddler(2, "meddler"), Step(np.zeros(2), 0.0),
                  SimulationSettings(duration=0.01), q0=[0.1, 0.2])
+
+
+def test_a_member_with_another_joint_count_than_the_first_is_named(puma, planar2):
+    """Each member consistent in itself, but the second arm has 2 joints, the first 3."""
+    with pytest.raises(ShapeError, match=r"^controller 'const' has 2 joints and the reference "
+                       r"2; the plant 'planar2' has 2 \(and the first plant 3\)$"):
+        simulate_batch([puma, planar2], [Constant([0.0] * 3), Constant([0.0] * 2)],
+                       [Step(PUMA_HOME, 0.0), Step(np.zeros(2), 0.0)],
+                       SimulationSettings(duration=0.01))
+
+
+def test_singles_make_one_member_and_a_3d_disturbance_array_is_one_row_per_member(puma):
+    """Nothing given per member: a batch of one. A (B, N+1, n) disturbance array is B
+    members' disturbances, as the list of its rows is."""
+    s = SimulationSettings(duration=0.02)
+    ref = Step(PUMA_HOME, 1.0)
+    assert len(simulate_batch(puma, CTC(puma), ref, s)) == 1
+    dist = np.random.default_rng(3).normal(0.0, 10.0, (2, s.n_steps + 1, 3))
+    as_array = simulate_batch(puma, CTC(puma), ref, s, disturbance=dist)
+    as_list = simulate_batch(puma, CTC(puma), ref, s, disturbance=list(dist))
+    assert len(as_array) == 2
+    for b in range(2):
+        np.testing.assert_array_equal(as_array.trace(b).tau_dist, dist[b])
+        assert _max_difference(as_array.trace(b), as_list.trace(b)) == 0.0

@@ -193,15 +193,17 @@ def _loop(law: Controller, integrator: Integrator, refs: list[RefSample],
     watch.check(last, N + 2)
 
 
-def _is_many(value, single: type | tuple[type, ...]) -> bool:
-    return isinstance(value, Sequence) and not isinstance(value, single | str)
+def _is_many(value) -> bool:
+    """One value per member (a sequence, not a string); Robot, Controller and Reference
+    are not sequences."""
+    return isinstance(value, Sequence) and not isinstance(value, str)
 
 
 def _members(plants, controllers, reference, disturbance, scenario, q0, v0,
              s: SimulationSettings) -> list[Member]:
     """Every member's plant, controller, reference, scenario and disturbance, checked."""
-    many = {"plants": _is_many(plants, Robot), "controllers": _is_many(controllers, Controller),
-            "reference": _is_many(reference, Reference), "scenario": _is_many(scenario, str),
+    many = {"plants": _is_many(plants), "controllers": _is_many(controllers),
+            "reference": _is_many(reference), "scenario": _is_many(scenario),
             "disturbance": disturbance is not None and (
                 not isinstance(disturbance, np.ndarray) or disturbance.ndim == 3),
             "q0": np.ndim(q0) == 2, "v0": np.ndim(v0) == 2}
