@@ -712,3 +712,12 @@ def test_singles_make_one_member_and_a_3d_disturbance_array_is_one_row_per_membe
     for b in range(2):
         np.testing.assert_array_equal(as_array.trace(b).tau_dist, dist[b])
         assert _max_difference(as_array.trace(b), as_list.trace(b)) == 0.0
+
+
+def test_a_bad_torque_stops_an_adaptive_run_at_its_sample_too(planar2):
+    """With integrator="scipy" a NaN torque is not handed to solve_ivp (which would shrink
+    its step forever): the run stops at the torque's sample."""
+    s = SimulationSettings(duration=0.01, saturate=False, integrator="scipy")
+    batch = simulate_batch(planar2, NaNAt(2, 3, s.control_dt), Step(np.zeros(2), 0.0), s)
+    found = batch.diverged[0]
+    assert found.k == 3 and found.why.startswith("controller torque is not finite")

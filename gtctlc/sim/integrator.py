@@ -94,8 +94,8 @@ class AdaptiveDOP853(Integrator):
     """SciPy's DOP853 over each control period, member by member.
 
     Each member's plant is its own Robot's :meth:`~gtctlc.robot.Robot.forward_dynamics`
-    (friction included). Members whose state is no longer finite are left as they are
-    (the engine stops them at its next check).
+    (friction included). Members whose state or held torque is no longer finite are left
+    as they are (the engine stops them at its next check).
     """
 
     def __init__(self, plant: BatchPlant, u: np.ndarray, settings: SimulationSettings) -> None:
@@ -107,8 +107,8 @@ class AdaptiveDOP853(Integrator):
 
         s, n = self.settings, self.plant.n
         for b, robot in enumerate(self.plant.robots):
-            if not np.all(np.isfinite(self.x[:, b])):
-                continue
+            if not (np.all(np.isfinite(self.x[:, b])) and np.all(np.isfinite(self.u[b]))):
+                continue  # solve_ivp would shrink its step forever on NaN derivatives
 
             def f(_t, y, tau, robot=robot):
                 return np.concatenate([y[n:], robot.forward_dynamics(y[:n], y[n:], tau)])
