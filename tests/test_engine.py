@@ -721,3 +721,17 @@ def test_a_bad_torque_stops_an_adaptive_run_at_its_sample_too(planar2):
     batch = simulate_batch(planar2, NaNAt(2, 3, s.control_dt), Step(np.zeros(2), 0.0), s)
     found = batch.diverged[0]
     assert found.k == 3 and found.why.startswith("controller torque is not finite")
+
+
+def test_make_integrator_follows_the_settings(puma):
+    """"rk4" (the default) gives RK4 with the settings' substeps of control_dt / substeps,
+    "scipy" the adaptive DOP853."""
+    from gtctlc.sim.integrator import RK4, AdaptiveDOP853, make_integrator
+    from gtctlc.sim.plant import BatchPlant
+
+    plant, u = BatchPlant([puma]), np.zeros((1, 3))
+    rk4 = make_integrator(plant, u, SimulationSettings(control_dt=2e-3, plant_dt=5e-4))
+    assert type(rk4) is RK4 and len(rk4.substeps) == 4
+    np.testing.assert_array_equal(rk4.h, 5e-4)
+    assert type(make_integrator(plant, u, SimulationSettings(integrator="scipy"))) is (
+        AdaptiveDOP853)
