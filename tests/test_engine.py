@@ -318,6 +318,12 @@ def test_the_adaptive_integrator_runs_members_alone_too(puma):
     (lambda p, c, r, s: simulate(p, c, r, s, v0=np.zeros((4, 3))), ShapeError,
      r"^v0 has shape \(4, 3\); a single run takes one value per joint"),
     (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError, "at least one member"),
+    (lambda p, c, r, s: simulate_batch(p, [], r, s), ShapeError,
+     "^a batch needs at least one member; got empty sequences$"),
+    (lambda p, c, r, s: simulate(p, c, Step(np.zeros(2), 0.0), s), ShapeError,
+     r"^controller 'CTC' has 3 joints and the reference 2; the plant 'puma560_3dof' has 3$"),
+    (lambda p, c, r, s: simulate(p, Constant([0.0] * 2), r, s), ShapeError,
+     r"^controller 'const' has 2 joints and the reference 3; the plant 'puma560_3dof' has 3$"),
 ])
 def test_bad_batches_are_errors_that_say_what_was_expected(puma, call, error, match):
     with pytest.raises(error, match=match):
@@ -505,3 +511,227 @@ def test_rk4_takes_one_textbook_step_per_advance_by_default(puma):
         for b, robot in enumerate(plants):
             want = _rk4_member(robot, x0[:, b], u[b], 0.01 * steps, steps)
             np.testing.assert_allclose(rk4.x[:, b], want, rtol=0, atol=1e-13)
+
+
+def test_an_integer_disturbance_is_taken_as_float_newton_metres(planar2):
+    """A disturbance given as whole N·m (an int array) is kept as float64 in the member
+    and gives the run of the same float disturbance."""
+    s = SimulationSettings(duration=0.02, control_dt=0.01, saturate=False)
+    d_int = np.array([[1, 2], [0, -3], [0, 0]])
+    got = simulate_batch(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                         disturbance=[d_int])
+    want = simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                    disturbance=d_int.astype(float))
+    assert got.members[0].disturbance.dtype == np.float64
+    np.testing.assert_array_equal(got.members[0].disturbance, d_int)
+    assert _max_difference(got.trace(0), want) == 0.0
+
+
+def test_a_batch_shares_one_reference_row_and_names_the_step_scenario(puma):
+    """With one reference for all members, q_d and q̇_d are stored once, (N+1, 1, n); with
+    a reference per member, (N+1, B, n). An unnamed batch's scenario is "step"."""
+    s = SimulationSettings(duration=0.01)
+    ref = Step(PUMA_HOME, 1.0)
+    ctrls = [CTC(puma, kp=k) for k in (50.0, 80.0, 120.0)]
+    shared = simulate_batch(puma, ctrls, ref, s)
+    want = ref.evaluate(s.times)
+    for a, w in ((shared.q_d, want.q), (shared.v_d, want.v)):
+        assert a.shape == (s.n_steps + 1, 1, 3)
+        np.testing.assert_array_equal(a[:, 0], w)
+    own = simulate_batch(puma, ctrls, [ref, Step(PUMA_HOME, 0.5), ref], s)
+    assert own.q_d.shape == own.v_d.shape == (s.n_steps + 1, 3, 3)
+    assert [tr.scenario for tr in shared] == ["step"] * 3
+
+
+def test_a_batch_starts_from_the_given_velocities(puma):
+    """v0 given per member, (B, n), is each member's first recorded q̇, and each member is
+    then the run that starts there alone."""
+    s = SimulationSettings(duration=0.01)
+    ref = Step(PUMA_HOME, 1.0)
+    v0 = np.array([[0.5, -1.0, 2.0], [-0.3, 0.0, 1.0]])
+    batch = simulate_batch(puma, CTC(puma), ref, s, v0=v0)
+    np.testing.assert_array_equal(batch.v[0], v0)
+    for b in range(2):
+        assert _max_difference(batch.trace(b), simulate(puma, CTC(puma), ref, s, v0=v0[b])) == 0
+
+
+def test_a_prebuilt_batch_plant_runs_its_robots(puma):
+    """A BatchPlant built once gives the same runs as its list of Robots."""
+    from gtctlc.sim.plant import BatchPlant
+
+    s = SimulationSettings(duration=0.02)
+    ref = Step(PUMA_HOME, 1.0)
+    robots = [puma, puma.perturbed(mass_scale=1.3)]
+    built = simulate_batch(BatchPlant(robots), CTC(puma), ref, s)
+    listed = simulate_batch(robots, CTC(puma), ref, s)
+    assert [m.plant for m in built.members] == robots
+    for b in range(2):
+        assert _max_difference(built.trace(b), listed.trace(b)) == 0.0
+
+
+def test_the_thread_count_is_checked_by_the_plant(puma):
+    """threads goes to the plant's Pinocchio calls, which refuse more threads than CPUs."""
+    with pytest.raises(ArgumentError, match="threads = 100000"):
+        simulate_batch(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                       threads=100000)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"q0": [0.1, 0.2]}, r"^q0 has 2 values; expected 3 values, one per joint "
+                         r"\(joint1, joint2, joint3\)$"),
+    ({"q0": [0.1]}, r"^q0 has 1 values; expected 3 values, one per joint "
+                    r"\(joint1, joint2, joint3\)$"),
+    ({"q0": 0.1}, r"^q0 has 1 values; expected 3 values, one per joint"),
+    ({"v0": [0.1, 0.2, 0.3, 0.4]}, r"^v0 has 4 values; expected 3 values, one per joint"),
+    ({"v0": np.zeros((2, 4))}, r"^v0 has 4 values; expected 3 values, one per joint"),
+])
+def test_an_initial_state_of_the_wrong_length_is_a_shape_error_naming_the_joints(
+        puma, kwargs, match):
+    """q0 and v0 take exactly one value per joint (no scalar broadcast), a ShapeError
+    naming the joints otherwise."""
+    with pytest.raises(ShapeError, match=match):
+        simulate_batch(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                       **kwargs)
+
+
+@pytest.mark.parametrize("q0", [[True, False, True], ["a", "b", "c"]])
+def test_an_initial_state_that_is_not_numbers_is_an_argument_error(puma, q0):
+    with pytest.raises(ArgumentError, match="q0 = .* is not a number or list of numbers"):
+        simulate(puma, CTC(puma), Step(PUMA_HOME, 0.0), SimulationSettings(duration=0.01),
+                 q0=q0)
+
+
+def test_a_batch_result_has_the_documented_shapes(puma):
+    """t (N+1,), X (N+1, 2, B, n), tau_cmd and tau (N+1, B, n), limit (B, n)."""
+    s = SimulationSettings(duration=0.01)
+    batch = simulate_batch(puma, [CTC(puma, kp=k) for k in (50.0, 80.0)], Step(PUMA_HOME, 1.0), s)
+    N = s.n_steps
+    assert batch.t.shape == (N + 1,) and batch.X.shape == (N + 1, 2, 2, 3)
+    assert batch.tau_cmd.shape == batch.tau.shape == (N + 1, 2, 3)
+    assert batch.limit.shape == (2, 3) and len(batch) == 2
+
+
+class Ragged(Step):
+    """A reference breaking its contract: q̇_d has one row fewer than the time grid."""
+
+    def evaluate(self, t):
+        q, v, a = super().evaluate(t)
+        return type(super().evaluate(t))(q, v[:-1], a)
+
+
+def test_a_reference_whose_rows_do_not_match_is_an_error_not_a_shorter_run(puma):
+    with pytest.raises(ValueError, match="zip"):
+        simulate(puma, CTC(puma), Ragged(PUMA_HOME, 0.0), SimulationSettings(duration=0.01))
+
+
+class NaNAt(Controller):
+    """τ = 0, except a NaN torque at sample j alone (t_j = j·dt)."""
+
+    def __init__(self, n, j, dt):
+        super().__init__(n, f"nan-at-{j}")
+        self.j, self.dt = j, dt
+
+    def torque(self, t, q, v, ref):
+        return np.full(q.shape, np.nan if round(t / self.dt) == self.j else 0.0)
+
+
+BOUNDARY_SAMPLES = [0, 1, 62, 63, 64, 65, 66, 127, 128, 129, 130, 191, 192, 193, 199, 200]
+
+
+@pytest.mark.parametrize("j", BOUNDARY_SAMPLES)
+def test_a_bad_torque_stops_the_run_at_its_sample_wherever_the_checks_fall(planar2, j):
+    """The engine checks the recorded samples in blocks; a NaN torque computed at sample j
+    is found as such, at t_j, whether j is inside a block, on its edge or the last one:
+    the trace holds samples 0 … j − 1."""
+    s = SimulationSettings(duration=0.2, saturate=False)
+    batch = simulate_batch(planar2, NaNAt(2, j, s.control_dt), Step(np.zeros(2), 0.0), s)
+    found = batch.diverged[0]
+    assert (found.k, found.joint, found.time) == (j, 0, s.times[j])
+    assert found.why.startswith("controller torque is not finite")
+    assert batch.trace(0).t.size == j
+
+
+@pytest.mark.parametrize("j", [k for k in BOUNDARY_SAMPLES if k > 0])
+def test_a_state_out_of_bounds_stops_the_run_at_its_sample_wherever_the_checks_fall(
+        planar2, j):
+    """A 1e9 N·m kick over period j − 1 sends q̇ past the sane bound at sample j exactly;
+    the run stops there (its own batch member, next to one that goes on)."""
+    s = SimulationSettings(duration=0.2, saturate=False)
+    kick = np.zeros((s.n_steps + 1, 2))
+    kick[j - 1, 1] = 1e9
+    batch = simulate_batch(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s,
+                           disturbance=[None, kick])
+    assert list(batch.diverged) == [1]
+    found = batch.diverged[1]
+    assert found.k == j and "sane bound" in found.why
+    assert np.all(np.abs(batch.trace(1).v) <= s.max_velocity)
+    assert batch.trace(1).t.size == j and batch.trace(0).t.size == s.n_steps + 1
+
+
+def test_a_start_outside_the_sane_bound_stops_at_sample_zero(planar2):
+    s = SimulationSettings(duration=0.01, max_position=10.0)
+    with pytest.raises(SimulationDiverged, match="sane bound") as info:
+        simulate(planar2, Constant([0.0, 0.0]), Step(np.zeros(2), 0.0), s, q0=[0.0, 12.0])
+    assert info.value.time == 0.0 and info.value.joint == "joint2"
+    assert info.value.trace.t.size == 0
+
+
+class Meddler(Controller):
+    """A controller that tries to write into the measured state."""
+
+    def torque(self, t, q, v, ref):
+        q[:] = 0.0
+        return np.zeros(q.shape)
+
+
+def test_a_controller_cannot_write_into_the_state(planar2):
+    with pytest.raises(ValueError, match="read-only"):
+        simulate(planar2, Meddler(2, "meddler"), Step(np.zeros(2), 0.0),
+                 SimulationSettings(duration=0.01), q0=[0.1, 0.2])
+
+
+def test_a_member_with_another_joint_count_than_the_first_is_named(puma, planar2):
+    """Each member consistent in itself, but the second arm has 2 joints, the first 3."""
+    with pytest.raises(ShapeError, match=r"^controller 'const' has 2 joints and the reference "
+                       r"2; the plant 'planar2' has 2 \(and the first plant 3\)$"):
+        simulate_batch([puma, planar2], [Constant([0.0] * 3), Constant([0.0] * 2)],
+                       [Step(PUMA_HOME, 0.0), Step(np.zeros(2), 0.0)],
+                       SimulationSettings(duration=0.01))
+
+
+def test_singles_make_one_member_and_a_3d_disturbance_array_is_one_row_per_member(puma):
+    """Nothing given per member: a batch of one. A (B, N+1, n) disturbance array is B
+    members' disturbances, as the list of its rows is."""
+    s = SimulationSettings(duration=0.02)
+    ref = Step(PUMA_HOME, 1.0)
+    assert len(simulate_batch(puma, CTC(puma), ref, s)) == 1
+    dist = np.random.default_rng(3).normal(0.0, 10.0, (2, s.n_steps + 1, 3))
+    as_array = simulate_batch(puma, CTC(puma), ref, s, disturbance=dist)
+    as_list = simulate_batch(puma, CTC(puma), ref, s, disturbance=list(dist))
+    assert len(as_array) == 2
+    for b in range(2):
+        np.testing.assert_array_equal(as_array.trace(b).tau_dist, dist[b])
+        assert _max_difference(as_array.trace(b), as_list.trace(b)) == 0.0
+
+
+def test_a_bad_torque_stops_an_adaptive_run_at_its_sample_too(planar2):
+    """With integrator="scipy" a NaN torque is not handed to solve_ivp (which would shrink
+    its step forever): the run stops at the torque's sample."""
+    s = SimulationSettings(duration=0.01, saturate=False, integrator="scipy")
+    batch = simulate_batch(planar2, NaNAt(2, 3, s.control_dt), Step(np.zeros(2), 0.0), s)
+    found = batch.diverged[0]
+    assert found.k == 3 and found.why.startswith("controller torque is not finite")
+
+
+def test_make_integrator_follows_the_settings(puma):
+    """"rk4" (the default) gives RK4 with the settings' substeps of control_dt / substeps,
+    "scipy" the adaptive DOP853."""
+    from gtctlc.sim.integrator import RK4, AdaptiveDOP853, make_integrator
+    from gtctlc.sim.plant import BatchPlant
+
+    plant, u = BatchPlant([puma]), np.zeros((1, 3))
+    rk4 = make_integrator(plant, u, SimulationSettings(control_dt=2e-3, plant_dt=5e-4))
+    assert type(rk4) is RK4 and len(rk4.substeps) == 4
+    np.testing.assert_array_equal(rk4.h, 5e-4)
+    assert type(make_integrator(plant, u, SimulationSettings(integrator="scipy"))) is (
+        AdaptiveDOP853)
