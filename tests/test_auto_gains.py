@@ -18,7 +18,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import load_config, parse_config
 from gtctlc.controllers.registry import TYPES
-from gtctlc.errors import ConfigError, GainError, GainSofteningWarning, RobotError
+from gtctlc.errors import ConfigError, GainError, GainSofteningWarning, GtctlcWarning, RobotError
 from gtctlc.study.experiment import build_experiment, resolved_config
 
 from conftest import DATA
@@ -46,7 +46,11 @@ def build(data: dict):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         exp = build_experiment(parse_config(data))
-    assert all(issubclass(w.category, GainSofteningWarning) for w in caught)
+    # gtctlc's own warnings only: "always" also records what the garbage collector reports
+    # of an earlier test in this process (a ResourceWarning), which is not this build's
+    ours = [w for w in caught if issubclass(w.category, GtctlcWarning)]
+    assert all(issubclass(w.category, GainSofteningWarning) for w in ours), \
+        [str(w.message) for w in ours]
     return exp
 
 
