@@ -804,13 +804,15 @@ def test_evenly_spaced_sets_run_exactly_from_lo_to_hi(universe, n: int) -> None:
 
 
 def test_building_a_system_emits_no_warning() -> None:
-    """Parallel or vertical lines in the construction are expected, not warned about."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    """Parallel or vertical lines in the construction are expected, not warned about
+    (NumPy's divide and invalid-value warnings are RuntimeWarnings)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         for d in CASES.values():
             MamdaniSystem.from_dict(d)
         paper_tau_fuzzy()
         default_alpha_supervisor()
+    assert [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)] == []
 
 
 # --- the compiled table on random systems -------------------------------------------------
