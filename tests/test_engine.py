@@ -141,15 +141,20 @@ def _plain_simulation(plant, controller, reference, s, q0, disturbance, v0=None)
         taus.append(tau)
         u = tau + disturbance[k]
         for _ in range(s.substeps):
-            def f(q_, v_, u=u):
-                return v_, plant.forward_dynamics(q_, v_, u)
-            k1q, k1v = f(q, v)
-            k2q, k2v = f(q + h / 2 * k1q, v + h / 2 * k1v)
-            k3q, k3v = f(q + h / 2 * k2q, v + h / 2 * k2v)
-            k4q, k4v = f(q + h * k3q, v + h * k3v)
-            q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-            v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            q, v = _rk4_step(plant, q, v, u, h)
     return np.array(qs), np.array(taus)
+
+
+def _rk4_step(robot, q, v, u, h):
+    """One textbook RK4 step of h on one arm's q̈ = forward_dynamics(q, q̇, u), u held."""
+    def f(q_, v_):
+        return v_, robot.forward_dynamics(q_, v_, u)
+    k1q, k1v = f(q, v)
+    k2q, k2v = f(q + h / 2 * k1q, v + h / 2 * k1v)
+    k3q, k3v = f(q + h / 2 * k2q, v + h / 2 * k2v)
+    k4q, k4v = f(q + h * k3q, v + h * k3v)
+    return (q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+            v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
 
 
 REFERENCES = {
@@ -378,14 +383,7 @@ def _rk4_member(robot, x, u, T, steps):
     q, v = (np.array(a, float) for a in x)
     h = T / steps
     for _ in range(steps):
-        def f(q_, v_):
-            return v_, robot.forward_dynamics(q_, v_, u)
-        k1q, k1v = f(q, v)
-        k2q, k2v = f(q + h / 2 * k1q, v + h / 2 * k1v)
-        k3q, k3v = f(q + h / 2 * k2q, v + h / 2 * k2v)
-        k4q, k4v = f(q + h * k3q, v + h * k3v)
-        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        q, v = _rk4_step(robot, q, v, u, h)
     return q, v
 
 
