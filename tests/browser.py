@@ -262,12 +262,18 @@ def render(browser: Chromium, path: Path, *, width: int = WIDTH,
 
 
 def open_animation(browser: Chromium, path: Path, *, width: int = WIDTH,
-                   height: int = HEIGHT, timeout: float = 180.0) -> Page:
-    """Open a gtctlc animation and wait until its player is ready (or has failed)."""
+                   height: int = HEIGHT, timeout: float = 180.0, paused: bool = False) -> Page:
+    """Open a gtctlc animation and wait until its player is ready (or has failed).
+
+    With ``paused``, the poll that finds the player ready also pauses it. A playing page
+    redraws every frame, and software WebGL takes up to 2 s a frame on the UR5. Each later
+    call into the page waits for that frame, and the drawing takes CPU from the other tests.
+    """
+    pause = "gtctlc.ready && gtctlc.pause(), " if paused else ""
     page = Page(browser, path, width=width, height=height)
     state = page.wait_for("window.gtctlc && (window.gtctlc.ready || window.gtctlc.error) ? "
-                          "{ready: !!gtctlc.ready, error: gtctlc.error || null} : null",
-                          timeout=timeout)
+                          f"({pause}{{ready: !!gtctlc.ready, error: gtctlc.error || null}}) "
+                          ": null", timeout=timeout)
     assert state["error"] is None, (path.name, state["error"], page.errors())
     return page
 

@@ -135,8 +135,8 @@ def test_standalone_page_draws_the_same_pixels(browser, puma_pages):
     folder, pages = puma_pages
     shots = []
     for name in ("side", "standalone"):
-        page = open_animation(browser, pages[name])
-        page.evaluate("gtctlc.pause(); gtctlc.seek(0.3)")
+        page = open_animation(browser, pages[name], paused=True)
+        page.evaluate("gtctlc.seek(0.3)")
         shots.append(decode_png(page.screenshot()))
         _clean(page, folder)
         page.close()
@@ -165,14 +165,14 @@ def test_ur5_is_framed_and_scrubs(browser, tmp_path):
         export_comparison(model, visual, arms, tmp_path / f"{name}.html", reference=(t, q_d),
                           store=store)
         page = open_animation(browser, tmp_path / f"{name}.html", width=400, height=300,
-                              timeout=300)
+                              timeout=300, paused=True)
         _spec_global(page)
         scene = page.evaluate(SCENE)
         assert scene["geometries"] == len({g.meshPath for g in visual.geometryObjects})
         moving = sum(g.parentJoint != 0 for g in visual.geometryObjects)
         assert scene["meshes"] == len(arms) * (visual.ngeoms + moving)
         _framed(page, 0.6)
-        page.evaluate("gtctlc.pause()")
+        assert not page.evaluate("gtctlc.playing()")
         _seek_with_slider(page, 0.3)  # on the slider's 1/30 s steps
         assert page.evaluate("gtctlc.time()") == pytest.approx(0.3, abs=1e-6)
         _clean(page, tmp_path)

@@ -116,7 +116,8 @@ def test_pngs_decode_and_are_not_blank(run_folder):
         assert img.shape[0] > 300 and img.shape[1] > 300
         dark = (img.mean(axis=2) < 0.5).mean()  # lines, text and axes
         assert 0.005 < dark < 0.5, (p.name, dark)
-        assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20  # several line colours
+        rgb = np.round(img * 255).astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], np.uint32)
+        assert len(np.unique(rgb)) > 20  # several line colours (one integer per colour)
 
 
 def test_every_html_loads_offline_without_errors_and_draws_the_arms(run_folder, browser):
@@ -127,10 +128,10 @@ def test_every_html_loads_offline_without_errors_and_draws_the_arms(run_folder, 
     pages = sorted((run_folder / "animations").glob("*.html"))
     assert [p.stem for p in pages] == sorted(SCENARIOS)
     for path in pages:
-        page = open_animation(browser, path)
+        page = open_animation(browser, path, paused=True)
         legend = page.evaluate("document.getElementById('gtctlc-legend').innerText")
         assert all(c in legend for c in CONTROLLERS), legend
-        page.evaluate("gtctlc.pause(); gtctlc.seek(0.25)")
+        page.evaluate("gtctlc.seek(0.25)")
         assert changed_fraction(decode_png(page.screenshot()), empty_png) > MIN_CHANGED_FRACTION
         assert page.errors() == [], (path.name, page.errors())
         assert all(u.startswith(("file:", "data:", "blob:", "about:"))
