@@ -1,8 +1,9 @@
 """Write mutation/REPORT.md from mutmut's last run and print the score.
 
 Run by ``make mutate`` after ``mutmut run``. The score is killed / (killed + survived +
-timeout + suspicious) over the mutants that were checked; mutants with no covering test
-count as survivors. Every survivor is listed with its diff and, if it is listed in
+suspicious) over the mutants that were checked; mutants with no covering test count as
+survivors. A timeout counts as killed, as PIT and Stryker count it: the tests hang on
+that mutant (a loop that no longer ends), so a test run would not pass with it. Every survivor is listed with its diff and, if it is listed in
 mutation/equivalent.toml, the sentence saying why it is equivalent (cannot change any
 observable result); the others are marked "not yet killed".
 """
@@ -16,8 +17,8 @@ import tomllib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-KILLED = ("killed", "caught by type check")
-UNKILLED = ("survived", "no tests", "timeout", "suspicious", "segfault")
+KILLED = ("killed", "caught by type check", "timeout")
+UNKILLED = ("survived", "no tests", "suspicious", "segfault")
 
 
 ROOT = HERE.parent

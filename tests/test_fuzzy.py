@@ -857,6 +857,41 @@ def test_random_tables_are_exact_and_need_no_split(seed: int) -> None:
     np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-13 * 5.0)
 
 
+@pytest.mark.parametrize("scale", [1e-6, 1e-3, 1e3, 1e6])
+def test_the_table_does_not_depend_on_the_output_units(scale: float) -> None:
+    """The same system with its output in other units, every output point times c: the
+    centroid is c times the original, and it compiles into the same pieces. The fits' checks
+    are relative to the largest area and to the output's range. A tolerance in absolute
+    units would split, or fail to compile, a system whose output is in kN·m or in mN·m."""
+    d = random_system(3)
+    base = MamdaniSystem.from_dict(d)
+    out = d["output"]
+    scaled = {**d, "output": {"universe": [v * scale for v in out["universe"]],
+                              "sets": {k: [v * scale for v in pts]
+                                       for k, pts in out["sets"].items()}}}
+    system = MamdaniSystem.from_dict(scaled)
+    assert system.n_pieces == base.n_pieces == base._centroid._events().size - 1
+    x = np.linspace(-1.0, 1.0, 201)
+    lo, hi = out["universe"]
+    np.testing.assert_allclose(system(x) / scale, base(x), rtol=0, atol=1e-13 * (hi - lo))
+
+
+def test_a_rule_base_of_600_sets_compiles_one_piece_per_interval() -> None:
+    """600 evenly spaced input and output sets: each input interval between two peaks holds
+    one crossing of neighbouring edges, so 1198 pieces (more than the 1024 a fixed cap on
+    the pieces would allow), and the table is exact at points across the universe."""
+    names = [f"s{i}" for i in range(600)]
+    d = {"input": {"universe": [-1.0, 1.0], "evenly_spaced": names},
+         "output": {"universe": [-1.0, 1.0], "evenly_spaced": names},
+         "rules": {nm: names[(7 * i) % 600] for i, nm in enumerate(names)}}
+    system = MamdaniSystem.from_dict(d)
+    assert system.n_pieces == 2 * 600 - 2
+    x = np.random.default_rng(5).uniform(-1.0, 1.0, 25)
+    dd = system.to_dict()
+    ref = np.array([exact_reference(dd, float(v)) for v in x])
+    np.testing.assert_allclose(system(x), ref, rtol=0, atol=1e-13 * 2.0)
+
+
 def test_a_piece_failing_its_check_is_split(monkeypatch) -> None:
     """The safety net of the table: with the events withheld (only the input breakpoints),
     every piece holding an event fails its check and is halved until it passes; the table
