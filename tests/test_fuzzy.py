@@ -1115,6 +1115,6 @@ def test_a_table_that_cannot_be_fitted_raises_soon(monkeypatch) -> None:
         return rng.uniform(1.0, 2.0, x.size), rng.uniform(1.0, 2.0, x.size)
 
     monkeypatch.setattr(ExactCentroid, "_exact_area_moment", noise)
-    with pytest.raises(RuntimeError, match=re.escape(
-            "gtctlc.fuzzy: could not compile the centroid table")):
+    with pytest.raises(RuntimeError) as raised:
         paper_tau_fuzzy()
+    assert str(raised.value) == "gtctlc.fuzzy: could not compile the centroid table"
