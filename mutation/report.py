@@ -52,13 +52,15 @@ def main() -> int:
     equivalent = tomllib.loads((HERE / "equivalent.toml").read_text()).get("equivalent", {})
     survivors = sorted(k for k, v in checked.items() if v in UNKILLED)
     explained = [k for k in survivors if k in equivalent]
+    timeouts = sorted(k for k, v in checked.items() if v == "timeout")
     score = 100.0 * len(killed) / len(checked) if checked else float("nan")
     adjusted = (100.0 * (len(killed) + len(explained)) / len(checked) if checked
                 else float("nan"))
     lines = ["# Mutation testing: the last run", "",
              "Written by `make mutate` (mutation/report.py); see mutation/README.md.", "",
              f"- mutants checked: {len(checked)} of {len(status)} generated",
-             f"- killed: {len(killed)}: score {score:.1f} %",
+             f"- killed: {len(killed)}: score {score:.1f} % (of them {len(timeouts)} by a "
+             "timeout, each listed below with its diff)",
              f"- survivors listed as equivalent: {len(explained)}: killed or equivalent "
              f"{adjusted:.1f} %",
              f"- survivors not yet killed: {len(survivors) - len(explained)}", "",
@@ -71,8 +73,13 @@ def main() -> int:
         score_mod = f"{100 * k / n:.1f} %" if n else "not run"
         lines.append(f"| {mod} | {len(mutants)} | {len(mutants) - n} | {n} | {k} | {n - k} | "
                      f"{e} | {score_mod} |")
-    lines += ["", "## Survivors", ""]
     module_of = {k: mod for mod, mutants in by_module.items() for k in mutants}
+    lines += ["", "## Killed by a timeout", "",
+              "The tests did not finish within mutmut's time limit on these mutants (a "
+              "loop that no longer ends, or one that runs far longer).", ""]
+    for k in timeouts:
+        lines += [f"### {k}", "", "```diff", _diff(k, module_of[k]), "```", ""]
+    lines += ["", "## Survivors", ""]
     for k in survivors:
         why = equivalent.get(k)
         lines += [f"### {k} ({status[k]})", "",
