@@ -983,6 +983,19 @@ BAD_OBJECTS = {
     "the lower edge without a rule": (lambda: MamdaniSystem(_V, _V, {"b": "a"}),
                                       "input 'v' = 0.0 fires no rule (input sets without a "
                                       "rule: a)"),
+    "two sets without a rule": (
+        lambda: MamdaniSystem(FuzzyVariable("v", (0, 1), evenly_spaced_sets("abc", (0, 1))),
+                              _V, {"a": "a"}),
+        "input 'v' = 0.5 fires no rule (input sets without a rule: b, c); every input in "
+        "[0.0, 1.0] must lie inside a ruled set"),
+    "a rule from a misspelt input set": (
+        lambda: MamdaniSystem(_V, _V, {"a": "a", "bb": "b"}),
+        "rule 'bb' -> 'b': unknown input set 'bb' (did you mean 'b'?); expected one of: a, b"),
+    "two sets with the same peak": (
+        lambda: FuzzyVariable("v", (0, 1), (TriangularSet("a", 0, 0.5, 1),
+                                            TriangularSet("b", 0, 0.5, 1))),
+        "variable 'v': set peaks must increase strictly in the order given, but 'a' "
+        "(peak 0.5) comes before 'b' (peak 0.5)"),
 }
 
 
