@@ -2,10 +2,12 @@
 
 Run by ``make mutate`` after ``mutmut run``. The score is killed / (killed + survived +
 suspicious) over the mutants that were checked; mutants with no covering test count as
-survivors. A timeout counts as killed, as PIT and Stryker count it: the tests hang on
-that mutant (a loop that no longer ends), so a test run would not pass with it. Every survivor is listed with its diff and, if it is listed in
-mutation/equivalent.toml, the sentence saying why it is equivalent (cannot change any
-observable result); the others are marked "not yet killed".
+survivors. A timeout counts as killed, as PIT and Stryker count it: the tests do not
+finish on that mutant (a loop that no longer ends, or one that runs far longer), so a
+test run would not pass with it; REPORT.md lists each with its diff. Every survivor is
+listed with its diff and, if it is listed in mutation/equivalent.toml, the sentence
+saying why it is equivalent (cannot change any observable result); the others are
+marked "not yet killed".
 """
 
 from __future__ import annotations
@@ -79,7 +81,7 @@ def main() -> int:
               "loop that no longer ends, or one that runs far longer).", ""]
     for k in timeouts:
         lines += [f"### {k}", "", "```diff", _diff(k, module_of[k]), "```", ""]
-    lines += ["", "## Survivors", ""]
+    lines += ["## Survivors", ""]
     for k in survivors:
         why = equivalent.get(k)
         lines += [f"### {k} ({status[k]})", "",
