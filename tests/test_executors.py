@@ -202,3 +202,36 @@ def _cmdline(pid: int) -> str:
             return f.read().replace(b"\0", b" ").decode()
     except OSError:
         return ""
+
+
+#: A fresh interpreter (its own forkserver): the SIGINT handler of a process the
+#: executor's forkserver forks, as it is before any initializer runs.
+_FIRST_HANDLER = """
+import concurrent.futures, multiprocessing, signal
+from gtctlc.study.executors import ProcessExecutor
+
+def handler():
+    return signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+
+if __name__ == "__main__":
+    with ProcessExecutor(1) as ex:
+        ex.start()  # starts the forkserver
+        ctx = multiprocessing.get_context("forkserver")
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as bare:
+            print(bare.submit(handler).result(), signal.getsignal(signal.SIGINT)
+                  is signal.default_int_handler)
+"""
+
+
+def test_forked_workers_ignore_sigint_before_their_initializer_runs(tmp_path):
+    """A Ctrl-C to the process group just as the workers are forked (test_faults' SIGINT
+    run) must not raise in a worker that has not yet ignored it: every process the
+    forkserver forks starts with SIGINT ignored, and this process keeps its handler."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "first_handler.py"
+    script.write_text(_FIRST_HANDLER)
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "True True\n", "")

@@ -33,7 +33,8 @@ from __future__ import annotations
 import time
 import traceback
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Generator, Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -41,7 +42,7 @@ from gtctlc.checks import integer
 from gtctlc.errors import TaskFailed
 
 __all__ = ["WORKER_THREADS", "Completed", "Executor", "SerialExecutor", "TaskError", "call_task",
-           "capture_error", "check_workers", "single_threaded_workers"]
+           "capture_error", "check_workers", "sigint_ignored", "single_threaded_workers"]
 
 
 @dataclass(frozen=True)
@@ -128,6 +129,28 @@ def single_threaded_workers() -> None:
 
     for key, value in WORKER_THREADS.items():
         os.environ.setdefault(key, value)
+
+
+@contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT in this process while the block starts child processes, which keep
+    it ignored from their first instruction on (an ignored signal stays ignored across
+    fork and exec): Ctrl-C, sent to the whole process group, is then this process's to
+    handle, and no worker prints a KeyboardInterrupt traceback of its own. A Ctrl-C that
+    arrives inside the block is lost. Main thread only (elsewhere Python cannot change a
+    handler: the block then changes nothing).
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def check_workers(workers) -> int:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable, Generator, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
 from gtctlc.errors import ExecutorError
@@ -15,6 +14,7 @@ from gtctlc.study.executors.base import (
     call_task,
     capture_error,
     check_workers,
+    sigint_ignored,
     single_threaded_workers,
 )
 
@@ -55,7 +55,7 @@ class DaskExecutor(Executor):
                                   "pip install 'gtctlc[dask]'") from None
             if self.address is None:
                 single_threaded_workers()  # the LocalCluster's processes inherit it
-                with _sigint_ignored():  # inherited: Ctrl-C is this process's to handle
+                with sigint_ignored():  # inherited: Ctrl-C is this process's to handle
                     self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                  processes=True, host="127.0.0.1",
                                                  dashboard_address=None)
@@ -109,22 +109,6 @@ class DaskExecutor(Executor):
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
-
-
-@contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """Ignore SIGINT while child processes start (they inherit it); main thread only."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
 
 
 def _dask_threads(client) -> int:

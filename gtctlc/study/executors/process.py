@@ -14,6 +14,7 @@ from gtctlc.study.executors.base import (
     call_task,
     capture_error,
     check_workers,
+    sigint_ignored,
     single_threaded_workers,
 )
 
@@ -142,8 +143,18 @@ class ProcessExecutor(Executor):
 
             single_threaded_workers()  # before the forkserver and the workers start
             ctx = mp.get_context(self.start_method)
-            if self.start_method == "forkserver" and self.preload:
-                ctx.set_forkserver_preload(list(self.preload))
+            if self.start_method == "forkserver":
+                from multiprocessing import forkserver
+
+                if self.preload:
+                    ctx.set_forkserver_preload(list(self.preload))
+                # started here, not by the first worker (which may start in another
+                # thread), so that it and every worker it forks ignore SIGINT from the
+                # start: a worker restores the forkserver's inherited handler when it
+                # is forked, and a Ctrl-C before _init_worker ran would otherwise raise
+                # in it (a traceback of its own in the middle of the parent's clean-up)
+                with sigint_ignored():
+                    forkserver.ensure_running()
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
                                              initializer=_init_worker,
                                              initargs=((os.getpid(), own_start()),))
