@@ -234,4 +234,6 @@ def test_forked_workers_ignore_sigint_before_their_initializer_runs(tmp_path):
     script.write_text(_FIRST_HANDLER)
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                           timeout=120)
-    assert (done.returncode, done.stdout, done.stderr) == (0, "True True\n", "")
+    assert (done.returncode, done.stdout) == (0, "True True\n"), done.stderr
+    # (under `make test`, coverage may warn that a process measured nothing)
+    assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr

@@ -56,6 +56,7 @@ def sweep(args: argparse.Namespace) -> int:
     with staged_run_folder(out, force=args.force, command="sweep", what="output folder",
                            manifest_extra={"config": cfg.name}) as stage:
         with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+            ex.start()  # the workers' start-up overlaps building the experiment
             result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
                                quiet=args.quiet)
         result.write(stage, figures=not args.no_figures)

@@ -97,6 +97,7 @@ def tune(args: argparse.Namespace) -> int:
                            manifest_extra={"config": cfg.name,
                                            "controller": cc.name}) as stage:
         with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+            ex.start()  # the workers' start-up overlaps building the experiment
             result = tune_gains(cfg, spec, executor=ex, quiet=args.quiet)
         result.write(stage)
     print(result.markdown())
