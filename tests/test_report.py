@@ -4,9 +4,13 @@ linking each animation, nothing wider than a 1280 px window, console lines ≤ 1
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import io
 import re
 import tomllib
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,23 +40,32 @@ UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_time_s":
          "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%"}
 
 
-def _run(out, config="paper", capsys=None):
+def _run(out, config="paper", *extra) -> str:
+    """`gtctlc run` into ``out``; its console output."""
     # the scenarios listed out of the paper's order: the report puts them back in it
     args = ["run", str(config), "--out", str(out), "--duration", "0.3", "--controllers",
-            ",".join(CONTROLLERS), "--scenarios", "model_error,step,disturbance"]
-    assert main(args) == 0
-    return capsys.readouterr().out if capsys else ""
+            ",".join(CONTROLLERS), "--scenarios", "model_error,step,disturbance", *extra]
+    console = io.StringIO()
+    with contextlib.redirect_stdout(console):
+        assert main(args) == 0
+    return console.getvalue()
+
+
+@dataclass(frozen=True)
+class Run:
+    folder: Path
+    console: str
 
 
 @pytest.fixture(scope="module")
-def paper_run(tmp_path_factory):
+def paper_run(tmp_path_factory) -> Run:
+    """The shipped paper config, run once for the module: its folder and console."""
     out = tmp_path_factory.mktemp("report") / "paper"
-    _run(out)
-    return out
+    return Run(out, _run(out))
 
 
 def test_sections_come_in_the_papers_order_each_with_its_figure_and_animation(paper_run):
-    page = (paper_run / "report.html").read_text()
+    page = (paper_run.folder / "report.html").read_text()
     ids = re.findall(r"<h2 id='([^']+)'>", page)
     assert ids == [*SCENARIOS, "paper", "metrics", "definitions", "files"]
     sections = re.split(r"<h2 id=", page)[1:]
@@ -67,7 +80,7 @@ def test_sections_come_in_the_papers_order_each_with_its_figure_and_animation(pa
 
 
 def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
-    page = (paper_run / "report.html").read_text()
+    page = (paper_run.folder / "report.html").read_text()
     metrics = page.split("<h2 id='metrics'>")[1].split("<h2 ")[0]
     assert "<div class='scroll'><table>" in metrics
     (full,) = Tables(metrics).tables
@@ -78,7 +91,7 @@ def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
 
 def test_every_metric_and_flag_is_defined_with_its_unit(paper_run):
     assert set(METRIC_DEFINITIONS) == set(METRIC_KEYS) and set(FLAG_DEFINITIONS) == set(FLAGS)
-    page = (paper_run / "report.html").read_text()
+    page = (paper_run.folder / "report.html").read_text()
     terms = re.findall(r"<dt>([^<]+)</dt><dd>([^<]+)</dd>",
                        page.split("<h2 id='definitions'>")[1])
     defined = dict(terms)
@@ -87,22 +100,22 @@ def test_every_metric_and_flag_is_defined_with_its_unit(paper_run):
     assert set(FLAGS) <= set(defined)
 
 
-def test_only_the_papers_config_is_compared_with_the_paper(paper_run, tmp_path, capsys):
+def test_only_the_papers_config_is_compared_with_the_paper(paper_run, tmp_path):
     data = tomllib.loads(shipped_config("paper").read_text())
     other = copy.deepcopy(data)
     other["name"] = "my_puma"
     other["paper_experiment"] = False  # a copy that no longer declares itself the paper's
     path = tmp_path / "my_puma.toml"
     path.write_text(tomli_w.dumps(other))
-    console = _run(tmp_path / "mine", path, capsys)
+    console = _run(tmp_path / "mine", path, "--no-animations", "--no-figures")
     page = (tmp_path / "mine" / "report.html").read_text()
     assert "<h2 id='paper'>" not in page and "paper's claims" not in console
-    assert "<h2 id='paper'>" in (paper_run / "report.html").read_text()
-    assert "paper's claims" in _run(tmp_path / "paper", capsys=capsys)
+    assert "<h2 id='paper'>" in (paper_run.folder / "report.html").read_text()
+    assert "paper's claims" in paper_run.console
 
 
-def test_console_summary_per_scenario_in_lines_of_at_most_100(tmp_path, capsys):
-    out = _run(tmp_path / "run", capsys=capsys).splitlines()
+def test_console_summary_per_scenario_in_lines_of_at_most_100(paper_run):
+    out = paper_run.console.splitlines()
     assert max(len(line) for line in out if not line.startswith("Results in")) <= 100
     heads = [i for i, line in enumerate(out) if line.endswith("each controller's worst joint:")]
     assert [out[i].split(" (")[1].split(")")[0] for i in heads] == list(SCENARIOS)
@@ -140,7 +153,7 @@ def test_the_still_is_where_the_arms_differ_most():
 
 
 def test_report_renders_without_sideways_overflow_at_1280(browser, paper_run):
-    page = Page(browser, paper_run / "report.html", width=1280, height=800)
+    page = Page(browser, paper_run.folder / "report.html", width=1280, height=800)
     page.wait_for("document.readyState === 'complete' && [...document.images].every("
                   "i => i.complete)")
     assert page.evaluate("document.documentElement.scrollWidth") <= 1280
