@@ -137,7 +137,12 @@ def _shares_a_fixture(item) -> bool:
         for d in defs.name2fixturedefs.get(name, ()))
 
 
-def pytest_collection_modifyitems(items) -> None:
+def pytest_addoption(parser) -> None:
+    parser.addoption("--measure-all", action="store_true",
+                     help="measure coverage in every test, those marked no_cover too")
+
+
+def pytest_collection_modifyitems(config, items) -> None:
     """Under ``pytest -n 2 --dist loadgroup`` (``make test``): the tests that share the
     session-scoped paper suite run on one worker, and so do a module's tests that share a
     module-scoped fixture (a suite, a worker pool, a browser), so that it is built once;
@@ -149,6 +154,36 @@ def pytest_collection_modifyitems(items) -> None:
             item.add_marker(pytest.mark.xdist_group("paper_suite"))
         elif _shares_a_fixture(item):
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+        if config.getoption("measure_all"):  # no test left unmeasured
+            for node in item.listchain():
+                node.own_markers[:] = [m for m in node.own_markers if m.name != "no_cover"]
+
+
+#: Coverage (pyproject: ``patch = ["subprocess"]``) measures every Python process a test
+#: starts that finds this variable in its environment.
+MEASURED = "COVERAGE_PROCESS_CONFIG"
+
+
+def unmeasured_env(env=None) -> dict[str, str]:
+    """``env`` (default: this process's) without coverage's variable: a Python process
+    started with it is not measured."""
+    return {k: v for k, v in (os.environ if env is None else env).items() if k != MEASURED}
+
+
+@pytest.fixture(autouse=True)
+def _no_cover_covers_subprocesses(request, monkeypatch):
+    """pytest-cov's ``no_cover`` mark stops measuring the test's own process; here it also
+    leaves unmeasured the processes the test starts (a CLI run, a notebook's kernel).
+
+    ``make test`` marks so the slow tests whose lines and branches other tests already
+    measure (a second signal on the same path, a notebook calling what the tests call
+    directly): measuring them costs about twice their time and adds nothing to the
+    report. That it adds nothing was checked by a run that measured every test
+    (``make test ARGS=--measure-all``, which ignores the mark): the same lines and
+    branches, to the last one (README, "Tests").
+    """
+    if request.node.get_closest_marker("no_cover"):
+        monkeypatch.delenv(MEASURED, raising=False)
 
 
 def pid_alive(pid: int) -> bool:
@@ -177,10 +212,14 @@ def descendants(pid: int) -> list[int]:
     return found
 
 
-def gtctlc_process(args, cwd, **kwargs) -> subprocess.Popen:
-    """``python -m gtctlc.cli ARGS`` in cwd, stdout and stderr piped (text)."""
+def gtctlc_process(args, cwd, measured: bool = True, **kwargs) -> subprocess.Popen:
+    """``python -m gtctlc.cli ARGS`` in cwd, stdout and stderr piped (text); unless
+    ``measured``, left out of coverage (a process killed by SIGKILL never writes what
+    was measured)."""
     import sys
 
+    if not measured:
+        kwargs["env"] = unmeasured_env(kwargs.get("env"))
     return subprocess.Popen([sys.executable, "-m", "gtctlc.cli", *map(str, args)], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             **kwargs)

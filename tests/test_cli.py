@@ -219,6 +219,7 @@ def test_bad_config_in_run_leaves_no_folder(tmp_path, capsys):
     assert not list(tmp_path.glob(".out.partial-*"))
 
 
+@pytest.mark.no_cover  # main() and its parser: measured in-process by the other tests
 def test_console_script_help_and_exit_code(tmp_path):
     exe = [sys.executable, "-m", "gtctlc.cli"]
     help_text = subprocess.run([*exe, "--help"], capture_output=True, text=True, check=True)

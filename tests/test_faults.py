@@ -30,6 +30,10 @@ pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="re
 
 SHORT = ["--duration", "0.05", "--quiet", "--no-animations", "--no-figures",
          "--controllers", "CTC"]
+#: SIGTERM and Ctrl-C (SIGINT, sent to the process group) take one path through gtctlc:
+#: coverage measures it under SIGTERM (conftest: ``no_cover``).
+SIGNALS = [pytest.param(signal.SIGTERM, id="SIGTERM"),
+           pytest.param(signal.SIGINT, id="SIGINT", marks=pytest.mark.no_cover)]
 #: Long enough that a signal lands mid-run (the signal is sent as soon as work starts).
 LONG_RUN = ["--duration", "4", "--no-animations", "--no-figures", "--workers", "2",
             "--controllers", "CTC,GTCTLC"]
@@ -149,7 +153,7 @@ def _parent(pid: int) -> int | None:
     return int(stat[stat.rindex(")") + 2:].split()[1])
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize("sig", SIGNALS)
 def test_interrupted_run(tmp_path, capsys, sig):
     """The issue saw, on SIGTERM to gtctlc run: exit -15, staging left, orphaned workers
     (and tested SIGINT, Ctrl-C, too)."""
@@ -164,7 +168,7 @@ def test_interrupted_run(tmp_path, capsys, sig):
     _no_orphans(tree)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize("sig", SIGNALS)
 def test_interrupted_sweep(tmp_path, capsys, sig):
     """The issue saw, on SIGTERM to gtctlc sweep: nothing kept, orphaned workers (and
     tested SIGINT, Ctrl-C, too)."""
@@ -191,7 +195,7 @@ def test_interrupted_sweep(tmp_path, capsys, sig):
     _no_orphans(tree)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("sig", SIGNALS)
 def test_interrupted_tune(tmp_path, capsys, sig):
     """The issue saw, on SIGINT (Ctrl-C) to gtctlc tune: best gains discarded (and tested
     SIGTERM too)."""
@@ -218,7 +222,7 @@ def test_interrupted_tune(tmp_path, capsys, sig):
 
 def test_sigkill_then_the_next_run(tmp_path, capsys):
     """The issue saw: SIGKILL, then the next run into the same parent."""
-    proc = gtctlc_process(["run", "--out", "killed", *LONG_RUN], tmp_path)
+    proc = gtctlc_process(["run", "--out", "killed", *LONG_RUN], tmp_path, measured=False)
     _, _, tree = _signal_when(proc, lambda seen, p: any(tmp_path.glob(".killed.partial-*"))
                               and _workers_running(seen, p), signal.SIGKILL)
     _no_orphans(tree)  # the workers end with their parent, though its clean-up never ran

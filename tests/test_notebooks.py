@@ -57,6 +57,7 @@ def test_stored_without_outputs(path):
     assert "GTCTLC_NOTEBOOK_DURATION" in first_code.source
 
 
+@pytest.mark.no_cover  # what the notebooks call, the other tests measure (conftest)
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs(path, tmp_path, kernel_dirs):
     nb = nbformat.read(path, as_version=4)

@@ -3,13 +3,14 @@ inside the wheel."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
 import pytest
+
+from conftest import unmeasured_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -18,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w",
-                    str(out), str(ROOT)], check=True, capture_output=True)
+                    str(out), str(ROOT)], check=True, capture_output=True, env=unmeasured_env())
     (path,) = out.glob("gtctlc-*.whl")
     return path
 
@@ -38,12 +39,14 @@ def test_installed_copy_finds_its_data(wheel, tmp_path):
     """Installed outside the source tree, the package loads the PUMA and validates a config."""
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--quiet",
-                    "--target", str(target), str(wheel)], check=True, capture_output=True)
+                    "--target", str(target), str(wheel)], check=True, capture_output=True,
+                   env=unmeasured_env())
     code = ("import sys; sys.path.insert(0, sys.argv[1]); import gtctlc, gtctlc.robot; "
             "assert gtctlc.__file__.startswith(sys.argv[1]), gtctlc.__file__; "
             "from gtctlc.viz.assets import player_js; assert 'GTCTLC_PLAYER' in player_js(); "
             "from gtctlc.cli import main; sys.exit(main(['config', 'validate', 'paper']))")
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    # (an installed copy lies outside the measured source: coverage could not use it)
+    env = {k: v for k, v in unmeasured_env().items() if k != "PYTHONPATH"}
     run = subprocess.run([sys.executable, "-c", code, str(target)], cwd=tmp_path, env=env,
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr

@@ -24,6 +24,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.config import SCENARIOS, load_config, shipped_configs
 from gtctlc.controllers.registry import TYPES
+from gtctlc.errors import ConfigError
 from gtctlc.output.health import FLAGS
 from gtctlc.study.suite import run_suite
 
@@ -127,3 +128,16 @@ def test_two_dof_arm_end_to_end_through_the_cli(tmp_path, capsys):
     assert json.loads((out / "failures.json").read_text()) == []
     assert (out / "report.html").is_file()
     assert (out / "figures" / "step.png").is_file()
+
+
+def test_a_shipped_config_is_found_by_its_name_with_or_without_toml(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no file of these names here: the shipped one is meant
+    for name in ("paper", "paper.toml", "double_pendulum.toml"):
+        cfg = load_config(name)
+        assert cfg.source == str(SHIPPED[name.removesuffix(".toml")]), name
+    (tmp_path / "paper.toml").write_text((SHIPPED["ur5"]).read_text())
+    assert load_config("paper.toml").name == "ur5"  # a file of that name wins
+    with pytest.raises(ConfigError) as err:
+        load_config("nope.toml")
+    assert str(err.value) == ("config file not found: 'nope.toml' (shipped configs: "
+                              f"{', '.join(SHIPPED)})")
