@@ -380,6 +380,24 @@ def test_mesh_file_etc_shadow(tmp_path, capsys):
                         rf"'{target}', outside the URDF's folder")
 
 
+def test_a_missing_mesh(tmp_path, capsys):
+    """The meshes are read on first use (only animations draw them): a missing one fails
+    `config validate` and a run with animations, before any simulation; a run without
+    animations never needs it."""
+    mesh = ('<link name="wrist_centre"><visual><geometry><mesh filename="gone.stl"/>'
+            '</geometry></visual></link>')
+    config = _user_puma(tmp_path, {'<link name="wrist_centre"/>': mesh})
+    for command in (["config", "validate", config], ["run", config, "--duration", "0.05",
+                                                     "--quiet", "--out", tmp_path / "r"]):
+        status, out, err = _cli(capsys, *command)
+        assert status == 2 and out == "", command
+        _one_error(err, r"Pinocchio cannot build a model from '.*arm.urdf': Mesh gone.stl "
+                        r"could not be found\.$")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm", "arm.toml"]
+    status, out, err = _cli(capsys, "run", config, *SHORT, "--out", tmp_path / "r")
+    assert status == 0 and err == "", err
+
+
 def test_every_command_on_the_shipped_puma(tmp_path, capsys):
     """The issue saw: every command on the shipped PUMA: two warnings first."""
     for command in (["config", "validate", "paper"], ["config", "show", "paper"],

@@ -141,6 +141,45 @@ def test_robot_pickles(puma):
     np.testing.assert_array_equal(copy.mass_matrix(q), puma.mass_matrix(q))
 
 
+def _geometry(visual) -> list:
+    return [(g.name, g.parentJoint, g.meshPath, g.placement.homogeneous.round(12).tolist())
+            for g in visual.geometryObjects]
+
+
+def test_the_meshes_are_read_on_first_use_reduced_like_the_model():
+    """Only animations need the visual geometry, and reading a UR5's meshes takes ~100 ×
+    the dynamics: a Robot reads them when its visual_model is first used. They are then
+    what an eager load of the same reduced arm gives, shared by copies, and a pickle
+    carries the recipe, not the meshes."""
+    import pickle
+
+    from gtctlc.robot.loading import load_urdf
+
+    keep = ["shoulder_lift_joint", "elbow_joint"]
+    locked = {"shoulder_pan_joint": 0.3, "wrist_1_joint": -0.5}
+    arm = Robot.from_example_robot_data("ur5", joints=keep, locked=locked)
+    assert arm._visuals._model is None  # not read yet
+    model, eager, _ = load_urdf(arm.urdf_path, joints=keep, locked=locked)
+    shipped = pickle.dumps(arm)
+    visual = arm.visual_model
+    assert _geometry(visual) == _geometry(eager) and visual.ngeoms == eager.ngeoms == 7
+    assert arm.visual_model is visual and arm.perturbed(mass_scale=2.0).visual_model is visual
+    assert len(shipped) < 2**20  # the read meshes pickle to ~170 MB
+    assert _geometry(pickle.loads(shipped).visual_model) == _geometry(eager)
+    assert Robot.from_example_robot_data("ur5", load_visuals=False).visual_model is None
+
+
+def test_a_missing_mesh_is_an_error_where_the_geometry_is_used(tmp_path):
+    urdf = _write(tmp_path, (DATA / "planar2.urdf").read_text().replace(
+        "</link>", "<visual><geometry><mesh filename='gone.stl'/></geometry></visual></link>",
+        1))
+    arm = Robot.from_urdf(urdf)  # the dynamics need no mesh
+    assert arm.nv == 2
+    with pytest.raises(RobotError, match=r"^Pinocchio cannot build a model from .*: Mesh "
+                                         r"gone.stl could not be found\.$"):
+        _ = arm.visual_model
+
+
 def test_friction_is_subtracted_in_forward_dynamics(planar2):
     rough = planar2.perturbed(mass_scale=1.0, viscous_friction=[0.5, 0.2])
     q, v, tau = np.array([0.2, -0.1]), np.array([1.0, -2.0]), np.array([1.0, 0.5])

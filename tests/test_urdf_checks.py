@@ -66,7 +66,7 @@ def test_a_mesh_outside_the_folder_is_refused_before_it_is_opened(tmp_path):
         assert not watch.opened()
         # The control: let the mesh through, and the loader does open it.
         try:
-            Robot.from_urdf(urdf, allow_external_meshes=True)
+            _ = Robot.from_urdf(urdf, allow_external_meshes=True).visual_model  # read now
         except RobotError as exc:  # an empty STL may not load; it was opened all the same
             assert ".cpp" not in str(exc) and "From file" not in str(exc)
         assert watch.opened(), "the watch never saw the loader open the file: it proves nothing"

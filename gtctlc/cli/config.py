@@ -36,6 +36,8 @@ def config(args: argparse.Namespace) -> int:
     cfg = load_config(args.file)
     if args.config_command == "validate":
         exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
+        if cfg.output.animations:
+            _ = exp.robot.visual_model  # the meshes the animations would read
         check_suite_memory(exp)  # what `gtctlc run` would hold
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
               f"{len(cfg.controllers)} controllers)")

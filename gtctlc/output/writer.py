@@ -235,6 +235,10 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             if pool is not None:
                 pool.start()
             exp = build_experiment(cfg)
+            if cfg.output.animations if animations is None else animations:
+                # the meshes, read on first use, are read now: one that cannot be is an
+                # error before the runs, not after them
+                _ = exp.robot.visual_model
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             if before_writing is not None:

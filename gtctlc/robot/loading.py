@@ -14,8 +14,8 @@ are not kept are locked at a given pose with ``pinocchio.buildReducedModel``.
 from __future__ import annotations
 
 import importlib.metadata
-from collections.abc import Mapping, Sequence
-from functools import cache
+from collections.abc import Callable, Mapping, Sequence
+from functools import cache, partial
 from pathlib import Path
 
 import pinocchio as pin
@@ -25,7 +25,8 @@ from gtctlc.robot.native_output import native_stderr, urdfdom_errors, without_so
 from gtctlc.robot.physical import check_link_inertias
 from gtctlc.robot.urdf_checks import check_mesh_paths, package_dirs, read_urdf_xml
 
-__all__ = ["example_robot_urdfs", "load_urdf", "shipped_urdf"]
+__all__ = ["VisualGeometry", "check_simulable", "example_robot_urdfs", "load_urdf",
+           "load_visual_model", "shipped_urdf"]
 
 #: Short names of example-robot-data robots, beside their file stems (an alias wins over a
 #: file of the same stem: example-robot-data's ur3.urdf is an empty xacro stub).
@@ -124,6 +125,87 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
     return model, visual, path
 
 
+def load_visual_model(urdf: Path, joints: Sequence[str] | None = None,
+                      locked: Mapping[str, float] | None = None, *,
+                      allow_external_meshes: bool = False) -> pin.GeometryModel:
+    """The visual geometry of a URDF, reduced to the same joints as :func:`load_urdf`
+    reduces its model: the mesh files are read here (about 1 s for a UR5 or a Panda,
+    against a few ms for the kinematics and dynamics), once their paths pass the same
+    check.
+
+    Raises:
+        RobotError: a mesh path outside the URDF's folder, a mesh Pinocchio cannot find
+            or read.
+    """
+    path = Path(urdf)
+    check_mesh_paths(read_urdf_xml(path), path, allow_external=allow_external_meshes)
+    model, visual = _build_models(path, True)
+    if joints is not None and set(joints) != {model.names[j] for j in range(1, model.njoints)}:
+        model, visual = _reduce(model, visual, list(joints), dict(locked or {}))
+    assert visual is not None
+    return visual
+
+
+def check_simulable(model: pin.Model, name: str) -> None:
+    """Refuse an arm gtctlc cannot simulate: a continuous (or free) joint, whose
+    configuration is not one angle (nq ≠ nv), or no joint at all.
+
+    Raises:
+        RobotError: naming the joints and what to do.
+    """
+    if model.nq != model.nv:
+        odd = [model.names[j] for j in range(1, model.njoints)
+               if model.joints[j].nq != model.joints[j].nv]
+        raise RobotError(
+            f"robot {name!r} has nq = {model.nq} != nv = {model.nv}: joints "
+            f"{', '.join(odd)} are continuous (or free), which gtctlc does not simulate "
+            "(it integrates q as one angle per joint); keep the other joints "
+            "(robot.joints) so that these are locked at 0, or use another arm"
+        )
+    if model.nv == 0:
+        raise RobotError(f"robot {name!r} has no actuated joint left")
+
+
+class VisualGeometry:
+    """A robot's visual ``GeometryModel``, given, or read from its URDF on first use.
+
+    Only animations draw it, and reading the meshes takes far longer than building the
+    dynamics (:func:`load_visual_model`): a robot that is only simulated (a worker
+    process, a sweep) never reads them. Pickled, a geometry still to be read travels as
+    the recipe, not the meshes.
+
+    Args:
+        model: The geometry (or None: the robot has none).
+        load: Instead of ``model``, a picklable zero-argument callable that returns it.
+    """
+
+    def __init__(self, model: pin.GeometryModel | None = None,
+                 load: Callable[[], pin.GeometryModel] | None = None) -> None:
+        self._model, self._load = model, load
+
+    @classmethod
+    def of_urdf(cls, urdf: Path, joints: Sequence[str] | None = None,
+                locked: Mapping[str, float] | None = None, *,
+                allow_external_meshes: bool = False) -> VisualGeometry:
+        """A URDF's geometry (:func:`load_visual_model`, its arguments), read on first use."""
+        return cls(load=partial(load_visual_model, Path(urdf),
+                                None if joints is None else tuple(joints), dict(locked or {}),
+                                allow_external_meshes=allow_external_meshes))
+
+    def get(self) -> pin.GeometryModel | None:
+        """The geometry, read now if it was not yet (RobotError if it cannot be)."""
+        if self._model is None and self._load is not None:
+            self._model = self._load()
+        return self._model
+
+    def __getstate__(self):
+        return {"model": None, "load": self._load} if self._load else {"model": self._model,
+                                                                        "load": None}
+
+    def __setstate__(self, state) -> None:
+        self._model, self._load = state["model"], state["load"]
+
+
 def parse_with_yourdfpy(urdf: Path):
     """Parse a checked URDF (:func:`~gtctlc.robot.urdf_checks.read_urdf_xml`) with
     yourdfpy, for the link inertias; a value it cannot read is a clear error."""
@@ -149,7 +231,8 @@ def _build_models(path: Path, load_visuals: bool):
     with native_stderr() as native:
         try:
             if load_visuals:
-                model, _, visual = pin.buildModelsFromUrdf(str(path), package_dirs=dirs)
+                model, visual = pin.buildModelsFromUrdf(
+                    str(path), package_dirs=dirs, geometry_types=pin.GeometryType.VISUAL)
             else:
                 model, visual = pin.buildModelFromUrdf(str(path)), None
         except Exception as exc:  # noqa: BLE001 - reported below, with urdfdom's lines

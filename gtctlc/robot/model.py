@@ -27,7 +27,13 @@ from numpy.typing import ArrayLike
 
 from gtctlc.checks import Sign, joint_vector
 from gtctlc.errors import RobotError, did_you_mean
-from gtctlc.robot.loading import example_robot_urdfs, load_urdf, shipped_urdf
+from gtctlc.robot.loading import (
+    VisualGeometry,
+    check_simulable,
+    example_robot_urdfs,
+    load_urdf,
+    shipped_urdf,
+)
 from gtctlc.robot.perturb import Payload, attach_payload, scale_inertias
 
 __all__ = ["COULOMB_SMOOTHING", "PUMA560_ARMATURE", "PUMA560_NONPHYSICAL_INERTIAS", "Robot"]
@@ -52,7 +58,8 @@ class Robot:
 
     Attributes:
         model: The Pinocchio model (reduced to the kept joints).
-        visual_model: Its visual ``GeometryModel`` (for Meshcat), or None.
+        visual_model: Its visual ``GeometryModel`` (for Meshcat), or None; read from the
+            URDF's meshes on first use (only animations need it).
         name: A short name for tables and file names.
         urdf_path: The URDF it was built from, or None.
     """
@@ -62,39 +69,24 @@ class Robot:
         model: pin.Model,
         *,
         name: str,
-        visual_model: pin.GeometryModel | None = None,
+        visual_model: pin.GeometryModel | VisualGeometry | None = None,
         urdf_path: Path | None = None,
         viscous_friction: ArrayLike | None = None,
         coulomb_friction: ArrayLike | None = None,
     ) -> None:
-        if model.nq != model.nv:
-            odd = [model.names[j] for j in range(1, model.njoints)
-                   if model.joints[j].nq != model.joints[j].nv]
-            raise RobotError(
-                f"robot {name!r} has nq = {model.nq} != nv = {model.nv}: joints "
-                f"{', '.join(odd)} are continuous (or free), which gtctlc does not simulate "
-                "(it integrates q as one angle per joint); keep the other joints "
-                "(robot.joints) so that these are locked at 0, or use another arm"
-            )
-        if model.nv == 0:
-            raise RobotError(f"robot {name!r} has no actuated joint left")
+        check_simulable(model, name)
         self.model = model
         self.data = model.createData()
-        self.visual_model = visual_model
+        self._visuals = (visual_model if isinstance(visual_model, VisualGeometry)
+                         else VisualGeometry(visual_model))
         self.name = name
         self.urdf_path = urdf_path
         n = model.nv
-        self.viscous_friction = (
-            np.zeros(n) if viscous_friction is None
-            else self.check_vector(viscous_friction, "viscous_friction")
-        )
-        self.coulomb_friction = (
-            np.zeros(n) if coulomb_friction is None
-            else self.check_vector(coulomb_friction, "coulomb_friction")
-        )
-        self._has_friction = bool(
-            np.any(self.viscous_friction) or np.any(self.coulomb_friction)
-        )
+        self.viscous_friction = (np.zeros(n) if viscous_friction is None
+                                 else self.check_vector(viscous_friction, "viscous_friction"))
+        self.coulomb_friction = (np.zeros(n) if coulomb_friction is None
+                                 else self.check_vector(coulomb_friction, "coulomb_friction"))
+        self._has_friction = bool(np.any(self.viscous_friction) or np.any(self.coulomb_friction))
 
     # ------------------------------------------------------------------ builders
     @classmethod
@@ -126,7 +118,8 @@ class Robot:
             coulomb_friction: Coulomb friction Tc per kept joint [N·m], smoothed as
                 Tc·tanh(v / 0.01 rad/s).
             name: Short name; defaults to the URDF file stem.
-            load_visuals: Load the visual geometry (needed only for animations).
+            load_visuals: Give the robot its visual geometry (only animations need it;
+                its meshes are read on first use of :attr:`visual_model`).
             known_nonphysical_inertias: Links whose inertia is known to break the
                 triangle inequality and kept on purpose: no warning for them.
             allow_external_meshes: Load mesh files outside the URDF's folder or package.
@@ -135,10 +128,11 @@ class Robot:
             RobotError: a bad URDF (see :func:`~gtctlc.robot.loading.load_urdf`), an
                 unknown joint name, a bad vector length.
         """
-        model, visual, path = load_urdf(urdf, joints=joints, locked=locked,
-                                        load_visuals=load_visuals,
-                                        known_nonphysical_inertias=known_nonphysical_inertias,
-                                        allow_external_meshes=allow_external_meshes)
+        model, _, path = load_urdf(urdf, joints=joints, locked=locked, load_visuals=False,
+                                   known_nonphysical_inertias=known_nonphysical_inertias,
+                                   allow_external_meshes=allow_external_meshes)
+        visual = VisualGeometry.of_urdf(path, joints, locked, allow_external_meshes=(
+            allow_external_meshes)) if load_visuals else None
         robot = cls(model, name=name or path.stem, visual_model=visual, urdf_path=path,
                     viscous_friction=viscous_friction, coulomb_friction=coulomb_friction)
         if armature is not None:
@@ -334,7 +328,7 @@ class Robot:
         return Robot(
             pin.Model(self.model),
             name=self.name,
-            visual_model=self.visual_model,
+            visual_model=self._visuals,
             urdf_path=self.urdf_path,
             viscous_friction=self.viscous_friction.copy(),
             coulomb_friction=self.coulomb_friction.copy(),
@@ -375,7 +369,7 @@ class Robot:
         return Robot(
             model,
             name=name or f"{self.name}-perturbed",
-            visual_model=self.visual_model,
+            visual_model=self._visuals,
             urdf_path=self.urdf_path,
             viscous_friction=(self.viscous_friction if viscous_friction is None
                               else viscous_friction),
@@ -386,14 +380,21 @@ class Robot:
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, joints={self.joint_names})"
 
-    # pin.Model pickles; GeometryModel holds meshes, keep it too (for process pools)
+    @property
+    def visual_model(self) -> pin.GeometryModel | None:
+        """The visual ``GeometryModel`` (for Meshcat), or None; a URDF's meshes are read
+        on the first use (RobotError if one cannot be)."""
+        return self._visuals.get()
+
+    # pin.Model pickles; the visual geometry as its recipe, or as itself if it was given
     def __getstate__(self):
-        return {key: getattr(self, key) for key in _PICKLED}
+        return {key: getattr(self, attr) for key, attr in _PICKLED.items()}
 
     def __setstate__(self, state):
-        self.__init__(state["model"], **{key: state[key] for key in _PICKLED[1:]})
+        self.__init__(state["model"], **{key: state[key] for key in list(_PICKLED)[1:]})
 
 
-#: What a pickled Robot carries: the model first, then the constructor's keywords.
-_PICKLED = ("model", "name", "visual_model", "urdf_path", "viscous_friction",
-            "coulomb_friction")
+#: What a pickled Robot carries (the constructor's keyword: the attribute), the model first.
+_PICKLED = {"model": "model", "name": "name", "visual_model": "_visuals",
+            "urdf_path": "urdf_path", "viscous_friction": "viscous_friction",
+            "coulomb_friction": "coulomb_friction"}
