@@ -180,7 +180,7 @@ def _no_cover_covers_subprocesses(request, monkeypatch):
     directly): measuring them costs about twice their time and adds nothing to the
     report. That it adds nothing was checked by a run that measured every test
     (``make test ARGS=--measure-all``, which ignores the mark): the same lines and
-    branches, to the last one (README, "Tests").
+    branches, to the last one (README, on ``make test``).
     """
     if request.node.get_closest_marker("no_cover"):
         monkeypatch.delenv(MEASURED, raising=False)
