@@ -88,9 +88,10 @@ def processes():
     ex.close()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def dask_client():
-    """A loopback Dask cluster of two single-threaded worker processes."""
+    """A loopback Dask cluster of two single-threaded worker processes, started once (the
+    modules that use it run on one worker: pytest_collection_modifyitems)."""
     distributed = pytest.importorskip("distributed")
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                        host="127.0.0.1", dashboard_address=None)
@@ -145,13 +146,19 @@ def pytest_addoption(parser) -> None:
 def pytest_collection_modifyitems(config, items) -> None:
     """Under ``pytest -n 2 --dist loadgroup`` (``make test``): the tests that share the
     session-scoped paper suite run on one worker, and so do a module's tests that share a
-    module-scoped fixture (a suite, a worker pool, a browser), so that it is built once;
-    every other test goes to whichever worker is free."""
+    module-scoped fixture (a suite, a worker pool, a browser), so that it is built once,
+    and the modules that use the session's Dask cluster; every other test goes to
+    whichever worker is free."""
+    with_dask = {item.module.__name__ for item in items
+                 if "dask_client" in getattr(item, "fixturenames", ())}
     for item in items:
         shares_suite = "paper_suite" in getattr(item, "fixturenames", ())
         if shares_suite:  # `make mutate` leaves these out (-m "not paper_suite"): slow
             item.add_marker(pytest.mark.paper_suite)
             item.add_marker(pytest.mark.xdist_group("paper_suite"))
+        elif item.module.__name__ in with_dask and (
+                _shares_a_fixture(item) or "dask_client" in item.fixturenames):
+            item.add_marker(pytest.mark.xdist_group("dask"))
         elif _shares_a_fixture(item):
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
         if config.getoption("measure_all"):  # no test left unmeasured

@@ -7,7 +7,6 @@ import copy
 import math
 import tomllib
 
-import control
 import numpy as np
 import pytest
 
@@ -37,6 +36,8 @@ def _verdict(rows, claim_start: str, controller: str) -> str:
 
 @pytest.mark.parametrize("pct", [1.32, 6.44, 20.0])
 def test_the_damping_ratio_for_an_overshoot_against_python_control(pct):
+    import control  # here: it imports pyplot and scipy.signal, 2 s of every collection
+
     zeta = damping_for_overshoot(pct)
     wn = 5.0
     info = control.step_info(control.tf([wn ** 2], [1.0, 2 * zeta * wn, wn ** 2]),

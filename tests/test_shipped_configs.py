@@ -2,9 +2,9 @@
 
 Horizons are short to keep the suite quick. The health of every run (every shipped
 config × six controllers × three scenarios, at the config's own control_dt, on two
-worker processes): the undisturbed step and model error over 1.6 s (2 s for the whole
-arms ur10 and panda7), the shortest horizons on which every such run settles, so that
-the "unsettled" flag means something; the disturbance over 1 s, as saturation, chattering
+worker processes): the undisturbed step and model error over 1.2 s (2 s for the whole
+arms ur10 and panda7), about the shortest horizons on which every such run settles, so
+that the "unsettled" flag means something; the disturbance over 1 s, as saturation, chattering
 and over-speed show in the transient. 0.3 s and 0.5 s (through the CLI) for the rest.
 The long-run metrics are in the configs' comments.
 
@@ -36,10 +36,12 @@ SHIPPED = shipped_configs()
 #: kept); each must run all six controllers.
 ARMS = {"paper": 3, "ur5": 3, "panda": 3, "double_pendulum": 2, "ur10": 6, "panda7": 7}
 #: The horizons of the health test [s] (see the module docstring): the undisturbed
-#: scenarios need the settling (the slowest settles at 1.46 s, 2.0 s on the whole arms),
-#: the disturbance only its transient.
+#: scenarios need the settling (over 1.2 s the slowest settles at 1.08 s, and over 1.0 s
+#: the double pendulum's model-error CTC is unsettled; over 2 s the whole arms' slowest
+#: settles at 1.84 s, and over 1.6 s some are unsettled), the disturbance only its
+#: transient.
 SETTLE_HORIZON = {"ur10": 2.0, "panda7": 2.0}
-DEFAULT_SETTLE_HORIZON = 1.6
+DEFAULT_SETTLE_HORIZON = 1.2
 DISTURBANCE_HORIZON = 1.0
 #: Metrics that must be finite on any horizon (rise and settling times may be NaN when
 #: the run ends before the joint gets there).
