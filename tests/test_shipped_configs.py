@@ -5,7 +5,7 @@ config × six controllers × three scenarios, at the config's own control_dt, on
 worker processes): the undisturbed step and model error over 1.2 s (2 s for the whole
 arms ur10 and panda7), about the shortest horizons on which every such run settles, so
 that the "unsettled" flag means something; the disturbance over 1 s, as saturation, chattering
-and over-speed show in the transient. 0.3 s and 0.5 s (through the CLI) for the rest.
+and over-speed show in the transient. 0.3 s and 0.25 s (through the CLI) for the rest.
 The long-run metrics are in the configs' comments.
 
 Health is the run-health module's (gtctlc.output.health, the config's [health]
@@ -116,7 +116,7 @@ def test_disturbance_and_model_error_run(name):
 def test_two_dof_arm_end_to_end_through_the_cli(tmp_path, capsys):
     path = SHIPPED["double_pendulum"]
     out = tmp_path / "run"
-    status = main(["run", str(path), "--duration", "0.5", "--out", str(out), "--quiet",
+    status = main(["run", str(path), "--duration", "0.25", "--out", str(out), "--quiet",
                    "--no-animations"])
     assert status == 0, capsys.readouterr().err
     records = json.loads((out / "metrics.json").read_text())

@@ -60,6 +60,8 @@ def puma_pages(puma, tmp_path_factory):
              "standalone": export_comparison(puma.model, puma.visual_model, arms,
                                              folder / "standalone.html", reference=(t, q_d),
                                              standalone=True, title="PUMA: step"),
+             "one": export_comparison(puma.model, puma.visual_model, arms[:1],
+                                      folder / "one.html", reference=(t, q_d), store=store),
              "empty": empty_scene_html(folder / "empty.html")}
     return folder, pages
 
@@ -98,6 +100,8 @@ def test_puma_comparison_draws_plays_seeks_and_loops(browser, puma, puma_pages):
     assert empty.errors() == []
     empty.close()
     page = open_animation(browser, pages["side"])
+    # it plays on its own; paused, each call below need not wait for a frame to be drawn
+    assert page.evaluate("gtctlc.playing() && (gtctlc.pause(), true)")
     _spec_global(page)
     scene = page.evaluate(SCENE)
     n_geoms = puma.visual_model.ngeoms
@@ -143,6 +147,24 @@ def test_standalone_page_draws_the_same_pixels(browser, puma_pages):
     assert changed_fraction(*shots) == 0.0
 
 
+def test_one_arm_is_drawn_framed_and_scrubs(browser, puma, puma_pages):
+    """A page of a single run (--per-run-animations): one arm, its ghost, its legend."""
+    folder, pages = puma_pages
+    page = open_animation(browser, pages["one"], paused=True)
+    _spec_global(page)
+    scene = page.evaluate(SCENE)
+    moving = sum(g.parentJoint != 0 for g in puma.visual_model.geometryObjects)
+    assert scene["meshes"] == puma.visual_model.ngeoms + moving
+    assert scene["transparent"] == moving  # the reference's ghost
+    legend = page.evaluate("document.getElementById('gtctlc-legend').innerText")
+    assert "C0" in legend and "C1" not in legend and "reference (q_d)" in legend
+    _framed(page, 0.6)
+    _seek_with_slider(page, 0.3)
+    assert page.evaluate("gtctlc.time()") == pytest.approx(0.3, abs=1e-6)
+    _clean(page, folder)
+    page.close()
+
+
 def test_a_page_without_its_assets_says_so(browser, puma_pages, tmp_path):
     _, pages = puma_pages
     alone = tmp_path / "step.html"
@@ -156,27 +178,27 @@ def test_a_page_without_its_assets_says_so(browser, puma_pages, tmp_path):
 
 
 def test_ur5_is_framed_and_scrubs(browser, tmp_path):
-    """The UR5 (small in the old pages): its box fills the view; JS state only."""
+    """The UR5 (small in the old pages): its box fills the view; JS state only (one arm
+    on a page: the PUMA's test_one_arm_is_drawn_framed_and_scrubs)."""
     model, visual = ur5_models()
     t, q_d, qs = lags(model, 2, duration=1.0)
     store = AssetStore(tmp_path)
-    for name, arms in (("one", [Arm("CTC", t, qs[0])]),
-                       ("two", [Arm("CTC", t, qs[0]), Arm("SMC", t, qs[1])])):
-        export_comparison(model, visual, arms, tmp_path / f"{name}.html", reference=(t, q_d),
-                          store=store)
-        page = open_animation(browser, tmp_path / f"{name}.html", width=400, height=300,
-                              timeout=300, paused=True)
-        _spec_global(page)
-        scene = page.evaluate(SCENE)
-        assert scene["geometries"] == len({g.meshPath for g in visual.geometryObjects})
-        moving = sum(g.parentJoint != 0 for g in visual.geometryObjects)
-        assert scene["meshes"] == len(arms) * (visual.ngeoms + moving)
-        _framed(page, 0.6)
-        assert not page.evaluate("gtctlc.playing()")
-        _seek_with_slider(page, 0.3)  # on the slider's 1/30 s steps
-        assert page.evaluate("gtctlc.time()") == pytest.approx(0.3, abs=1e-6)
-        _clean(page, tmp_path)
-        page.close()
+    arms = [Arm("CTC", t, qs[0]), Arm("SMC", t, qs[1])]
+    export_comparison(model, visual, arms, tmp_path / "two.html", reference=(t, q_d),
+                      store=store)
+    page = open_animation(browser, tmp_path / "two.html", width=400, height=300, timeout=300,
+                          paused=True)
+    _spec_global(page)
+    scene = page.evaluate(SCENE)
+    assert scene["geometries"] == len({g.meshPath for g in visual.geometryObjects})
+    moving = sum(g.parentJoint != 0 for g in visual.geometryObjects)
+    assert scene["meshes"] == len(arms) * (visual.ngeoms + moving)
+    _framed(page, 0.6)
+    assert not page.evaluate("gtctlc.playing()")
+    _seek_with_slider(page, 0.3)  # on the slider's 1/30 s steps
+    assert page.evaluate("gtctlc.time()") == pytest.approx(0.3, abs=1e-6)
+    _clean(page, tmp_path)
+    page.close()
 
 
 def test_error_detection_is_not_blind(browser, tmp_path):
