@@ -192,9 +192,12 @@
         v.project(cam);
         const on = root.getObjectByName(`a${tag.arm}`).visible && v.z < 1 &&
           Math.abs(v.x) <= 1.05 && Math.abs(v.y) <= 1.05;
+        const place = on ? `${((v.x + 1) / 2) * canvas.clientWidth}px ${
+          ((1 - v.y) / 2) * canvas.clientHeight}px` : "none";
+        if (div.dataset.place === place) continue;  // unchanged: nothing to lay out again
+        div.dataset.place = place;
         div.style.display = on ? "" : "none";
-        div.style.left = `${((v.x + 1) / 2) * canvas.clientWidth}px`;
-        div.style.top = `${((1 - v.y) / 2) * canvas.clientHeight}px`;
+        if (on) [div.style.left, div.style.top] = place.split(" ");
       }
     };
   }
@@ -224,11 +227,16 @@
     const animator = viewer.animator;
     const state = {scrubbing: false, wasPlaying: false};
     const time = () => (animator.actions.length ? animator.actions[0].time : 0);
+    // Called every frame: the page is written only where it changes, so that a paused
+    // page is not laid out and painted again 60 times a second.
+    let shown = {icon: null, t: null, scrubbing: null};
     const show = () => {
-      const icon = animator.playing ? ICON_PAUSE : ICON_PLAY;
+      const icon = animator.playing ? ICON_PAUSE : ICON_PLAY, t = time();
+      if (icon === shown.icon && t === shown.t && state.scrubbing === shown.scrubbing) return;
       if (ui.play.innerHTML !== icon) ui.play.innerHTML = icon;
-      if (!state.scrubbing) ui.slider.value = String(time());
-      ui.readout.textContent = `t = ${time().toFixed(2)} s / ${duration.toFixed(2)} s`;
+      if (!state.scrubbing) ui.slider.value = String(t);
+      ui.readout.textContent = `t = ${t.toFixed(2)} s / ${duration.toFixed(2)} s`;
+      shown = {icon, t, scrubbing: state.scrubbing};
     };
     const seek = (t) => {
       if (!animator.actions.length) return;
