@@ -39,6 +39,9 @@ CHROMIUM_FLAGS = [
     "--hide-scrollbars",
     "--mute-audio",
     "--window-size=800,600",
+    # no multisampling in software WebGL: the tests look at what is drawn and where, and
+    # Meshcat's 4x MSAA made a third of the browser tests' CPU time
+    "--webgl-antialiasing-mode=none",
 ]
 WIDTH, HEIGHT = 800, 600
 ALLOWED_SCHEMES = ("file:", "data:", "blob:", "about:")
