@@ -41,7 +41,7 @@ def test_the_damping_ratio_for_an_overshoot_against_python_control(pct):
     zeta = damping_for_overshoot(pct)
     wn = 5.0
     info = control.step_info(control.tf([wn ** 2], [1.0, 2 * zeta * wn, wn ** 2]),
-                             T=np.linspace(0.0, 10.0, 200001))
+                             T=np.linspace(0.0, 10.0, 20001))  # sampled at 0.5 ms
     assert info["Overshoot"] == pytest.approx(pct, abs=1e-3)
     assert overshoot_for_damping(zeta) == pytest.approx(pct, rel=1e-12)
     assert overshoot_for_damping(1.0) == 0.0 and overshoot_for_damping(2.0) == 0.0
