@@ -118,10 +118,8 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
     check_link_inertias(parse_with_yourdfpy(path), path, known_nonphysical_inertias)
     model, visual = _build_models(path, load_visuals)
     locked = dict(locked or {})
-    all_joints = [model.names[j] for j in range(1, model.njoints)]
-    _check_joint_names(all_joints, joints, locked, path.name)
-    if joints is not None and set(joints) != set(all_joints):
-        model, visual = _reduce(model, visual, list(joints), locked)
+    _check_joint_names(_joint_names(model), joints, locked, path.name)
+    model, visual = _kept(model, visual, joints, locked)
     return model, visual, path
 
 
@@ -140,8 +138,7 @@ def load_visual_model(urdf: Path, joints: Sequence[str] | None = None,
     path = Path(urdf)
     check_mesh_paths(read_urdf_xml(path), path, allow_external=allow_external_meshes)
     model, visual = _build_models(path, True)
-    if joints is not None and set(joints) != {model.names[j] for j in range(1, model.njoints)}:
-        model, visual = _reduce(model, visual, list(joints), dict(locked or {}))
+    _, visual = _kept(model, visual, joints, dict(locked or {}))
     assert visual is not None
     return visual
 
@@ -265,10 +262,22 @@ def _check_joint_names(all_joints: list[str], joints: Sequence[str] | None,
             raise RobotError(f"joint {j!r} is both kept and locked")
 
 
+def _joint_names(model: pin.Model) -> list[str]:
+    return [model.names[j] for j in range(1, model.njoints)]
+
+
+def _kept(model: pin.Model, visual: pin.GeometryModel | None, joints: Sequence[str] | None,
+          locked: Mapping[str, float]):
+    """The models reduced to ``joints`` (as they are when that is every joint)."""
+    if joints is None or set(joints) == set(_joint_names(model)):
+        return model, visual
+    return _reduce(model, visual, list(joints), locked)
+
+
 def _reduce(model: pin.Model, visual: pin.GeometryModel | None, joints: list[str],
             locked: Mapping[str, float]):
     """Lock every joint not in ``joints`` at its ``locked`` position (default 0)."""
-    all_joints = [model.names[j] for j in range(1, model.njoints)]
+    all_joints = _joint_names(model)
     q_ref = pin.neutral(model)
     for j, value in locked.items():
         jid = model.getJointId(j)
@@ -280,7 +289,7 @@ def _reduce(model: pin.Model, visual: pin.GeometryModel | None, joints: list[str
         model, visual = pin.buildReducedModel(model, visual, to_lock, q_ref)
     else:
         model = pin.buildReducedModel(model, to_lock, q_ref)
-    kept = [model.names[j] for j in range(1, model.njoints)]
+    kept = _joint_names(model)
     if kept != joints:
         raise RobotError(
             f"joints {joints} are not in model order; Pinocchio keeps them as {kept}")
