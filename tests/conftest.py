@@ -156,11 +156,9 @@ def pytest_collection_modifyitems(config, items) -> None:
         if shares_suite:  # `make mutate` leaves these out (-m "not paper_suite"): slow
             item.add_marker(pytest.mark.paper_suite)
             item.add_marker(pytest.mark.xdist_group("paper_suite"))
-        elif item.module.__name__ in with_dask and (
-                _shares_a_fixture(item) or "dask_client" in item.fixturenames):
-            item.add_marker(pytest.mark.xdist_group("dask"))
-        elif _shares_a_fixture(item):
-            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+        elif _shares_a_fixture(item) or "dask_client" in item.fixturenames:
+            dask = item.module.__name__ in with_dask
+            item.add_marker(pytest.mark.xdist_group("dask" if dask else item.module.__name__))
         if config.getoption("measure_all"):  # no test left unmeasured
             for node in item.listchain():
                 node.own_markers[:] = [m for m in node.own_markers if m.name != "no_cover"]
