@@ -5,7 +5,9 @@ robot) and the reference into the page's spec, the JSON the player
 (``static/player.js``) reads: the geometries the page uses (by uuid, each stored once),
 one material per colour, one group per arm (its side-by-side offset) holding one node
 per visual geometry, the keyframes of every moving node (float32, one blob), the legend,
-the labels and the camera's bounding box and view direction.
+the labels and the camera's bounding box and view direction. Both it and the videos
+(:mod:`gtctlc.viz.video`) start from :func:`compose_scene`, the comparison laid out
+(:class:`Scene`): the same poses, offsets, colours, legend, labels and camera.
 
 Units: times [s], joint positions [rad or m], lengths [m], angles [deg] where named.
 """
@@ -27,8 +29,9 @@ from gtctlc.viz.trajectory import check_trace, frame_times, placements, swept_bo
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pinocchio as pin
 
-__all__ = ["DEFAULT_COLORS", "REFERENCE_COLOR", "REFERENCE_LABEL", "REFERENCE_OPACITY",
-           "Arm", "Layout", "build_scene", "empty_scene"]
+__all__ = ["CAMERA_FOV", "CAMERA_MARGIN", "DEFAULT_COLORS", "REFERENCE_COLOR",
+           "REFERENCE_LABEL", "REFERENCE_OPACITY", "Arm", "Body", "Layout", "Posed", "Scene",
+           "build_scene", "compose_scene", "empty_scene"]
 
 #: Arm colours when none are given (matplotlib's tab10, as the figures use).
 DEFAULT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
@@ -37,6 +40,9 @@ DEFAULT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564
 REFERENCE_COLOR = "#ffc400"
 REFERENCE_OPACITY = 0.35
 REFERENCE_LABEL = "reference (q_d)"
+#: The camera's vertical field of view [deg] and its distance's margin over the box.
+CAMERA_FOV = 30.0
+CAMERA_MARGIN = 1.04
 Layout = str  # "side" or "overlay"
 _LAYOUTS = ("side", "overlay")
 
@@ -60,14 +66,69 @@ class Arm:
     note: str = ""
 
 
-@dataclass
-class _Posed:
-    """One arm (or the reference) on the timeline."""
+@dataclass(frozen=True)
+class Posed:
+    """One arm (or the reference) on the timeline.
 
-    geoms: list[tuple[int, Lowered]]  # (geometry id, lowered) of the drawn geometries
-    poses: np.ndarray  # (F, G, 7) position [m] and quaternion (x, y, z, w)
-    tracks: list[int | None]  # keyframe track of each geometry (None: it never moves)
-    box: np.ndarray  # (2, 3) swept box [m]
+    Attributes:
+        geoms: (geometry id, lowered geometry) of its drawn visual geometries.
+        poses: (F, G, 7) each geometry's world pose at each frame: position [m] and
+            quaternion (x, y, z, w), before the arm's side-by-side offset.
+        moving: Whether each geometry moves over the frames (it then gets keyframes).
+        box: (2, 3) its swept box [m], before the offset.
+    """
+
+    geoms: list[tuple[int, Lowered]]
+    poses: np.ndarray
+    moving: list[bool]
+    box: np.ndarray
+
+
+@dataclass(frozen=True)
+class Body:
+    """One arm or one reference ghost where the scene draws it.
+
+    Attributes:
+        label: Its name (the legend's, the label above it).
+        color: ``"#rrggbb"``.
+        opacity: 1 for an arm, :data:`REFERENCE_OPACITY` for a ghost.
+        offset: (3,) its side-by-side offset [m].
+        posed: Its geometries on the timeline (ghosts share the reference's).
+        rank: Its place among the arms (0 for ghosts): overlaid arms' draw order.
+    """
+
+    label: str
+    color: str
+    opacity: float
+    offset: np.ndarray
+    posed: Posed
+    rank: int
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A comparison laid out: what the page's spec and the video are both made of.
+
+    Attributes:
+        frames: (F,) frame times [s].
+        posed: The arms' then the reference's :class:`Posed`, each once (keyframe order).
+        bodies: The arms, then the ghosts.
+        legend: Its rows (label, color, opacity, arms: indices into bodies, note).
+        tags: The labels over the arms (text, color, arm, ``at`` a point [m], or for the
+            reference ``node``: ``a<body>g<geometry>``).
+        bbox: (2, 3) the box of every body over every frame, offsets applied [m].
+        view: Unit vector from the scene towards the camera.
+        overlay: The arms share one place.
+    """
+
+    frames: np.ndarray
+    posed: list[Posed]
+    bodies: list[Body]
+    legend: list[dict]
+    tags: list[dict]
+    bbox: np.ndarray
+    view: np.ndarray
+    overlay: bool
 
 
 class _Keys:
@@ -123,9 +184,8 @@ def _rgb(color: str) -> int:
 
 
 def _pose(model: pin.Model, visual_model: pin.GeometryModel, cache: GeometryCache,
-          t: np.ndarray, q: np.ndarray, frames: np.ndarray, keys: _Keys,
-          moving_only: bool) -> _Posed:
-    """Pose the drawable geometries of one arm at every frame (moving ones get tracks)."""
+          t: np.ndarray, q: np.ndarray, frames: np.ndarray, moving_only: bool) -> Posed:
+    """Pose the drawable geometries of one arm at every frame."""
     import pinocchio as pin
 
     geoms = []
@@ -140,12 +200,10 @@ def _pose(model: pin.Model, visual_model: pin.GeometryModel, cache: GeometryCach
                          f"{model.name!r} can be drawn")
     poses = placements(model, model.createData(), visual_model, pin.GeometryData(visual_model),
                        t, q, frames, [gid for gid, _ in geoms])
-    tracks: list[int | None] = []
-    for k in range(len(geoms)):
-        moves = frames.size > 1 and float(np.ptp(poses[:, k], axis=0).max()) > 1e-9
-        tracks.append(keys.add(poses[:, k]) if moves else None)
+    moving = [frames.size > 1 and float(np.ptp(poses[:, k], axis=0).max()) > 1e-9
+              for k in range(len(geoms))]
     box = swept_box(poses, np.array([lowered.box for _, lowered in geoms]))
-    return _Posed(geoms, poses, tracks, box)
+    return Posed(geoms, poses, moving, box)
 
 
 def _offsets(boxes: list[np.ndarray], n: int, layout: Layout) -> tuple[list[np.ndarray], int]:
@@ -182,34 +240,76 @@ def _colmajor(m: np.ndarray) -> list[float]:
     return [float(f"{v:.7g}") for v in np.asarray(m, dtype=float).T.reshape(16)]
 
 
-def _links(posed: _Posed, materials: _Materials, color: str, opacity: float,
-           rank: int) -> list[dict]:
+def _links(body: Body, tracks: list[int | None], materials: _Materials) -> list[dict]:
     import pinocchio as pin
 
     return [{"geometry": lowered.uuid,
-             "material": materials.get(color, opacity, lowered.flat, rank),
+             "material": materials.get(body.color, body.opacity, lowered.flat, body.rank),
              "matrix": _colmajor(lowered.intrinsic),
-             "pose0": _colmajor(pin.XYZQUATToSE3(posed.poses[0, k]).homogeneous),
-             "track": posed.tracks[k]}
-            for k, (_, lowered) in enumerate(posed.geoms)]
+             "pose0": _colmajor(pin.XYZQUATToSE3(body.posed.poses[0, k]).homogeneous),
+             "track": tracks[k]}
+            for k, (_, lowered) in enumerate(body.posed.geoms)]
 
 
-def _reference_entries(ref: _Posed, offsets: list[np.ndarray], layout: Layout,
-                       materials: _Materials, first: int) -> tuple[list[dict], dict, dict]:
+def _reference_entries(ref: Posed, offsets: list[np.ndarray], layout: Layout,
+                       first: int) -> tuple[list[Body], dict, dict]:
     """The ghosts (one per arm side by side, one in overlay), their legend row and label."""
     at = offsets if layout == "side" else offsets[:1]
-    ghosts = [{"label": REFERENCE_LABEL, "offset": off.tolist(),
-               "links": _links(ref, materials, REFERENCE_COLOR, REFERENCE_OPACITY, 0)}
+    ghosts = [Body(REFERENCE_LABEL, REFERENCE_COLOR, REFERENCE_OPACITY, off, ref, 0)
               for off in at]
     indices = list(range(first, first + len(ghosts)))
     where = " on every arm" if len(ghosts) > 1 else ""
     legend = {"label": REFERENCE_LABEL, "color": REFERENCE_COLOR, "opacity": REFERENCE_OPACITY,
               "arms": indices, "note": f"the desired pose, translucent{where}"}
-    moving = [k for k, track in enumerate(ref.tracks) if track is not None]
+    moving = [k for k, moves in enumerate(ref.moving) if moves]
     last = moving[-1] if moving else len(ref.geoms) - 1  # the outermost moving link
     tag = {"text": REFERENCE_LABEL, "reference": True, "arm": indices[0],
            "node": f"a{indices[0]}g{last}"}
     return ghosts, legend, tag
+
+
+def compose_scene(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequence[Arm], *,
+                  reference: tuple[np.ndarray, np.ndarray] | None, cache: GeometryCache,
+                  fps: float, layout: Layout = "side",
+                  view: tuple[float, float] = (20.0, 15.0)) -> Scene:
+    """The comparison laid out: every arm and ghost posed at every frame, placed side by
+    side (or overlaid), with its legend, labels, box and view. Arguments as for
+    :func:`build_scene`."""
+    if not arms:
+        raise ArgumentError("no arm to animate; expected at least one Arm")
+    if layout not in _LAYOUTS:
+        raise ArgumentError(f"layout={layout!r}; expected one of: {', '.join(_LAYOUTS)}")
+    checked = [check_trace(model, arm.t, arm.q) for arm in arms]
+    ref = None if reference is None else check_trace(model, *reference, name="q_d")
+    spans = checked + ([ref] if ref is not None else [])
+    frames = frame_times(min(t[0] for t, _ in spans), max(t[-1] for t, _ in spans), fps)
+    posed = [_pose(model, visual_model, cache, t, q, frames, False) for t, q in checked]
+    ghost = None if ref is None else _pose(model, visual_model, cache, *ref, frames, True)
+    boxes = [p.box for p in posed] + ([ghost.box] if ghost is not None else [])
+    offsets, row_axis = _offsets(boxes, len(arms), layout)
+    colors = [arm.color or DEFAULT_COLORS[i % len(DEFAULT_COLORS)] for i, arm in enumerate(arms)]
+    for color in colors:
+        _rgb(color)
+    bodies, legend, tags = [], [], []
+    for i, (arm, p) in enumerate(zip(arms, posed, strict=True)):
+        bodies.append(Body(arm.label, colors[i], 1.0, offsets[i], p, i))
+        legend.append({"label": arm.label, "color": colors[i], "opacity": 1.0, "arms": [i],
+                       "note": arm.note})
+        box = p.box + offsets[i]
+        if layout == "side" or len(arms) == 1:  # overlaid arms: the legend names them
+            top = float(box[1, 2] + 0.03 * (box[1, 2] - box[0, 2]))
+            tags.append({"text": arm.label, "color": colors[i], "arm": i,
+                         "at": [*((box[0, :2] + box[1, :2]) / 2).tolist(), top]})
+    if ghost is not None:
+        ghosts, row, tag = _reference_entries(ghost, offsets, layout, len(bodies))
+        bodies += ghosts
+        legend.append(row)
+        tags.append(tag)
+    scene_boxes = [b.posed.box + b.offset for b in bodies]
+    bbox = np.array([np.min([b[0] for b in scene_boxes], 0),
+                     np.max([b[1] for b in scene_boxes], 0)])
+    return Scene(frames, posed + ([ghost] if ghost is not None else []), bodies, legend, tags,
+                 bbox, np.array(_view(bbox, row_axis, *view)), layout == "overlay")
 
 
 def build_scene(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequence[Arm], *,
@@ -229,47 +329,19 @@ def build_scene(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequenc
             at one place with one ghost.
         view: Camera azimuth off the row's normal and elevation [deg].
     """
-    if not arms:
-        raise ArgumentError("no arm to animate; expected at least one Arm")
-    if layout not in _LAYOUTS:
-        raise ArgumentError(f"layout={layout!r}; expected one of: {', '.join(_LAYOUTS)}")
-    checked = [check_trace(model, arm.t, arm.q) for arm in arms]
-    ref = None if reference is None else check_trace(model, *reference, name="q_d")
-    spans = checked + ([ref] if ref is not None else [])
-    frames = frame_times(min(t[0] for t, _ in spans), max(t[-1] for t, _ in spans), fps)
-    keys, materials = _Keys(), _Materials(layout == "overlay")
-    posed = [_pose(model, visual_model, cache, t, q, frames, keys, False) for t, q in checked]
-    ghost = None if ref is None else _pose(model, visual_model, cache, *ref, frames, keys, True)
-    boxes = [p.box for p in posed] + ([ghost.box] if ghost is not None else [])
-    offsets, row_axis = _offsets(boxes, len(arms), layout)
-    colors = [arm.color or DEFAULT_COLORS[i % len(DEFAULT_COLORS)] for i, arm in enumerate(arms)]
-    specs, legend, tags, scene_boxes = [], [], [], []
-    for i, (arm, p) in enumerate(zip(arms, posed, strict=True)):
-        specs.append({"label": arm.label, "offset": offsets[i].tolist(),
-                      "links": _links(p, materials, colors[i], 1.0, i)})
-        legend.append({"label": arm.label, "color": colors[i], "opacity": 1.0, "arms": [i],
-                       "note": arm.note})
-        box = p.box + offsets[i]
-        scene_boxes.append(box)
-        if layout == "side" or len(arms) == 1:  # overlaid arms: the legend names them
-            top = float(box[1, 2] + 0.03 * (box[1, 2] - box[0, 2]))
-            tags.append({"text": arm.label, "color": colors[i], "arm": i,
-                         "at": [*((box[0, :2] + box[1, :2]) / 2).tolist(), top]})
-    if ghost is not None:
-        ghosts, row, tag = _reference_entries(ghost, offsets, layout, materials, len(specs))
-        scene_boxes += [ghost.box + np.array(g["offset"]) for g in ghosts]
-        specs += ghosts
-        legend.append(row)
-        tags.append(tag)
-    used = {lowered.uuid: lowered.payload for p in [*posed, *([ghost] if ghost else [])]
-            for _, lowered in p.geoms}
-    bbox = np.array([np.min([b[0] for b in scene_boxes], 0),
-                     np.max([b[1] for b in scene_boxes], 0)])
-    spec = {"fps": fps, "n_frames": int(frames.size), "geometries": sorted(used),
-            "materials": materials.items, "arms": specs, "legend": legend, "tags": tags,
-            "keys": keys.b64(),
-            "camera": {"bbox": bbox.tolist(), "view": _view(bbox, row_axis, *view),
-                       "fov": 30.0, "margin": 1.04}}
+    scene = compose_scene(model, visual_model, arms, reference=reference, cache=cache,
+                          fps=fps, layout=layout, view=view)
+    keys, materials = _Keys(), _Materials(scene.overlay)
+    tracks = {id(p): [keys.add(p.poses[:, k]) if moves else None
+                      for k, moves in enumerate(p.moving)] for p in scene.posed}
+    specs = [{"label": b.label, "offset": b.offset.tolist(),
+              "links": _links(b, tracks[id(b.posed)], materials)} for b in scene.bodies]
+    used = {lowered.uuid: lowered.payload for p in scene.posed for _, lowered in p.geoms}
+    spec = {"fps": fps, "n_frames": int(scene.frames.size), "geometries": sorted(used),
+            "materials": materials.items, "arms": specs, "legend": scene.legend,
+            "tags": scene.tags, "keys": keys.b64(),
+            "camera": {"bbox": scene.bbox.tolist(), "view": scene.view.tolist(),
+                       "fov": CAMERA_FOV, "margin": CAMERA_MARGIN}}
     return spec, used
 
 
@@ -278,5 +350,5 @@ def empty_scene() -> dict:
     box = [[-0.5, -0.5, 0.0], [0.5, 0.5, 1.0]]
     return {"fps": 30.0, "n_frames": 1, "geometries": [], "materials": [], "arms": [],
             "legend": [], "tags": [], "keys": "",
-            "camera": {"bbox": box, "view": _view(np.array(box), 0, 20.0, 15.0), "fov": 30.0,
-                       "margin": 1.04}}
+            "camera": {"bbox": box, "view": _view(np.array(box), 0, 20.0, 15.0),
+                       "fov": CAMERA_FOV, "margin": CAMERA_MARGIN}}
