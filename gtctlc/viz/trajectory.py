@@ -19,8 +19,8 @@ from gtctlc.errors import ArgumentError, ShapeError
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import pinocchio as pin
 
-__all__ = ["check_fps", "check_trace", "frame_times", "placements", "rotation_matrices",
-           "swept_box"]
+__all__ = ["box_corners", "check_fps", "check_trace", "frame_times", "placements",
+           "rotation_matrices", "swept_box"]
 
 
 def check_trace(model: pin.Model, t: np.ndarray, q: np.ndarray,
@@ -103,12 +103,18 @@ def placements(
     return poses
 
 
-def swept_box(poses: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """World box (2, 3) [m] of geometries with local boxes (G, 2, 3) at poses (F, G, 7)."""
+def box_corners(poses: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """World positions (F, G, 8, 3) [m] of the corners of local boxes (G, 2, 3) at poses
+    (F, G, 7)."""
     corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3)
     local = boxes[:, corners, [0, 1, 2]]  # (G, 8, 3)
     world = np.einsum("fgij,gkj->fgki", rotation_matrices(poses[..., 3:]), local)
-    points = (world + poses[..., None, :3]).reshape(-1, 3)
+    return world + poses[..., None, :3]
+
+
+def swept_box(poses: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """World box (2, 3) [m] of geometries with local boxes (G, 2, 3) at poses (F, G, 7)."""
+    points = box_corners(poses, boxes).reshape(-1, 3)
     return np.array([points.min(axis=0), points.max(axis=0)])
 
 
