@@ -3,6 +3,8 @@
     gtctlc run [CONFIG] [--out DIR] [--duration S] [--controllers A,B] [--scenarios …]
                [--workers N] [--force] [--quiet] [--no-figures] [--no-animations]
                [--per-run-animations]
+    gtctlc animate RUN_FOLDER --video [--scenarios A,B] [--fps N] [--width PX]
+               [--height PX] [--gif | --no-gif] [--force] [-q]
     gtctlc config validate FILE
     gtctlc config show FILE
     gtctlc robots [--all] [--json]
@@ -31,7 +33,7 @@ from gtctlc.errors import GtctlcError, GtctlcWarning
 __all__ = ["COMMANDS", "main"]
 
 #: The sub-commands, in help order: module ``gtctlc.cli.<name>`` registers each.
-COMMANDS = ("run", "config", "robots", "sweep", "tune")
+COMMANDS = ("run", "animate", "config", "robots", "sweep", "tune")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -90,6 +90,8 @@ def timing_line(result, total: float) -> str:
     parts = [f"tables, traces {t.get('tables', 0.0):.1f} s"]
     if "animations" in t:
         parts.append(f"animations {t['animations']:.1f} s")
+    if "videos" in t:
+        parts.append(f"videos {t['videos']:.1f} s")
     if "figures" in t:
         alongside = f" on {result.workers} workers alongside" if result.workers > 1 else ""
         parts.append(f"figures {t['figures']:.1f} s{alongside}")

@@ -165,6 +165,11 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     output = _read(OutputConfig, data.get("output", {}), "output")
     if output.animation_fps <= 0:
         raise ConfigError(f"output.animation_fps = {output.animation_fps}: expected > 0")
+    for key in ("video_width", "video_height"):
+        value = getattr(output, key)
+        if not (64 <= value <= 3840 and value % 2 == 0):
+            raise ConfigError(f"output.{key} = {value}: expected an even number of pixels "
+                              "from 64 to 3840")
     for fmt in output.figure_formats:
         if fmt not in FIGURE_FORMATS:
             raise ConfigError(f"output.figure_formats: {fmt!r}{did_you_mean(fmt, FIGURE_FORMATS)}"

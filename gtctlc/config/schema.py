@@ -214,6 +214,12 @@ class OutputConfig:
             None shows the whole run. Torque panels always show the whole run.
         traces: Save every trace as .npz.
         trace_csv: Also save every trace as .csv (one row per sample; slower, larger).
+        video: Also write each scenario's comparison as ``videos/<scenario>.mp4`` (and
+            ``.gif``), rendered offline at ``animation_fps`` (needs the ``video`` extra;
+            ``gtctlc animate RUN_FOLDER --video`` adds them to a finished run folder).
+        video_width, video_height: The MP4's size [px] (even, 64 to 3840; the GIF is
+            half as large).
+        video_gif: Write the GIF beside each MP4.
     """
 
     figures: bool = True
@@ -224,6 +230,10 @@ class OutputConfig:
     figure_window: float | None = 2.0
     traces: bool = True
     trace_csv: bool = False
+    video: bool = False
+    video_width: int = 1280
+    video_height: int = 720
+    video_gif: bool = True
 
 
 @dataclass(frozen=True)

@@ -17,10 +17,11 @@ from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
+    from gtctlc.sim.trace import Trace
     from gtctlc.study.suite import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "scenario_arms", "write_animations"]
+__all__ = ["SCENARIO_TITLES", "comparison_arms", "scenario_arms", "write_animations"]
 
 #: What each scenario shows, in a few words (animation subtitles, report headings).
 SCENARIO_TITLES = {
@@ -29,6 +30,29 @@ SCENARIO_TITLES = {
     "model_error": "step tracking on a plant with model error (CTC and SMC keep the "
                    "nominal model)",
 }
+
+
+def comparison_arms(traces: Sequence[Trace], order: Sequence[str],
+                    diverged: dict[str, float]) -> tuple[list[Arm], Arm]:
+    """An Arm per trace of one scenario (the figures' colours; a diverged run says when)
+    and the reference (as an Arm: its label, t and q_d).
+
+    Args:
+        traces: The scenario's traces, in legend order.
+        order: Every controller of the run, in its order (what fixes the colours).
+        diverged: When each diverged controller stopped [s].
+    """
+    from gtctlc.plots import controller_color
+    from gtctlc.viz import REFERENCE_LABEL, Arm
+
+    arms = []
+    for tr in traces:
+        stop = diverged.get(tr.controller)
+        arms.append(Arm(tr.controller, tr.t, tr.q,
+                        color=controller_color(tr.controller, list(order).index(tr.controller)),
+                        note="" if stop is None else f"diverged at {stop:.3g} s"))
+    longest = max(traces, key=lambda tr: tr.t.size)  # q_d is the same for every run
+    return arms, Arm(REFERENCE_LABEL, longest.t, longest.q_d)
 
 
 def scenario_arms(result: SuiteResult, scenario: str,
@@ -41,25 +65,14 @@ def scenario_arms(result: SuiteResult, scenario: str,
         scenario: Which scenario.
         controllers: Which runs (default: all, in the suite's order).
     """
-    from gtctlc.plots import controller_color
-    from gtctlc.viz import REFERENCE_LABEL, Arm
-
     names = list(controllers) if controllers is not None else result.controllers()
     if not names:
         raise ArgumentError("no controller to animate; expected some of: "
                             + ", ".join(result.controllers()))
     traces = [result.trace(scenario, name) for name in names]
-    order = result.controllers()
-    diverged = {(f.scenario, f.controller): f.time for f in result.failures}
-    arms = []
-    for tr in traces:
-        stop = diverged.get((scenario, tr.controller))
-        arms.append(Arm(tr.controller, tr.t, tr.q,
-                        color=controller_color(tr.controller, order.index(tr.controller)),
-                        note="" if stop is None else f"diverged at {stop:.3g} s"))
-    longest = max(traces, key=lambda tr: tr.t.size)  # q_d is the same for every run
-    return result.experiment.plant(scenario), arms, Arm(REFERENCE_LABEL, longest.t,
-                                                        longest.q_d)
+    diverged = {f.controller: f.time for f in result.failures if f.scenario == scenario}
+    arms, ref = comparison_arms(traces, result.controllers(), diverged)
+    return result.experiment.plant(scenario), arms, ref
 
 
 def write_animations(result: SuiteResult, folder: Path, *, fps: float,

@@ -10,6 +10,8 @@
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
+    videos/*.mp4, .gif   with output.video: the same comparisons as video, rendered
+                         offline (:mod:`gtctlc.output.videos`)
     traces/*.npz         every trace, zlib-compressed and lossless (tau left out when it
                          is tau_cmd), .csv too with output.trace_csv; the shared noise
     config.toml          the config as it ran: every gain resolved, only the scenarios
@@ -156,6 +158,8 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
                 result.timings["figures"] = drawing.result()  # re-raises a failure
             elif figures:
                 result.timings["figures"] = _figures(result, folder, progress)
+            if out.video:
+                _videos(result, folder, quiet)
             (folder / "report.html").write_text(report_html(result, folder, comparison))
             progress.step(label="report.html")
     finally:
@@ -182,6 +186,18 @@ def _tables_traces_animations(result: SuiteResult, folder: Path, records: list[d
                          per_run=out.per_run_animations,
                          on_page=lambda p: progress.step(label=f"animations/{p.name}"))
         result.timings["animations"] = time.perf_counter() - t0
+
+
+def _videos(result: SuiteResult, folder: Path, quiet: bool) -> None:
+    """Each scenario's MP4 and GIF (their own progress lines); their wall time [s]."""
+    from gtctlc.output.videos import VIDEOS, VideoOptions, write_videos
+
+    out = result.experiment.config.output
+    t0 = time.perf_counter()
+    write_videos(result, folder / VIDEOS, VideoOptions(out.animation_fps, out.video_width,
+                                                       out.video_height, out.video_gif),
+                 quiet=quiet)
+    result.timings["videos"] = time.perf_counter() - t0
 
 
 def _figures(result: SuiteResult, folder: Path, progress) -> float:
@@ -235,7 +251,12 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             if pool is not None:
                 pool.start()
             exp = build_experiment(cfg)
-            if cfg.output.animations if animations is None else animations:
+            if cfg.output.video:  # imageio-ffmpeg missing: an error before the runs
+                from gtctlc.viz.video import video_modules
+
+                video_modules()
+            if cfg.output.video or (cfg.output.animations if animations is None
+                                    else animations):
                 # the meshes, read on first use, are read now: one that cannot be is an
                 # error before the runs, not after them
                 _ = exp.robot.visual_model
