@@ -214,12 +214,7 @@ class OutputConfig:
             None shows the whole run. Torque panels always show the whole run.
         traces: Save every trace as .npz.
         trace_csv: Also save every trace as .csv (one row per sample; slower, larger).
-        video: Also write each scenario's comparison as ``videos/<scenario>.mp4`` (and
-            ``.gif``), rendered offline at ``animation_fps`` (needs the ``video`` extra;
-            ``gtctlc animate RUN_FOLDER --video`` adds them to a finished run folder).
-        video_width, video_height: The MP4's size [px] (even, 64 to 3840; the GIF is
-            half as large).
-        video_gif: Write the GIF beside each MP4.
+        video: Also videos/<scenario>.mp4 (video_width × video_height [px]), .gif if video_gif.
     """
 
     figures: bool = True

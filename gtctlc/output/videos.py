@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["VIDEOS", "VideoOptions", "add_videos", "video_names", "write_videos"]
+__all__ = ["VIDEOS", "VideoOptions", "add_videos", "folder_arms", "video_names", "write_videos"]
 
 VIDEOS = "videos"
 
@@ -123,8 +123,11 @@ def _pick(scenarios: Sequence[str] | None, ran: list[str]) -> list[str]:
     return list(dict.fromkeys(picked))
 
 
-def _folder_arms(folder: Path, scenario: str, controllers: list[str],
-                 diverged: dict[tuple[str, str], float]) -> tuple[list[Arm], Arm]:
+def folder_arms(folder: Path, scenario: str, controllers: list[str],
+                diverged: dict[tuple[str, str], float]) -> tuple[list[Arm], Arm]:
+    """A run folder's Arms of one scenario, read from its traces (as
+    :func:`~gtctlc.output.animations.comparison_arms`); ``diverged``: (scenario,
+    controller) → when it stopped [s]."""
     from gtctlc.sim.trace import Trace
 
     traces = []
@@ -180,7 +183,7 @@ def add_videos(run_folder: str | Path, *, scenarios: Sequence[str] | None = None
     out = cfg.output
     options = options or VideoOptions(out.animation_fps, out.video_width, out.video_height,
                                       out.video_gif)
-    by_scenario = {s: _folder_arms(folder, s, controllers, diverged) for s in picked}
+    by_scenario = {s: folder_arms(folder, s, controllers, diverged) for s in picked}
     robot = build_robot(cfg)
     names = video_names(picked, options.gif)
     with adding_to_run_folder(folder, names, force=force) as staging:

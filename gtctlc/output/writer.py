@@ -208,6 +208,18 @@ def _figures(result: SuiteResult, folder: Path, progress) -> float:
     return time.perf_counter() - t0
 
 
+def _check_drawable(exp, animations: bool | None) -> None:
+    """What the animations and videos need, before the runs: the meshes (read on first
+    use: one that cannot be is an error now, not after the runs) and imageio-ffmpeg."""
+    out = exp.config.output
+    if out.video:
+        from gtctlc.viz.video import video_modules
+
+        video_modules()
+    if out.video or (out.animations if animations is None else animations):
+        _ = exp.robot.visual_model
+
+
 def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
                   controllers: Sequence[str] | None = None, quiet: bool = True,
                   workers: int | None = None, force: bool = False,
@@ -251,15 +263,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             if pool is not None:
                 pool.start()
             exp = build_experiment(cfg)
-            if cfg.output.video:  # imageio-ffmpeg missing: an error before the runs
-                from gtctlc.viz.video import video_modules
-
-                video_modules()
-            if cfg.output.video or (cfg.output.animations if animations is None
-                                    else animations):
-                # the meshes, read on first use, are read now: one that cannot be is an
-                # error before the runs, not after them
-                _ = exp.robot.visual_model
+            _check_drawable(exp, animations)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             if before_writing is not None:

@@ -96,7 +96,9 @@ def _grid_faces(rows: int, cols: int, start: int = 0) -> np.ndarray:
 def _box(width: float, height: float, depth: float):
     """Six faces, four vertices each (flat normals, as three.js builds it)."""
     half = np.array([width, height, depth], dtype=float) / 2
-    vertices, faces, normals = [], [], []
+    vertices: list[np.ndarray] = []
+    normals: list[np.ndarray] = []
+    faces: list[tuple[int, int, int]] = []
     for axis in range(3):
         for sign in (1.0, -1.0):
             u, w = [k for k in range(3) if k != axis]

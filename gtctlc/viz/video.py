@@ -71,17 +71,12 @@ class _Writer:
         self._gen.close()
 
 
-def _writers(ffmpeg: Any, mp4: Path, gif: Path | None, fps: float, gif_fps: float,
-             size: tuple[int, int], gif_size: tuple[int, int]) -> list[_Writer]:
-    """The H.264 writer (yuv420p, streamable) and the GIF's (one palette for the clip)."""
-    writers = [_Writer(ffmpeg, mp4, size, fps, "libx264", "yuv420p",
-                       ["-crf", str(MP4_CRF), "-preset", "medium", "-movflags", "+faststart"])]
-    if gif is not None:
-        palette = ("split[a][b];[a]palettegen=stats_mode=full[p];"
-                   "[b][p]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle")
-        writers.append(_Writer(ffmpeg, gif, gif_size, gif_fps, "gif", "pal8",
-                               ["-vf", palette, "-loop", "0"]))
-    return writers
+#: (codec, pixel format, ffmpeg options): H.264 (streamable), and a GIF with one palette.
+_MP4 = ("libx264", "yuv420p", ["-crf", str(MP4_CRF), "-preset", "medium",
+                               "-movflags", "+faststart"])
+_GIF = ("gif", "pal8", ["-vf", "split[a][b];[a]palettegen=stats_mode=full[p];"
+                        "[b][p]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle",
+                        "-loop", "0"])
 
 
 def export_video(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequence[Arm],
@@ -103,7 +98,7 @@ def export_video(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequen
         fps: The MP4's frame rate [frames/s]; the GIF keeps every k-th frame, k the
             smallest that brings it to at most :data:`GIF_FPS`.
         width, height: The MP4's size [px] (even, 64 to 3840); the GIF is half as large
-            (rounded down to even numbers, at least 64).
+            (rounded down to even numbers).
         gif: Write the GIF too.
         view: Camera azimuth off the row's normal and elevation [deg], as the page's.
         cache: Lowered geometries (default: a new one; meshes as coal's triangles).
@@ -113,7 +108,7 @@ def export_video(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequen
         The files written (the MP4, then the GIF).
 
     Raises:
-        VizError: imageio or imageio-ffmpeg is missing, or the encoder failed.
+        VizError: imageio-ffmpeg is missing, or the encoder failed.
         ArgumentError, ShapeError, RobotError: as for the HTML page, or a bad size.
     """
     ffmpeg = video_modules()
@@ -128,14 +123,25 @@ def export_video(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequen
     renderer = FrameRenderer(scene, width=width, height=height, title=title,
                              subtitle=subtitle)
     every = max(1, int(np.ceil(fps / GIF_FPS - 1e-9)))
-    gif_size = (max(64, width // 4 * 2), max(64, height // 4 * 2))
     targets = [mp4] + ([mp4.with_suffix(".gif")] if gif else [])
-    partials = [_partial(p) for p in targets]
     mp4.parent.mkdir(parents=True, exist_ok=True)
+    _write_files(ffmpeg, renderer, targets, fps, every, on_frame)
+    return targets
+
+
+def _write_files(ffmpeg: Any, renderer: FrameRenderer, targets: list[Path], fps: float,
+                 every: int, on_frame: Callable[[int, int], None] | None) -> None:
+    """Encode every frame under temporary names, then rename them into place (on any
+    failure or interrupt, remove them)."""
+    partials = [_partial(p) for p in targets]
+    size = (renderer.camera.width, renderer.camera.height)
+    writers: list[_Writer] = []
     try:
-        writers = _writers(ffmpeg, partials[0], partials[1] if gif else None, fps,
-                           fps / every, (width, height), gif_size)
         try:
+            writers.append(_Writer(ffmpeg, partials[0], size, fps, *_MP4))
+            if len(partials) > 1:
+                gif_size = (size[0] // 4 * 2, size[1] // 4 * 2)  # half, even
+                writers.append(_Writer(ffmpeg, partials[1], gif_size, fps / every, *_GIF))
             _encode(renderer, writers, every, on_frame)
         finally:
             for writer in writers:
@@ -147,10 +153,9 @@ def export_video(model: pin.Model, visual_model: pin.GeometryModel, arms: Sequen
             partial.unlink(missing_ok=True)
         if isinstance(exc, OSError | RuntimeError) and not isinstance(exc, VizError) \
                 and "ffmpeg" in str(exc).lower():
-            raise VizError(f"encoding {str(mp4)!r} failed: {' '.join(str(exc).split())}") \
-                from None
+            raise VizError(f"encoding {str(targets[0])!r} failed: "
+                           f"{' '.join(str(exc).split())}") from None
         raise
-    return targets
 
 
 def _encode(renderer: FrameRenderer, writers: list[_Writer], every: int,
