@@ -268,3 +268,81 @@ def test_a_pipe_in_a_markdown_cell_is_escaped():
 
     text = records_to_markdown([{"scenario": "a|b", "controller": "C", "joint": "j"}])
     assert text.splitlines()[2] == "| a\\|b | C | j |"
+
+
+# ---------------------------------------------------------- chattering over the transient
+def test_transient_chattering_tells_switching_from_a_fast_smooth_torque():
+    """Two transients of the same ramp (settles at 0.98 s): a smooth torque that sweeps
+    ±50 N·m five times in 0.98 s (large Δτ, Δ²τ of order τ''·dt²) and one switching
+    between ±3 N·m every sample (Δ²τ = ±12 = 4·3 N·m); the post-transient window is quiet
+    in both."""
+    t, q, q_d, _ = _ramp_run(2.0, chatter_after=True)
+    k0 = 980
+    smooth = np.where(t < 0.98, 50.0 * np.sin(2 * np.pi * t / 0.196), 0.0)
+    m = joint_metrics(t, q, q_d, smooth)
+    assert post_transient_start(t, m["settling_time_s"]) == k0
+    assert m["transient_torque_tv_per_s"] > 900.0  # 4·50 N·m per 0.196 s period: 1020
+    # (2π/0.196)²·50·dt²/√2 = 0.036 N·m, and one kink at 0.98 s (|Δ²τ| ≈ 1.6 N·m)
+    assert m["transient_torque_d2_rms"] < 0.1
+    switching = np.where(t < 0.98, np.where(np.arange(t.size) % 2 == 0, 3.0, -3.0), 0.0)
+    s = joint_metrics(t, q, q_d, switching)
+    d2 = [switching[k + 2] - 2 * switching[k + 1] + switching[k] for k in range(k0 - 1)]
+    assert s["transient_torque_d2_rms"] == pytest.approx(math.sqrt(np.mean(np.square(d2))))
+    assert s["transient_torque_d2_rms"] == pytest.approx(12.0, rel=2e-3)  # the last Δ² ends at 0
+    assert s["torque_d2_rms"] == 0.0 and m["torque_d2_rms"] == 0.0  # after it: flat
+
+
+def test_a_transient_with_no_sample_before_the_settling_time():
+    t = np.linspace(0.0, 1.0, 11)
+    m = joint_metrics(t, np.ones(11), np.ones(11), np.arange(11.0))  # no step: first half
+    assert post_transient_start(t, math.nan) == 5
+    assert m["transient_torque_tv_per_s"] == pytest.approx(5.0 / 0.5)  # Σ|Δτ| = 5 in 0.5 s
+    assert m["transient_torque_d2_rms"] == 0.0  # a ramp has no second difference
+    one = joint_metrics(np.array([0.0, 1.0]), np.zeros(2), np.zeros(2), np.array([0.0, 1.0]))
+    assert one["transient_torque_tv_per_s"] == 1.0  # k0 = 1: one increment in 1 s
+    assert math.isnan(one["transient_torque_d2_rms"])  # no second difference in 2 samples
+
+
+@pytest.fixture(scope="module")
+def real_runs():
+    """Real 1.5 s step runs of the PUMA: a smooth law (FSMC) and SMC with φ = 0 (sgn)."""
+    import tomllib
+    import warnings
+
+    from gtctlc.config import parse_config, shipped_config
+    from gtctlc.study.suite import run_suite
+
+    data = tomllib.loads(shipped_config("paper").read_text())
+    smc = data["controllers"]["SMC"]
+    data["controllers"]["sgn"] = {"type": "SMC", "lam": smc["lam"], "k": smc["k"], "phi": 0.0}
+    data["controllers"]["order"] = ["FSMC", "sgn"]
+    data["simulation"]["duration"] = 1.5
+    data["scenarios"]["disturbance"]["signal_controller"] = "sgn"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cfg = parse_config(data, source=shipped_config("paper"))
+        return run_suite(cfg, scenarios=["step"]).traces
+
+
+def test_transient_chattering_by_a_plain_loop_on_real_runs(real_runs):
+    """Σ|Δτ| per second and RMS Δ²τ before the settling time, and RMS Δ²τ after it, by
+    a loop over the samples of each real trace."""
+    for tr in real_runs:
+        for j, rec in enumerate(metrics_table([tr])):
+            tau, t = tr.tau[:, j], tr.t
+            k0 = next((k for k in range(t.size) if t[k] >= rec["settling_time_s"] - 1e-12),
+                      t.size // 2) if math.isfinite(rec["settling_time_s"]) else t.size // 2
+            tv = sum(abs(tau[k + 1] - tau[k]) for k in range(k0)) / (t[k0] - t[0])
+            before = [tau[k + 2] - 2 * tau[k + 1] + tau[k] for k in range(k0 - 1)]
+            after = [tau[k + 2] - 2 * tau[k + 1] + tau[k] for k in range(k0, t.size - 2)]
+            assert rec["transient_torque_tv_per_s"] == pytest.approx(tv, rel=1e-9)
+            assert rec["transient_torque_d2_rms"] == pytest.approx(
+                math.sqrt(sum(x * x for x in before) / len(before)), rel=1e-9)
+            assert rec["torque_d2_rms"] == pytest.approx(
+                math.sqrt(sum(x * x for x in after) / len(after)), rel=1e-9)
+    fsmc, sgn = (metrics_table([tr]) for tr in real_runs)
+    # K·sgn(S) switches by ±K: |Δ²τ| up to 4K (K = 78, 117, 68 N·m); FSMC's Δ²τ is at
+    # most 0.6 N·m (joint 2, whose fuzzy term sits on its plateau part of the transient)
+    for a, b in zip(fsmc, sgn, strict=True):
+        assert b["transient_torque_d2_rms"] > 200.0 > 300 * a["transient_torque_d2_rms"]
+        assert b["torque_d2_rms"] > 200.0 > 1e4 * a["torque_d2_rms"]

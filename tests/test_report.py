@@ -20,7 +20,7 @@ from gtctlc.cli import main
 from gtctlc.config.shipped import shipped_config
 from gtctlc.output.definitions import FLAG_DEFINITIONS, METRIC_DEFINITIONS
 from gtctlc.output.health import FLAGS
-from gtctlc.output.metrics import METRIC_KEYS
+from gtctlc.output.metrics import METRIC_KEYS, PAIRED_KEYS
 from gtctlc.output.thumbnail import spread_instant, stick_points
 
 from browser import Page
@@ -90,7 +90,8 @@ def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
 
 
 def test_every_metric_and_flag_is_defined_with_its_unit(paper_run):
-    assert set(METRIC_DEFINITIONS) == set(METRIC_KEYS) and set(FLAG_DEFINITIONS) == set(FLAGS)
+    assert set(METRIC_DEFINITIONS) == set(METRIC_KEYS) | set(PAIRED_KEYS)
+    assert set(FLAG_DEFINITIONS) == set(FLAGS)
     page = (paper_run.folder / "report.html").read_text()
     terms = re.findall(r"<dt>([^<]+)</dt><dd>([^<]+)</dd>",
                        page.split("<h2 id='definitions'>")[1])

@@ -39,6 +39,26 @@ METRIC_DEFINITIONS = {
                                      "limit"),
     "velocity_limit_pct": ("over v_max", "share of samples with |q̇| over the URDF velocity "
                                          "limit (— where the URDF gives none)"),
+    "transient_torque_tv_per_s": ("transient TV", "Σ|Δτ_k| per second over the transient "
+                                                 "(before the settling time, else the first "
+                                                 "half)"),
+    "transient_torque_d2_rms": ("transient Δ²τ",
+                                "RMS of the second difference Δ²τ_k = τ_{k+2} − 2τ_{k+1} + τ_k "
+                                "over the transient: ≈ 0 for a smooth torque however fast, 4A "
+                                "for a torque switching between ±A at the sampling rate"),
+    "torque_d2_rms": ("Δ²τ", "RMS of Δ²τ_k after the transient (the chattering window)"),
+    "dist_rms_rad": ("dist RMS", "disturbance runs: RMS of q − q⁰, q⁰ the same controller's "
+                                 "undisturbed run on the same plant and horizon (its step "
+                                 "run): the disturbance's effect"),
+    "dist_peak_rad": ("dist peak", "disturbance runs: max |q − q⁰|"),
+    "post_transient_rms_rad": ("RMS after settling",
+                               "RMS of e after the undisturbed run's settling time (else "
+                               "over the second half): step and disturbance runs"),
+    "delta_overshoot_pct": ("Δ overshoot", "model-error runs: overshoot minus the nominal "
+                                           "run's [points]"),
+    "delta_steady_state_error_rad": ("Δ e_ss", "model-error runs: e_ss minus the nominal "
+                                               "run's"),
+    "delta_rms_error_rad": ("Δ RMS", "model-error runs: RMS error minus the nominal run's"),
 }
 #: Per health flag: what it means (thresholds: the config's [health] table).
 FLAG_DEFINITIONS = {

@@ -26,6 +26,13 @@ mean of q over the last 5 % of the samples), T the run length [s] and τ the app
   tail does not dilute a chattering transient nor a transient inflate a quiet steady
   state. A smooth torque gives ≈ 0; a sign-switching one about the switching amplitude.
 * ``torque_tv_per_s`` [N·m/s]: total variation Σ|Δτ_k| per second, same window.
+* ``transient_torque_tv_per_s`` [N·m/s] and ``transient_torque_d2_rms`` [N·m]: over the
+  transient window (the samples before the post-transient window), Σ|Δτ_k| per second
+  and the RMS of the second difference Δ²τ_k = τ_{k+2} − 2τ_{k+1} + τ_k; with
+  ``torque_d2_rms`` [N·m], the RMS of Δ²τ over the post-transient window. A fast but
+  smooth torque has a large total variation and a Δ²τ of order τ''·dt² (≈ 0); a torque
+  switching between ±A at the sampling rate has |Δ²τ| = 4A, so Δ²τ tells chattering
+  from a quick transient where Δτ cannot.
 * ``saturation_pct`` [%]: share of samples where the commanded torque exceeded the limit.
 * ``velocity_limit_pct`` [%]: share of samples with |q̇| over the URDF velocity limit
   (NaN where the URDF gives none).
@@ -57,6 +64,7 @@ from gtctlc.sim.trace import Trace
 __all__ = [
     "METRIC_KEYS",
     "METRIC_UNITS",
+    "PAIRED_KEYS",
     "joint_metrics",
     "metrics_table",
     "post_transient_start",
@@ -82,6 +90,19 @@ METRIC_KEYS = (
     "torque_tv_per_s",
     "saturation_pct",
     "velocity_limit_pct",
+    "transient_torque_tv_per_s",
+    "transient_torque_d2_rms",
+    "torque_d2_rms",
+)
+#: Metrics of a run against its undisturbed twin (:mod:`gtctlc.output.pairs`): only on
+#: the records of the scenarios they are defined for, in table order after METRIC_KEYS.
+PAIRED_KEYS = (
+    "dist_rms_rad",
+    "dist_peak_rad",
+    "post_transient_rms_rad",
+    "delta_overshoot_pct",
+    "delta_steady_state_error_rad",
+    "delta_rms_error_rad",
 )
 #: Keys that identify a record.
 ID_KEYS = ("scenario", "controller", "joint")
@@ -90,7 +111,11 @@ METRIC_UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_t
                 "settling_time_s": "s", "steady_state_error_rad": "rad",
                 "rms_error_rad": "rad", "iae": "rad·s", "itae": "rad·s²",
                 "peak_torque_nm": "N·m", "effort": "N²·m²·s", "chattering": "N·m",
-                "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%"}
+                "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%",
+                "transient_torque_tv_per_s": "N·m/s", "transient_torque_d2_rms": "N·m",
+                "torque_d2_rms": "N·m", "dist_rms_rad": "rad", "dist_peak_rad": "rad",
+                "post_transient_rms_rad": "rad", "delta_overshoot_pct": "points",
+                "delta_steady_state_error_rad": "rad", "delta_rms_error_rad": "rad"}
 
 
 def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
@@ -112,6 +137,21 @@ def _increments(t: np.ndarray, tau: np.ndarray, k0: int) -> tuple[float, float]:
     if d.size == 0 or span <= 0:
         return math.nan, math.nan
     return float(np.sqrt(np.mean(d**2))), float(np.sum(np.abs(d)) / span)
+
+
+def _second_difference_rms(tau: np.ndarray) -> float:
+    """RMS of Δ²τ_k = τ_{k+2} − 2τ_{k+1} + τ_k [N·m] over the samples given; NaN if < 3."""
+    d2 = np.diff(tau, 2)
+    return float(np.sqrt(np.mean(d2**2))) if d2.size else math.nan
+
+
+def _roughness(t: np.ndarray, tau: np.ndarray, k0: int) -> dict[str, float]:
+    """Chattering over the transient (samples 0 … k0) and Δ²τ after it (k0 … N)."""
+    span = float(t[k0] - t[0]) if k0 < t.size else math.nan
+    tv = float(np.sum(np.abs(np.diff(tau[:k0 + 1]))) / span) if span > 0 else math.nan
+    return {"transient_torque_tv_per_s": tv,
+            "transient_torque_d2_rms": _second_difference_rms(tau[:k0 + 1]),
+            "torque_d2_rms": _second_difference_rms(tau[k0:])}
 
 
 def _step_metrics(t: np.ndarray, q: np.ndarray, r: float) -> dict[str, float]:
@@ -145,7 +185,8 @@ def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray
         return dict.fromkeys(METRIC_KEYS, math.nan)
     e = q_d - q
     step = _step_metrics(t, q, float(q_d[-1]))
-    chattering, tv = _increments(t, tau, post_transient_start(t, step["settling_time_s"]))
+    k0 = post_transient_start(t, step["settling_time_s"])
+    chattering, tv = _increments(t, tau, k0)
     return {
         **step,
         "steady_state_error_rad": float(np.mean(e[tail_start(e.size):])),
@@ -159,6 +200,7 @@ def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray
         "saturation_pct": (float(np.mean(saturated) * 100.0)
                            if saturated is not None and saturated.size else 0.0),
         "velocity_limit_pct": _over_limit_pct(v, velocity_limit),
+        **_roughness(t, tau, k0),
     }
 
 
@@ -187,7 +229,8 @@ def metrics_table(traces: Iterable[Trace]) -> list[dict]:
 
 
 def _keys(records: Sequence[dict]) -> list[str]:
-    keys = list(ID_KEYS) + [k for k in METRIC_KEYS if any(k in r for r in records)]
+    keys = list(ID_KEYS) + [k for k in (*METRIC_KEYS, *PAIRED_KEYS)
+                            if any(k in r for r in records)]
     for r in records:
         keys += [k for k in r if k not in keys]
     return keys

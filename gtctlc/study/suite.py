@@ -38,7 +38,7 @@ from gtctlc.study.experiment import (
 )
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
-from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
+from gtctlc.study.suite_runs import Runs, needs_twins, plan, run_on, run_serially, with_noise
 
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "check_suite_memory", "run_suite",
            "suite_workers"]
@@ -55,6 +55,9 @@ class SuiteResult:
     Attributes:
         experiment: The Experiment that ran.
         traces: One Trace per (scenario, controller) run, diverged ones truncated.
+        twins: The undisturbed step runs made only as the twins of the disturbance and
+            model-error runs (:mod:`gtctlc.output.pairs`), when the suite did not run the
+            step scenario; not among ``traces`` and not written to a run folder.
         failures: Runs that diverged.
         disturbance: The shared noise of scenario 2 [N·m], or None.
         signal_power: The per-joint signal power that scaled it [N²·m²], or None.
@@ -65,6 +68,7 @@ class SuiteResult:
 
     experiment: Experiment
     traces: list[Trace] = field(default_factory=list)
+    twins: list[Trace] = field(default_factory=list)
     failures: list[RunFailure] = field(default_factory=list)
     disturbance: np.ndarray | None = None
     signal_power: np.ndarray | None = None
@@ -75,11 +79,15 @@ class SuiteResult:
     @property
     def records(self) -> list[dict]:
         """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`),
-        each with its run's ``status`` (ok / flagged / diverged) and ``flags``
-        (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds)."""
+        with the metrics against each run's undisturbed twin (:mod:`gtctlc.output.pairs`:
+        the disturbance's effect, the model error's degradation) and each run's ``status``
+        (ok / flagged / diverged) and ``flags`` (:mod:`gtctlc.output.health`, the config's
+        ``[health]`` thresholds)."""
         from gtctlc.output.health import records_with_health
+        from gtctlc.output.pairs import with_pairs
 
-        return records_with_health(self.traces, self.experiment.config.health)
+        return with_pairs(records_with_health(self.traces, self.experiment.config.health),
+                          self.traces, self.twins)
 
     @property
     def table(self):
@@ -259,15 +267,15 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
 
 def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
                        controllers: Sequence[str] | None = None) -> None:
-    """Refuse a suite whose traces (one per scenario × controller, all held until the
-    run folder is written) would need more than
+    """Refuse a suite whose traces (one per scenario × controller, and the step twins of a
+    suite without the step, all held until the run folder is written) would need more than
     :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
 
     Raises:
         ConfigError: as :func:`~gtctlc.sim.settings.check_trace_memory` says.
     """
     scenarios, names = _selection(exp, scenarios, controllers)
-    runs = len(scenarios) * len(names)
+    runs = (len(scenarios) + needs_twins(scenarios)) * len(names)
     check_trace_memory(exp.settings, exp.robot.nv, runs, f"a suite of {runs} runs")
 
 
@@ -308,3 +316,5 @@ def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteR
             result.traces.append(tr)
             if failure is not None:
                 result.failures.append(failure)
+    if needs_twins(scenarios):  # the step runs the disturbance and model error pair with
+        result.twins = [runs[("step", n)][0] for n in names if ("step", n) in runs]

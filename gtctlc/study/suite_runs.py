@@ -7,7 +7,10 @@ share one Pinocchio pool, and a member equals its run alone, so the suite's numb
 not depend on the batching. The disturbance's noise is scaled by the signal
 controller's undisturbed step run, so that run goes first, alone (it counts as the
 suite's own step run when the suite has one); then every controller's batch, the
-costliest first so that no worker idles at the end. The batches run in this process
+costliest first so that no worker idles at the end. A suite that runs the disturbance
+or the model error without the step also runs each controller's step in its batch, as
+the *twin* those runs are measured against (:mod:`gtctlc.output.pairs`), uncounted and
+apart from the suite's runs. The batches run in this process
 (:func:`run_serially`) or on an executor's workers (:func:`run_on`), with identical
 traces.
 """
@@ -28,7 +31,7 @@ from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
 from gtctlc.study.progress import Progress
 
-__all__ = ["Runs", "SuiteBatch", "plan", "run_on", "run_serially", "run_suite_batch",
+__all__ = ["Runs", "SuiteBatch", "needs_twins", "plan", "run_on", "run_serially", "run_suite_batch",
            "with_noise"]
 
 Runs = dict[tuple[str, str], tuple[Trace, RunFailure | None]]
@@ -44,6 +47,8 @@ class SuiteBatch:
         scenarios: The scenarios, one member each.
         disturbance: The scenario-2 noise (N+1, n) [N·m], for a ``disturbance`` member.
         counted: The runs are the suite's (False: the signal run the suite did not ask for).
+        twins: Scenarios of this batch run only as the undisturbed twin of the others
+            (the step, when the suite did not ask for it): not the suite's runs.
     """
 
     config: Config
@@ -51,6 +56,13 @@ class SuiteBatch:
     scenarios: tuple[str, ...]
     disturbance: np.ndarray | None = None
     counted: bool = True
+    twins: tuple[str, ...] = ()
+
+
+def needs_twins(scenarios) -> bool:
+    """Whether a suite of these scenarios runs each controller's step as a twin: it runs
+    the disturbance or the model error, and not the step itself."""
+    return "step" not in scenarios and bool({"disturbance", "model_error"} & set(scenarios))
 
 
 def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
@@ -74,19 +86,29 @@ def plan(cfg: Config, scenarios: list[str], names: list[str]
 
     The signal controller's undisturbed step run goes first, alone, when the noise needs
     it: when the config gives no ``signal_power`` and the suite runs over its own horizon.
+    Without ``step`` among the scenarios, each controller's batch also runs its step as
+    the twin of its disturbance and model-error runs (the signal run is the signal
+    controller's).
     """
     by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
     d = cfg.scenarios.disturbance
+    twin = needs_twins(scenarios)
+
+    def batch(n: str, kept: list[str], has_twin: bool = False) -> SuiteBatch:
+        if twin and not has_twin:
+            return SuiteBatch(cfg, n, ("step", *kept), twins=("step",))
+        return SuiteBatch(cfg, n, tuple(kept))
+
     if "disturbance" not in scenarios:
-        return [SuiteBatch(cfg, n, tuple(scenarios)) for n in by_cost], []
+        return [batch(n, scenarios) for n in by_cost], []
     if d.signal_power is not None or cfg.simulation.duration != cfg.horizon:
         # the noise does not need a run of this suite (given, or measured apart, once)
-        return [], [SuiteBatch(cfg, n, tuple(scenarios)) for n in by_cost]
+        return [], [batch(n, scenarios) for n in by_cost]
     signal = d.signal_controller
     counted = "step" in scenarios and signal in names
     first = [SuiteBatch(cfg, signal, ("step",), counted=counted)]
-    rest = [SuiteBatch(cfg, n, tuple(s for s in scenarios
-                                     if not (counted and n == signal and s == "step")))
+    rest = [batch(n, [s for s in scenarios if not (counted and n == signal and s == "step")],
+                  has_twin=n == signal)
             for n in by_cost]
     return first, [b for b in rest if b.scenarios]
 
@@ -122,6 +144,6 @@ def _file(batch: SuiteBatch, outcomes: list[tuple[Trace, RunFailure | None]], ru
           progress: Progress) -> None:
     for scenario, outcome in zip(batch.scenarios, outcomes, strict=True):
         runs[(scenario, batch.controller)] = outcome
-        if batch.counted:
+        if batch.counted and scenario not in batch.twins:
             progress.step(outcome[1] is None, label=f"{scenario}/{batch.controller}",
                           note="diverged" if outcome[1] else "ok")
