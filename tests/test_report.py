@@ -37,7 +37,20 @@ UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_time_s":
          "itae": "rad·s²",  # ∫ t|e| dt
          "peak_torque_nm": "N·m", "effort": "N²·m²·s",  # ∫ τ² dt
          "chattering": "N·m",  # RMS of Δτ
-         "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%"}
+         "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%",
+         "transient_torque_tv_per_s": "N·m/s", "transient_torque_d2_rms": "N·m",  # Δ²τ
+         "torque_d2_rms": "N·m", "dist_rms_rad": "rad", "dist_peak_rad": "rad",
+         "post_transient_rms_rad": "rad", "delta_overshoot_pct": "points",
+         "delta_steady_state_error_rad": "rad", "delta_rms_error_rad": "rad"}
+#: The summary's headings per scenario: what each scenario is about (no step metrics
+#: for the noise-driven runs), effort in every one.
+HEADINGS = {
+    "step": ["overshoot [%]", "rise [s]", "settling [s]", "e_ss [rad]", "RMS [rad]",
+             "effort [N²·m²·s]", "chattering [N·m]", "transient Δ²τ [N·m]"],
+    "disturbance": ["dist RMS [rad]", "dist peak [rad]", "RMS after settling [rad]",
+                    "effort [N²·m²·s]", "chattering [N·m]"],
+    "model_error": ["Δ overshoot [points]", "Δ e_ss [rad]", "Δ RMS [rad]", "effort [N²·m²·s]"],
+}
 
 
 def _run(out, config="paper", *extra) -> str:
@@ -74,9 +87,10 @@ def test_sections_come_in_the_papers_order_each_with_its_figure_and_animation(pa
         assert text.count(f"href='animations/{scenario}.html'") == 2  # the still and a link
         assert "<svg" in text and all(f">{c}</text>" in text for c in CONTROLLERS)
         (summary,) = Tables(text).tables
-        assert summary[0] == ["controller", "overshoot [%]", "rise [s]", "settling [s]",
-                              "e_ss [rad]", "RMS [rad]", "worst joint", "health"]
+        assert summary[0] == ["controller", *HEADINGS[scenario], "health"]
         assert [row[0] for row in summary[1:]] == list(CONTROLLERS)
+        for row in summary[1:]:  # each number names the joint it is the worst on
+            assert all(re.fullmatch(r"(0|—|-?[0-9.e+-]+ \(joint[123]\))", v) for v in row[1:-1])
 
 
 def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
@@ -85,7 +99,7 @@ def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
     assert "<div class='scroll'><table>" in metrics
     (full,) = Tables(metrics).tables
     assert full[0][:3] == ["scenario", "controller", "joint"]
-    assert full[0][3:-2] == [f"{k} [{UNITS[k]}]" for k in METRIC_KEYS]
+    assert full[0][3:-2] == [f"{k} [{UNITS[k]}]" for k in (*METRIC_KEYS, *PAIRED_KEYS)]
     assert len(full) == 1 + len(SCENARIOS) * len(CONTROLLERS) * 3  # 3 joints
 
 
@@ -96,7 +110,7 @@ def test_every_metric_and_flag_is_defined_with_its_unit(paper_run):
     terms = re.findall(r"<dt>([^<]+)</dt><dd>([^<]+)</dd>",
                        page.split("<h2 id='definitions'>")[1])
     defined = dict(terms)
-    for key in METRIC_KEYS:
+    for key in (*METRIC_KEYS, *PAIRED_KEYS):
         assert defined[f"{key} [{UNITS[key]}]"].strip(), key
     assert set(FLAGS) <= set(defined)
 
@@ -118,16 +132,24 @@ def test_only_the_papers_config_is_compared_with_the_paper(paper_run, tmp_path):
 def test_console_summary_per_scenario_in_lines_of_at_most_100(paper_run):
     out = paper_run.console.splitlines()
     assert max(len(line) for line in out if not line.startswith("Results in")) <= 100
-    heads = [i for i, line in enumerate(out) if line.endswith("each controller's worst joint:")]
+    heads = [i for i, line in enumerate(out)
+             if line.endswith("each metric on the controller's worst joint (jk):")]
     assert [out[i].split(" (")[1].split(")")[0] for i in heads] == list(SCENARIOS)
-    for i in heads:
-        assert out[i + 1].split("  ")[0] == "controller" and out[i + 1].endswith("health")
-        rows = [line.split() for line in out[i + 2:i + 2 + len(CONTROLLERS)]]
-        assert [r[0] for r in rows] == list(CONTROLLERS)
-        for r in rows:  # 4 significant digits at most, or 0, or — (never reached)
-            for v in r[1:6]:
-                assert v in ("0", "—") or len(re.sub(r"[-.]|e.*", "", v).lstrip("0")) <= 4, v
-        assert {r[6] for r in rows} <= {"ok", "flagged", "diverged"}
+    for i, scenario in zip(heads, SCENARIOS, strict=True):
+        end = next(k for k in range(i + 1, len(out)) if k in heads or
+                   out[k].startswith("Run health"))
+        blocks = "\n".join(out[i + 1:end]).strip("\n").split("\n\n")
+        seen = []
+        for block in map(str.splitlines, blocks):  # columns wrapped at 100 characters
+            assert block[0].split("  ")[0] == "controller"
+            seen += [h for h in HEADINGS[scenario] if h.split(" [")[0] in block[0]]
+            rows = block[-len(CONTROLLERS):]
+            assert [r.split()[0] for r in rows] == list(CONTROLLERS)
+            for r in rows:  # 4 significant digits at most, each naming its joint
+                for v in re.findall(r"(\S+) \(j[123]\)", r):
+                    assert len(re.sub(r"[-.]|e.*", "", v).lstrip("0")) <= 4, v
+        assert seen == HEADINGS[scenario]
+        assert {r.split()[-1] for r in rows} <= {"ok", "flagged", "diverged"}
     assert not any(line.startswith("| scenario |") for line in out)  # the full table: files
 
 

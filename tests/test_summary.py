@@ -7,7 +7,17 @@ import math
 import pytest
 
 from gtctlc.output.html import Column, number, table
-from gtctlc.output.summary import RESOLUTION, SUMMARY_KEYS, scenario_summary, summary_text
+from gtctlc.output.metrics import METRIC_KEYS, PAIRED_KEYS
+from gtctlc.output.summary import (
+    RESOLUTION,
+    SCENARIO_KEYS,
+    SUMMARY_KEYS,
+    scenario_summary,
+    summary_cell,
+    summary_columns,
+    summary_html,
+    summary_text,
+)
 
 
 @pytest.mark.parametrize(("value", "resolution", "text"), [
@@ -43,30 +53,87 @@ def _records():
     return rows
 
 
-def test_each_cell_is_the_worst_joint():
+def test_each_cell_is_the_worst_joint_and_names_it():
     rows = scenario_summary(_records(), "step")
     assert [r["controller"] for r in rows] == ["CTC", "SMC"]
     ctc, smc = rows
-    assert ctc["overshoot_pct"] == 3.0  # max over joints, NaN skipped
-    assert ctc["rise_time_s"] == pytest.approx(0.3) and ctc["settling_time_s"] == 2.5
-    assert ctc["steady_state_error_rad"] == pytest.approx(3e-3)  # largest |e|, sign kept
+    assert ctc["overshoot_pct"] == 3.0 and ctc["overshoot_pct_joint"] == "j3"  # NaN skipped
+    assert ctc["rise_time_s"] == pytest.approx(0.3) and ctc["rise_time_s_joint"] == "j1"
+    assert ctc["settling_time_s"] == 2.5 and ctc["settling_time_s_joint"] == "j3"
+    # the largest |e_ss|, its sign kept: +3e-3 on j3 beats −2e-3 on j2
+    assert ctc["steady_state_error_rad"] == pytest.approx(3e-3)
+    assert ctc["steady_state_error_rad_joint"] == "j3"
     assert smc["steady_state_error_rad"] == pytest.approx(6e-3)
-    assert ctc["rms_error_rad"] == 0.05 and ctc["worst_joint"] == "j2"
+    assert ctc["rms_error_rad"] == 0.05 and ctc["rms_error_rad_joint"] == "j2"
     assert ctc["status"] == ctc["health"] == "ok" and smc["health"] == "diverged"
     assert scenario_summary(_records(), "disturbance")[0]["controller"] == "CTC"
 
 
-def test_console_summary_is_compact_and_aligned():
+def test_a_negative_error_can_be_the_worst():
+    records = [{"scenario": "model_error", "controller": "C", "joint": j,
+                "delta_steady_state_error_rad": v, "delta_overshoot_pct": o}
+               for j, v, o in (("a", 0.01, -4.0), ("b", -0.05, 1.0), ("c", 0.02, 0.5))]
+    (row,) = scenario_summary(records, "model_error")
+    assert row["delta_steady_state_error_rad"] == -0.05
+    assert row["delta_steady_state_error_rad_joint"] == "b"
+    assert row["delta_overshoot_pct"] == 1.0 and row["delta_overshoot_pct_joint"] == "b"
+
+
+def test_each_scenario_has_its_own_columns():
+    """A noise-driven run's overshoot, settling and e_ss are no summary's: the disturbance
+    is summarised by its effect against the twin, the model error by its deltas."""
+    keys = {s: [c.key for c in summary_columns(s)] for s in SCENARIO_KEYS}
+    assert keys["step"][1:-1] == list(SUMMARY_KEYS)
+    assert keys["disturbance"][1:-1] == ["dist_rms_rad", "dist_peak_rad",
+                                         "post_transient_rms_rad", "effort", "chattering"]
+    assert keys["model_error"][1:-1] == ["delta_overshoot_pct", "delta_steady_state_error_rad",
+                                         "delta_rms_error_rad", "effort"]
+    for scenario in ("disturbance", "model_error"):
+        assert not {"overshoot_pct", "settling_time_s", "steady_state_error_rad"} & set(
+            keys[scenario])
+    every = {k for ks in SCENARIO_KEYS.values() for k in ks}
+    assert every <= set(RESOLUTION) and every <= set(METRIC_KEYS) | set(PAIRED_KEYS)
+    assert "effort" in keys["step"] and "effort" in keys["disturbance"] \
+        and "effort" in keys["model_error"]
+    assert [c.key for c in summary_columns("sine")] == keys["step"]  # any other: the step's
+
+
+@pytest.mark.parametrize(("value", "joint", "text"), [
+    (6.4682, "joint3", "6.468 (joint3)"),
+    (-0.018612, "j3", "-0.01861 (j3)"),
+    (1.7e-11, "joint1", "0"),  # under the resolution: no joint is worse
+    (math.nan, "", "—"),
+])
+def test_one_function_formats_a_cell(value, joint, text):
+    col = summary_columns()[1]  # overshoot, resolution 1e-3 %
+    assert summary_cell({col.key: value, f"{col.key}_joint": joint}, col) == text
+    assert summary_cell({"controller": "CTC"}, summary_columns()[0]) == "CTC"
+
+
+def test_console_summary_is_aligned_and_wraps_at_the_width():
     text = summary_text(_records(), "step")
     lines = text.splitlines()
-    assert len(lines) == 3 and max(len(line) for line in lines) < 90
-    assert lines[0].split("  ")[:3] == ["controller", "overshoot [%]", "rise [s]"]
-    assert lines[1].split() == ["CTC", "3", "0.3", "2.5", "0.003", "0.05", "ok"]
-    assert lines[2].split()[-1] == "diverged"
-    # numbers right-aligned under their heading
-    end = lines[0].index("rise [s]") + len("rise [s]")
-    assert lines[1][:end].endswith("0.3") and lines[2][:end].endswith("0.6")
-    assert set(SUMMARY_KEYS) <= set(RESOLUTION)
+    assert max(len(line) for line in lines) <= 100
+    head, units = lines[0].split(), lines[1].split()
+    assert head[:3] == ["controller", "overshoot", "rise"] and units[:2] == ["%", "s"]
+    assert lines[2].split()[:3] == ["CTC", "3", "(j3)"]  # the joint, labelled by its index
+    assert lines[3].split()[0] == "SMC"
+    # numbers right-aligned under their heading and unit
+    end = lines[0].index("rise") + len("rise")
+    assert lines[1][:end].endswith("s") and lines[2][:end].endswith("0.3 (j1)")
+    # the step's eight metrics do not fit in 60 characters: blocks, each with the
+    # controller column, the health in the last
+    narrow = summary_text(_records(), "step", width=60).split("\n\n")
+    assert len(narrow) == 3 and all(len(line) <= 60 for b in narrow for line in b.splitlines())
+    assert [b.splitlines()[-2].split()[0] for b in narrow] == ["CTC"] * 3
+    assert narrow[-1].splitlines() == ["controller  health", "CTC         ok",
+                                       "SMC         diverged"]  # no unit line without units
+
+
+def test_summary_html_right_aligns_the_formatted_cells():
+    html = summary_html(_records(), "step")
+    assert "<td class='num'>3 (j3)</td>" in html and "<td class='text'>CTC</td>" in html
+    assert "<tr class='diverged'>" in html
 
 
 def test_table_tints_rows_by_status_and_scrolls_when_asked():

@@ -118,9 +118,9 @@ def print_tables(result) -> None:
 
     records = result.records
     for scenario in scenario_order(result.scenarios()):
-        print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each controller's "
-              "worst joint:")
-        print(summary_text(records, scenario))
+        print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each metric on the "
+              "controller's worst joint (jk):")
+        print(summary_text(records, scenario, CONSOLE_WIDTH))
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
     print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
     if is_paper_config(result.experiment.config):

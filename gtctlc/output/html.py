@@ -80,7 +80,7 @@ class Column:
 
 
 def table(rows: Sequence[dict], columns: Sequence[Column | str], *, scroll: bool = False,
-          row_class: str | None = None) -> str:
+          row_class: str | None = None, numeric: Sequence[str] = ()) -> str:
     """An HTML table of records; text columns left-aligned, numbers right-aligned.
 
     Args:
@@ -89,10 +89,12 @@ def table(rows: Sequence[dict], columns: Sequence[Column | str], *, scroll: bool
         scroll: Wrap it in a box that scrolls sideways instead of widening the page.
         row_class: A record key whose value becomes the row's CSS class (e.g. a
             status: ``flagged`` and ``diverged`` rows are tinted).
+        numeric: Keys right-aligned as numbers although their cells are text (numbers
+            formatted beforehand, e.g. a summary's "6.468 (joint3)").
     """
     esc = html.escape
     cols = [c if isinstance(c, Column) else Column(c) for c in columns]
-    text_cols = {c.key for c in cols if all(
+    text_cols = {c.key for c in cols if c.key not in numeric and all(
         isinstance(r.get(c.key), str) or r.get(c.key) is None for r in rows)}
     head = "".join(f"<th class='{'text' if c.key in text_cols else 'num'}'>"
                    f"{esc(c.heading())}</th>" for c in cols)

@@ -25,6 +25,16 @@ __all__ = ["SCENARIO_HEADINGS", "is_paper_config", "report_html", "scenario_orde
 #: Each scenario's section heading, as the paper names it.
 SCENARIO_HEADINGS = {"step": "Step tracking", "disturbance": "Disturbance rejection",
                      "model_error": "Model error"}
+#: What a scenario's summary measures, after the sentence on its rows.
+SCENARIO_NOTES = {
+    "disturbance": " The disturbance's effect is measured against each controller's "
+                   "undisturbed twin (its step run on the same plant and horizon): the RMS "
+                   "and peak of q − q⁰, and the RMS error after the twin's settling time. "
+                   "A noise-driven run's overshoot, settling time and e_ss describe the "
+                   "noise, not the controller: they are left to the full table.",
+    "model_error": " Each Δ is this run's metric minus the same controller's on the "
+                   "nominal plant (its step run): how much the model error degrades it.",
+}
 
 
 def is_paper_config(cfg) -> bool:
@@ -95,16 +105,16 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
     from gtctlc.output.animations import SCENARIO_TITLES
-    from gtctlc.output.summary import scenario_summary, summary_columns
+    from gtctlc.output.summary import summary_html
 
     esc = html.escape
     heading = SCENARIO_HEADINGS.get(scenario, scenario)
     parts = [f"<h2 id='{esc(scenario)}'>{number}. {esc(heading)}</h2>"
              f"<p>{esc(SCENARIO_TITLES.get(scenario, scenario))}. One row per "
-             "controller: each metric on its worst joint (the largest; the steady-state "
-             "error largest in magnitude, with its sign).</p>",
-             table(scenario_summary(records, scenario), summary_columns(), scroll=True,
-                   row_class="status")]
+             "controller: each metric on its worst joint, named in brackets (the largest; "
+             "a steady-state error largest in magnitude, with its sign)."
+             f"{esc(SCENARIO_NOTES.get(scenario, ''))}</p>",
+             summary_html(records, scenario)]
     png = folder / "figures" / f"{scenario}.png"
     if png.is_file():
         svg = png.with_suffix(".svg")
@@ -146,18 +156,22 @@ def _comparison(comparison: list[dict]) -> str:
 
 
 def _every_metric(records: list[dict]) -> str:
-    from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS
+    from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
     from gtctlc.output.summary import RESOLUTION
 
     cols: list[Column | str] = ["scenario", "controller", "joint"]
     cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
-             for k in METRIC_KEYS if any(k in r for r in records)]
+             for k in (*METRIC_KEYS, *PAIRED_KEYS) if any(k in r for r in records)]
     cols += ["status", "flags"]
     rows = [{**r, "flags": ", ".join(r.get("flags") or [])} for r in records]
     return ("<h2 id='metrics'>Every metric of every joint</h2><p>"
             "<a href='metrics.csv'>metrics.csv</a> · <a href='metrics.json'>metrics.json</a>"
             " · <a href='metrics.md'>metrics.md</a>; values under a metric's resolution "
-            "are shown as 0.</p>" + table(rows, cols, scroll=True, row_class="status"))
+            "are shown as 0; a blank cell is a metric not defined for that scenario. The "
+            "step metrics of the disturbance runs (overshoot, rise and settling time, "
+            "e_ss) are computed as for any run, but they describe the noise: the "
+            "disturbance's effect is dist_rms_rad and dist_peak_rad.</p>"
+            + table(rows, cols, scroll=True, row_class="status"))
 
 
 def _definitions(records: list[dict]) -> str:

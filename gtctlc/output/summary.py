@@ -1,27 +1,50 @@
-"""A scenario at a glance: one row per controller, its key metrics on its worst joint.
+"""A scenario at a glance: one row per controller, each metric on its worst joint.
 
-The console, report.html and Jupyter show the same summary: per scenario and
-controller, the overshoot, rise and settling time, steady-state and RMS error, each the
-worst over the joints (the largest; for the steady-state error the largest in
-magnitude, with its sign), the joint with the largest RMS error, and the run's health
-(``ok``, ``flagged: <flags>`` or ``diverged``, :mod:`gtctlc.output.health`).
-Numbers have 4 significant digits; a value below the metric's resolution
-(:data:`RESOLUTION`) is printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
+The console, report.html and Jupyter show the same summary. Each scenario has the
+columns that measure what it is about (:data:`SCENARIO_KEYS`):
+
+* ``step``: overshoot, rise and settling time, steady-state and RMS error, effort,
+  the post-transient chattering (RMS Δτ) and the transient's RMS Δ²τ;
+* ``disturbance``: the disturbance's effect against the undisturbed twin (RMS and peak of
+  q − q⁰), the RMS error after the twin's settling time, effort and chattering. A
+  noise-driven run's overshoot, settling time or e_ss describe the noise, not the
+  controller: they are in the full table only;
+* ``model_error``: the degradation against the nominal run (Δ overshoot, Δ e_ss, Δ RMS)
+  and effort.
+
+Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
+in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
+place a cell is formatted), and each row ends with the run's health (``ok``,
+``flagged: <flags>`` or ``diverged``, :mod:`gtctlc.output.health`). Numbers have 4
+significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
+printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-from gtctlc.output.html import Column, number
+from gtctlc.output.html import Column, number, table
 
-__all__ = ["RESOLUTION", "SUMMARY_KEYS", "scenario_summary", "summary_columns",
-           "summary_text"]
+__all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "joint_labels",
+           "scenario_summary", "summary_cell", "summary_columns", "summary_html",
+           "summary_keys", "summary_text"]
 
-#: The metrics of the summary, in column order.
-SUMMARY_KEYS = ("overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error_rad",
-                "rms_error_rad")
+#: The metrics of each scenario's summary, in column order (any other scenario: the
+#: step's).
+SCENARIO_KEYS = {
+    "step": ("overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error_rad",
+             "rms_error_rad", "effort", "chattering", "transient_torque_d2_rms"),
+    "disturbance": ("dist_rms_rad", "dist_peak_rad", "post_transient_rms_rad", "effort",
+                    "chattering"),
+    "model_error": ("delta_overshoot_pct", "delta_steady_state_error_rad",
+                    "delta_rms_error_rad", "effort"),
+}
+#: The step summary's metrics (what the other scenarios fall back to).
+SUMMARY_KEYS = SCENARIO_KEYS["step"]
+#: Metrics whose worst joint is the largest in magnitude, the sign kept.
+_SIGNED = ("steady_state_error_rad", "delta_steady_state_error_rad")
 #: The smallest magnitude each metric reports as nonzero: below it a value is rounding
 #: (1e-5 of a 1 rad step in %, 1 µs, 1 nrad, 1 µN·m …).
 RESOLUTION = {
@@ -29,30 +52,46 @@ RESOLUTION = {
     "settling_time_s": 1e-6, "steady_state_error_rad": 1e-9, "rms_error_rad": 1e-9,
     "iae": 1e-9, "itae": 1e-9, "peak_torque_nm": 1e-6, "effort": 1e-9, "chattering": 1e-6,
     "torque_tv_per_s": 1e-6, "saturation_pct": 1e-6, "velocity_limit_pct": 1e-6,
+    "transient_torque_tv_per_s": 1e-6, "transient_torque_d2_rms": 1e-6,
+    "torque_d2_rms": 1e-6, "dist_rms_rad": 1e-9, "dist_peak_rad": 1e-9,
+    "post_transient_rms_rad": 1e-9, "delta_overshoot_pct": 1e-3,
+    "delta_steady_state_error_rad": 1e-9, "delta_rms_error_rad": 1e-9,
 }
 _SHORT = {"overshoot_pct": "overshoot", "rise_time_s": "rise", "settling_time_s": "settling",
-          "steady_state_error_rad": "e_ss", "rms_error_rad": "RMS"}
+          "steady_state_error_rad": "e_ss", "rms_error_rad": "RMS", "effort": "effort",
+          "chattering": "chattering", "transient_torque_d2_rms": "transient Δ²τ",
+          "dist_rms_rad": "dist RMS", "dist_peak_rad": "dist peak",
+          "post_transient_rms_rad": "RMS after settling", "delta_overshoot_pct": "Δ overshoot",
+          "delta_steady_state_error_rad": "Δ e_ss", "delta_rms_error_rad": "Δ RMS"}
 
 
-def summary_columns() -> list[Column]:
-    """The summary's columns: key, heading, unit and resolution."""
+def summary_keys(scenario: str) -> tuple[str, ...]:
+    """The metrics of a scenario's summary (:data:`SCENARIO_KEYS`)."""
+    return SCENARIO_KEYS.get(scenario, SUMMARY_KEYS)
+
+
+def summary_columns(scenario: str = "step") -> list[Column]:
+    """A scenario's summary columns: key, heading, unit and resolution."""
     from gtctlc.output.metrics import METRIC_UNITS
 
     return [Column("controller"),
             *[Column(k, _SHORT[k], METRIC_UNITS.get(k, ""), RESOLUTION[k])
-              for k in SUMMARY_KEYS],
-            Column("worst_joint", "worst joint"), Column("health")]
+              for k in summary_keys(scenario)],
+            Column("health")]
 
 
-def _worst(values: list[float], signed: bool = False) -> float:
-    finite = [v for v in values if isinstance(v, int | float) and math.isfinite(v)]
+def _worst(values: list[tuple[float, str]], signed: bool = False) -> tuple[float, str]:
+    """(value, joint) of the worst joint; (NaN, "") when no value is a finite number."""
+    finite = [(v, j) for v, j in values if isinstance(v, int | float) and math.isfinite(v)]
     if not finite:
-        return math.nan
-    return max(finite, key=abs) if signed else max(finite)
+        return math.nan, ""
+    return max(finite, key=lambda p: abs(p[0]) if signed else p[0])
 
 
 def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
-    """One row per controller of a scenario, in record order (see the module docstring).
+    """One row per controller of a scenario, in record order (see the module docstring):
+    per metric its worst value (``row[key]``) and the joint it is on
+    (``row[key + "_joint"]``), the ``status`` and the ``health``.
 
     Args:
         records: Metric records (scenario × controller × joint), with ``status``.
@@ -65,12 +104,9 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
             by_controller.setdefault(r["controller"], []).append(r)
     for controller, recs in by_controller.items():
         row: dict = {"controller": controller}
-        for key in SUMMARY_KEYS:
-            row[key] = _worst([r.get(key, math.nan) for r in recs],
-                              signed=key == "steady_state_error_rad")
-        rms = [r.get("rms_error_rad", math.nan) for r in recs]
-        finite = [(v, r["joint"]) for v, r in zip(rms, recs, strict=True) if math.isfinite(v)]
-        row["worst_joint"] = max(finite)[1] if finite else ""
+        for key in summary_keys(scenario):
+            row[key], row[f"{key}_joint"] = _worst(
+                [(r.get(key, math.nan), r["joint"]) for r in recs], signed=key in _SIGNED)
         statuses = [str(r.get("status", "ok")) for r in recs]
         row["status"] = next((s for s in ("diverged", "flagged") if s in statuses), "ok")
         flags = list(dict.fromkeys(f for r in recs for f in (r.get("flags") or [])))
@@ -80,19 +116,62 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
     return rows
 
 
-def summary_text(records: Sequence[dict], scenario: str) -> str:
-    """:func:`scenario_summary` as an aligned plain-text table for the console (about 80
-    characters wide): numbers right-aligned, names left; the controller, the five key
-    metrics and the status alone (the worst joints: report.html; the flags: the run
-    health line, :func:`gtctlc.output.health.health_line`)."""
-    cols = [*summary_columns()[:-2], Column("status", "health")]
-    rows = scenario_summary(records, scenario)
-    cells = [[c.heading() for c in cols]] + [
-        [number(r.get(c.key), resolution=c.resolution) for c in cols] for r in rows]
-    widths = [max(len(line[i]) for line in cells) for i in range(len(cols))]
-    text_cols = {0, len(cols) - 1}
-    lines = ["  ".join(v.ljust(w) if i in text_cols else v.rjust(w)
-                       for i, (v, w) in enumerate(zip(line, widths, strict=True))).rstrip()
-             for line in cells]
-    return "\n".join(lines) + "\n"
+def summary_cell(row: dict, column: Column,
+                 joint_label: Callable[[str], str] = str) -> str:
+    """One cell of a summary: the value (4 significant digits, 0 under the column's
+    resolution, — for none) and, after it, the joint it is the worst on, e.g.
+    ``6.468 (joint3)`` (not after a 0: no joint is worse); other columns (controller,
+    health) as they are."""
+    value = row.get(column.key)
+    text = number(value, resolution=column.resolution)
+    joint = row.get(f"{column.key}_joint")
+    if not joint or text in ("0", "—") or not isinstance(value, float):
+        return text
+    return f"{text} ({joint_label(joint)})"
 
+
+def joint_labels(records: Sequence[dict]) -> Callable[[str], str]:
+    """Short joint labels for the console: the k-th joint of the records is ``jk``."""
+    names = list(dict.fromkeys(r["joint"] for r in records))
+    index = {name: f"j{i}" for i, name in enumerate(names, 1)}
+    return lambda name: index.get(name, name)
+
+
+def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True) -> str:
+    """:func:`scenario_summary` as an HTML table (rows tinted by status), each cell as
+    :func:`summary_cell` writes it, with full joint names."""
+    cols = summary_columns(scenario)
+    rows = [{**{c.key: summary_cell(r, c) for c in cols}, "status": r["status"]}
+            for r in scenario_summary(records, scenario)]
+    return table(rows, cols, scroll=scroll, row_class="status",
+                 numeric=[c.key for c in cols[1:-1]])
+
+
+def summary_text(records: Sequence[dict], scenario: str, width: int = 100) -> str:
+    """:func:`scenario_summary` as aligned plain text for the console: a heading line
+    and a unit line (where a column has a unit), numbers right-aligned with the joint as
+    ``(jk)``, names left; the controller, the scenario's metrics and the status alone
+    (the flags: the run health line, :func:`gtctlc.output.health.health_line`). Columns
+    that do not fit in
+    ``width`` characters go to a further block, which repeats the controller column."""
+    cols = [*summary_columns(scenario)[:-1], Column("status", "health")]
+    label = joint_labels([r for r in records if r["scenario"] == scenario])
+    rows = scenario_summary(records, scenario)
+    cells = [[c.header or c.key for c in cols], [c.unit for c in cols]] + [
+        [summary_cell(r, c, label) for c in cols] for r in rows]
+    widths = [max(len(line[i]) for line in cells) for i in range(len(cols))]
+    blocks: list[list[int]] = [[0]]
+    for i in range(1, len(cols)):
+        used = sum(widths[k] + 2 for k in blocks[-1])
+        if used + widths[i] > width and len(blocks[-1]) > 1:
+            blocks.append([0])
+        blocks[-1].append(i)
+    text = {0, len(cols) - 1}
+    lines = []
+    for b, block in enumerate(blocks):
+        if b:
+            lines.append("")
+        out = ["  ".join(line[i].ljust(widths[i]) if i in text else line[i].rjust(widths[i])
+                         for i in block).rstrip() for line in cells]
+        lines += [out[0], *([out[1]] if out[1] else []), *out[2:]]  # no blank unit line
+    return "\n".join(lines) + "\n"

@@ -121,8 +121,7 @@ class SuiteResult:
         Jupyter shows this result; ``result.table`` has every metric and joint."""
         import html
 
-        from gtctlc.output.html import table
-        from gtctlc.output.summary import scenario_summary, summary_columns
+        from gtctlc.output.summary import summary_html
 
         records = self.records
         parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
@@ -130,8 +129,7 @@ class SuiteResult:
                  f"{len(self.failures)} diverged</p>"]
         for scenario in self.scenarios():
             parts.append(f"<p><b>{html.escape(scenario)}</b></p>")
-            parts.append(table(scenario_summary(records, scenario), summary_columns(),
-                               row_class="status"))
+            parts.append(summary_html(records, scenario, scroll=False))
         return "".join(parts)
 
     def runs(self) -> Runs:
