@@ -133,16 +133,20 @@ def test_bad_health_thresholds_are_config_errors():
 
 @pytest.mark.parametrize("horizon", [None, 3.0])
 def test_no_flag_on_any_healthy_paper_run(paper_suite, horizon):
-    """Every scenario × controller of paper.toml, at its 10 s and at 3 s."""
+    """Every scenario × controller of paper.toml, at its 10 s and at 3 s: the paper's six
+    are healthy; its seventh, the sign-switching SMC (the chattering reference), is
+    flagged chattering (and saturated: K·sgn S adds ±K to the transient's demand) in
+    every scenario, as it must be."""
     if horizon is None:
         records = paper_suite.records
     else:
         from gtctlc.study.suite import run_suite
 
         records = run_suite(load_config("paper").with_duration(horizon), workers=1).records
-    assert len(records) == 54
+    assert len(records) == 3 * 7 * 3
     bad = {(r["scenario"], r["controller"]): r["flags"] for r in records if r["status"] != "ok"}
-    assert bad == {}
+    assert bad == {(s, "SMC-sgn"): ["saturated", "chattering"]
+                   for s in ("step", "disturbance", "model_error")}
 
 
 PAPER = tomllib.loads(shipped_config("paper").read_text())

@@ -49,6 +49,10 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
           "peak_torque_nm", "effort", "chattering", "torque_tv_per_s", "saturation_pct")
 
 
+#: The sign-switching SMC of paper.toml: the chattering reference, outside the six, flagged
+#: chattering and saturated as it must be (tests/test_health.py checks that it is).
+REFERENCES = {"paper": ["SMC-sgn"]}
+
 #: Flags a short run may raise: 0.3 s is too short for a step to settle.
 SHORT_RUN_FLAGS = {"unsettled"}
 
@@ -68,7 +72,9 @@ def test_the_arms_are_shipped():
     assert set(ARMS) <= set(SHIPPED)
     for name in ARMS:
         cfg = load_config(name)
-        assert sorted(c.type for c in cfg.controllers) == sorted(TYPES), name
+        six = [c.type for c in cfg.controllers if c.name not in REFERENCES.get(name, [])]
+        assert sorted(six) == sorted(TYPES), name
+    assert load_config("paper").controller("SMC-sgn").gains["phi"] == 0.0
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
@@ -77,7 +83,7 @@ def test_config_validates(name, capsys):
     out = capsys.readouterr().out
     assert ": ok (" in out
     if name in ARMS:
-        assert f"{ARMS[name]} joints, 6 controllers" in out
+        assert f"{ARMS[name]} joints, {6 + len(REFERENCES.get(name, []))} controllers" in out
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
@@ -92,7 +98,7 @@ def test_every_controller_is_healthy_on_every_scenario(name, processes):
             assert result.experiment.robot.nv == ARMS[name]
         _check_records(result, scenarios, result.experiment.robot.nv, allowed=set(FLAGS))
         flagged |= {(r["scenario"], r["controller"]): r["flags"] for r in result.records
-                    if r["status"] != "ok"}
+                    if r["status"] != "ok" and r["controller"] not in REFERENCES.get(name, [])}
         traces += result.traces
     assert flagged == {}
     for tr in traces:  # on the nominal step every joint ends near its target

@@ -129,7 +129,7 @@ def test_real_traces_against_python_control(paper_suite):
             assert rec["steady_state_error_rad"] == pytest.approx(
                 r - info["SteadyStateValue"] - y0, abs=1e-12), where
             compared += 1
-    assert compared == 54  # 3 scenarios × 6 controllers × 3 joints
+    assert compared == 63  # 3 scenarios × 7 controllers (the six and SMC-sgn) × 3 joints
 
 
 def test_the_paper_ctc_shows_its_designed_overshoot_out_of_saturation(paper_suite):

@@ -40,7 +40,7 @@ def test_disturbance_power_is_the_requested_fraction_of_the_signal(suite, paper_
 
 def test_the_same_noise_reaches_every_controller(suite):
     traces = [t for t in suite.traces if t.scenario == "disturbance"]
-    assert len(traces) == 6
+    assert len(traces) == 7  # the paper's six and the sign-switching SMC
     for tr in traces:
         np.testing.assert_array_equal(tr.tau_dist, suite.disturbance)
     assert np.any(suite.disturbance != 0)
@@ -67,11 +67,16 @@ def test_model_error_degrades_ctc(suite):
 
 def test_suite_runs_every_scenario_and_controller(suite):
     labels = {t.label for t in suite.traces}
-    assert len(labels) == 18 and not suite.failures
+    assert len(labels) == 21 and not suite.failures
     recs = suite.records
-    assert len(recs) == 18 * 3
-    # 0.5 s is too short for the undisturbed steps to settle; nothing else is flagged
-    assert all(r["status"] != "diverged" and set(r["flags"]) <= {"unsettled"} for r in recs)
+    assert len(recs) == 21 * 3
+    # 0.5 s is too short for the undisturbed steps to settle; nothing else is flagged but
+    # the sign-switching SMC, which chatters (and saturates), as the reference must
+    for r in recs:
+        allowed = {"unsettled"} | ({"chattering", "saturated"} if r["controller"] == "SMC-sgn"
+                                   else set())
+        assert r["status"] != "diverged" and set(r["flags"]) <= allowed, r
+    assert all("chattering" in r["flags"] for r in recs if r["controller"] == "SMC-sgn")
     assert set(suite.table.index.get_level_values("scenario")) == {
         "step", "disturbance", "model_error"}
 
@@ -140,7 +145,10 @@ def test_suite_result_renders_as_tables_in_jupyter(suite):
     for scenario, html in zip(suite.scenarios(), tables, strict=True):
         rows = re.findall(r"<tr[^>]*>(.*?)</tr>", html)
         assert len(rows) == 1 + len(suite.controllers())  # the header, then the controllers
-        assert "overshoot [%]" in rows[0] and "worst joint" in rows[0]
-        worst = max(r["rms_error_rad"] for r in suite.records
-                    if r["scenario"] == scenario and r["controller"] == "CTC")
-        assert f">{worst:.4g}<" in rows[1]
+        key, heading = {"step": ("rms_error_rad", "RMS [rad]"),
+                        "disturbance": ("dist_rms_rad", "dist RMS [rad]"),
+                        "model_error": ("delta_rms_error_rad", "Δ RMS [rad]")}[scenario]
+        assert heading in rows[0] and "effort [N²·m²·s]" in rows[0]
+        worst, joint = max((r[key], r["joint"]) for r in suite.records
+                           if r["scenario"] == scenario and r["controller"] == "CTC")
+        assert f">{worst:.4g} ({joint})<" in rows[1]
