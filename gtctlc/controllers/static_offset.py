@@ -41,7 +41,7 @@ from gtctlc.sim.reference import RefSample
 if TYPE_CHECKING:
     from gtctlc.robot.model import Robot
 
-__all__ = ["rest_damping_ratio", "rest_torque", "static_offset"]
+__all__ = ["rest_damping_ratio", "rest_linearisation", "rest_torque", "static_offset"]
 
 Gravity = Callable[[np.ndarray], np.ndarray]
 #: Largest |e| [rad] searched: a law that cannot hold gravity within it has no rest point.
@@ -118,31 +118,51 @@ def static_offset(ctrl: Controller, q_d, gravity: Gravity, *, coupled: bool = Tr
                         f"iterations (last e = {e.tolist()} rad)")
 
 
-def rest_damping_ratio(ctrl: Controller, q_d, e, robot: Robot, *,
-                       step: float = 1e-6) -> np.ndarray:
-    """ζ_j = D_j/(2√(P_j·M_jj)) of the closed loop linearised at rest with error e.
+def rest_linearisation(ctrl: Controller, q_d, e, robot: Robot, *, step: float = 1e-6
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, P, D) of the closed loop linearised at rest with error e: M·ë + D·ė + P·e = −d
+    for a torque disturbance d [N·m] at the joints.
 
-    Per joint j, with the other joints held: P_j = ∂(τ_j − g_j)/∂e_j (the law's stiffness
-    net of the plant's gravity) and D_j = ∂τ_j/∂ė_j, by central differences of ``step``
-    [rad, rad/s] about the rest state q = q_d − e, q̇ = 0 (ė = −q̇); M_jj = M(q)_jj
-    [kg·m²] of ``robot``, whose gravity g(q) [N·m] the plant feels.
+    P_ij = ∂(τ_i − g_i)/∂e_j (the law's stiffness net of the plant's gravity) and
+    D_ij = ∂τ_i/∂ė_j, by central differences of ``step`` [rad, rad/s] about the rest state
+    q = q_d − e, q̇ = 0 (ė = −q̇); M = M(q_d − e) [kg·m²] of ``robot``, whose gravity g(q)
+    [N·m] the plant feels (the Coriolis term is second order in q̇ and drops out).
 
     Returns:
-        ζ per joint; NaN where P_j ≤ 0 (no restoring torque: no oscillator).
+        M, P [N·m/rad] and D [N·m·s/rad], each (n, n).
     """
     q_d = np.asarray(q_d, dtype=float)
     e = np.asarray(e, dtype=float)
-    m_jj = np.diag(robot.mass_matrix(q_d - e))
+    n = q_d.size
 
     def net(err: np.ndarray) -> np.ndarray:
         return rest_torque(ctrl, q_d, err) - robot.gravity(q_d - err)
 
-    zeta = np.full(q_d.size, math.nan)
-    for j in range(q_d.size):
+    p, d = np.empty((n, n)), np.empty((n, n))
+    for j in range(n):
         h = np.zeros_like(q_d)
         h[j] = step
-        p = (net(e + h)[j] - net(e - h)[j]) / (2 * step)
-        d = (rest_torque(ctrl, q_d, e, h)[j] - rest_torque(ctrl, q_d, e, -h)[j]) / (2 * step)
-        if p > 0:
-            zeta[j] = d / (2 * math.sqrt(p * m_jj[j]))
+        p[:, j] = (net(e + h) - net(e - h)) / (2 * step)
+        d[:, j] = (rest_torque(ctrl, q_d, e, h) - rest_torque(ctrl, q_d, e, -h)) / (2 * step)
+    return robot.mass_matrix(q_d - e), p, d
+
+
+def rest_damping_ratio(ctrl: Controller, q_d, e, robot: Robot, *,
+                       step: float = 1e-6) -> np.ndarray:
+    """ζ_j = D_jj/(2√(P_jj·M_jj)) of the closed loop linearised at rest with error e.
+
+    Per joint j, with the other joints held: P_jj = ∂(τ_j − g_j)/∂e_j (the law's stiffness
+    net of the plant's gravity) and D_jj = ∂τ_j/∂ė_j (:func:`rest_linearisation`'s
+    diagonals), M_jj = M(q)_jj [kg·m²] of ``robot``, whose gravity g(q) [N·m] the plant
+    feels. A *small-signal* figure: it says how a step ends near the rest point, not how a
+    law that saturates or retunes itself far from it gets there.
+
+    Returns:
+        ζ per joint; NaN where P_jj ≤ 0 (no restoring torque: no oscillator).
+    """
+    m, p, d = rest_linearisation(ctrl, q_d, e, robot, step=step)
+    zeta = np.full(m.shape[0], math.nan)
+    for j in range(m.shape[0]):
+        if p[j, j] > 0:
+            zeta[j] = d[j, j] / (2 * math.sqrt(p[j, j] * m[j, j]))
     return zeta

@@ -60,6 +60,11 @@ class GTFSMC(FSMC):
         a = self.alpha(de + self.lam * e)
         return self.law(de + a * self.lam * e)
 
+    def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
+                    ) -> np.ndarray:
+        """α = A(S₀), S₀ = ė + λe, per joint (dimensionless), as :meth:`torque` uses it."""
+        return self.alpha(ref.v - v + self.lam * (ref.q - q))
+
     def gains(self) -> dict[str, list]:
         return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist()}
 
@@ -116,6 +121,12 @@ class GTCTLC(CTLC):
         L = self.linear_part(e, de, ref.a, a if self._scales_kp else None,
                              a if self._scales_kv else None)
         return self.law(L)
+
+    def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
+                    ) -> np.ndarray:
+        """α = A(S₀), S₀ = L with the base gains [N·m], per joint (dimensionless), as
+        :meth:`torque` uses it."""
+        return self.alpha(self.linear_part(ref.q - q, ref.v - v, ref.a))
 
     def gains(self) -> dict[str, list]:
         return {**super().gains(), "alpha_input_scale": self.alpha.input_scale.tolist(),
