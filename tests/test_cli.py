@@ -182,7 +182,7 @@ BAD_CONFIGS = [
      r"need at least 59.1 TiB of traces \(65 B per sample on one joint\), over the bound of "
      r"4 GiB"),
     ("a suite no memory holds", _mutate(("simulation", "duration"), 3000.0),
-     r"a suite of 18 runs would need 9 GiB of traces \(179 B per sample on 3 joints\), over "
+     r"a suite of 21 runs would need 10.5 GiB of traces \(179 B per sample on 3 joints\), over "
      r"the bound of 4 GiB"),
 ]
 

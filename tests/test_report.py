@@ -129,6 +129,19 @@ def test_only_the_papers_config_is_compared_with_the_paper(paper_run, tmp_path):
     assert "paper's claims" in paper_run.console
 
 
+def test_the_console_gives_one_line_per_claim(paper_run):
+    from gtctlc.cli.run import claim_lines
+
+    rows = [{"claim": "A", "source": "fig. 1", "controller": "X", "verdict": "reproduced"},
+            {"claim": "A", "source": "fig. 1", "controller": "Y vs Z", "verdict": "n/a"},
+            {"claim": "B", "source": "conclusion", "controller": "—", "verdict": "n/a"}]
+    assert claim_lines(rows) == ["A [fig. 1]: X reproduced; Y vs Z n/a", "B [conclusion]: n/a"]
+    text = " ".join(line.strip() for line in paper_run.console.splitlines())
+    for claim in ("CTC/SMC overshoot ≈ 6.44 % [figs. 8-10]: CTC ",
+                  "[fig. 14]: GTCTLC vs CTC", "solved the chattering phenomenon [conclusion]"):
+        assert claim in text, claim
+
+
 def test_console_summary_per_scenario_in_lines_of_at_most_100(paper_run):
     out = paper_run.console.splitlines()
     assert max(len(line) for line in out if not line.startswith("Results in")) <= 100

@@ -19,7 +19,8 @@ MIN_CHANGED_FRACTION = 0.01  # the arm must change ≥ 1 % of the pixels of the 
 METRIC_KEYS = ("scenario", "controller", "joint", "overshoot_pct", "rise_time_s",
                "settling_time_s", "steady_state_error_rad", "rms_error_rad", "iae", "itae",
                "peak_torque_nm", "effort", "chattering")
-CONTROLLERS = ("CTC", "SMC", "FSMC", "CTLC", "GTFSMC", "GTCTLC")
+CONTROLLERS = ("CTC", "SMC", "FSMC", "CTLC", "GTFSMC", "GTCTLC", "SMC-sgn")  # the six and
+# the sign-switching reference for chattering
 SCENARIOS = ("step", "disturbance", "model_error")
 
 
@@ -72,7 +73,7 @@ def test_traces_are_compressed_and_load_back_bit_for_bit(run_folder):
 
 def test_metrics_cover_every_scenario_controller_joint(run_folder):
     records = json.loads((run_folder / "metrics.json").read_text())
-    assert len(records) == 3 * 6 * 3
+    assert len(records) == 3 * 7 * 3
     assert {(r["scenario"], r["controller"]) for r in records} == {
         (s, c) for s in SCENARIOS for c in CONTROLLERS}
     for r in records:
@@ -93,9 +94,11 @@ def test_versions_seed_and_config_used(run_folder):
 
 def test_comparison_sets_the_paper_beside_ours(run_folder):
     rows = json.loads((run_folder / "comparison.json").read_text())
-    # per controller: overshoot 2 + 2, gain-tuned below a baseline 2 × 2, rise time 6,
-    # steady-state error 2 + 2
-    assert len(rows) == 18
+    # figs. 8-10: overshoot 2 + 2, below 4, rise time 2 sets, e_ss and RMS 0 2 + 2,
+    # baseline e_ss 2, RMS and e_ss below 4 + 4; figs. 11-13: fluctuations 6, rejection 4,
+    # exact model 2; fig. 14: 6 pairs; conclusion: chattering 2, overall 4, model-free 2,
+    # sensitivity 1 (n/a)
+    assert len(rows) == 24 + 12 + 6 + 9
     assert all(tuple(r) == COLUMNS and r["why"] for r in rows)
     metrics = json.loads((run_folder / "metrics.json").read_text())
     assert {(r["claim"], r["controller"]): r["verdict"] for r in rows} \

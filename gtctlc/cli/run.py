@@ -8,7 +8,7 @@ from dataclasses import replace
 
 from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
 
-__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register"]
+__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "claim_lines", "print_tables", "register"]
 
 #: The console summary's longest line [characters].
 CONSOLE_WIDTH = 100
@@ -104,6 +104,16 @@ def timing_line(result, total: float) -> str:
     return f"{head} {tail}" if fits else f"{head}\n  {tail}"
 
 
+def claim_lines(rows: list[dict]) -> list[str]:
+    """One line per claim of the comparison: the claim, where the paper makes it, and
+    each controller's (pair's, set's) verdict."""
+    claims: dict[tuple[str, str], list[str]] = {}
+    for row in rows:
+        who = "" if row["controller"] == "—" else f"{row['controller']} "
+        claims.setdefault((row["claim"], row["source"]), []).append(who + row["verdict"])
+    return [f"{claim} [{source}]: {'; '.join(v)}" for (claim, source), v in claims.items()]
+
+
 def print_tables(result) -> None:
     """The console summary of a suite result on stdout, no line over 100 characters: per
     scenario one row per controller (its key metrics on its worst joint, its status), the
@@ -124,12 +134,10 @@ def print_tables(result) -> None:
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
     print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
     if is_paper_config(result.experiment.config):
-        print("The paper's claims (step scenario) beside ours, per controller (why: "
+        print("The paper's claims beside ours, one line per claim (numbers, rules and why: "
               "comparison.md):")
-        for row in result.comparison():
-            line = (f"{row['verdict']:>14}  {row['claim']}, {row['controller']}: "
-                    f"{row['ours']} (rule: {row['rule']})")
-            print(textwrap.fill(line, CONSOLE_WIDTH, subsequent_indent=" " * 16))
+        for line in claim_lines(result.comparison()):
+            print(textwrap.fill(line, CONSOLE_WIDTH, subsequent_indent=" " * 4))
         print()
     for f in result.failures:
         print(textwrap.fill(f"diverged: {f.message}", CONSOLE_WIDTH, subsequent_indent="  "))

@@ -1,39 +1,95 @@
 """What the comparison with the paper cites as ``why``: computed from the run itself.
 
-Per controller of the step scenario (:func:`paper_evidence`):
+Per controller (:func:`paper_evidence`), from its step run:
 
 * ``rest_offset_rad``: the static offset its law leaves under gravity at the step's
   final reference, solving τ_law(e) = g(q_d − e) for every joint at once
   (:func:`gtctlc.controllers.static_offset.static_offset`; 0 for the model-based CTC
   and SMC, ±inf where the law cannot hold the arm);
 * ``zeta``: the damping ratio of the closed loop linearised at that rest point
-  (:func:`gtctlc.controllers.static_offset.rest_damping_ratio`);
-* ``kp``: its K_p per joint [1/s²], for laws that have one (CTC, CTLC, GTCTLC), so that
-  the comparison can give the K_v = 2ζ√K_p a claimed overshoot needs;
+  (:func:`gtctlc.controllers.static_offset.rest_damping_ratio`): a *small-signal*
+  figure, which says how a step ends near the rest point;
+* ``kp``: its K_p per joint [1/s²], for laws that have one, so that the comparison can
+  give the K_v = 2ζ√K_p a claimed overshoot needs (exact for CTC, which linearises the
+  arm with its model);
 * ``surface_min``: for SMC (by family), min over the run of S_j·sgn S_j(0) [rad/s] with
-  S = ė + λe: when it is ≥ 0 (to rounding) S keeps its sign, and so does e, the output
-  of the first-order filter ė + λe = S started at e(0) with the sign of S(0).
+  S = ė + λe: ≥ 0 (to rounding) when S kept its sign, and with it e, the output of the
+  first-order filter ė + λe = S started at e(0) with the sign of S(0);
+* ``sign_switching``: an SMC with φ = 0 on every joint, K·sgn(S): the chattering
+  reference, not the paper's SMC;
+* for the gain-tuned laws of the paper's overshoot claim (model-free): ``alpha_min`` and
+  ``alpha_rest``, the supervisor's α over the run and at its end, and
+  ``decoupled_overshoot_pct``, the large-signal model of the law through the step, each
+  joint alone (:mod:`gtctlc.controllers.decoupled_step`); for those with a K_v,
+  ``kv_for_claim``: the K_v per joint that gives the claimed overshoot, found by
+  simulating the step on the arm (:func:`gtctlc.study.gain_search.gain_for_overshoot`),
+  with the overshoots that run gave.
+
+From the disturbance run, ``dist_rms_predicted_rad``: the stationary RMS response of the
+loop linearised at the rest point to white noise of the applied noise's intensity
+(:func:`gtctlc.controllers.noise_response.stationary_rms`), a small-signal prediction
+of ``dist_rms_rad``. From the model-error scenario, ``rest_offset_on_plant_rad``: the
+same static offset with the perturbed plant's gravity (the model-based laws keep their
+nominal model), so that Δ e_ss has a prediction.
 """
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gtctlc.controllers.static_offset import rest_damping_ratio, static_offset
+from gtctlc.controllers.registry import BASELINE, GAIN_TUNED, family
+from gtctlc.controllers.static_offset import rest_damping_ratio, rest_linearisation, static_offset
 from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
+    from gtctlc.controllers.base import Controller
     from gtctlc.sim.trace import Trace
     from gtctlc.study.experiment import Experiment
     from gtctlc.study.suite import SuiteResult
 
-__all__ = ["paper_evidence"]
+__all__ = ["CLAIMED_OVERSHOOT", "paper_evidence"]
+
+#: The overshoot [%] the paper claims for each role (figs. 8-10).
+CLAIMED_OVERSHOOT = {BASELINE: 6.44, GAIN_TUNED: 1.32}
 
 
 def _per_joint(value, n: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+
+def _offset(ctrl: Controller, q_d: np.ndarray, gravity) -> np.ndarray:
+    try:
+        return static_offset(ctrl, q_d, gravity)
+    except ArgumentError:  # no converged rest point: nothing to cite
+        return np.full(q_d.size, np.nan)
+
+
+def _large_signal(exp: Experiment, ctrl: Controller, trace: Trace, target: float) -> dict:
+    """α over the run, the decoupled model's overshoot and the K_v for the target."""
+    from gtctlc.controllers.decoupled_step import decoupled_overshoot
+    from gtctlc.sim.reference import RefSample, Step
+    from gtctlc.study.gain_search import gain_for_overshoot
+
+    out: dict = {}
+    if hasattr(ctrl, "gain_factor"):
+        ref = RefSample(*exp.reference.evaluate(trace.t))
+        alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
+        out.update(alpha_min=np.min(alpha, axis=0).tolist(), alpha_rest=alpha[-1].tolist())
+    if isinstance(exp.reference, Step):
+        out["decoupled_overshoot_pct"] = decoupled_overshoot(
+            ctrl, exp.robot, exp.reference, exp.settings, exp.home).tolist()
+    if "kv" in ctrl.gains():
+        from gtctlc.output.metrics import trace_metrics
+
+        finite = [s for s in (r["settling_time_s"] for r in trace_metrics(trace))
+                  if math.isfinite(s)]
+        horizon = max(2.0, 3.0 * max(finite)) if finite else None
+        kv, got = gain_for_overshoot(exp, ctrl, target, horizon=horizon)
+        out["kv_for_claim"] = {"target": target, "kv": kv.tolist(), "overshoot_pct": got.tolist()}
+    return out
 
 
 def _evidence(exp: Experiment, trace: Trace) -> dict:
@@ -43,10 +99,7 @@ def _evidence(exp: Experiment, trace: Trace) -> dict:
     cc = exp.config.controller(name)
     q_d = trace.q_d[-1]
     n = q_d.size
-    try:
-        offset = static_offset(ctrl, q_d, exp.robot.gravity)
-    except ArgumentError:  # no converged rest point: nothing to cite
-        offset = np.full(n, np.nan)
+    offset = _offset(ctrl, q_d, exp.robot.gravity)
     at = np.where(np.isfinite(offset), offset, 0.0)
     out: dict = {"rest_offset_rad": offset.tolist(),
                  "zeta": rest_damping_ratio(ctrl, q_d, at, exp.robot).tolist()}
@@ -57,11 +110,51 @@ def _evidence(exp: Experiment, trace: Trace) -> dict:
         lam = _per_joint(gains["lam"], n)
         s = trace.v_d - trace.v + lam * (trace.q_d - trace.q)
         out["surface_min"] = np.min(s * np.sign(s[0]), axis=0).tolist()
+        out["surface_start"] = np.abs(s[0]).tolist()
+        out["sign_switching"] = bool(np.all(_per_joint(gains["phi"], n) == 0))
+    fam = family(cc.type)
+    if fam.role == GAIN_TUNED and not fam.uses_model and trace.success:
+        out.update(_large_signal(exp, ctrl, trace, CLAIMED_OVERSHOOT[GAIN_TUNED]))
+    return out
+
+
+def _applied_intensity(result: SuiteResult) -> np.ndarray | None:
+    """The applied noise's intensity per joint [N²·m²·s]: the mean square of its held
+    samples times the sample time (what this realisation carried)."""
+    noise = result.disturbance
+    if noise is None:
+        return None
+    exp = result.experiment
+    sample_time = exp.config.scenarios.disturbance.sample_time
+    hold = max(1, int(round(sample_time / exp.settings.control_dt)))
+    return np.mean(noise[::hold] ** 2, axis=0) * sample_time
+
+
+def _robustness(result: SuiteResult, name: str, step: Trace) -> dict:
+    """The disturbance's predicted effect and the offset on the model-error plant."""
+    from gtctlc.controllers.noise_response import stationary_rms
+
+    exp = result.experiment
+    ctrl = exp.controller(name)
+    q_d = step.q_d[-1]
+    ran = set(result.scenarios())
+    out: dict = {}
+    power = _applied_intensity(result)
+    if "disturbance" in ran and power is not None:
+        offset = _offset(ctrl, q_d, exp.robot.gravity)
+        m, p, d = rest_linearisation(ctrl, q_d, np.where(np.isfinite(offset), offset, 0.0),
+                                     exp.robot)
+        out["dist_rms_predicted_rad"] = stationary_rms(m, p, d, power).tolist()
+    if "model_error" in ran:
+        out["rest_offset_on_plant_rad"] = _offset(ctrl, q_d,
+                                                  exp.plant("model_error").gravity).tolist()
     return out
 
 
 def paper_evidence(result: SuiteResult, scenario: str = "step") -> dict[str, dict]:
-    """Controller name → its evidence (module docstring) for the scenario's runs."""
+    """Controller name → its evidence (module docstring), for every controller whose step
+    run (or step twin) is in the result."""
     exp = result.experiment
-    return {tr.controller: _evidence(exp, tr) for tr in result.traces
-            if tr.scenario == scenario}
+    steps = [tr for tr in [*result.twins, *result.traces] if tr.scenario == scenario]
+    return {tr.controller: {**_evidence(exp, tr), **_robustness(result, tr.controller, tr)}
+            for tr in steps}

@@ -68,6 +68,16 @@ def _brackets(os_grid: np.ndarray, target: float) -> list[tuple[int, int] | None
     return out
 
 
+def _ends(found: list[tuple[int, int] | None], os_grid: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per joint, the bracket's factors and overshoots (1 and NaN where none was found)."""
+    lo = np.array([GRID[b[0]] if b else 1.0 for b in found])
+    hi = np.array([GRID[b[1]] if b else 1.0 for b in found])
+    os_lo = np.array([os_grid[b[0], j] if b else math.nan for j, b in enumerate(found)])
+    os_hi = np.array([os_grid[b[1], j] if b else math.nan for j, b in enumerate(found)])
+    return lo, hi, os_lo, os_hi
+
+
 def gain_for_overshoot(exp: Experiment, ctrl: Controller, target: float, *,
                        key: str = "kv", horizon: float | None = None, tol: float = 0.05,
                        iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -101,10 +111,7 @@ def gain_for_overshoot(exp: Experiment, ctrl: Controller, target: float, *,
     os_grid = _overshoots(exp, [ctrl.with_gains(**{key: base * f}) for f in GRID])
     found = _brackets(os_grid, target)
     n = base.size
-    lo = np.array([GRID[b[0]] if b else 1.0 for b in found])  # overshoot ≥ target
-    hi = np.array([GRID[b[1]] if b else 1.0 for b in found])  # overshoot < target
-    os_lo = np.array([os_grid[b[0], j] if b else math.nan for j, b in enumerate(found)])
-    os_hi = np.array([os_grid[b[1], j] if b else math.nan for j, b in enumerate(found)])
+    lo, hi, os_lo, os_hi = _ends(found, os_grid)  # overshoot ≥ the target at lo, < at hi
     ok = np.array([b is not None for b in found])
     factor, got = np.ones(n), np.full(n, math.nan)
     kept = np.zeros(n, dtype=int)  # +1: the low end kept twice in a row, −1: the high end

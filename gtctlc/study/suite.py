@@ -75,6 +75,7 @@ class SuiteResult:
     timings: dict[str, float] = field(default_factory=dict)
     workers: int = 1
     executor: Any = field(default=None, repr=False)
+    _evidence: dict | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def records(self) -> list[dict]:
@@ -101,20 +102,45 @@ class SuiteResult:
         """Each controller's family (its config ``type``), by controller name."""
         return {c.name: c.type for c in self.experiment.config.controllers}
 
+    @property
+    def sign_switching(self) -> list[str]:
+        """The SMCs with φ = 0 on every joint (K·sgn S): the paper comparison's reference
+        for chattering, outside the paper's six."""
+        out = []
+        for c in self.experiment.config.controllers:
+            if c.type == "SMC":
+                phi = np.asarray(self.experiment.controller(c.name).gains()["phi"], float)
+                if np.all(phi == 0):
+                    out.append(c.name)
+        return out
+
     def comparison(self) -> list[dict]:
-        """The paper's claims beside this suite's step runs, each judged with a ``why``
+        """The paper's claims beside this suite's runs, each judged with a ``why``
         computed from them (:func:`gtctlc.output.comparison.compare_with_paper`,
         controllers taken by family); [] unless the config declares itself the paper's
-        experiment (``paper_experiment = true``)."""
+        experiment (``paper_experiment = true``). The evidence the whys cite is
+        :meth:`evidence`'s."""
         from gtctlc.output.comparison import compare_with_paper
-        from gtctlc.output.paper_evidence import paper_evidence
+        from gtctlc.sim.reference import Step
 
         cfg = self.experiment.config
         if not cfg.paper_experiment:
             return []
+        ref = self.experiment.reference
         return compare_with_paper(self.records, families=self.families,
                                   reference_kind=cfg.reference.kind,
-                                  evidence=paper_evidence(self))
+                                  evidence=self.evidence(), references=self.sign_switching,
+                                  step_size=ref.amplitude if isinstance(ref, Step) else 1.0)
+
+    def evidence(self) -> dict[str, dict]:
+        """What the comparison's whys cite, per controller
+        (:func:`gtctlc.output.paper_evidence.paper_evidence`), computed on first use and
+        kept (some of it is simulated: a few seconds on the paper's suite)."""
+        from gtctlc.output.paper_evidence import paper_evidence
+
+        if self._evidence is None:
+            self._evidence = paper_evidence(self)
+        return self._evidence
 
     def _repr_html_(self) -> str:
         """Per scenario, one row per controller (its key metrics on its worst joint), as
