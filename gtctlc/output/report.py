@@ -2,8 +2,9 @@
 
 After a few lines about the run (arm, horizon, controllers, their health) come the
 scenarios in the paper's order (step, disturbance, model error), each with a summary
-(one row per controller: its key metrics on its worst joint, the worst joint, its
-health), its figure, and a still of its animation linking to it; then the paper's
+(one row per controller: the metrics of what the scenario is about, each on its worst
+joint and naming it, and its health; :mod:`gtctlc.output.summary`), its figure, and a
+still of its animation linking to it; then the paper's
 claims beside ours (for the paper's config only), the runs that diverged, every metric
 of every joint in a table that scrolls inside its own box, what each metric means with
 its unit, and the files. Nothing is wider than the window.
