@@ -519,3 +519,15 @@ def test_a_law_that_needed_the_model_would_not_replace_it(monkeypatch):
     got = _verdicts(_paper_like())
     assert got[("the fuzzy estimate replaces the nonlinear equivalent part", "GTCTLC")] \
         == "not reproduced"
+
+
+def test_a_suite_without_the_step_still_judges_the_disturbance():
+    """--scenarios disturbance: the disturbance claims are judged on the disturbance runs
+    (against their twins); the step claims have no step run to read: n/a."""
+    records = [r for r in _paper_like() if r["scenario"] == "disturbance"]
+    got = _verdicts(records)
+    assert got[("GTFSMC/GTCTLC reject the disturbance better than CTC/SMC", "GTFSMC vs CTC")] \
+        == "reproduced"
+    assert got[("fluctuations in the responses under the disturbance", "FSMC")] == "reproduced"
+    assert got[("CTC/SMC overshoot ≈ 6.44 %", "—")] == "n/a"
+    assert got[("GTFSMC/GTCTLC solved the chattering phenomenon", "—")] == "n/a"

@@ -298,8 +298,8 @@ def test_duration_1e9(tmp_path, capsys):
     assert status == 2
     _one_error(err, r"simulation: duration = 1e\+09 s .* over the bound of 4 GiB")
     assert list(tmp_path.iterdir()) == [config]
-    for command, match in ((["sweep", "--n", 10**9], r"sweep: 1000000000 plants × 6 "
-                            r"controllers × 3 joints is 1.8e\+10 table rows"),
+    for command, match in ((["sweep", "--n", 10**9], r"sweep: 1000000000 plants × 7 "
+                            r"controllers × 3 joints is 2.1e\+10 table rows"),  # six + SMC-sgn
                            (["tune", "--controller", "CTC", "--mc", 10**9],
                             r"1000000000 plants would need about 954 GiB")):
         status, out, err = _cli(capsys, *command, "--workers", "1", "--out", tmp_path / "x")

@@ -50,4 +50,4 @@ def test_installed_copy_finds_its_data(wheel, tmp_path):
     run = subprocess.run([sys.executable, "-c", code, str(target)], cwd=tmp_path, env=env,
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    assert "paper: ok (puma560_3dof, 3 joints, 6 controllers)" in run.stdout
+    assert "paper: ok (puma560_3dof, 3 joints, 7 controllers)" in run.stdout  # six + SMC-sgn

@@ -38,14 +38,16 @@ def vec(values, fmt: str = ".4g", unit: str = "", tiny: float = 0.0) -> str:
 
 
 class Run:
-    """One controller's numbers per scenario and joint, read from the metric records."""
+    """One controller's numbers per scenario and joint, read from the metric records (the
+    step scenario, whatever its name in the records, as ``"step"``)."""
 
-    def __init__(self, records: Sequence[dict], name: str):
+    def __init__(self, records: Sequence[dict], name: str, step: str = "step"):
         self.name = name
         self._by: dict[str, list[dict]] = {}
         for r in records:
-            if r["controller"] == name:
-                self._by.setdefault(r["scenario"], []).append(r)
+            if r["controller"] == name:  # the step scenario under its own name
+                self._by.setdefault("step" if r["scenario"] == step else r["scenario"],
+                                    []).append(r)
 
     def has(self, scenario: str) -> bool:
         """Whether the controller ran this scenario."""

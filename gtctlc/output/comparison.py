@@ -50,7 +50,8 @@ def compare_with_paper(records: list[dict], scenario: str = "step",
     Args:
         records: The metric records (with ``status`` and the paired metrics of
             :mod:`gtctlc.output.pairs`), scenario × controller × joint.
-        scenario: The step scenario, whose controllers the claims are about.
+        scenario: The step scenario's name (the step claims read its records; each
+            other claim the scenario it is about).
         reference_kind: The reference's kind: anything but a step makes every verdict n/a.
         families: Controller name → family (its config ``type``; default: the names are
             the families), so that a renamed CTC is still a CTC.
@@ -65,10 +66,9 @@ def compare_with_paper(records: list[dict], scenario: str = "step",
         One dict per row, with :data:`COLUMNS` as keys; a claim whose controllers did
         not run has one row, controller ``—``, verdict n/a.
     """
-    names = list(dict.fromkeys(r["controller"] for r in records if r["scenario"] == scenario))
-    everyone = list(dict.fromkeys(r["controller"] for r in records))
-    fam = dict(families) if families is not None else {n: n for n in everyone}
-    ctx = Context({n: Run(records, n) for n in everyone}, names, fam, evidence or {},
+    names = list(dict.fromkeys(r["controller"] for r in records))
+    fam = dict(families) if families is not None else {n: n for n in names}
+    ctx = Context({n: Run(records, n, scenario) for n in names}, names, fam, evidence or {},
                   tuple(references), np.asarray(step_size, dtype=float))
     rows = step_rows(ctx) + robust_rows(ctx)
     if reference_kind != "step":
