@@ -531,3 +531,14 @@ def test_a_suite_without_the_step_still_judges_the_disturbance():
     assert got[("fluctuations in the responses under the disturbance", "FSMC")] == "reproduced"
     assert got[("CTC/SMC overshoot ≈ 6.44 %", "—")] == "n/a"
     assert got[("GTFSMC/GTCTLC solved the chattering phenomenon", "—")] == "n/a"
+
+
+def test_a_sine_reference_gets_no_step_model_and_every_verdict_n_a():
+    data = tomllib.loads(shipped_config("paper").read_text())
+    data["reference"] = {"kind": "sine", "amplitude": 0.2, "frequency": 0.5}
+    data["simulation"]["duration"] = 0.3
+    result = run_suite(parse_config(data, source=shipped_config("paper")),
+                       controllers=["CTC", "GTCTLC"])
+    assert {r["verdict"] for r in result.comparison()} == {"n/a"}
+    ev = result.evidence()["GTCTLC"]
+    assert "alpha_min" in ev and "decoupled_overshoot_pct" not in ev and "kv_for_claim" not in ev

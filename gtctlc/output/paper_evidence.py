@@ -78,9 +78,10 @@ def _large_signal(exp: Experiment, ctrl: Controller, trace: Trace, target: float
         ref = RefSample(*exp.reference.evaluate(trace.t))
         alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
         out.update(alpha_min=np.min(alpha, axis=0).tolist(), alpha_rest=alpha[-1].tolist())
-    if isinstance(exp.reference, Step):
-        out["decoupled_overshoot_pct"] = decoupled_overshoot(
-            ctrl, exp.robot, exp.reference, exp.settings, exp.home).tolist()
+    if not isinstance(exp.reference, Step):  # an overshoot is a step's
+        return out
+    out["decoupled_overshoot_pct"] = decoupled_overshoot(
+        ctrl, exp.robot, exp.reference, exp.settings, exp.home).tolist()
     if "kv" in ctrl.gains():
         from gtctlc.output.metrics import trace_metrics
 
