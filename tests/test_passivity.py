@@ -16,37 +16,7 @@ from gtctlc.sim.passivity import (
 )
 
 from conftest import random_states
-
-#: Central-difference step of ∂M/∂q [rad]: truncation ~1e-12, rounding ~1e-10 N·m.
-STEP = 1e-6
-
-
-def mass_derivatives(mass_matrix, q: np.ndarray) -> list[np.ndarray]:
-    """∂M/∂q_k for every k, by central differences of M (CRBA with armature)."""
-    out = []
-    for k in range(q.size):
-        h = np.zeros_like(q)
-        h[k] = STEP
-        out.append((mass_matrix(q + h) - mass_matrix(q - h)) / (2 * STEP))
-    return out
-
-
-def christoffel(mass_matrix, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C(q, v)_ij = Σ_k ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)·v_k, element by element."""
-    dM = mass_derivatives(mass_matrix, q)
-    n = q.size
-    C = np.zeros((n, n))
-    for i in range(n):
-        for j in range(n):
-            for k in range(n):
-                C[i, j] += 0.5 * (dM[k][i, j] + dM[j][i, k] - dM[i][j, k]) * v[k]
-    return C
-
-
-def slotine_li_reference(robot, q, v, r, a) -> np.ndarray:
-    """M(q)a + C(q, v)r + g(q) with the explicit Christoffel C [N·m]."""
-    return (robot.mass_matrix(q) @ a + christoffel(robot.mass_matrix, q, v) @ r
-            + robot.gravity(q))
+from reference_dynamics import explicit_term, mass_derivatives, model_with, slotine_li_reference
 
 
 @pytest.mark.parametrize("arm", ["puma", "puma_bare", "planar2"])
@@ -94,25 +64,6 @@ def test_the_regressor_times_the_parameters_is_the_term_without_the_armature(pum
                                atol=1e-10)
 
 
-def _model_with(model: pin.Model, theta: np.ndarray) -> pin.Model:
-    out = pin.Model(model)
-    for body in range(model.njoints - 1):
-        out.inertias[body + 1] = pin.Inertia.FromDynamicParameters(
-            theta[10 * body:10 * body + 10])
-    return out
-
-
-def _explicit_term(model: pin.Model, q, v, r, a) -> np.ndarray:
-    data = model.createData()
-
-    def mass_matrix(x):
-        M = pin.crba(model, data, x)
-        return np.triu(M) + np.triu(M, 1).T
-
-    return (mass_matrix(q) @ a + christoffel(mass_matrix, q, v) @ r
-            + pin.computeGeneralizedGravity(model, data, q))
-
-
 def test_each_regressor_column_is_the_terms_change_with_that_parameter(puma_bare, rng):
     """Y_:p = ∂τ/∂θ_p: the explicit-Christoffel term with θ_p raised by 1 (its units)
     minus the term without (τ is linear in θ, and Y does not depend on θ: the base is
@@ -124,11 +75,11 @@ def test_each_regressor_column_is_the_terms_change_with_that_parameter(puma_bare
     q, v, a = next(random_states(puma_bare, rng, 1))
     r = rng.uniform(-2.0, 2.0, 3)
     Y = SlotineLiRegressor(model)(q[None], v[None], r[None], a[None])[0]
-    base = _explicit_term(_model_with(model, theta), q, v, r, a)
+    base = explicit_term(model_with(model, theta), q, v, r, a)
     for p in range(theta.size):
         raised = theta.copy()
         raised[p] += 1.0
-        new = _explicit_term(_model_with(model, raised), q, v, r, a)
+        new = explicit_term(model_with(model, raised), q, v, r, a)
         np.testing.assert_allclose(Y[:, p], new - base, rtol=0, atol=1e-6, err_msg=f"θ_{p}")
 
 
