@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gtctlc.controllers.run_state import RunClock, control_period
+from gtctlc.controllers.run_state import RunClock, control_period, replay
 from gtctlc.errors import ArgumentError, GainError, ShapeError
 
 
@@ -53,3 +53,16 @@ def test_control_dt_must_be_a_positive_number(bad):
     with pytest.raises(GainError):
         RunClock(bad, "ISMC")
 
+
+def test_replay_refuses_a_trace_its_controller_did_not_make(puma):
+    from gtctlc.controllers.asmc import ASMC
+    from gtctlc.sim import SimulationSettings, Step, simulate
+
+    ref = Step(np.array([-0.5, -0.5, -1.0]), 0.2)
+    law = ASMC(puma)
+    tr = simulate(puma, law, ref, SimulationSettings(duration=0.05))
+    k_hat = replay(law, tr, ref, "k_hat")
+    assert k_hat.shape == (51, 3)
+    assert np.all(k_hat >= law.k_min) and np.all(k_hat <= law.k_max)
+    with pytest.raises(ArgumentError, match="differs from the recorded one"):
+        replay(law.with_gains(lam=1.0), tr, ref, "k_hat")

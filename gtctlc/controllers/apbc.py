@@ -1,0 +1,107 @@
+"""Adaptive passivity-based control (Slotine–Li): PBC with its inertial parameters learnt.
+
+q̇_r = q̇_d + Λe,  q̈_r = q̈_d + Λė,  s = ė + Λe
+τ = Y(q, q̇, q̇_r, q̈_r)θ̂ + J_m q̈_r + K_D s,  θ̂̇ = ΓYᵀs,  θ̂(0) = θ of the nominal model
+
+Y θ = M(q)q̈_r + C(q, q̇)q̇_r + g(q) without the armature J_m (the rotor inertias, known,
+added as J_m q̈_r), for the 10 inertial parameters of every body
+(:func:`~gtctlc.sim.passivity.inertial_parameters`); Y is the polarised regressor of
+:class:`~gtctlc.sim.passivity.SlotineLiRegressor`. At t = 0 θ̂ = θ and the law is PBC's.
+When the plant's parameters θ differ (an unknown payload), V = ½sᵀMs + ½θ̃ᵀΓ⁻¹θ̃
+(θ̃ = θ̂ − θ) has V̇ = −sᵀK_D s ≤ 0: s → 0, and on an exciting trajectory θ̂ moves so
+that Yθ̂ matches the plant's torques. Γ is diagonal, one rate per parameter (their
+units differ: kg, kg·m, kg·m²); the automatic rule scales each by how strongly it moves
+the torques (:mod:`gtctlc.gains.adaptation`).
+
+θ̂ is per member, (B, p): the nominal θ at the first call of a run, then
+θ̂ ← θ̂ + control_dt·ΓYᵀs once per call (explicit Euler, the torque of that call computed
+with the θ̂ before the update), followed by the projection that keeps every body's mass
+≥ 0 (its other parameters are left free).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.pbc import DEFAULT_KD, DEFAULT_LAMBDA, reference_velocity
+from gtctlc.controllers.run_state import RunClock
+from gtctlc.robot import Robot
+from gtctlc.sim.passivity import SlotineLiRegressor, inertial_parameters, mass_columns
+from gtctlc.sim.reference import RefSample
+
+__all__ = ["APBC"]
+
+#: Default adaptation rate of every parameter (θ's units squared per joule).
+DEFAULT_GAMMA = 0.1
+
+
+class APBC(Controller):
+    """Adaptive Slotine–Li controller on a (nominal) model's parameter structure.
+
+    Args:
+        model: The robot model the controller starts from (its θ is θ̂(0); its armature
+            is taken as known).
+        lam: Λ per joint [1/s], > 0.
+        kd: Damping K_D per joint [N·m·s/rad], > 0.
+        gamma: Γ's diagonal, one rate per inertial parameter (10 per body, in θ's order)
+            [kg²/J for a mass, (kg·m)²/J for a first moment, (kg·m²)²/J for an inertia],
+            ≥ 0 (0: that parameter is not adapted); a scalar is every parameter's.
+        control_dt: The period of the calls, which integrates θ̂ [s].
+        name: Label in tables and plots.
+
+    Attributes:
+        theta0: θ of the nominal model, (p,).
+        theta: θ̂ of the current run, (B, p) (empty before its first call).
+    """
+
+    uses_model = True
+
+    def __init__(self, model: Robot, lam=DEFAULT_LAMBDA, kd=DEFAULT_KD, gamma=DEFAULT_GAMMA,
+                 *, control_dt: float = 1e-3, name: str = "APBC") -> None:
+        super().__init__(model.nv, name)
+        self.model = model
+        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
+        self.kd = gain_vector(kd, self.n, f"{name} kd [N·m·s/rad]")
+        self.theta0 = inertial_parameters(model.model)
+        self.theta0.setflags(write=False)
+        self.p = self.theta0.size
+        self.gamma = gain_vector(gamma, self.p, f"{name} gamma [θ²/J]", allow_zero=True)
+        self.clock = RunClock(control_dt, name)
+        self.control_dt = self.clock.dt
+        self._regressor = SlotineLiRegressor(model.model)
+        self._armature = np.array(model.model.armature, dtype=float)
+        self._masses = mass_columns(model.model)
+        self._rate = self.control_dt * self.gamma  # control_dt·Γ
+        self.theta = np.zeros((0, self.p))  # set at the first call of a run
+
+    def reset(self) -> None:
+        self.clock.clear()
+        self.theta = np.zeros((0, self.p))
+
+    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if q.ndim == 1:  # one member as a joint vector
+            rows = RefSample(*(np.reshape(x, (1, -1)) for x in ref))
+            return self.torque(t, q[None, :], v[None, :], rows)[0]
+        v_r, a_r, s = reference_velocity(self.lam, q, v, ref)
+        if self.clock.starts(t, s.shape):
+            self.theta = np.tile(self.theta0, (s.shape[0], 1))
+        theta = self.theta
+        Y = self._regressor(q, v, v_r, a_r)  # (B, n, p)
+        tau = (Y * theta[:, None, :]).sum(axis=-1)  # Y θ̂
+        tau += self._armature * a_r
+        tau += self.kd * s
+        theta += self._rate * (Y * s[:, :, None]).sum(axis=1)  # + control_dt·Γ Yᵀ s
+        masses = theta[:, self._masses]
+        theta[:, self._masses] = np.maximum(masses, 0.0)
+        return tau
+
+    def gains(self) -> dict[str, list]:
+        return {"lam": self.lam.tolist(), "kd": self.kd.tolist(),
+                "gamma": self.gamma.tolist()}
+
+    def shared(self) -> tuple[Robot]:
+        return (self.model,)
+
+    def rebuild(self, gains: dict) -> APBC:
+        return APBC(self.model, control_dt=self.control_dt, name=self.name, **gains)
