@@ -8,14 +8,20 @@ diagonal of M at the home pose, computed once by the experiment builder) and wit
 N(q, q̇); the fuzzy term τ_fuzzy(L), whose input is L itself scaled per joint by an
 input scale in N·m, stands in for N and the model error. The controller never sees the
 robot.
+
+With an integral gain ``ki`` (K_i [1/s³]; default None, the paper's law),
+L = M̂(q̈_d + K_v ė + K_p e + K_i z), ż = e, held while the torque saturates or |e|
+exceeds the band ``ki_band`` (:mod:`gtctlc.controllers.integral`): the static offset
+under gravity is removed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.integral import IntegralLaw
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
@@ -72,7 +78,7 @@ class InertiaProduct:
         return np.einsum("...ij,...j->...i", self.m_hat, x)
 
 
-class CTLC(Controller):
+class CTLC(IntegralLaw):
     """Computed-torque-like controller: τ = τ_fuzzy(L) + L, L = M̂(q̈_d + K_v ė + K_p e).
 
     Args:
@@ -83,6 +89,11 @@ class CTLC(Controller):
         kv: K_v [1/s], > 0.
         input_scale: |L| [N·m] mapped to the edge of the fuzzy input universe.
         output_scale: Factor on the fuzzy output torque (dimensionless).
+        ki: Integral gain K_i [1/s³], ≥ 0; None (default): no integral (the paper's law).
+        effort_limits: τ_max per joint [N·m] at which ki's integral is held (None: never).
+        ki_band: The integration band [rad]: z integrates only where |e| ≤ ki_band, > 0
+            (default inf: everywhere; given only with ki).
+        control_dt: The period of the calls, which integrates z [s] (with ki only).
         name: Label.
 
     The defaults are generic (CTC's ω = 10 rad/s, ζ = 0.6575; a fuzzy universe of
@@ -92,13 +103,15 @@ class CTLC(Controller):
     uses_model = False
 
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None, *, kp=100.0,
-                 kv=13.15, input_scale=50.0, output_scale=1.0, name: str = "CTLC") -> None:
+                 kv=13.15, input_scale=50.0, output_scale=1.0, ki=None, ki_band=None,
+                 effort_limits=None, control_dt: float = 1e-3, name: str = "CTLC") -> None:
         super().__init__(n, name)
         self.m_hat = inertia_estimate(m_hat, n, f"{name} m_hat")
         self.kp = gain_vector(kp, n, f"{name} kp [1/s²]")
         self.kv = gain_vector(kv, n, f"{name} kv [1/s]")
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._m_hat = InertiaProduct(self.m_hat)
+        self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s³")
 
     def linear_part(self, e: np.ndarray, de: np.ndarray, a_d: np.ndarray,
                     kp_factor: np.ndarray | None = None,
@@ -114,16 +127,33 @@ class CTLC(Controller):
         return self.tau_fuzzy(L) + L
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if self.integrates:
+            e = ref.q - q
+            L = self.linear_part(e, ref.v - v, self.integral_acceleration(t, e, ref.a))
+            return self.law_integrated(e, L)
         return self.law(self.linear_part(ref.q - q, ref.v - v, ref.a))
+
+    def integral_acceleration(self, t: float, e: np.ndarray, a_d: np.ndarray) -> np.ndarray:
+        """q̈_d + K_i z [rad/s²], the integral's place in L (z = 0 at a run's start)."""
+        assert self.integral is not None
+        return a_d + self.integral.term(t, e)
+
+    def law_integrated(self, e: np.ndarray, L: np.ndarray) -> np.ndarray:
+        """τ = τ_fuzzy(L) + L [N·m], then z updated once (held where τ saturates)."""
+        assert self.integral is not None
+        tau = self.law(L)
+        self.integral.update(e, tau)
+        return tau
 
     def gains(self) -> dict[str, list]:
         return {"kp": self.kp.tolist(), "kv": self.kv.tolist(),
                 "input_scale": self.tau_fuzzy.input_scale.tolist(),
                 "output_scale": self.tau_fuzzy.output_scale.tolist(),
-                "m_hat": self.m_hat.tolist()}
+                "m_hat": self.m_hat.tolist(), **self.integral_gains()}
 
     def shared(self) -> tuple:
         return (self.tau_fuzzy.system,)
 
     def rebuild(self, gains: dict) -> CTLC:
-        return CTLC(self.n, tau_fuzzy=self.tau_fuzzy.system, name=self.name, **gains)
+        return CTLC(self.n, tau_fuzzy=self.tau_fuzzy.system, name=self.name,
+                    **{**self.integral_settings(), **gains})

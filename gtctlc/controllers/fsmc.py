@@ -5,21 +5,26 @@ S = ė + λe
 
 τ_fuzzy, the paper's single-input Mamdani system, replaces the model-based equivalent
 control M(q)(q̈_d + λė) + N of SMC; the switching term K·sat(S/φ) is kept.
+
+With an integral gain ``ki`` (k_i [1/s²]; default None, the paper's law), S = ė + λe + k_i z,
+ż = e, held while the torque saturates or |e| exceeds the band ``ki_band``
+(:mod:`gtctlc.controllers.integral`): the static offset under gravity is removed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.integral import IntegralLaw
 from gtctlc.controllers.smc import Saturation
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["FSMC"]
 
 
-class FSMC(Controller):
+class FSMC(IntegralLaw):
     """Fuzzy sliding-mode controller.
 
     Args:
@@ -31,6 +36,11 @@ class FSMC(Controller):
         phi: Boundary layer φ [rad/s], ≥ 0 (0 selects sgn).
         input_scale: |S| [rad/s] mapped to the edge of F's input universe.
         output_scale: Factor on F's output torque (dimensionless).
+        ki: Integral gain k_i [1/s²], ≥ 0; None (default): no integral (the paper's law).
+        effort_limits: τ_max per joint [N·m] at which ki's integral is held (None: never).
+        ki_band: The integration band [rad]: z integrates only where |e| ≤ ki_band, > 0
+            (default inf: everywhere; given only with ki).
+        control_dt: The period of the calls, which integrates z [s] (with ki only).
         name: Label.
 
     The defaults are generic (λ = 10 1/s, K = 50 N·m, φ = 0.5 rad/s, both scales 1);
@@ -40,29 +50,43 @@ class FSMC(Controller):
     uses_model = False
 
     def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None, *, lam=10.0, k=50.0,
-                 phi=0.5, input_scale=1.0, output_scale=1.0, name: str = "FSMC") -> None:
+                 phi=0.5, input_scale=1.0, output_scale=1.0, ki=None, ki_band=None,
+                 effort_limits=None, control_dt: float = 1e-3, name: str = "FSMC") -> None:
         super().__init__(n, name)
         self.lam = gain_vector(lam, n, f"{name} lam [1/s]")
         self.k = gain_vector(k, n, f"{name} k [N·m]")
         self.phi = gain_vector(phi, n, f"{name} phi [rad/s]", allow_zero=True)
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._sat = Saturation(self.phi)
+        self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s²")
 
     def law(self, S: np.ndarray) -> np.ndarray:
         """τ = τ_fuzzy(S) + K·sat(S/φ) for a surface value S [rad/s] → [N·m]."""
         return self.tau_fuzzy(S) + self.k * self._sat(S)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if self.integrates:
+            e = ref.q - q
+            return self.integrated(t, e, (ref.v - v) + self.lam * e)
         S = (ref.v - v) + self.lam * (ref.q - q)
         return self.law(S)
+
+    def integrated(self, t: float, e: np.ndarray, surface: np.ndarray) -> np.ndarray:
+        """The law on S = surface + k_i z (surface = ė + λe, or GTFSMC's ė + αλe) [N·m],
+        z updated once."""
+        assert self.integral is not None
+        tau = self.law(surface + self.integral.term(t, e))
+        self.integral.update(e, tau)
+        return tau
 
     def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "k": self.k.tolist(), "phi": self.phi.tolist(),
                 "input_scale": self.tau_fuzzy.input_scale.tolist(),
-                "output_scale": self.tau_fuzzy.output_scale.tolist()}
+                "output_scale": self.tau_fuzzy.output_scale.tolist(), **self.integral_gains()}
 
     def shared(self) -> tuple:
         return (self.tau_fuzzy.system,)
 
     def rebuild(self, gains: dict) -> FSMC:
-        return FSMC(self.n, self.tau_fuzzy.system, name=self.name, **gains)
+        return FSMC(self.n, self.tau_fuzzy.system, name=self.name,
+                    **{**self.integral_settings(), **gains})

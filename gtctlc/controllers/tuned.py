@@ -3,11 +3,15 @@
 A second Mamdani system, the supervisor A(·), maps the distance to the sliding surface
 S₀ to a gain factor α ∈ (0, 1] (near 1 close to the surface, smaller far from it):
 
-* GTFSMC: S₀ = ė + λe; α = A(S₀); S = ė + αλe; then the FSMC law on S.
+* GTFSMC: S₀ = ė + λe; α = A(S₀); S = ė + αλe (+ k_i z with ``ki``); then the FSMC law
+  on S.
 * GTCTLC: S₀ = L = M̂(q̈_d + K_v ė + K_p e) with the base gains [N·m]; α = A(S₀);
   K_p ← αK_p and K_v ← αK_v inside L (eqs. 31-32; ``alpha_scales`` says which of the
-  two α multiplies, both by default); then the CTLC law τ = τ_fuzzy(L) + L on that L.
-  α changes both the fuzzy input and the linear part.
+  two α multiplies, both by default; with ``ki``, + M̂K_i z in L); then the CTLC law
+  τ = τ_fuzzy(L) + L on that L. α changes both the fuzzy input and the linear part.
+
+The integral term (``ki``, default None) is not part of S₀: α judges the distance to the
+memoryless surface (:mod:`gtctlc.controllers.integral`).
 
 With α ≡ 1 each equals its base controller sample for sample.
 """
@@ -45,7 +49,8 @@ class GTFSMC(FSMC):
             :func:`gtctlc.fuzzy.default_alpha_supervisor`).
         alpha_input_scale: |S₀| [rad/s] mapped to the edge of A's input universe
             (default 10 rad/s: |S₀(0)| = λ·1 rad for a unit step with FSMC's default λ).
-        **gains: lam, k, phi, input_scale, output_scale as for FSMC.
+        **gains: lam, k, phi, input_scale, output_scale (and ki, ki_band,
+            effort_limits, control_dt) as for FSMC.
     """
 
     def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None,
@@ -58,6 +63,8 @@ class GTFSMC(FSMC):
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(de + self.lam * e)
+        if self.integrates:
+            return self.integrated(t, e, de + a * self.lam * e)
         return self.law(de + a * self.lam * e)
 
     def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
@@ -73,7 +80,7 @@ class GTFSMC(FSMC):
 
     def rebuild(self, gains: dict) -> GTFSMC:
         return GTFSMC(self.n, self.tau_fuzzy.system, self.alpha.system, name=self.name,
-                      **gains)
+                      **{**self.integral_settings(), **gains})
 
 
 #: The gains GTCTLC's α may multiply inside L (config ``alpha_scales``).
@@ -102,7 +109,8 @@ class GTCTLC(CTLC):
         alpha_scales: Which gains α multiplies: ``["kp", "kv"]`` (default, eqs. 31-32:
             the PD as a whole) or one of them (``["kp"]`` raises the damping far from
             the surface, the analogue of GTFSMC's αλ).
-        **gains: kp, kv, input_scale [N·m], output_scale as for CTLC.
+        **gains: kp, kv, input_scale [N·m], output_scale (and ki, ki_band,
+            effort_limits, control_dt) as for CTLC.
     """
 
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None,
@@ -118,9 +126,10 @@ class GTCTLC(CTLC):
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(self.linear_part(e, de, ref.a))
-        L = self.linear_part(e, de, ref.a, a if self._scales_kp else None,
+        a_d = self.integral_acceleration(t, e, ref.a) if self.integrates else ref.a
+        L = self.linear_part(e, de, a_d, a if self._scales_kp else None,
                              a if self._scales_kv else None)
-        return self.law(L)
+        return self.law_integrated(e, L) if self.integrates else self.law(L)
 
     def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
                     ) -> np.ndarray:
@@ -137,4 +146,4 @@ class GTCTLC(CTLC):
 
     def rebuild(self, gains: dict) -> GTCTLC:
         return GTCTLC(self.n, tau_fuzzy=self.tau_fuzzy.system, alpha=self.alpha.system,
-                      name=self.name, **gains)
+                      name=self.name, **{**self.integral_settings(), **gains})

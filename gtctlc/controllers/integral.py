@@ -1,0 +1,167 @@
+"""The integral term ``ki`` of the model-free laws: ż = e, with conditional integration.
+
+A memoryless law of (e, ė) must leave a static offset under gravity
+(:mod:`gtctlc.controllers.static_offset`): at rest its torque equals g only at some
+e ≠ 0. An integral of the error removes it: FSMC and GTFSMC add k_i z to their surface
+(S = ė + λe + k_i z, k_i [1/s²]), CTLC and GTCTLC K_i z inside L
+(L = M̂(q̈_d + K_v ė + K_p e + K_i z), K_i [1/s³]), with z = ∫e dt [rad·s] per member
+and joint. Near rest the law is then a PID whose integral pole sits near −k_i/λ (FSMC)
+or −K_i/K_p (CTLC): the offset decays at that rate (the automatic rule,
+:mod:`gtctlc.gains.beyond`, puts it at ω/4).
+
+Conditional integration (Åström and Hägglund's two forms): z is held on a joint
+
+* whose commanded torque is at or beyond its effort limit while its error would push it
+  further (e·τ > 0: z raises S or L, which raises τ): anti-windup at saturation;
+* whose error is outside the integration band, |e| > ``ki_band`` [rad] (default inf:
+  no band): the integral then sums only the settling error, not the whole transient, whose
+  ∫e dt would otherwise carry the step 10-30 % past its goal on the PUMA.
+
+Elsewhere z ← z + control_dt·e once per call (explicit Euler); z is 0 at the first call
+of a run.
+
+``ki = None`` (the default) is the paper's law: no integral, the same torques bit for bit,
+and no ``ki`` among the gains. A given ki (0 included) is listed in the gains with its
+band; an all-0 ki computes nothing either.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.run_state import RunClock
+from gtctlc.errors import ArgumentError, GainError
+
+__all__ = ["IntegralLaw", "IntegralTerm", "band_vector", "with_common_ki"]
+
+
+def band_vector(value, n: int, what: str) -> np.ndarray:
+    """An integration band per joint [rad]: > 0, inf allowed (no band); (n,) or (B, n)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+        bad = np.asarray(value).dtype == bool or bool(np.any(~(arr > 0)))  # NaN too
+    except (TypeError, ValueError):
+        bad = True
+    if bad:
+        raise GainError(f"{what} = {value!r}: expected numbers > 0 (inf: no band), a "
+                        f"scalar or {n} values")
+    finite = gain_vector(np.where(np.isinf(arr), 1.0, arr), n, what)  # the shape check
+    out = np.where(np.isinf(np.broadcast_to(arr, finite.shape)), np.inf, finite)
+    out.setflags(write=False)
+    return out
+
+
+class IntegralTerm:
+    """z = ∫e dt per member and joint, held where the torque saturates or |e| > band.
+
+    Args:
+        ki: The integral gain per joint (its unit is the law's), ≥ 0; (n,) or (B, n).
+        n: Number of joints.
+        effort_limits: τ_max per joint [N·m], > 0; None: no limit.
+        control_dt: The period of the calls [s].
+        what: The law's name, for messages.
+        unit: ki's unit.
+        band: The integration band [rad] per joint, > 0 (inf: none).
+    """
+
+    def __init__(self, ki, n: int, effort_limits, control_dt: float, what: str,
+                 unit: str, band=np.inf) -> None:
+        self.ki = gain_vector(ki, n, f"{what} ki [{unit}]", allow_zero=True)
+        self.active = bool(np.any(self.ki))
+        self.band = band_vector(band, n, f"{what} ki_band [rad]")
+        self.banded = bool(np.any(np.isfinite(self.band)))
+        self.effort_limits = (None if effort_limits is None else
+                              gain_vector(effort_limits, n, f"{what} effort_limits [N·m]"))
+        self.clock = RunClock(control_dt, what)
+        self.control_dt = self.clock.dt
+        self.z: np.ndarray = np.zeros((0, n))
+
+    def reset(self) -> None:
+        """Forget the run's integral."""
+        self.clock.clear()
+        self.z = np.zeros((0, self.ki.shape[-1]))
+
+    def term(self, t: float, e: np.ndarray) -> np.ndarray:
+        """k_i·z at time t [s] for the error e (B, n) [rad]: z = 0 at a run's first call."""
+        if self.clock.starts(t, e.shape):
+            self.z = np.zeros(e.shape)
+        return self.ki * self.z
+
+    def update(self, e: np.ndarray, tau: np.ndarray) -> None:
+        """z ← z + control_dt·e, except where |e| > band, or |τ| ≥ τ_max and e·τ > 0
+        (held)."""
+        step = self.control_dt * e
+        if self.banded:
+            step[np.abs(e) > self.band] = 0.0
+        if self.effort_limits is not None:
+            step[(np.abs(tau) >= self.effort_limits) & (e * tau > 0)] = 0.0
+        self.z += step
+
+
+class IntegralLaw(Controller):
+    """A model-free law with an optional integral term (FSMC, CTLC and their GT forms).
+
+    Subclasses call :meth:`init_integral` in their constructor, list
+    :meth:`integral_gains` among their gains and pass :meth:`integral_settings` on when
+    they rebuild.
+    """
+
+    integral: IntegralTerm | None = None
+    integrates: bool = False
+
+    def init_integral(self, ki, band, effort_limits, control_dt: float, unit: str) -> None:
+        """Set up the integral term (None for ``ki = None``, the paper's law)."""
+        if ki is None:
+            if band is not None:
+                raise GainError(f"{self.name}: ki_band = {band!r} is given without ki; the "
+                                "band is where the integral term integrates")
+            return
+        self.integral = IntegralTerm(ki, self.n, effort_limits, control_dt, self.name, unit,
+                                     np.inf if band is None else band)
+        self.integrates = self.integral.active
+
+    def reset(self) -> None:
+        if self.integral is not None:
+            self.integral.reset()
+
+    def integral_gains(self) -> dict[str, list]:
+        """``ki`` [the law's unit] and ``ki_band`` [rad] when ki was given, else nothing."""
+        if self.integral is None:
+            return {}
+        return {"ki": self.integral.ki.tolist(), "ki_band": self.integral.band.tolist()}
+
+    def integral_settings(self) -> dict:
+        """What a rebuild passes on besides the gains: the effort limits and control_dt."""
+        if self.integral is None:
+            return {}
+        limits = self.integral.effort_limits
+        return {"effort_limits": None if limits is None else limits.tolist(),
+                "control_dt": self.integral.control_dt}
+
+    @classmethod
+    def stack(cls, members: Sequence[Controller]) -> Controller:
+        return super().stack(with_common_ki(members))
+
+
+def with_common_ki(members: Sequence[Controller]) -> list[Controller]:
+    """The members of a batch, each listing ki when any does (ki = 0 for the others), so
+    that :meth:`Controller.stack` finds the same gain keys in every member.
+
+    Raises:
+        ArgumentError: members with an integral that differ in their effort limits or
+            control_dt (a batch shares them).
+    """
+    members = list(members)
+    settings = [m.integral_settings() if isinstance(m, IntegralLaw) else {} for m in members]
+    given = [s for s in settings if s]
+    if any(s != given[0] for s in given):
+        raise ArgumentError("the members of a batch differ in their integral term's effort "
+                            f"limits or control_dt ({given[0]} and others); a batch shares "
+                            "them")
+    if not given or len(given) == len(members):
+        return members
+    return [m if s else m.rebuild({**m.gains(), "ki": 0.0, **given[0]})
+            for m, s in zip(members, settings, strict=True)]

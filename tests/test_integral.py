@@ -1,0 +1,172 @@
+"""``ki`` on FSMC, CTLC, GTFSMC and GTCTLC: the paper's torques bit for bit without it, the
+integral with conditional integration against a per-element implementation, and the PUMA
+step settled to 1e-4 rad where the paper's laws leave 0.02."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from gtctlc.controllers.ctlc import CTLC
+from gtctlc.controllers.fsmc import FSMC
+from gtctlc.controllers.static_offset import static_offset
+from gtctlc.errors import ArgumentError, GainError
+from gtctlc.gains.beyond import integral_gains
+from gtctlc.output.metrics import trace_metrics
+from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.sim.reference import RefSample
+
+from reference_dynamics import assert_batch_equals_alone, puma_context
+
+FAMILIES = ("FSMC", "CTLC", "GTFSMC", "GTCTLC")
+
+
+@pytest.fixture(scope="module")
+def paper():
+    from gtctlc import build_experiment
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return build_experiment("paper")
+
+
+def with_ki(ctrl, **given):
+    """The paper's controller with the automatic ki and ki_band (B6) on top of its gains."""
+    ctx, _ = puma_context()
+    gains = ctrl.gains()
+    auto = integral_gains(type(ctrl).__name__, gains, ctx).gains
+    return ctrl.rebuild({**gains, **{k: v.tolist() for k, v in auto.items()},
+                         "effort_limits": ctx.facts.effort_limits.tolist(), **given})
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_ki_zero_gives_the_papers_torques_bit_for_bit(paper, name):
+    ctrl = paper.controller(name)
+    assert "ki" not in ctrl.gains() and "ki_band" not in ctrl.gains()
+    zero = ctrl.rebuild({**ctrl.gains(), "ki": 0.0})
+    assert zero.gains()["ki"] == [0.0] * 3 and zero.gains()["ki_band"] == [np.inf] * 3
+    s = SimulationSettings(duration=1.0)
+    a = simulate(paper.robot, ctrl, paper.reference, s)
+    b = simulate(paper.robot, zero, paper.reference, s)
+    assert np.array_equal(a.tau_cmd, b.tau_cmd) and np.array_equal(a.q, b.q)
+
+
+class ElementIntegral:
+    """z per joint of one member, held where |e| > band or the torque saturates in e's
+    direction; the law's memoryless part from the controller without ki."""
+
+    def __init__(self, base, ki, band, limits, dt):
+        self.base, self.dt = base, dt
+        self.ki, self.band, self.limits = (np.broadcast_to(np.asarray(x, float), (base.n,))
+                                           for x in (ki, band, limits))
+        self.z = np.zeros(base.n)
+
+    def torque(self, q, v, qd, vd, ad):
+        e, de = qd - q, vd - v
+        name = type(self.base).__name__
+        iz = self.ki * self.z
+        if name == "FSMC":
+            tau = self.base.law(de + self.base.lam * e + iz)
+        elif name == "GTFSMC":
+            a = self.base.alpha(de + self.base.lam * e)
+            tau = self.base.law(de + a * self.base.lam * e + iz)
+        elif name == "CTLC":
+            tau = self.base.law(self.base.linear_part(e, de, ad + iz))
+        else:
+            a = self.base.alpha(self.base.linear_part(e, de, ad))
+            tau = self.base.law(self.base.linear_part(e, de, ad + iz, a, a))
+        for j in range(self.base.n):
+            held = abs(e[j]) > self.band[j] or (abs(tau[j]) >= self.limits[j]
+                                                and e[j] * tau[j] > 0)
+            if not held:
+                self.z[j] += self.dt * e[j]
+        return tau
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_the_integral_with_conditional_integration_against_a_per_element_one(paper, name, rng):
+    """Random states and references, tight effort limits and a band: every hold case."""
+    base = paper.controller(name)
+    gains = [dict(ki=[3.0, 0.0, 8.0], ki_band=[0.5, np.inf, 0.8]), dict(ki=2.0, ki_band=0.6)]
+    limits = [20.0, 40.0, 15.0]
+    law = type(base).stack([base.rebuild({**base.gains(), **g, "effort_limits": limits})
+                            for g in gains])
+    elements = [ElementIntegral(base, g["ki"], g["ki_band"], limits, 1e-3) for g in gains]
+    held = {"band": 0, "saturation": 0, "integrated": 0}
+    q, v = rng.uniform(-1, 1, (2, 2, 3))
+    for k in range(60):
+        ref = RefSample(*rng.uniform(-1, 1, (3, 2, 3)))
+        tau = law.torque(k * 1e-3, q, v, ref)
+        for b, element in enumerate(elements):
+            before = element.z.copy()
+            np.testing.assert_allclose(tau[b], element.torque(q[b], v[b], ref.q[b], ref.v[b],
+                                                              ref.a[b]), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(law.integral.z[b], element.z, rtol=0, atol=1e-12)
+            e = ref.q[b] - q[b]
+            moved = element.z != before
+            held["integrated"] += int(moved.sum())
+            held["band"] += int(np.sum(np.abs(e) > element.band))
+            held["saturation"] += int(np.sum((np.abs(tau[b]) >= limits) & (e * tau[b] > 0)
+                                             & (np.abs(e) <= element.band)))
+        q, v = q + 1e-3 * v, v + rng.normal(0, 0.05, (2, 3))
+    assert all(count > 10 for count in held.values()), held
+
+
+@pytest.mark.parametrize("name", FAMILIES)
+def test_with_the_automatic_ki_the_puma_step_settles_without_the_offset(paper, name):
+    """The paper's laws must hold gravity with an error: 0.0200 rad on joint 2 (predicted by
+    the static-offset solver, paper.toml's R7). With ki (B6: the integral's pole near
+    −ω/4, band 2·2 % of the step) the 10 s step ends with |e_ss| ≤ 1e-4 rad on every
+    joint, and its overshoot stays under 8 % (no windup: without the band it is 20-34 %)."""
+    ctrl = paper.controller(name)
+    offset = static_offset(ctrl, paper.reference.final, paper.robot.gravity)
+    assert offset[1] == pytest.approx(0.0200, abs=2e-4)
+    tr = simulate(paper.robot, with_ki(ctrl), paper.reference, SimulationSettings())
+    for j, rec in enumerate(trace_metrics(tr)):
+        assert abs(rec["steady_state_error_rad"]) <= 1e-4, (j, rec["steady_state_error_rad"])
+        assert rec["overshoot_pct"] < 8.0
+        assert rec["saturation_pct"] == 0.0
+
+
+def test_without_the_band_the_integral_winds_up_over_the_transient(paper):
+    tr = simulate(paper.robot, with_ki(paper.controller("FSMC"), ki_band=np.inf),
+                  paper.reference, SimulationSettings(duration=3.0))
+    assert max(rec["overshoot_pct"] for rec in trace_metrics(tr)) > 15.0
+
+
+def test_members_with_and_without_ki_share_a_batch(paper):
+    ctrl = paper.controller("CTLC")
+    members = [ctrl, with_ki(ctrl), ctrl.rebuild({**ctrl.gains(), "kp": [30.0, 30.0, 90.0]})]
+    assert_batch_equals_alone(paper.robot, members)
+    other = with_ki(ctrl, effort_limits=[1.0, 2.0, 3.0])
+    with pytest.raises(ArgumentError, match="differ in their integral term's effort limits"):
+        type(ctrl).stack([with_ki(ctrl), other])
+
+
+def test_the_integral_restarts_with_every_run(paper):
+    law = with_ki(paper.controller("FSMC"))
+    q = paper.home[None, :]
+    ref = RefSample(q + 0.01, 0 * q, 0 * q)
+    first = [law.torque(k * 1e-3, q, 0 * q, ref) for k in range(5)]
+    law.reset()
+    again = [law.torque(k * 1e-3, q, 0 * q, ref) for k in range(5)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    assert not np.array_equal(first[0], first[4])  # z moved the torque
+    assert np.array_equal(law.torque(0.0, q, 0 * q, ref), first[0])  # t = 0: a new run
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(ki_band=0.1), r"F: ki_band = 0.1 is given without ki"),
+    (dict(ki=-1.0), r"F ki \[1/s²\] .* ≥ 0"),
+    (dict(ki=1.0, ki_band=0.0), r"F ki_band \[rad\] = 0.0: expected numbers > 0"),
+    (dict(ki=1.0, effort_limits=[1.0, 0.0, 1.0]), r"F effort_limits \[N·m\]"),
+    (dict(ki=1.0, control_dt=-1.0), r"F control_dt = -1.0"),
+])
+def test_bad_integral_settings(kwargs, match):
+    with pytest.raises(GainError, match=match):
+        FSMC(3, name="F", **kwargs)
+    if "ki" in kwargs:
+        with pytest.raises(GainError):
+            CTLC(3, [1.0, 1.0, 1.0], name="F", **kwargs)
