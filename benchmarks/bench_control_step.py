@@ -17,6 +17,11 @@ Targets (issue 14): at B = 64 on a shared plant every controller ≤ 0.7 × the 
 compiled loop's 3.4 µs on the machine that target was set on; this one is slower, so the
 ratio is the measure); on plants of their own ≤ 1.5 × the floor; at B = 1 no slower than
 today (ratio ≤ 1.0, ±5 % is this machine's noise).
+
+The laws beyond the paper (issue 27: ISMC, STSMC, ASMC, PBC, APBC with their automatic
+gains, and FSMC, CTLC with ``ki``) are timed the same way at B = 1 and B = 64 on the
+shared plant, interleaved with SMC's and their own floor; target: every stateful law
+≤ 1.3 × SMC's cost at the same B (and FSMC, CTLC with ki ≤ 1.3 × the same law without).
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import pinocchio as pin
 
 TARGET_SHARED = 0.7  # × floor, B = 64 on one plant
 TARGET_OWN = 1.5  # × floor, B = 64 on plants of their own
+TARGET_BEYOND = 1.3  # × SMC (or the law without ki), the laws beyond the paper
 BATCHES = (1, 8, 64, 256)
 
 
@@ -120,7 +126,89 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
                      "B1_today": us["B1"] / us["today"]})
     return {"name": "control_step", "rows": rows, "load_before": load,
             "load_after": os.getloadavg()[0], "target_shared": TARGET_SHARED,
-            "target_own": TARGET_OWN}
+            "target_own": TARGET_OWN, "beyond": beyond(exp, quick, repeats)}
+
+
+def beyond_laws(exp) -> dict:
+    """The laws beyond the paper with their automatic gains, SMC, and FSMC, CTLC with ki
+    (B6) beside themselves without, on the experiment's arm and step."""
+    from gtctlc.controllers.apbc import APBC
+    from gtctlc.controllers.asmc import ASMC
+    from gtctlc.controllers.ismc import ISMC
+    from gtctlc.controllers.pbc import PBC
+    from gtctlc.controllers.stsmc import STSMC
+    from gtctlc.gains.adaptation import apbc_gains
+    from gtctlc.gains.beyond import asmc_gains, integral_gains, ismc_gains, pbc_gains, stsmc_gains
+    from gtctlc.gains.derive import Context
+    from gtctlc.gains.facts import arm_facts
+
+    robot, dt = exp.robot, exp.config.simulation.control_dt
+    facts = arm_facts(robot, exp.home, exp.reference.final, dt)
+    ctx = Context(facts, exp.config.auto_gains, exp.tau_fuzzy, exp.alpha, exp.m_hat)
+
+    def auto(rule, *extra) -> dict:
+        return {k: v.tolist() for k, v in rule({}, ctx, *extra).gains.items()}
+
+    laws = {"SMC": exp.controller("SMC"),
+            "ISMC": ISMC(robot, **auto(ismc_gains), control_dt=dt),
+            "STSMC": STSMC(robot, **auto(stsmc_gains), control_dt=dt),
+            "ASMC": ASMC(robot, **auto(asmc_gains), control_dt=dt),
+            "PBC": PBC(robot, **auto(pbc_gains)),
+            "APBC": APBC(robot, **auto(apbc_gains, robot), control_dt=dt)}
+    for name in ("FSMC", "CTLC"):
+        plain = exp.controller(name)
+        ki = integral_gains(name, plain.gains(), ctx).gains
+        laws[name] = plain
+        laws[f"{name}+ki"] = plain.rebuild({**plain.gains(),
+                                            **{k: v.tolist() for k, v in ki.items()},
+                                            "effort_limits": robot.effort_limits.tolist(),
+                                            "control_dt": dt})
+    return laws
+
+
+def beyond(exp, quick: bool, repeats: int) -> list[dict]:
+    """µs per run-step of each law beyond the paper at B = 1 and 64 (shared plant), beside
+    SMC's (or the same law's without ki) and the model-based floor, timed interleaved."""
+    from gtctlc.sim import SimulationSettings, simulate_batch
+
+    laws, robot = beyond_laws(exp), exp.robot
+    fns, steps = {}, {}
+    for B in (1, 64):
+        s = SimulationSettings(duration=max(100 if quick else 1000, 2000 // B) * 1e-3)
+        for name, law in laws.items():
+            fns[(name, B)] = (lambda s=s, B=B, law=law: simulate_batch(
+                robot, [law] * B, exp.reference, s, q0=exp.home))
+            steps[(name, B)] = B * (s.n_steps + 1)
+    fns[("floor", 1)] = _floor(robot.model, 2000, True)
+    steps[("floor", 1)] = 2000
+    best = _best(fns, 1 if quick else repeats)
+    us = {k: best[k] / steps[k] * 1e6 for k in fns}
+    floor = us[("floor", 1)]
+    rows = []
+    for name in laws:
+        if name in ("SMC", "FSMC", "CTLC"):
+            continue
+        beside = name.removesuffix("+ki") if name.endswith("+ki") else "SMC"
+        rows.append({"law": name, "beside": beside, "floor_us": floor,
+                     **{f"B{B}_us": us[(name, B)] for B in (1, 64)},
+                     **{f"B{B}_beside_us": us[(beside, B)] for B in (1, 64)},
+                     **{f"B{B}_floor": us[(name, B)] / floor for B in (1, 64)},
+                     **{f"B{B}_ratio": us[(name, B)] / us[(beside, B)] for B in (1, 64)}})
+    return rows
+
+
+def beyond_report(rows: list[dict]) -> list[str]:
+    """The beyond-the-paper table: µs per run-step, × the floor, × SMC (or without ki)."""
+    lines = [f"Laws beyond the paper (issue 27), µs per run-step, × floor and × the law beside "
+             f"(SMC, or the same law without ki); target ≤ {TARGET_BEYOND}× beside:",
+             f"  {'law':<8} {'beside':<6} {'B=1':>6} {'×floor':>6} {'×beside':>7} "
+             f"{'B=64':>6} {'×floor':>6} {'×beside':>7}  verdicts (B=1, B=64)"]
+    for r in rows:
+        verdicts = ", ".join(_verdict(r[f"B{B}_ratio"], TARGET_BEYOND) for B in (1, 64))
+        lines.append(f"  {r['law']:<8} {r['beside']:<6} {r['B1_us']:6.2f} {r['B1_floor']:6.2f} "
+                     f"{r['B1_ratio']:7.2f} {r['B64_us']:6.2f} {r['B64_floor']:6.2f} "
+                     f"{r['B64_ratio']:7.2f}  {verdicts}")
+    return lines
 
 
 def _verdict(ratio: float, target: float) -> str:
@@ -143,6 +231,8 @@ def report(result: dict) -> str:
         lines.append(f"  {r['controller']:<7} {r['floor_us']:6.2f} {r['today_us']:6.2f} "
                      f"{r['B1_us']:6.2f} {r['B1_today']:6.2f} {cells} "
                      f"{r['own64_us']:6.2f} {r['own64_floor']:4.2f}×  {verdicts}")
+    if "beyond" in result:
+        lines += beyond_report(result["beyond"])
     return "\n".join(lines)
 
 

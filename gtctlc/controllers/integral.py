@@ -72,9 +72,9 @@ class IntegralTerm:
         self.ki = gain_vector(ki, n, f"{what} ki [{unit}]", allow_zero=True)
         self.active = bool(np.any(self.ki))
         self.band = band_vector(band, n, f"{what} ki_band [rad]")
-        self.banded = bool(np.any(np.isfinite(self.band)))
         self.effort_limits = (None if effort_limits is None else
                               gain_vector(effort_limits, n, f"{what} effort_limits [N·m]"))
+        self._limits = np.full(n, np.inf) if self.effort_limits is None else self.effort_limits
         self.clock = RunClock(control_dt, what)
         self.control_dt = self.clock.dt
         self.z: np.ndarray = np.zeros((0, n))
@@ -93,12 +93,8 @@ class IntegralTerm:
     def update(self, e: np.ndarray, tau: np.ndarray) -> None:
         """z ← z + control_dt·e, except where |e| > band, or |τ| ≥ τ_max and e·τ > 0
         (held)."""
-        step = self.control_dt * e
-        if self.banded:
-            step[np.abs(e) > self.band] = 0.0
-        if self.effort_limits is not None:
-            step[(np.abs(tau) >= self.effort_limits) & (e * tau > 0)] = 0.0
-        self.z += step
+        keep = (np.abs(e) <= self.band) & ((np.abs(tau) < self._limits) | (e * tau <= 0))
+        self.z += keep * (self.control_dt * e)
 
 
 class IntegralLaw(Controller):
