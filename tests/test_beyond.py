@@ -120,11 +120,11 @@ def test_pbc(arm):
 def test_ki(arm, family, key):
     ctx, *_, w = arm
     base = {"lam": [3.0, 4.0, 5.0], "kp": [9.0, 16.0, 25.0]}
-    got = integral_gains(family, base, ctx, offsets=np.array([0.0, 0.02, -0.05])).gains
+    got = integral_gains(family, base, ctx, offsets=np.array([0.0, 0.02, -0.08])).gains
     np.testing.assert_allclose(got["ki"], np.array(base[key]) * w / 4, rtol=1e-12)
-    np.testing.assert_allclose(got["ki_band"], [0.04, 0.04, 0.1], rtol=1e-12)
+    np.testing.assert_allclose(got["ki_band"], [0.1, 0.1, 0.16], rtol=1e-12)
     unpredicted = integral_gains(family, base, ctx).gains
-    np.testing.assert_allclose(unpredicted["ki_band"], 0.04, rtol=1e-12)
+    np.testing.assert_allclose(unpredicted["ki_band"], 0.1, rtol=1e-12)
     given = integral_gains(family, {**base, "ki": 2.0, "ki_band": 0.3}, ctx).gains
     assert given == {}
 
@@ -169,6 +169,8 @@ def test_no_room_for_a_switching_gain_is_a_config_error(arm):
     (dict(k_min_share=1.0), r"k_min_share = 1.0: expected a share of K_max in \[0, 1\)"),
     (dict(k_min_share=-0.1), r"k_min_share = -0.1"),
     (dict(adaptation_damping=float("nan")), r"adaptation_damping = nan"),
+    (dict(integral_band_share=1.5), r"integral_band_share = 1.5: expected a share of the "),
+    (dict(integral_band_share=0.0), r"integral_band_share = 0.0"),
 ])
 def test_bad_constants(kwargs, match):
     with pytest.raises(ConfigError, match=match):
@@ -177,9 +179,10 @@ def test_bad_constants(kwargs, match):
 
 def test_the_constants_change_the_rules(arm):
     ctx, *_, w = arm
-    slow = BeyondRules(adaptation_ratio=8.0, k_min_share=0.5)
+    slow = BeyondRules(adaptation_ratio=8.0, k_min_share=0.5, integral_band_share=0.05)
     got = asmc_gains({}, ctx, slow).gains
     np.testing.assert_allclose(got["sigma"], w / 8, rtol=1e-12)
     np.testing.assert_allclose(got["k_min"], 0.5 * got["k_max"], rtol=1e-12)
-    np.testing.assert_allclose(integral_gains("FSMC", {"lam": 1.0}, ctx, beyond=slow)
-                               .gains["ki"], w / 8, rtol=1e-12)
+    ki = integral_gains("FSMC", {"lam": 1.0}, ctx, beyond=slow).gains
+    np.testing.assert_allclose(ki["ki"], w / 8, rtol=1e-12)
+    np.testing.assert_allclose(ki["ki_band"], 0.05, rtol=1e-12)

@@ -118,7 +118,7 @@ def test_the_integral_with_conditional_integration_against_a_per_element_one(pap
 def test_with_the_automatic_ki_the_puma_step_settles_without_the_offset(paper, name):
     """The paper's laws must hold gravity with an error: 0.0200 rad on joint 2 (predicted by
     the static-offset solver, paper.toml's R7). With ki (B6: the integral's pole near
-    −ω/4, band 2·2 % of the step) the 10 s step ends with |e_ss| ≤ 1e-4 rad on every
+    −ω/4, band 10 % of the step) the 10 s step ends with |e_ss| ≤ 1e-4 rad on every
     joint, and its overshoot stays under 8 % (no windup: without the band it is 20-34 %)."""
     ctrl = paper.controller(name)
     offset = static_offset(ctrl, paper.reference.final, paper.robot.gravity)
@@ -128,6 +128,18 @@ def test_with_the_automatic_ki_the_puma_step_settles_without_the_offset(paper, n
         assert abs(rec["steady_state_error_rad"]) <= 1e-4, (j, rec["steady_state_error_rad"])
         assert rec["overshoot_pct"] < 8.0
         assert rec["saturation_pct"] == 0.0
+
+
+@pytest.mark.parametrize("name", ["CTLC", "GTCTLC"])
+def test_the_integral_removes_the_offset_of_the_papers_model_error_too(paper, name):
+    """The paper's model error (joints 2-3 ×1.2, 2 kg at the wrist) leaves CTLC and GTCTLC
+    0.066 and 0.085 rad off on joint 3 (beyond the offsets the rules predicted on the
+    nominal arm, within the band's 10 %): with ki, |e_ss| ≤ 1e-4 rad."""
+    plant, ctrl = paper.plant("model_error"), paper.controller(name)
+    without = simulate(plant, ctrl, paper.reference, SimulationSettings(duration=3.0))
+    assert 0.05 < abs(without.e[-1, 2]) < 0.1
+    tr = simulate(plant, with_ki(ctrl), paper.reference, SimulationSettings())
+    assert all(abs(rec["steady_state_error_rad"]) <= 1e-4 for rec in trace_metrics(tr))
 
 
 def test_without_the_band_the_integral_winds_up_over_the_transient(paper):

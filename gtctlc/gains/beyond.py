@@ -22,8 +22,10 @@ B5  APBC: Λ, K_D as B4; Γ = γ·diag(1/h_p), h_p how strongly parameter p move
     torques over probe states, γ so that the fastest adaptation mode is critically damped
     beside K_D, at Λ_min/2 (:mod:`gtctlc.gains.adaptation`);
 B6  ki: FSMC, GTFSMC k_i = λ·ω/r [1/s²]; CTLC, GTCTLC K_i = K_p·ω/r [1/s³] (the integral's
-    pole near −ω/r, r times slower than the loop); ki_band = 2·max(|predicted offset|,
-    target·|step|) (the integral sums the settling error only).
+    pole near −ω/r, r times slower than the loop); ki_band = max(b·|step|,
+    2·|predicted offset|), b = :attr:`BeyondRules.integral_band_share` (10 %): the
+    integral sums the last tenth of the step, not the transient (its windup then adds
+    about b/4 to the overshoot), and removes any offset up to it, a model error's too.
 
 Each function takes the gains a config gives (kept, gain by gain, and read by the rules
 after them) and the :class:`~gtctlc.gains.derive.Context`, and returns
@@ -62,11 +64,13 @@ class BeyondRules:
         k_min_share: ASMC's least switching gain as a share of K_max, in [0, 1).
         adaptation_damping: APBC's fastest adaptation mode's damping ratio beside
             K_D = Λ·M_jj: its frequency is Λ_min/(2ζ) (1: critically damped).
+        integral_band_share: The ki integral's band as a share of the step, in (0, 1].
     """
 
     adaptation_ratio: float = 4.0
     k_min_share: float = 0.25
     adaptation_damping: float = 1.0
+    integral_band_share: float = 0.1
 
     def __post_init__(self) -> None:
         for key in ("adaptation_ratio", "adaptation_damping"):
@@ -75,6 +79,11 @@ class BeyondRules:
                        sign="nonnegative")
         if not share < 1.0:
             raise ConfigError(f"k_min_share = {share}: expected a share of K_max in [0, 1)")
+        band = number(self.integral_band_share, "integral_band_share", error=ConfigError,
+                      sign="positive")
+        if band > 1.0:
+            raise ConfigError(f"integral_band_share = {band}: expected a share of the step "
+                              "in (0, 1]")
 
 
 #: The constants as the rules were worked out with.
@@ -214,8 +223,9 @@ def integral_gains(family: str, gains: Mapping[str, Any], ctx: Context,
         offsets: The predicted static offsets of the law without ki [rad] (R7), or None.
         beyond: The constants of B1–B6.
     """
-    out, f, r = AutoGains(), ctx.facts, ctx.rules
-    omega, ratio = ctx.bandwidth.omega, (beyond or DEFAULT_RULES).adaptation_ratio
+    out, f = AutoGains(), ctx.facts
+    beyond = beyond or DEFAULT_RULES
+    omega, ratio = ctx.bandwidth.omega, beyond.adaptation_ratio
     if family in ("FSMC", "GTFSMC"):
         lam = gain_vector(gains["lam"], f.n, "lam")
         choose(out, gains, "ki", f.n, lambda: lam * omega / ratio,
@@ -228,10 +238,13 @@ def integral_gains(family: str, gains: Mapping[str, Any], ctx: Context,
                        f"−ω/{ratio:g} (B6)", allow_zero=True)
     else:
         raise ConfigError(f"ki is a gain of FSMC, GTFSMC, CTLC and GTCTLC, not of {family}")
-    target = r.offset_share * f.step
-    worst = target if offsets is None else np.maximum(np.abs(offsets), target)
+    share = beyond.integral_band_share
+    band = share * f.step if offsets is None else np.maximum(share * f.step,
+                                                             2 * np.abs(offsets))
     if "ki_band" not in gains:
-        out.put("ki_band", 2 * worst,
-                f"ki_band = 2·max(|predicted offset|, {100 * r.offset_share:g} % of the step) "
-                f"= {fmt(2 * worst)} rad: z sums the settling error, not the transient (B6)")
+        out.put("ki_band", band,
+                f"ki_band = max({100 * share:g} % of the step, 2·|predicted offset|) = "
+                f"{fmt(band)} rad: z sums the end of the step, not the transient (its "
+                f"windup adds about {100 * share / 4:g} % of the step to the overshoot), and "
+                "removes any offset within it (B6)")
     return out
