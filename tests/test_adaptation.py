@@ -1,5 +1,6 @@
 """APBC's Γ (B5): h_p from the explicit-Christoffel term's change with each parameter at the
-probe states written here, Γ_p·h_p equal, and the fastest adaptation mode at Λ_min/2."""
+probe states written here, Γ_p·h_p equal, gravity's torque error learnt at 4·Λ_min at
+most near rest, and the fastest adaptation mode within the sampled bound."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.linalg import sqrtm
 
-from gtctlc.gains.adaptation import adaptation_gain, apbc_gains, probe_regressors
+from gtctlc.gains.adaptation import SAMPLED_BOUND, adaptation_gain, apbc_gains, probe_regressors
 from gtctlc.gains.beyond import BeyondRules
 from gtctlc.sim.passivity import inertial_parameters
 
@@ -46,6 +47,11 @@ def regressor_by_differences(model, q, v, a, minus_gravity: bool) -> np.ndarray:
     return Y
 
 
+def largest_eigenvalue(blocks) -> float:
+    """max over (W, A) of λ_max(W A Wᵀ), W a symmetric square root (scipy's sqrtm)."""
+    return max(float(np.max(np.linalg.eigvalsh(W @ A @ W))) for W, A in blocks)
+
+
 @pytest.fixture(scope="module")
 def rule():
     ctx, robot = puma_context()
@@ -66,11 +72,11 @@ def test_the_probe_regressors_are_the_terms_change_with_each_parameter(rule):
 
 def test_gamma_equalises_every_parameters_own_mode_and_skips_the_unmoved(rule):
     ctx, robot, omega, probes = rule
-    gamma, h, _ = adaptation_gain(probes, 2.0)
+    adapt = adaptation_gain(probes, omega * ctx.facts.inertia_diag, 2.0, 1e-3)
     expected_h = sum(np.sum(Y**2 / np.diag(M)[:, None], axis=0) for Y, M in probes)
-    np.testing.assert_allclose(h, expected_h, rtol=1e-12)
-    moved = gamma > 0
-    product = gamma[moved] * h[moved]
+    np.testing.assert_allclose(adapt.h, expected_h, rtol=1e-12)
+    moved = adapt.gamma > 0
+    product = adapt.gamma[moved] * adapt.h[moved]
     np.testing.assert_allclose(product, product[0], rtol=1e-12)
     # link 1 turns about its own z axis on a fixed base: of its 10 parameters only I_zz
     # moves a torque; its mass and first moments, and I_xx … I_yz, move none
@@ -81,32 +87,47 @@ def test_gamma_equalises_every_parameters_own_mode_and_skips_the_unmoved(rule):
     assert moved.sum() == 19
 
 
-def test_the_fastest_adaptation_mode_is_at_the_requested_frequency(rule):
-    """max over the probes of λ_max(M^-½ Y Γ Yᵀ M^-½) = ω_a² (scipy's matrix square root)."""
-    _, _, _, probes = rule
-    for frequency in (0.5, 2.3):
-        gamma, _, _ = adaptation_gain(probes, frequency)
-        fastest = 0.0
-        for Y, M in probes:
-            root = np.real(sqrtm(np.linalg.inv(M)))
-            fastest = max(fastest, np.max(np.linalg.eigvalsh(root @ Y @ np.diag(gamma) @ Y.T
-                                                             @ root)))
-        assert np.sqrt(fastest) == pytest.approx(frequency, rel=1e-9)
+def test_gravitys_torque_error_is_learnt_at_the_requested_rate_at_most(rule):
+    """max over home and goal of λ_max(K_D^-½ Y_g Γ Y_gᵀ K_D^-½) = the rate [1/s], and the
+    fastest oscillation max λ_max(M^-½ Y Γ Yᵀ M^-½) over the probes is the stated one."""
+    ctx, _, omega, probes = rule
+    kd = omega * ctx.facts.inertia_diag
+    for rate in (0.5, 18.0):
+        adapt = adaptation_gain(probes, kd, rate, 1e-3)
+        G = np.diag(adapt.gamma)
+        static = largest_eigenvalue([(np.diag(kd ** -0.5), Y @ G @ Y.T)
+                                     for Y, _ in (probes[0], probes[5])])
+        assert static == pytest.approx(rate, rel=1e-9) and not adapt.capped
+        dynamic = largest_eigenvalue([(np.real(sqrtm(np.linalg.inv(M))), Y @ G @ Y.T)
+                                      for Y, M in probes])
+        assert np.sqrt(dynamic) == pytest.approx(adapt.fastest_mode, rel=1e-9)
+        assert adapt.static_rate == pytest.approx(rate, rel=1e-12)
+
+
+def test_the_fastest_mode_is_held_within_the_sampled_bound(rule):
+    ctx, _, omega, probes = rule
+    kd = omega * ctx.facts.inertia_diag
+    free = adaptation_gain(probes, kd, 18.0, 1e-3)
+    slow_loop = adaptation_gain(probes, kd, 18.0, 1e-2)  # a 10 ms controller
+    assert free.fastest_mode * 1e-2 > SAMPLED_BOUND  # it would be too fast there
+    assert slow_loop.capped and slow_loop.fastest_mode * 1e-2 == pytest.approx(SAMPLED_BOUND)
+    moved = free.gamma > 0
+    np.testing.assert_allclose(slow_loop.gamma[moved] / free.gamma[moved],
+                               (slow_loop.fastest_mode / free.fastest_mode) ** 2, rtol=1e-9)
 
 
 def test_apbc_gains(rule):
-    ctx, robot, omega, _ = rule
+    ctx, robot, omega, probes = rule
     out = apbc_gains({}, ctx, robot)
+    kd = omega * ctx.facts.inertia_diag
     np.testing.assert_allclose(out.gains["lam"], omega, rtol=1e-12)
-    np.testing.assert_allclose(out.gains["kd"], omega * ctx.facts.inertia_diag, rtol=1e-12)
-    # Λ_min/(2ζ_a): critically damped beside K_D (ζ_a = 1), or as the constant says
-    for zeta in (1.0, 2.0):
-        gamma = apbc_gains({}, ctx, robot, BeyondRules(adaptation_damping=zeta)).gains["gamma"]
-        _, _, unit = adaptation_gain(rule[3], 1.0)
-        reference, _, _ = adaptation_gain(rule[3], float(np.min(omega)) / (2 * zeta))
+    np.testing.assert_allclose(out.gains["kd"], kd, rtol=1e-12)
+    for share in (4.0, 1.0):
+        gamma = apbc_gains({}, ctx, robot, BeyondRules(learning_share=share)).gains["gamma"]
+        reference = adaptation_gain(probes, kd, share * float(np.min(omega)), 1e-3).gamma
         np.testing.assert_allclose(gamma, reference, rtol=1e-12)
-        assert unit > 0
     given = apbc_gains({"lam": 2.0, "gamma": 0.1}, ctx, robot)
     assert set(given.gains) == {"kd"}
     np.testing.assert_allclose(given.gains["kd"], 2.0 * ctx.facts.inertia_diag)
-    assert "(B5)" in apbc_gains({"lam": 2.0}, ctx, robot).rules["gamma"]
+    line = apbc_gains({"lam": 2.0}, ctx, robot).rules["gamma"]
+    assert "(B5)" in line and "8 /s at most in its fastest direction = 4·Λ_min" in line

@@ -12,7 +12,7 @@ from gtctlc.controllers.run_state import replay
 from gtctlc.errors import GainError
 from gtctlc.gains.adaptation import apbc_gains
 from gtctlc.robot.perturb import Payload
-from gtctlc.sim import SimulationSettings, simulate
+from gtctlc.sim import SimulationSettings, Step, simulate
 from gtctlc.sim.passivity import inertial_parameters
 from gtctlc.sim.reference import Reference, RefSample
 
@@ -113,11 +113,11 @@ def test_the_projection_keeps_every_mass_nonnegative(puma):
 def test_an_unknown_payload_is_learnt_on_an_exciting_trajectory(puma):
     """The plant carries 2 kg at the wrist that the model lacks. On a Fourier trajectory
     APBC's estimate of link 3's mass moves from the nominal 4.8 kg toward 6.8 kg (by more
-    than 0.2 kg in 10 s, never past it), the
-    Γ⁻¹-weighted distance to the true parameters shrinks (V = ½sᵀMs + ½θ̃ᵀΓ⁻¹θ̃ cannot
-    grow), and joint 2 tracks at least twice as well as PBC's over the last quarter.
-    (Only combinations of the parameters move the torques: link 3's mass alone does not
-    reach 6.8 kg, the combinations that carry the payload's gravity do.)"""
+    than 0.4 kg in 10 s, never past it), the Γ⁻¹-weighted distance to the true parameters
+    shrinks (V = ½sᵀMs + ½θ̃ᵀΓ⁻¹θ̃ cannot grow), and over the last quarter joints 2 and 3
+    track 5 and 1.5 times better than PBC. (Only combinations of the parameters move the
+    torques: link 3's mass alone does not reach 6.8 kg, the combinations that carry the
+    payload's weight do.)"""
     plant = puma.perturbed(payload=Payload(2.0, "wrist_centre"), name="payload")
     rng = np.random.default_rng(3)
     ref = Fourier(PUMA_HOME + [0.0, 0.3, 0.5], rng.uniform(-0.5, 0.5, (3, 3)),
@@ -131,15 +131,25 @@ def test_an_unknown_payload_is_learnt_on_an_exciting_trajectory(puma):
     true, nominal = inertial_parameters(plant.model), law.theta0
     assert true[20] - nominal[20] == pytest.approx(2.0)
     mass = theta[:, 20]
-    half = mass.size // 2
-    assert nominal[20] + 0.2 < mass[-1] < true[20]
-    assert np.all(mass < true[20]) and mass[half:].mean() > mass[:half].mean()
+    assert nominal[20] + 0.4 < mass[-1] and np.all(mass < true[20])
     moved = law.gamma > 0
     distance = [np.sum((th - true)[moved] ** 2 / law.gamma[moved]) for th in (nominal, theta[-1])]
     assert distance[1] < distance[0]
     quarter = tr.t >= 7.5
-    rms = [np.sqrt(np.mean(x.e[quarter, 1] ** 2)) for x in (tr, pbc)]
-    assert rms[0] < 0.5 * rms[1]
+    rms = [np.sqrt(np.mean(x.e[quarter] ** 2, axis=0)) for x in (tr, pbc)]
+    assert rms[0][1] < rms[1][1] / 5 and rms[0][2] < rms[1][2] / 1.5
+
+
+def test_the_papers_model_error_offset_is_learnt_away(puma):
+    """On the paper's model error (joints 2-3 ×1.2, 2 kg at the wrist) PBC's step settles
+    0.056 rad off on joint 3 and 0.083 on joint 2; APBC within a tenth of both in 10 s."""
+    plant = puma.perturbed(mass_scale=[1.0, 1.2, 1.2], payload=Payload(2.0, "wrist_centre"),
+                           name="model_error")
+    law, s, ref = auto_apbc(puma), SimulationSettings(duration=10.0), Step(PUMA_HOME, 1.0)
+    fixed = np.abs(simulate(plant, PBC(puma, lam=law.lam, kd=law.kd), ref, s).e[-1])
+    learnt = np.abs(simulate(plant, law, ref, s).e[-1])
+    assert fixed[1] > 0.05 and fixed[2] > 0.05
+    assert np.all(learnt[1:] < 0.1 * fixed[1:])
 
 
 def test_members_of_a_batch_equal_their_runs_alone_across_chunks(puma):

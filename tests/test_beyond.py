@@ -168,7 +168,7 @@ def test_no_room_for_a_switching_gain_is_a_config_error(arm):
     (dict(adaptation_ratio=0.0), r"adaptation_ratio = 0.0: expected a finite number > 0"),
     (dict(k_min_share=1.0), r"k_min_share = 1.0: expected a share of K_max in \[0, 1\)"),
     (dict(k_min_share=-0.1), r"k_min_share = -0.1"),
-    (dict(adaptation_damping=float("nan")), r"adaptation_damping = nan"),
+    (dict(learning_share=float("nan")), r"learning_share = nan"),
     (dict(integral_band_share=1.5), r"integral_band_share = 1.5: expected a share of the "),
     (dict(integral_band_share=0.0), r"integral_band_share = 0.0"),
 ])

@@ -19,8 +19,8 @@ B3  ASMC: λ = ω; K_max = m·τ_max − g_max (SMC's K where the torque bound b
     settles at K_max where |S| stays at φ);
 B4  PBC: Λ = ω, K_D = Λ·M_jj (each s decays at Λ; τ(0) = g + K_D·Λ·|step| as SMC's);
 B5  APBC: Λ, K_D as B4; Γ = γ·diag(1/h_p), h_p how strongly parameter p moves the
-    torques over probe states, γ so that the fastest adaptation mode is critically damped
-    beside K_D, at Λ_min/2 (:mod:`gtctlc.gains.adaptation`);
+    torques over probe states, γ so that gravity's torque error is learnt near rest at
+    4·Λ_min at most (:mod:`gtctlc.gains.adaptation`);
 B6  ki: FSMC, GTFSMC k_i = λ·ω/r [1/s²]; CTLC, GTCTLC K_i = K_p·ω/r [1/s³] (the integral's
     pole near −ω/r, r times slower than the loop); ki_band = max(b·|step|,
     2·|predicted offset|), b = :attr:`BeyondRules.integral_band_share` (10 %): the
@@ -62,18 +62,18 @@ class BeyondRules:
         adaptation_ratio: How many times slower than the loop (ω) the laws' memories act:
             ASMC's leakage σ = λ/r and the ki integral's pole ω/r.
         k_min_share: ASMC's least switching gain as a share of K_max, in [0, 1).
-        adaptation_damping: APBC's fastest adaptation mode's damping ratio beside
-            K_D = Λ·M_jj: its frequency is Λ_min/(2ζ) (1: critically damped).
+        learning_share: APBC learns gravity's torque error near rest at this multiple of
+            Λ_min at most, in its fastest direction (B5).
         integral_band_share: The ki integral's band as a share of the step, in (0, 1].
     """
 
     adaptation_ratio: float = 4.0
     k_min_share: float = 0.25
-    adaptation_damping: float = 1.0
+    learning_share: float = 4.0
     integral_band_share: float = 0.1
 
     def __post_init__(self) -> None:
-        for key in ("adaptation_ratio", "adaptation_damping"):
+        for key in ("adaptation_ratio", "learning_share"):
             number(getattr(self, key), key, error=ConfigError, sign="positive")
         share = number(self.k_min_share, "k_min_share", error=ConfigError,
                        sign="nonnegative")
