@@ -15,7 +15,7 @@ Conditional integration (Åström and Hägglund's two forms): z is held on a joi
   further (e·τ > 0: z raises S or L, which raises τ): anti-windup at saturation;
 * whose error is outside the integration band, |e| > ``ki_band`` [rad] (default inf:
   no band): the integral then sums only the settling error, not the whole transient, whose
-  ∫e dt would otherwise carry the step 10-30 % past its goal on the PUMA.
+  ∫e dt would otherwise carry the step 20-34 % past its goal on the PUMA (B6's ki).
 
 Elsewhere z ← z + control_dt·e once per call (explicit Euler); z is 0 at the first call
 of a run.
