@@ -11,6 +11,7 @@ import pytest
 
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
+from gtctlc.controllers.integral import band_vector
 from gtctlc.controllers.static_offset import static_offset
 from gtctlc.errors import ArgumentError, GainError
 from gtctlc.gains.beyond import integral_gains
@@ -182,3 +183,24 @@ def test_bad_integral_settings(kwargs, match):
     if "ki" in kwargs:
         with pytest.raises(GainError):
             CTLC(3, [1.0, 1.0, 1.0], name="F", **kwargs)
+
+
+@pytest.mark.parametrize("value, match", [
+    ("wide", r"b = 'wide': expected numbers > 0 \(inf: no band\), a scalar or 3 values"),
+    ([1.0, [2.0, 3.0], 4.0], r"expected numbers > 0"),
+    (True, r"b = True: expected numbers > 0"),
+    (None, r"b = None: expected numbers > 0"),
+    (float("nan"), r"b = nan"),
+    (0.0, r"b = 0.0"),
+    ([1.0, 2.0], r"b has 2 values; expected a scalar or 3 values"),
+])
+def test_bad_bands(value, match):
+    with pytest.raises(GainError, match=match):
+        band_vector(value, 3, "b")
+
+
+def test_a_band_may_be_infinite_per_joint_and_per_member():
+    np.testing.assert_array_equal(band_vector(np.inf, 3, "b"), [np.inf] * 3)
+    rows = band_vector([[0.1, np.inf, 2.0], [np.inf, 1.0, 1.0]], 3, "b")
+    np.testing.assert_array_equal(rows, [[0.1, np.inf, 2.0], [np.inf, 1.0, 1.0]])
+    assert not rows.flags.writeable
