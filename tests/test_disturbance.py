@@ -33,9 +33,48 @@ def test_band_limited_white_noise_has_simulink_semantics():
 def test_the_noise_power_formula():
     """power = power_fraction · P_signal · T_s, P_signal the mean-square torque per joint."""
     tau = np.array([[1.0, -2.0], [3.0, 2.0]])
-    p_signal = signal_power(tau)
+    p_signal = signal_power(tau, "mean_square")
     np.testing.assert_allclose(p_signal, [5.0, 4.0])
     np.testing.assert_allclose(noise_power(p_signal, 0.4, 0.01), [0.02, 0.016])
+
+
+def test_power_of_variance_by_hand():
+    """variance: Σ(τ − τ̄)²/N per joint, by hand; the mean square minus the mean²."""
+    tau = np.array([[1.0, -2.0, 5.0], [3.0, 2.0, 5.0], [8.0, 0.0, 5.0], [0.0, 4.0, 5.0]])
+    # joint 1: mean 3, deviations −2, 0, 5, −3 → (4 + 0 + 25 + 9)/4 = 9.5
+    # joint 2: mean 1, deviations −3, 1, −1, 3 → (9 + 1 + 1 + 9)/4 = 5
+    # joint 3: constant: no variation, whatever its size
+    np.testing.assert_allclose(signal_power(tau, "variance"), [9.5, 5.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(signal_power(tau, "mean_square"),
+                               [(1 + 9 + 64 + 0) / 4, (4 + 4 + 0 + 16) / 4, 25.0])
+
+
+def test_power_of_is_checked():
+    from gtctlc.config import parse_config
+    from gtctlc.errors import ArgumentError, ConfigError
+
+    with pytest.raises(ArgumentError, match="power_of = 'rms': expected one of variance"):
+        signal_power(np.zeros((3, 1)), "rms")
+    with pytest.raises(ConfigError, match=r"scenarios.disturbance.power_of = 'varience' "
+                                          r"\(did you mean 'variance'\?\); expected one "
+                                          "of: mean_square, variance"):
+        parse_config({"robot": {"urdf": "puma560_3dof.urdf"},
+                      "scenarios": {"disturbance": {"power_of": "varience"}}})
+
+
+def test_paper_toml_states_the_mean_square_and_the_default_is_the_variance(paper_suite):
+    """paper.toml keeps its numbers (mean square, stated); a config that says nothing gets
+    the variance: the noise std of joint j is √(0.4·var τ_j), τ the signal run's torque."""
+    from gtctlc.config import parse_config
+
+    assert load_config("paper").scenarios.disturbance.power_of == "mean_square"
+    assert parse_config({"robot": {"urdf": "x.urdf"}}).scenarios.disturbance.power_of == \
+        "variance"
+    tau = paper_suite.trace("step", "CTC").tau  # the signal run, over the config's 10 s
+    np.testing.assert_array_equal(paper_suite.signal_power, np.mean(tau**2, axis=0))
+    # joint 2's mean square is mostly gravity's constant torque: the variance is 16 %
+    ratio = np.var(tau[:, 1]) / paper_suite.signal_power[1]
+    assert 0.15 < ratio < 0.17, ratio
 
 
 def test_the_suite_and_the_sweep_use_the_same_noise_power():
@@ -109,3 +148,22 @@ def test_the_run_folders_config_carries_the_power_and_reproduces_the_noise(tmp_p
                                   saved["signal_power"])
     rerun = run_suite(again, scenarios=["disturbance"], controllers=["SMC"], workers=1)
     np.testing.assert_array_equal(rerun.disturbance, saved["tau_dist"])
+
+
+def test_the_variance_sets_the_noise_of_a_config_that_says_nothing():
+    """A config without power_of: P_signal = var τ of the signal run, the noise's variance
+    0.4·P_signal (its sample variance within 5 σ of it)."""
+    from gtctlc.config import parse_config
+
+    data = load_config("paper").to_dict()
+    del data["scenarios"]["disturbance"]["power_of"]
+    data["simulation"]["duration"] = 2.0
+    data["controllers"] = {"order": ["CTC"], "CTC": data["controllers"]["CTC"]}
+    cfg = parse_config(data, source=load_config("paper").source)
+    result = run_suite(cfg, scenarios=["step", "disturbance"], workers=1)
+    tau = result.trace("step", "CTC").tau
+    expected = np.mean((tau - tau.mean(axis=0)) ** 2, axis=0)
+    np.testing.assert_allclose(result.signal_power, expected, rtol=1e-12)
+    draws = result.disturbance[::10]  # one per sample time T_s = 10 ms: 201 draws
+    tol = 5 * math.sqrt(2 / draws.shape[0])
+    np.testing.assert_allclose(draws.var(axis=0) / (0.4 * expected), 1.0, atol=tol)

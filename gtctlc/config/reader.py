@@ -33,6 +33,7 @@ from gtctlc.config.shipped import shipped_configs
 from gtctlc.controllers.registry import TYPES, family
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
+from gtctlc.sim.disturbance import POWER_OF
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
@@ -257,6 +258,9 @@ def _check_gain_value(value, where: str):
 def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
                      controllers: tuple[ControllerConfig, ...]) -> None:
     d = sc.disturbance
+    if d.power_of not in POWER_OF:
+        raise ConfigError(f"scenarios.disturbance.power_of = {d.power_of!r}"
+                          f"{did_you_mean(d.power_of, POWER_OF)}")
     if d.power_fraction < 0:
         raise ConfigError(
             f"scenarios.disturbance.power_fraction = {d.power_fraction}: expected ≥ 0")

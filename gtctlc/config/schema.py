@@ -142,11 +142,11 @@ class DisturbanceScenario:
     Like Simulink's Band-Limited White Noise block: a new Gaussian sample every
     ``sample_time`` T_s, held in between, with variance = noise power / T_s. The noise
     power is chosen so that the noise's variance is ``power_fraction`` times "the
-    signal's power", defined here as the mean-square applied torque of each joint in the
-    undisturbed step run of ``signal_controller`` (a per-joint value [N²·m²]); i.e. the
-    Simulink power parameter is power_fraction · P_signal · T_s.
+    signal's power" P_signal of each joint's applied torque in the undisturbed step run
+    of ``signal_controller`` (a per-joint value [N²·m²]), as ``power_of`` defines it: its
+    variance (the default) or its mean square (the constant part, gravity's, included);
+    i.e. the Simulink power parameter is power_fraction · P_signal · T_s.
 
-    Attributes:
     The signal is measured once per config, over the config's own horizon
     (:attr:`Config.horizon`), never over a ``--duration`` override: a shorter run sees the
     first samples of the same noise. A run folder's config.toml carries the power it
@@ -159,6 +159,11 @@ class DisturbanceScenario:
         signal_controller: Controller whose undisturbed torque defines the signal.
         signal_power: P_signal per joint [N²·m²], used as given instead of measured
             (None: measure it).
+        power_of: What P_signal is: ``"variance"`` (default) or ``"mean_square"``
+            (:data:`gtctlc.sim.disturbance.POWER_OF`). The variance is the default
+            because it measures what the controller does: the mean square also counts
+            the constant torque of the goal pose (gravity), so that the same step would
+            get a larger noise on a more heavily loaded pose.
     """
 
     enabled: bool = True
@@ -166,6 +171,7 @@ class DisturbanceScenario:
     sample_time: float = 0.01
     signal_controller: str = "CTC"
     signal_power: PerJoint | None = None
+    power_of: str = "variance"
 
 
 @dataclass(frozen=True)

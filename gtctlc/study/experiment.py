@@ -370,11 +370,12 @@ def signal_power_of(exp: Experiment, runs: Mapping[tuple[str, str],
                                                    tuple[Trace, RunFailure | None]] | None = None
                     ) -> np.ndarray:
     """P_signal per joint [N²·m²]: the config's ``scenarios.disturbance.signal_power`` when
-    it gives one, else the mean-square torque of :func:`signal_trace` (measured once per
-    config, over its own horizon)."""
-    given = exp.config.scenarios.disturbance.signal_power
+    it gives one, else the variance or the mean square (``power_of``) of the torque of
+    :func:`signal_trace` (measured once per config, over its own horizon)."""
+    d = exp.config.scenarios.disturbance
+    given = d.signal_power
     if given is None:
-        return signal_power(signal_trace(exp, runs).tau)
+        return signal_power(signal_trace(exp, runs).tau, d.power_of)
     return joint_vector(given, exp.robot.nv, "scenarios.disturbance.signal_power [N²·m²]",
                         error=ConfigError, names=exp.robot.joint_names, sign="nonnegative")
 

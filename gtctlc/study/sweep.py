@@ -81,8 +81,9 @@ def plant_noise(exp: Experiment, plant: PlantSpec, power) -> Any:
 def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
     """Noise power per joint [N²·m²·s] as scenario 2 sets it, from the nominal run.
 
-    power = power_fraction · P_signal · T_s with P_signal the mean-square torque of the
-    signal controller's undisturbed step run on the nominal robot.
+    power = power_fraction · P_signal · T_s with P_signal the variance or mean square
+    (``power_of``) of the torque of the signal controller's undisturbed step run on the
+    nominal robot.
 
     Raises:
         ConfigError: the signal controller is missing or diverged.
