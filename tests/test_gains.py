@@ -298,3 +298,58 @@ def test_predicted_offsets_agree_with_the_controllers_own_rest_point(puma, name)
     ctrl = puma.controller(name)
     e = static_offset(ctrl, puma.home + 1.0, puma.robot.gravity)
     np.testing.assert_allclose(e, puma.auto_gains[name].offsets, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def panda7():
+    """The shipped whole Panda: at 1 kHz R9 softens every fuzzy law on every joint."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return build_experiment("panda7")
+
+
+@pytest.mark.parametrize("name", ["FSMC", "GTFSMC"])
+def test_softening_keeps_r8_by_lowering_lambda(panda7, name):
+    """R9 softens k on every joint; where k then falls below R8's 4λM_jj (joints 1 and 3,
+    where ζ = ½√(k/(λM_jj)) was 0.81–0.90 with λ = ω = 10 rad/s), λ is lowered to at
+    most k/(4M_jj) (ζ ≥ 1; the rules then run again and k moves a little, so λ is lowered
+    in rounds and may end below it), λ = ω elsewhere; the warning says where and from
+    what."""
+    auto = panda7.auto_gains[name]
+    g = auto.gains
+    m_jj = np.diag(panda7.robot.mass_matrix(panda7.home))
+    k = (g["output_scale"] * 127.5 + g["k"]) / g["input_scale"]  # by hand, φ = s
+    omega = panda7.auto_gains["CTC"].gains["kp"] ** 0.5
+    zeta = 0.5 * np.sqrt(k / (g["lam"] * m_jj))
+    assert np.all(zeta >= 1 - 1e-6), zeta
+    lowered = g["lam"] < omega * (1 - 1e-9)
+    assert np.flatnonzero(lowered).tolist() == [0, 2]
+    assert np.all(g["lam"][lowered] <= k[lowered] / (4 * m_jj[lowered]) * (1 + 1e-9))
+    assert np.min(np.abs(zeta[lowered] - 1)) < 1e-6  # critically damped on one of them
+    np.testing.assert_allclose(g["lam"][~lowered], omega[~lowered], rtol=1e-12)
+    with_omega = 0.5 * np.sqrt(k / (omega * m_jj))
+    assert np.all((with_omega[lowered] > 0.8) & (with_omega[lowered] < 0.91)), with_omega
+    assert "R8 kept: λ lowered on panda_joint1, panda_joint3 from 10 to (" in auto.notes[0]
+    if name == "GTFSMC":  # R10 follows the lowered λ
+        np.testing.assert_allclose(g["alpha_input_scale"], g["lam"] * 0.5, rtol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")
+def test_softening_with_a_given_lambda_says_what_damping_it_loses():
+    """The config's λ is kept: the note gives ζ = ½√(k/(λM_jj)) < 1 where R8 breaks."""
+    data = load_config("panda7").to_dict()
+    data["controllers"] = {"order": ["FSMC"], "FSMC": {"lam": 10.0}}
+    data["scenarios"]["disturbance"]["enabled"] = False
+    exp = build_experiment(parse_config(data, source=load_config("panda7").source))
+    auto = exp.auto_gains["FSMC"]
+    assert "lam" not in auto.gains
+    g = {**auto.gains, "lam": np.full(7, 10.0)}
+    k = (g["output_scale"] * 127.5 + g["k"]) / g["input_scale"]
+    zeta = 0.5 * np.sqrt(k / (10.0 * np.diag(exp.robot.mass_matrix(exp.home))))
+    short = np.flatnonzero(zeta < 1)
+    assert short.tolist() == [0, 2]
+    note = auto.notes[0]
+    assert "R8 is not kept on panda_joint1, panda_joint3" in note
+    assert f"ζ = ({zeta[0]:.3g}, {zeta[2]:.3g})" in note and "expect overshoot" in note

@@ -32,7 +32,14 @@ from gtctlc.errors import GainError
 from gtctlc.gains.bandwidth import Bandwidth, bandwidth, damping, zeta
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.laws import FuzzyShape, LinearLaw, SlidingLaw, scalar
-from gtctlc.gains.notes import fmt, offset_line, scale_rule, softening_note
+from gtctlc.gains.notes import (
+    fmt,
+    linear_damping,
+    offset_line,
+    scale_rule,
+    sliding_damping,
+    softening_note,
+)
 from gtctlc.gains.rules import GainRules
 from gtctlc.gains.scales import ScaleChoice, choose_scales, predict
 
@@ -162,9 +169,48 @@ def _smc(given, ctx: Context) -> AutoGains:
 
 
 def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
+    """FSMC/GTFSMC; where R9 softens a joint below R8's k ≥ damping_factor·λ·M_jj, λ is
+    lowered there to k/(damping_factor·M_jj) and the rules run again (R8 kept), unless
+    the config gives λ (then the note says the damping R8 loses)."""
+    out, choice = _sliding_at(given, ctx, tuned, None)
+    lam = _given(given, "lam", ctx.facts.n)
+    if lam is None:
+        lam = out.gains["lam"]
+        for _ in range(MAX_DAMPING_ROUNDS):  # λ only falls: R8 holds when it stops
+            room = choice.fast.k / (ctx.rules.damping_factor * ctx.facts.inertia_diag)
+            low = choice.fast.softened & (room < lam * (1 - 1e-9))
+            if not low.any():
+                break
+            out, choice = _sliding_at(given, ctx, tuned, np.where(low, room, lam))
+            lam = out.gains["lam"]
+    if out.notes:
+        out.notes[-1] += sliding_damping(choice, lam, ctx.bandwidth.omega, ctx.facts,
+                                         ctx.rules)
+    return out
+
+
+#: Rounds of "lower λ where the softened law breaks R8, derive again" at most.
+MAX_DAMPING_ROUNDS = 6
+
+
+def _sliding_at(given, ctx: Context, tuned: bool, lam_kept: np.ndarray | None
+                ) -> tuple[AutoGains, ScaleChoice]:
+    """The sliding laws' rules with λ = ω, or λ lowered to ``lam_kept`` (R8 after R9)."""
     out, f, r = AutoGains(), ctx.facts, ctx.rules
-    lam = _pick(out, given, "lam", ctx, lambda: ctx.bandwidth.omega,
-                lambda: "λ = ω, CTC's bandwidth (R1–R2)")
+    omega = ctx.bandwidth.omega
+    lam_value = omega if lam_kept is None else lam_kept
+    lowered = np.zeros(f.n, dtype=bool) if lam_kept is None else lam_kept < omega
+
+    def lam_rule() -> str:
+        text = "λ = ω, CTC's bandwidth (R1–R2)"
+        if lowered.any():
+            text += (f"; lowered on {', '.join(np.asarray(f.joint_names)[lowered])} from "
+                     f"{fmt(omega[lowered])} to {fmt(lam_value[lowered])} rad/s = "
+                     f"k/({r.damping_factor:g}·M_jj), k the softened slope (R9): the "
+                     "linearised law stays critically damped (R8)")
+        return text
+
+    lam = _pick(out, given, "lam", ctx, lambda: lam_value, lam_rule)
     os_ = _pick(out, given, "output_scale", ctx,
                 lambda: r.torque_margin * f.effort_limits / (ctx.shape.plateau
                                                              + r.switching_ratio),
@@ -191,7 +237,7 @@ def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
     if phi is None:
         out.put("phi", choice.scales, "φ = input_scale: the boundary layer and the rule "
                                       "base saturate together")
-    return out
+    return out, choice
 
 
 def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
@@ -217,6 +263,8 @@ def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
                       ctx.alpha_of if tuned else None, None if ais is None else ais[j])
             for j in range(f.n)]
     _scales(out, given, laws, l0, ctx, cap_text="L₀: the rule base covers the initial L (R8)")
+    if out.notes:
+        out.notes[-1] += linear_damping(ctx.rules)
     return out
 
 
