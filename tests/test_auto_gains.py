@@ -238,14 +238,28 @@ def test_continuous_joints_are_refused_naming_them():
 
 
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")
-def test_the_readme_config_runs_all_six_healthy():
-    """README's "Any arm": a UR3 (no shipped config) from its name and a step alone; every
-    controller's undisturbed step is healthy over 2 s (gtctlc.output.health)."""
+def test_the_readme_config_runs_all_six_and_flags_what_misses_its_design():
+    """README's "Any arm": a UR3 (no shipped config) from its name and a step alone. Over
+    2 s CTC and SMC are ok; at 1 kHz R9 softens the four fuzzy laws, whose rest points
+    (the controllers' own, controllers.static_offset) then lie 13–18 % of the step off
+    where the target is 2 %, and whose coupled shoulder and elbow overshoot past their
+    design (> 5 %, > 9.66 %): each is flagged softened and overshoot."""
+    from gtctlc.controllers.static_offset import static_offset
     from gtctlc.study.suite import run_suite
 
     cfg = parse_config({"robot": {"example_robot_data": "ur3"},
                         "reference": {"amplitude": 0.5}, "simulation": {"duration": 2.0}})
     result = run_suite(cfg, scenarios=["step"], workers=1)
     assert [tr.controller for tr in result.traces] == list(TYPES) and not result.failures
-    assert {(r["controller"], r["status"]) for r in result.records} == \
-        {(name, "ok") for name in TYPES}
+    exp, limit = result.experiment, {"FSMC": 5.0, "GTFSMC": 5.0, "CTLC": 9.66,
+                                     "GTCTLC": 9.66}
+    for name in TYPES:
+        rows = [r for r in result.records if r["controller"] == name]
+        if name in ("CTC", "SMC"):
+            assert {r["status"] for r in rows} == {"ok"}, name
+            continue
+        e = static_offset(exp.controller(name), exp.home + 0.5, exp.robot.gravity)
+        assert 0.12 < np.max(np.abs(e)) / 0.5 < 0.2, (name, e)
+        assert max(r["overshoot_pct"] for r in rows) > limit[name]
+        assert {(r["status"], tuple(r["flags"])) for r in rows} == \
+            {("flagged", ("overshoot", "softened"))}, name

@@ -213,7 +213,8 @@ def test_health_thresholds_are_config_keys():
     assert load_config("paper").to_dict()["health"] == {
         "window": 2.0, "saturated_pct": 5.0, "chattering_share": 0.1,
         "chattering_step_pct": 1.0, "over_velocity": True, "over_velocity_factor": 5.0,
-        "over_velocity_pct": 50.0}
+        "over_velocity_pct": 50.0, "overshoot_share": 0.5, "overshoot_min_pct": 5.0,
+        "overshoot_default_pct": 10.0, "offset_margin_pct": 2.0}
     tr = trace(saturated=np.r_[np.ones(30, bool), np.zeros(9971, bool)])
     assert records_with_health([tr], cfg.health)[0]["flags"] == ["saturated"]  # 1.5 % > 1 %
     assert records_with_health([tr])[0]["flags"] == []

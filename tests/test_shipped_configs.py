@@ -80,9 +80,53 @@ def test_config_validates(name, capsys):
         assert f"{ARMS[name]} joints, 6 controllers" in out
 
 
+#: The fuzzy laws, whose automatic gains R9 may soften.
+FUZZY = ("FSMC", "CTLC", "GTFSMC", "GTCTLC")
+#: The overshoot a family is designed for, by hand [%] (R3's 6.44 % through K_v; SMC and
+#: R8's sliding laws critically damped), and the thresholds of [health] (defaults).
+DESIGN_OVERSHOOT = {"CTC": 6.44, "CTLC": 6.44, "GTCTLC": 6.44, "SMC": 0.0, "FSMC": 0.0,
+                    "GTFSMC": 0.0}
+
+
+def _softened_at_a_cost(exp, name: str) -> bool:
+    """By the controller's own rest point (controllers.static_offset, not the rules'
+    closed forms): an offset beyond 2 % of the step, or a λ below CTC's ω = √K_p (R8
+    kept after R9). Only softened laws miss the 2 % target, R7 meets it otherwise."""
+    from gtctlc.controllers.static_offset import static_offset
+
+    ctrl = exp.controller(name)
+    step = np.abs(exp.reference.amplitude) * np.ones(exp.robot.nv)
+    e = static_offset(ctrl, exp.home + exp.reference.amplitude, exp.robot.gravity)
+    lam = np.asarray(ctrl.gains().get("lam", np.inf))
+    omega = np.sqrt(exp.controller("CTC").gains()["kp"])
+    return bool(np.any(np.abs(e) > 0.02 * step * (1 + 1e-4))
+                or np.any(lam < omega * (1 - 1e-9)))
+
+
+def _expected_flags(exp, record_rows, name: str, scenario: str) -> list[str]:
+    """The flags a shipped run should carry: ``overshoot`` on the undisturbed nominal step
+    past max(1.5 × the design value, 5 %) (10 % without one: paper.toml's own FSMC and
+    GTFSMC gains), ``softened`` on every run of a fuzzy law whose automatic gains R9
+    softened at a cost; nothing else (no saturation, chattering, over-speed, offset)."""
+    flags = []
+    family = exp.config.controller(name).type
+    automatic = name in exp.auto_gains
+    if scenario == "step":
+        limit = (10.0 if family in ("FSMC", "GTFSMC") and not automatic
+                 else max(1.5 * DESIGN_OVERSHOOT[family], 5.0))
+        if max(r["overshoot_pct"] for r in record_rows) > limit:
+            flags.append("overshoot")
+    if family in FUZZY and automatic and _softened_at_a_cost(exp, name):
+        flags.append("softened")
+    return flags
+
+
+@pytest.mark.filterwarnings("ignore::gtctlc.errors.GtctlcWarning")
 @pytest.mark.parametrize("name", sorted(SHIPPED))
-def test_every_controller_is_healthy_on_every_scenario(name, processes):
-    traces, flagged = [], {}
+def test_every_controller_is_healthy_or_flagged_for_its_design(name, processes):
+    """Every run is ok, or flagged only for missing its design: the fuzzy laws softened at
+    1 kHz on the whole arms (offsets beyond 2 %), and overshoot past the design."""
+    traces, flagged, expected = [], {}, {}
     settle = SETTLE_HORIZON.get(name, DEFAULT_SETTLE_HORIZON)
     for scenarios, horizon in ((["step", "model_error"], settle),
                                (["disturbance"], DISTURBANCE_HORIZON)):
@@ -93,8 +137,17 @@ def test_every_controller_is_healthy_on_every_scenario(name, processes):
         _check_records(result, scenarios, result.experiment.robot.nv, allowed=set(FLAGS))
         flagged |= {(r["scenario"], r["controller"]): r["flags"] for r in result.records
                     if r["status"] != "ok"}
+        for s in scenarios:
+            for c in cfg.controllers:
+                rows = [r for r in result.records if (r["scenario"], r["controller"]) ==
+                        (s, c.name)]
+                flags = _expected_flags(result.experiment, rows, c.name, s)
+                if flags:
+                    expected[(s, c.name)] = flags
         traces += result.traces
-    assert flagged == {}
+    assert flagged == expected
+    if name == "paper":
+        assert flagged == {}  # the paper's runs are at their design
     for tr in traces:  # on the nominal step every joint ends near its target
         if tr.scenario == "step":  # (under model error, budget gains leave large offsets)
             step = np.abs(tr.q_d[-1] - tr.q[0])

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from gtctlc.config.health import HealthConfig
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.sim.settings import SimulationSettings
@@ -230,46 +231,6 @@ class OutputConfig:
     figure_window: float | None = 2.0
     traces: bool = True
     trace_csv: bool = False
-
-
-@dataclass(frozen=True)
-class HealthConfig:
-    """Thresholds of the run-health flags (:mod:`gtctlc.output.health` defines each).
-
-    Attributes:
-        window: Span of the windows that the shares below are taken over [s].
-        saturated_pct: ``saturated`` when |τ_cmd| exceeds the effort limit on more than
-            this share [%] of the samples of some window.
-        chattering_share: ``chattering`` when more than this share of the post-transient
-            samples reverse the torque increment by more than ``chattering_step_pct``.
-        chattering_step_pct: A reversal counts when |Δτ| exceeds this share [%] of the
-            effort limit.
-        over_velocity: Check ``over_velocity`` at all.
-        over_velocity_factor: ``over_velocity`` when the peak |q̇| exceeds this multiple
-            of the URDF velocity limit ...
-        over_velocity_pct: ... or |q̇| exceeds the limit on more than this share [%] of
-            the samples of some window.
-    """
-
-    window: float = 2.0
-    saturated_pct: float = 5.0
-    chattering_share: float = 0.10
-    chattering_step_pct: float = 1.0
-    over_velocity: bool = True
-    over_velocity_factor: float = 5.0
-    over_velocity_pct: float = 50.0
-
-    def __post_init__(self) -> None:
-        for name in ("window", "over_velocity_factor"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected > 0")
-        for name in ("saturated_pct", "chattering_step_pct", "over_velocity_pct"):
-            if not 0 <= getattr(self, name) <= 100:
-                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected a share "
-                                  "in [0, 100] %")
-        if not 0 <= self.chattering_share <= 1:
-            raise ConfigError(f"health.chattering_share = {self.chattering_share}: expected "
-                              "a share in [0, 1]")
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from gtctlc.gains.laws import FuzzyShape, LinearLaw, SlidingLaw, scalar
 from gtctlc.gains.notes import (
     fmt,
     linear_damping,
+    offset_cost,
     offset_line,
     scale_rule,
     sliding_damping,
@@ -56,6 +57,10 @@ class AutoGains:
         offsets: Predicted static offset at the coupled rest point [rad] (model-free laws).
         offset_text: The offsets in words (rad and % of the step).
         notes: One line per softened fast mode (also issued as a warning).
+        softened: The joints whose fast mode R9 softened.
+        costs: What the softening costs the design: ``"offset"`` (predicted offsets
+            beyond the target), ``"bandwidth"`` (λ lowered to keep R8), ``"damping"``
+            (R8 not kept); none: softened at no cost, or not softened.
         defaults: Per key the rules read but leave to the controller's own default (CTLC's
             M̂), what that default is, with its numbers.
     """
@@ -66,6 +71,8 @@ class AutoGains:
     offsets: np.ndarray | None = None
     offset_text: str = ""
     notes: list[str] = field(default_factory=list)
+    softened: tuple[str, ...] = ()
+    costs: tuple[str, ...] = ()
 
     def lines(self) -> list[str]:
         """What ``gtctlc config show`` prints: each derived gain's rule, the offsets, the
@@ -184,8 +191,9 @@ def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
             out, choice = _sliding_at(given, ctx, tuned, np.where(low, room, lam))
             lam = out.gains["lam"]
     if out.notes:
-        out.notes[-1] += sliding_damping(choice, lam, ctx.bandwidth.omega, ctx.facts,
-                                         ctx.rules)
+        text, costs = sliding_damping(choice, lam, ctx.bandwidth.omega, ctx.facts, ctx.rules)
+        out.notes[-1] += text
+        out.costs += costs
     return out
 
 
@@ -292,6 +300,8 @@ def _scales(out: AutoGains, given, laws, caps, ctx: Context, cap_text: str) -> S
     out.offset_text = offset_line(choice.offsets, f)
     if choice.fast.softened.any():
         out.notes.append(softening_note(choice, f, r))
+        out.softened = tuple(np.asarray(f.joint_names)[choice.fast.softened].tolist())
+        out.costs = offset_cost(choice, f, r)
     return choice
 
 

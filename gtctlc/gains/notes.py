@@ -17,8 +17,8 @@ from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.fast_mode import room_factor
 from gtctlc.gains.rules import GainRules
 
-__all__ = ["annotate_toml", "fmt", "linear_damping", "offset_line", "scale_rule",
-           "sliding_damping", "softening_note"]
+__all__ = ["annotate_toml", "fmt", "linear_damping", "offset_cost", "offset_line",
+           "scale_rule", "sliding_damping", "softening_note"]
 
 #: Width of the comment lines ``gtctlc config show`` prints.
 WIDTH = 96
@@ -83,23 +83,34 @@ def softening_note(choice, facts: ArmFacts, rules: GainRules) -> str:
 
 
 def sliding_damping(choice, lam: np.ndarray, omega: np.ndarray, facts: ArmFacts,
-                    rules: GainRules) -> str:
+                    rules: GainRules) -> tuple[str, tuple[str, ...]]:
     """What a softened FSMC/GTFSMC pays in damping: R8 kept by a lower λ (where, from and
     to what), or the damping ratio ζ = ½√(k/(λ·M_jj)) of the linearised law where the
-    config's λ leaves it below 1."""
+    config's λ leaves it below 1.
+
+    Returns:
+        (the words, appended to the softening note; the costs: ``"bandwidth"`` where λ was
+        lowered, ``"damping"`` where ζ < 1).
+    """
     fast = choice.fast
     zeta = 0.5 * np.sqrt(fast.k / (rules.damping_factor / 4 * lam * facts.inertia_diag))
     short = fast.softened & (zeta < 1 - 1e-6)
     if short.any():
         return (f"; R8 is not kept on {_joints(facts, short)}: the linearised law's damping "
                 f"ratio falls to ζ = {fmt(zeta[short], 3)} (R8: ≥ 1; λ is the config's), so "
-                "expect overshoot there")
+                "expect overshoot there"), ("damping",)
     lowered = lam < omega * (1 - 1e-9)
     if not lowered.any():
-        return "; R8 holds (the linearised law stays critically damped)"
+        return "; R8 holds (the linearised law stays critically damped)", ()
     return (f"; R8 kept: λ lowered on {_joints(facts, lowered)} from {fmt(omega[lowered])} to "
             f"{fmt(lam[lowered])} rad/s so that k ≥ {rules.damping_factor:g}·λ·M_jj (a slower "
-            "approach, and the offsets above)")
+            "approach, and the offsets above)"), ("bandwidth",)
+
+
+def offset_cost(choice, facts: ArmFacts, rules: GainRules) -> tuple[str, ...]:
+    """``("offset",)`` when a softened law's predicted offsets exceed the target."""
+    share = np.abs(choice.offsets) / facts.step
+    return ("offset",) if np.any(share > rules.offset_share * (1 + 1e-6)) else ()
 
 
 def linear_damping(rules: GainRules) -> str:

@@ -25,12 +25,36 @@ that a share neither shrinks as the horizon grows nor swells as it shrinks:
   paper's unit step needs 2–5 rad/s where the PUMA's motors allow 1.5–2.4 rad/s, so every
   controller that keeps the paper's rise times exceeds the limit briefly; the share of
   samples over it is reported as the metric ``velocity_limit_pct``.
+
+Health is also a verdict on performance: a run is judged against its controller's design
+(:class:`gtctlc.gains.design.ControllerDesign`), where the run is at the design's
+operating point (the nominal plant; not under model error):
+
+* ``overshoot``: an undisturbed step on the nominal arm in which some joint overshoots
+  (``overshoot_pct``, as stepinfo) by more than max(design·(1 + ``overshoot_share``
+  [0.5]), ``overshoot_min_pct`` [5 %]), or ``overshoot_default_pct`` [10 %] for a law
+  with no design value (CTC's 6.44 % allows 9.66 %; SMC's 0 % allows 5 %).
+* ``offset``: a run on the nominal arm towards a constant reference (disturbed or not) in
+  which some joint with a step ends with |e_ss| beyond max(|predicted static offset|,
+  the rules' target offset_share·|step|) + ``offset_margin_pct`` [2 %] of its step;
+  checked only where e_ss (the mean over the last 5 %) is a rest: the controller's
+  undisturbed step on the nominal arm has settled on every joint before the last 5 %
+  begin and moves over them by at most a tenth of the limit (:func:`at_rest_by`; a
+  disturbed run is checked against that twin, and not at all without one in the
+  suite).
+* ``softened``: the rules softened this controller's fast mode (R9) at a cost to its
+  design (predicted offsets beyond the target, λ lowered to keep R8, or R8 not kept): on
+  every scenario of that controller; the warning (warnings.txt) says where and what it
+  costs. A softening that costs nothing (UR10's wrist 3, no gravity there) is not
+  flagged.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,11 +63,16 @@ from gtctlc.output.metrics import post_transient_start
 from gtctlc.output.stepinfo import SETTLING_BAND, tail_start
 from gtctlc.sim.trace import Trace
 
-__all__ = ["FLAGS", "STATUSES", "health_line", "records_with_health", "run_health",
+if TYPE_CHECKING:
+    from gtctlc.gains.design import ControllerDesign
+
+__all__ = ["FLAGS", "STATUSES", "RunDesign", "at_rest_by", "design_flags", "health_line",
+           "offset_limits", "overshoot_limits", "records_with_health", "run_health",
            "run_statuses", "worst_window_pct"]
 
 #: The flags, in the order they are reported.
-FLAGS = ("saturated", "chattering", "unsettled", "over_velocity")
+FLAGS = ("saturated", "chattering", "unsettled", "over_velocity", "overshoot", "offset",
+         "softened")
 #: A run's status: ok, flagged (with flags) or diverged.
 STATUSES = ("ok", "flagged", "diverged")
 
@@ -144,16 +173,131 @@ def run_health(trace: Trace, settling: Sequence[float], cfg: HealthConfig | None
     return ("flagged" if flags else "ok"), flags
 
 
-def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None
+@dataclass(frozen=True)
+class RunDesign:
+    """A run's yardstick: its controller's design, and whether the run is at the design's
+    operating point (the nominal plant: not a model-error plant).
+
+    Attributes:
+        design: The controller's design (:func:`gtctlc.gains.design.controller_design`).
+        nominal: The run is on the nominal plant (overshoot and offset apply).
+    """
+
+    design: ControllerDesign
+    nominal: bool = True
+
+
+def overshoot_limits(design: ControllerDesign, cfg: HealthConfig) -> np.ndarray:
+    """The largest overshoot [%] per joint that is not flagged (module docstring)."""
+    n = design.step_rad.size
+    if design.overshoot_pct is None:
+        return np.full(n, cfg.overshoot_default_pct)
+    return np.maximum(design.overshoot_pct * (1.0 + cfg.overshoot_share),
+                      cfg.overshoot_min_pct)
+
+
+def offset_limits(design: ControllerDesign, cfg: HealthConfig) -> np.ndarray:
+    """The largest |e_ss| [rad] per joint that is not flagged: max(|predicted offset|,
+    target) + offset_margin_pct of the step."""
+    predicted = (np.zeros_like(design.step_rad) if design.offset_rad is None
+                 else np.abs(design.offset_rad))
+    return (np.maximum(predicted, design.offset_target_rad)
+            + cfg.offset_margin_pct / 100.0 * design.step_rad)
+
+
+def _step_reference(trace: Trace) -> bool:
+    """The reference jumps at most once (a step), and is constant otherwise."""
+    return int(np.count_nonzero(np.any(np.diff(trace.q_d, axis=0) != 0, axis=1))) <= 1
+
+
+def _undisturbed(trace: Trace) -> bool:
+    return not np.any(trace.tau_dist != 0)
+
+
+def at_rest_by(trace: Trace, records: Sequence[dict], run: RunDesign,
+               cfg: HealthConfig) -> float | None:
+    """When an undisturbed run on the nominal arm is at rest [s], or None if it is not by
+    its last 5 %: every joint with a step settled (its largest settling time), and q
+    moves over the last 5 % by at most a tenth of the joint's offset limit (a creep
+    towards the reference that stepinfo calls settled is not an offset yet)."""
+    if not (run.nominal and trace.success and _undisturbed(trace)):
+        return None
+    d = run.design
+    times = np.array([r["settling_time_s"] for r in records], dtype=float)
+    drift = np.ptp(trace.q[tail_start(trace.t.size):], axis=0)
+    moving = d.step_rad > 0
+    if not np.all(np.isfinite(times[moving])) or not np.any(moving):
+        return None
+    if np.any(drift[moving] > 0.1 * offset_limits(d, cfg)[moving]):
+        return None
+    return float(np.max(times[moving]))
+
+
+def design_flags(trace: Trace, records: Sequence[dict], run: RunDesign,
+                 cfg: HealthConfig | None = None, rest: float | None = None) -> list[str]:
+    """The flags ``overshoot``, ``offset`` and ``softened`` of one finished run.
+
+    Args:
+        trace: The run.
+        records: Its metric records, one per joint (``overshoot_pct``,
+            ``steady_state_error_rad``, ``settling_time_s``).
+        run: Its controller's design and whether the run is on the nominal plant.
+        cfg: The thresholds (default: :class:`~gtctlc.config.HealthConfig`'s).
+        rest: When the controller's undisturbed step on the nominal arm is at rest [s]
+            (:func:`at_rest_by`; for an undisturbed run, its own): e_ss, the mean over
+            the last 5 %, is an offset only from then on, so ``offset`` is checked only
+            when the last 5 % start after it. None: no offset check.
+    """
+    cfg = cfg or HealthConfig()
+    d, flags = run.design, []
+    has_step = d.step_rad > 0
+    if run.nominal and _undisturbed(trace) and _step_reference(trace):
+        os_ = np.array([r["overshoot_pct"] for r in records], dtype=float)
+        if np.any(has_step & (np.nan_to_num(os_) > overshoot_limits(d, cfg))):
+            flags.append("overshoot")
+    k = tail_start(trace.t.size)
+    if (run.nominal and rest is not None and trace.t[k] - trace.t[0] >= rest
+            and np.all(trace.q_d[k:] == trace.q_d[-1])):
+        e_ss = np.abs(np.array([r["steady_state_error_rad"] for r in records], dtype=float))
+        if np.any(has_step & (np.nan_to_num(e_ss) > offset_limits(d, cfg))):
+            flags.append("offset")
+    if d.softened:
+        flags.append("softened")
+    return flags
+
+
+def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None,
+                        designs: Mapping[tuple[str, str], RunDesign] | None = None
                         ) -> list[dict]:
     """The metric records of every run (:func:`gtctlc.output.metrics.trace_metrics`), each
-    joint's record carrying its run's ``status`` and ``flags``."""
+    joint's record carrying its run's ``status`` and ``flags``.
+
+    Args:
+        traces: The runs.
+        cfg: The thresholds.
+        designs: Each run's yardstick by (scenario, controller); a run without one gets
+            no ``overshoot``, ``offset`` or ``softened`` check. A disturbed run's offset
+            is checked where its controller's undisturbed nominal run (a twin among
+            ``traces``) is at rest by the time its last 5 % begin.
+    """
     from gtctlc.output.metrics import trace_metrics
 
+    cfg = cfg or HealthConfig()
+    designs = designs or {}
+    runs = [(trace, trace_metrics(trace), designs.get((trace.scenario, trace.controller)))
+            for trace in traces]
+    rest = {trace.controller: at_rest_by(trace, records, run, cfg)
+            for trace, records, run in runs
+            if run is not None and _undisturbed(trace) and _step_reference(trace)}
     out = []
-    for trace in traces:
-        records = trace_metrics(trace)
+    for trace, records, run in runs:
         status, flags = run_health(trace, [r["settling_time_s"] for r in records], cfg)
+        if status != "diverged" and run is not None:
+            own = at_rest_by(trace, records, run, cfg) if _undisturbed(trace) else None
+            flags = flags + design_flags(trace, records, run, cfg,
+                                         own if _undisturbed(trace)
+                                         else rest.get(trace.controller))
+            status = "flagged" if flags else "ok"
         out += [{**r, "status": status, "flags": list(flags)} for r in records]
     return out
 

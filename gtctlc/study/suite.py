@@ -21,7 +21,8 @@ import time
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -39,6 +40,9 @@ from gtctlc.study.experiment import (
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.progress import Progress
 from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
+
+if TYPE_CHECKING:
+    from gtctlc.gains.design import ControllerDesign
 
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "check_suite_memory", "run_suite",
            "suite_workers"]
@@ -76,10 +80,21 @@ class SuiteResult:
     def records(self) -> list[dict]:
         """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`),
         each with its run's ``status`` (ok / flagged / diverged) and ``flags``
-        (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds)."""
+        (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds, each run
+        judged against its controller's design: :attr:`designs`)."""
         from gtctlc.output.health import records_with_health
+        from gtctlc.study.designs import run_designs
 
-        return records_with_health(self.traces, self.experiment.config.health)
+        return records_with_health(self.traces, self.experiment.config.health,
+                                   run_designs(self.experiment, self.traces, self.designs))
+
+    @cached_property
+    def designs(self) -> dict[str, ControllerDesign]:
+        """Each controller's design on the nominal arm (:mod:`gtctlc.gains.design`): the
+        yardstick of the ``overshoot``, ``offset`` and ``softened`` flags."""
+        from gtctlc.study.designs import controller_designs
+
+        return controller_designs(self.experiment)
 
     @property
     def table(self):

@@ -1,0 +1,52 @@
+"""Each run's yardstick for run health: its controller's design, where the design holds.
+
+:func:`controller_designs` asks :func:`gtctlc.gains.design.controller_design` for every
+controller of an experiment (the design overshoot, the predicted static offset and the
+rules' target, the softened joints); :func:`run_designs` pairs each run with its
+controller's design and says whether the run is on the nominal plant, where the design's
+overshoot and offset apply (every scenario but ``model_error``, whose plant is the
+perturbed copy: :meth:`Experiment.plant <gtctlc.study.experiment.Experiment.plant>`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from gtctlc.errors import ConfigError
+from gtctlc.gains.auto import step_goal
+from gtctlc.gains.design import ControllerDesign, controller_design
+from gtctlc.output.health import RunDesign
+from gtctlc.sim.trace import Trace
+from gtctlc.study.experiment import Experiment
+
+__all__ = ["PERTURBED_SCENARIOS", "controller_designs", "run_designs"]
+
+#: Scenarios whose plant is not the nominal robot (the design's operating point).
+PERTURBED_SCENARIOS = ("model_error",)
+
+
+def controller_designs(exp: Experiment) -> dict[str, ControllerDesign]:
+    """Controller name → its design on the experiment's nominal arm and reference."""
+    try:
+        goal: np.ndarray | None = step_goal(exp.reference, "")
+    except ConfigError:
+        goal = None  # a sine: no rest point to predict
+    inertia = np.diag(exp.robot.mass_matrix(exp.home))
+    out = {}
+    for cc in exp.config.controllers:
+        out[cc.name] = controller_design(
+            cc.type, exp.controller(cc.name), exp.auto_gains.get(cc.name),
+            exp.config.auto_gains, exp.tau_fuzzy, exp.home, goal, exp.robot.gravity, inertia)
+    return out
+
+
+def run_designs(exp: Experiment, traces: Iterable[Trace],
+                designs: dict[str, ControllerDesign] | None = None
+                ) -> dict[tuple[str, str], RunDesign]:
+    """(scenario, controller) → the run's :class:`~gtctlc.output.health.RunDesign`."""
+    designs = controller_designs(exp) if designs is None else designs
+    return {(t.scenario, t.controller): RunDesign(designs[t.controller],
+                                                  t.scenario not in PERTURBED_SCENARIOS)
+            for t in traces if t.controller in designs}
