@@ -154,7 +154,16 @@ class VizError(GtctlcError, RuntimeError):
 
 
 class GtctlcWarning(UserWarning):
-    """Base class of every warning gtctlc issues."""
+    """Base class of every warning gtctlc issues.
+
+    Args:
+        message: The full text.
+        short: What a console shows on one short line (default: the full text, cut).
+    """
+
+    def __init__(self, message: str = "", short: str | None = None):
+        super().__init__(message)
+        self.short = short
 
 
 class PhysicalInertiaWarning(GtctlcWarning):
@@ -163,8 +172,8 @@ class PhysicalInertiaWarning(GtctlcWarning):
 
 class GainSofteningWarning(GtctlcWarning):
     """The automatic gains softened a model-free law so that its fast mode stays stable at
-    control_dt (the static offset grows; the message gives it and a control_dt that would
-    not need it)."""
+    control_dt (the message says what that costs: the static offsets, a lower λ or less
+    damping, and a control_dt that would not need it)."""
 
 
 def did_you_mean(name: str, choices: Iterable[str]) -> str:

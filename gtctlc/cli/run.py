@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 
 from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
 
-__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register"]
+__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register", "short_warning"]
 
 #: The console summary's longest line [characters].
 CONSOLE_WIDTH = 100
@@ -52,8 +53,36 @@ def register(subparsers) -> None:
     p.set_defaults(handler=run)
 
 
+def short_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning on the console of ``gtctlc run``: one line of at most
+    :data:`CONSOLE_WIDTH` characters, pointing to the run folder's warnings.txt, which
+    keeps it in full; in full when it is shown because the run is failing (no run folder
+    will keep it)."""
+    text = " ".join(str(message).split())
+    head, tail = "gtctlc: warning: ", " (see warnings.txt)"
+    if sys.exc_info()[0] is not None:
+        return f"{head}{text}\n"
+    text = getattr(message, "short", None) or text  # the warning's own summary, if any
+    room = CONSOLE_WIDTH - len(head) - len(tail)
+    if len(text) > room:
+        text = text[:room - 1].rsplit(" ", 1)[0].rstrip(" ,;:(") + "…"
+    return f"{head}{text}{tail}\n"
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the suite, print the tables, write the run folder."""
+    """Run the suite, print the tables, write the run folder (each warning on one short
+    line, in full in the folder's warnings.txt)."""
+    import warnings
+
+    shown = warnings.formatwarning
+    warnings.formatwarning = short_warning
+    try:
+        return _run(args)
+    finally:
+        warnings.formatwarning = shown
+
+
+def _run(args: argparse.Namespace) -> int:
     from gtctlc.config import load_config
     from gtctlc.output.health import run_statuses
     from gtctlc.output.runfolder import default_run_folder

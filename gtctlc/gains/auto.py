@@ -110,7 +110,9 @@ def auto_gains(cfg: Config, robot: Robot, home: np.ndarray, reference: Reference
         except ConfigError as exc:
             raise type(exc)(f"controllers.{cc.name} (automatic gains): {exc}") from None
         for note in derived.notes:
-            warnings.warn(f"controllers.{cc.name}: {note}", GainSofteningWarning, stacklevel=3)
+            warnings.warn(GainSofteningWarning(f"controllers.{cc.name}: {note}",
+                                               f"controllers.{cc.name}: {derived.summary}"),
+                          stacklevel=3)
         out[cc.name] = derived
     return out
 

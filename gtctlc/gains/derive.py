@@ -55,6 +55,7 @@ class AutoGains:
         gains: Derived value per gain key (the keys its config does not give).
         rules: Per derived key, the rule that produced it, with its numbers.
         offsets: Predicted static offset at the coupled rest point [rad] (model-free laws).
+        step: |step_j| [rad] the offsets are a share of.
         offset_text: The offsets in words (rad and % of the step).
         notes: One line per softened fast mode (also issued as a warning).
         softened: The joints whose fast mode R9 softened.
@@ -69,10 +70,24 @@ class AutoGains:
     rules: dict[str, str] = field(default_factory=dict)
     defaults: dict[str, str] = field(default_factory=dict)
     offsets: np.ndarray | None = None
+    step: np.ndarray | None = None
     offset_text: str = ""
     notes: list[str] = field(default_factory=list)
     softened: tuple[str, ...] = ()
     costs: tuple[str, ...] = ()
+
+    @property
+    def summary(self) -> str:
+        """The softening in a few words, for a console line: ``softened (R9): offsets to
+        14.8 %, λ lowered`` (the largest offset in % of the step)."""
+        if not self.softened:
+            return ""
+        words = []
+        if "offset" in self.costs and self.offsets is not None and self.step is not None:
+            words.append(f"offsets to {100 * np.max(np.abs(self.offsets) / self.step):.3g} %")
+        words += [{"bandwidth": "λ lowered", "damping": "ζ < 1"}[c]
+                  for c in self.costs if c != "offset"]
+        return "softened (R9): " + ", ".join(words) if words else "softened (R9) at no cost"
 
     def lines(self) -> list[str]:
         """What ``gtctlc config show`` prints: each derived gain's rule, the offsets, the
@@ -296,7 +311,7 @@ def _scales(out: AutoGains, given, laws, caps, ctx: Context, cap_text: str) -> S
     if fixed is None:
         out.put("input_scale", choice.scales,
                 scale_rule(choice, f, r, laws[0].unit, cap_text))
-    out.offsets = choice.offsets
+    out.offsets, out.step = choice.offsets, f.step
     out.offset_text = offset_line(choice.offsets, f)
     if choice.fast.softened.any():
         out.notes.append(softening_note(choice, f, r))

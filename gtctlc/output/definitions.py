@@ -49,5 +49,14 @@ FLAG_DEFINITIONS = {
     "unsettled": "an undisturbed step that does not settle, settles only in the last 5 %, "
                  "or still drifts there",
     "over_velocity": "|q̇| far over the URDF velocity limit (peak or share of a window)",
+    "overshoot": "an undisturbed step on the nominal arm overshooting its design value by "
+                 "more than overshoot_share of it (at least overshoot_min_pct; "
+                 "overshoot_default_pct for a law with no design value)",
+    "offset": "on the nominal arm, |e_ss| beyond the larger of the predicted static offset "
+              "and the rules' target (offset_share of the step) by offset_margin_pct of "
+              "the step, once the undisturbed step is at rest",
+    "softened": "the automatic gains' fast mode was softened (R9) at a cost to their design "
+                "(offsets past the target, a lower λ, or less damping): warnings.txt says "
+                "where and how much",
 }
 

@@ -4,9 +4,10 @@ After a few lines about the run (arm, horizon, controllers, their health) come t
 scenarios in the paper's order (step, disturbance, model error), each with a summary
 (one row per controller: its key metrics on its worst joint, the worst joint, its
 health), its figure, and a still of its animation linking to it; then the paper's
-claims beside ours (for the paper's config only), the runs that diverged, every metric
-of every joint in a table that scrolls inside its own box, what each metric means with
-its unit, and the files. Nothing is wider than the window.
+claims beside ours (for the paper's config only), the runs that diverged, every warning
+of the run in full (as warnings.txt), every metric of every joint in a table that scrolls
+inside its own box, what each metric means with its unit, and the files. Nothing is
+wider than the window.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
     order = scenario_order(result.scenarios())
     if not is_paper_config(result.experiment.config):
         comparison = []
-    parts = [_intro(result, records), _contents(order, bool(comparison))]
+    parts = [_intro(result, records), _contents(order, bool(comparison), bool(result.warnings))]
     for i, scenario in enumerate(order, 1):
         parts.append(_scenario(result, records, folder, scenario, i))
     if comparison:
@@ -63,6 +64,8 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
     if result.failures:
         parts.append("<h2 id='diverged'>Runs that diverged</h2><ul>" + "".join(
             f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "</ul>")
+    if result.warnings:
+        parts.append(_warnings(result.warnings))
     parts += [_every_metric(records), _definitions(records), _files(folder)]
     return page(f"gtctlc run: {result.experiment.config.name}", parts)
 
@@ -81,10 +84,12 @@ def _intro(result: SuiteResult, records: list[dict]) -> str:
             f"<p><b>{esc(health_line(records))}</b></p>")
 
 
-def _contents(order: list[str], comparison: bool) -> str:
+def _contents(order: list[str], comparison: bool, warned: bool = False) -> str:
     links = [(f"#{s}", f"{i}. {SCENARIO_HEADINGS.get(s, s)}") for i, s in enumerate(order, 1)]
     if comparison:
         links.append(("#paper", "the paper's claims"))
+    if warned:
+        links.append(("#warnings", "warnings"))
     links += [("#metrics", "every metric"), ("#definitions", "what the metrics mean"),
               ("#files", "files")]
     return "<p class='muted'>" + " · ".join(
@@ -145,6 +150,14 @@ def _comparison(comparison: list[dict]) -> str:
             + table(rows, keys, scroll=True))
 
 
+def _warnings(texts: list[str]) -> str:
+    """Every warning of the run in full, as warnings.txt keeps them."""
+    return ("<h2 id='warnings'>Warnings</h2><p>Every warning of the run, in full "
+            "(<a href='warnings.txt'>warnings.txt</a>; the console shows each on one "
+            "line):</p><ul>" + "".join(f"<li>{html.escape(t)}</li>" for t in texts)
+            + "</ul>")
+
+
 def _every_metric(records: list[dict]) -> str:
     from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS
     from gtctlc.output.summary import RESOLUTION
@@ -184,8 +197,8 @@ def _definitions(records: list[dict]) -> str:
 
 
 def _files(folder: Path) -> str:
-    names = ["config.toml", "comparison.md", "failures.json", "versions.json",
-             "manifest.json"]
+    names = ["config.toml", "comparison.md", "failures.json", "warnings.txt",
+             "versions.json", "manifest.json"]
     if (folder / "traces").is_dir():
         names.append("traces/")
     return "<h2 id='files'>Files</h2><p>" + " · ".join(

@@ -7,6 +7,8 @@
     comparison.json/.md  the paper's claims beside ours, per controller: reproduced, not
                          reproduced or n/a, and why (only for the paper's experiment)
     failures.json        runs that diverged (time, joint, message)
+    warnings.txt         every warning of the run, in full, one per line (the console
+                         shows each as one short line pointing here)
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
@@ -42,8 +44,9 @@ from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.study.experiment import resolved_config
 from gtctlc.study.suite import SuiteResult
+from gtctlc.study.warning_log import merged, recorded
 
-__all__ = ["run_and_write", "write_contents", "write_run"]
+__all__ = ["run_and_write", "warnings_text", "write_contents", "write_run"]
 
 
 def _versions(result: SuiteResult) -> dict:
@@ -73,6 +76,14 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
         result.experiment, result.scenarios(), result.controllers(),
         result.signal_power).to_toml())
     (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
+
+
+def warnings_text(texts: Sequence[str]) -> str:
+    """warnings.txt: how many, then each warning's full text on a line of its own."""
+    if not texts:
+        return "No warnings.\n"
+    head = f"{len(texts)} warning{'s' if len(texts) != 1 else ''}, in full, one per line:"
+    return "\n\n".join([head, *texts]) + "\n"
 
 
 def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
@@ -144,8 +155,9 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     comparison = result.comparison()
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
+    during: list[str] = []
     try:
-        with ThreadPoolExecutor(1) as background:
+        with ThreadPoolExecutor(1) as background, recorded(during):
             # Figures on worker processes (when the suite used them) while this process
             # writes the tables, traces and animations; otherwise here, after them.
             drawing = (background.submit(_figures, result, folder, progress)
@@ -156,8 +168,10 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
                 result.timings["figures"] = drawing.result()  # re-raises a failure
             elif figures:
                 result.timings["figures"] = _figures(result, folder, progress)
-            (folder / "report.html").write_text(report_html(result, folder, comparison))
-            progress.step(label="report.html")
+        result.warnings = merged(result.warnings, during)  # writing's too (matplotlib …)
+        (folder / "warnings.txt").write_text(warnings_text(result.warnings))
+        (folder / "report.html").write_text(report_html(result, folder, comparison))
+        progress.step(label="report.html")
     finally:
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
@@ -224,11 +238,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     from gtctlc.study.main_guard import serial_if_unguarded
     from gtctlc.study.suite import run_suite, suite_workers
 
-    workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
-                                  "run_and_write")
+    log: list[str] = []
+    with recorded(log):
+        workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
+                                      "run_and_write")
     manifest: dict = {}
     with staged_run_folder(dest, force=force, command=command,
-                           manifest_extra=manifest) as folder:
+                           manifest_extra=manifest) as folder, recorded(log):
         pool_cm = (ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1
                    else nullcontext())
         with pool_cm as pool:
@@ -241,6 +257,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
                 _ = exp.robot.visual_model
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
+            result.warnings = merged(log, result.warnings)
             if before_writing is not None:
                 before_writing(result)
             t_start = time.perf_counter()

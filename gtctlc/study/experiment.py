@@ -11,21 +11,20 @@ CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
 :func:`run_one` simulates one controller on one plant, :func:`run_batch` many runs of one
 controller family as one batch of the engine; both return a divergence as data.
 The disturbance of scenario 2 is scaled by "the signal": the undisturbed step run of the
-config's ``signal_controller`` on the nominal robot (:func:`signal_trace`), measured once
-per config, over the config's own horizon (a ``--duration`` override runs on the first
-samples of the same noise), unless the config gives its power.
+config's ``signal_controller`` on the nominal robot, measured once per config, over the
+config's own horizon (a ``--duration`` override runs on the first samples of the same
+noise), unless the config gives its power (:mod:`gtctlc.study.noise`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gtctlc.checks import joint_vector
 from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
@@ -34,20 +33,21 @@ from gtctlc.errors import ConfigError, RobotError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.robot.physical import check_mass_matrix
-from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
+from gtctlc.sim.disturbance import band_limited_white_noise
 from gtctlc.sim.engine import simulate_batch
 from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Quintic, Reference, Sine, Step
 from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
+from gtctlc.study.warning_log import recorded
 
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
     from gtctlc.gains.derive import AutoGains
 
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
-           "build_robot", "disturbance_for", "make_controller", "resolved_config",
-           "run_batch", "run_controller", "run_one", "signal_power_of", "signal_trace"]
+           "build_robot", "make_controller", "resolved_config", "run_batch", "run_controller",
+           "run_one"]
 
 #: Modules a worker process that runs experiments wants imported before its first task
 #: (Pinocchio, the URDF parser and the fuzzy layer: about 1 s otherwise); callers hand
@@ -70,6 +70,8 @@ class Experiment:
         alpha: The gain supervisor A (the config's, or the default).
         auto_gains: The derived gains (and their rules) of every controller that leaves
             some to the rules, by controller name.
+        warnings: Every warning issued while it was built (the rules' softening, link
+            inertias …), in full (:mod:`gtctlc.study.warning_log`).
     """
 
     config: Config
@@ -81,6 +83,7 @@ class Experiment:
     tau_fuzzy: MamdaniSystem | None = field(repr=False, default=None)
     alpha: MamdaniSystem | None = field(repr=False, default=None)
     auto_gains: dict[str, AutoGains] = field(repr=False, default_factory=dict)
+    warnings: list[str] = field(repr=False, default_factory=list)
 
     @property
     def controller_names(self) -> list[str]:
@@ -130,6 +133,15 @@ def build_experiment(cfg: Config | str) -> Experiment:
     """
     if not isinstance(cfg, Config):
         cfg = load_config(cfg)
+    log: list[str] = []
+    with recorded(log):
+        exp = _build(cfg)
+    exp.warnings = log
+    return exp
+
+
+def _build(cfg: Config) -> Experiment:
+    """build_experiment's work, its warnings recorded by the caller."""
     robot = build_robot(cfg)
     check_trace_memory(cfg.simulation, robot.nv)
     home = _home(cfg, robot)
@@ -336,62 +348,11 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
             tr.message))
 
 
-def signal_trace(exp: Experiment, runs: Mapping[tuple[str, str],
-                                                tuple[Trace, RunFailure | None]] | None = None
-                 ) -> Trace:
-    """The undisturbed step run of the disturbance's signal controller, nominal robot,
-    over the config's own horizon (:attr:`Config.horizon
-    <gtctlc.config.Config.horizon>`), whatever duration this experiment runs.
+def __getattr__(name: str):
+    """The signal and noise of scenario 2 moved to :mod:`gtctlc.study.noise`; their old
+    home still gives them (PEP 562)."""
+    if name in ("disturbance_for", "signal_power_of", "signal_trace"):
+        from gtctlc.study import noise
 
-    Args:
-        exp: The experiment.
-        runs: Runs already made, by (scenario, controller); the step run is taken from
-            them when it is there and spans the config's own horizon, else run here.
-
-    Raises:
-        ConfigError: the signal run diverged, so the noise power is undefined.
-    """
-    name = exp.config.scenarios.disturbance.signal_controller
-    own = exp.config.horizon
-    done = (runs or {}).get(("step", name)) if exp.settings.duration == own else None
-    if done is None:
-        at_own = exp if exp.settings.duration == own else dataclasses.replace(
-            exp, settings=dataclasses.replace(exp.settings, duration=own))
-        done = run_one(at_own, "step", name, exp.robot)
-    tr, failure = done
-    if failure is not None:
-        raise ConfigError(f"the disturbance's signal controller {name!r} diverged on the "
-                          f"undisturbed step, so the noise power is undefined: "
-                          f"{failure.message}")
-    return tr
-
-
-def signal_power_of(exp: Experiment, runs: Mapping[tuple[str, str],
-                                                   tuple[Trace, RunFailure | None]] | None = None
-                    ) -> np.ndarray:
-    """P_signal per joint [N²·m²]: the config's ``scenarios.disturbance.signal_power`` when
-    it gives one, else the variance or the mean square (``power_of``) of the torque of
-    :func:`signal_trace` (measured once per config, over its own horizon)."""
-    d = exp.config.scenarios.disturbance
-    given = d.signal_power
-    if given is None:
-        return signal_power(signal_trace(exp, runs).tau, d.power_of)
-    return joint_vector(given, exp.robot.nv, "scenarios.disturbance.signal_power [N²·m²]",
-                        error=ConfigError, names=exp.robot.joint_names, sign="nonnegative")
-
-
-def disturbance_for(exp: Experiment, runs: Mapping[tuple[str, str],
-                                                   tuple[Trace, RunFailure | None]] | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """The scenario-2 noise: variance = power_fraction × P_signal (:func:`signal_power_of`).
-
-    The draws are seeded with the config's seed and taken in order, one every sample
-    time, so that a run of any duration sees the first samples of the same realisation.
-
-    Returns:
-        (noise (N+1, n) [N·m] over this experiment's run, P_signal per joint [N²·m²]).
-    """
-    d = exp.config.scenarios.disturbance
-    p_signal = signal_power_of(exp, runs)
-    return exp.noise(noise_power(p_signal, d.power_fraction, d.sample_time),
-                     exp.config.seed), p_signal
+        return getattr(noise, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -35,11 +35,12 @@ from gtctlc.study.experiment import (
     Experiment,
     RunFailure,
     build_experiment,
-    disturbance_for,
 )
 from gtctlc.study.main_guard import serial_if_unguarded
+from gtctlc.study.noise import disturbance_for
 from gtctlc.study.progress import Progress
 from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
+from gtctlc.study.warning_log import merged, recorded
 
 if TYPE_CHECKING:
     from gtctlc.gains.design import ControllerDesign
@@ -65,6 +66,8 @@ class SuiteResult:
         timings: Wall time per phase [s].
         workers: Local processes the simulations ran on (as many draw the figures).
         executor: The caller's executor the suite ran on, if any (figures reuse it).
+        warnings: Every warning of the run in full (building the experiment included),
+            once each: the run folder's warnings.txt.
     """
 
     experiment: Experiment
@@ -75,6 +78,7 @@ class SuiteResult:
     timings: dict[str, float] = field(default_factory=dict)
     workers: int = 1
     executor: Any = field(default=None, repr=False)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def records(self) -> list[dict]:
@@ -242,8 +246,20 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
 
     Returns:
         The SuiteResult. Diverged runs are recorded in ``failures`` with their traces
-        truncated, and do not stop the suite.
+        truncated, and do not stop the suite. Its ``warnings`` keep every warning of the
+        run in full (they are also issued as usual).
     """
+    log: list[str] = []
+    with recorded(log):
+        result = _suite(cfg, scenarios, controllers, quiet, workers, executor)
+    result.warnings = merged(result.experiment.warnings, log)
+    return result
+
+
+def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
+           controllers: Sequence[str] | None, quiet: bool, workers: int | None,
+           executor) -> SuiteResult:
+    """run_suite's work, its warnings recorded by the caller."""
     from gtctlc.study.executors import ProcessExecutor
 
     exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)

@@ -89,7 +89,7 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
         ConfigError: the signal controller is missing or diverged.
     """
     from gtctlc.sim.disturbance import noise_power
-    from gtctlc.study.experiment import signal_power_of
+    from gtctlc.study.noise import signal_power_of
 
     d = exp.config.scenarios.disturbance
     power = noise_power(signal_power_of(exp), d.power_fraction, d.sample_time)
