@@ -140,6 +140,7 @@ def print_tables(result) -> None:
     import textwrap
 
     from gtctlc.output.health import health_line
+    from gtctlc.output.noise import noise_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
     from gtctlc.output.summary import summary_text
 
@@ -148,6 +149,9 @@ def print_tables(result) -> None:
         print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each controller's "
               "worst joint:")
         print(summary_text(records, scenario))
+        if scenario == "disturbance" and noise_line(result):
+            print(textwrap.fill(noise_line(result), CONSOLE_WIDTH, subsequent_indent="  ")
+                  + "\n")
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
     print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
     if is_paper_config(result.experiment.config):

@@ -110,6 +110,10 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
              "error largest in magnitude, with its sign).</p>",
              table(scenario_summary(records, scenario), summary_columns(), scroll=True,
                    row_class="status")]
+    if scenario == "disturbance":
+        from gtctlc.output.noise import noise_html
+
+        parts.append(noise_html(result))
     png = folder / "figures" / f"{scenario}.png"
     if png.is_file():
         svg = png.with_suffix(".svg")

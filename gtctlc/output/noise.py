@@ -1,0 +1,76 @@
+"""How large the disturbance of scenario 2 is: per joint, in N·m and as a share of the limit.
+
+The noise's variance is power_fraction · P_signal (:mod:`gtctlc.sim.disturbance`), P_signal
+the signal run's torque variance or mean square as the config's ``power_of`` says; so its
+standard deviation is σ = √(power_fraction · P_signal) [N·m]. :func:`noise_rows` gives,
+per joint, P_signal, that σ, the standard deviation of the realisation the runs saw (over
+their horizon) and σ as a share of the effort limit; :func:`noise_html` is the report's
+paragraph and table.
+"""
+
+from __future__ import annotations
+
+import html
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gtctlc.output.html import Column, table
+
+if TYPE_CHECKING:
+    from gtctlc.study.suite import SuiteResult
+
+__all__ = ["NOISE_COLUMNS", "noise_html", "noise_line", "noise_rows"]
+
+#: The columns of the noise table.
+NOISE_COLUMNS = (Column("joint"), Column("signal_power", "P_signal", "N²·m²"),
+                 Column("std_nm", "noise std σ", "N·m"),
+                 Column("std_measured_nm", "σ of the realisation", "N·m"),
+                 Column("std_pct_of_limit", "σ / effort limit", "%"))
+
+
+def noise_rows(result: SuiteResult) -> list[dict]:
+    """Per joint: P_signal [N²·m²], σ = √(power_fraction·P_signal) [N·m], the realisation's
+    sample standard deviation [N·m], and σ over the effort limit [%]; [] without noise."""
+    if result.signal_power is None or result.disturbance is None:
+        return []
+    d = result.experiment.config.scenarios.disturbance
+    robot = result.experiment.robot
+    sigma = np.sqrt(d.power_fraction * np.asarray(result.signal_power, dtype=float))
+    measured = np.std(result.disturbance, axis=0)
+    limits = np.asarray(robot.effort_limits, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(limits > 0, 100.0 * sigma / limits, np.nan)
+    return [{"joint": name, "signal_power": float(p), "std_nm": float(s),
+             "std_measured_nm": float(m), "std_pct_of_limit": float(c)}
+            for name, p, s, m, c in zip(robot.joint_names, result.signal_power, sigma,
+                                        measured, share, strict=True)]
+
+
+def noise_html(result: SuiteResult) -> str:
+    """The report's paragraph on the noise's size: its definition and the table."""
+    rows = noise_rows(result)
+    if not rows:
+        return ""
+    d = result.experiment.config.scenarios.disturbance
+    what = ("its torque's variance" if d.power_of == "variance"
+            else "its torque's mean square, the constant part (gravity's) included")
+    return (f"<p>The noise: a Gaussian sample every {d.sample_time * 1e3:g} ms, held, of "
+            f"variance {d.power_fraction:g} × P_signal, P_signal being {html.escape(what)} "
+            f"in the undisturbed step of {html.escape(d.signal_controller)} "
+            f"(power_of = \"{html.escape(d.power_of)}\"); σ = √({d.power_fraction:g}·P_signal) "
+            "per joint, beside the standard deviation of the realisation these runs saw "
+            "and σ as a share of the joint's effort limit.</p>"
+            + table(rows, list(NOISE_COLUMNS)))
+
+
+def noise_line(result: SuiteResult) -> str:
+    """The console's line on the noise: σ per joint [N·m] and as % of the effort limits."""
+    rows = noise_rows(result)
+    if not rows:
+        return ""
+    power_of = result.experiment.config.scenarios.disturbance.power_of
+    sigma = ", ".join(f"{r['std_nm']:.3g}" for r in rows)
+    share = ", ".join(f"{r['std_pct_of_limit']:.3g}" for r in rows)
+    return (f"The noise's std σ per joint: {sigma} N·m = {share} % of the effort limits "
+            f"(power_of = {power_of}).")
