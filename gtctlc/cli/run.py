@@ -7,7 +7,14 @@ import sys
 import time
 from dataclasses import replace
 
-from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
+from gtctlc.cli.options import (
+    add_config,
+    add_out,
+    add_workers,
+    csv_list,
+    pos_int,
+    positive_float,
+)
 
 __all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register", "short_warning"]
 
@@ -37,6 +44,10 @@ def register(subparsers) -> None:
                    help="comma-separated controller names (default: all in the config)")
     p.add_argument("--scenarios", metavar="A,B", type=csv_list,
                    help="comma-separated scenarios (default: those enabled in the config)")
+    p.add_argument("--seeds", metavar="N", type=pos_int,
+                   help="N noise realisations and N model-error plants (seed 0 the "
+                        "configured ones), each metric with its mean and 95 %% interval "
+                        "(default: the config's seeds, 1)")
     add_workers(p, "local processes for the simulations and figures (default: serial for "
                    "suites simulating < 30 s, else 2 or the usable CPUs if fewer; results "
                    "are identical)")
@@ -93,6 +104,8 @@ def _run(args: argparse.Namespace) -> int:
         cfg = cfg.with_duration(args.duration)
     if args.per_run_animations:
         cfg = replace(cfg, output=replace(cfg.output, per_run_animations=True))
+    if args.seeds is not None:
+        cfg = replace(cfg, seeds=args.seeds)
     out = args.out or default_run_folder(cfg.name)
     t0 = time.perf_counter()
     result, folder = run_and_write(
@@ -142,13 +155,16 @@ def print_tables(result) -> None:
     from gtctlc.output.health import health_line
     from gtctlc.output.noise import noise_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
+    from gtctlc.output.seed_stats import interval_text, summary_records
     from gtctlc.output.summary import summary_text
 
     records = result.records
     for scenario in scenario_order(result.scenarios()):
         print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each controller's "
               "worst joint:")
-        print(summary_text(records, scenario))
+        print(summary_text(summary_records(records), scenario))
+        if interval_text(records, scenario):
+            print(interval_text(records, scenario, CONSOLE_WIDTH))
         if scenario == "disturbance" and noise_line(result):
             print(textwrap.fill(noise_line(result), CONSOLE_WIDTH, subsequent_indent="  ")
                   + "\n")
@@ -164,3 +180,6 @@ def print_tables(result) -> None:
         print()
     for f in result.failures:
         print(textwrap.fill(f"diverged: {f.message}", CONSOLE_WIDTH, subsequent_indent="  "))
+    for k, f in result.seed_failures:
+        print(textwrap.fill(f"diverged (seed {k}): {f.message}", CONSOLE_WIDTH,
+                            subsequent_indent="  "))

@@ -120,7 +120,7 @@ def _read(cls, table, where: str, **extra):
         raise type(exc)(f"{where}: {exc}") from None
 
 
-_TOP_KEYS = ("name", "description", "seed", "paper_experiment", "robot", "simulation",
+_TOP_KEYS = ("name", "description", "seed", "seeds", "paper_experiment", "robot", "simulation",
              "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
 #: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
 AUTO = "auto"
@@ -140,6 +140,8 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
     integer(seed, "seed", error=ConfigError)
+    seeds = _coerce(data.get("seeds", 1), int, "seeds")
+    integer(seeds, "seeds", error=ConfigError, minimum=1)
     paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
     if (robot.urdf is None) == (robot.example_robot_data is None):
@@ -172,7 +174,8 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
                               f"; expected some of: {', '.join(FIGURE_FORMATS)}")
     if output.figure_window is not None and output.figure_window <= 0:
         raise ConfigError(f"output.figure_window = {output.figure_window}: expected > 0 s")
-    cfg = Config(name=name, description=description, seed=seed, paper_experiment=paper,
+    cfg = Config(name=name, description=description, seed=seed, seeds=seeds,
+                 paper_experiment=paper,
                  robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
@@ -282,6 +285,9 @@ def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
         raise ConfigError(f"scenarios.model_error.payload_mass = {m.payload_mass}: expected ≥ 0 kg")
     if m.payload_mass > 0 and not m.payload_frame:
         raise ConfigError("scenarios.model_error.payload_mass > 0 needs a payload_frame")
+    if not 0 <= m.seed_spread <= 1:
+        raise ConfigError(f"scenarios.model_error.seed_spread = {m.seed_spread}: expected a "
+                          "share in [0, 1] (each seed's factor on the deviation keeps its sign)")
     if len(m.payload_offset) != 3:
         raise ConfigError(
             f"scenarios.model_error.payload_offset = {m.payload_offset}: expected 3 numbers [m]")

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from gtctlc.checks import integer
 from gtctlc.config.health import HealthConfig
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
@@ -186,6 +187,10 @@ class ModelErrorScenario:
         payload_mass: Payload mass [kg] (0: none).
         payload_frame: Frame the payload is attached to.
         payload_offset: Payload COM in that frame [m].
+        seed_spread: With ``seeds = N`` > 1, plant k ≥ 1 multiplies each deviation from
+            the nominal (mass_scale − 1 and inertia_scale − 1 per joint, payload_mass) by
+            its own factor drawn uniformly in [1 − seed_spread, 1 + seed_spread]: the
+            same kind of error, of another size (:mod:`gtctlc.study.seeds`).
     """
 
     enabled: bool = True
@@ -194,6 +199,7 @@ class ModelErrorScenario:
     payload_mass: float = 0.0
     payload_frame: str | None = None
     payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    seed_spread: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -241,6 +247,10 @@ class Config:
         name: Short name (used in run folder names).
         description: Free text.
         seed: Seed of every random draw (disturbance noise, Monte Carlo).
+        seeds: Realisations of a suite's random scenarios (default 1): N noise
+            realisations of ``disturbance`` and N model-error plants, seed 0 the
+            configured ones (:mod:`gtctlc.study.seeds`), every metric then with its mean
+            and 95 % interval over them (:mod:`gtctlc.output.seed_stats`).
         paper_experiment: The config declares itself the paper's experiment (paper.toml
             does): only then are its step runs judged against the paper's claims
             (:mod:`gtctlc.output.comparison`).
@@ -264,6 +274,7 @@ class Config:
     name: str = "unnamed"
     description: str = ""
     seed: int = 0
+    seeds: int = 1
     paper_experiment: bool = False
     robot: RobotConfig = field(default_factory=RobotConfig)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
@@ -276,6 +287,9 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
     source: str | None = None
     own_duration: float | None = None
+
+    def __post_init__(self) -> None:
+        integer(self.seeds, "seeds", error=ConfigError, minimum=1)
 
     @property
     def horizon(self) -> float:
@@ -328,6 +342,7 @@ class Config:
             "name": self.name,
             "description": self.description,
             "seed": self.seed,
+            "seeds": self.seeds,
             "paper_experiment": self.paper_experiment,
             "robot": _plain(self.robot),
             "simulation": _plain(self.simulation),

@@ -302,17 +302,21 @@ def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None
     return out
 
 
-def run_statuses(records: Sequence[dict]) -> dict[tuple[str, str], tuple[str, list[str]]]:
-    """(status, flags) of each run, by (scenario, controller), from its records."""
-    return {(r["scenario"], r["controller"]): (r["status"], r["flags"]) for r in records}
+def run_statuses(records: Sequence[dict]) -> dict[tuple, tuple[str, list[str]]]:
+    """(status, flags) of each run, by (scenario, controller), from its records; with
+    ``seeds = N`` > 1 the runs of seed k ≥ 1 by (scenario, controller, k), and the
+    aggregate rows (``seed`` = mean, …) are not runs."""
+    return {(r["scenario"], r["controller"]) + ((r["seed"],) if r.get("seed") else ()):
+            (r["status"], r["flags"]) for r in records
+            if isinstance(r.get("seed", 0), int)}
 
 
 def health_line(records: Sequence[dict]) -> str:
     """One line: how many runs are ok, flagged (which, and why) and diverged."""
     runs = run_statuses(records)
     count = {s: sum(v[0] == s for v in runs.values()) for s in STATUSES}
-    flagged = [f"{sc}/{c}: {', '.join(fl)}" for (sc, c), (st, fl) in runs.items()
-               if st == "flagged"]
+    flagged = [f"{'/'.join(map(str, key[:2]))}{f' seed {key[2]}' if len(key) > 2 else ''}: "
+               f"{', '.join(fl)}" for key, (st, fl) in runs.items() if st == "flagged"]
     return (f"Run health: {count['ok']} ok, {count['flagged']} flagged"
             + (f" ({'; '.join(flagged)})" if flagged else "")
             + f", {count['diverged']} diverged.")

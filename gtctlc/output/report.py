@@ -61,9 +61,11 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
         parts.append(_scenario(result, records, folder, scenario, i))
     if comparison:
         parts.append(_comparison(comparison))
-    if result.failures:
+    if result.failures or result.seed_failures:
         parts.append("<h2 id='diverged'>Runs that diverged</h2><ul>" + "".join(
-            f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "</ul>")
+            f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "".join(
+            f"<li>seed {k}: {html.escape(f.message)}</li>" for k, f in result.seed_failures)
+            + "</ul>")
     if result.warnings:
         parts.append(_warnings(result.warnings))
     parts += [_every_metric(records), _definitions(records), _files(folder)]
@@ -76,10 +78,12 @@ def _intro(result: SuiteResult, records: list[dict]) -> str:
     esc = html.escape
     cfg, robot = result.experiment.config, result.experiment.robot
     sim = cfg.simulation
+    seeds = (f" ({cfg.seeds} seeds: noise realisations and model-error plants)"
+             if result.seeded else "")
     return (f"<p>{esc(cfg.description)}</p>"
             f"<p>Arm <b>{esc(robot.name)}</b> ({robot.nv} joints: "
             f"{esc(', '.join(robot.joint_names))}); {sim.duration:g} s per run, control every "
-            f"{sim.control_dt * 1e3:g} ms; seed {cfg.seed}. Controllers: "
+            f"{sim.control_dt * 1e3:g} ms; seed {cfg.seed}{seeds}. Controllers: "
             f"{esc(', '.join(result.controllers()))}.</p>"
             f"<p><b>{esc(health_line(records))}</b></p>")
 
@@ -100,6 +104,7 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
     from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.output.seed_stats import interval_html, summary_records
     from gtctlc.output.summary import scenario_summary, summary_columns
 
     esc = html.escape
@@ -108,8 +113,8 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
              f"<p>{esc(SCENARIO_TITLES.get(scenario, scenario))}. One row per "
              "controller: each metric on its worst joint (the largest; the steady-state "
              "error largest in magnitude, with its sign).</p>",
-             table(scenario_summary(records, scenario), summary_columns(), scroll=True,
-                   row_class="status")]
+             table(scenario_summary(summary_records(records), scenario), summary_columns(),
+                   scroll=True, row_class="status"), interval_html(records, scenario)]
     if scenario == "disturbance":
         from gtctlc.output.noise import noise_html
 
@@ -167,6 +172,7 @@ def _every_metric(records: list[dict]) -> str:
     from gtctlc.output.summary import RESOLUTION
 
     cols: list[Column | str] = ["scenario", "controller", "joint"]
+    cols += ["seed"] if any("seed" in r for r in records) else []
     cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
              for k in METRIC_KEYS if any(k in r for r in records)]
     cols += ["status", "flags"]

@@ -13,7 +13,8 @@
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
     traces/*.npz         every trace, zlib-compressed and lossless (tau left out when it
-                         is tau_cmd), .csv too with output.trace_csv; the shared noise
+                         is tau_cmd), .csv too with output.trace_csv; the shared noise;
+                         with seeds = N, seed k's runs as <scenario>-<controller>-seed<k>
     config.toml          the config as it ran: every gain resolved, only the scenarios
                          and controllers that ran (plus the disturbance's signal one),
                          the disturbance's signal_power as measured
@@ -71,7 +72,8 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
     (folder / "comparison.md").write_text(comparison_markdown(comparison))
     (folder / "failures.json").write_text(json.dumps(
-        [f.__dict__ for f in result.failures], indent=1) + "\n")
+        [f.__dict__ for f in result.failures]
+        + [{**f.__dict__, "seed": k} for k, f in result.seed_failures], indent=1) + "\n")
     (folder / "config.toml").write_text(resolved_config(
         result.experiment, result.scenarios(), result.controllers(),
         result.signal_power).to_toml())
@@ -89,10 +91,12 @@ def warnings_text(texts: Sequence[str]) -> str:
 def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
     """Every trace as compressed .npz (lossless; and .csv if asked), and the shared noise."""
     folder.mkdir()
-    for tr in result.traces:
-        tr.save_npz(folder / f"{tr.scenario}-{tr.controller}.npz")
+    named = [(f"{tr.scenario}-{tr.controller}", tr) for tr in result.traces]
+    named += [(f"{tr.scenario}-{tr.controller}-seed{k}", tr) for k, tr in result.seeded]
+    for stem, tr in named:
+        tr.save_npz(folder / f"{stem}.npz")
         if csv:
-            tr.to_csv(folder / f"{tr.scenario}-{tr.controller}.csv")
+            tr.to_csv(folder / f"{stem}.csv")
     if result.disturbance is not None and result.signal_power is not None:
         np.savez_compressed(folder / "disturbance.npz", tau_dist=result.disturbance,
                             signal_power=result.signal_power)

@@ -95,22 +95,32 @@ class Experiment:
         cc = self.config.controller(name)
         return make_controller(cc, self.robot if model is None else model, self)
 
-    def plant(self, scenario: str) -> Robot:
-        """The plant of a scenario: the nominal robot, or its perturbed copy."""
+    def plant(self, scenario: str, seed: int = 0) -> Robot:
+        """The plant of a scenario: the nominal robot, or its perturbed copy (for seed k ≥
+        1 of ``seeds = N``, the perturbation :func:`gtctlc.study.seeds.plant_scales`
+        draws)."""
         if scenario != "model_error":
             return self.robot
         me = self.config.scenarios.model_error
-        return scaled_plant(self.robot, name=f"{self.robot.name}-model-error",
-                            mass_scale=me.mass_scale, inertia_scale=me.inertia_scale,
-                            payload_mass=me.payload_mass, payload_frame=me.payload_frame,
+        if seed == 0:
+            return scaled_plant(self.robot, name=f"{self.robot.name}-model-error",
+                                mass_scale=me.mass_scale, inertia_scale=me.inertia_scale,
+                                payload_mass=me.payload_mass, payload_frame=me.payload_frame,
+                                payload_offset=me.payload_offset)
+        from gtctlc.study.seeds import plant_scales
+
+        k = plant_scales(self.config, self.robot.nv, seed)
+        return scaled_plant(self.robot, name=f"{self.robot.name}-model-error-seed{seed}",
+                            mass_scale=k.mass_scale, inertia_scale=k.inertia_scale,
+                            payload_mass=k.payload_mass, payload_frame=me.payload_frame,
                             payload_offset=me.payload_offset)
 
-    def noise(self, power, seed: int) -> np.ndarray:
+    def noise(self, power, seed) -> np.ndarray:
         """Band-limited white noise of the given power on this experiment's control grid.
 
         Args:
             power: Simulink noise power per joint [N²·m²·s].
-            seed: Seed of the draws.
+            seed: Seed of the draws (an int, or a ``numpy.random.SeedSequence``).
 
         Returns:
             (N+1, n) torques [N·m], at the disturbance scenario's sample time.

@@ -28,6 +28,7 @@ import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import (
@@ -39,7 +40,8 @@ from gtctlc.study.experiment import (
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.noise import disturbance_for
 from gtctlc.study.progress import Progress
-from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, with_noise
+from gtctlc.study.seeds import seeded_runs
+from gtctlc.study.suite_runs import Runs, plan, run_on, run_serially, seed_plan, with_noise
 from gtctlc.study.warning_log import merged, recorded
 
 if TYPE_CHECKING:
@@ -68,6 +70,9 @@ class SuiteResult:
         executor: The caller's executor the suite ran on, if any (figures reuse it).
         warnings: Every warning of the run in full (building the experiment included),
             once each: the run folder's warnings.txt.
+        seeded: With ``seeds = N`` > 1, the runs of seeds 1 … N − 1 as (seed, trace), in
+            seed, scenario, controller order (``traces`` are seed 0's).
+        seed_failures: Those of them that diverged, as (seed, failure).
     """
 
     experiment: Experiment
@@ -79,18 +84,27 @@ class SuiteResult:
     workers: int = 1
     executor: Any = field(default=None, repr=False)
     warnings: list[str] = field(default_factory=list)
+    seeded: list[tuple[int, Trace]] = field(default_factory=list)
+    seed_failures: list[tuple[int, RunFailure]] = field(default_factory=list)
 
     @property
     def records(self) -> list[dict]:
         """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`),
         each with its run's ``status`` (ok / flagged / diverged) and ``flags``
         (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds, each run
-        judged against its controller's design: :attr:`designs`)."""
+        judged against its controller's design: :attr:`designs`). With ``seeds = N`` > 1
+        each record has its ``seed``, and the seeded scenarios' mean and 95 % interval
+        rows follow each joint's seeds (:mod:`gtctlc.output.seed_stats`)."""
         from gtctlc.output.health import records_with_health
         from gtctlc.study.designs import run_designs
 
-        return records_with_health(self.traces, self.experiment.config.health,
-                                   run_designs(self.experiment, self.traces, self.designs))
+        records = records_with_health(self.traces, self.experiment.config.health,
+                                      run_designs(self.experiment, self.traces, self.designs))
+        if not self.seeded:
+            return records
+        from gtctlc.study.seeds import with_seed_records
+
+        return with_seed_records(self, records)
 
     @cached_property
     def designs(self) -> dict[str, ControllerDesign]:
@@ -102,10 +116,13 @@ class SuiteResult:
 
     @property
     def table(self):
-        """The metric records as a pandas DataFrame indexed by scenario, controller, joint."""
+        """The metric records as a pandas DataFrame indexed by scenario, controller, joint
+        (and seed, with ``seeds = N`` > 1)."""
         import pandas as pd
 
-        return pd.DataFrame(self.records).set_index(["scenario", "controller", "joint"])
+        records = self.records
+        index = ["scenario", "controller", "joint"] + (["seed"] if self.seeded else [])
+        return pd.DataFrame(records).set_index(index)
 
     @property
     def families(self) -> dict[str, str]:
@@ -272,7 +289,8 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
     if executor is None:
         workers = serial_if_unguarded(workers, "run_suite")
     result = SuiteResult(exp, workers=workers, executor=executor)
-    progress = Progress(len(scenarios) * len(names), quiet=quiet)
+    progress = Progress((len(scenarios) + len(seeded_runs(exp.config, scenarios)))
+                        * len(names), quiet=quiet)
     t_start = time.perf_counter()
     try:
         if workers == 1:
@@ -290,15 +308,15 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
 
 def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
                        controllers: Sequence[str] | None = None) -> None:
-    """Refuse a suite whose traces (one per scenario × controller, all held until the
-    run folder is written) would need more than
+    """Refuse a suite whose traces (one per scenario × controller, and per seed of the
+    seeded scenarios, all held until the run folder is written) would need more than
     :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
 
     Raises:
         ConfigError: as :func:`~gtctlc.sim.settings.check_trace_memory` says.
     """
     scenarios, names = _selection(exp, scenarios, controllers)
-    runs = len(scenarios) * len(names)
+    runs = (len(scenarios) + len(seeded_runs(exp.config, scenarios))) * len(names)
     check_trace_memory(exp.settings, exp.robot.nv, runs, f"a suite of {runs} runs")
 
 
@@ -328,14 +346,23 @@ def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteR
     first, second = plan(exp.config, scenarios, names)
     runs: Runs = {}
     run_batches(exp, first, runs, progress)
+    power = None
     if "disturbance" in scenarios:
         noise, result.signal_power = disturbance_for(exp, runs)
         result.disturbance = noise
         second = with_noise(second, noise)
-    run_batches(exp, second, runs, progress)
+        d = exp.config.scenarios.disturbance
+        power = noise_power(result.signal_power, d.power_fraction, d.sample_time)
+    run_batches(exp, second + seed_plan(exp.config, scenarios, names, power), runs, progress)
     for s in scenarios:
         for n in names:
             tr, failure = runs[(s, n)]
             result.traces.append(tr)
             if failure is not None:
                 result.failures.append(failure)
+    for s, k in seeded_runs(exp.config, scenarios):
+        for n in names:
+            tr, failure = runs[(s, n, k)]
+            result.seeded.append((k, tr))
+            if failure is not None:
+                result.seed_failures.append((k, failure))

@@ -29,9 +29,11 @@ from gtctlc.study.experiment import Experiment, RunFailure, run_batch
 from gtctlc.study.progress import Progress
 
 __all__ = ["Runs", "SuiteBatch", "plan", "run_on", "run_serially", "run_suite_batch",
-           "with_noise"]
+           "seed_plan", "with_noise"]
 
-Runs = dict[tuple[str, str], tuple[Trace, RunFailure | None]]
+#: Each run's (trace, failure or None), by (scenario, controller), or (scenario, controller,
+#: seed) for seed k ≥ 1.
+Runs = dict[tuple, tuple[Trace, RunFailure | None]]
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,10 @@ class SuiteBatch:
         scenarios: The scenarios, one member each.
         disturbance: The scenario-2 noise (N+1, n) [N·m], for a ``disturbance`` member.
         counted: The runs are the suite's (False: the signal run the suite did not ask for).
+        seeds: The seed of each member (``seeds = N``; empty: all seed 0). A member of
+            seed k ≥ 1 runs on seed k's plant, or seed k's noise at ``noise_power``
+            (drawn where it runs, :mod:`gtctlc.study.seeds`).
+        noise_power: The scenario-2 noise power per joint [N²·m²·s], for seeds k ≥ 1.
     """
 
     config: Config
@@ -51,16 +57,29 @@ class SuiteBatch:
     scenarios: tuple[str, ...]
     disturbance: np.ndarray | None = None
     counted: bool = True
+    seeds: tuple[int, ...] = ()
+    noise_power: tuple[float, ...] | None = None
 
 
 def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
     """Simulate one batch: (trace, failure or None) per scenario, in order."""
     ctrl = exp.controller(batch.controller)
     k = len(batch.scenarios)
+    seeds = batch.seeds or (0,) * k
     return list(run_batch(exp, [ctrl] * k, batch.scenarios,
-                          [exp.plant(s) for s in batch.scenarios],
-                          [batch.disturbance if s == "disturbance" else None
-                           for s in batch.scenarios]))
+                          [exp.plant(s, seed) for s, seed in zip(batch.scenarios, seeds,
+                                                                  strict=True)],
+                          [_noise(exp, batch, seed) if s == "disturbance" else None
+                           for s, seed in zip(batch.scenarios, seeds, strict=True)]))
+
+
+def _noise(exp: Experiment, batch: SuiteBatch, seed: int) -> np.ndarray | None:
+    """A disturbance member's noise: the batch's (seed 0), or seed k's, drawn here."""
+    if seed == 0:
+        return batch.disturbance
+    from gtctlc.study.seeds import noise_seed
+
+    return exp.noise(batch.noise_power, noise_seed(exp.config.seed, seed))
 
 
 def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
@@ -118,10 +137,27 @@ def with_noise(batches: list[SuiteBatch], noise: np.ndarray) -> list[SuiteBatch]
     return [dataclasses.replace(b, disturbance=noise) for b in batches]
 
 
+def seed_plan(cfg: Config, scenarios: list[str], names: list[str],
+              noise_power: np.ndarray | None) -> list[SuiteBatch]:
+    """With ``seeds = N`` > 1: one batch per controller (the costliest first) of its runs
+    on seeds 1 … N − 1 (:func:`gtctlc.study.seeds.seeded_runs`)."""
+    from gtctlc.study.seeds import seeded_runs
+
+    runs = seeded_runs(cfg, scenarios)
+    if not runs:
+        return []
+    power = None if noise_power is None else tuple(float(x) for x in noise_power)
+    by_cost = sorted(names, key=lambda n: -family(cfg.controller(n).type).cost)
+    return [SuiteBatch(cfg, n, tuple(s for s, _ in runs), seeds=tuple(k for _, k in runs),
+                       noise_power=power) for n in by_cost]
+
+
 def _file(batch: SuiteBatch, outcomes: list[tuple[Trace, RunFailure | None]], runs: Runs,
           progress: Progress) -> None:
-    for scenario, outcome in zip(batch.scenarios, outcomes, strict=True):
-        runs[(scenario, batch.controller)] = outcome
+    seeds = batch.seeds or (0,) * len(batch.scenarios)
+    for scenario, seed, outcome in zip(batch.scenarios, seeds, outcomes, strict=True):
+        runs[(scenario, batch.controller) + ((seed,) if seed else ())] = outcome
         if batch.counted:
-            progress.step(outcome[1] is None, label=f"{scenario}/{batch.controller}",
+            label = f"{scenario}/{batch.controller}" + (f"/seed {seed}" if seed else "")
+            progress.step(outcome[1] is None, label=label,
                           note="diverged" if outcome[1] else "ok")

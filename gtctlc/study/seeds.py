@@ -1,0 +1,115 @@
+"""``seeds = N``: N noise realisations and N model-error plants for a suite.
+
+Seed 0 is today's suite exactly: the noise drawn from ``default_rng(config.seed)`` and
+the configured model-error plant. Seed k ≥ 1 draws from its own stream,
+``SeedSequence(config.seed, spawn_key=(SEEDS_STREAM, k))``, spawned into a noise stream
+and a plant stream (so that the noise of seed k is the same whatever N and whichever
+plant it meets, and a shorter run sees its first samples, as for seed 0):
+
+* **noise** k: the band-limited white noise of scenario 2 at the same power (the signal is
+  measured once), drawn from the noise stream;
+* **plant** k: the configured model error with each deviation from the nominal scaled by
+  its own factor u ~ U[1 − s, 1 + s], s = ``scenarios.model_error.seed_spread`` (0.5):
+  mass_scale_j = 1 + (m_j − 1)·u, inertia_scale_j = 1 + (i_j − 1)·u' (when the config
+  gives inertia scales; otherwise they follow the mass), payload_mass = p·u''. The draws
+  are always 2n + 1 uniforms in that order. Every plant has the same kind of error as the
+  configured one (the same links heavier, the same payload), of another size; a joint the
+  config leaves at 1 stays at 1.
+
+The step scenario is deterministic (nominal plant, no noise): it runs once, as seed 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gtctlc.checks import joint_vector
+from gtctlc.config import Config
+from gtctlc.errors import ConfigError
+
+if TYPE_CHECKING:
+    from gtctlc.study.suite import SuiteResult
+
+__all__ = ["SEEDED_SCENARIOS", "SEEDS_STREAM", "PlantScales", "noise_seed", "plant_scales",
+           "seeded_runs", "with_seed_records"]
+
+#: The first entry of seed k's spawn key: a stream apart from the sweep's plants
+#: (whose keys are (i,)).
+SEEDS_STREAM = 23
+#: The scenarios with a random draw: one run per seed each.
+SEEDED_SCENARIOS = ("disturbance", "model_error")
+
+
+@dataclass(frozen=True)
+class PlantScales:
+    """One model-error plant's perturbation.
+
+    Attributes:
+        mass_scale: Factor on each link body's mass, one per joint.
+        inertia_scale: Factor on each link's inertia, one per joint, or None (= mass).
+        payload_mass: Payload [kg].
+    """
+
+    mass_scale: list[float]
+    inertia_scale: list[float] | None
+    payload_mass: float
+
+
+def _streams(seed: int, k: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
+    root = np.random.SeedSequence(seed, spawn_key=(SEEDS_STREAM, k))
+    noise, plant = root.spawn(2)
+    return noise, plant
+
+
+def noise_seed(seed: int, k: int) -> int | np.random.SeedSequence:
+    """What seeds seed k's noise: the config's seed itself for k = 0 (today's noise), else
+    seed k's noise stream (``numpy.random.default_rng`` takes either)."""
+    return seed if k == 0 else _streams(seed, k)[0]
+
+
+def plant_scales(cfg: Config, n: int, k: int) -> PlantScales:
+    """The model-error perturbation of seed k on an arm of n joints (module docstring).
+
+    Raises:
+        ConfigError: a scale vector of the wrong length.
+    """
+    me = cfg.scenarios.model_error
+    mass = joint_vector(me.mass_scale, n, "scenarios.model_error.mass_scale",
+                        error=ConfigError)
+    inertia = (None if me.inertia_scale is None else joint_vector(
+        me.inertia_scale, n, "scenarios.model_error.inertia_scale", error=ConfigError))
+    if k == 0:
+        return PlantScales(mass.tolist(), None if inertia is None else inertia.tolist(),
+                           float(me.payload_mass))
+    s = me.seed_spread
+    u = np.random.default_rng(_streams(cfg.seed, k)[1]).uniform(1 - s, 1 + s, 2 * n + 1)
+    return PlantScales((1 + (mass - 1) * u[:n]).tolist(),
+                       None if inertia is None else (1 + (inertia - 1) * u[n:2 * n]).tolist(),
+                       float(me.payload_mass * u[2 * n]))
+
+
+def seeded_runs(cfg: Config, scenarios: list[str]) -> list[tuple[str, int]]:
+    """The (scenario, seed) runs each controller adds for seeds 1 … N − 1."""
+    return [(s, k) for k in range(1, cfg.seeds) for s in SEEDED_SCENARIOS if s in scenarios]
+
+
+def with_seed_records(result: SuiteResult, base: list[dict]) -> list[dict]:
+    """Seed 0's records (``base``), every other seed's (each judged with seed 0's
+    undisturbed step as the twin of its offset check), and the seeded scenarios' mean and
+    95 % interval rows (:func:`gtctlc.output.seed_stats.seeded_records`)."""
+    from gtctlc.output.health import records_with_health
+    from gtctlc.output.seed_stats import seeded_records
+    from gtctlc.study.designs import run_designs
+
+    exp = result.experiment
+    twins = [t for t in result.traces if t.scenario not in SEEDED_SCENARIOS]
+    by_seed = {}
+    for k in dict.fromkeys(k for k, _ in result.seeded):
+        traces = twins + [t for kk, t in result.seeded if kk == k]
+        records = records_with_health(traces, exp.config.health,
+                                      run_designs(exp, traces, result.designs))
+        by_seed[k] = [r for r in records if r["scenario"] in SEEDED_SCENARIOS]
+    return seeded_records(base, by_seed)

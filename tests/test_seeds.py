@@ -1,0 +1,167 @@
+"""seeds = N (gtctlc.study.seeds): seed 0 is today's suite bit for bit, seed k ≥ 1 its own
+noise and model-error plant, drawn as documented; the CLI's --seeds and the tables."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from gtctlc.cli import main
+from gtctlc.config import load_config, parse_config
+from gtctlc.errors import ConfigError
+from gtctlc.study.seeds import noise_seed, plant_scales
+from gtctlc.study.suite import run_suite
+
+pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
+
+SCENARIOS = ["step", "disturbance", "model_error"]
+
+
+@pytest.fixture(scope="module")
+def one_and_three():
+    cfg = load_config("paper").with_duration(1.0).with_controllers(["CTC", "FSMC"])
+    one = run_suite(cfg, scenarios=SCENARIOS, workers=1)
+    three = run_suite(dataclasses.replace(cfg, seeds=3), scenarios=SCENARIOS, workers=1)
+    return one, three
+
+
+def test_one_seed_is_the_default_and_seed_0_is_todays_suite(one_and_three):
+    one, three = one_and_three
+    assert load_config("paper").seeds == 1 and one.seeded == []
+    assert all("seed" not in r for r in one.records)
+    for a, b in zip(one.traces, three.traces, strict=True):
+        assert (a.scenario, a.controller) == (b.scenario, b.controller)
+        for key in ("q", "v", "tau_cmd", "tau_dist"):
+            np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+    seed0 = [{k: v for k, v in r.items() if k != "seed"} for r in three.records
+             if r.get("seed") == 0]
+    assert seed0 == one.records  # the same numbers, bit for bit
+
+
+def test_seed_k_has_its_own_noise_and_plant(one_and_three):
+    one, three = one_and_three
+    assert [(k, t.scenario, t.controller) for k, t in three.seeded] == [
+        (k, s, c) for k in (1, 2) for s in ("disturbance", "model_error") for c in ("CTC", "FSMC")]
+    noise = {k: t.tau_dist for k, t in three.seeded if t.scenario == "disturbance"}
+    assert not np.array_equal(noise[1], noise[2])
+    assert not np.array_equal(noise[1], one.disturbance)
+    exp = three.experiment
+    d = exp.config.scenarios.disturbance
+    power = d.power_fraction * one.signal_power * d.sample_time
+    np.testing.assert_array_equal(noise[1], exp.noise(power, noise_seed(exp.config.seed, 1)))
+    for k, t in three.seeded:  # every controller of a seed meets the same noise
+        if t.scenario == "disturbance":
+            np.testing.assert_array_equal(t.tau_dist, noise[k])
+    ctc = {k: t.q for k, t in three.seeded if (t.scenario, t.controller) ==
+           ("model_error", "CTC")}
+    assert not np.array_equal(ctc[1], ctc[2])
+
+
+def test_the_noise_of_a_seed_does_not_depend_on_the_horizon():
+    cfg = load_config("paper")
+    exp_short = run_suite(cfg.with_duration(0.5), scenarios=["disturbance"],
+                          controllers=["CTC"], workers=1).experiment
+    long = exp_short.noise([1.0, 2.0, 3.0], noise_seed(cfg.seed, 2))
+    shorter = dataclasses.replace(exp_short, settings=dataclasses.replace(
+        exp_short.settings, duration=0.2)).noise([1.0, 2.0, 3.0], noise_seed(cfg.seed, 2))
+    np.testing.assert_array_equal(shorter, long[:shorter.shape[0]])
+
+
+def test_plant_scales_keep_the_kind_of_error_and_vary_its_size():
+    """paper.toml: mass ×(1, 1.2, 1.2), payload 2 kg; seed k ≥ 1: 1 + 0.2·u, 2·u'' with
+    u in [0.5, 1.5]; joint 1's 1 stays 1; seed 0 is the configured error."""
+    cfg = load_config("paper")
+    assert plant_scales(cfg, 3, 0).mass_scale == [1.0, 1.2, 1.2]
+    assert plant_scales(cfg, 3, 0).payload_mass == 2.0
+    draws = [plant_scales(cfg, 3, k) for k in range(1, 200)]
+    mass = np.array([d.mass_scale for d in draws])
+    assert np.all(mass[:, 0] == 1.0)
+    ratio = (mass[:, 1:] - 1) / 0.2
+    assert ratio.min() >= 0.5 and ratio.max() <= 1.5 and ratio.std() > 0.25
+    assert abs(ratio.mean() - 1) < 0.05  # uniform on [0.5, 1.5]: mean 1, std 0.289
+    payload = np.array([d.payload_mass for d in draws]) / 2.0
+    assert payload.min() >= 0.5 and payload.max() <= 1.5
+    assert all(d.inertia_scale is None for d in draws)  # inertia follows the mass
+    assert plant_scales(cfg, 3, 7) == plant_scales(dataclasses.replace(cfg, seeds=9), 3, 7)
+    spread0 = dataclasses.replace(cfg, scenarios=dataclasses.replace(
+        cfg.scenarios, model_error=dataclasses.replace(cfg.scenarios.model_error,
+                                                       seed_spread=0.0)))
+    assert plant_scales(spread0, 3, 5) == plant_scales(cfg, 3, 0)
+
+
+def test_seed_k_plant_is_built_with_its_scales():
+    from gtctlc.study.experiment import build_experiment
+
+    exp = build_experiment(load_config("paper"))
+    nominal, plant = exp.robot.model, exp.plant("model_error", 4).model
+    scales = plant_scales(exp.config, 3, 4)
+    link3 = nominal.inertias[3].mass  # joint 3's body also carries the 2·u'' kg payload
+    assert plant.inertias[2].mass == pytest.approx(nominal.inertias[2].mass
+                                                   * scales.mass_scale[1], rel=1e-12)
+    assert plant.inertias[3].mass == pytest.approx(link3 * scales.mass_scale[2]
+                                                   + scales.payload_mass, rel=1e-12)
+
+
+def test_the_aggregates_of_a_suite(one_and_three):
+    _, three = one_and_three
+    records = three.records
+    rows = [r for r in records if (r["scenario"], r["controller"], r["joint"]) ==
+            ("disturbance", "CTC", "joint2")]
+    assert [r["seed"] for r in rows] == [0, 1, 2, "mean", "ci95_low", "ci95_high"]
+    from scipy import stats
+
+    x = [r["rms_error_rad"] for r in rows[:3]]
+    assert rows[3]["rms_error_rad"] == pytest.approx(np.mean(x), rel=1e-14)
+    lo, hi = stats.t.interval(0.95, 2, loc=np.mean(x), scale=stats.sem(x))
+    assert (rows[4]["rms_error_rad"], rows[5]["rms_error_rad"]) == pytest.approx((lo, hi))
+    assert [r["seed"] for r in records if r["scenario"] == "step"] == [0] * 6
+    assert three.table.index.names == ["scenario", "controller", "joint", "seed"]
+
+
+def test_seeds_through_the_cli(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "paper", "--duration", "0.5", "--seeds", "3", "--controllers",
+                 "CTC", "--quiet", "--no-figures", "--no-animations", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.count("Over 3 seeds, each metric's mean [95 % interval, Student t]") == 2
+    # 7 runs: the step, 3 × disturbance, 3 × model error (0.5 s is too short to settle)
+    assert ("Run health: 3 ok, 4 flagged (step/CTC: unsettled; model_error/CTC: unsettled; "
+            "model_error/CTC seed") in text
+    assert all(len(line) <= 100 for line in text.splitlines())
+    records = json.loads((out / "metrics.json").read_text())
+    assert len(records) == 3 * (1 + 2 * 6)  # step; 3 seeds + 3 aggregates, twice
+    assert "\nseeds = 3\n" in (out / "config.toml").read_text()
+    assert (out / "traces" / "model_error-CTC-seed2.npz").is_file()
+    report = (out / "report.html").read_text()
+    assert "3 seeds: noise realisations and model-error plants" in report
+    assert "mean [95 % interval of the mean, Student t]" in report
+    with pytest.raises(SystemExit) as bad:  # argparse: one line, status 2
+        main(["run", "paper", "--seeds", "0", "--out", str(tmp_path / "x")])
+    assert bad.value.code == 2 and "argument --seeds: '0' must be ≥ 1" in \
+        capsys.readouterr().err
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"seeds": 0}, r"seeds = 0: expected an integer ≥ 1"),
+    ({"seeds": 2.5}, r"seeds = 2.5: expected an integer"),
+    ({"scenarios": {"model_error": {"seed_spread": 1.5}}},
+     r"scenarios.model_error.seed_spread = 1.5: expected a share in \[0, 1\]"),
+])
+def test_bad_seeds_are_config_errors(data, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_config({"robot": {"urdf": "puma560_3dof.urdf"}, **data})
+
+
+def test_seeds_on_worker_processes_equal_the_serial_suite(one_and_three, processes):
+    _, three = one_and_three
+    cfg = dataclasses.replace(three.experiment.config, seeds=3)
+    parallel = run_suite(cfg, scenarios=SCENARIOS, executor=processes)
+    assert len(parallel.seeded) == len(three.seeded)
+    for (ka, a), (kb, b) in zip(parallel.seeded, three.seeded, strict=True):
+        assert (ka, a.scenario, a.controller) == (kb, b.scenario, b.controller)
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.tau_dist, b.tau_dist)
+    assert parallel.records == three.records
