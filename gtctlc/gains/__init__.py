@@ -21,13 +21,16 @@ R8  caps: FSMC min(λ·|step|, the scale at which its velocity gain is 4·λ·M_
     CTLC L₀;
 R9  fast mode: k·control_dt·(M⁻¹)_jj ≤ 0.5 and control_dt·λ_max(M⁻¹K) ≤ 0.5 at home and
     goal, k the law's velocity gain near the surface; else the law is softened (k lowered,
-    the scale raised) and a :class:`~gtctlc.errors.GainSofteningWarning` says where, the
-    new predicted offset, and the control_dt that would need no softening
-    (:mod:`.fast_mode`);
+    the scale raised) and a :class:`~gtctlc.errors.GainSofteningWarning` says where, what
+    it costs (the new predicted offset; for FSMC/GTFSMC the damping), and the control_dt
+    that would need no softening (:mod:`.fast_mode`); softening keeps R8: FSMC/GTFSMC's λ
+    is lowered to k/(4·M_jj) where the softened k falls below 4·λ·M_jj (a config's own λ
+    is kept, and the warning gives the ζ < 1 it leaves);
 R10 GT*: alpha_input_scale = |S₀(0)| (GTFSMC λ·|step|, GTCTLC L₀).
 
 Explicit numbers in a config win, gain by gain, and the rules read them (a given λ sets
-the input scale rule). :func:`~gtctlc.gains.auto.auto_gains` applies the rules to a
+the input scale rule). :mod:`.design` says what a controller's gains were designed to give
+(overshoot, static offset, softening): run health's yardstick. :func:`~gtctlc.gains.auto.auto_gains` applies the rules to a
 config; ``gtctlc config show`` prints every derived number with its rule line.
 """
 

@@ -13,7 +13,8 @@ family          rules
 CTC             R1–R2 K_p = ω²; R3 K_v = 2ζ√K_p
 SMC             R4 λ = ω, φ = λ·|step|, K = λ·φ·M_jj
 FSMC, GTFSMC    λ = ω; R5 os = margin·τ_max/(F_SAT + K/os), K = switching_ratio·os;
-                R7–R9 input_scale; φ = input_scale; R10 (GTFSMC) ais = λ·|step|
+                R7–R9 input_scale; φ = input_scale; R10 (GTFSMC) ais = λ·|step|; where
+                R9 softens k below R8's 4·λ·M_jj, λ lowered to k/(4·M_jj), all again
 CTLC, GTCTLC    K_p, K_v as CTC; R6 os = (ceiling·τ_max − L₀)/F_SAT, L₀ = M̂_jj·K_p·|step|;
                 R7–R9 input_scale [N·m]; R10 (GTCTLC) ais = L₀
 =============== =========================================================================

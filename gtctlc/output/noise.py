@@ -53,12 +53,13 @@ def noise_html(result: SuiteResult) -> str:
     if not rows:
         return ""
     d = result.experiment.config.scenarios.disturbance
-    what = ("its torque's variance" if d.power_of == "variance"
-            else "its torque's mean square, the constant part (gravity's) included")
+    what = ("variance" if d.power_of == "variance"
+            else "mean square, the constant part (gravity's) included")
     return (f"<p>The noise: a Gaussian sample every {d.sample_time * 1e3:g} ms, held, of "
-            f"variance {d.power_fraction:g} × P_signal, P_signal being {html.escape(what)} "
-            f"in the undisturbed step of {html.escape(d.signal_controller)} "
-            f"(power_of = \"{html.escape(d.power_of)}\"); σ = √({d.power_fraction:g}·P_signal) "
+            f"variance {d.power_fraction:g} × P_signal, P_signal being the "
+            f"{html.escape(what)}, of {html.escape(d.signal_controller)}'s torque in its "
+            f"undisturbed step (power_of = \"{html.escape(d.power_of)}\"); "
+            f"σ = √({d.power_fraction:g}·P_signal) "
             "per joint, beside the standard deviation of the realisation these runs saw "
             "and σ as a share of the joint's effort limit.</p>"
             + table(rows, list(NOISE_COLUMNS)))
