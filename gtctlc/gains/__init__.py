@@ -30,8 +30,9 @@ R10 GT*: alpha_input_scale = |S₀(0)| (GTFSMC λ·|step|, GTCTLC L₀).
 
 Explicit numbers in a config win, gain by gain, and the rules read them (a given λ sets
 the input scale rule). :mod:`.design` says what a controller's gains were designed to give
-(overshoot, static offset, softening): run health's yardstick. :func:`~gtctlc.gains.auto.auto_gains` applies the rules to a
-config; ``gtctlc config show`` prints every derived number with its rule line.
+(overshoot, static offset, softening): run health's yardstick.
+:func:`~gtctlc.gains.auto.auto_gains` applies the rules to a config; ``gtctlc config
+show`` prints every derived number with its rule line.
 """
 
 from gtctlc.gains.rules import GainRules
