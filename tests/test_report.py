@@ -73,10 +73,16 @@ def test_sections_come_in_the_papers_order_each_with_its_figure_and_animation(pa
         assert f"src='figures/{scenario}.png'" in text
         assert text.count(f"href='animations/{scenario}.html'") == 2  # the still and a link
         assert "<svg" in text and all(f">{c}</text>" in text for c in CONTROLLERS)
-        (summary,) = Tables(text).tables
+        summary, *more = Tables(text).tables
         assert summary[0] == ["controller", "overshoot [%]", "rise [s]", "settling [s]",
                               "e_ss [rad]", "RMS [rad]", "worst joint", "health"]
         assert [row[0] for row in summary[1:]] == list(CONTROLLERS)
+        if scenario == "disturbance":  # and the noise's size per joint (test_noise)
+            (noise,) = more
+            assert noise[0][:3] == ["joint", "P_signal [N²·m²]", "noise std σ [N·m]"]
+            assert [row[0] for row in noise[1:]] == ["joint1", "joint2", "joint3"]
+        else:
+            assert more == []
 
 
 def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):

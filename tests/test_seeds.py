@@ -130,7 +130,8 @@ def test_seeds_through_the_cli(tmp_path, capsys):
     # 7 runs: the step, 3 × disturbance, 3 × model error (0.5 s is too short to settle)
     assert ("Run health: 3 ok, 4 flagged (step/CTC: unsettled; model_error/CTC: unsettled; "
             "model_error/CTC seed") in text
-    assert all(len(line) <= 100 for line in text.splitlines())
+    assert all(len(line) <= 100 for line in text.splitlines()
+               if not line.startswith("Results in "))  # the pytest folder's path is long
     records = json.loads((out / "metrics.json").read_text())
     assert len(records) == 3 * (1 + 2 * 6)  # step; 3 seeds + 3 aggregates, twice
     assert "\nseeds = 3\n" in (out / "config.toml").read_text()
@@ -165,3 +166,12 @@ def test_seeds_on_worker_processes_equal_the_serial_suite(one_and_three, process
         np.testing.assert_array_equal(a.q, b.q)
         np.testing.assert_array_equal(a.tau_dist, b.tau_dist)
     assert parallel.records == three.records
+
+
+def test_jupyter_shows_the_means_of_a_seeded_scenario(one_and_three):
+    import re
+
+    _, three = one_and_three
+    page = three._repr_html_()
+    rows = re.findall(r"<tr class='[a-z]+'><td class='text'>([A-Z]+)</td>", page)
+    assert rows == ["CTC", "FSMC"] * 3  # one row per controller and scenario, not per seed

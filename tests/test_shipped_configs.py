@@ -49,8 +49,9 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
           "peak_torque_nm", "effort", "chattering", "torque_tv_per_s", "saturation_pct")
 
 
-#: Flags a short run may raise: 0.3 s is too short for a step to settle.
-SHORT_RUN_FLAGS = {"unsettled"}
+#: Flags a short run may raise: 0.3 s is too short for a step to settle; and the fuzzy
+#: laws' automatic gains are softened at a cost on these arms whatever the horizon.
+SHORT_RUN_FLAGS = {"unsettled", "softened"}
 
 
 def _check_records(result, scenarios, n_joints, allowed=SHORT_RUN_FLAGS):

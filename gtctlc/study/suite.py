@@ -150,9 +150,10 @@ class SuiteResult:
         import html
 
         from gtctlc.output.html import table
+        from gtctlc.output.seed_stats import summary_records
         from gtctlc.output.summary import scenario_summary, summary_columns
 
-        records = self.records
+        records = summary_records(self.records)  # with seeds: the seeded scenarios' means
         parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
                  f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
                  f"{len(self.failures)} diverged</p>"]
