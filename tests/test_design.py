@@ -147,6 +147,11 @@ def test_a_disturbed_run_is_checked_against_its_undisturbed_twin():
     assert records_with_health([dist], designs=runs)[0]["flags"] == []
     moving = step_trace(q=np.clip(t / 2.2, 0.0, 1.0))  # never settles: no rest, no check
     assert records_with_health([moving, dist], designs=runs)[1]["flags"] == []
+    # a model-error run (an undisturbed step too, on another plant) is not the twin
+    perturbed = step_trace(q=np.clip(t / 2.2, 0.0, 1.0), scenario="model_error")
+    runs[("model_error", "X")] = RunDesign(design(0.0, 0.0), nominal=False)
+    out = records_with_health([twin, dist, perturbed], designs=runs)
+    assert [r["flags"] for r in out] == [[], ["offset"], ["unsettled"]]
 
 
 # ---------------------------------------------------------------- designs, by family

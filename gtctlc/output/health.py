@@ -287,8 +287,8 @@ def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None
     runs = [(trace, trace_metrics(trace), designs.get((trace.scenario, trace.controller)))
             for trace in traces]
     rest = {trace.controller: at_rest_by(trace, records, run, cfg)
-            for trace, records, run in runs
-            if run is not None and _undisturbed(trace) and _step_reference(trace)}
+            for trace, records, run in runs if run is not None and run.nominal
+            and _undisturbed(trace) and _step_reference(trace)}
     out = []
     for trace, records, run in runs:
         status, flags = run_health(trace, [r["settling_time_s"] for r in records], cfg)
