@@ -86,11 +86,17 @@ def test_sections_come_in_the_papers_order_each_with_its_figure_and_animation(pa
         assert f"src='figures/{scenario}.png'" in text
         assert text.count(f"href='animations/{scenario}.html'") == 2  # the still and a link
         assert "<svg" in text and all(f">{c}</text>" in text for c in CONTROLLERS)
-        (summary,) = Tables(text).tables
+        summary, *more = Tables(text).tables
         assert summary[0] == ["controller", *HEADINGS[scenario], "health"]
         assert [row[0] for row in summary[1:]] == list(CONTROLLERS)
         for row in summary[1:]:  # each number names the joint it is the worst on
             assert all(re.fullmatch(r"(0|—|-?[0-9.e+-]+ \(joint[123]\))", v) for v in row[1:-1])
+        if scenario == "disturbance":  # and the noise's size per joint (test_noise)
+            (noise,) = more
+            assert noise[0][:3] == ["joint", "P_signal [N²·m²]", "noise std σ [N·m]"]
+            assert [row[0] for row in noise[1:]] == ["joint1", "joint2", "joint3"]
+        else:
+            assert more == []
 
 
 def test_the_full_table_scrolls_inside_its_box_with_units(paper_run):
@@ -152,8 +158,11 @@ def test_console_summary_per_scenario_in_lines_of_at_most_100(paper_run):
         end = next(k for k in range(i + 1, len(out)) if k in heads or
                    out[k].startswith("Run health"))
         blocks = "\n".join(out[i + 1:end]).strip("\n").split("\n\n")
-        seen = []
+        seen, noise = [], []
         for block in map(str.splitlines, blocks):  # columns wrapped at 100 characters
+            if block[0].startswith("The noise's std σ per joint: "):  # after its summary
+                noise.append(block)
+                continue
             assert block[0].split("  ")[0] == "controller"
             seen += [h for h in HEADINGS[scenario] if h.split(" [")[0] in block[0]]
             rows = block[-len(CONTROLLERS):]
@@ -162,6 +171,7 @@ def test_console_summary_per_scenario_in_lines_of_at_most_100(paper_run):
                 for v in re.findall(r"(\S+) \(j[123]\)", r):
                     assert len(re.sub(r"[-.]|e.*", "", v).lstrip("0")) <= 4, v
         assert seen == HEADINGS[scenario]
+        assert len(noise) == (scenario == "disturbance")
         assert {r.split()[-1] for r in rows} <= {"ok", "flagged", "diverged"}
     assert not any(line.startswith("| scenario |") for line in out)  # the full table: files
 

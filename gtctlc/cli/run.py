@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 
-from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
+from gtctlc.cli.options import (
+    add_config,
+    add_out,
+    add_workers,
+    csv_list,
+    pos_int,
+    positive_float,
+)
 
-__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "claim_lines", "print_tables", "register"]
+__all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "claim_lines", "print_tables", "register",
+           "short_warning"]
 
 #: The console summary's longest line [characters].
 CONSOLE_WIDTH = 100
@@ -36,6 +45,10 @@ def register(subparsers) -> None:
                    help="comma-separated controller names (default: all in the config)")
     p.add_argument("--scenarios", metavar="A,B", type=csv_list,
                    help="comma-separated scenarios (default: those enabled in the config)")
+    p.add_argument("--seeds", metavar="N", type=pos_int,
+                   help="N noise realisations and N model-error plants (seed 0 the "
+                        "configured ones), each metric with its mean and 95 %% interval "
+                        "(default: the config's seeds, 1)")
     add_workers(p, "local processes for the simulations and figures (default: serial for "
                    "suites simulating < 30 s, else 2 or the usable CPUs if fewer; results "
                    "are identical)")
@@ -52,8 +65,36 @@ def register(subparsers) -> None:
     p.set_defaults(handler=run)
 
 
+def short_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning on the console of ``gtctlc run``: one line of at most
+    :data:`CONSOLE_WIDTH` characters, pointing to the run folder's warnings.txt, which
+    keeps it in full; in full when it is shown because the run is failing (no run folder
+    will keep it)."""
+    text = " ".join(str(message).split())
+    head, tail = "gtctlc: warning: ", " (see warnings.txt)"
+    if sys.exc_info()[0] is not None:
+        return f"{head}{text}\n"
+    text = getattr(message, "short", None) or text  # the warning's own summary, if any
+    room = CONSOLE_WIDTH - len(head) - len(tail)
+    if len(text) > room:
+        text = text[:room - 1].rsplit(" ", 1)[0].rstrip(" ,;:(") + "…"
+    return f"{head}{text}{tail}\n"
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the suite, print the tables, write the run folder."""
+    """Run the suite, print the tables, write the run folder (each warning on one short
+    line, in full in the folder's warnings.txt)."""
+    import warnings
+
+    shown = warnings.formatwarning
+    warnings.formatwarning = short_warning
+    try:
+        return _run(args)
+    finally:
+        warnings.formatwarning = shown
+
+
+def _run(args: argparse.Namespace) -> int:
     from gtctlc.config import load_config
     from gtctlc.output.health import run_statuses
     from gtctlc.output.runfolder import default_run_folder
@@ -64,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
         cfg = cfg.with_duration(args.duration)
     if args.per_run_animations:
         cfg = replace(cfg, output=replace(cfg.output, per_run_animations=True))
+    if args.seeds is not None:
+        cfg = replace(cfg, seeds=args.seeds)
     out = args.out or default_run_folder(cfg.name)
     t0 = time.perf_counter()
     result, folder = run_and_write(
@@ -123,14 +166,21 @@ def print_tables(result) -> None:
     import textwrap
 
     from gtctlc.output.health import health_line
+    from gtctlc.output.noise import noise_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
+    from gtctlc.output.seed_stats import interval_text, summary_records
     from gtctlc.output.summary import summary_text
 
     records = result.records
     for scenario in scenario_order(result.scenarios()):
         print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each metric on the "
               "controller's worst joint (jk):")
-        print(summary_text(records, scenario, CONSOLE_WIDTH))
+        print(summary_text(summary_records(records), scenario, CONSOLE_WIDTH))
+        if interval_text(records, scenario):
+            print(interval_text(records, scenario, CONSOLE_WIDTH))
+        if scenario == "disturbance" and noise_line(result):
+            print(textwrap.fill(noise_line(result), CONSOLE_WIDTH, subsequent_indent="  ")
+                  + "\n")
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))
     print("Every metric of every joint: metrics.md (also .csv, .json, report.html).\n")
     if is_paper_config(result.experiment.config):
@@ -141,3 +191,6 @@ def print_tables(result) -> None:
         print()
     for f in result.failures:
         print(textwrap.fill(f"diverged: {f.message}", CONSOLE_WIDTH, subsequent_indent="  "))
+    for k, f in result.seed_failures:
+        print(textwrap.fill(f"diverged (seed {k}): {f.message}", CONSOLE_WIDTH,
+                            subsequent_indent="  "))

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
+from gtctlc.checks import integer
+from gtctlc.config.health import HealthConfig
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.sim.settings import SimulationSettings
@@ -142,11 +144,11 @@ class DisturbanceScenario:
     Like Simulink's Band-Limited White Noise block: a new Gaussian sample every
     ``sample_time`` T_s, held in between, with variance = noise power / T_s. The noise
     power is chosen so that the noise's variance is ``power_fraction`` times "the
-    signal's power", defined here as the mean-square applied torque of each joint in the
-    undisturbed step run of ``signal_controller`` (a per-joint value [N²·m²]); i.e. the
-    Simulink power parameter is power_fraction · P_signal · T_s.
+    signal's power" P_signal of each joint's applied torque in the undisturbed step run
+    of ``signal_controller`` (a per-joint value [N²·m²]), as ``power_of`` defines it: its
+    variance (the default) or its mean square (the constant part, gravity's, included);
+    i.e. the Simulink power parameter is power_fraction · P_signal · T_s.
 
-    Attributes:
     The signal is measured once per config, over the config's own horizon
     (:attr:`Config.horizon`), never over a ``--duration`` override: a shorter run sees the
     first samples of the same noise. A run folder's config.toml carries the power it
@@ -159,6 +161,11 @@ class DisturbanceScenario:
         signal_controller: Controller whose undisturbed torque defines the signal.
         signal_power: P_signal per joint [N²·m²], used as given instead of measured
             (None: measure it).
+        power_of: What P_signal is: ``"variance"`` (default) or ``"mean_square"``
+            (:data:`gtctlc.sim.disturbance.POWER_OF`). The variance is the default
+            because it measures what the controller does: the mean square also counts
+            the constant torque of the goal pose (gravity), so that the same step would
+            get a larger noise on a more heavily loaded pose.
     """
 
     enabled: bool = True
@@ -166,6 +173,7 @@ class DisturbanceScenario:
     sample_time: float = 0.01
     signal_controller: str = "CTC"
     signal_power: PerJoint | None = None
+    power_of: str = "variance"
 
 
 @dataclass(frozen=True)
@@ -179,6 +187,10 @@ class ModelErrorScenario:
         payload_mass: Payload mass [kg] (0: none).
         payload_frame: Frame the payload is attached to.
         payload_offset: Payload COM in that frame [m].
+        seed_spread: With ``seeds = N`` > 1, plant k ≥ 1 multiplies each deviation from
+            the nominal (mass_scale − 1 and inertia_scale − 1 per joint, payload_mass) by
+            its own factor drawn uniformly in [1 − seed_spread, 1 + seed_spread]: the
+            same kind of error, of another size (:mod:`gtctlc.study.seeds`).
     """
 
     enabled: bool = True
@@ -187,6 +199,7 @@ class ModelErrorScenario:
     payload_mass: float = 0.0
     payload_frame: str | None = None
     payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    seed_spread: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -232,46 +245,6 @@ class OutputConfig:
 
 
 @dataclass(frozen=True)
-class HealthConfig:
-    """Thresholds of the run-health flags (:mod:`gtctlc.output.health` defines each).
-
-    Attributes:
-        window: Span of the windows that the shares below are taken over [s].
-        saturated_pct: ``saturated`` when |τ_cmd| exceeds the effort limit on more than
-            this share [%] of the samples of some window.
-        chattering_share: ``chattering`` when more than this share of the post-transient
-            samples reverse the torque increment by more than ``chattering_step_pct``.
-        chattering_step_pct: A reversal counts when |Δτ| exceeds this share [%] of the
-            effort limit.
-        over_velocity: Check ``over_velocity`` at all.
-        over_velocity_factor: ``over_velocity`` when the peak |q̇| exceeds this multiple
-            of the URDF velocity limit ...
-        over_velocity_pct: ... or |q̇| exceeds the limit on more than this share [%] of
-            the samples of some window.
-    """
-
-    window: float = 2.0
-    saturated_pct: float = 5.0
-    chattering_share: float = 0.10
-    chattering_step_pct: float = 1.0
-    over_velocity: bool = True
-    over_velocity_factor: float = 5.0
-    over_velocity_pct: float = 50.0
-
-    def __post_init__(self) -> None:
-        for name in ("window", "over_velocity_factor"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected > 0")
-        for name in ("saturated_pct", "chattering_step_pct", "over_velocity_pct"):
-            if not 0 <= getattr(self, name) <= 100:
-                raise ConfigError(f"health.{name} = {getattr(self, name)}: expected a share "
-                                  "in [0, 100] %")
-        if not 0 <= self.chattering_share <= 1:
-            raise ConfigError(f"health.chattering_share = {self.chattering_share}: expected "
-                              "a share in [0, 1]")
-
-
-@dataclass(frozen=True)
 class Config:
     """A whole experiment.
 
@@ -279,6 +252,10 @@ class Config:
         name: Short name (used in run folder names).
         description: Free text.
         seed: Seed of every random draw (disturbance noise, Monte Carlo).
+        seeds: Realisations of a suite's random scenarios (default 1): N noise
+            realisations of ``disturbance`` and N model-error plants, seed 0 the
+            configured ones (:mod:`gtctlc.study.seeds`), every metric then with its mean
+            and 95 % interval over them (:mod:`gtctlc.output.seed_stats`).
         paper_experiment: The config declares itself the paper's experiment (paper.toml
             does): only then are its step runs judged against the paper's claims
             (:mod:`gtctlc.output.comparison`).
@@ -302,6 +279,7 @@ class Config:
     name: str = "unnamed"
     description: str = ""
     seed: int = 0
+    seeds: int = 1
     paper_experiment: bool = False
     robot: RobotConfig = field(default_factory=RobotConfig)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
@@ -314,6 +292,9 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
     source: str | None = None
     own_duration: float | None = None
+
+    def __post_init__(self) -> None:
+        integer(self.seeds, "seeds", error=ConfigError, minimum=1)
 
     @property
     def horizon(self) -> float:
@@ -366,6 +347,7 @@ class Config:
             "name": self.name,
             "description": self.description,
             "seed": self.seed,
+            "seeds": self.seeds,
             "paper_experiment": self.paper_experiment,
             "robot": _plain(self.robot),
             "simulation": _plain(self.simulation),

@@ -13,7 +13,8 @@ family          rules
 CTC             R1–R2 K_p = ω²; R3 K_v = 2ζ√K_p
 SMC             R4 λ = ω, φ = λ·|step|, K = λ·φ·M_jj
 FSMC, GTFSMC    λ = ω; R5 os = margin·τ_max/(F_SAT + K/os), K = switching_ratio·os;
-                R7–R9 input_scale; φ = input_scale; R10 (GTFSMC) ais = λ·|step|
+                R7–R9 input_scale; φ = input_scale; R10 (GTFSMC) ais = λ·|step|; where
+                R9 softens k below R8's 4·λ·M_jj, λ lowered to k/(4·M_jj), all again
 CTLC, GTCTLC    K_p, K_v as CTC; R6 os = (ceiling·τ_max − L₀)/F_SAT, L₀ = M̂_jj·K_p·|step|;
                 R7–R9 input_scale [N·m]; R10 (GTCTLC) ais = L₀
 =============== =========================================================================
@@ -32,7 +33,15 @@ from gtctlc.errors import GainError
 from gtctlc.gains.bandwidth import Bandwidth, bandwidth, damping, zeta
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.laws import FuzzyShape, LinearLaw, SlidingLaw, scalar
-from gtctlc.gains.notes import fmt, offset_line, scale_rule, softening_note
+from gtctlc.gains.notes import (
+    fmt,
+    linear_damping,
+    offset_cost,
+    offset_line,
+    scale_rule,
+    sliding_damping,
+    softening_note,
+)
 from gtctlc.gains.rules import GainRules
 from gtctlc.gains.scales import ScaleChoice, choose_scales, predict
 
@@ -47,8 +56,13 @@ class AutoGains:
         gains: Derived value per gain key (the keys its config does not give).
         rules: Per derived key, the rule that produced it, with its numbers.
         offsets: Predicted static offset at the coupled rest point [rad] (model-free laws).
+        step: |step_j| [rad] the offsets are a share of.
         offset_text: The offsets in words (rad and % of the step).
         notes: One line per softened fast mode (also issued as a warning).
+        softened: The joints whose fast mode R9 softened.
+        costs: What the softening costs the design: ``"offset"`` (predicted offsets
+            beyond the target), ``"bandwidth"`` (λ lowered to keep R8), ``"damping"``
+            (R8 not kept); none: softened at no cost, or not softened.
         defaults: Per key the rules read but leave to the controller's own default (CTLC's
             M̂), what that default is, with its numbers.
     """
@@ -57,8 +71,24 @@ class AutoGains:
     rules: dict[str, str] = field(default_factory=dict)
     defaults: dict[str, str] = field(default_factory=dict)
     offsets: np.ndarray | None = None
+    step: np.ndarray | None = None
     offset_text: str = ""
     notes: list[str] = field(default_factory=list)
+    softened: tuple[str, ...] = ()
+    costs: tuple[str, ...] = ()
+
+    @property
+    def summary(self) -> str:
+        """The softening in a few words, for a console line: ``softened (R9): offsets to
+        14.8 %, λ lowered`` (the largest offset in % of the step)."""
+        if not self.softened:
+            return ""
+        words = []
+        if "offset" in self.costs and self.offsets is not None and self.step is not None:
+            words.append(f"offsets to {100 * np.max(np.abs(self.offsets) / self.step):.3g} %")
+        words += [{"bandwidth": "λ lowered", "damping": "ζ < 1"}[c]
+                  for c in self.costs if c != "offset"]
+        return "softened (R9): " + ", ".join(words) if words else "softened (R9) at no cost"
 
     def lines(self) -> list[str]:
         """What ``gtctlc config show`` prints: each derived gain's rule, the offsets, the
@@ -162,9 +192,49 @@ def _smc(given, ctx: Context) -> AutoGains:
 
 
 def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
+    """FSMC/GTFSMC; where R9 softens a joint below R8's k ≥ damping_factor·λ·M_jj, λ is
+    lowered there to k/(damping_factor·M_jj) and the rules run again (R8 kept), unless
+    the config gives λ (then the note says the damping R8 loses)."""
+    out, choice = _sliding_at(given, ctx, tuned, None)
+    lam = _given(given, "lam", ctx.facts.n)
+    if lam is None:
+        lam = out.gains["lam"]
+        for _ in range(MAX_DAMPING_ROUNDS):  # λ only falls: R8 holds when it stops
+            room = choice.fast.k / (ctx.rules.damping_factor * ctx.facts.inertia_diag)
+            low = choice.fast.softened & (room < lam * (1 - 1e-9))
+            if not low.any():
+                break
+            out, choice = _sliding_at(given, ctx, tuned, np.where(low, room, lam))
+            lam = out.gains["lam"]
+    if out.notes:
+        text, costs = sliding_damping(choice, lam, ctx.bandwidth.omega, ctx.facts, ctx.rules)
+        out.notes[-1] += text
+        out.costs += costs
+    return out
+
+
+#: Rounds of "lower λ where the softened law breaks R8, derive again" at most.
+MAX_DAMPING_ROUNDS = 6
+
+
+def _sliding_at(given, ctx: Context, tuned: bool, lam_kept: np.ndarray | None
+                ) -> tuple[AutoGains, ScaleChoice]:
+    """The sliding laws' rules with λ = ω, or λ lowered to ``lam_kept`` (R8 after R9)."""
     out, f, r = AutoGains(), ctx.facts, ctx.rules
-    lam = _pick(out, given, "lam", ctx, lambda: ctx.bandwidth.omega,
-                lambda: "λ = ω, CTC's bandwidth (R1–R2)")
+    omega = ctx.bandwidth.omega
+    lam_value = omega if lam_kept is None else lam_kept
+    lowered = np.zeros(f.n, dtype=bool) if lam_kept is None else lam_kept < omega
+
+    def lam_rule() -> str:
+        text = "λ = ω, CTC's bandwidth (R1–R2)"
+        if lowered.any():
+            text += (f"; lowered on {', '.join(np.asarray(f.joint_names)[lowered])} from "
+                     f"{fmt(omega[lowered])} to {fmt(lam_value[lowered])} rad/s = "
+                     f"k/({r.damping_factor:g}·M_jj), k the softened slope (R9): the "
+                     "linearised law stays critically damped (R8)")
+        return text
+
+    lam = _pick(out, given, "lam", ctx, lambda: lam_value, lam_rule)
     os_ = _pick(out, given, "output_scale", ctx,
                 lambda: r.torque_margin * f.effort_limits / (ctx.shape.plateau
                                                              + r.switching_ratio),
@@ -191,7 +261,7 @@ def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
     if phi is None:
         out.put("phi", choice.scales, "φ = input_scale: the boundary layer and the rule "
                                       "base saturate together")
-    return out
+    return out, choice
 
 
 def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
@@ -217,6 +287,8 @@ def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
                       ctx.alpha_of if tuned else None, None if ais is None else ais[j])
             for j in range(f.n)]
     _scales(out, given, laws, l0, ctx, cap_text="L₀: the rule base covers the initial L (R8)")
+    if out.notes:
+        out.notes[-1] += linear_damping(ctx.rules)
     return out
 
 
@@ -240,10 +312,12 @@ def _scales(out: AutoGains, given, laws, caps, ctx: Context, cap_text: str) -> S
     if fixed is None:
         out.put("input_scale", choice.scales,
                 scale_rule(choice, f, r, laws[0].unit, cap_text))
-    out.offsets = choice.offsets
+    out.offsets, out.step = choice.offsets, f.step
     out.offset_text = offset_line(choice.offsets, f)
     if choice.fast.softened.any():
         out.notes.append(softening_note(choice, f, r))
+        out.softened = tuple(np.asarray(f.joint_names)[choice.fast.softened].tolist())
+        out.costs = offset_cost(choice, f, r)
     return choice
 
 

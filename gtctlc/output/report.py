@@ -5,9 +5,10 @@ scenarios in the paper's order (step, disturbance, model error), each with a sum
 (one row per controller: the metrics of what the scenario is about, each on its worst
 joint and naming it, and its health; :mod:`gtctlc.output.summary`), its figure, and a
 still of its animation linking to it; then the paper's
-claims beside ours (for the paper's config only), the runs that diverged, every metric
-of every joint in a table that scrolls inside its own box, what each metric means with
-its unit, and the files. Nothing is wider than the window.
+claims beside ours (for the paper's config only), the runs that diverged, every warning
+of the run in full (as warnings.txt), every metric of every joint in a table that scrolls
+inside its own box, what each metric means with its unit, and the files. Nothing is
+wider than the window.
 """
 
 from __future__ import annotations
@@ -66,14 +67,18 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
     order = scenario_order(result.scenarios())
     if not is_paper_config(result.experiment.config):
         comparison = []
-    parts = [_intro(result, records), _contents(order, bool(comparison))]
+    parts = [_intro(result, records), _contents(order, bool(comparison), bool(result.warnings))]
     for i, scenario in enumerate(order, 1):
         parts.append(_scenario(result, records, folder, scenario, i))
     if comparison:
         parts.append(_comparison(comparison))
-    if result.failures:
+    if result.failures or result.seed_failures:
         parts.append("<h2 id='diverged'>Runs that diverged</h2><ul>" + "".join(
-            f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "</ul>")
+            f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "".join(
+            f"<li>seed {k}: {html.escape(f.message)}</li>" for k, f in result.seed_failures)
+            + "</ul>")
+    if result.warnings:
+        parts.append(_warnings(result.warnings))
     parts += [_every_metric(records), _definitions(records), _files(folder)]
     return page(f"gtctlc run: {result.experiment.config.name}", parts)
 
@@ -84,18 +89,22 @@ def _intro(result: SuiteResult, records: list[dict]) -> str:
     esc = html.escape
     cfg, robot = result.experiment.config, result.experiment.robot
     sim = cfg.simulation
+    seeds = (f" ({cfg.seeds} seeds: noise realisations and model-error plants)"
+             if result.seeded else "")
     return (f"<p>{esc(cfg.description)}</p>"
             f"<p>Arm <b>{esc(robot.name)}</b> ({robot.nv} joints: "
             f"{esc(', '.join(robot.joint_names))}); {sim.duration:g} s per run, control every "
-            f"{sim.control_dt * 1e3:g} ms; seed {cfg.seed}. Controllers: "
+            f"{sim.control_dt * 1e3:g} ms; seed {cfg.seed}{seeds}. Controllers: "
             f"{esc(', '.join(result.controllers()))}.</p>"
             f"<p><b>{esc(health_line(records))}</b></p>")
 
 
-def _contents(order: list[str], comparison: bool) -> str:
+def _contents(order: list[str], comparison: bool, warned: bool = False) -> str:
     links = [(f"#{s}", f"{i}. {SCENARIO_HEADINGS.get(s, s)}") for i, s in enumerate(order, 1)]
     if comparison:
         links.append(("#paper", "the paper's claims"))
+    if warned:
+        links.append(("#warnings", "warnings"))
     links += [("#metrics", "every metric"), ("#definitions", "what the metrics mean"),
               ("#files", "files")]
     return "<p class='muted'>" + " · ".join(
@@ -106,6 +115,7 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
     from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.output.seed_stats import interval_html, summary_records
     from gtctlc.output.summary import summary_html
 
     esc = html.escape
@@ -115,7 +125,11 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
              "controller: each metric on its worst joint, named in brackets (the largest; "
              "a steady-state error largest in magnitude, with its sign)."
              f"{esc(SCENARIO_NOTES.get(scenario, ''))}</p>",
-             summary_html(records, scenario)]
+             summary_html(summary_records(records), scenario), interval_html(records, scenario)]
+    if scenario == "disturbance":
+        from gtctlc.output.noise import noise_html
+
+        parts.append(noise_html(result))
     png = folder / "figures" / f"{scenario}.png"
     if png.is_file():
         svg = png.with_suffix(".svg")
@@ -156,11 +170,20 @@ def _comparison(comparison: list[dict]) -> str:
             + table(rows, keys, scroll=True))
 
 
+def _warnings(texts: list[str]) -> str:
+    """Every warning of the run in full, as warnings.txt keeps them."""
+    return ("<h2 id='warnings'>Warnings</h2><p>Every warning of the run, in full "
+            "(<a href='warnings.txt'>warnings.txt</a>; the console shows each on one "
+            "line):</p><ul>" + "".join(f"<li>{html.escape(t)}</li>" for t in texts)
+            + "</ul>")
+
+
 def _every_metric(records: list[dict]) -> str:
     from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
     from gtctlc.output.summary import RESOLUTION
 
     cols: list[Column | str] = ["scenario", "controller", "joint"]
+    cols += ["seed"] if any("seed" in r for r in records) else []
     cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
              for k in (*METRIC_KEYS, *PAIRED_KEYS) if any(k in r for r in records)]
     cols += ["status", "flags"]
@@ -199,8 +222,8 @@ def _definitions(records: list[dict]) -> str:
 
 
 def _files(folder: Path) -> str:
-    names = ["config.toml", "comparison.md", "failures.json", "versions.json",
-             "manifest.json"]
+    names = ["config.toml", "comparison.md", "failures.json", "warnings.txt",
+             "versions.json", "manifest.json"]
     if (folder / "traces").is_dir():
         names.append("traces/")
     return "<h2 id='files'>Files</h2><p>" + " · ".join(

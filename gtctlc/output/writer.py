@@ -7,13 +7,16 @@
     comparison.json/.md  the paper's claims beside ours, per controller: reproduced, not
                          reproduced or n/a, and why (only for the paper's experiment)
     failures.json        runs that diverged (time, joint, message)
+    warnings.txt         every warning of the run, in full, one per line (the console
+                         shows each as one short line pointing here)
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
     videos/*.mp4, .gif   with output.video: the same comparisons as video, rendered
                          offline (:mod:`gtctlc.output.videos`)
     traces/*.npz         every trace, zlib-compressed and lossless (tau left out when it
-                         is tau_cmd), .csv too with output.trace_csv; the shared noise
+                         is tau_cmd), .csv too with output.trace_csv; the shared noise;
+                         with seeds = N, seed k's runs as <scenario>-<controller>-seed<k>
     config.toml          the config as it ran: every gain resolved, only the scenarios
                          and controllers that ran (plus the disturbance's signal one),
                          the disturbance's signal_power as measured
@@ -44,8 +47,9 @@ from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.study.experiment import resolved_config
 from gtctlc.study.suite import SuiteResult
+from gtctlc.study.warning_log import merged, recorded
 
-__all__ = ["run_and_write", "write_contents", "write_run"]
+__all__ = ["run_and_write", "warnings_text", "write_contents", "write_run"]
 
 
 def _versions(result: SuiteResult) -> dict:
@@ -70,20 +74,31 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
     (folder / "comparison.md").write_text(comparison_markdown(comparison))
     (folder / "failures.json").write_text(json.dumps(
-        [f.__dict__ for f in result.failures], indent=1) + "\n")
+        [f.__dict__ for f in result.failures]
+        + [{**f.__dict__, "seed": k} for k, f in result.seed_failures], indent=1) + "\n")
     (folder / "config.toml").write_text(resolved_config(
         result.experiment, result.scenarios(), result.controllers(),
         result.signal_power).to_toml())
     (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
 
 
+def warnings_text(texts: Sequence[str]) -> str:
+    """warnings.txt: how many, then each warning's full text on a line of its own."""
+    if not texts:
+        return "No warnings.\n"
+    head = f"{len(texts)} warning{'s' if len(texts) != 1 else ''}, in full, one per line:"
+    return "\n\n".join([head, *texts]) + "\n"
+
+
 def _save_traces(result: SuiteResult, folder: Path, csv: bool) -> None:
     """Every trace as compressed .npz (lossless; and .csv if asked), and the shared noise."""
     folder.mkdir()
-    for tr in result.traces:
-        tr.save_npz(folder / f"{tr.scenario}-{tr.controller}.npz")
+    named = [(f"{tr.scenario}-{tr.controller}", tr) for tr in result.traces]
+    named += [(f"{tr.scenario}-{tr.controller}-seed{k}", tr) for k, tr in result.seeded]
+    for stem, tr in named:
+        tr.save_npz(folder / f"{stem}.npz")
         if csv:
-            tr.to_csv(folder / f"{tr.scenario}-{tr.controller}.csv")
+            tr.to_csv(folder / f"{stem}.csv")
     if result.disturbance is not None and result.signal_power is not None:
         np.savez_compressed(folder / "disturbance.npz", tau_dist=result.disturbance,
                             signal_power=result.signal_power)
@@ -146,8 +161,9 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     comparison = result.comparison()
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
+    during: list[str] = []
     try:
-        with ThreadPoolExecutor(1) as background:
+        with ThreadPoolExecutor(1) as background, recorded(during):
             # Figures on worker processes (when the suite used them) while this process
             # writes the tables, traces and animations; otherwise here, after them.
             drawing = (background.submit(_figures, result, folder, progress)
@@ -160,8 +176,10 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
                 result.timings["figures"] = _figures(result, folder, progress)
             if out.video:
                 _videos(result, folder, quiet)
-            (folder / "report.html").write_text(report_html(result, folder, comparison))
-            progress.step(label="report.html")
+        result.warnings = merged(result.warnings, during)  # writing's too (matplotlib …)
+        (folder / "warnings.txt").write_text(warnings_text(result.warnings))
+        (folder / "report.html").write_text(report_html(result, folder, comparison))
+        progress.step(label="report.html")
     finally:
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
@@ -252,11 +270,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     from gtctlc.study.main_guard import serial_if_unguarded
     from gtctlc.study.suite import run_suite, suite_workers
 
-    workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
-                                  "run_and_write")
+    log: list[str] = []
+    with recorded(log):
+        workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
+                                      "run_and_write")
     manifest: dict = {}
     with staged_run_folder(dest, force=force, command=command,
-                           manifest_extra=manifest) as folder:
+                           manifest_extra=manifest) as folder, recorded(log):
         pool_cm = (ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1
                    else nullcontext())
         with pool_cm as pool:
@@ -266,6 +286,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             _check_drawable(exp, animations)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
+            result.warnings = merged(log, result.warnings)
             if before_writing is not None:
                 before_writing(result)
             t_start = time.perf_counter()

@@ -21,24 +21,34 @@ import time
 from collections.abc import Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
-from gtctlc.study.experiment import (
-    WORKER_MODULES,
-    Experiment,
-    RunFailure,
-    build_experiment,
-    disturbance_for,
-)
+from gtctlc.study.experiment import WORKER_MODULES, Experiment, RunFailure, build_experiment
 from gtctlc.study.main_guard import serial_if_unguarded
+from gtctlc.study.noise import disturbance_for
 from gtctlc.study.progress import Progress
-from gtctlc.study.suite_runs import Runs, needs_twins, plan, run_on, run_serially, with_noise
+from gtctlc.study.seeds import seeded_runs
+from gtctlc.study.suite_runs import (
+    Runs,
+    needs_twins,
+    plan,
+    run_on,
+    run_serially,
+    seed_plan,
+    with_noise,
+)
+from gtctlc.study.warning_log import merged, recorded
+
+if TYPE_CHECKING:
+    from gtctlc.gains.design import ControllerDesign
 
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "check_suite_memory", "run_suite",
            "suite_workers"]
@@ -64,6 +74,11 @@ class SuiteResult:
         timings: Wall time per phase [s].
         workers: Local processes the simulations ran on (as many draw the figures).
         executor: The caller's executor the suite ran on, if any (figures reuse it).
+        warnings: Every warning of the run in full (building the experiment included),
+            once each: the run folder's warnings.txt.
+        seeded: With ``seeds = N`` > 1, the runs of seeds 1 … N − 1 as (seed, trace), in
+            seed, scenario, controller order (``traces`` are seed 0's).
+        seed_failures: Those of them that diverged, as (seed, failure).
     """
 
     experiment: Experiment
@@ -75,27 +90,37 @@ class SuiteResult:
     timings: dict[str, float] = field(default_factory=dict)
     workers: int = 1
     executor: Any = field(default=None, repr=False)
+    warnings: list[str] = field(default_factory=list)
+    seeded: list[tuple[int, Trace]] = field(default_factory=list)
+    seed_failures: list[tuple[int, RunFailure]] = field(default_factory=list)
     _evidence: dict | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def records(self) -> list[dict]:
-        """Metric records: scenario × controller × joint (see :mod:`gtctlc.output.metrics`),
-        with the metrics against each run's undisturbed twin (:mod:`gtctlc.output.pairs`:
-        the disturbance's effect, the model error's degradation) and each run's ``status``
-        (ok / flagged / diverged) and ``flags`` (:mod:`gtctlc.output.health`, the config's
-        ``[health]`` thresholds)."""
-        from gtctlc.output.health import records_with_health
-        from gtctlc.output.pairs import with_pairs
+        """Metric records: scenario × controller × joint, with each run's metrics against
+        its undisturbed twin, its ``status`` and ``flags``, and with ``seeds = N`` > 1 each
+        seed's and their mean and 95 % interval rows (:mod:`gtctlc.study.records`)."""
+        from gtctlc.study.records import suite_records
 
-        return with_pairs(records_with_health(self.traces, self.experiment.config.health),
-                          self.traces, self.twins)
+        return suite_records(self)
+
+    @cached_property
+    def designs(self) -> dict[str, ControllerDesign]:
+        """Each controller's design on the nominal arm (:mod:`gtctlc.gains.design`): the
+        yardstick of the ``overshoot``, ``offset`` and ``softened`` flags."""
+        from gtctlc.study.designs import controller_designs
+
+        return controller_designs(self.experiment)
 
     @property
     def table(self):
-        """The metric records as a pandas DataFrame indexed by scenario, controller, joint."""
+        """The metric records as a pandas DataFrame indexed by scenario, controller, joint
+        (and seed, with ``seeds = N`` > 1)."""
         import pandas as pd
 
-        return pd.DataFrame(self.records).set_index(["scenario", "controller", "joint"])
+        records = self.records
+        index = ["scenario", "controller", "joint"] + (["seed"] if self.seeded else [])
+        return pd.DataFrame(records).set_index(index)
 
     @property
     def families(self) -> dict[str, str]:
@@ -119,15 +144,17 @@ class SuiteResult:
         computed from them (:func:`gtctlc.output.comparison.compare_with_paper`,
         controllers taken by family); [] unless the config declares itself the paper's
         experiment (``paper_experiment = true``). The evidence the whys cite is
-        :meth:`evidence`'s."""
+        :meth:`evidence`'s. With ``seeds = N`` > 1 the claims are judged on seed 0, the
+        configured noise and plant (the paper's experiment)."""
         from gtctlc.output.comparison import compare_with_paper
+        from gtctlc.output.seed_stats import configured_records
         from gtctlc.sim.reference import Step
 
         cfg = self.experiment.config
         if not cfg.paper_experiment:
             return []
         ref = self.experiment.reference
-        return compare_with_paper(self.records, families=self.families,
+        return compare_with_paper(configured_records(self.records), families=self.families,
                                   reference_kind=cfg.reference.kind,
                                   evidence=self.evidence(), references=self.sign_switching,
                                   step_size=ref.amplitude if isinstance(ref, Step) else 1.0)
@@ -147,9 +174,10 @@ class SuiteResult:
         Jupyter shows this result; ``result.table`` has every metric and joint."""
         import html
 
+        from gtctlc.output.seed_stats import summary_records
         from gtctlc.output.summary import summary_html
 
-        records = self.records
+        records = summary_records(self.records)  # with seeds: the seeded scenarios' means
         parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
                  f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
                  f"{len(self.failures)} diverged</p>"]
@@ -259,8 +287,20 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
 
     Returns:
         The SuiteResult. Diverged runs are recorded in ``failures`` with their traces
-        truncated, and do not stop the suite.
+        truncated, and do not stop the suite. Its ``warnings`` keep every warning of the
+        run in full (they are also issued as usual).
     """
+    log: list[str] = []
+    with recorded(log):
+        result = _suite(cfg, scenarios, controllers, quiet, workers, executor)
+    result.warnings = merged(result.experiment.warnings, log)
+    return result
+
+
+def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
+           controllers: Sequence[str] | None, quiet: bool, workers: int | None,
+           executor) -> SuiteResult:
+    """run_suite's work, its warnings recorded by the caller."""
     from gtctlc.study.executors import ProcessExecutor
 
     exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
@@ -273,7 +313,8 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
     if executor is None:
         workers = serial_if_unguarded(workers, "run_suite")
     result = SuiteResult(exp, workers=workers, executor=executor)
-    progress = Progress(len(scenarios) * len(names), quiet=quiet)
+    progress = Progress((len(scenarios) + len(seeded_runs(exp.config, scenarios)))
+                        * len(names), quiet=quiet)
     t_start = time.perf_counter()
     try:
         if workers == 1:
@@ -291,15 +332,17 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
 
 def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
                        controllers: Sequence[str] | None = None) -> None:
-    """Refuse a suite whose traces (one per scenario × controller, and the step twins of a
-    suite without the step, all held until the run folder is written) would need more than
+    """Refuse a suite whose traces (one per scenario × controller, the step twins of a
+    suite without the step, and per seed of the seeded scenarios, all held until the run
+    folder is written) would need more than
     :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
 
     Raises:
         ConfigError: as :func:`~gtctlc.sim.settings.check_trace_memory` says.
     """
     scenarios, names = _selection(exp, scenarios, controllers)
-    runs = (len(scenarios) + needs_twins(scenarios)) * len(names)
+    runs = (len(scenarios) + needs_twins(scenarios)
+            + len(seeded_runs(exp.config, scenarios))) * len(names)
     check_trace_memory(exp.settings, exp.robot.nv, runs, f"a suite of {runs} runs")
 
 
@@ -329,11 +372,14 @@ def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteR
     first, second = plan(exp.config, scenarios, names)
     runs: Runs = {}
     run_batches(exp, first, runs, progress)
+    power = None
     if "disturbance" in scenarios:
         noise, result.signal_power = disturbance_for(exp, runs)
         result.disturbance = noise
         second = with_noise(second, noise)
-    run_batches(exp, second, runs, progress)
+        d = exp.config.scenarios.disturbance
+        power = noise_power(result.signal_power, d.power_fraction, d.sample_time)
+    run_batches(exp, second + seed_plan(exp.config, scenarios, names, power), runs, progress)
     for s in scenarios:
         for n in names:
             tr, failure = runs[(s, n)]
@@ -342,3 +388,9 @@ def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteR
                 result.failures.append(failure)
     if needs_twins(scenarios):  # the step runs the disturbance and model error pair with
         result.twins = [runs[("step", n)][0] for n in names if ("step", n) in runs]
+    for s, k in seeded_runs(exp.config, scenarios):
+        for n in names:
+            tr, failure = runs[(s, n, k)]
+            result.seeded.append((k, tr))
+            if failure is not None:
+                result.seed_failures.append((k, failure))
