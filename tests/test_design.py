@@ -199,7 +199,8 @@ def test_the_issues_so101_cases_are_flagged():
     by > 300 % on the gripper (M⁻¹ couples its S to the arm's: 0 % in the decoupled
     design), flagged overshoot; under the noise CTC ends far off (e_ss, the mean e over
     the last 5 %, by hand, > 0.02 + 0.01 rad), flagged offset, its undisturbed step ok;
-    the fuzzy laws are softened at a cost."""
+    the fuzzy laws are softened at a cost. A suite of the disturbance alone judges CTC
+    the same, against the step it runs as the twin."""
     from gtctlc.study.suite import run_suite
 
     cfg = parse_config({"robot": {"example_robot_data": "so101"},
@@ -219,3 +220,7 @@ def test_the_issues_so101_cases_are_flagged():
     assert np.max(e_ss) > 0.03
     assert status[("disturbance", "CTC")] == ["offset"]
     assert "softened" in status[("step", "FSMC")]
+    # without the step in the suite, its twin (run for the pairs) is the offset's rest
+    alone = run_suite(cfg, scenarios=["disturbance"], controllers=["CTC"], workers=1)
+    assert alone.records == [r for r in result.records
+                             if (r["scenario"], r["controller"]) == ("disturbance", "CTC")]

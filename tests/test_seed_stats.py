@@ -9,14 +9,17 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from gtctlc.output.html import Column
 from gtctlc.output.seed_stats import (
     AGGREGATES,
-    interval_rows,
-    interval_text,
+    configured_records,
+    seed_count,
     seeded_records,
+    seeds_note,
     summary_records,
     t_interval,
 )
+from gtctlc.output.summary import scenario_summary, summary_cell, summary_text
 
 
 def test_t_interval_by_hand_and_against_scipy():
@@ -43,8 +46,9 @@ def test_t_interval_skips_what_is_not_finite():
 def _rec(scenario, controller, joint, os_, status="ok", flags=()):
     return {"scenario": scenario, "controller": controller, "joint": joint,
             "overshoot_pct": os_, "rise_time_s": 0.4, "settling_time_s": 1.0,
-            "steady_state_error_rad": -os_ / 100, "rms_error_rad": 0.3, "status": status,
-            "flags": list(flags)}
+            "steady_state_error_rad": -os_ / 100, "rms_error_rad": 0.3,
+            "dist_rms_rad": os_ / 1000, "delta_steady_state_error_rad": -os_ / 100,
+            "status": status, "flags": list(flags)}
 
 
 def test_seeded_records_group_each_joint_with_its_aggregates():
@@ -70,15 +74,49 @@ def test_seeded_records_group_each_joint_with_its_aggregates():
     assert summary_records(base) == base  # one seed: the records themselves
 
 
-def test_interval_rows_on_the_summarys_worst_joint():
-    base = [_rec("disturbance", "A", "j1", 5.0), _rec("disturbance", "A", "j2", 1.0)]
-    by_seed = {1: [_rec("disturbance", "A", "j1", 7.0), _rec("disturbance", "A", "j2", 20.0)]}
-    [row] = interval_rows(seeded_records(base, by_seed), "disturbance")
-    # mean overshoot: j1 6, j2 10.5 → j2; e_ss the largest in magnitude: j2's −0.105
-    ref = stats.t.interval(0.95, 1, loc=10.5, scale=stats.sem([1.0, 20.0]))
-    assert row["seeds"] == 2 and row["overshoot_pct"] == pytest.approx((10.5, *ref))
-    assert row["steady_state_error_rad"][0] == pytest.approx(-0.105)
-    text = interval_text(seeded_records(base, by_seed), "disturbance", width=100)
-    assert text.startswith("Over 2 seeds, each metric's mean [95 % interval, Student t]")
+def _fmt(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def test_summary_cells_are_the_mean_and_its_interval_on_the_worst_mean():
+    """Per key, the joint whose mean is worst (the largest; a Δ e_ss the largest in
+    magnitude with its sign), its mean and its Student-t interval from scipy."""
+    base = [_rec("disturbance", "A", "j1", 5.0), _rec("disturbance", "A", "j2", 1.0),
+            _rec("model_error", "A", "j1", 5.0), _rec("model_error", "A", "j2", 1.0)]
+    by_seed = {1: [_rec("disturbance", "A", "j1", 7.0), _rec("disturbance", "A", "j2", 20.0),
+                   _rec("model_error", "A", "j1", 7.0), _rec("model_error", "A", "j2", 20.0)]}
+    records = seeded_records(base, by_seed)
+    assert seed_count(records, "disturbance") == 2 and seed_count(base, "disturbance") == 1
+    # dist RMS means: j1 0.006, j2 0.0105 → j2, over [0.001, 0.020]
+    [row] = scenario_summary(records, "disturbance")
+    lo, hi = stats.t.interval(0.95, 1, loc=0.0105, scale=stats.sem([0.001, 0.020]))
+    assert (row["dist_rms_rad"], row["dist_rms_rad_joint"]) == (pytest.approx(0.0105), "j2")
+    assert row["dist_rms_rad_ci95"] == pytest.approx((lo, hi))
+    cell = summary_cell(row, Column("dist_rms_rad", resolution=1e-9))
+    assert cell == f"{_fmt(0.0105)} [{_fmt(lo)}, {_fmt(hi)}] (j2)"
+    # Δ e_ss means: j1 −0.06, j2 −0.105 → j2, with its sign
+    [row] = scenario_summary(records, "model_error")
+    lo, hi = stats.t.interval(0.95, 1, loc=-0.105, scale=stats.sem([-0.01, -0.20]))
+    assert row["delta_steady_state_error_rad_joint"] == "j2"
+    assert row["delta_steady_state_error_rad"] == pytest.approx(-0.105)
+    assert row["delta_steady_state_error_rad_ci95"] == pytest.approx((lo, hi))
+    # one seed: the cell as ever, no interval
+    [row] = scenario_summary(base, "disturbance")
+    assert "dist_rms_rad_ci95" not in row
+    assert summary_cell(row, Column("dist_rms_rad", resolution=1e-9)) == "0.005 (j1)"
+    # the console's lines stay within their width, the intervals in their cells
+    text = summary_text(records, "disturbance", width=100)
     assert all(len(line) <= 100 for line in text.splitlines())
-    assert interval_rows(base, "disturbance") == [] and interval_text(base, "step") == ""
+    assert f"[{_fmt(stats.t.interval(0.95, 1, loc=0.0105, scale=stats.sem([0.001, 0.020]))[0])}" \
+        in text
+
+
+def test_seeds_note_and_configured_records():
+    base = [_rec("disturbance", "A", "j1", 5.0)]
+    records = seeded_records(base, {1: [_rec("disturbance", "A", "j1", 7.0)],
+                                    2: [_rec("disturbance", "A", "j1", 8.0)]})
+    assert seeds_note(records, "disturbance").startswith("Over 3 seeds (noise realisations")
+    assert "mean [95 % interval of the mean, Student t]" in seeds_note(records, "disturbance")
+    assert seeds_note(base, "disturbance") == "" and seeds_note(records, "step") == ""
+    assert configured_records(records) == [{**base[0], "seed": 0}]
+    assert configured_records(base) == base

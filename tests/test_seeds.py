@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -121,12 +122,65 @@ def test_the_aggregates_of_a_suite(one_and_three):
     assert three.table.index.names == ["scenario", "controller", "joint", "seed"]
 
 
+def test_every_seed_is_paired_with_the_one_step(one_and_three):
+    """Seed k's disturbance run against the controller's undisturbed step (the same,
+    nominal plant): dist RMS, peak and the RMS error after the step's settling time by
+    hand from the traces; seed k's model error (plant k) against the nominal step; the
+    paired keys and the transient chattering aggregated like every metric."""
+    from scipy import stats
+
+    _, three = one_and_three
+    records = three.records
+    step = three.trace("step", "CTC")
+    settling = [r["settling_time_s"] for r in records
+                if (r["scenario"], r["controller"]) == ("step", "CTC")]
+    nominal = {r["joint"]: r for r in records if (r["scenario"], r["controller"]) ==
+               ("step", "CTC")}
+    row = {(r["scenario"], r["joint"], r["seed"]): r for r in records
+           if r["controller"] == "CTC"}
+    for k, tr in three.seeded:
+        if tr.controller != "CTC":
+            continue
+        for j, joint in enumerate(tr.joint_names):
+            r = row[(tr.scenario, joint, k)]
+            if tr.scenario == "disturbance":
+                d = tr.q[:, j] - step.q[:, j]
+                assert r["dist_rms_rad"] == pytest.approx(np.sqrt(np.mean(d**2)), rel=1e-12)
+                assert r["dist_peak_rad"] == pytest.approx(np.max(np.abs(d)), rel=1e-12)
+                after = tr.t - tr.t[0] >= settling[j]
+                assert r["post_transient_rms_rad"] == pytest.approx(
+                    np.sqrt(np.mean(tr.e[after, j] ** 2)), rel=1e-12)
+            else:
+                for key in ("overshoot_pct", "steady_state_error_rad", "rms_error_rad"):
+                    assert r[f"delta_{key}"] == pytest.approx(
+                        r[key] - nominal[joint][key], rel=1e-12, abs=1e-15)
+    for scenario, key in (("disturbance", "dist_rms_rad"), ("disturbance", "dist_peak_rad"),
+                          ("disturbance", "transient_torque_tv_per_s"),
+                          ("model_error", "delta_rms_error_rad"),
+                          ("model_error", "transient_torque_d2_rms")):
+        x = [row[(scenario, "joint2", k)][key] for k in (0, 1, 2)]
+        assert len(set(x)) == 3  # three seeds, three values
+        assert row[(scenario, "joint2", "mean")][key] == pytest.approx(np.mean(x), rel=1e-12)
+        lo, hi = stats.t.interval(0.95, 2, loc=np.mean(x), scale=stats.sem(x))
+        assert (row[(scenario, "joint2", "ci95_low")][key],
+                row[(scenario, "joint2", "ci95_high")][key]) == pytest.approx((lo, hi))
+
+
 def test_seeds_through_the_cli(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "paper", "--duration", "0.5", "--seeds", "3", "--controllers",
                  "CTC", "--quiet", "--no-figures", "--no-animations", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert text.count("Over 3 seeds, each metric's mean [95 % interval, Student t]") == 2
+    assert " ".join(text.split()).count(
+        "Over 3 seeds (noise realisations and model-error plants, seed 0 the configured "
+        "ones; each paired with the one undisturbed step): each cell is the mean [95 % "
+        "interval of the mean, Student t]") == 2
+    # the summary cells: mean [low, high] (joint) on the seeded scenarios, the step's as is
+    lines = text.splitlines()
+    dist = lines[lines.index(next(x for x in lines if x.startswith("Disturbance"))) + 3]
+    assert re.match(r"CTC +(\S+ \[\S+, \S+\] \(j[123]\)( +|$)){2}", dist), dist
+    step = lines[lines.index(next(x for x in lines if x.startswith("Step"))) + 3]
+    assert "[" not in step and re.match(r"CTC +\S+ \(j[123]\) ", step), step
     # 7 runs: the step, 3 × disturbance, 3 × model error (0.5 s is too short to settle)
     assert ("Run health: 3 ok, 4 flagged (step/CTC: unsettled; model_error/CTC: unsettled; "
             "model_error/CTC seed") in text

@@ -168,16 +168,16 @@ def print_tables(result) -> None:
     from gtctlc.output.health import health_line
     from gtctlc.output.noise import noise_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
-    from gtctlc.output.seed_stats import interval_text, summary_records
+    from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_text
 
     records = result.records
     for scenario in scenario_order(result.scenarios()):
         print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each metric on the "
               "controller's worst joint (jk):")
-        print(summary_text(summary_records(records), scenario, CONSOLE_WIDTH))
-        if interval_text(records, scenario):
-            print(interval_text(records, scenario, CONSOLE_WIDTH))
+        print(summary_text(records, scenario, CONSOLE_WIDTH))
+        if seeds_note(records, scenario):
+            print(textwrap.fill(seeds_note(records, scenario), CONSOLE_WIDTH) + "\n")
         if scenario == "disturbance" and noise_line(result):
             print(textwrap.fill(noise_line(result), CONSOLE_WIDTH, subsequent_indent="  ")
                   + "\n")

@@ -40,8 +40,8 @@ operating point (the nominal plant; not under model error):
   checked only where e_ss (the mean over the last 5 %) is a rest: the controller's
   undisturbed step on the nominal arm has settled on every joint before the last 5 %
   begin and moves over them by at most a tenth of the limit (:func:`at_rest_by`; a
-  disturbed run is checked against that twin, and not at all without one in the
-  suite).
+  disturbed run is checked against that twin: the suite's step run, or the step it runs
+  as the twin when it has none, :mod:`gtctlc.study.records`; not at all without one).
 * ``softened``: the rules softened this controller's fast mode (R9) at a cost to its
   design (predicted offsets beyond the target, λ lowered to keep R8, or R8 not kept): on
   every scenario of that controller; the warning (warnings.txt) says where and what it

@@ -115,7 +115,7 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
     from gtctlc.output.animations import SCENARIO_TITLES
-    from gtctlc.output.seed_stats import interval_html, summary_records
+    from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_html
 
     esc = html.escape
@@ -125,7 +125,9 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
              "controller: each metric on its worst joint, named in brackets (the largest; "
              "a steady-state error largest in magnitude, with its sign)."
              f"{esc(SCENARIO_NOTES.get(scenario, ''))}</p>",
-             summary_html(summary_records(records), scenario), interval_html(records, scenario)]
+             summary_html(records, scenario)]
+    if seeds_note(records, scenario):
+        parts.append(f"<p>{esc(seeds_note(records, scenario))}</p>")
     if scenario == "disturbance":
         from gtctlc.output.noise import noise_html
 

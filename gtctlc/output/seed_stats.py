@@ -12,8 +12,9 @@ the same noise and plant distribution); NaN where n < 2. Their status is the wor
 seeds' (diverged, flagged, ok) and their flags every seed's. With one seed nothing here
 changes a record: there is no ``seed`` key at all, and the tables are today's.
 
-The summaries (console, report) then show each seeded scenario's mean rows, and beside
-them, for the same worst joint, mean [low, high] (:func:`interval_rows`).
+The summaries (console, report, Jupyter: :mod:`gtctlc.output.summary`) then show a seeded
+scenario's mean rows, each cell as mean [low, high] on the joint whose mean is the worst
+(:func:`summary_records`, :func:`interval_bounds`, :func:`seeds_note`).
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["AGGREGATES", "configured_records", "interval_html", "interval_rows",
-           "interval_text", "seeded_records", "summary_records", "t_interval"]
+__all__ = ["AGGREGATES", "configured_records", "interval_bounds", "seed_count",
+           "seeded_records", "seeds_note", "summary_records", "t_interval"]
 
 #: The ``seed`` labels of the aggregate rows.
 AGGREGATES = ("mean", "ci95_low", "ci95_high")
@@ -94,96 +95,30 @@ def configured_records(records: Sequence[dict]) -> list[dict]:
     return [r for r in records if r.get("seed", 0) == 0]
 
 
-def _worst_joint(rows: list[dict], key: str) -> dict | None:
-    finite = [r for r in rows if isinstance(r.get(key), int | float) and math.isfinite(r[key])]
-    if not finite:
-        return None
-    signed = key == "steady_state_error_rad"
-    return max(finite, key=lambda r: abs(r[key]) if signed else r[key])
+def interval_bounds(records: Sequence[dict], scenario: str
+                    ) -> dict[tuple[str, str], tuple[dict, dict]]:
+    """(controller, joint) → its (ci95_low, ci95_high) rows in a seeded scenario; {} when
+    the scenario ran one seed."""
+    rows = {(r["controller"], r["joint"], r["seed"]): r for r in records
+            if r["scenario"] == scenario and r.get("seed") in AGGREGATES[1:]}
+    return {(c, j): (low, rows[(c, j, AGGREGATES[2])])
+            for (c, j, label), low in rows.items() if label == AGGREGATES[1]}
 
 
-def interval_rows(records: Sequence[dict], scenario: str) -> list[dict]:
-    """Per controller of a seeded scenario: for each summary metric, on the joint whose
-    mean is the worst (as the summary picks it), ``(mean, low, high)``; [] when the
-    scenario ran one seed."""
-    from gtctlc.output.summary import SUMMARY_KEYS
-
-    by_label = {label: [r for r in records if r["scenario"] == scenario
-                        and r.get("seed") == label] for label in AGGREGATES}
-    if not by_label["mean"]:
-        return []
-    bounds = {(r["controller"], r["joint"], label): r
-              for label in AGGREGATES[1:] for r in by_label[label]}
-    out = []
-    for controller in dict.fromkeys(r["controller"] for r in by_label["mean"]):
-        means = [r for r in by_label["mean"] if r["controller"] == controller]
-        row: dict = {"controller": controller,
-                     "seeds": 1 + max(int(r["seed"]) for r in records
-                                      if r["scenario"] == scenario
-                                      and isinstance(r.get("seed"), int))}
-        for key in SUMMARY_KEYS:
-            worst = _worst_joint(means, key)
-            if worst is None:
-                row[key] = (math.nan, math.nan, math.nan)
-                continue
-            lo = bounds[(controller, worst["joint"], "ci95_low")][key]
-            hi = bounds[(controller, worst["joint"], "ci95_high")][key]
-            row[key] = (worst[key], lo, hi)
-        out.append(row)
-    return out
+def seed_count(records: Sequence[dict], scenario: str) -> int:
+    """How many seeds a scenario ran (1: not seeded; a seeded scenario has mean rows)."""
+    rows = [r for r in records if r["scenario"] == scenario]
+    if not any(r.get("seed") == AGGREGATES[0] for r in rows):
+        return 1
+    return 1 + max(r["seed"] for r in rows if isinstance(r.get("seed"), int))
 
 
-def _cells(row: dict) -> dict[str, str]:
-    """Each summary metric of an interval row as ``mean [low, high]``."""
-    from gtctlc.output.html import number
-    from gtctlc.output.summary import RESOLUTION, SUMMARY_KEYS
-
-    out = {}
-    for key in SUMMARY_KEYS:
-        mean, lo, hi = (number(v, resolution=RESOLUTION.get(key, 0.0)) for v in row[key])
-        out[key] = f"{mean} [{lo}, {hi}]"
-    return out
-
-
-def interval_text(records: Sequence[dict], scenario: str, width: int = 100) -> str:
-    """:func:`interval_rows` as console lines of at most ``width`` characters."""
-    from gtctlc.output.metrics import METRIC_UNITS
-
-    rows = interval_rows(records, scenario)
-    if not rows:
+def seeds_note(records: Sequence[dict], scenario: str) -> str:
+    """What a seeded scenario's summary cells are (one sentence); "" with one seed."""
+    n = seed_count(records, scenario)
+    if n == 1:
         return ""
-    lines = [f"Over {rows[0]['seeds']} seeds, each metric's mean [95 % interval, Student t] "
-             "on its worst joint:"]
-    for row in rows:
-        cells = [f"{_SHORT.get(k, k)} {v} {METRIC_UNITS.get(k, '')}".rstrip()
-                 for k, v in _cells(row).items()]
-        line = f"  {row['controller']}: {cells[0]}"
-        for cell in cells[1:]:  # whole cells per line
-            if len(line) + 2 + len(cell) > width:
-                lines.append(line + ";")
-                line = f"      {cell}"
-            else:
-                line += f"; {cell}"
-        lines.append(line)
-    return "\n".join(lines) + "\n"
-
-
-def interval_html(records: Sequence[dict], scenario: str) -> str:
-    """:func:`interval_rows` as the report's table (empty with one seed)."""
-    from gtctlc.output.html import Column, table
-    from gtctlc.output.metrics import METRIC_UNITS
-
-    rows = interval_rows(records, scenario)
-    if not rows:
-        return ""
-    cols = [Column("controller"), *[Column(k, _SHORT.get(k, k), METRIC_UNITS.get(k, ""))
-                                    for k in _cells(rows[0])]]
-    return (f"<p>Over {rows[0]['seeds']} seeds (noise realisations and model-error plants, "
-            "seed 0 the configured ones): the rows above are the means; here each "
-            "metric's mean [95 % interval of the mean, Student t] on the same joint.</p>"
-            + table([{"controller": r["controller"], **_cells(r)} for r in rows], cols,
-                    scroll=True))
-
-
-_SHORT = {"overshoot_pct": "overshoot", "rise_time_s": "rise", "settling_time_s": "settling",
-          "steady_state_error_rad": "e_ss", "rms_error_rad": "RMS"}
+    return (f"Over {n} seeds (noise realisations and model-error plants, seed 0 the "
+            "configured ones; each paired with the one undisturbed step): each cell is the "
+            "mean [95 % interval of the mean, Student t] on the joint whose mean is the "
+            "worst.")

@@ -14,8 +14,10 @@ columns that measure what it is about (:data:`SCENARIO_KEYS`):
 
 Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
-place a cell is formatted), and each row ends with the run's health (``ok``,
-``flagged: <flags>`` or ``diverged``, :mod:`gtctlc.output.health`). Numbers have 4
+place a cell is formatted; with ``seeds = N`` > 1 a seeded scenario's cell is the mean
+over the seeds and its 95 % interval, :mod:`gtctlc.output.seed_stats`), and each row
+ends with the run's health (``ok``, ``flagged: <flags>`` or ``diverged``,
+:mod:`gtctlc.output.health`; over seeds, the worst seed's). Numbers have 4
 significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
 printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
 """
@@ -97,16 +99,22 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         records: Metric records (scenario × controller × joint), with ``status``.
         scenario: Which scenario.
     """
+    from gtctlc.output.seed_stats import interval_bounds, summary_records
+
     rows = []
     by_controller: dict[str, list[dict]] = {}
-    for r in records:
+    for r in summary_records(records):
         if r["scenario"] == scenario:
             by_controller.setdefault(r["controller"], []).append(r)
+    bounds = interval_bounds(records, scenario)
     for controller, recs in by_controller.items():
         row: dict = {"controller": controller}
         for key in summary_keys(scenario):
             row[key], row[f"{key}_joint"] = _worst(
                 [(r.get(key, math.nan), r["joint"]) for r in recs], signed=key in _SIGNED)
+            if (controller, row[f"{key}_joint"]) in bounds:
+                low, high = bounds[(controller, row[f"{key}_joint"])]
+                row[f"{key}_ci95"] = (low.get(key, math.nan), high.get(key, math.nan))
         statuses = [str(r.get("status", "ok")) for r in recs]
         row["status"] = next((s for s in ("diverged", "flagged") if s in statuses), "ok")
         flags = list(dict.fromkeys(f for r in recs for f in (r.get("flags") or [])))
@@ -119,13 +127,19 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
 def summary_cell(row: dict, column: Column,
                  joint_label: Callable[[str], str] = str) -> str:
     """One cell of a summary: the value (4 significant digits, 0 under the column's
-    resolution, — for none) and, after it, the joint it is the worst on, e.g.
-    ``6.468 (joint3)`` (not after a 0: no joint is worse); other columns (controller,
-    health) as they are."""
+    resolution, — for none), with ``seeds = N`` > 1 the mean and its 95 % interval
+    ``mean [low, high]``, and after it the joint it is the worst on, e.g.
+    ``6.468 (joint3)`` or ``0.0223 [0.0201, 0.0245] (joint2)`` (not after a 0 or a
+    [0, 0]: no joint is worse); other columns (controller, health) as they are."""
     value = row.get(column.key)
     text = number(value, resolution=column.resolution)
+    bounds = row.get(f"{column.key}_ci95")
+    zero = text in ("0", "—")
+    if bounds is not None and text != "—":
+        low, high = (number(v, resolution=column.resolution) for v in bounds)
+        text, zero = f"{text} [{low}, {high}]", zero and low == high == "0"
     joint = row.get(f"{column.key}_joint")
-    if not joint or text in ("0", "—") or not isinstance(value, float):
+    if not joint or zero or not isinstance(value, float):
         return text
     return f"{text} ({joint_label(joint)})"
 

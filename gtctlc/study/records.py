@@ -5,34 +5,72 @@ Per scenario × controller × joint: the run's metrics (:mod:`gtctlc.output.metr
 metrics against its undisturbed twin (:mod:`gtctlc.output.pairs`: the disturbance's
 effect, the model error's degradation) and its ``status`` (ok / flagged / diverged) and
 ``flags`` (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds, each run
-judged against its controller's design: :mod:`gtctlc.study.designs`). With
-``seeds = N`` > 1 each record has its ``seed``, and the seeded scenarios' mean and 95 %
-interval rows follow each joint's seeds (:mod:`gtctlc.study.seeds`,
-:mod:`gtctlc.output.seed_stats`).
+judged against its controller's design: :mod:`gtctlc.study.designs`).
+
+Every run is judged with the controller's undisturbed step on the nominal arm beside it:
+the suite's own step run, or the twin the suite ran for the purpose when it did not run
+the step (:attr:`SuiteResult.twins <gtctlc.study.suite.SuiteResult>`). It is the twin of
+the disturbance's effect and of the model error's deltas, and the rest that a disturbed
+run's ``offset`` check needs (:func:`gtctlc.output.health.records_with_health`).
+
+With ``seeds = N`` > 1 (:mod:`gtctlc.study.seeds`) each record has its ``seed``, and the
+seeded scenarios' mean and 95 % interval rows follow each joint's seeds
+(:mod:`gtctlc.output.seed_stats`), every metric included: the paired ones too. The step
+is deterministic and runs once, so each seed is paired with that one step: seed k's
+disturbance run with the same controller's undisturbed step on the same (nominal) plant,
+and seed k's model-error run, on plant k, with the nominal step (its ``delta_*`` are
+plant k's degradation against the nominal arm, the same yardstick for every seed).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from gtctlc.output.health import records_with_health
-from gtctlc.output.pairs import with_pairs
+from gtctlc.output.pairs import STEP, with_pairs
+from gtctlc.sim.trace import Trace
 from gtctlc.study.designs import run_designs
 
 if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
 
-__all__ = ["suite_records"]
+__all__ = ["judged_records", "suite_records", "with_seed_records"]
 
 
 def suite_records(result: SuiteResult) -> list[dict]:
     """The records of a suite result (module docstring)."""
-    exp = result.experiment
-    records = with_pairs(records_with_health(result.traces, exp.config.health,
-                                             run_designs(exp, result.traces, result.designs)),
-                         result.traces, result.twins)
+    records = judged_records(result, result.traces)
     if not result.seeded:
         return records
-    from gtctlc.study.seeds import with_seed_records
-
     return with_seed_records(result, records)
+
+
+def _steps(result: SuiteResult) -> list[Trace]:
+    """Each controller's undisturbed step on the nominal arm: the suite's, or its twin."""
+    return [t for t in (*result.twins, *result.traces) if t.scenario == STEP]
+
+
+def judged_records(result: SuiteResult, traces: Sequence[Trace]) -> list[dict]:
+    """The records of ``traces`` (the suite's, or one seed's), each run judged and paired
+    with its controller's step (module docstring)."""
+    exp = result.experiment
+    steps = _steps(result)
+    beside = [t for t in steps if not any(t is u for u in traces)]
+    judged = [*beside, *traces]
+    records = records_with_health(judged, exp.config.health,
+                                  run_designs(exp, judged, result.designs))
+    rows = sum(t.n for t in beside)  # records_with_health keeps the order: theirs first
+    return with_pairs(records[rows:], traces, steps)
+
+
+def with_seed_records(result: SuiteResult, base: list[dict]) -> list[dict]:
+    """Seed 0's records (``base``), every other seed's (judged and paired as seed 0's,
+    with the one step), and the seeded scenarios' mean and 95 % interval rows
+    (:func:`gtctlc.output.seed_stats.seeded_records`)."""
+    from gtctlc.output.seed_stats import seeded_records
+
+    by_seed = {}
+    for k in dict.fromkeys(k for k, _ in result.seeded):
+        by_seed[k] = judged_records(result, [t for kk, t in result.seeded if kk == k])
+    return seeded_records(base, by_seed)

@@ -16,13 +16,14 @@ plant it meets, and a shorter run sees its first samples, as for seed 0):
   configured one (the same links heavier, the same payload), of another size; a joint the
   config leaves at 1 stays at 1.
 
-The step scenario is deterministic (nominal plant, no noise): it runs once, as seed 0.
+The step scenario is deterministic (nominal plant, no noise): it runs once, as seed 0,
+and every seed's disturbance and model-error runs are paired with it
+(:mod:`gtctlc.study.records`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,11 +31,8 @@ from gtctlc.checks import joint_vector
 from gtctlc.config import Config
 from gtctlc.errors import ConfigError
 
-if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
-
 __all__ = ["SEEDED_SCENARIOS", "SEEDS_STREAM", "PlantScales", "noise_seed", "plant_scales",
-           "seeded_runs", "with_seed_records"]
+           "seeded_runs"]
 
 #: The first entry of seed k's spawn key: a stream apart from the sweep's plants
 #: (whose keys are (i,)).
@@ -94,22 +92,3 @@ def plant_scales(cfg: Config, n: int, k: int) -> PlantScales:
 def seeded_runs(cfg: Config, scenarios: list[str]) -> list[tuple[str, int]]:
     """The (scenario, seed) runs each controller adds for seeds 1 … N − 1."""
     return [(s, k) for k in range(1, cfg.seeds) for s in SEEDED_SCENARIOS if s in scenarios]
-
-
-def with_seed_records(result: SuiteResult, base: list[dict]) -> list[dict]:
-    """Seed 0's records (``base``), every other seed's (each judged with seed 0's
-    undisturbed step as the twin of its offset check), and the seeded scenarios' mean and
-    95 % interval rows (:func:`gtctlc.output.seed_stats.seeded_records`)."""
-    from gtctlc.output.health import records_with_health
-    from gtctlc.output.seed_stats import seeded_records
-    from gtctlc.study.designs import run_designs
-
-    exp = result.experiment
-    twins = [t for t in result.traces if t.scenario not in SEEDED_SCENARIOS]
-    by_seed = {}
-    for k in dict.fromkeys(k for k, _ in result.seeded):
-        traces = twins + [t for kk, t in result.seeded if kk == k]
-        records = records_with_health(traces, exp.config.health,
-                                      run_designs(exp, traces, result.designs))
-        by_seed[k] = [r for r in records if r["scenario"] in SEEDED_SCENARIOS]
-    return seeded_records(base, by_seed)

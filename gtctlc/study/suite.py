@@ -174,10 +174,9 @@ class SuiteResult:
         Jupyter shows this result; ``result.table`` has every metric and joint."""
         import html
 
-        from gtctlc.output.seed_stats import summary_records
         from gtctlc.output.summary import summary_html
 
-        records = summary_records(self.records)  # with seeds: the seeded scenarios' means
+        records = self.records  # with seeds: the seeded scenarios' means and intervals
         parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
                  f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
                  f"{len(self.failures)} diverged</p>"]
