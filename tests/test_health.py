@@ -494,3 +494,94 @@ def test_records_of_several_runs_and_the_health_line():
                for s, c, st, fl in runs for j in ("j1", "j2")]
     assert health_line(records) == ("Run health: 1 ok, 2 flagged (step/A: saturated, "
                                     "chattering; noise/A: unsettled), 1 diverged.")
+
+
+# ---------------------------------------------------------------- expected flags
+def test_expected_flags_are_marked_and_not_counted_by_strict():
+    from gtctlc.output.health import EXPECTED_LEGEND, RunHealth, flags_text, health_line
+
+    assert flags_text(["saturated", "chattering"], ["chattering", "saturated"]) == \
+        "saturated*, chattering*"
+    assert flags_text(["saturated", "offset"], ["saturated"]) == "saturated*, offset"
+    assert flags_text(["offset"]) == "offset"
+    both = RunHealth("flagged", ["saturated", "chattering"], ("chattering", "saturated"))
+    assert both.only_expected and not both.unhealthy
+    one_more = RunHealth("flagged", ["saturated", "offset"], ("chattering", "saturated"))
+    assert not one_more.only_expected and one_more.unhealthy
+    assert RunHealth("diverged", [], ("chattering",)).unhealthy  # diverging is never expected
+    assert RunHealth("flagged", ["offset"]).unhealthy and not RunHealth("ok", []).unhealthy
+    runs = [("step", "R", "flagged", ["saturated", "chattering"], ["chattering", "saturated"]),
+            ("step", "A", "flagged", ["offset"], None), ("step", "B", "ok", [], None)]
+    records = [{"scenario": s, "controller": c, "joint": "j1", "status": st, "flags": fl,
+                **({"expected_flags": ex} if ex else {})} for s, c, st, fl, ex in runs]
+    assert health_line(records) == (
+        "Run health: 1 ok, 2 flagged (step/R: saturated*, chattering*; step/A: offset), "
+        f"0 diverged. {EXPECTED_LEGEND}.")
+    assert "*" not in health_line(records[1:])  # no mark, no legend
+
+
+@pytest.mark.parametrize("value, match", [
+    (["chatering"], r"controllers.SMC.expected_flags: 'chatering' is not a health flag "
+                    r"\(did you mean 'chattering'\?\); expected one of: chattering, offset"),
+    ("chattering", r"controllers.SMC.expected_flags = 'chattering': expected a list of "
+                   r"health flag names, e.g. \['chattering'\]"),
+    ([1], r"controllers.SMC.expected_flags\[0\] = 1: expected a string"),
+    (["saturated", "saturated"], r"expected_flags = \['saturated', 'saturated'\]: a flag is "
+                                 r"listed twice"),
+    (["diverged"], r"'diverged' is not a health flag"),
+])
+def test_bad_expected_flags_are_config_errors(value, match):
+    data = copy.deepcopy(PAPER)
+    data["controllers"]["SMC"]["expected_flags"] = value
+    with pytest.raises(ConfigError, match=match):
+        parse_config(data)
+
+
+def test_expected_flags_are_read_kept_and_written():
+    cfg = load_config("paper")
+    assert cfg.controller("SMC-sgn").expected_flags == ("chattering", "saturated")
+    assert all(cfg.controller(n).expected_flags == () for n in
+               ("CTC", "SMC", "FSMC", "CTLC", "GTFSMC", "GTCTLC"))
+    again = parse_config(tomllib.loads(cfg.to_toml()))  # config.toml as it ran
+    assert again.controller("SMC-sgn").expected_flags == ("chattering", "saturated")
+    assert "expected_flags" not in cfg.to_dict()["controllers"]["SMC"]
+
+
+def test_paper_strict_passes_with_smc_sgn_flagged_as_expected(tmp_path, capsys):
+    """The paper's seven at 3 s (none of the six flagged there): SMC-sgn saturates and
+    chatters, as the reference must, and is shown flagged with both marked expected; its
+    records say flagged; --strict exits 0."""
+    out = tmp_path / "paper"
+    assert main(["run", "paper", "--duration", "3", "--strict", "--no-figures",
+                 "--no-animations", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    health = " ".join(text[text.index("Run health:"):].split("\n\n")[0].split())
+    assert health.startswith("Run health: 18 ok, 3 flagged (step/SMC-sgn: saturated*, "
+                             "chattering*; disturbance/SMC-sgn: saturated*, chattering*; "
+                             "model_error/SMC-sgn: saturated*, chattering*), 0 diverged. "
+                             "* expected: the controller's expected_flags")
+    rows = [line.split() for line in text.splitlines() if line.startswith(("CTC ", "SMC-sgn "))]
+    statuses = {r[-1] for r in rows if r[0] == "SMC-sgn" and r[-1].startswith(("ok", "fl"))}
+    assert statuses == {"flagged*"}
+    records = json.loads((out / "metrics.json").read_text())
+    sgn = [r for r in records if r["controller"] == "SMC-sgn"]
+    assert len(sgn) == 9 and {r["status"] for r in sgn} == {"flagged"}
+    assert all(r["flags"] == ["saturated", "chattering"] for r in sgn)
+    assert all(r["expected_flags"] == ["chattering", "saturated"] for r in sgn)
+    assert all("expected_flags" not in r and r["status"] == "ok" for r in records
+               if r["controller"] != "SMC-sgn")
+    report = (out / "report.html").read_text()
+    assert report.count("flagged: saturated*, chattering*") == 3  # one summary row each
+    assert "* expected: the controller&#x27;s expected_flags" in report
+
+
+def test_an_unexpected_flag_still_fails_strict(tmp_path, capsys):
+    """SMC-sgn expecting chattering alone: its saturation is a flag --strict counts."""
+    path = _config(tmp_path, lambda d: d["controllers"]["SMC-sgn"].update(
+        expected_flags=["chattering"]), duration=3.0)
+    args = ["run", str(path), "--controllers", "CTC,SMC-sgn", "--scenarios", "step",
+            "--no-figures", "--no-animations"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    assert main([*args, "--out", str(tmp_path / "b"), "--strict"]) == 3
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(step/SMC-sgn: saturated, chattering*)" in text

@@ -50,7 +50,8 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
 
 
 #: The sign-switching SMC of paper.toml: the chattering reference, outside the six, flagged
-#: chattering and saturated as it must be (tests/test_health.py checks that it is).
+#: chattering and saturated as it must be, and as its expected_flags say
+#: (tests/test_health.py checks it at 3 s).
 REFERENCES = {"paper": ["SMC-sgn"]}
 
 #: Flags a short run may raise: 0.3 s is too short for a step to settle; and the fuzzy
@@ -144,6 +145,10 @@ def test_every_controller_is_healthy_or_flagged_for_its_design(name, processes):
         _check_records(result, scenarios, result.experiment.robot.nv, allowed=set(FLAGS))
         flagged |= {(r["scenario"], r["controller"]): r["flags"] for r in result.records
                     if r["status"] != "ok" and r["controller"] not in REFERENCES.get(name, [])}
+        for r in result.records:  # a reference's flags: those it declares expected
+            if r["controller"] in REFERENCES.get(name, []):
+                assert r["status"] == "flagged" and r["flags"] == ["saturated", "chattering"]
+                assert r["expected_flags"] == ["chattering", "saturated"]
         for s in scenarios:
             for c in cfg.controllers:
                 if c.name in REFERENCES.get(name, []):

@@ -34,9 +34,11 @@ def register(subparsers) -> None:
                     "config, the paper comparison), "
                     "and write the run folder (metrics, figures, one animation per scenario "
                     "comparing the controllers, report.html). Every run gets a status: ok, "
-                    "flagged (saturated, chattering, unsettled, over_velocity) or diverged. "
-                    "Exit status: 0, or 3 when every run diverged (with --strict: when any "
-                    "run is flagged or diverged), 2 for bad input.")
+                    "flagged (saturated, chattering, unsettled, over_velocity, overshoot, "
+                    "offset, softened) or diverged. Exit status: 0, or 3 when every run "
+                    "diverged (with --strict: when any run is flagged or diverged; a run "
+                    "flagged only with its controller's expected_flags, marked *, is not "
+                    "counted), 2 for bad input.")
     add_config(p)
     add_out(p, "<config name>", noun="run folder")
     p.add_argument("--duration", metavar="SECONDS", type=positive_float,
@@ -54,7 +56,8 @@ def register(subparsers) -> None:
                    "are identical)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 when any run is flagged or diverged (without "
-                        "it: only when every run diverged)")
+                        "it: only when every run diverged); a run whose flags are all its "
+                        "controller's expected_flags does not count")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-animations", action="store_true",
@@ -116,10 +119,10 @@ def _run(args: argparse.Namespace) -> int:
         command="run")
     print(f"Results in {folder} (start with report.html)")
     print(timing_line(result, time.perf_counter() - t0))
-    statuses = [s for s, _ in run_statuses(result.records).values()]
-    if statuses and all(s == "diverged" for s in statuses):
+    runs = list(run_statuses(result.records).values())
+    if runs and all(h.status == "diverged" for h in runs):
         return EXIT_UNHEALTHY
-    if args.strict and any(s != "ok" for s in statuses):
+    if args.strict and any(h.unhealthy for h in runs):  # all flags expected: not counted
         return EXIT_UNHEALTHY
     return 0
 

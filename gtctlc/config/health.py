@@ -11,7 +11,12 @@ from dataclasses import dataclass
 
 from gtctlc.errors import ConfigError
 
-__all__ = ["HealthConfig"]
+__all__ = ["HEALTH_FLAGS", "HealthConfig"]
+
+#: The run-health flags, in the order they are reported (a controller's
+#: ``expected_flags`` names some of them).
+HEALTH_FLAGS = ("saturated", "chattering", "unsettled", "over_velocity", "overshoot",
+                "offset", "softened")
 
 
 @dataclass(frozen=True)

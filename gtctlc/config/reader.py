@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Union
 
 from gtctlc.checks import integer
+from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -239,8 +240,10 @@ def _read_controller(name: str, body) -> ControllerConfig:
     except ConfigError as exc:
         raise ConfigError(f"controllers.{name}: {exc}") from None
     gains = {}
+    expected = _expected_flags(body.get("expected_flags", []),
+                               f"controllers.{name}.expected_flags")
     for key, value in body.items():
-        if key == "type":
+        if key in ("type", "expected_flags"):
             continue
         if key == "gains":
             _check_auto(value, f"controllers.{name}.gains")
@@ -248,12 +251,27 @@ def _read_controller(name: str, body) -> ControllerConfig:
         if key not in allowed:
             raise ConfigError(
                 f"unknown key controllers.{name}.{key} for a {ctype} controller"
-                f"{did_you_mean(key, (*allowed, 'gains'))}"
+                f"{did_you_mean(key, (*allowed, 'gains', 'expected_flags'))}"
             )
         where = f"controllers.{name}.{key}"
         gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
                       else _check_gain_value(value, where))
-    return ControllerConfig(name=name, type=ctype, gains=gains)
+    return ControllerConfig(name=name, type=ctype, gains=gains, expected_flags=expected)
+
+
+def _expected_flags(value, where: str) -> tuple[str, ...]:
+    """A controller's ``expected_flags``: health flag names, each once."""
+    if not isinstance(value, list):
+        raise ConfigError(f"{where} = {value!r}: expected a list of health flag names, "
+                          f"e.g. [{HEALTH_FLAGS[1]!r}]")
+    names = _coerce(value, list[str], where)
+    for flag in names:
+        if flag not in HEALTH_FLAGS:
+            raise ConfigError(f"{where}: {flag!r} is not a health flag"
+                              f"{did_you_mean(flag, HEALTH_FLAGS)}")
+    if len(set(names)) < len(names):
+        raise ConfigError(f"{where} = {names!r}: a flag is listed twice")
+    return tuple(names)
 
 
 def _check_gain_value(value, where: str):

@@ -123,11 +123,17 @@ class ControllerConfig:
             name).
         gains: The gains given, by key (see :attr:`Family.gain_keys
             <gtctlc.controllers.registry.Family.gain_keys>`).
+        expected_flags: Health flags this controller is expected to raise (a reference
+            such as the sign-switching SMC: chattering and saturated). They are still
+            computed and shown, marked expected, and the run stays ``flagged``; ``gtctlc
+            run --strict`` does not count a run whose flags are all expected
+            (:mod:`gtctlc.output.health`). Default: none.
     """
 
     name: str
     type: str
     gains: dict[str, Any]
+    expected_flags: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -359,6 +365,8 @@ class Config:
         }
         for c in self.controllers:
             out["controllers"][c.name] = {"type": c.type, **c.gains}
+            if c.expected_flags:
+                out["controllers"][c.name]["expected_flags"] = list(c.expected_flags)
         if self.auto_gains != GainRules():
             out["auto_gains"] = _plain(self.auto_gains)
         if self.fuzzy:

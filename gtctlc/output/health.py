@@ -47,6 +47,14 @@ operating point (the nominal plant; not under model error):
   every scenario of that controller; the warning (warnings.txt) says where and what it
   costs. A softening that costs nothing (UR10's wrist 3, no gravity there) is not
   flagged.
+
+A controller may declare the flags it is expected to raise (``expected_flags`` in its
+config table: paper.toml's sign-switching SMC-sgn, ``chattering`` and ``saturated``).
+Every flag is still computed and shown, and the run stays ``flagged`` (a bad run never
+says ok), but wherever flags are shown an expected one is marked (``saturated*``,
+:func:`flags_text`, with :data:`EXPECTED_LEGEND` beside it), the records carry the
+declared list as ``expected_flags``, and ``gtctlc run --strict`` does not count a run
+whose flags are all expected (:attr:`RunHealth.unhealthy`).
 """
 
 from __future__ import annotations
@@ -54,11 +62,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from gtctlc.config import HealthConfig
+from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.output.metrics import post_transient_start
 from gtctlc.output.stepinfo import SETTLING_BAND, tail_start
 from gtctlc.sim.trace import Trace
@@ -66,13 +75,13 @@ from gtctlc.sim.trace import Trace
 if TYPE_CHECKING:
     from gtctlc.gains.design import ControllerDesign
 
-__all__ = ["FLAGS", "STATUSES", "RunDesign", "at_rest_by", "design_flags", "health_line",
-           "offset_limits", "overshoot_limits", "records_with_health", "run_health",
-           "run_statuses", "worst_window_pct"]
+__all__ = ["EXPECTED_LEGEND", "EXPECTED_MARK", "FLAGS", "STATUSES", "RunDesign", "RunHealth",
+           "at_rest_by", "design_flags", "flags_text", "health_line", "offset_limits",
+           "overshoot_limits", "records_with_health", "run_health", "run_statuses",
+           "worst_window_pct"]
 
 #: The flags, in the order they are reported.
-FLAGS = ("saturated", "chattering", "unsettled", "over_velocity", "overshoot", "offset",
-         "softened")
+FLAGS = HEALTH_FLAGS
 #: A run's status: ok, flagged (with flags) or diverged.
 STATUSES = ("ok", "flagged", "diverged")
 
@@ -302,21 +311,62 @@ def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None
     return out
 
 
-def run_statuses(records: Sequence[dict]) -> dict[tuple, tuple[str, list[str]]]:
-    """(status, flags) of each run, by (scenario, controller), from its records; with
+#: How an expected flag is marked wherever flags are shown (:func:`flags_text`).
+EXPECTED_MARK = "*"
+#: What the mark means, said beside it.
+EXPECTED_LEGEND = ("* expected: the controller's expected_flags (still flags: the run stays "
+                   "flagged; --strict does not count a run whose flags are all expected)")
+
+
+class RunHealth(NamedTuple):
+    """One run's health, as its records give it.
+
+    Attributes:
+        status: ok, flagged or diverged.
+        flags: The flags it raised.
+        expected: Its controller's ``expected_flags`` (config).
+    """
+
+    status: str
+    flags: list[str]
+    expected: tuple[str, ...] = ()
+
+    @property
+    def only_expected(self) -> bool:
+        """Flagged, and with nothing its controller is not expected to raise."""
+        return self.status == "flagged" and set(self.flags) <= set(self.expected)
+
+    @property
+    def unhealthy(self) -> bool:
+        """What ``gtctlc run --strict`` counts: diverged, or a flag not expected."""
+        return self.status != "ok" and not self.only_expected
+
+
+def flags_text(flags: Sequence[str], expected: Sequence[str] = ()) -> str:
+    """The flags, comma-separated, each expected one marked, e.g. ``saturated*,
+    chattering*``."""
+    return ", ".join(f + EXPECTED_MARK * (f in expected) for f in flags)
+
+
+def run_statuses(records: Sequence[dict]) -> dict[tuple, RunHealth]:
+    """Each run's :class:`RunHealth`, by (scenario, controller), from its records; with
     ``seeds = N`` > 1 the runs of seed k ≥ 1 by (scenario, controller, k), and the
     aggregate rows (``seed`` = mean, …) are not runs."""
     return {(r["scenario"], r["controller"]) + ((r["seed"],) if r.get("seed") else ()):
-            (r["status"], r["flags"]) for r in records
-            if isinstance(r.get("seed", 0), int)}
+            RunHealth(r["status"], r["flags"], tuple(r.get("expected_flags") or ()))
+            for r in records if isinstance(r.get("seed", 0), int)}
 
 
 def health_line(records: Sequence[dict]) -> str:
-    """One line: how many runs are ok, flagged (which, and why) and diverged."""
+    """One line: how many runs are ok, flagged (which, and why: each expected flag marked,
+    and the mark explained) and diverged."""
     runs = run_statuses(records)
-    count = {s: sum(v[0] == s for v in runs.values()) for s in STATUSES}
+    count = {s: sum(v.status == s for v in runs.values()) for s in STATUSES}
     flagged = [f"{'/'.join(map(str, key[:2]))}{f' seed {key[2]}' if len(key) > 2 else ''}: "
-               f"{', '.join(fl)}" for key, (st, fl) in runs.items() if st == "flagged"]
+               f"{flags_text(h.flags, h.expected)}" for key, h in runs.items()
+               if h.status == "flagged"]
+    marked = any(h.status == "flagged" and set(h.flags) & set(h.expected)
+                 for h in runs.values())
     return (f"Run health: {count['ok']} ok, {count['flagged']} flagged"
             + (f" ({'; '.join(flagged)})" if flagged else "")
-            + f", {count['diverged']} diverged.")
+            + f", {count['diverged']} diverged." + (f" {EXPECTED_LEGEND}." if marked else ""))

@@ -181,6 +181,7 @@ def _warnings(texts: list[str]) -> str:
 
 
 def _every_metric(records: list[dict]) -> str:
+    from gtctlc.output.health import flags_text
     from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
     from gtctlc.output.summary import RESOLUTION
 
@@ -189,7 +190,8 @@ def _every_metric(records: list[dict]) -> str:
     cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
              for k in (*METRIC_KEYS, *PAIRED_KEYS) if any(k in r for r in records)]
     cols += ["status", "flags"]
-    rows = [{**r, "flags": ", ".join(r.get("flags") or [])} for r in records]
+    rows = [{**r, "flags": flags_text(r.get("flags") or [], r.get("expected_flags") or [])}
+            for r in records]
     return ("<h2 id='metrics'>Every metric of every joint</h2><p>"
             "<a href='metrics.csv'>metrics.csv</a> · <a href='metrics.json'>metrics.json</a>"
             " · <a href='metrics.md'>metrics.md</a>; values under a metric's resolution "
@@ -202,6 +204,7 @@ def _every_metric(records: list[dict]) -> str:
 
 def _definitions(records: list[dict]) -> str:
     from gtctlc.output.definitions import FLAG_DEFINITIONS, METRIC_DEFINITIONS
+    from gtctlc.output.health import EXPECTED_LEGEND
     from gtctlc.output.metrics import METRIC_UNITS
 
     esc = html.escape
@@ -220,7 +223,7 @@ def _definitions(records: list[dict]) -> str:
             f"<dl class='defs'>{''.join(items)}</dl><p>A run's health is <b>ok</b>, "
             "<b>diverged</b> (it stopped early; its metrics cover what it ran) or "
             "<b>flagged</b> with each check it fails (thresholds: the config's [health]):"
-            f"</p><dl class='defs'>{flags}</dl>")
+            f"</p><dl class='defs'>{flags}</dl><p>{esc(EXPECTED_LEGEND)}.</p>")
 
 
 def _files(folder: Path) -> str:

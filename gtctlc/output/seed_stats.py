@@ -9,8 +9,9 @@ per metric, over the seeds where it is finite (n of them),
 
 the Student-t 95 % confidence interval of the mean (the seeds are independent draws of
 the same noise and plant distribution); NaN where n < 2. Their status is the worst of the
-seeds' (diverged, flagged, ok) and their flags every seed's. With one seed nothing here
-changes a record: there is no ``seed`` key at all, and the tables are today's.
+seeds' (diverged, flagged, ok), their flags every seed's (and their ``expected_flags`` the
+controller's). With one seed nothing here changes a record: there is no ``seed`` key at
+all, and the tables are today's.
 
 The summaries (console, report, Jupyter: :mod:`gtctlc.output.summary`) then show a seeded
 scenario's mean rows, each cell as mean [low, high] on the joint whose mean is the worst
@@ -30,7 +31,7 @@ __all__ = ["AGGREGATES", "configured_records", "interval_bounds", "seed_count",
 #: The ``seed`` labels of the aggregate rows.
 AGGREGATES = ("mean", "ci95_low", "ci95_high")
 #: The record keys that are not metrics.
-_NOT_METRICS = ("scenario", "controller", "joint", "status", "flags", "seed")
+_NOT_METRICS = ("scenario", "controller", "joint", "status", "flags", "expected_flags", "seed")
 _WORST_STATUS = ("diverged", "flagged", "ok")
 
 
@@ -59,8 +60,9 @@ def _aggregate(rows: list[dict]) -> list[dict]:
     metrics = [k for k in first if k not in _NOT_METRICS]
     stats = {k: t_interval([r.get(k, math.nan) for r in rows]) for k in metrics}
     ids = {k: first[k] for k in ("scenario", "controller", "joint")}
+    expected = {"expected_flags": first["expected_flags"]} if "expected_flags" in first else {}
     return [{**ids, **{k: stats[k][i] for k in metrics}, "status": status, "flags": flags,
-             "seed": label} for i, label in enumerate(AGGREGATES)]
+             **expected, "seed": label} for i, label in enumerate(AGGREGATES)]
 
 
 def seeded_records(base: Sequence[dict], by_seed: Mapping[int, Sequence[dict]]) -> list[dict]:

@@ -16,9 +16,9 @@ Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss th
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
 place a cell is formatted; with ``seeds = N`` > 1 a seeded scenario's cell is the mean
 over the seeds and its 95 % interval, :mod:`gtctlc.output.seed_stats`), and each row
-ends with the run's health (``ok``, ``flagged: <flags>`` or ``diverged``,
-:mod:`gtctlc.output.health`; over seeds, the worst seed's). Numbers have 4
-significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
+ends with the run's health (``ok``, ``flagged: <flags>`` with an expected flag marked
+``*``, or ``diverged``, :mod:`gtctlc.output.health`; over seeds, the worst seed's).
+Numbers have 4 significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
 printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
 """
 
@@ -99,6 +99,7 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         records: Metric records (scenario × controller × joint), with ``status``.
         scenario: Which scenario.
     """
+    from gtctlc.output.health import EXPECTED_MARK, flags_text
     from gtctlc.output.seed_stats import interval_bounds, summary_records
 
     rows = []
@@ -118,8 +119,13 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         statuses = [str(r.get("status", "ok")) for r in recs]
         row["status"] = next((s for s in ("diverged", "flagged") if s in statuses), "ok")
         flags = list(dict.fromkeys(f for r in recs for f in (r.get("flags") or [])))
-        row["health"] = f"flagged: {', '.join(flags)}" if row["status"] == "flagged" and \
-            flags else row["status"]
+        expected: list[str] = next((r["expected_flags"] for r in recs
+                                    if r.get("expected_flags")), [])
+        flagged = row["status"] == "flagged" and flags
+        row["health"] = f"flagged: {flags_text(flags, expected)}" if flagged else row["status"]
+        # the console's status: flagged* when every flag is expected
+        row["status_mark"] = row["status"] + EXPECTED_MARK * bool(
+            flagged and set(flags) <= set(expected))
         rows.append(row)
     return rows
 
@@ -153,22 +159,30 @@ def joint_labels(records: Sequence[dict]) -> Callable[[str], str]:
 
 def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True) -> str:
     """:func:`scenario_summary` as an HTML table (rows tinted by status), each cell as
-    :func:`summary_cell` writes it, with full joint names."""
+    :func:`summary_cell` writes it, with full joint names; below it, where a flag is
+    marked expected, what the mark means."""
+    import html
+
+    from gtctlc.output.health import EXPECTED_LEGEND, EXPECTED_MARK
+
     cols = summary_columns(scenario)
+    summary = scenario_summary(records, scenario)
     rows = [{**{c.key: summary_cell(r, c) for c in cols}, "status": r["status"]}
-            for r in scenario_summary(records, scenario)]
+            for r in summary]
+    legend = (f"<p class='muted'>{html.escape(EXPECTED_LEGEND)}.</p>"
+              if any(EXPECTED_MARK in r["health"] for r in summary) else "")
     return table(rows, cols, scroll=scroll, row_class="status",
-                 numeric=[c.key for c in cols[1:-1]])
+                 numeric=[c.key for c in cols[1:-1]]) + legend
 
 
 def summary_text(records: Sequence[dict], scenario: str, width: int = 100) -> str:
     """:func:`scenario_summary` as aligned plain text for the console: a heading line
     and a unit line (where a column has a unit), numbers right-aligned with the joint as
-    ``(jk)``, names left; the controller, the scenario's metrics and the status alone
-    (the flags: the run health line, :func:`gtctlc.output.health.health_line`). Columns
-    that do not fit in
-    ``width`` characters go to a further block, which repeats the controller column."""
-    cols = [*summary_columns(scenario)[:-1], Column("status", "health")]
+    ``(jk)``, names left; the controller, the scenario's metrics and the status alone,
+    ``flagged*`` where every flag is expected (the flags: the run health line,
+    :func:`gtctlc.output.health.health_line`). Columns that do not fit in ``width``
+    characters go to a further block, which repeats the controller column."""
+    cols = [*summary_columns(scenario)[:-1], Column("status_mark", "health")]
     label = joint_labels([r for r in records if r["scenario"] == scenario])
     rows = scenario_summary(records, scenario)
     cells = [[c.header or c.key for c in cols], [c.unit for c in cols]] + [

@@ -5,7 +5,8 @@ Per scenario × controller × joint: the run's metrics (:mod:`gtctlc.output.metr
 metrics against its undisturbed twin (:mod:`gtctlc.output.pairs`: the disturbance's
 effect, the model error's degradation) and its ``status`` (ok / flagged / diverged) and
 ``flags`` (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds, each run
-judged against its controller's design: :mod:`gtctlc.study.designs`).
+judged against its controller's design: :mod:`gtctlc.study.designs`), and after them,
+for a controller that declares some, its ``expected_flags``.
 
 Every run is judged with the controller's undisturbed step on the nominal arm beside it:
 the suite's own step run, or the twin the suite ran for the purpose when it did not run
@@ -61,7 +62,10 @@ def judged_records(result: SuiteResult, traces: Sequence[Trace]) -> list[dict]:
     records = records_with_health(judged, exp.config.health,
                                   run_designs(exp, judged, result.designs))
     rows = sum(t.n for t in beside)  # records_with_health keeps the order: theirs first
-    return with_pairs(records[rows:], traces, steps)
+    expected = {c.name: list(c.expected_flags) for c in exp.config.controllers
+                if c.expected_flags}
+    return [{**r, "expected_flags": expected[r["controller"]]} if r["controller"] in expected
+            else r for r in with_pairs(records[rows:], traces, steps)]
 
 
 def with_seed_records(result: SuiteResult, base: list[dict]) -> list[dict]:
