@@ -224,3 +224,53 @@ def test_the_issues_so101_cases_are_flagged():
     alone = run_suite(cfg, scenarios=["disturbance"], controllers=["CTC"], workers=1)
     assert alone.records == [r for r in result.records
                              if (r["scenario"], r["controller"]) == ("disturbance", "CTC")]
+
+
+# ---------------------------------------------------------------- integral action (ki)
+@pytest.mark.parametrize("name", ["FSMC", "CTLC", "GTFSMC", "GTCTLC"])
+def test_a_law_with_ki_is_designed_without_an_offset(paper_suite, name):
+    """controllers/integral: with ki > 0 on a joint whose memoryless rest point lies in
+    ki_band, ż = e acts at rest and drives e to 0: the predicted offset is 0 there (the
+    paper's laws: +0.0200 rad on joint 2). A joint without ki, or whose rest point lies
+    outside the band (z held there), keeps the memoryless offset."""
+    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.gains.design import controller_design
+
+    exp = paper_suite.experiment
+    ctrl = exp.controller(name)
+    goal = exp.reference.final
+    inertia = np.diag(exp.robot.mass_matrix(exp.home))
+
+    def offset(**given):
+        law = ctrl.rebuild({**ctrl.gains(), **given})
+        return controller_design(name, law, exp.auto_gains.get(name), exp.config.auto_gains,
+                                 exp.tau_fuzzy, exp.home, goal, exp.robot.gravity,
+                                 inertia).offset_rad
+
+    memoryless = static_offset(ctrl, goal, exp.robot.gravity)  # the solver, independent
+    assert memoryless[1] == pytest.approx(0.0200, abs=2e-4)
+    np.testing.assert_allclose(offset(), memoryless, atol=1e-9)
+    np.testing.assert_allclose(offset(ki=0.0), memoryless, atol=1e-9)  # ki = 0: no integral
+    ki = [1.0, 2.0, 3.0]
+    np.testing.assert_array_equal(offset(ki=ki), 0.0)  # no band: every joint
+    np.testing.assert_array_equal(offset(ki=ki, ki_band=0.1), 0.0)  # 0.02 within 0.1 rad
+    np.testing.assert_allclose(offset(ki=[0.0, 2.0, 0.0]), [memoryless[0], 0.0, memoryless[2]],
+                               atol=1e-9)
+    held = offset(ki=ki, ki_band=0.01)  # joint 2's 0.02 rad lies outside: z is held there
+    assert held[1] == pytest.approx(memoryless[1], abs=1e-9)
+    assert np.all(held[np.abs(memoryless) <= 0.01] == 0.0)
+
+
+def test_the_ki_prediction_holds_in_the_simulated_step(paper_suite):
+    """The prediction against the run: FSMC with ki (band 0.1 rad) ends the 10 s step at
+    |e_ss| ≤ 1e-4 rad, and with a band of 0.01 rad (under its 0.02 rad rest point on
+    joint 2, where the integral never acts) joint 2 ends at the memoryless 0.0200 rad."""
+    from gtctlc.sim import SimulationSettings, simulate
+
+    exp = paper_suite.experiment
+    ctrl = exp.controller("FSMC")
+    ki = [1.0, 8.0, 3.0]  # [1/s²], the integral pole near −k_i/λ ≈ 0.2-1.5 /s
+    for band, want in ((0.1, 0.0), (0.01, 0.0200)):
+        law = ctrl.rebuild({**ctrl.gains(), "ki": ki, "ki_band": band})
+        tr = simulate(exp.robot, law, exp.reference, SimulationSettings())
+        assert tr.e[-1, 1] == pytest.approx(want, abs=3e-4), band

@@ -18,8 +18,11 @@ at the operating point the design holds for (the nominal plant, the step's goal)
 * the **predicted static offset** per joint [rad]: 0 for the model-based CTC and SMC;
   the rules' prediction (R7, :class:`~gtctlc.gains.derive.AutoGains`) for the model-free
   laws, or, where the config gives the input scale, the controller's own rest point
-  under gravity (:func:`gtctlc.controllers.static_offset.static_offset`); and the rules'
-  **offset target**, ``offset_share``·|step_j|;
+  under gravity (:func:`gtctlc.controllers.static_offset.static_offset`); 0 on a joint
+  where the law has integral action (``ki`` > 0, :mod:`gtctlc.controllers.integral`)
+  and that rest point lies within its integration band ``ki_band`` (the integral acts
+  there and drives e to 0; outside the band z is held and the memoryless offset stays);
+  and the rules' **offset target**, ``offset_share``·|step_j|;
 * the joints whose fast mode the rules **softened** (R9) where that costs the design (the
   predicted offsets beyond the target, λ lowered to keep R8, or R8 not kept), and the
   warning that says so.
@@ -57,7 +60,7 @@ class ControllerDesign:
         overshoot_pct: Design step overshoot per joint [%], or None (no design value).
         overshoot_basis: Where it comes from, in words ("" when None).
         offset_rad: Predicted static offset e = q_d − q at rest per joint [rad], or None
-            (no rest point could be predicted).
+            (no rest point could be predicted); 0 where integral action removes it.
         offset_target_rad: The rules' target, offset_share·|step_j| [rad].
         step_rad: |step_j| [rad].
         softened: Joints whose fast mode the rules softened (R9) at a cost to the design
@@ -127,6 +130,19 @@ def _offsets(family: str, ctrl: Controller, auto: AutoGains | None, goal: np.nda
     return e if np.all(np.isfinite(e)) else None
 
 
+def _with_integral(offsets: np.ndarray | None, gains: dict, n: int) -> np.ndarray | None:
+    """The static offset of a law with integral action: 0 on a joint with ki > 0 whose
+    memoryless rest point (``offsets``) lies within ki_band [rad], where ż = e acts until
+    e = 0; unchanged elsewhere, and without ki."""
+    if "ki" not in gains:
+        return offsets
+    ki = np.broadcast_to(np.asarray(gains["ki"], dtype=float), (n,))
+    band = np.broadcast_to(np.asarray(gains.get("ki_band", np.inf), dtype=float), (n,))
+    if offsets is None:  # no memoryless rest to place in the band: only an unbanded ki
+        return np.zeros(n) if np.all((ki > 0) & np.isinf(band)) else None
+    return np.where((ki > 0) & (np.abs(offsets) <= band), 0.0, offsets)
+
+
 def controller_design(family: str, ctrl: Controller, auto: AutoGains | None,
                       rules: GainRules, tau_fuzzy, home: np.ndarray, goal: np.ndarray | None,
                       gravity: Callable[[np.ndarray], np.ndarray],
@@ -149,7 +165,8 @@ def controller_design(family: str, ctrl: Controller, auto: AutoGains | None,
     gains = ctrl.gains()
     overshoot, basis = _design_overshoot(family, gains, auto, tau_fuzzy,
                                          np.asarray(inertia_diag, dtype=float))
-    offsets = _offsets(family, ctrl, auto, goal, gravity) if goal is not None else None
+    offsets = (_with_integral(_offsets(family, ctrl, auto, goal, gravity), gains, home.size)
+               if goal is not None else None)
     softened = auto.softened if auto is not None and auto.costs else ()
     return ControllerDesign(overshoot, basis, offsets, rules.offset_share * step, step,
                             softened, auto.notes[0] if auto is not None and auto.notes else "")
