@@ -168,10 +168,13 @@ class GainSofteningWarning(GtctlcWarning):
 
 
 def did_you_mean(name: str, choices: Iterable[str]) -> str:
-    """A ' (did you mean 'x'?)' hint, or '' when nothing is close, plus the valid names."""
+    """A ' (did you mean 'x'?)' hint, or '' when nothing is close, plus the valid names.
+
+    Closeness ignores case (``ctcc`` → ``CTC``)."""
     choices = sorted(set(choices))
     if not choices:
         return " (there is nothing to choose from)"
-    close = difflib.get_close_matches(name, choices, n=1, cutoff=0.6)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    folded = {c.casefold(): c for c in reversed(choices)}
+    close = difflib.get_close_matches(name.casefold(), folded, n=1, cutoff=0.6)
+    hint = f" (did you mean {folded[close[0]]!r}?)" if close else ""
     return f"{hint}; expected one of: {', '.join(choices)}"

@@ -228,3 +228,20 @@ def gtctlc_process(args, cwd, measured: bool = True, **kwargs) -> subprocess.Pop
     return subprocess.Popen([sys.executable, "-m", "gtctlc.cli", *map(str, args)], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             **kwargs)
+
+
+def cli(capsys, *args) -> tuple[int, str, str]:
+    """``gtctlc ARGS`` in this process: (exit status, stdout, stderr)."""
+    from gtctlc.cli import main
+
+    status = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def one_error(err: str, match: str) -> None:
+    """``err`` is one ``gtctlc: error: …`` line that matches ``match``."""
+    import re
+
+    assert err.count("\n") == 1 and err.startswith("gtctlc: error: "), err
+    assert re.search(match, err), err

@@ -92,7 +92,7 @@ BAD_CONFIGS = [
     ("unknown controller type", _mutate(("controllers", "PID"), {"kp": 1.0}),
      r"controllers.PID: unknown controller type 'PID'"),
     ("order names an unknown controller", _mutate(("controllers", "order"), ["CTC", "SMCC"]),
-     r"controllers.order names 'SMCC' \(did you mean 'SMC'\?\)"),
+     r"controllers.order: unknown controller 'SMCC' \(did you mean 'SMC'\?\)"),
     ("NaN in home pose", _mutate(("robot", "home"), [float("nan"), 0.0, 0.0]),
      r"robot.home.*expected"),
     ("home pose of wrong length", _mutate(("robot", "home"), [0.0, 0.0]),

@@ -54,6 +54,9 @@ def test_errors_survive_a_process_pool():
     ("kvv", ["kp", "kv"], " (did you mean 'kv'?); expected one of: kp, kv"),
     ("zzz", ["kp", "kv"], "; expected one of: kp, kv"),
     ("x", [], " (there is nothing to choose from)"),
+    # case does not count against closeness: 'ctcc' is one letter from CTC
+    ("ctcc", ["CTC", "SMC", "CTLC"], " (did you mean 'CTC'?); expected one of: CTC, CTLC, SMC"),
+    ("gtfsmcc", ["GTFSMC", "FSMC"], " (did you mean 'GTFSMC'?); expected one of: FSMC, GTFSMC"),
 ])
 def test_did_you_mean(name, choices, expected):
     assert did_you_mean(name, choices) == expected

@@ -20,11 +20,10 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from gtctlc.cli import main
 from gtctlc.output.runfolder import MANIFEST, run_folder_problem
 from gtctlc.robot import shipped_urdf
 
-from conftest import descendants, gtctlc_process, pid_alive
+from conftest import cli, descendants, gtctlc_process, one_error, pid_alive
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 
@@ -38,16 +37,6 @@ SIGNALS = [pytest.param(signal.SIGTERM, id="SIGTERM"),
 LONG_RUN = ["--duration", "4", "--no-animations", "--no-figures", "--workers", "2",
             "--controllers", "CTC,GTCTLC"]
 
-
-def _cli(capsys, *args) -> tuple[int, str, str]:
-    status = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def _one_error(err: str, match: str) -> None:
-    assert err.count("\n") == 1 and err.startswith("gtctlc: error: "), err
-    assert re.search(match, err), err
 
 
 def _listing(folder: Path) -> list:
@@ -67,9 +56,9 @@ def test_force_onto_source_folder(tmp_path, capsys):
     (tmp_path / "proj" / "src").mkdir(parents=True)
     (tmp_path / "proj" / "src" / "main.py").write_text("print('mine')\n")
     before = _listing(tmp_path)
-    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "proj", "--force")
+    status, out, err = cli(capsys, "run", *SHORT, "--out", tmp_path / "proj", "--force")
     assert status == 2 and out == ""
-    _one_error(err, r"--force will not replace run folder '.*proj': it has no manifest.json")
+    one_error(err, r"--force will not replace run folder '.*proj': it has no manifest.json")
     assert _listing(tmp_path) == before
 
 
@@ -78,9 +67,9 @@ def test_force_onto_a_file(tmp_path, capsys):
     (tmp_path / "notes").write_text("my notes\n")
     for command in (["run", *SHORT], ["sweep", "--n", "1", "--duration", "0.05", "--quiet",
                                       "--workers", "1", "--controllers", "CTC"]):
-        status, out, err = _cli(capsys, *command, "--out", tmp_path / "notes", "--force")
+        status, out, err = cli(capsys, *command, "--out", tmp_path / "notes", "--force")
         assert status == 2 and out == ""
-        _one_error(err, r"--force will not replace .*'.*notes': it is a file, not a gtctlc run "
+        one_error(err, r"--force will not replace .*'.*notes': it is a file, not a gtctlc run "
                         r"folder")
     assert (tmp_path / "notes").read_text() == "my notes\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes"]
@@ -100,7 +89,7 @@ def test_two_runs_at_once(tmp_path, capsys):
     assert f"Results in {same} " in done[winner][0]
     assert json.loads((same / MANIFEST).read_text())["controllers"] == [winner]
     err = done[loser][1]
-    _one_error(err, r"run folder 'same' was created by another run while this one ran; "
+    one_error(err, r"run folder 'same' was created by another run while this one ran; "
                     r"nothing was overwritten")
     kept = Path(re.search(r"results are in '(.*)'", err)[1])
     assert "Results in" not in done[loser][0]  # the loser names no folder of the winner's
@@ -227,7 +216,7 @@ def test_sigkill_then_the_next_run(tmp_path, capsys):
                               and _workers_running(seen, p), signal.SIGKILL)
     _no_orphans(tree)  # the workers end with their parent, though its clean-up never ran
     (stale,) = tmp_path.glob(".killed.partial-*")
-    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "next")
+    status, out, err = cli(capsys, "run", *SHORT, "--out", tmp_path / "next")
     assert status == 0
     assert err == (f"gtctlc: removed {str(stale)!r}, the staging folder of a run that was "
                    "killed\n")
@@ -260,15 +249,15 @@ def test_out_on_a_read_only_file_system(tmp_path, capsys):
     """The issue saw: --out on a read-only file system: traceback after simulating."""
     done = _on_tmpfs(tmp_path, "ro,size=1m", "run", *SHORT, "--out", tmp_path / "mnt" / "run")
     assert done.returncode == 2 and done.stdout == ""  # refused before simulating
-    _one_error(done.stderr, r"cannot write run folder '.*mnt/run': Read-only file system")
+    one_error(done.stderr, r"cannot write run folder '.*mnt/run': Read-only file system")
 
 
 def test_out_under_a_file(tmp_path, capsys):
     """The issue saw: --out under a file: traceback after simulating."""
     (tmp_path / "afile").write_text("x")
-    status, out, err = _cli(capsys, "run", *SHORT, "--out", tmp_path / "afile" / "run")
+    status, out, err = cli(capsys, "run", *SHORT, "--out", tmp_path / "afile" / "run")
     assert status == 2 and out == ""  # refused before simulating
-    _one_error(err, r"cannot create run folder '.*afile/run': '.*afile' is a file, not a folder")
+    one_error(err, r"cannot create run folder '.*afile/run': '.*afile' is a file, not a folder")
 
 
 def test_out_on_a_full_disk(tmp_path, capsys):
@@ -277,7 +266,7 @@ def test_out_on_a_full_disk(tmp_path, capsys):
                      "--no-animations", "--no-figures", "--controllers", "CTC",
                      "--out", tmp_path / "mnt" / "run")
     assert done.returncode == 2, done.stderr
-    _one_error(done.stderr, r"cannot write run folder '.*mnt/run': No space left on device"
+    one_error(done.stderr, r"cannot write run folder '.*mnt/run': No space left on device"
                             r"( \(.+\))?; nothing was left behind$")
     assert "Traceback" not in done.stderr
     assert list((tmp_path / "mnt").iterdir()) == []  # the namespace's tmpfs is gone: its
@@ -288,23 +277,23 @@ def test_out_on_a_full_disk(tmp_path, capsys):
 def test_duration_1e9(tmp_path, capsys):
     """The issue saw: --duration 1e9 (and --n, --mc 1e9): a MemoryError; such a config
     validates."""
-    status, out, err = _cli(capsys, "run", "--duration", "1e9", "--out", tmp_path / "r")
+    status, out, err = cli(capsys, "run", "--duration", "1e9", "--out", tmp_path / "r")
     assert status == 2 and out == ""
-    _one_error(err, r"1e\+12 samples per run: .* over the bound of 4 GiB "
+    one_error(err, r"1e\+12 samples per run: .* over the bound of 4 GiB "
                     r"\(gtctlc.sim.settings.MEMORY_BOUND\)")
     config = tmp_path / "long.toml"
     config.write_text(shipped_config_text().replace("duration = 10.0 ", "duration = 1e9 "))
-    status, out, err = _cli(capsys, "config", "validate", config)
+    status, out, err = cli(capsys, "config", "validate", config)
     assert status == 2
-    _one_error(err, r"simulation: duration = 1e\+09 s .* over the bound of 4 GiB")
+    one_error(err, r"simulation: duration = 1e\+09 s .* over the bound of 4 GiB")
     assert list(tmp_path.iterdir()) == [config]
     for command, match in ((["sweep", "--n", 10**9], r"sweep: 1000000000 plants × 6 "
                             r"controllers × 3 joints is 1.8e\+10 table rows"),
                            (["tune", "--controller", "CTC", "--mc", 10**9],
                             r"1000000000 plants would need about 954 GiB")):
-        status, out, err = _cli(capsys, *command, "--workers", "1", "--out", tmp_path / "x")
+        status, out, err = cli(capsys, *command, "--workers", "1", "--out", tmp_path / "x")
         assert status == 2
-        _one_error(err, match + r".* over the bound of 4 GiB")
+        one_error(err, match + r".* over the bound of 4 GiB")
     assert list(tmp_path.iterdir()) == [config]
 
 
@@ -335,9 +324,9 @@ def test_nan_mass(tmp_path, capsys):
     config = _user_puma(tmp_path, {'<mass value="17.4"/>': '<mass value="nan"/>'})
     for command in (["config", "validate", config], ["run", config, *SHORT, "--out",
                                                      tmp_path / "r"]):
-        status, out, err = _cli(capsys, *command)
+        status, out, err = cli(capsys, *command)
         assert status == 2 and out == ""
-        _one_error(err, r"link 'link2' of arm.urdf: mass = nan kg; expected a finite number")
+        one_error(err, r"link 'link2' of arm.urdf: mass = nan kg; expected a finite number")
     assert not (tmp_path / "r").exists()
 
 
@@ -353,9 +342,9 @@ def test_zero_mass_ctc_only(tmp_path, capsys):
                                    'order = ["CTC"]'))
     for command in (["config", "validate", config],
                     ["run", config, *SHORT, "--out", tmp_path / "r"]):
-        status, out, err = _cli(capsys, *command)
+        status, out, err = cli(capsys, *command)
         assert status == 2 and out == ""
-        _one_error(err, r"arm: M\(q\) at the home pose .* is singular: joint\(s\) joint1, "
+        one_error(err, r"arm: M\(q\) at the home pose .* is singular: joint\(s\) joint1, "
                         r"joint2, joint3 move no mass, inertia or armature")
 
 
@@ -371,12 +360,12 @@ def test_mesh_file_etc_shadow(tmp_path, capsys):
         config = _user_puma(tmp_path, {'<link name="wrist_centre"/>': mesh})
         watch = OpenWatch(secret)
         try:
-            status, out, err = _cli(capsys, "config", "validate", config)
+            status, out, err = cli(capsys, "config", "validate", config)
             assert not watch.opened()
         finally:
             watch.close()
         assert status == 2 and ".cpp" not in err and "From file" not in err
-        _one_error(err, rf"mesh 'file://{target}' of link 'wrist_centre' in arm.urdf leads to "
+        one_error(err, rf"mesh 'file://{target}' of link 'wrist_centre' in arm.urdf leads to "
                         rf"'{target}', outside the URDF's folder")
 
 
@@ -389,12 +378,12 @@ def test_a_missing_mesh(tmp_path, capsys):
     config = _user_puma(tmp_path, {'<link name="wrist_centre"/>': mesh})
     for command in (["config", "validate", config], ["run", config, "--duration", "0.05",
                                                      "--quiet", "--out", tmp_path / "r"]):
-        status, out, err = _cli(capsys, *command)
+        status, out, err = cli(capsys, *command)
         assert status == 2 and out == "", command
-        _one_error(err, r"Pinocchio cannot build a model from '.*arm.urdf': Mesh gone.stl "
+        one_error(err, r"Pinocchio cannot build a model from '.*arm.urdf': Mesh gone.stl "
                         r"could not be found\.$")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["arm", "arm.toml"]
-    status, out, err = _cli(capsys, "run", config, *SHORT, "--out", tmp_path / "r")
+    status, out, err = cli(capsys, "run", config, *SHORT, "--out", tmp_path / "r")
     assert status == 0 and err == "", err
 
 
@@ -402,15 +391,15 @@ def test_every_command_on_the_shipped_puma(tmp_path, capsys):
     """The issue saw: every command on the shipped PUMA: two warnings first."""
     for command in (["config", "validate", "paper"], ["config", "show", "paper"],
                     ["run", *SHORT, "--out", tmp_path / "r"]):
-        status, out, err = _cli(capsys, *command)
+        status, out, err = cli(capsys, *command)
         assert status == 0 and err == "", (command, err)
     data = tomllib.loads(shipped_config_text())
     data["controllers"]["CTC"]["kp"] = -100.0
     config = tmp_path / "bad.toml"
     config.write_text(tomli_w.dumps(data))
-    status, out, err = _cli(capsys, "config", "validate", config)
+    status, out, err = cli(capsys, "config", "validate", config)
     assert status == 2
-    _one_error(err, r"CTC kp \[1/s²\] = \[-100.0, -100.0, -100.0\] must be finite and > 0")
+    one_error(err, r"CTC kp \[1/s²\] = \[-100.0, -100.0, -100.0\] must be finite and > 0")
     # A user's arm still warns, each warning once, on one line (a real process: pytest
     # would record the warnings instead of printing them).
     user = _user_puma(tmp_path, ack=False)

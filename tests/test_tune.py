@@ -237,7 +237,7 @@ def test_bad_bounds_files(text, match, tmp_path):
 
 
 @pytest.mark.parametrize("make, match", [
-    (lambda: tune(CFG, TuneSpec("GTCTCL")), r"no controller named 'GTCTCL'.*did you mean"),
+    (lambda: tune(CFG, TuneSpec("GTCTCL")), r"unknown controller 'GTCTCL'.*did you mean"),
     (lambda: tune(CFG, TuneSpec("CTC", gains=("kpp",))),
      r"'kpp' is not a tunable gain of a CTC controller \(did you mean 'kp'\?\)"),
     (lambda: tune(CFG, TuneSpec("CTC", gains=())), r"list of gains to tune is empty"),
@@ -266,5 +266,5 @@ def test_cli_tune_unknown_controller_is_one_line(capsys, tmp_path):
     assert main(["tune", "paper", "--controller", "GTCTCL", "--out", str(tmp_path / "t"),
                  "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("gtctlc: error: no controller named 'GTCTCL'") and "\n" not in err
+    assert err.startswith("gtctlc: error: unknown controller 'GTCTCL'") and "\n" not in err
     assert "did you mean 'GTCTLC'" in err

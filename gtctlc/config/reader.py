@@ -33,6 +33,7 @@ from gtctlc.config.shipped import shipped_configs
 from gtctlc.controllers.registry import TYPES, family
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
+from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
@@ -135,7 +136,8 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     for key in data:
         if key not in _TOP_KEYS:
             raise ConfigError(f"unknown key {where}: {key}{did_you_mean(key, _TOP_KEYS)}")
-    name = _coerce(data.get("name", Path(source).stem if source else "unnamed"), str, "name")
+    name = _coerce(data.get("name", name_from_stem(Path(source).stem) if source else "unnamed"),
+                   str, "name")
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
     integer(seed, "seed", error=ConfigError)
@@ -160,7 +162,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
         if key not in ("tau", "alpha"):
             raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
     scenarios = _read(ScenariosConfig, data.get("scenarios", {}), "scenarios")
-    _check_scenarios(scenarios, simulation, controllers)
+    scenarios = _check_scenarios(scenarios, simulation, controllers)
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     if output.animation_fps <= 0:
@@ -203,9 +205,7 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     out = [_read_controller(name, body) for name, body in entries.items()]
     if order is not None:
         known = [c.name for c in out]
-        for n in order:
-            if n not in known:
-                raise ConfigError(f"controllers.order names {n!r}{did_you_mean(n, known)}")
+        order = [_named(n, known, "controllers.order") for n in order]
         by_name = {c.name: c for c in out}
         out = [by_name[n] for n in order]
     if not out:
@@ -220,11 +220,11 @@ _NAME_GAINS = ("alpha_scales",)
 def _read_controller(name: str, body) -> ControllerConfig:
     if not isinstance(body, dict):
         raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
-    ctype = body.get("type", name)
     try:
-        allowed = family(ctype).gain_keys
+        fam = family(body.get("type", name))
     except ConfigError as exc:
         raise ConfigError(f"controllers.{name}: {exc}") from None
+    ctype, allowed = fam.type, fam.gain_keys
     gains = {}
     for key, value in body.items():
         if key == "type":
@@ -254,8 +254,17 @@ def _check_gain_value(value, where: str):
     return float(value)
 
 
+def _named(name: str, names: list[str], where: str) -> str:
+    """The controller name meant (exactly or up to case), or an error naming the key."""
+    try:
+        return resolve_name(name, names, "controller")
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
 def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
-                     controllers: tuple[ControllerConfig, ...]) -> None:
+                     controllers: tuple[ControllerConfig, ...]) -> ScenariosConfig:
+    """The scenarios checked, with the signal controller's name as the config spells it."""
     d = sc.disturbance
     if d.power_fraction < 0:
         raise ConfigError(
@@ -267,12 +276,9 @@ def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
             f"of simulation.control_dt = {sim.control_dt} s"
         )
     if d.enabled:
-        names = [c.name for c in controllers]
-        if d.signal_controller not in names:
-            raise ConfigError(
-                f"scenarios.disturbance.signal_controller = {d.signal_controller!r}"
-                f"{did_you_mean(d.signal_controller, names)}"
-            )
+        signal = _named(d.signal_controller, [c.name for c in controllers],
+                        "scenarios.disturbance.signal_controller")
+        sc = dataclasses.replace(sc, disturbance=dataclasses.replace(d, signal_controller=signal))
     m = sc.model_error
     if m.payload_mass < 0:
         raise ConfigError(f"scenarios.model_error.payload_mass = {m.payload_mass}: expected ≥ 0 kg")
@@ -281,6 +287,7 @@ def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
     if len(m.payload_offset) != 3:
         raise ConfigError(
             f"scenarios.model_error.payload_offset = {m.payload_offset}: expected 3 numbers [m]")
+    return sc
 
 
 def _check_fuzzy(cfg: Config) -> None:

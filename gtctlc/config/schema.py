@@ -21,8 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
-from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.errors import ConfigError
 from gtctlc.gains.rules import GainRules
+from gtctlc.names import check_name, check_unique, resolve_name
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = [
@@ -127,6 +128,9 @@ class ControllerConfig:
     type: str
     gains: dict[str, Any]
 
+    def __post_init__(self) -> None:
+        check_name(self.name, "controller name")  # it names trace files and table rows
+
 
 @dataclass(frozen=True)
 class StepScenario:
@@ -146,7 +150,6 @@ class DisturbanceScenario:
     undisturbed step run of ``signal_controller`` (a per-joint value [N²·m²]); i.e. the
     Simulink power parameter is power_fraction · P_signal · T_s.
 
-    Attributes:
     The signal is measured once per config, over the config's own horizon
     (:attr:`Config.horizon`), never over a ``--duration`` override: a shorter run sees the
     first samples of the same noise. A run folder's config.toml carries the power it
@@ -310,6 +313,10 @@ class Config:
     source: str | None = None
     own_duration: float | None = None
 
+    def __post_init__(self) -> None:
+        check_name(self.name, "name")  # it names the run folder
+        check_unique((c.name for c in self.controllers), "controllers")
+
     @property
     def horizon(self) -> float:
         """The config's own simulated duration [s], whatever a run overrides: the horizon
@@ -317,14 +324,10 @@ class Config:
         return self.simulation.duration if self.own_duration is None else self.own_duration
 
     def controller(self, name: str) -> ControllerConfig:
-        """The controller config called name."""
-        for c in self.controllers:
-            if c.name == name:
-                return c
-        raise ConfigError(
-            f"no controller named {name!r} in config {self.name!r}"
-            f"{did_you_mean(name, [c.name for c in self.controllers])}"
-        )
+        """The controller config called name (exactly, or up to case)."""
+        names = [c.name for c in self.controllers]
+        return self.controllers[names.index(resolve_name(
+            name, names, "controller"))]
 
     def with_controllers(self, names: list[str]) -> Config:
         """A copy keeping only the named controllers, in the given order.

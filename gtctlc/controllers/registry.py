@@ -19,7 +19,7 @@ import importlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final, Literal
 
-from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.names import resolve_name
 
 if TYPE_CHECKING:
     from gtctlc.controllers.base import Controller
@@ -120,16 +120,12 @@ _BY_TYPE = {f.type: f for f in FAMILIES}
 
 
 def family(type_: str) -> Family:
-    """The family of a config ``type``.
+    """The family of a config ``type``, exactly or up to case (``"ctc"`` is CTC's).
 
     Raises:
         ConfigError: an unknown type, with a did-you-mean and the valid names.
     """
-    try:
-        return _BY_TYPE[type_]
-    except (KeyError, TypeError):
-        raise ConfigError(f"unknown controller type {type_!r}"
-                          f"{did_you_mean(str(type_), TYPES)}") from None
+    return _BY_TYPE[resolve_name(type_, TYPES, "controller type")]
 
 
 def of_role(role: Role) -> tuple[str, ...]:

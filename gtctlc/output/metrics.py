@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gtctlc.output.cells import csv_cell, markdown_cell
 from gtctlc.output.stepinfo import (
     rise_time,
     settled_value,
@@ -204,24 +205,25 @@ def _fmt(value) -> str:
 
 
 def records_to_csv(records: Sequence[dict]) -> str:
-    """The records as CSV text (full precision; a list, e.g. flags, joined by ";")."""
+    """The records as CSV text (full precision; a list, e.g. flags, joined by ";"; text
+    that a spreadsheet would run as a formula quoted, :func:`~gtctlc.output.cells.csv_cell`)."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=_keys(records), lineterminator="\n")
     writer.writeheader()
     for r in records:
         writer.writerow({k: (repr(v) if isinstance(v, float) else
-                             ";".join(map(str, v)) if isinstance(v, list) else v)
+                             csv_cell(";".join(map(str, v)) if isinstance(v, list) else v))
                          for k, v in r.items()})
     return buf.getvalue()
 
 
 def records_to_markdown(records: Sequence[dict], keys: Sequence[str] | None = None) -> str:
-    """The records as a GitHub-flavoured Markdown table (4 significant digits)."""
+    """The records as a GitHub-flavoured Markdown table (4 significant digits; no cell
+    can open an HTML tag or end its cell, :func:`~gtctlc.output.cells.markdown_cell`)."""
     keys = list(keys or _keys(records))
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines = ["| " + " | ".join(map(markdown_cell, keys)) + " |", "|" + "---|" * len(keys)]
     for r in records:
-        lines.append("| " + " | ".join(_fmt(r.get(k, "")).replace("|", "\\|") for k in keys)
-                     + " |")
+        lines.append("| " + " | ".join(markdown_cell(_fmt(r.get(k, ""))) for k in keys) + " |")
     return "\n".join(lines) + "\n"
 
 

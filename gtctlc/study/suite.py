@@ -27,6 +27,7 @@ import numpy as np
 
 from gtctlc.config import SCENARIOS, Config
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.names import check_unique, resolve_name
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import (
@@ -275,19 +276,17 @@ def _selection(exp: Experiment, scenarios: Sequence[str] | None,
                controllers: Sequence[str] | None) -> tuple[list[str], list[str]]:
     """The scenarios and controller names to run, checked against the config."""
     sc = exp.config.scenarios
-    chosen = list(scenarios) if scenarios is not None else [
-        s for s in SCENARIOS if getattr(sc, s).enabled]
+    chosen = ([resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
+              if scenarios is not None else [s for s in SCENARIOS if getattr(sc, s).enabled])
     if not chosen:
         raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
-    for s in chosen:
-        if s not in SCENARIOS:
-            raise ConfigError(f"unknown scenario {s!r}{did_you_mean(s, SCENARIOS)}")
     names = list(controllers) if controllers is not None else exp.controller_names
     if not names:
         raise ConfigError("no controller to run; expected some of: "
                           + ", ".join(exp.controller_names))
-    for n in names:
-        exp.config.controller(n)  # raises with the valid names
+    names = [exp.config.controller(n).name for n in names]  # as the config spells them
+    check_unique(chosen, "scenarios")
+    check_unique(names, "controllers")
     return chosen, names
 
 

@@ -30,7 +30,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gtctlc.checks import integer
-from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError
+from gtctlc.names import resolve_name
 from gtctlc.study.cache import build_and_cache, experiment_for
 from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
 from gtctlc.study.sweep_result import STATUSES, SUMMARY_METRICS, SweepResult
@@ -279,11 +280,8 @@ def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str
     names = list(controllers) if controllers is not None else exp.controller_names
     if not names:
         raise ConfigError("sweep: no controller to run")
-    for name in names:
-        if name not in exp.controller_names:
-            raise ConfigError(f"unknown controller {name!r}"
-                              f"{did_you_mean(name, exp.controller_names)}")
-    if len(set(names)) != len(names):
+    names = [resolve_name(n, exp.controller_names, "controller") for n in names]
+    if len({n.casefold() for n in names}) != len(names):
         raise ConfigError(f"sweep controllers {names}: each name may appear only once")
     return names
 

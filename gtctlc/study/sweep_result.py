@@ -181,12 +181,14 @@ def _csv(rows: Sequence[dict], columns: Sequence[str]) -> str:
     import csv
     import io
 
+    from gtctlc.output.cells import csv_cell
+
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
+    w.writerow([csv_cell(c) for c in columns])
     for r in rows:
         w.writerow(["" if r.get(k) is None else (repr(r[k]) if isinstance(r[k], float)
-                                                  else r[k]) for k in columns])
+                                                  else csv_cell(r[k])) for k in columns])
     return buf.getvalue()
 
 

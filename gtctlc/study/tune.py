@@ -48,6 +48,7 @@ from typing import TYPE_CHECKING, Any
 from gtctlc.checks import integer, is_finite_number, number
 from gtctlc.controllers.registry import GAIN_UNITS, family
 from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.names import resolve_name
 from gtctlc.study.tune_cost import CostBreakdown, CostWeights, GainCost
 from gtctlc.study.tune_result import TuneResult
 
@@ -138,16 +139,18 @@ def read_bounds(path: str | Path, controller: str, ctype: str,
         raise ConfigError(f"bounds file not found: {str(p)!r}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"bounds file {p.name} is not valid TOML: {exc}") from None
+    tables = {}
     for name, table in data.items():
-        if name not in names:
-            raise ConfigError(f"bounds file {p.name}: unknown controller {name!r}"
-                              f"{did_you_mean(name, names)}")
+        try:
+            tables[resolve_name(name, names, "controller")] = table  # up to case
+        except ConfigError as exc:
+            raise ConfigError(f"bounds file {p.name}: {exc}") from None
         if not isinstance(table, dict):
             raise ConfigError(f"bounds file {p.name}: [{name}] must be a table of "
                               "gain = [low, high]")
     out = {}
     tunable = family(ctype).tunable
-    for key, b in data.get(controller, {}).items():
+    for key, b in tables.get(controller, {}).items():
         if key not in tunable:
             raise ConfigError(f"bounds file {p.name}: {controller}.{key} is not a tunable gain "
                               f"of a {ctype} controller{did_you_mean(key, tunable)}")
@@ -259,7 +262,9 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
 
     if isinstance(config, str | Path):
         config = load_config(config)
-    ctype = config.controller(spec.controller).type  # did-you-mean on a wrong name
+    cc = config.controller(spec.controller)  # did-you-mean on a wrong name
+    ctype = cc.type
+    spec = dataclasses.replace(spec, controller=cc.name)  # as the config spells it
     if spec.seed is None:  # the config's: recorded in tune.json as the seed actually used
         spec = dataclasses.replace(spec, seed=config.seed)
     cost, fbounds = cost_of(config, spec)

@@ -160,11 +160,14 @@ class TuneResult:
 
     def markdown(self) -> str:
         """:meth:`table` as Markdown (headed by a note when the tuning was interrupted)."""
+        from gtctlc.output.cells import markdown_cell
+
         lines = ["| item | unit | before | after |", "|---|---|---|---|"]
         if self.interrupted:
             lines.insert(0, f"Interrupted after {self.nfev} evaluations: 'after' is the best "
                             "candidate so far, of which only J was kept.\n")
-        lines += [f"| {r['item']} | {r['unit']} | {r['before']} | {r['after']} |"
+        lines += ["| " + " | ".join(markdown_cell(r[k]) for k in ("item", "unit", "before",
+                                                                   "after")) + " |"
                   for r in self.table()]
         return "\n".join(lines) + "\n"
 
@@ -175,6 +178,7 @@ class TuneResult:
         import csv
         import io
 
+        from gtctlc.output.cells import csv_cell
         from gtctlc.output.study_reports import tune_report_html
 
         folder = Path(folder)
@@ -188,7 +192,7 @@ class TuneResult:
         w = csv.DictWriter(buf, fieldnames=["item", "unit", "before", "after"],
                            lineterminator="\n")
         w.writeheader()
-        w.writerows(self.table())
+        w.writerows({k: csv_cell(v) for k, v in row.items()} for row in self.table())
         table = folder / "tune.csv"
         table.write_text(buf.getvalue(), encoding="utf-8")
         meta = folder / "tune.json"
