@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import re
 from pathlib import Path
 
@@ -138,3 +139,83 @@ def test_hostile_joint_names_are_quoted_in_every_csv_and_escaped_in_markdown(tmp
     assert len(widths) == 1
     report = (tmp_path / "r" / "report.html").read_text()
     assert "<img src=x" not in report
+
+
+# ---------------------------------------------------------------------- the command line
+def _broken_ctlc(tmp_path: Path) -> Path:
+    """paper.toml with CTLC's kp absurd: building CTLC fails (a one-line error)."""
+    text = paper_text()
+    line = "kp = [21.1151, 27.9730, 99.3884]       # [1/s²]"
+    ctlc = text.index("[controllers.CTLC]")
+    at = text.index(line, ctlc)
+    (tmp_path / "c.toml").write_text(text[:at] + "kp = 1e300" + text[at + len(line):])
+    return tmp_path / "c.toml"
+
+
+def test_controllers_and_scenarios_limit_what_is_built_and_checked(tmp_path, capsys):
+    """The issue saw: --controllers CTC,SMC,FSMC still derived (and failed on) CTLC's gains."""
+    config = _broken_ctlc(tmp_path)
+    status, out, err = cli(capsys, "run", config, *SHORT[:-2], "--out", "all")
+    assert status == 2
+    one_error(err, r"CTLC: gains kp = \[1e\+300, .* \(absurd gains\?\)")
+    short = ["--duration", "0.05", "-q", "--workers", "1"]
+    for command in (["run", config, *short, "--no-animations", "--no-figures",
+                     "--controllers", "ctc,Smc,FSMC", "--scenarios", "STEP,model_error",
+                     "--out", "r"],
+                    ["sweep", config, "--n", "2", *short, "--no-figures", "--controllers",
+                     "CTC,smc", "--out", "s"],
+                    ["tune", config, "--controller", "fsmc", *short, "--popsize", "2",
+                     "--maxiter", "1", "--out", "t"]):
+        status, out, err = cli(capsys, *command)
+        assert status == 0 and err == "", (command, err)
+    manifest = json.loads((tmp_path / "r" / "manifest.json").read_text())
+    assert manifest["controllers"] == ["CTC", "SMC", "FSMC"]
+    assert manifest["scenarios"] == ["step", "model_error"]
+    assert json.loads((tmp_path / "s" / "sweep.json").read_text())["controllers"] == ["CTC",
+                                                                                       "SMC"]
+    assert json.loads((tmp_path / "t" / "tune.json").read_text())["controller"] == "FSMC"
+
+
+@pytest.mark.parametrize("command, match", [
+    (["run", "--controllers", "ctcc"], r"unknown controller 'ctcc' \(did you mean 'CTC'\?\); "
+                                       r"expected one of: CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC"),
+    (["run", "--scenarios", "steps"], r"unknown scenario 'steps' \(did you mean 'step'\?\)"),
+    (["run", "--controllers", "CTC,ctc"], r"controllers 'CTC' and 'CTC' are the same name"),
+    (["sweep", "--n", "1", "--controllers", "gtfsmcc"],
+     r"unknown controller 'gtfsmcc' \(did you mean 'GTFSMC'\?\)"),
+    (["tune", "--controller", "smcc"], r"unknown controller 'smcc' \(did you mean 'SMC'\?\)"),
+])
+def test_names_on_the_command_line_get_a_did_you_mean(tmp_path, capsys, command, match):
+    status, out, err = cli(capsys, *command, "--out", "x")
+    assert status == 2 and out == ""
+    one_error(err, match)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_q_is_quiet_on_every_command_that_has_quiet(capsys):
+    from gtctlc.cli import parser
+
+    p = parser()
+    subs = next(a for a in p._actions if a.dest == "command").choices
+    with_quiet = [name for name, sub in subs.items()
+                  if any("--quiet" in a.option_strings for a in sub._actions)]
+    assert with_quiet == ["run", "sweep", "tune"]
+    for name in with_quiet:
+        extra = {"sweep": [], "tune": ["--controller", "CTC"]}.get(name, [])
+        assert p.parse_args([name, *extra, "-q"]).quiet is True
+        assert p.parse_args([name, *extra]).quiet is False
+
+
+def test_workers_are_capped_at_the_cpus(tmp_path, capsys, monkeypatch):
+    """The issue saw: --workers 1000 on 2 cores started 54-70 processes (5-7 GB) and was
+    reported as process×1000."""
+    import gtctlc.checks
+
+    monkeypatch.setattr(gtctlc.checks, "usable_cpus", lambda: 1)
+    status, out, err = cli(capsys, "sweep", "--n", "2", "--duration", "0.05", "--workers",
+                           "1000", "--controllers", "CTC", "--quiet", "--no-figures",
+                           "--out", "s")
+    assert status == 0
+    assert err == ("gtctlc: note: --workers 1000 is more than the 1 CPUs this process may "
+                   "use; using 1\n")
+    assert json.loads((tmp_path / "s" / "sweep.json").read_text())["backend"] == "serial×1"

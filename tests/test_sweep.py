@@ -229,7 +229,7 @@ def test_summary_statistics_match_numpy():
     (lambda: run_sweep(CFG, SweepSpec(n=1), controllers=["GTCTCL"]),
      r"unknown controller 'GTCTCL' \(did you mean 'GTCTLC'\?\)"),
     (lambda: run_sweep(CFG, SweepSpec(n=1), controllers=["CTC", "CTC"]),
-     r"each name may appear only once"),
+     r"controllers 'CTC' and 'CTC' are the same name"),
 ])
 def test_bad_input_is_rejected(make, match):
     with pytest.raises(ConfigError, match=match):

@@ -25,7 +25,7 @@ import sys
 from collections.abc import Sequence
 
 from gtctlc.cli.interrupts import exit_status, interrupted, signals_as_interrupts
-from gtctlc.cli.options import Parser
+from gtctlc.cli.options import Parser, cap_workers
 from gtctlc.errors import GtctlcError, GtctlcWarning
 
 __all__ = ["COMMANDS", "main"]
@@ -63,6 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         p.print_help()
         return 2
+    cap_workers(args)
     shown = warnings.formatwarning
     warnings.formatwarning = _one_line_warning  # warnings, like errors, on one line
     try:

@@ -13,8 +13,9 @@ import argparse
 import math
 from pathlib import Path
 
-__all__ = ["Parser", "add_config", "add_distribution", "add_executor", "add_out", "add_workers",
-           "csv_list", "nonneg_float", "pair", "pos_int", "positive_float", "spec_from_args"]
+__all__ = ["Parser", "add_config", "add_distribution", "add_executor", "add_out", "add_quiet",
+           "add_workers", "cap_workers", "csv_list", "nonneg_float", "pair", "pos_int",
+           "positive_float", "spec_from_args"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -101,8 +102,30 @@ def add_out(p: argparse.ArgumentParser, default: str, *, noun: str = "output fol
 
 
 def add_workers(p: argparse.ArgumentParser, help: str) -> None:
-    """--workers N (an integer ≥ 1)."""
-    p.add_argument("--workers", metavar="N", type=pos_int, help=help)
+    """--workers N (an integer ≥ 1; at most the usable CPUs, :func:`cap_workers`)."""
+    p.add_argument("--workers", metavar="N", type=pos_int,
+                   help=f"{help}; at most the CPUs this process may use")
+
+
+def cap_workers(args: argparse.Namespace) -> None:
+    """Lower ``--workers`` to the CPUs this process may use (one line on stderr says so):
+    more local processes than CPUs only cost memory (each holds Pinocchio and the arm).
+    A remote Dask cluster (``--dask ADDRESS``) has CPUs of its own and is left alone."""
+    import sys
+
+    from gtctlc.checks import usable_cpus
+
+    workers, dask = getattr(args, "workers", None), getattr(args, "dask", None)
+    cpus = usable_cpus()
+    if workers is not None and workers > cpus and dask in (None, "local"):
+        print(f"gtctlc: note: --workers {workers} is more than the {cpus} CPUs this process "
+              f"may use; using {cpus}", file=sys.stderr)
+        args.workers = cpus
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    """-q/--quiet: no progress output."""
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
 def add_executor(p: argparse.ArgumentParser) -> None:

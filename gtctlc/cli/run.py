@@ -6,7 +6,14 @@ import argparse
 import time
 from dataclasses import replace
 
-from gtctlc.cli.options import add_config, add_out, add_workers, csv_list, positive_float
+from gtctlc.cli.options import (
+    add_config,
+    add_out,
+    add_quiet,
+    add_workers,
+    csv_list,
+    positive_float,
+)
 
 __all__ = ["CONSOLE_WIDTH", "EXIT_UNHEALTHY", "print_tables", "register"]
 
@@ -42,7 +49,7 @@ def register(subparsers) -> None:
     p.add_argument("--strict", action="store_true",
                    help="exit with status 3 when any run is flagged or diverged (without "
                         "it: only when every run diverged)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_quiet(p)
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-animations", action="store_true",
                    help="skip the animations (one HTML page per scenario comparing the "

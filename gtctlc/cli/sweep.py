@@ -35,7 +35,7 @@ def register(subparsers) -> None:
                    help="seed of the draws (default: the config's seed)")
     options.add_executor(p)
     p.add_argument("--no-figures", action="store_true", help="skip the box plot")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    options.add_quiet(p)
     p.set_defaults(handler=sweep)
 
 

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
     p.add_argument("--write-config", metavar="OUT.toml", type=Path,
                    help="also write the full config with the tuned gains here "
                         "(`gtctlc run OUT.toml` runs it)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    options.add_quiet(p)
     p.set_defaults(handler=tune)
 
 

@@ -219,11 +219,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     """
     from contextlib import nullcontext
 
+    from gtctlc.config.selection import selected
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES, build_experiment
     from gtctlc.study.main_guard import serial_if_unguarded
     from gtctlc.study.suite import run_suite, suite_workers
 
+    cfg = selected(cfg, scenarios, controllers)  # only what runs is built and checked
     workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
                                   "run_and_write")
     manifest: dict = {}

@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from gtctlc.config import SCENARIOS, Config
+from gtctlc.config import SCENARIOS, Config, load_config
+from gtctlc.config.selection import selected
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
 from gtctlc.names import check_unique, resolve_name
 from gtctlc.sim.settings import check_trace_memory
@@ -232,7 +233,10 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
     """
     from gtctlc.study.executors import ProcessExecutor
 
-    exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
+    if not isinstance(cfg, Experiment):  # build and check only what runs
+        cfg = build_experiment(selected(cfg if isinstance(cfg, Config) else load_config(cfg),
+                                        scenarios, controllers))
+    exp = cfg
     scenarios, names = _selection(exp, scenarios, controllers)
     check_suite_memory(exp, scenarios, names)
     if executor is not None:

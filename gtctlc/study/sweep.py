@@ -206,11 +206,13 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             batch_size < 1.
     """
     from gtctlc.config import load_config
+    from gtctlc.config.selection import selected
     from gtctlc.study.executors import SerialExecutor, TaskError
     from gtctlc.study.progress import Progress
 
     if isinstance(config, str | Path):
         config = load_config(config)
+    config = selected(config, None, controllers)  # build and check only what runs
     exp = build_and_cache(config)
     names = _controllers(exp, controllers)
     check_table_memory(len(plants) if plants is not None else (spec or SweepSpec()).n,
@@ -280,10 +282,7 @@ def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str
     names = list(controllers) if controllers is not None else exp.controller_names
     if not names:
         raise ConfigError("sweep: no controller to run")
-    names = [resolve_name(n, exp.controller_names, "controller") for n in names]
-    if len({n.casefold() for n in names}) != len(names):
-        raise ConfigError(f"sweep controllers {names}: each name may appear only once")
-    return names
+    return [resolve_name(n, exp.controller_names, "controller") for n in names]
 
 
 def _explicit(plants: Sequence[PlantSpec]) -> list[PlantSpec]:

@@ -316,12 +316,14 @@ def _interrupted(cost: GainCost, demap: _DEMap, common: dict, seconds: float) ->
 def cost_of(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float, float]]]:
     """The cost :func:`tune` minimises for a spec (a GainCost of x, the ln factors of the
     spec's variables), and each variable's bounds on its factor (lo, hi), x = ln(factor)."""
+    from gtctlc.config.selection import selected
     from gtctlc.study.cache import build_and_cache
     from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
     from gtctlc.study.sweep import signal_noise_power
 
     cc = config.controller(spec.controller)
-    horizon = config.with_duration(spec.duration) if spec.duration is not None else config
+    horizon = selected(config.with_duration(spec.duration) if spec.duration is not None
+                       else config, None, [cc.name])  # only the tuned one is built
     exp = build_and_cache(horizon)
     n, names = exp.robot.nv, exp.robot.joint_names
     all_gains = exp.controller(spec.controller).gains()

@@ -1,0 +1,53 @@
+"""A config narrowed to the scenarios and controllers a command runs, before anything is built.
+
+``gtctlc run --controllers CTC,SMC --scenarios step`` builds, derives gains for and
+checks only what it runs: :func:`selected` keeps the named controllers (names as typed,
+case-insensitive), plus the disturbance's signal controller when the disturbance
+scenario runs and its noise power must be measured, and enables only the named
+scenarios (the model-error plant is then built only when that scenario runs). A
+controller left out is never built, so its gains (automatic or given) cannot fail the
+command. Everything kept is unchanged, so the runs' numbers are those of the whole
+config.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+from gtctlc.config.schema import SCENARIOS, Config
+from gtctlc.errors import ConfigError
+from gtctlc.names import check_unique, resolve_name
+
+__all__ = ["selected"]
+
+
+def selected(cfg: Config, scenarios: Sequence[str] | None = None,
+             controllers: Sequence[str] | None = None) -> Config:
+    """The config with only these scenarios enabled and these controllers (None: as
+    the config has them).
+
+    Raises:
+        ConfigError: an unknown scenario or controller (did-you-mean), a name given
+            twice, or nothing left to run.
+    """
+    sc = cfg.scenarios
+    if scenarios is not None:
+        chosen = [resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
+        check_unique(chosen, "scenarios")
+        if not chosen:
+            raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
+        sc = dataclasses.replace(sc, **{s: dataclasses.replace(getattr(sc, s), enabled=s in chosen)
+                                        for s in SCENARIOS})
+    if controllers is None:
+        return dataclasses.replace(cfg, scenarios=sc)
+    names = [cfg.controller(n).name for n in controllers]
+    if not names:
+        raise ConfigError("no controller to run; expected some of: "
+                          + ", ".join(c.name for c in cfg.controllers))
+    check_unique(names, "controllers")
+    d = sc.disturbance
+    if d.enabled and d.signal_power is None and d.signal_controller not in names:
+        names.append(d.signal_controller)  # its undisturbed run scales the noise
+    kept = tuple(c for c in cfg.controllers if c.name in names)
+    return dataclasses.replace(cfg, scenarios=sc, controllers=kept)
