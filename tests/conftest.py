@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -245,3 +246,25 @@ def one_error(err: str, match: str) -> None:
 
     assert err.count("\n") == 1 and err.startswith("gtctlc: error: "), err
     assert re.search(match, err), err
+
+
+def namespace_available() -> bool:
+    """Whether user and mount namespaces can be made here (unshare)."""
+    try:
+        return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "true"],
+                              capture_output=True, timeout=30).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def on_tmpfs(tmp_path, options: str, *args) -> subprocess.CompletedProcess:
+    """gtctlc ARGS with a fresh tmpfs (mount options) at tmp_path/mnt, in a user and mount
+    namespace of its own (no root needed, nothing mounted outside it)."""
+    if not namespace_available():
+        pytest.skip("user namespaces (unshare --user --mount) are not available here")
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    script = f'mount -t tmpfs -o {options} tmpfs "$1" && shift && exec "$@"'
+    return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c", script,
+                           "sh", str(mnt), sys.executable, "-m", "gtctlc.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)

@@ -12,7 +12,6 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import time
 import tomllib
 from pathlib import Path
@@ -23,7 +22,7 @@ import tomli_w
 from gtctlc.output.runfolder import MANIFEST, run_folder_problem
 from gtctlc.robot import shipped_urdf
 
-from conftest import cli, descendants, gtctlc_process, one_error, pid_alive
+from conftest import cli, descendants, gtctlc_process, on_tmpfs, one_error, pid_alive
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 
@@ -224,30 +223,9 @@ def test_sigkill_then_the_next_run(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------- file systems
-def _namespace_available() -> bool:
-    try:
-        return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "true"],
-                              capture_output=True, timeout=30).returncode == 0
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-
-
-def _on_tmpfs(tmp_path, options: str, *args) -> subprocess.CompletedProcess:
-    """gtctlc ARGS with a fresh tmpfs (mount options) at tmp_path/mnt, in a user and mount
-    namespace of its own (no root needed, nothing mounted outside it)."""
-    if not _namespace_available():
-        pytest.skip("user namespaces (unshare --user --mount) are not available here")
-    mnt = tmp_path / "mnt"
-    mnt.mkdir()
-    script = f'mount -t tmpfs -o {options} tmpfs "$1" && shift && exec "$@"'
-    return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c", script,
-                           "sh", str(mnt), sys.executable, "-m", "gtctlc.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
-
-
 def test_out_on_a_read_only_file_system(tmp_path, capsys):
     """The issue saw: --out on a read-only file system: traceback after simulating."""
-    done = _on_tmpfs(tmp_path, "ro,size=1m", "run", *SHORT, "--out", tmp_path / "mnt" / "run")
+    done = on_tmpfs(tmp_path, "ro,size=1m", "run", *SHORT, "--out", tmp_path / "mnt" / "run")
     assert done.returncode == 2 and done.stdout == ""  # refused before simulating
     one_error(done.stderr, r"cannot write run folder '.*mnt/run': Read-only file system")
 
@@ -262,7 +240,7 @@ def test_out_under_a_file(tmp_path, capsys):
 
 def test_out_on_a_full_disk(tmp_path, capsys):
     """The issue saw: --out on a full disk: traceback."""
-    done = _on_tmpfs(tmp_path, "size=64k", "run", "--duration", "1", "--quiet",
+    done = on_tmpfs(tmp_path, "size=64k", "run", "--duration", "1", "--quiet",
                      "--no-animations", "--no-figures", "--controllers", "CTC",
                      "--out", tmp_path / "mnt" / "run")
     assert done.returncode == 2, done.stderr

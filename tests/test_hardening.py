@@ -12,14 +12,17 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from gtctlc.robot import shipped_urdf
 
-from conftest import cli, one_error
+from conftest import cli, on_tmpfs, one_error
 
 SHORT = ["--duration", "0.05", "--quiet", "--no-animations", "--no-figures",
          "--controllers", "CTC"]
@@ -219,3 +222,96 @@ def test_workers_are_capped_at_the_cpus(tmp_path, capsys, monkeypatch):
     assert err == ("gtctlc: note: --workers 1000 is more than the 1 CPUs this process may "
                    "use; using 1\n")
     assert json.loads((tmp_path / "s" / "sweep.json").read_text())["backend"] == "serial×1"
+
+
+# ---------------------------------------------------------------------- the console
+def _gtctlc(args, cwd: Path, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "gtctlc.cli", *map(str, args)], cwd=cwd,
+                            **kwargs)
+
+
+def _complete(folder: Path) -> None:
+    from gtctlc.output.runfolder import run_folder_problem
+
+    assert run_folder_problem(folder) is None
+    assert {"report.html", "metrics.json", "comparison.md"} <= {p.name for p in
+                                                                folder.iterdir()}
+
+
+RUN = ["run", "--duration", "0.05", "--no-animations", "--no-figures", "--controllers", "CTC",
+       "--out", "r"]
+
+
+def test_a_reader_that_stops_reading_loses_nothing(tmp_path):
+    """The issue saw: gtctlc run | head -1 gave a BrokenPipeError and discarded the run."""
+    proc = _gtctlc(RUN, tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = proc.stdout.readline()
+    proc.stdout.close()  # as `head -1` does
+    err = proc.communicate(timeout=300)[1].decode()
+    assert proc.returncode == 0 and "Traceback" not in err and "Error" not in err, err
+    assert first.decode().startswith("Step tracking (step)")
+    _complete(tmp_path / "r")
+
+
+@pytest.mark.parametrize("encoding", ["ascii", "latin-1"])
+def test_a_console_that_cannot_encode_gets_ascii(tmp_path, encoding):
+    """The issue saw: an ASCII or Latin-1 stdout gave a UnicodeEncodeError and no run."""
+    done = subprocess.run([sys.executable, "-m", "gtctlc.cli", *RUN], cwd=tmp_path,
+                          capture_output=True, timeout=300,
+                          env={**os.environ, "PYTHONIOENCODING": encoding})
+    assert done.returncode == 0, done.stderr
+    out = done.stdout.decode(encoding)  # it is that encoding
+    assert "overshoot ~ 6.44 %" in out or "overshoot ≈ 6.44 %" in out
+    assert "|OS - 6.44| <= 0.5" in out  # − and ≤ spelled in ASCII
+    assert "?" not in out.replace("(why: comparison.md):", "")
+    _complete(tmp_path / "r")
+
+
+def test_a_full_stdout_is_not_blamed_on_the_run_folder(tmp_path):
+    """The issue saw: stdout to /dev/full was reported as the run folder's disk being full."""
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "gtctlc.cli", *RUN, "--quiet"],
+                              cwd=tmp_path, stdout=full, stderr=subprocess.PIPE, text=True,
+                              timeout=300)
+    assert done.returncode == 0
+    assert done.stderr == ("gtctlc: note: the console failed (stdout: No space left on "
+                           "device); what it shows is incomplete, the files written are not\n")
+    _complete(tmp_path / "r")
+
+
+def test_a_closed_stderr_loses_nothing_and_takes_no_file(tmp_path):
+    """The issue saw: stderr closed (2>&-) ended in an AttributeError. With fd 2 closed, the
+    first file opened would take it, and native code writing to stderr would write there."""
+    proc = _gtctlc([*RUN[:-2], "--controllers", "CTC", "--out", "r"], tmp_path,
+                   stdout=subprocess.PIPE, preexec_fn=lambda: os.close(2))
+    out = proc.communicate(timeout=300)[0].decode()
+    assert proc.returncode == 0 and "Results in" in out
+    _complete(tmp_path / "r")
+    config = (tmp_path / "r" / "config.toml").read_text()
+    assert config.startswith('name = "paper"\n')
+
+
+def test_a_disk_that_fills_during_a_workers_figure_is_one_line(tmp_path):
+    """The issue saw: a disk filling while a worker drew a figure printed a 2 kB traceback as
+    the error's one line."""
+    done = on_tmpfs(tmp_path, "size=300k", "run", "--duration", "0.05", "--quiet",
+                    "--no-animations", "--controllers", "CTC", "--workers", "2",
+                    "--out", tmp_path / "mnt" / "r")
+    assert done.returncode == 2, done.stderr
+    one_error(done.stderr, r"^gtctlc: error: cannot write run folder '.*mnt/r': No space left "
+                           r"on device \(figures/\w+\.png\); nothing was left behind$")
+    assert list((tmp_path / "mnt").iterdir()) == []
+
+
+def test_a_failed_task_is_one_line_without_its_traceback(capsys, monkeypatch):
+    import gtctlc.config
+    from gtctlc.errors import TaskFailed
+    from gtctlc.study.executors import TaskError
+
+    def fail(*args, **kwargs):
+        raise TaskFailed(TaskError(3, "ValueError", "bad gains",
+                                   "Traceback (most recent call last):\n  File x\nValueError"))
+
+    monkeypatch.setattr(gtctlc.config, "load_config", fail)
+    status, out, err = cli(capsys, "run", *SHORT)
+    assert status == 2 and err == "gtctlc: error: task 3 failed: ValueError: bad gains\n"

@@ -24,9 +24,10 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from gtctlc.cli.console import console_failure, guarded_console
 from gtctlc.cli.interrupts import exit_status, interrupted, signals_as_interrupts
 from gtctlc.cli.options import Parser, cap_workers
-from gtctlc.errors import GtctlcError, GtctlcWarning
+from gtctlc.errors import GtctlcError, GtctlcWarning, TaskFailed
 
 __all__ = ["COMMANDS", "main"]
 
@@ -55,7 +56,21 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``gtctlc`` console script; returns the exit status."""
+    """Entry point of the ``gtctlc`` console script; returns the exit status.
+
+    A console that fails (a closed pipe, a full disk, an encoding without ``—``) never
+    changes it (:mod:`gtctlc.cli.console`); one line on stderr says what failed.
+    """
+    with guarded_console():
+        status = _main(argv)
+        failed = console_failure()
+        if failed is not None:
+            print(f"gtctlc: note: the console failed ({failed}); what it shows is "
+                  "incomplete, the files written are not", file=sys.stderr)
+        return status
+
+
+def _main(argv: Sequence[str] | None) -> int:
     import warnings
 
     p = parser()
@@ -75,8 +90,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"gtctlc: {interrupted()}; no partial run folder was left behind",
                       file=sys.stderr)
                 return exit_status()
-    except GtctlcError as exc:
-        message = " ".join(str(exc).split())
+    except GtctlcError as exc:  # a task's traceback (TaskFailed) stays out of the line
+        text = (f"task {exc.error.index} failed: {exc.error}" if isinstance(exc, TaskFailed)
+                else str(exc))
+        message = " ".join(text.split())
         print(f"gtctlc: error: {message}", file=sys.stderr)
         return 2
     finally:

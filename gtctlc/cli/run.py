@@ -76,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
     result, folder = run_and_write(
         cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
         workers=args.workers, force=args.force, figures=False if args.no_figures else None,
-        animations=False if args.no_animations else None, before_writing=print_tables,
-        command="run")
+        animations=False if args.no_animations else None, command="run")
+    print_tables(result)  # the folder is complete: the console cannot lose it
     print(f"Results in {folder} (start with report.html)")
     print(timing_line(result, time.perf_counter() - t0))
     statuses = [s for s, _ in run_statuses(result.records).values()]

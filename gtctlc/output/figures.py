@@ -31,11 +31,28 @@ class _FigureTask:
     folder: Path
 
 
-def _draw_figure(task: _FigureTask) -> list[Path]:
+@dataclass(frozen=True)
+class _WriteFailed:
+    """An OSError saving a figure (a full disk …), sent back as data: the run folder's
+    guard reports it as one line, as for any file it writes."""
+
+    errno: int | None
+    strerror: str | None
+    filename: str | None
+
+    def error(self) -> OSError:
+        return OSError(self.errno, self.strerror, self.filename)
+
+
+def _draw_figure(task: _FigureTask) -> list[Path] | _WriteFailed:
     from gtctlc.plots import plot_scenario, save_figure
 
     fig = plot_scenario(task.traces, title=task.title, t_max=task.window)
-    return save_figure(fig, task.folder, task.scenario, formats=task.formats)
+    try:
+        return save_figure(fig, task.folder, task.scenario, formats=task.formats)
+    except OSError as exc:
+        return _WriteFailed(exc.errno, exc.strerror, str(exc.filename or task.folder /
+                                                         f"{task.scenario}.{task.formats[0]}"))
 
 
 def write_figures(result: SuiteResult, folder: Path,
@@ -73,3 +90,6 @@ def write_figures(result: SuiteResult, folder: Path,
         raise KeyboardInterrupt
     if done.errors:
         raise TaskFailed(done.errors[0])
+    for _, r in done.ordered():
+        if isinstance(r, _WriteFailed):
+            raise r.error()
