@@ -187,6 +187,28 @@ def test_an_interrupt_stops_running_tasks_instead_of_waiting_for_them():
         assert len(forked) >= 2 and not [p for p in forked if pid_alive(p)]
 
 
+def test_abort_from_another_thread_stops_a_run_at_once():
+    """What an interrupt during writing does to the figures drawn alongside: the run in the
+    other thread returns at once, interrupted, and the aborted executor stays stopped."""
+    import threading
+
+    ex = ProcessExecutor(2)
+    out: dict = {}
+    drawing = threading.Thread(target=lambda: out.update(done=ex.run(_sleep_or_return,
+                                                                     [1, 2, 3, 4])))
+    drawing.start()
+    deadline = time.monotonic() + 120
+    while not getattr(ex._pool, "_processes", None) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the workers have started and taken the 600 s tasks
+    workers = list(ex._pool._processes.values())
+    ex.abort()
+    drawing.join(300)  # the tasks sleep 600 s: not awaited
+    assert not drawing.is_alive() and out["done"].interrupted and out["done"].results == {}
+    assert workers and not any(p.is_alive() for p in workers)
+    assert ex.run(_sleep_or_return, [0]).interrupted  # stays stopped
+    ex.close()
+
+
 def _parent(pid: int) -> int | None:
     try:
         with open(f"/proc/{pid}/stat") as f:
@@ -211,7 +233,8 @@ import concurrent.futures, multiprocessing, signal
 from gtctlc.study.executors import ProcessExecutor
 
 def handler():
-    return signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    return (signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            and signal.getsignal(signal.SIGHUP) is signal.SIG_IGN)
 
 if __name__ == "__main__":
     with ProcessExecutor(1) as ex:
@@ -224,9 +247,10 @@ if __name__ == "__main__":
 
 
 def test_forked_workers_ignore_sigint_before_their_initializer_runs(tmp_path):
-    """A Ctrl-C to the process group just as the workers are forked (test_faults' SIGINT
-    run) must not raise in a worker that has not yet ignored it: every process the
-    forkserver forks starts with SIGINT ignored, and this process keeps its handler."""
+    """A Ctrl-C (or a hang-up) to the process group just as the workers are forked
+    (test_faults' SIGINT and SIGHUP runs) must not raise in, or kill, a worker that has
+    not yet ignored it: every process the forkserver forks starts with SIGINT and SIGHUP
+    ignored, and this process keeps its handler."""
     import subprocess
     import sys
 

@@ -31,7 +31,10 @@ SHORT = ["--duration", "0.05", "--quiet", "--no-animations", "--no-figures",
 #: SIGTERM and Ctrl-C (SIGINT, sent to the process group) take one path through gtctlc:
 #: coverage measures it under SIGTERM (conftest: ``no_cover``).
 SIGNALS = [pytest.param(signal.SIGTERM, id="SIGTERM"),
-           pytest.param(signal.SIGINT, id="SIGINT", marks=pytest.mark.no_cover)]
+           pytest.param(signal.SIGINT, id="SIGINT", marks=pytest.mark.no_cover),
+           pytest.param(signal.SIGHUP, id="SIGHUP", marks=pytest.mark.no_cover)]
+#: Signals a terminal sends to the whole foreground process group: Ctrl-C, a hang-up.
+GROUP_SIGNALS = (signal.SIGINT, signal.SIGHUP)
 #: Long enough that a signal lands mid-run (the signal is sent as soon as work starts).
 LONG_RUN = ["--duration", "4", "--no-animations", "--no-figures", "--workers", "2",
             "--controllers", "CTC,GTCTLC"]
@@ -100,8 +103,9 @@ def test_two_runs_at_once(tmp_path, capsys):
 # ---------------------------------------------------------------------- signals
 def _signal_when(proc: subprocess.Popen, ready, sig: int, timeout: float = 240):
     """Send ``sig`` once ``ready(stderr_so_far, proc)`` holds; return (stdout, stderr, the
-    process tree just before the signal). SIGINT goes to the process group, as Ctrl-C at a
-    terminal does (the process must lead its own session); other signals to the process."""
+    process tree just before the signal). SIGINT and SIGHUP go to the process group, as
+    Ctrl-C and a closed terminal do (the process must lead its own session); other
+    signals to the process."""
     import selectors
 
     seen, deadline = "", time.monotonic() + timeout
@@ -112,7 +116,7 @@ def _signal_when(proc: subprocess.Popen, ready, sig: int, timeout: float = 240):
         if sel.select(0.05):
             seen += proc.stderr.readline()
     tree = descendants(proc.pid)
-    if sig == signal.SIGINT:
+    if sig in GROUP_SIGNALS:
         os.killpg(proc.pid, sig)
     else:
         proc.send_signal(sig)
@@ -144,16 +148,46 @@ def _parent(pid: int) -> int | None:
 @pytest.mark.parametrize("sig", SIGNALS)
 def test_interrupted_run(tmp_path, capsys, sig):
     """The issue saw, on SIGTERM to gtctlc run: exit -15, staging left, orphaned workers
-    (and tested SIGINT, Ctrl-C, too)."""
+    (and tested SIGINT, Ctrl-C, too). Issue 24 saw, on SIGHUP (a closed terminal): the
+    staging folder, a pymp-* folder in TMPDIR and a leaked-semaphore warning left."""
     proc = gtctlc_process(["run", "--out", "r", "--quiet", *LONG_RUN], tmp_path,
-                          start_new_session=True)
+                          start_new_session=True, env=_own_tmpdir(tmp_path))
     out, err, tree = _signal_when(proc, _workers_running, sig)
+    _cleanly_interrupted(tmp_path, proc, err, tree, sig)
+
+
+def _own_tmpdir(tmp_path: Path) -> dict[str, str]:
+    """The environment with TMPDIR an empty folder of the test's (multiprocessing makes
+    its pymp-* folder there)."""
+    (tmp_path / "tmp").mkdir()
+    return {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
+
+
+def _cleanly_interrupted(tmp_path: Path, proc, err: str, tree: list[int], sig: int) -> None:
+    """Status 128 + sig, one line (no leaked-semaphore warning), nothing left: no run
+    folder, no staging folder, no pymp-* folder, no worker."""
     name = signal.Signals(sig).name
     assert proc.returncode == 128 + sig
     assert err == f"gtctlc: interrupted by {name}; no partial run folder was left behind\n"
-    assert list(tmp_path.iterdir()) == []  # no run folder, no staging folder
+    assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
+    assert list((tmp_path / "tmp").iterdir()) == []
     assert len(tree) >= 3
     _no_orphans(tree)
+
+
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_interrupted_while_writing(tmp_path, capsys, sig):
+    """Issue 24 saw: Ctrl-C while the run folder was written took 3-7 s, while the workers
+    went on drawing figures (14 s measured on main under load, 0.5-0.7 s now)."""
+    proc = gtctlc_process(["run", "--out", "r", "--duration", "3", "--no-animations",
+                           "--workers", "2", "--controllers", "CTC,GTCTLC"], tmp_path,
+                          start_new_session=True, env=_own_tmpdir(tmp_path))
+    out, err, tree = _signal_when(proc, lambda seen, p: "metrics, comparison" in seen, sig)
+    last = err.splitlines()[-1] + "\n"
+    # progress only (and, under `make test`, coverage's warnings from the worker processes)
+    assert all(line.startswith("[") for line in err.splitlines()[:-1]
+               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    _cleanly_interrupted(tmp_path, proc, last, tree, sig)
 
 
 @pytest.mark.parametrize("sig", SIGNALS)

@@ -1,12 +1,15 @@
-"""SIGTERM handled like Ctrl-C: one exception in the main thread, then a clean shutdown.
+"""SIGTERM and SIGHUP handled like Ctrl-C: one exception in the main thread, then a clean
+shutdown.
 
-Inside :func:`signals_as_interrupts`, the first SIGINT or SIGTERM raises
+Inside :func:`signals_as_interrupts`, the first SIGINT, SIGTERM or SIGHUP (the terminal
+closed) raises
 :class:`Interrupted` (a ``KeyboardInterrupt``) in the main thread, so that every layer
 that already stops cleanly on Ctrl-C does the same on SIGTERM: executors cancel their
 pending tasks and terminate their worker processes, a staging folder is removed, a sweep
 keeps its finished runs, a tuning its best gains so far. Later signals are noted and
 ignored, so that this clean-up is not cut short (SIGKILL still ends the process at
-once). :func:`exit_status` is then ``128 + signal``: 130 for SIGINT, 143 for SIGTERM.
+once). :func:`exit_status` is then ``128 + signal``: 130 for SIGINT, 143 for SIGTERM, 129
+for SIGHUP.
 """
 
 from __future__ import annotations
@@ -18,12 +21,12 @@ from contextlib import contextmanager
 
 __all__ = ["Interrupted", "exit_status", "interrupted", "received", "signals_as_interrupts"]
 
-_HANDLED = (signal.SIGINT, signal.SIGTERM)
+_HANDLED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 _received: list[int] = []
 
 
 class Interrupted(KeyboardInterrupt):
-    """A SIGINT or SIGTERM, raised where the main thread was.
+    """A SIGINT, SIGTERM or SIGHUP, raised where the main thread was.
 
     Attributes:
         signum: The signal's number.
@@ -62,7 +65,8 @@ def _handler(signum: int, frame) -> None:
 
 @contextmanager
 def signals_as_interrupts() -> Iterator[None]:
-    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (the first only).
+    """Within the block, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (the first
+    only).
 
     Outside the main thread (where Python cannot install handlers) this does nothing.
     """

@@ -56,13 +56,15 @@ def _draw_figure(task: _FigureTask) -> list[Path] | _WriteFailed:
 
 
 def write_figures(result: SuiteResult, folder: Path,
-                  on_figure: Callable[[Path], None] | None = None) -> None:
+                  on_figure: Callable[[Path], None] | None = None, *, executor=None) -> None:
     """Every scenario's figure; on worker processes when the suite ran on several.
 
     Args:
         result: The suite.
         folder: The run folder's ``figures/``.
         on_figure: Called with each figure's first file as it is done (from a thread).
+        executor: An open executor to draw on (left open); default the suite's, if
+            still open, else new worker processes when the suite used several.
     """
     from gtctlc.errors import TaskFailed
     from gtctlc.output.animations import SCENARIO_TITLES
@@ -78,8 +80,9 @@ def write_figures(result: SuiteResult, folder: Path,
         if on_figure is not None and isinstance(paths, list) and paths:
             on_figure(paths[0])
 
-    if result.executor is not None:  # the caller's pool, still open: reuse its workers
-        done = result.executor.run(_draw_figure, tasks, on_result=done_one)
+    executor = executor if executor is not None else result.executor
+    if executor is not None:  # the caller's pool, still open: reuse its workers
+        done = executor.run(_draw_figure, tasks, on_result=done_one)
     else:
         executor = (ProcessExecutor(result.workers,
                                     preload=("gtctlc.plots", "matplotlib.pyplot"))

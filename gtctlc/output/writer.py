@@ -144,21 +144,30 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     comparison = result.comparison()
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
+    # Figures on worker processes (when the suite used them) while this process writes
+    # the tables, traces and animations; otherwise here, after them.
+    pool = _figure_pool(result) if figures and result.workers > 1 else None
+    background = ThreadPoolExecutor(1)
     try:
-        with ThreadPoolExecutor(1) as background:
-            # Figures on worker processes (when the suite used them) while this process
-            # writes the tables, traces and animations; otherwise here, after them.
-            drawing = (background.submit(_figures, result, folder, progress)
-                       if figures and result.workers > 1 else None)
-            _tables_traces_animations(result, folder, records, comparison, progress,
-                                      traces=traces, animations=animations)
-            if drawing is not None:
-                result.timings["figures"] = drawing.result()  # re-raises a failure
-            elif figures:
-                result.timings["figures"] = _figures(result, folder, progress)
-            (folder / "report.html").write_text(report_html(result, folder, comparison))
-            progress.step(label="report.html")
+        drawing = (background.submit(_figures, result, folder, progress, pool)
+                   if pool is not None else None)
+        _tables_traces_animations(result, folder, records, comparison, progress,
+                                  traces=traces, animations=animations)
+        if drawing is not None:
+            result.timings["figures"] = drawing.result()  # re-raises a failure
+        elif figures:
+            result.timings["figures"] = _figures(result, folder, progress)
+        (folder / "report.html").write_text(report_html(result, folder, comparison))
+        progress.step(label="report.html")
+    except BaseException:  # an interrupt, a full disk: the figures are not waited for
+        abort = getattr(pool, "abort", None)
+        if abort is not None:  # local processes: terminated now
+            abort()
+        raise
     finally:
+        background.shutdown(wait=False, cancel_futures=True)
+        if pool is not None and pool is not result.executor:
+            pool.close()
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
             "controllers": result.controllers()}
@@ -184,10 +193,20 @@ def _tables_traces_animations(result: SuiteResult, folder: Path, records: list[d
         result.timings["animations"] = time.perf_counter() - t0
 
 
-def _figures(result: SuiteResult, folder: Path, progress) -> float:
-    """Draw the figures (a progress step each); their wall time [s]."""
+def _figure_pool(result: SuiteResult):
+    """The worker processes that draw the figures: the suite's own pool if it is still
+    open, else new ones (which the figures' matplotlib import warms)."""
+    from gtctlc.study.executors import ProcessExecutor
+
+    if result.executor is not None:
+        return result.executor
+    return ProcessExecutor(result.workers, preload=("gtctlc.plots", "matplotlib.pyplot"))
+
+
+def _figures(result: SuiteResult, folder: Path, progress, pool=None) -> float:
+    """Draw the figures (a progress step each), on ``pool`` if given; their wall time [s]."""
     t0 = time.perf_counter()
-    write_figures(result, folder / "figures",
+    write_figures(result, folder / "figures", executor=pool,
                   on_figure=lambda p: progress.step(label=f"figures/{p.name}"))
     return time.perf_counter() - t0
 

@@ -133,12 +133,14 @@ def single_threaded_workers() -> None:
 
 @contextmanager
 def sigint_ignored() -> Iterator[None]:
-    """Ignore SIGINT in this process while the block starts child processes, which keep
-    it ignored from their first instruction on (an ignored signal stays ignored across
-    fork and exec): Ctrl-C, sent to the whole process group, is then this process's to
-    handle, and no worker prints a KeyboardInterrupt traceback of its own. A Ctrl-C that
-    arrives inside the block is lost. Main thread only (elsewhere Python cannot change a
-    handler: the block then changes nothing).
+    """Ignore SIGINT and SIGHUP in this process while the block starts child processes
+    (the forkserver, the resource tracker), which keep them ignored from their first
+    instruction on (an ignored signal stays ignored across fork and exec): Ctrl-C, or
+    the hang-up of a closed terminal, sent to the whole process group, is then this
+    process's to handle (it stops its workers and removes what it staged), and no child
+    dies of it on its own or prints a traceback. A signal that arrives inside the block
+    is lost. Main thread only (elsewhere Python cannot change a handler: the block then
+    changes nothing).
     """
     import signal
     import threading
@@ -146,11 +148,12 @@ def sigint_ignored() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGHUP)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, old)
+        for s, handler in old.items():
+            signal.signal(s, handler)
 
 
 def check_workers(workers) -> int:

@@ -40,11 +40,12 @@ def _exit_with(parent: tuple[int, str], poll_s: float = 0.5) -> None:
 
 
 def _init_worker(parent: tuple[int, str]) -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it cancels the tasks), and the
-    worker ends with its parent, whatever ended it."""
+    """Worker initializer: Ctrl-C and a hang-up are the parent's to handle (it cancels the
+    tasks), and the worker ends with its parent, whatever ended it."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)  # a closed terminal: the parent stops it
     _exit_with(parent)
 
 
@@ -117,6 +118,7 @@ class ProcessExecutor(Executor):
         self.preload = tuple(preload)
         self.max_in_flight = max_in_flight or 4 * self.workers
         self._pool = None
+        self._aborted = False
 
     def start(self) -> None:
         """Start the worker processes now, in the background (they otherwise start on the
@@ -136,7 +138,20 @@ class ProcessExecutor(Executor):
 
         threading.Thread(target=warm, name="gtctlc-pool-start", daemon=True).start()
 
+    def abort(self) -> None:
+        """Stop at once, from any thread: pending tasks are cancelled and the workers
+        terminated (:func:`stop_pool`), and a :meth:`run` in progress elsewhere returns
+        ``interrupted``. Used when an interrupt reaches the main thread while another
+        thread waits for tasks here (figures drawn alongside a run folder's other
+        files). An aborted executor stays stopped."""
+        self._aborted = True
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            stop_pool(pool)
+
     def _ensure_pool(self):
+        if self._aborted:
+            raise KeyboardInterrupt("the executor was aborted")
         if self._pool is None:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
@@ -182,6 +197,8 @@ class ProcessExecutor(Executor):
                         i = todo.pop()
                         running[self._submit(fn, i, items[i])] = i
                 done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                if self._aborted:
+                    raise KeyboardInterrupt("the executor was aborted")
                 lost: list[int] = []
                 for fut in done:
                     i = running.pop(fut)
