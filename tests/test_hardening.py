@@ -20,9 +20,10 @@ from pathlib import Path
 
 import pytest
 
+from gtctlc.cli import main
 from gtctlc.robot import shipped_urdf
 
-from conftest import cli, on_tmpfs, one_error
+from conftest import cli, namespace_available, on_tmpfs, one_error
 
 SHORT = ["--duration", "0.05", "--quiet", "--no-animations", "--no-figures",
          "--controllers", "CTC"]
@@ -315,3 +316,100 @@ def test_a_failed_task_is_one_line_without_its_traceback(capsys, monkeypatch):
     monkeypatch.setattr(gtctlc.config, "load_config", fail)
     status, out, err = cli(capsys, "run", *SHORT)
     assert status == 2 and err == "gtctlc: error: task 3 failed: ValueError: bad gains\n"
+
+
+# ---------------------------------------------------------------------- file systems
+def _run_folder(tmp_path: Path, name: str) -> Path:
+    status = main(["run", *SHORT, "--out", str(tmp_path / name)])
+    assert status == 0
+    return tmp_path / name
+
+
+def _listing(folder: Path) -> dict:
+    return {p.relative_to(folder).as_posix(): p.is_dir() or p.read_bytes()
+            for p in sorted(folder.rglob("*"))}
+
+
+@pytest.mark.parametrize("foreign", [False, True], ids=["gtctlc's", "with a file of mine"])
+def test_force_onto_a_mount_point_replaces_its_contents(tmp_path, capsys, foreign):
+    """The issue saw: --force onto a mount point (a bind mount, a container volume): an
+    EBUSY traceback, and the new results lost."""
+    if not namespace_available():
+        pytest.skip("user namespaces (unshare --user --mount) are not available here")
+    src = _run_folder(tmp_path, "src")
+    if foreign:
+        (src / "notes.txt").write_text("mine\n")
+    before = _listing(src)
+    capsys.readouterr()
+    (tmp_path / "mnt").mkdir()
+    script = ('mount --bind src mnt && "$@" --out mnt --force > /dev/null; echo "status $?"; '
+              'grep -c " $PWD/mnt " /proc/self/mountinfo')
+    done = subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c",
+                           script, "sh", sys.executable, "-m", "gtctlc.cli", "run", *SHORT],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    from gtctlc.output.runfolder import run_folder_problem
+
+    if foreign:  # not provably gtctlc's: nothing touched
+        assert done.stdout == "status 2\n1\n"
+        one_error(done.stderr, r"--force will not replace run folder 'mnt': it holds files "
+                               r"gtctlc did not write \(notes.txt\)")
+        assert _listing(src) == before
+        return
+    assert done.stdout == "status 0\n1\n", done.stderr  # replaced, and still mounted
+    assert done.stderr == ""
+    assert run_folder_problem(src) is None and _listing(src) != before
+    assert not [p for p in src.iterdir() if p.name.startswith(".")]  # no staging left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mnt", "src"]
+
+
+def test_a_destination_that_cannot_be_renamed_aside_keeps_the_new_results(tmp_path, capsys,
+                                                                          monkeypatch):
+    """Where the mount is not seen (no /proc), EBUSY at the end keeps this run's folder."""
+    import errno
+
+    import gtctlc.output.runfolder as runfolder
+
+    _run_folder(tmp_path, "r")
+    capsys.readouterr()
+    real = runfolder.rename_noreplace
+
+    def busy(src, dst):
+        if Path(src) == tmp_path / "r":
+            raise OSError(errno.EBUSY, os.strerror(errno.EBUSY), str(src))
+        return real(src, dst)
+
+    monkeypatch.setattr(runfolder, "rename_noreplace", busy)
+    status, out, err = cli(capsys, "run", *SHORT, "--out", tmp_path / "r", "--force")
+    assert status == 2
+    one_error(err, r"--force cannot replace run folder '.*/r': Device or resource busy; this "
+                   r"run's results are in '(.*r\.conflict-\d{8}-\d{6}-\d+)'")
+    kept = Path(re.search(r"results are in '(.*)'", err)[1])
+    from gtctlc.output.runfolder import run_folder_problem
+
+    assert run_folder_problem(kept) is None and run_folder_problem(tmp_path / "r") is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r", kept.name]
+
+
+@pytest.mark.parametrize("out", ["a\nb", "tab\there", "bell\x07"], ids=repr)
+def test_a_control_character_in_out_is_one_line(tmp_path, capsys, out):
+    """The issue saw: a newline in --out gave a traceback and left a staging folder that no
+    later run removes."""
+    status, printed, err = cli(capsys, "run", *SHORT, "--out", out)
+    assert status == 2 and printed == ""
+    one_error(err, r"run folder '.*': the path holds control characters \(\\[ntx]0?7?\); "
+                   r"expected a path without them")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_long_out_name_leaves_room_for_the_staging_suffix(tmp_path, capsys):
+    """The issue saw: a 235-character --out failed on the staging name (over 255 bytes)."""
+    from gtctlc.output.runfolder import run_folder_problem
+
+    name = "r" * 235
+    status, out, err = cli(capsys, "run", *SHORT, "--out", name)
+    assert status == 0, err
+    assert run_folder_problem(tmp_path / name) is None
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+    status, out, err = cli(capsys, "run", *SHORT, "--out", "x" * 256)
+    assert status == 2
+    one_error(err, r"cannot write run folder 'x+': File name too long")

@@ -268,14 +268,18 @@ def test_a_folder_created_meanwhile_is_kept_and_ours_set_beside_it(tmp_path):
 
 
 def test_force_checks_again_at_the_end(tmp_path):
-    """A file added to the old folder while the new run ran: not replaced after all."""
+    """A file added to the old folder while the new run ran: not replaced after all, and
+    the new run's folder is kept beside it (issue 24: new results are never lost)."""
     dest = _run_folder(tmp_path / "run", {"old.txt": "old"})
-    with pytest.raises(RunFolderError, match=r"holds files gtctlc did not write \(notes.txt\)"):
+    with pytest.raises(RunFolderError, match=r"holds files gtctlc did not write \(notes.txt\); "
+                                             r"this run's results are in '.*run.conflict-"):
         with staged_run_folder(dest, force=True) as folder:
             (folder / "new.txt").write_text("new")
             (dest / "notes.txt").write_text("the user's")
     assert sorted(p.name for p in dest.iterdir()) == [MANIFEST, "notes.txt", "old.txt"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    run, kept = sorted(tmp_path.iterdir())
+    assert run == dest and kept.name.startswith("run.conflict-")
+    assert run_folder_problem(kept) is None and (kept / "new.txt").read_text() == "new"
 
 
 def test_a_killed_runs_staging_is_removed_by_the_next_run_with_a_line(tmp_path, capsys):

@@ -105,3 +105,24 @@ def test_names_and_markers_agree(tmp_path):
     assert marker["pid"] == os.getpid() and marker["dest"] == "run"
     assert remove_stale(tmp_path) == []  # this process is alive
     assert stage_name(dest, "replaced").name.startswith(".run.replaced-")
+
+
+@pytest.mark.parametrize("name", ["r" * 235, "é" * 120, "run\nname", "x" * 160])
+def test_staging_names_fit_in_a_file_name_and_still_prove_their_folder(tmp_path, name):
+    """Issue 24 saw a 235-character --out fail on the staging name (over 255 bytes)."""
+    from gtctlc.output.staging import SHORT_NAME, short_name
+
+    dest = tmp_path / name
+    staging = stage_name(dest)
+    assert len(os.fsencode(staging.name)) <= 255
+    assert len(os.fsencode(short_name(name))) <= SHORT_NAME
+    assert short_name(name) == name or short_name(name) != short_name(name + "2")
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    start = process_start(os.getpid())
+    stale = tmp_path / f".{short_name(name)}.partial-{child.pid}-{start}-0"
+    stale.mkdir()
+    mark_dest = {"gtctlc_staging": 1, "dest": name, "pid": child.pid, "start": start,
+                 "host": socket.gethostname()}
+    (stale / MARKER).write_text(json.dumps(mark_dest))
+    assert remove_stale(tmp_path) == [stale]  # its marker names the whole destination

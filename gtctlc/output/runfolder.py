@@ -6,7 +6,8 @@
    an error, unless ``force`` is given and it is provably a gtctlc run folder
    (:func:`run_folder_problem`: its ``manifest.json`` carries ``"gtctlc_run_folder": 1``
    and lists every file in it). ``--force`` never replaces the current directory, one
-   of its parents, a file, a symbolic link, or a folder holding anything else.
+   of its parents, a file, a symbolic link, or a folder holding anything else. A path
+   with a control character (a newline …) is refused.
 2. Before any work, the parent folder is made and a staging folder created in it
    (:mod:`gtctlc.output.staging`), which proves the location writable: a read-only
    file system, a path under a file or a full disk is a one-line
@@ -16,7 +17,11 @@
    staging folder renamed into place only if the destination does not exist at that
    moment (:func:`~gtctlc.output.rename.rename_noreplace`). If another run created it
    meanwhile, nothing is overwritten: this run's folder is kept beside it as
-   ``<name>.conflict-<time>-<pid>`` and the error says so.
+   ``<name>.conflict-<time>-<pid>`` and the error says so; so it is when ``--force``
+   finds, at the end, that the old folder changed or cannot be renamed aside. A
+   destination that is a mount point (a bind mount, a container volume) is staged
+   inside itself and its contents replaced, never the mount
+   (:mod:`gtctlc.output.mounts`).
 4. On any failure or interrupt the staging folder is removed; an ``OSError`` from
    writing (``ENOSPC``, ``EROFS`` …) becomes a one-line RunFolderError.
 
@@ -32,13 +37,14 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from gtctlc.errors import GtctlcError, RunFolderError
+from gtctlc.output.mounts import is_mount_point, replace_contents
 from gtctlc.output.rename import rename_noreplace
-from gtctlc.output.staging import MARKER, mark, remove_stale, stage_name, unmark
+from gtctlc.output.staging import MARKER, mark, remove_stale, short_name, stage_name, unmark
 
 __all__ = ["MANIFEST", "RUN_FOLDER_MARKER", "check_free", "default_run_folder",
            "run_folder_problem", "staged_run_folder", "write_manifest"]
@@ -68,10 +74,15 @@ def _absolute(path: str | Path) -> Path:
     return p.parent.resolve() / p.name
 
 
-def _strays(folder: Path, listed: dict[str, int]) -> tuple[list[str], list[str]]:
-    """(files or links not in the manifest, files whose size differs from it)."""
+def _strays(folder: Path, listed: dict[str, int],
+            ignore: Collection[str] = ()) -> tuple[list[str], list[str]]:
+    """(files or links not in the manifest, files whose size differs from it), leaving out
+    the top-level entries in ``ignore`` (this run's own staging folder)."""
     extra, changed = [], []
     for top, dirs, files in os.walk(folder):
+        if top == str(folder):
+            dirs[:] = [d for d in dirs if d not in ignore]
+            files = [f for f in files if f not in ignore]
         for name in dirs + files:
             path = Path(top) / name
             rel = path.relative_to(folder).as_posix()
@@ -85,11 +96,12 @@ def _strays(folder: Path, listed: dict[str, int]) -> tuple[list[str], list[str]]
     return sorted(extra), sorted(changed)
 
 
-def run_folder_problem(path: Path) -> str | None:
+def run_folder_problem(path: Path, ignore: Collection[str] = ()) -> str | None:
     """Why ``path`` is not provably a gtctlc run folder, or None when it is.
 
     It is one when its ``manifest.json`` carries the marker and lists every file in it,
-    each with the size it has (the files' contents are not hashed).
+    each with the size it has (the files' contents are not hashed); top-level entries
+    named in ``ignore`` are left out.
     """
     if path.is_symlink():
         return "it is a symbolic link"
@@ -107,7 +119,7 @@ def run_folder_problem(path: Path) -> str | None:
         listed = {a["path"]: int(a["size"]) for a in manifest.get("artefacts", [])}
     except (TypeError, KeyError, ValueError):
         return f"its {MANIFEST} does not list its files"
-    extra, changed = _strays(path, listed)
+    extra, changed = _strays(path, listed, ignore)
     if extra:
         more = f" and {len(extra) - 3} more" if len(extra) > 3 else ""
         return f"it holds files gtctlc did not write ({', '.join(extra[:3])}{more})"
@@ -130,6 +142,10 @@ def check_free(dest: str | Path, *, force: bool = False, what: str = "run folder
         RunFolderError: it exists and force is False; or force would replace the current
             directory, a parent of it, or something the proof refuses.
     """
+    odd = sorted({repr(c)[1:-1] for c in str(dest) if ord(c) < 32 or ord(c) == 127})
+    if odd:
+        raise RunFolderError(f"{what} {str(dest)!r}: the path holds control characters "
+                             f"({', '.join(odd)}); expected a path without them")
     path = _absolute(dest)
     if not os.path.lexists(path):
         return
@@ -158,18 +174,19 @@ def write_manifest(folder: Path, extra: dict | None = None) -> Path:
     return path
 
 
-def _prepare(dest: Path, shown: str, what: str) -> Path:
-    """Make dest's parent, remove abandoned staging folders there, create the staging."""
+def _prepare(dest: Path, shown: str, what: str, inside: bool) -> Path:
+    """Make dest's parent, remove abandoned staging folders there, create the staging
+    (inside dest when it is a mount point whose contents are replaced)."""
     for folder in (dest.parent, *dest.parent.parents):
         if os.path.lexists(folder):
             if not folder.is_dir():
                 raise RunFolderError(f"cannot create {what} {shown!r}: {str(folder)!r} is a "
                                      "file, not a folder")
             break
-    staging = stage_name(dest)
+    staging = stage_name(dest, parent=dest if inside else None)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
-        for old in remove_stale(dest.parent):
+        for old in [*remove_stale(dest.parent), *(remove_stale(dest) if inside else [])]:
             print(f"gtctlc: removed {str(old)!r}, the staging folder of a run that was "
                   "killed", file=sys.stderr)
         os.mkdir(staging)
@@ -181,23 +198,43 @@ def _prepare(dest: Path, shown: str, what: str) -> Path:
     return staging
 
 
-def _commit(staging: Path, dest: Path, force: bool, shown: str, what: str) -> None:
-    """Rename the finished staging folder into place (see the module docstring)."""
+def _keep(staging: Path, dest: Path, where: Path) -> Path:
+    """This run's finished folder kept in ``where`` as ``<name>.conflict-<time>-<pid>``."""
+    kept = where / (f"{short_name(dest.name)}.conflict-{time.strftime('%Y%m%d-%H%M%S')}-"
+                    f"{os.getpid()}")
+    rename_noreplace(staging, kept)
+    unmark(kept)
+    return kept
+
+
+def _commit(staging: Path, dest: Path, force: bool, shown: str, what: str,
+            inside: bool) -> None:
+    """Rename the finished staging folder into place (see the module docstring), or, for
+    a mount point, replace its contents (:mod:`gtctlc.output.mounts`)."""
     aside = None
     if force and os.path.lexists(dest):
-        problem = run_folder_problem(dest)  # again: it may have changed since the start
+        # again: it may have changed since the start
+        problem = run_folder_problem(dest, ignore=(staging.name,) if inside else ())
         if problem is not None:
-            raise RunFolderError(f"--force will not replace {what} {shown!r}: {problem}")
+            kept = _keep(staging, dest, dest if inside else dest.parent)
+            raise RunFolderError(f"--force will not replace {what} {shown!r}: {problem}; "
+                                 f"this run's results are in {str(kept)!r}")
+        if inside:
+            replace_contents(staging, dest, MANIFEST)
+            return
         aside = stage_name(dest, "replaced")
-        rename_noreplace(dest, aside)
+        try:
+            rename_noreplace(dest, aside)
+        except OSError as exc:  # EBUSY: a mount point /proc did not show, …
+            kept = _keep(staging, dest, dest.parent)
+            raise RunFolderError(f"--force cannot replace {what} {shown!r}: {exc.strerror}; "
+                                 f"this run's results are in {str(kept)!r}") from None
         mark(aside, dest)
     try:
         rename_noreplace(staging, dest)
         unmark(dest)
     except FileExistsError:
-        kept = dest.parent / f"{dest.name}.conflict-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
-        rename_noreplace(staging, kept)
-        unmark(kept)
+        kept = _keep(staging, dest, dest.parent)
         raise RunFolderError(f"{what} {shown!r} was created by another run while this one "
                              f"ran; nothing was overwritten, and this run's results are in "
                              f"{str(kept)!r}") from None
@@ -234,14 +271,15 @@ def staged_run_folder(dest: str | Path, *, force: bool = False, command: str = "
             another run created dest meanwhile (see the module docstring).
     """
     shown = str(dest)
-    final = _absolute(dest)
     check_free(dest, force=force, what=what)
-    staging = _prepare(final, shown, what)
+    final = _absolute(dest)
+    inside = force and final.is_dir() and not final.is_symlink() and is_mount_point(final)
+    staging = _prepare(final, shown, what, inside)
     try:
         yield staging
         write_manifest(staging, {RUN_FOLDER_MARKER: 1, "command": command,
                                  **(manifest_extra or {})})
-        _commit(staging, final, force, shown, what)
+        _commit(staging, final, force, shown, what, inside)
     except BaseException as exc:
         shutil.rmtree(staging, ignore_errors=True)
         failed = _storage_error(exc, staging)

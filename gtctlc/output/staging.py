@@ -18,6 +18,7 @@ looks like a finished run.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import os
@@ -28,13 +29,16 @@ import socket
 import time
 from pathlib import Path
 
-__all__ = ["MARKER", "mark", "own_start", "process_gone", "process_start", "remove_stale",
-           "stage_name", "unmark"]
+__all__ = ["MARKER", "SHORT_NAME", "mark", "own_start", "process_gone", "process_start",
+           "remove_stale", "short_name", "stage_name", "unmark"]
 
 #: The marker file inside a staging folder (removed once the folder is in place).
 MARKER = ".gtctlc-staging.json"
 _NAME = re.compile(r"^\.(?P<dest>.+)\.(?P<kind>partial|replaced)-(?P<pid>\d+)-"
-                   r"(?P<start>[0-9a-z]+)-\d+$")
+                   r"(?P<start>[0-9a-z]+)-\d+$", re.DOTALL)
+#: The longest destination name kept whole in a staging or conflict name [bytes]: the
+#: rest of the name (kind, pid, start, counter, time) must fit in NAME_MAX (255).
+SHORT_NAME = 160
 _COUNTER = itertools.count()
 
 
@@ -61,9 +65,28 @@ def own_start() -> str:
     return process_start(os.getpid()) or f"r{secrets.token_hex(4)}"
 
 
-def stage_name(dest: Path, kind: str = "partial") -> Path:
-    """A new staging path beside ``dest`` for this process (``kind``: partial or replaced)."""
-    return dest.parent / f".{dest.name}.{kind}-{os.getpid()}-{own_start()}-{next(_COUNTER)}"
+def short_name(name: str) -> str:
+    """``name`` as staging and conflict names hold it: whole up to :data:`SHORT_NAME`
+    bytes, else its start and a hash of the whole (so that a 235-character ``--out`` still
+    leaves room for the suffix within a file name's 255 bytes)."""
+    raw = os.fsencode(name)
+    if len(raw) <= SHORT_NAME:
+        return name
+    kept, size = "", 0
+    for char in name:  # whole characters, within the room left for the hash
+        size += len(os.fsencode(char))
+        if size > SHORT_NAME - 13:
+            break
+        kept += char
+    return f"{kept}~{hashlib.sha256(raw).hexdigest()[:12]}"
+
+
+def stage_name(dest: Path, kind: str = "partial", parent: Path | None = None) -> Path:
+    """A new staging path for ``dest`` for this process (``kind``: partial or replaced):
+    beside it, or in ``parent`` (inside ``dest`` when it is a mount point)."""
+    where = dest.parent if parent is None else parent
+    return where / (f".{short_name(dest.name)}.{kind}-{os.getpid()}-{own_start()}-"
+                    f"{next(_COUNTER)}")
 
 
 def mark(folder: Path, dest: Path) -> None:
@@ -111,7 +134,8 @@ def _is_stale(path: Path) -> bool:
         return False
     if not isinstance(marker, dict):
         return False
-    ours = (marker.get("gtctlc_staging") == 1 and marker.get("dest") == match["dest"]
+    ours = (marker.get("gtctlc_staging") == 1
+            and short_name(str(marker.get("dest"))) == match["dest"]
             and marker.get("pid") == int(match["pid"]) and marker.get("start") == match["start"]
             and marker.get("host") == socket.gethostname())
     return ours and process_gone(int(match["pid"]), match["start"])
