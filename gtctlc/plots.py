@@ -78,15 +78,19 @@ def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     return tt, yy
 
 
-#: What each panel shows: (axis label, column title).
+#: What each panel shows: (axis label, column title); the unit is the joint's (rad or m,
+#: N·m or N: :mod:`gtctlc.robot.units`).
 PANELS = {
-    "tracking": ("q {joint} [rad]", "position q and reference q_d"),
-    "error": ("e {joint} [rad]", "tracking error e = q_d − q"),
-    "torque": ("τ {joint} [N·m]", "applied torque τ"),
+    "tracking": ("q {joint} [{position}]", "position q and reference q_d"),
+    "error": ("e {joint} [{position}]", "tracking error e = q_d − q"),
+    "torque": ("τ {joint} [{effort}]", "applied torque τ"),
 }
+#: The units of a joint whose kind is not given: revolute.
+_REVOLUTE = {"position": "rad", "effort": "N·m"}
 
 
-def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None) -> None:
+def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None,
+           units=None) -> None:
     """One joint's panel of one kind: a line per controller (and the reference)."""
     if kind == "tracking":
         w = _window(traces[0], t_max)
@@ -99,12 +103,15 @@ def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None) 
                 lw=0.8 if kind == "torque" else 1.1, label=tr.controller)
     if kind == "error":
         ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_ylabel(PANELS[kind][0].format(joint=traces[0].joint_names[j]), fontsize="small")
+    unit = _REVOLUTE if units is None else {"position": units[j].position,
+                                            "effort": units[j].effort}
+    ax.set_ylabel(PANELS[kind][0].format(joint=traces[0].joint_names[j], **unit),
+                  fontsize="small")
     ax.grid(True, alpha=0.3)
 
 
 def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
-          windows: Sequence[float | None]):
+          windows: Sequence[float | None], units=None):
     """Draw the panels (joints × kinds) into new or given axes; the Figure."""
     if not traces:
         raise ValueError("no traces to plot")
@@ -118,7 +125,7 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
     t_end = max(float(tr.t[-1]) for tr in traces)
     for c, (kind, t_max) in enumerate(zip(kinds, windows, strict=True)):
         for j in range(n):
-            _panel(grid[j, c], kind, traces, j, t_max)
+            _panel(grid[j, c], kind, traces, j, t_max, units)
         grid[-1, c].set_xlabel("time [s]")
         if len(kinds) > 1:
             span = f" (first {t_max:g} s)" if t_max is not None and t_max < t_end else ""
@@ -153,7 +160,7 @@ def _figure_legend(fig, ax, title: str) -> None:
 
 
 def plot_scenario(traces: Sequence[Trace], title: str | None = None,
-                  t_max: float | None = None, axes=None):
+                  t_max: float | None = None, axes=None, units=None):
     """One scenario at a glance: per joint (rows), the position against the reference,
     the tracking error (both for t ≤ t_max) and the applied torque (the whole run).
 
@@ -162,42 +169,48 @@ def plot_scenario(traces: Sequence[Trace], title: str | None = None,
         title: Figure title (default: the scenario's name).
         t_max: Window of the position and error columns [s] (None: the whole run).
         axes: A (joints × 3) array of Axes to draw into (default: a new figure).
+        units: Each joint's :class:`~gtctlc.robot.units.JointUnits` (default: revolute,
+            rad and N·m), e.g. ``joint_units(robot.model)``.
     """
     scenario = traces[0].scenario if traces else ""
     return _grid(traces, ("tracking", "error", "torque"), axes, title or scenario,
-                 (t_max, t_max, None))
+                 (t_max, t_max, None), units)
 
 
 def plot_tracking(traces: Sequence[Trace], axes=None, title: str | None = None,
-                  t_max: float | None = None):
-    """Joint positions q(t) of every controller against the reference q_d(t) [rad].
+                  t_max: float | None = None, units=None):
+    """Joint positions q(t) of every controller against the reference q_d(t) [rad or m].
 
     Args:
         traces: One per controller, same scenario.
         axes: One matplotlib Axes per joint to draw into (default: a new figure).
         title: Figure title.
         t_max: Show only t ≤ t_max [s] (default: the whole run).
+        units: Each joint's units (default: revolute), as for :func:`plot_scenario`.
     """
     scenario = traces[0].scenario if traces else ""
-    return _grid(traces, ("tracking",), axes, title or f"{scenario}: step tracking", (t_max,))
+    return _grid(traces, ("tracking",), axes, title or f"{scenario}: step tracking", (t_max,),
+                 units)
 
 
 def plot_error(traces: Sequence[Trace], axes=None, title: str | None = None,
-               t_max: float | None = None):
-    """Tracking error e(t) = q_d − q of every controller [rad] (t ≤ t_max if given)."""
+               t_max: float | None = None, units=None):
+    """Tracking error e(t) = q_d − q of every controller [rad or m] (t ≤ t_max if given;
+    ``units`` as for :func:`plot_scenario`)."""
     scenario = traces[0].scenario if traces else ""
-    return _grid(traces, ("error",), axes, title or f"{scenario}: tracking error", (t_max,))
+    return _grid(traces, ("error",), axes, title or f"{scenario}: tracking error", (t_max,), units)
 
 
 def plot_torque(traces: Sequence[Trace], axes=None, title: str | None = None,
-                t_max: float | None = None):
-    """Applied torque τ(t) of every controller [N·m]; chattering shows as a thick band.
+                t_max: float | None = None, units=None):
+    """Applied torque τ(t) of every controller [N·m or N, ``units`` as for
+    :func:`plot_scenario`]; chattering shows as a thick band.
 
     Plotted for t ≤ t_max if given. Every line is drawn as a min/max envelope of at most
     MAX_POINTS points, which keeps every sample's extremes (and so the band).
     """
     scenario = traces[0].scenario if traces else ""
-    return _grid(traces, ("torque",), axes, title or f"{scenario}: applied torque", (t_max,))
+    return _grid(traces, ("torque",), axes, title or f"{scenario}: applied torque", (t_max,), units)
 
 
 def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequence[str],

@@ -100,7 +100,7 @@ BAD_CONFIGS = [
      r"\(joint1, joint2, joint3\)"),
     ("home pose outside the joint limits", _mutate(("robot", "home"), [0.0, -1.0, 0.0]),
      r"robot.home on joint 'joint2' = -1 rad is outside the joint limits \[-0.7854, 3.927\] "
-     r"rad: give robot.home = \[...\] inside them, one angle per kept joint \[rad\]"),
+     r"rad: give robot.home = \[...\] inside them, one position per kept joint \[rad or m\]"),
     ("step leaves the joint limits", _mutate(("robot", "home"), [0.0, 0.0, 0.0]),
      r"reference on joint 'joint3' spans \[0, 1\] rad, outside the joint limits"),
     ("unknown reference kind", _mutate(("reference", "kind"), "ramp"),

@@ -413,3 +413,84 @@ def test_a_long_out_name_leaves_room_for_the_staging_suffix(tmp_path, capsys):
     status, out, err = cli(capsys, "run", *SHORT, "--out", "x" * 256)
     assert status == 2
     one_error(err, r"cannot write run folder 'x+': File name too long")
+
+
+# ---------------------------------------------------------------------- arms
+LIFT = Path(__file__).parent / "data" / "lift_arm.urdf"
+
+
+def _lift_config(tmp_path: Path, extra: str = "") -> Path:
+    (tmp_path / "lift.toml").write_text(
+        f'[robot]\nurdf = "{LIFT}"\nhome = [0.1, 0.0]\n{extra}\n[reference]\n'
+        "amplitude = [0.1, 0.5]\n")
+    return tmp_path / "lift.toml"
+
+
+def test_a_urdf_without_visuals_runs_with_figures_and_tables(tmp_path, capsys):
+    """The issue saw: a URDF with no <visual> validated, simulated all 18 runs, then exited
+    2 at the animations and wrote nothing."""
+    import warnings
+
+    from gtctlc.errors import GtctlcWarning
+
+    config = _lift_config(tmp_path)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        status, out, err = cli(capsys, "config", "validate", config)
+        assert status == 0
+        assert out.endswith("; no visual geometry: animations would be skipped)\n")
+        status, out, err = cli(capsys, "run", config, "--duration", "0.2", "--quiet",
+                               "--controllers", "CTC,SMC", "--out", "r")
+    assert status == 0, err
+    skipped = [w for w in seen if issubclass(w.category, GtctlcWarning)
+               and "no visual geometry" in str(w.message)]
+    assert len(skipped) == 1 and str(skipped[0].message) == (
+        "lift_arm has no visual geometry (no <visual> in its URDF): the animations are "
+        "skipped")
+    names = {p.name for p in (tmp_path / "r").iterdir()}
+    assert {"figures", "metrics.csv", "report.html", "traces"} <= names
+    assert "animations" not in names
+    assert sorted(p.name for p in (tmp_path / "r" / "figures").iterdir()) == [
+        "disturbance.png", "model_error.png", "step.png"]
+
+
+def test_a_prismatic_joint_is_labelled_in_m_and_n(tmp_path, monkeypatch):
+    """The issue saw: a prismatic joint labelled in rad."""
+    import gtctlc.plots
+    from gtctlc.output.figures import write_figures
+    from gtctlc.robot import Robot
+    from gtctlc.robot.units import PRISMATIC, REVOLUTE, joint_units
+    from gtctlc.study.suite import run_suite
+
+    robot = Robot.from_urdf(LIFT)
+    assert joint_units(robot.model) == [PRISMATIC, REVOLUTE]
+    assert PRISMATIC == ("m", "m/s", "N") and REVOLUTE == ("rad", "rad/s", "N·m")
+    result = run_suite(str(_lift_config(tmp_path)), controllers=["CTC"], scenarios=["step"],
+                       workers=1)
+    assert [a.get_ylabel() for a in result.plot("step").axes] == ["q lift [m]",
+                                                                 "q elbow [rad]"]
+    drawn = []
+    real = gtctlc.plots.plot_scenario
+
+    def record(*args, **kwargs):
+        fig = real(*args, **kwargs)
+        drawn.append([a.get_ylabel() for a in fig.axes])
+        return fig
+
+    monkeypatch.setattr(gtctlc.plots, "plot_scenario", record)
+    write_figures(result, tmp_path / "figures")
+    assert drawn == [["q lift [m]", "e lift [m]", "τ lift [N]", "q elbow [rad]",
+                      "e elbow [rad]", "τ elbow [N·m]"]]
+
+
+@pytest.mark.parametrize("home, match", [
+    (0.45, r"reference on joint 'lift' spans \[0.45, 0.55\] m, outside the joint limits "
+           r"\[0, 0.5\] m"),
+    (0.6, r"robot.home on joint 'lift' = 0.6 m is outside the joint limits \[0, 0.5\] m"),
+])
+def test_prismatic_limits_are_in_m_in_messages(tmp_path, capsys, home, match):
+    config = _lift_config(tmp_path)
+    config.write_text(config.read_text().replace("home = [0.1, 0.0]", f"home = [{home}, 0.0]"))
+    status, out, err = cli(capsys, "config", "validate", config)
+    assert status == 2
+    one_error(err, match)

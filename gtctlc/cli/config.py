@@ -35,12 +35,15 @@ def config(args: argparse.Namespace) -> int:
         raise GtctlcError("config needs an action: validate FILE or show FILE")
     cfg = load_config(args.file)
     if args.config_command == "validate":
+        from gtctlc.output.animations import animatable
+
         exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
-        if cfg.output.animations:
-            _ = exp.robot.visual_model  # the meshes the animations would read
+        # the meshes the animations would read; none at all: they would be skipped
+        skipped = cfg.output.animations and not animatable(exp.robot, warn=False)
         check_suite_memory(exp)  # what `gtctlc run` would hold
+        note = "; no visual geometry: animations would be skipped" if skipped else ""
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
-              f"{len(cfg.controllers)} controllers)")
+              f"{len(cfg.controllers)} controllers{note})")
     else:
         from gtctlc.gains.notes import annotate_toml
 

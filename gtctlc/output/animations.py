@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "scenario_arms", "write_animations"]
+__all__ = ["SCENARIO_TITLES", "animatable", "scenario_arms", "write_animations"]
 
 #: What each scenario shows, in a few words (animation subtitles, report headings).
 SCENARIO_TITLES = {
@@ -29,6 +29,28 @@ SCENARIO_TITLES = {
     "model_error": "step tracking on a plant with model error (CTC and SMC keep the "
                    "nominal model)",
 }
+
+
+def animatable(robot: Robot, *, warn: bool = True) -> bool:
+    """Whether the arm has visual geometry to animate; its meshes are read now, so that a
+    mesh that cannot be read is an error before any run. An arm without any (a URDF
+    with no ``<visual>``) is False, with one :class:`~gtctlc.errors.GtctlcWarning`
+    unless ``warn`` is False: its run folder then has figures and tables, no animations.
+
+    Raises:
+        RobotError: a mesh that cannot be read (or leads outside the URDF's folder).
+    """
+    import warnings
+
+    from gtctlc.errors import GtctlcWarning
+
+    visual = robot.visual_model
+    if visual is not None and visual.ngeoms > 0:
+        return True
+    if warn:
+        warnings.warn(GtctlcWarning(f"{robot.name} has no visual geometry (no <visual> in "
+                                    "its URDF): the animations are skipped"), stacklevel=2)
+    return False
 
 
 def scenario_arms(result: SuiteResult, scenario: str,

@@ -29,6 +29,7 @@ class _FigureTask:
     window: float | None
     formats: tuple[str, ...]
     folder: Path
+    units: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,8 @@ class _WriteFailed:
 def _draw_figure(task: _FigureTask) -> list[Path] | _WriteFailed:
     from gtctlc.plots import plot_scenario, save_figure
 
-    fig = plot_scenario(task.traces, title=task.title, t_max=task.window)
+    fig = plot_scenario(task.traces, title=task.title, t_max=task.window,
+                        units=task.units or None)
     try:
         return save_figure(fig, task.folder, task.scenario, formats=task.formats)
     except OSError as exc:
@@ -68,13 +70,15 @@ def write_figures(result: SuiteResult, folder: Path,
     """
     from gtctlc.errors import TaskFailed
     from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.robot.units import joint_units
     from gtctlc.study.executors import ProcessExecutor, SerialExecutor
 
     out = result.experiment.config.output
     robot = result.experiment.robot.name
     tasks = [_FigureTask(scenario, f"{robot}, {scenario}: {SCENARIO_TITLES.get(scenario, '')}",
                          tuple(t for t in result.traces if t.scenario == scenario),
-                         out.figure_window, tuple(out.figure_formats), folder)
+                         out.figure_window, tuple(out.figure_formats), folder,
+                         tuple(joint_units(result.experiment.robot.model)))
              for scenario in result.scenarios()]
     def done_one(i: int, paths) -> None:
         if on_figure is not None and isinstance(paths, list) and paths:

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.output.animations import write_animations
+from gtctlc.output.animations import animatable, write_animations
 from gtctlc.output.comparison import comparison_markdown
 from gtctlc.output.figures import write_figures
 from gtctlc.output.metrics import write_metrics
@@ -139,6 +139,8 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     out = cfg.output
     figures = out.figures if figures is None else figures
     animations = out.animations if animations is None else animations
+    if animations and not animatable(result.experiment.robot):
+        animations = False  # no visual geometry: figures and tables only
     traces = out.traces if traces is None else traces
     records = result.records
     comparison = result.comparison()
@@ -258,8 +260,8 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             exp = build_experiment(cfg)
             if cfg.output.animations if animations is None else animations:
                 # the meshes, read on first use, are read now: one that cannot be is an
-                # error before the runs, not after them
-                _ = exp.robot.visual_model
+                # error before the runs, not after them; none at all, no animations
+                animations = animatable(exp.robot)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             if before_writing is not None:

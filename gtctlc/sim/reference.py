@@ -71,8 +71,9 @@ class Reference(ABC):
         """Smallest and largest desired position per joint over all time [rad]."""
 
     def check_limits(self, lower: np.ndarray, upper: np.ndarray,
-                     joint_names: Sequence[str]) -> None:
-        """Raise :class:`TrajectoryError` if the reference leaves [lower, upper] on a joint."""
+                     joint_names: Sequence[str], units: Sequence[str] | None = None) -> None:
+        """Raise :class:`TrajectoryError` if the reference leaves [lower, upper] on a joint
+        (``units``: each joint's position unit for the message, default rad)."""
         if self.n != len(joint_names):
             raise TrajectoryError(
                 f"reference has {self.n} joints; the robot has {len(joint_names)} "
@@ -81,9 +82,10 @@ class Reference(ABC):
         lo, hi = self.position_range()
         for i, name in enumerate(joint_names):
             if lo[i] < lower[i] - 1e-12 or hi[i] > upper[i] + 1e-12:
+                u = "rad" if units is None else units[i]
                 raise TrajectoryError(
-                    f"reference on joint {name!r} spans [{lo[i]:.4g}, {hi[i]:.4g}] rad, "
-                    f"outside the joint limits [{lower[i]:.4g}, {upper[i]:.4g}] rad"
+                    f"reference on joint {name!r} spans [{lo[i]:.4g}, {hi[i]:.4g}] {u}, "
+                    f"outside the joint limits [{lower[i]:.4g}, {upper[i]:.4g}] {u}"
                 )
 
     def describe(self) -> dict:

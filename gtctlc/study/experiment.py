@@ -34,6 +34,7 @@ from gtctlc.errors import ConfigError, RobotError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
 from gtctlc.robot import Robot, scaled_plant, shipped_urdf
 from gtctlc.robot.physical import check_mass_matrix
+from gtctlc.robot.units import joint_units
 from gtctlc.sim.disturbance import band_limited_white_noise, noise_power, signal_power
 from gtctlc.sim.engine import simulate_batch
 from gtctlc.sim.plant import BatchPlant
@@ -182,13 +183,13 @@ def _home(cfg: Config, robot: Robot) -> np.ndarray:
     """The config's home pose, inside the joint limits."""
     home = robot.check_vector(cfg.robot.home, "robot.home")
     lo, hi = robot.lower_limits, robot.upper_limits
-    for i, name in enumerate(robot.joint_names):
+    for i, (name, u) in enumerate(zip(robot.joint_names, joint_units(robot.model), strict=True)):
         if not lo[i] <= home[i] <= hi[i]:
             raise ConfigError(
-                f"robot.home on joint {name!r} = {home[i]:.4g} rad is outside the joint "
-                f"limits [{lo[i]:.4g}, {hi[i]:.4g}] rad: give robot.home = [...] inside "
-                "them, one angle per kept joint [rad] (the default is 0 on every joint)"
-            )
+                f"robot.home on joint {name!r} = {home[i]:.4g} {u.position} is outside the "
+                f"joint limits [{lo[i]:.4g}, {hi[i]:.4g}] {u.position}: give robot.home = "
+                "[...] inside them, one position per kept joint [rad or m] (the default is "
+                "0 on every joint)")
     return home
 
 
@@ -202,7 +203,8 @@ def build_reference(cfg: Config, robot: Robot, home: np.ndarray) -> Reference:
         ref = Quintic(home, home + amp, r.duration, r.t0)
     else:
         ref = Sine(home, r.amplitude, r.frequency, r.phase)
-    ref.check_limits(robot.lower_limits, robot.upper_limits, robot.joint_names)
+    ref.check_limits(robot.lower_limits, robot.upper_limits, robot.joint_names,
+                     [u.position for u in joint_units(robot.model)])
     return ref
 
 

@@ -152,9 +152,12 @@ class SuiteResult:
         return list(dict.fromkeys(t.controller for t in self.traces))
 
     def plot(self, scenario: str = "step", **kwargs):
-        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`)."""
+        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`),
+        each joint in its unit (rad or m)."""
         from gtctlc.plots import plot_tracking
+        from gtctlc.robot.units import joint_units
 
+        kwargs.setdefault("units", joint_units(self.experiment.robot.model))
         return plot_tracking([t for t in self.traces if t.scenario == scenario], **kwargs)
 
     def animate(self, scenario: str = "step", controller: str | Sequence[str] | None = None,
