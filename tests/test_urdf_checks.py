@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
 from gtctlc.errors import RobotError
 from gtctlc.robot import Robot
-from gtctlc.robot.urdf_checks import check_mesh_paths, package_dirs, read_urdf_xml, urdf_roots
+from gtctlc.robot.urdf_checks import (
+    PACKAGE_PATH_VARIABLES,
+    check_mesh_paths,
+    package_dirs,
+    read_urdf_xml,
+    resolve_mesh,
+    ros_package_dirs,
+    urdf_roots,
+)
 
 from conftest import DATA
 
@@ -143,3 +152,127 @@ def test_bad_xml(tmp_path, text, match):
     path.write_text(text)
     with pytest.raises(RobotError, match=match):
         read_urdf_xml(path)
+
+
+TRIANGLE = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\n"
+            "vertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n")
+
+
+def _ros_package(root, name: str = "pkg", target=None):
+    """A ROS package folder ``root/name`` with meshes/link.stl (a symbolic link to
+    ``target`` if given, else a one-triangle STL)."""
+    (root / name / "meshes").mkdir(parents=True)
+    mesh = root / name / "meshes" / "link.stl"
+    if target is None:
+        mesh.write_text(TRIANGLE)
+    else:
+        mesh.symlink_to(target)
+    return root
+
+
+@pytest.mark.parametrize("variable, folder", [("ROS_PACKAGE_PATH", "ros"),
+                                              ("AMENT_PREFIX_PATH", "prefix")])
+def test_a_mesh_found_through_the_ros_environment_is_checked_too(tmp_path, monkeypatch,
+                                                                 variable, folder):
+    """Issue 24 saw: a package found through ROS_PACKAGE_PATH skipped the folder check, and
+    Pinocchio opened a symbolic link from it to /etc/passwd."""
+    secret = tmp_path / "secret.stl"  # stands for /etc/passwd: nobody else opens it
+    secret.write_text(TRIANGLE)
+    base = tmp_path / folder
+    _ros_package(base / "share" if variable == "AMENT_PREFIX_PATH" else base, target=secret)
+    monkeypatch.setenv(variable, str(base))
+    urdf = _with_mesh(tmp_path / "arm", "package://pkg/meshes/link.stl")
+    watch = OpenWatch(secret)
+    try:
+        with pytest.raises(RobotError, match=r"leads outside its package \(a symbolic link to "
+                                             r"'.*secret.stl'\)"):
+            _ = Robot.from_urdf(urdf).visual_model
+        assert not watch.opened()
+    finally:
+        watch.close()
+    assert len(ros_package_dirs()) == 1
+
+
+def test_a_ros_package_mesh_loads_and_pinocchio_sees_only_the_checked_folders(tmp_path,
+                                                                              monkeypatch):
+    ros = _ros_package(tmp_path / "ros")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", f"{tmp_path / 'empty'}{os.pathsep}{ros}")
+    urdf = _with_mesh(tmp_path / "arm", "package://pkg/meshes/link.stl")
+    assert package_dirs(urdf)[-2:] == [tmp_path / "empty", ros]
+    seen = {}
+    import pinocchio as pin
+
+    real = pin.buildModelsFromUrdf
+
+    def spy(*args, **kwargs):
+        seen.update({k: os.environ.get(k) for k in PACKAGE_PATH_VARIABLES})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pin, "buildModelsFromUrdf", spy)
+    visual = Robot.from_urdf(urdf).visual_model
+    assert visual.ngeoms == 1 and seen == dict.fromkeys(PACKAGE_PATH_VARIABLES)
+    assert os.environ["ROS_PACKAGE_PATH"].endswith(str(ros))  # given back after
+
+
+def test_ros_package_dirs_follow_pinocchios_rules(tmp_path):
+    (tmp_path / "a" / "pkg").mkdir(parents=True)
+    (tmp_path / "a" / "pkg" / "package.xml").write_text("<package/>")
+    env = {"ROS_PACKAGE_PATH": f"{tmp_path / 'a' / 'pkg'}:{tmp_path / 'b'}:",
+           "AMENT_PREFIX_PATH": f"{tmp_path / 'install'}"}
+    assert ros_package_dirs(env) == [tmp_path / "a" / "pkg", tmp_path / "a", tmp_path / "b",
+                                     tmp_path / "install" / "share"]
+    assert ros_package_dirs({}) == []
+
+
+def test_a_file_uri_is_judged_where_pinocchio_opens_it(tmp_path, monkeypatch):
+    """file://x.stl is x.stl in the working directory for Pinocchio, not in the URDF's."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "x.stl").write_text(TRIANGLE)
+    urdf = _with_mesh(tmp_path / "arm", "file://x.stl")
+    (tmp_path / "arm" / "x.stl").write_text(TRIANGLE)
+    with pytest.raises(RobotError, match=r"leads to '.*/x.stl', outside the URDF's folder"):
+        check_mesh_paths(read_urdf_xml(urdf), urdf)
+    assert resolve_mesh("file://x.stl", []) == Path("x.stl")
+
+
+def test_a_dangling_link_is_passed_over_as_pinocchio_does(tmp_path):
+    first, second = tmp_path / "one", tmp_path / "two"
+    (first / "m").mkdir(parents=True)
+    (second / "m").mkdir(parents=True)
+    (first / "m" / "x.stl").symlink_to(tmp_path / "gone.stl")
+    (second / "m" / "x.stl").write_text(TRIANGLE)
+    assert resolve_mesh("m/x.stl", [first, second]) == second / "m" / "x.stl"
+    assert resolve_mesh("package://m/x.stl", [first, second]) == second / "m" / "x.stl"
+    assert resolve_mesh("m/none.stl", [first, second]) is None
+
+
+def test_meshes_over_the_size_bound_are_refused_before_they_are_read(tmp_path):
+    """Issue 24 saw: a 50 MB mesh cost 1.3 GB and 17 s of silent setup."""
+    from gtctlc.robot.loading import MAX_MESH_MB, mesh_size
+
+    urdf = _with_mesh(tmp_path / "arm", "meshes/big.stl")
+    (tmp_path / "arm" / "meshes").mkdir()
+    big = tmp_path / "arm" / "meshes" / "big.stl"
+    with open(big, "wb") as f:
+        f.truncate(int((MAX_MESH_MB + 1) * 1e6))  # sparse: no disk used
+    assert mesh_size(urdf) == (1, big.stat().st_size, big.resolve())
+    watch = OpenWatch(big)
+    try:
+        with pytest.raises(RobotError, match=r"the visual meshes of arm.urdf total 65.0 MB "
+                                             r"\(1 files, the largest big.stl: 65.0 MB\), over "
+                                             r"robot.max_mesh_mb = 64 MB .*--no-animations"):
+            _ = Robot.from_urdf(urdf).visual_model
+        assert not watch.opened()
+    finally:
+        watch.close()
+    big.write_text(TRIANGLE)
+    assert Robot.from_urdf(urdf, max_mesh_mb=1e-3).visual_model.ngeoms == 1
+    with pytest.raises(RobotError, match=r"total 0.0 MB .* over robot.max_mesh_mb = 1e-05 MB"):
+        _ = Robot.from_urdf(urdf, max_mesh_mb=1e-5).visual_model
+
+
+def test_the_config_default_is_the_loaders():
+    from gtctlc.config import RobotConfig
+    from gtctlc.robot.loading import MAX_MESH_MB
+
+    assert RobotConfig().max_mesh_mb == MAX_MESH_MB

@@ -18,7 +18,7 @@ import typing
 from pathlib import Path
 from typing import Union
 
-from gtctlc.checks import integer
+from gtctlc.checks import integer, number
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -143,6 +143,8 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     integer(seed, "seed", error=ConfigError)
     paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
+    number(robot.max_mesh_mb, "robot.max_mesh_mb", error=ConfigError, sign="positive",
+           unit="MB")
     if (robot.urdf is None) == (robot.example_robot_data is None):
         raise ConfigError(
             "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "

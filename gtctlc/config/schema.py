@@ -71,6 +71,7 @@ class RobotConfig:
             not exist, or whose inertia is physical, is an error).
         allow_external_meshes: Load mesh files outside the URDF's folder or package
             (absolute paths, ``file://``, ``..``); default false.
+        max_mesh_mb: The visual meshes' total size at most [MB] (only animations read them).
     """
 
     urdf: str | None = None
@@ -86,6 +87,7 @@ class RobotConfig:
     upper_limits: PerJoint | None = None
     known_nonphysical_inertias: list[str] = field(default_factory=list)
     allow_external_meshes: bool = False
+    max_mesh_mb: float = 64.0  # gtctlc.robot.loading.MAX_MESH_MB (no Pinocchio here)
 
 
 @dataclass(frozen=True)

@@ -31,20 +31,34 @@ SCENARIO_TITLES = {
 }
 
 
-def animatable(robot: Robot, *, warn: bool = True) -> bool:
+def animatable(robot: Robot, *, warn: bool = True, quiet: bool = True) -> bool:
     """Whether the arm has visual geometry to animate; its meshes are read now, so that a
-    mesh that cannot be read is an error before any run. An arm without any (a URDF
-    with no ``<visual>``) is False, with one :class:`~gtctlc.errors.GtctlcWarning`
+    mesh that cannot be read (or is over ``robot.max_mesh_mb``) is an error before any
+    run, with a line on stderr before and after unless ``quiet``. An arm without any (a
+    URDF with no ``<visual>``) is False, with one :class:`~gtctlc.errors.GtctlcWarning`
     unless ``warn`` is False: its run folder then has figures and tables, no animations.
 
     Raises:
         RobotError: a mesh that cannot be read (or leads outside the URDF's folder).
     """
+    import sys
+    import time
     import warnings
 
     from gtctlc.errors import GtctlcWarning
+    from gtctlc.robot.loading import mesh_size
 
+    count = 0
+    if not quiet and not robot.visuals_read and robot.urdf_path is not None:
+        count, size, _ = mesh_size(robot.urdf_path)
+        if count:
+            print(f"[meshes] reading {count} mesh files ({size / 1e6:.1f} MB) of "
+                  f"{robot.name} for the animations", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
     visual = robot.visual_model
+    if count:
+        print(f"[meshes] read in {time.perf_counter() - t0:.2f} s", file=sys.stderr,
+              flush=True)
     if visual is not None and visual.ngeoms > 0:
         return True
     if warn:

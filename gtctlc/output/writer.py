@@ -261,7 +261,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             if cfg.output.animations if animations is None else animations:
                 # the meshes, read on first use, are read now: one that cannot be is an
                 # error before the runs, not after them; none at all, no animations
-                animations = animatable(exp.robot)
+                animations = animatable(exp.robot, quiet=quiet)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             if before_writing is not None:

@@ -23,10 +23,21 @@ import pinocchio as pin
 from gtctlc.errors import RobotError, did_you_mean
 from gtctlc.robot.native_output import native_stderr, urdfdom_errors, without_source_paths
 from gtctlc.robot.physical import check_link_inertias
-from gtctlc.robot.urdf_checks import check_mesh_paths, package_dirs, read_urdf_xml
+from gtctlc.robot.urdf_checks import (
+    check_mesh_paths,
+    only_package_dirs,
+    package_dirs,
+    read_urdf_xml,
+    visual_mesh_files,
+)
 
-__all__ = ["VisualGeometry", "check_simulable", "example_robot_urdfs", "load_urdf",
-           "load_visual_model", "shipped_urdf"]
+__all__ = ["MAX_MESH_MB", "VisualGeometry", "check_simulable", "example_robot_urdfs",
+           "load_urdf", "load_visual_model", "mesh_size", "shipped_urdf"]
+
+#: The visual meshes' total size a URDF may have by default [MB] (``robot.max_mesh_mb``):
+#: 2.4 × the largest arm of example-robot-data (asr TwoDofs, 27 MB; the UR5's 6.7 MB, the
+#: Panda's 10.6 MB). Reading a mesh costs about 25 × its file size in memory.
+MAX_MESH_MB = 64.0
 
 #: Short names of example-robot-data robots, beside their file stems (an alias wins over a
 #: file of the same stem: example-robot-data's ur3.urdf is an empty xacro stub).
@@ -123,20 +134,39 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
     return model, visual, path
 
 
+def mesh_size(urdf: Path) -> tuple[int, int, Path | None]:
+    """(files, total bytes, the largest file) of a URDF's visual meshes, as Pinocchio
+    would find them (:func:`~gtctlc.robot.urdf_checks.visual_mesh_files`); nothing is
+    opened but the URDF."""
+    files = visual_mesh_files(read_urdf_xml(urdf), urdf)
+    sizes = {f: f.stat().st_size for f in files}
+    return len(files), sum(sizes.values()), max(sizes, key=sizes.__getitem__, default=None)
+
+
 def load_visual_model(urdf: Path, joints: Sequence[str] | None = None,
                       locked: Mapping[str, float] | None = None, *,
-                      allow_external_meshes: bool = False) -> pin.GeometryModel:
+                      allow_external_meshes: bool = False,
+                      max_mesh_mb: float = MAX_MESH_MB) -> pin.GeometryModel:
     """The visual geometry of a URDF, reduced to the same joints as :func:`load_urdf`
     reduces its model: the mesh files are read here (about 1 s for a UR5 or a Panda,
     against a few ms for the kinematics and dynamics), once their paths pass the same
-    check.
+    check and their total size is within ``max_mesh_mb`` [MB].
 
     Raises:
-        RobotError: a mesh path outside the URDF's folder, a mesh Pinocchio cannot find
-            or read.
+        RobotError: a mesh path outside the URDF's folder, meshes over the size bound, a
+            mesh Pinocchio cannot find or read.
     """
     path = Path(urdf)
     check_mesh_paths(read_urdf_xml(path), path, allow_external=allow_external_meshes)
+    count, total, largest = mesh_size(path)
+    if total > max_mesh_mb * 1e6:
+        assert largest is not None
+        raise RobotError(
+            f"the visual meshes of {path.name} total {total / 1e6:.1f} MB ({count} files, "
+            f"the largest {largest.name}: {largest.stat().st_size / 1e6:.1f} MB), over "
+            f"robot.max_mesh_mb = {max_mesh_mb:g} MB (reading a mesh takes about 25 × its "
+            "size in memory); raise robot.max_mesh_mb, or run with --no-animations (only "
+            "the animations read the meshes)")
     model, visual = _build_models(path, True)
     _, visual = _kept(model, visual, joints, dict(locked or {}))
     assert visual is not None
@@ -183,11 +213,18 @@ class VisualGeometry:
     @classmethod
     def of_urdf(cls, urdf: Path, joints: Sequence[str] | None = None,
                 locked: Mapping[str, float] | None = None, *,
-                allow_external_meshes: bool = False) -> VisualGeometry:
+                allow_external_meshes: bool = False,
+                max_mesh_mb: float = MAX_MESH_MB) -> VisualGeometry:
         """A URDF's geometry (:func:`load_visual_model`, its arguments), read on first use."""
         return cls(load=partial(load_visual_model, Path(urdf),
                                 None if joints is None else tuple(joints), dict(locked or {}),
-                                allow_external_meshes=allow_external_meshes))
+                                allow_external_meshes=allow_external_meshes,
+                                max_mesh_mb=max_mesh_mb))
+
+    @property
+    def loaded(self) -> bool:
+        """Whether the geometry is in memory (given, or read already)."""
+        return self._model is not None or self._load is None
 
     def get(self) -> pin.GeometryModel | None:
         """The geometry, read now if it was not yet (RobotError if it cannot be)."""
@@ -225,7 +262,7 @@ def _build_models(path: Path, load_visuals: bool):
     and Pinocchio's exceptions become one RobotError without C++ source paths."""
     dirs = [str(d) for d in package_dirs(path)]
     failure = None
-    with native_stderr() as native:
+    with native_stderr() as native, only_package_dirs():  # it opens what was checked
         try:
             if load_visuals:
                 model, visual = pin.buildModelsFromUrdf(

@@ -7,13 +7,11 @@ others locked) and gives the quantities the controllers and the simulator need:
 * ``nonlinear_effects(q, v)``: N(q, q̇) = C(q, q̇)q̇ + g(q) from RNEA [N·m],
 * ``gravity(q)``: g(q) [N·m],
 * ``forward_dynamics(q, v, tau)``: q̈ from ABA [rad/s²], friction subtracted when set,
-* joint names and position/velocity/effort limits,
-* ``perturbed(...)``: a copy whose link masses/inertias are scaled and/or that carries a
-  payload at a named frame (:mod:`gtctlc.robot.perturb`).
+* joint names and limits; ``perturbed(...)``: a copy with scaled link masses/inertias
+  and/or a payload at a named frame (:mod:`gtctlc.robot.perturb`).
 
-Only arms whose configuration and velocity spaces coincide (revolute and prismatic
-joints, ``nq == nv``) are supported; a continuous joint is rejected with a clear error.
-Loading (URDF checks, example-robot-data, reduction) is :mod:`gtctlc.robot.loading`.
+Only arms with ``nq == nv`` (revolute and prismatic joints) are supported; loading (URDF
+checks, example-robot-data, reduction) is :mod:`gtctlc.robot.loading`.
 """
 
 from __future__ import annotations
@@ -28,6 +26,7 @@ from numpy.typing import ArrayLike
 from gtctlc.checks import Sign, joint_vector
 from gtctlc.errors import RobotError, did_you_mean
 from gtctlc.robot.loading import (
+    MAX_MESH_MB,
     VisualGeometry,
     check_simulable,
     example_robot_urdfs,
@@ -103,6 +102,7 @@ class Robot:
         load_visuals: bool = True,
         known_nonphysical_inertias: Sequence[str] = (),
         allow_external_meshes: bool = False,
+        max_mesh_mb: float = MAX_MESH_MB,
     ) -> Robot:
         """Load a URDF, optionally keeping only some joints.
 
@@ -123,6 +123,7 @@ class Robot:
             known_nonphysical_inertias: Links whose inertia is known to break the
                 triangle inequality and kept on purpose: no warning for them.
             allow_external_meshes: Load mesh files outside the URDF's folder or package.
+            max_mesh_mb: The visual meshes' total size at most [MB] (checked when read).
 
         Raises:
             RobotError: a bad URDF (see :func:`~gtctlc.robot.loading.load_urdf`), an
@@ -132,7 +133,7 @@ class Robot:
                                    known_nonphysical_inertias=known_nonphysical_inertias,
                                    allow_external_meshes=allow_external_meshes)
         visual = VisualGeometry.of_urdf(path, joints, locked, allow_external_meshes=(
-            allow_external_meshes)) if load_visuals else None
+            allow_external_meshes), max_mesh_mb=max_mesh_mb) if load_visuals else None
         robot = cls(model, name=name or path.stem, visual_model=visual, urdf_path=path,
                     viscous_friction=viscous_friction, coulomb_friction=coulomb_friction)
         if armature is not None:
@@ -258,16 +259,9 @@ class Robot:
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Joint-space inertia M(q) from CRBA, symmetric (both triangles filled).
-
-        Args:
-            q: Joint positions, shape (n,) [rad].
-
-        Returns:
-            A new (n, n) array [kg·m²].
-        """
+        """Joint-space inertia M(q) [kg·m²] at q (n,) [rad] from CRBA, a new (n, n) array,
+        symmetric (releases before pin 3 filled only the upper triangle: both are made)."""
         M = pin.crba(self.model, self.data, q)
-        # Releases before pin 3 filled only the upper triangle; make both true.
         return np.triu(M) + np.triu(M, 1).T
 
     def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -379,6 +373,11 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, joints={self.joint_names})"
+
+    @property
+    def visuals_read(self) -> bool:
+        """Whether the visual geometry is in memory (no mesh left to read)."""
+        return self._visuals.loaded
 
     @property
     def visual_model(self) -> pin.GeometryModel | None:

@@ -22,14 +22,19 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
-from urllib.parse import unquote
 from xml.parsers import expat
 
 from gtctlc.errors import RobotError
 
-__all__ = ["check_mesh_paths", "package_dirs", "read_urdf_xml", "urdf_roots"]
+__all__ = ["PACKAGE_PATH_VARIABLES", "check_mesh_paths", "only_package_dirs", "package_dirs",
+           "read_urdf_xml", "resolve_mesh", "ros_package_dirs", "urdf_roots",
+           "visual_mesh_files"]
+
+#: The environment variables Pinocchio reads for more package folders (ROS 1, ROS 2).
+PACKAGE_PATH_VARIABLES = ("ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH")
 
 
 def read_urdf_xml(urdf: Path) -> ET.Element:
@@ -68,23 +73,57 @@ def urdf_roots(urdf: Path) -> list[Path]:
     return [folder, folder.parent] if folder.name == "urdf" else [folder]
 
 
+def ros_package_dirs(environ: Mapping[str, str] | None = None) -> list[Path]:
+    """The package folders Pinocchio adds from the environment, in its order: each entry
+    of ``ROS_PACKAGE_PATH`` (and the folder above one that holds a ``package.xml``),
+    then ``<prefix>/share`` for each entry of ``AMENT_PREFIX_PATH`` (ROS 2)."""
+    env = os.environ if environ is None else environ
+    dirs: list[Path] = []
+    for entry in env.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+        if entry:
+            dirs.append(Path(entry))
+            if (Path(entry) / "package.xml").exists():
+                dirs.append(Path(entry).parent)
+    dirs += [Path(e) / "share" for e in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if e]
+    return dirs
+
+
 def package_dirs(urdf: Path) -> list[Path]:
-    """Where Pinocchio looks up mesh paths: the URDF's roots, then a ``share`` folder
-    above it (example-robot-data's ``package://example-robot-data/…``)."""
+    """Where mesh paths are looked up, first match wins: the URDF's roots, a ``share``
+    folder above it (example-robot-data's ``package://example-robot-data/…``), then the
+    ROS package folders of the environment (:func:`ros_package_dirs`). Pinocchio gets
+    exactly this list, with those variables hidden from it (:func:`only_package_dirs`),
+    so every file it opens is one :func:`check_mesh_paths` checked."""
     dirs = urdf_roots(urdf)
     for parent in urdf.resolve().parents:
         if parent.name == "share":
             dirs.append(parent)
             break
-    return dirs
+    return dirs + ros_package_dirs()
 
 
-def _mesh_references(root: ET.Element) -> Iterator[tuple[str, str]]:
-    """(owner, filename) of every <mesh> and <texture>: the link's name, or 'material X'."""
+@contextmanager
+def only_package_dirs() -> Iterator[None]:
+    """Hide ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH`` from Pinocchio within the block,
+    so that it looks meshes up in the folders it is given (:func:`package_dirs`) only."""
+    saved = {k: os.environ.pop(k) for k in PACKAGE_PATH_VARIABLES if k in os.environ}
+    try:
+        yield
+    finally:
+        os.environ.update(saved)
+
+
+def _mesh_references(root: ET.Element, visual_only: bool = False
+                     ) -> Iterator[tuple[str, str]]:
+    """(owner, filename) of every <mesh> and <texture>: the link's name, or 'material X'
+    (with ``visual_only``, the meshes of <visual> elements alone)."""
     for link in root.iter("link"):
-        for el in link.iter():
-            if el.tag in ("mesh", "texture") and el.get("filename") is not None:
-                yield f"link {link.get('name')!r}", el.get("filename", "")
+        for part in (link.findall("visual") if visual_only else [link]):
+            for el in part.iter():
+                if el.tag in ("mesh", "texture") and el.get("filename") is not None:
+                    yield f"link {link.get('name')!r}", el.get("filename", "")
+    if visual_only:
+        return
     for material in root.findall("material"):
         for el in material.iter("texture"):
             if el.get("filename") is not None:
@@ -100,14 +139,25 @@ def _inside(path: Path, roots: Sequence[Path]) -> bool:
     return False
 
 
-def _first_existing(candidates: Sequence[Path]) -> Path | None:
-    return next((c for c in candidates if os.path.lexists(c)), None)
+def resolve_mesh(name: str, dirs: Sequence[Path]) -> Path | None:
+    """The file Pinocchio opens for a mesh path (``retrieveResourcePath``), or None when it
+    finds none: ``package://P`` and a relative path, the first ``dir/P`` that exists
+    (following symbolic links) in ``dirs``; ``file://P``, P itself (a relative P from the
+    working directory); an absolute path, itself."""
+    if name.startswith("package://"):
+        rest = name.removeprefix("package://").lstrip("/")
+        return next((d / rest for d in dirs if os.path.exists(d / rest)), None)
+    if name.startswith("file://"):
+        return Path(name.removeprefix("file://"))
+    if Path(name).is_absolute():
+        return Path(name)
+    return next((d / name for d in dirs if os.path.exists(d / name)), None)
 
 
 def check_mesh_paths(root: ET.Element, urdf: Path, *, allow_external: bool = False) -> None:
     """Refuse a mesh or texture path that leads outside the URDF's folder or package.
 
-    Only path names are inspected (``lstat`` and ``realpath``): no mesh file is opened.
+    Only path names are inspected (``stat`` and ``realpath``): no mesh file is opened.
 
     Raises:
         RobotError: naming the link, the path as written, where it leads, and the rule.
@@ -121,20 +171,26 @@ def check_mesh_paths(root: ET.Element, urdf: Path, *, allow_external: bool = Fal
             rest = PurePosixPath(name.removeprefix("package://").lstrip("/"))
             if not rest.parts or any(p in (".", "..") for p in rest.parts):
                 raise RobotError(f"{where}: a package path may not contain '.' or '..' parts")
-            found = next((d for d in dirs if os.path.lexists(d / rest)), None)
-            if found is not None and not _inside(found / rest, [found / rest.parts[0]]):
+            hit = next((d for d in dirs if os.path.exists(d / rest)), None)
+            if hit is not None and not _inside(hit / rest, [hit / rest.parts[0]]):
                 raise RobotError(f"{where} leads outside its package (a symbolic link to "
-                                 f"{os.path.realpath(found / rest)!r})")
+                                 f"{os.path.realpath(hit / rest)!r})")
             continue
         if "://" in name and not name.startswith("file://"):
             raise RobotError(f"{where}: only package://, file:// and plain paths are "
                              "supported (nothing is downloaded)")
-        plain = unquote(name.removeprefix("file://")) if name.startswith("file://") else name
-        path = Path(plain)
         # a relative path that leads nowhere is judged where the URDF's folder puts it
-        target = path if path.is_absolute() else (_first_existing([d / path for d in dirs])
-                                                  or dirs[0] / path)
+        target = resolve_mesh(name, dirs) or dirs[0] / name
         if not allow_external and not _inside(target, roots):
             inside = " or ".join(repr(str(r)) for r in roots)
             raise RobotError(f"{where} leads to {os.path.realpath(target)!r}, outside the "
                              f"URDF's folder {inside}{hint}")
+
+
+def visual_mesh_files(root: ET.Element, urdf: Path) -> list[Path]:
+    """The files Pinocchio reads for the URDF's visual geometry (each once), checked by
+    :func:`check_mesh_paths` first; those it would not find are left out."""
+    dirs = package_dirs(urdf)
+    found = (resolve_mesh(name, dirs) for _, name in _mesh_references(root, visual_only=True))
+    return list(dict.fromkeys(Path(os.path.realpath(p)) for p in found
+                              if p is not None and os.path.isfile(p)))
