@@ -22,7 +22,14 @@ import numpy as np
 
 from gtctlc.errors import ArgumentError, GtctlcError
 
-__all__ = ["Sign", "integer", "is_finite_number", "joint_vector", "number", "usable_cpus"]
+__all__ = ["MAX_INPUT_BYTES", "MAX_SEED", "Sign", "integer", "is_finite_number",
+           "joint_vector", "number", "read_input_file", "usable_cpus"]
+
+#: The largest seed: TOML's integers are signed 64-bit, and a run folder's config.toml
+#: must hold the seed it ran with.
+MAX_SEED = 2**63 - 1
+#: The largest file gtctlc reads as input (a config, a bounds file, a URDF) [bytes].
+MAX_INPUT_BYTES = 64 * 2**20
 
 Sign = Literal["positive", "nonnegative"]
 _NEED = {"positive": "> 0", "nonnegative": "≥ 0"}
@@ -58,18 +65,62 @@ def number(value, what: str, *, error: type[GtctlcError] = ArgumentError,
 
 
 def integer(value, what: str, *, error: type[GtctlcError] = ArgumentError,
-            minimum: int = 0, optional: bool = False) -> int | None:
-    """An int (not a bool) ≥ minimum; None passes when ``optional``.
+            minimum: int = 0, maximum: int | None = None,
+            optional: bool = False) -> int | None:
+    """An int (not a bool) ≥ minimum (and ≤ maximum if given); None passes when
+    ``optional``.
 
     Raises:
         error: ``"<what> = <value>: expected an integer ≥ <minimum>"``.
     """
     if value is None and optional:
         return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise error(f"{what} = {value!r}: expected an integer ≥ {minimum}"
+    if (isinstance(value, bool) or not isinstance(value, int) or value < minimum
+            or (maximum is not None and value > maximum)):
+        most = f" and ≤ {maximum}" if maximum is not None else ""
+        raise error(f"{what} = {value!r}: expected an integer ≥ {minimum}{most}"
                     + (" or None" if optional else ""))
     return value
+
+
+def read_input_file(path: str | os.PathLike, what: str, *,
+                    error: type[GtctlcError] = ArgumentError,
+                    limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of an input file: a regular file of at most ``limit`` bytes, read with
+    that bound (a device such as /dev/zero, a pipe or a folder is refused unread).
+
+    Args:
+        path: The file.
+        what: Its name in messages, e.g. ``"bounds file"``.
+        error: The error type to raise.
+        limit: The largest size accepted [bytes].
+
+    Raises:
+        error: missing, a folder, not a regular file, too large, or unreadable.
+    """
+    import stat
+
+    shown = repr(str(path))
+    try:
+        mode = os.stat(path)
+    except FileNotFoundError:
+        raise error(f"{what} not found: {shown}") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} {shown}: {exc.strerror}") from None
+    if stat.S_ISDIR(mode.st_mode):
+        raise error(f"{what} {shown} is a folder; expected a file")
+    if not stat.S_ISREG(mode.st_mode):
+        raise error(f"{what} {shown} is not a regular file (a device or a pipe); expected "
+                    "a file")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
+    except OSError as exc:
+        raise error(f"cannot read {what} {shown}: {exc.strerror}") from None
+    if len(data) > limit:
+        raise error(f"{what} {shown} is larger than {limit // 2**20} MiB; expected a "
+                    "smaller file")
+    return data
 
 
 def joint_vector(value, n: int | None, what: str, *,

@@ -19,14 +19,20 @@ def by_name():
 
 
 def test_the_arms_are_found_from_their_models(by_name):
+    # issue 24 saw so101's jaw counted as an arm joint and z1 listed with 7: a jaw at the
+    # chain's tip is the gripper, as the Panda's fingers are (a finger robot's joints,
+    # all named finger, are its arm)
     expected = {"ur5": (6, 0), "ur10": (6, 0), "ur3": (6, 0), "panda": (7, 2),
-                "double_pendulum": (2, 0), "xarm7": (7, 0), "z1": (7, 0), "so101": (6, 0)}
+                "double_pendulum": (2, 0), "xarm7": (7, 0), "z1": (6, 1), "so101": (5, 1),
+                "so100": (5, 1), "talos_left_arm": (6, 1), "finger_edu": (3, 0)}
     for name, (joints, gripper) in expected.items():
         entry = by_name[name]
         assert entry.is_arm, (name, entry.kind, entry.detail)
         assert (len(entry.joints), len(entry.gripper)) == (joints, gripper), name
     assert by_name["panda"].gripper == ("panda_finger_joint1", "panda_finger_joint2")
     assert by_name["panda"].joints[-1] == "panda_joint7"
+    assert by_name["so101"].gripper == ("gripper",) and by_name["z1"].gripper == ("jointGripper",)
+    assert by_name["z1"].joints[-1] == "joint6"
 
 
 @pytest.mark.parametrize("name, kind", [

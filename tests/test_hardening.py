@@ -494,3 +494,135 @@ def test_prismatic_limits_are_in_m_in_messages(tmp_path, capsys, home, match):
     status, out, err = cli(capsys, "config", "validate", config)
     assert status == 2
     one_error(err, match)
+
+
+# ---------------------------------------------------------------------- bad input
+def _deep(tmp_path: Path) -> Path:
+    (tmp_path / "deep.toml").write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    return tmp_path / "deep.toml"
+
+
+def _with_robot(tmp_path: Path, lines: str, name: str = "c.toml") -> Path:
+    text = paper_text().replace("known_nonphysical_inertias = [\"link1\", \"link3\"]",
+                                "known_nonphysical_inertias = [\"link1\", \"link3\"]\n" + lines)
+    (tmp_path / name).write_text(text)
+    return tmp_path / name
+
+
+def _urdf_config(tmp_path: Path, urdf: str) -> Path:
+    (tmp_path / "c.toml").write_text(f'[robot]\nurdf = "{urdf}"\n')
+    return tmp_path / "c.toml"
+
+
+def _seed(tmp_path: Path) -> Path:
+    text = paper_text()
+    (tmp_path / "c.toml").write_text(text.replace("\nseed = ", f"\nseed = {2**70}  # was ", 1))
+    return tmp_path / "c.toml"
+
+
+def _mimic(tmp_path: Path) -> Path:
+    text = (Path(__file__).parent / "data" / "planar2.urdf").read_text().replace(
+        '<limit lower="-3.14159" upper="3.14159" effort="50" velocity="5"/>',
+        '<limit lower="-3.14159" upper="3.14159" effort="50" velocity="5"/>\n'
+        '    <mimic joint="joint1" multiplier="1" offset="0"/>')
+    (tmp_path / "mimic.urdf").write_text(text)
+    return _urdf_config(tmp_path, str(tmp_path / "mimic.urdf"))
+
+
+BAD_INPUT = [
+    ("deeply nested TOML", lambda d: ["config", "validate", _deep(d)],
+     r"deep.toml: its arrays or tables are nested too deeply for a config"),
+    ("deeply nested bounds", lambda d: ["tune", "--controller", "CTC", "--bounds", _deep(d)],
+     r"deep.toml: its arrays or tables are nested too deeply"),
+    ("effort limits 1e20", lambda d: ["config", "validate", _with_robot(
+        d, "effort_limits = 1e20")], r"joint 'joint1' has effort limit 1e\+20 N·m \(missing, "
+                                     r"or a placeholder: expected > 0 and at most 1e\+09\)"),
+    ("tune --bounds a folder", lambda d: ["tune", "--controller", "CTC", "--bounds", d],
+     r"bounds file '.*' is a folder; expected a file"),
+    ("tune --bounds /dev/zero", lambda d: ["tune", "--controller", "CTC", "--bounds",
+                                           "/dev/zero"],
+     r"bounds file '/dev/zero' is not a regular file \(a device or a pipe\)"),
+    ("/dev/zero as the URDF", lambda d: ["config", "validate", _urdf_config(d, "/dev/zero")],
+     r"URDF file '/dev/zero' is not a regular file \(a device or a pipe\); expected a file"),
+    ("/dev/zero as the config", lambda d: ["run", "/dev/zero", *SHORT],
+     r"config file '/dev/zero' is not a regular file"),
+    ("a seed of 2**70 in the config", lambda d: ["config", "validate", _seed(d)],
+     r"seed = 1180591620717411303424: expected an integer ≥ 0 and ≤ 9223372036854775807"),
+    ("a mimic joint", lambda d: ["config", "validate", _mimic(d)],
+     r"joint 'joint2' of mimic.urdf mimics 'joint1'; gtctlc drives every kept joint with a "
+     r"torque of its own and does not simulate mimic joints: keep the other joints"),
+    ("max_mesh_mb = 0", lambda d: ["config", "validate", _with_robot(d, "max_mesh_mb = 0")],
+     r"robot.max_mesh_mb = 0.0: expected a finite number > 0 MB"),
+]
+
+
+@pytest.mark.parametrize("make, match", [row[1:] for row in BAD_INPUT],
+                         ids=[row[0] for row in BAD_INPUT])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, make, match):
+    """The issue saw tracebacks (or a misleading "not found") for each of these."""
+    command = make(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    status, out, err = cli(capsys, *command)
+    assert status == 2 and out == "", (out, err)
+    one_error(err, match)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+@pytest.mark.parametrize("option", ["--seed"])
+@pytest.mark.parametrize("command", [["sweep", "--n", "1"], ["tune", "--controller", "CTC"]])
+def test_a_seed_beyond_tomls_integers_is_refused_on_the_command_line(capsys, command, option):
+    with pytest.raises(SystemExit) as exit_:
+        main([*command, option, str(2**70), "--out", "x"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"'{2**70}' must be ≥ 0 and ≤ {2**63 - 1}" in err
+
+
+def test_a_locked_mimic_joint_is_fine(tmp_path, capsys):
+    config = _mimic(tmp_path)
+    config.write_text(config.read_text() + 'joints = ["joint1"]\n')
+    status, out, err = cli(capsys, "config", "validate", config)
+    assert status == 0 and "1 joints" in out, err
+
+
+def test_a_sweep_interrupted_before_its_first_block_keeps_its_plants(tmp_path, capsys,
+                                                                   monkeypatch):
+    """The issue saw: a sweep interrupted before its first block kept nothing."""
+    import gtctlc.study.sweep as sweep
+
+    def interrupted(exp):
+        raise KeyboardInterrupt  # Ctrl-C during the signal controller's run
+
+    monkeypatch.setattr(sweep, "signal_noise_power", interrupted)
+    status, out, err = cli(capsys, "sweep", "--n", "3", "--duration", "0.05", "--workers",
+                           "1", "--quiet", "--out", "s")
+    assert status == 130
+    assert err == ("gtctlc: sweep interrupted; its 0 finished runs were written to 's'\n")
+    assert "0/18 runs INTERRUPTED (finished runs kept)" in out
+    meta = json.loads((tmp_path / "s" / "sweep.json").read_text())
+    assert meta["interrupted"] is True and meta["finished_runs"] == 0 and meta["plants"] == 3
+    assert len((tmp_path / "s" / "plants.csv").read_text().splitlines()) == 4
+    from gtctlc.output.runfolder import run_folder_problem
+
+    assert run_folder_problem(tmp_path / "s") is None
+
+
+def test_reading_the_meshes_shows_a_line_before_and_after(tmp_path, capsys):
+    """The issue saw a 50 MB mesh cost 17 s of silent setup: reading meshes says so."""
+    stl = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\n"
+           "vertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n")
+    mesh = ('<link name="wrist_centre"><visual><geometry><mesh filename="m.stl"/>'
+            '</geometry></visual></link>')
+    config = user_arm(tmp_path, {'<link name="wrist_centre"/>': mesh})
+    (tmp_path / "arm" / "m.stl").write_text(stl)
+    status, out, err = cli(capsys, "run", config, "--duration", "0.05", "--no-figures",
+                           "--controllers", "CTC", "--scenarios", "step", "--out", "r")
+    assert status == 0
+    lines = err.splitlines()
+    assert lines[0] == f"[meshes] reading 1 mesh files ({len(stl) / 1e6:.1f} MB) of arm for " \
+                       "the animations"
+    assert re.fullmatch(r"\[meshes\] read in \d+\.\d\d s", lines[1])
+    assert (tmp_path / "r" / "animations" / "step.html").is_file()
+    status, out, err = cli(capsys, "run", config, "--duration", "0.05", "--no-figures", "-q",
+                           "--controllers", "CTC", "--scenarios", "step", "--out", "q")
+    assert status == 0 and err == ""

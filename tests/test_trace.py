@@ -88,3 +88,71 @@ def test_a_missing_or_foreign_file_is_a_trace_file_error(tmp_path):
     with pytest.raises(TraceFileError, match="not a gtctlc trace CSV"):
         Trace.load_csv(tmp_path / "other.csv")
     assert issubclass(TraceFileError, OSError)
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory, puma):
+    """A short trace saved both ways, and the trace."""
+    folder = tmp_path_factory.mktemp("trace")
+    tr = simulate(puma, CTC(puma), Step(PUMA_HOME, 1.0), SimulationSettings(duration=0.02))
+    return tr.save_npz(folder / "t.npz"), tr.to_csv(folder / "t.csv"), tr
+
+
+def _npz_with(path, tr, **changes):
+    import json
+
+    arrays = {name: getattr(tr, name) for name in ARRAYS}
+    meta = {"controller": tr.controller, "scenario": tr.scenario,
+            "joint_names": tr.joint_names, "settings": {}, "success": True, "message": ""}
+    meta_text = changes.pop("meta_text", None)
+    meta.update(changes.pop("meta", {}))
+    arrays.update(changes)
+    np.savez(path, **arrays, meta=np.array(meta_text if meta_text is not None
+                                            else json.dumps(meta)))
+    return path
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda p, tr: p.write_bytes(b"not a zip file") and p, r"is not a gtctlc trace: "),
+    (lambda p, tr: p.write_bytes(b"PK\x03\x04" + b"\0" * 40) and p, r"is not a gtctlc trace"),
+    (lambda p, tr: _npz_with(p, tr, meta_text="{not json"), r"is not a gtctlc trace: "),
+    (lambda p, tr: _npz_with(p, tr, meta={"colour": "red"}), r"its metadata is not a trace's"),
+    (lambda p, tr: _npz_with(p, tr, q=tr.q[:-1]), r"q has shape \(20, 3\), dtype float64; "
+                                                   r"expected \(21, 3\) floats"),
+    (lambda p, tr: _npz_with(p, tr, meta={"joint_names": ["a", "b"]}),
+     r"q has shape \(21, 3\).*expected \(21, 2\) floats \(21 samples, 2 joints\)"),
+    (lambda p, tr: _npz_with(p, tr, saturated=tr.saturated.astype(float)),
+     r"saturated has shape \(21, 3\), dtype float64; expected \(21, 3\) bools"),
+    (lambda p, tr: _npz_with(p, tr, t=tr.t.reshape(-1, 1)), r"t has shape \(21, 1\)"),
+    (lambda p, tr: _npz_with(p, tr, tau_dist=np.array(["x"] * 63).reshape(21, 3)),
+     r"tau_dist has shape \(21, 3\), dtype <U1; expected \(21, 3\) floats"),
+], ids=["not a zip", "a broken zip", "metadata not JSON", "unknown metadata",
+        "a short array", "wrong joint count", "flags not bools", "t not 1-D", "text"])
+def test_a_file_that_is_not_a_trace_is_a_trace_file_error(saved, tmp_path, make, match):
+    """Issue 24 saw: Trace.load raised raw numpy, zip and JSON errors and accepted arrays
+    of mismatched length."""
+    path = make(tmp_path / "bad.npz", saved[2])
+    with pytest.raises(TraceFileError, match=match):
+        Trace.load(path)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda lines: [lines[0], lines[1], "1,2,x"], r"is not a gtctlc trace CSV: ValueError"),
+    (lambda lines: [lines[0], lines[1].replace("q[joint1]", "q[other]"), *lines[2:]],
+     r"is not a gtctlc trace CSV: KeyError\('q\[joint1\]'\)"),
+    (lambda lines: ["# {bad json", *lines[1:]], r"is not a gtctlc trace CSV: JSONDecodeError"),
+    (lambda lines: [lines[0], lines[1], *[line.rsplit(",", 3)[0] for line in lines[2:]]],
+     r"is not a gtctlc trace CSV: IndexError"),
+])
+def test_a_csv_that_is_not_a_trace_is_a_trace_file_error(saved, tmp_path, edit, match):
+    lines = saved[1].read_text().splitlines()
+    path = tmp_path / "bad.csv"
+    path.write_text("\n".join(edit(lines)) + "\n")
+    with pytest.raises(TraceFileError, match=match):
+        Trace.load(path)
+
+
+def test_good_files_still_load(saved):
+    for path in saved[:2]:
+        back = Trace.load(path)
+        np.testing.assert_array_equal(back.q, saved[2].q)

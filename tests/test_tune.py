@@ -192,6 +192,15 @@ def test_snippet_and_written_config_round_trip_through_run(tmp_path, capsys):
                      r"config file that gtctlc tune wrote", capsys.readouterr().err)
     assert mine.read_text() == shipped_config("paper").read_text()
     assert not (tmp_path / "new").exists()
+    # issue 24 saw: --force replaced a config that gtctlc tune wrote and the user then
+    # edited by hand (its first line unchanged); the digest on that line proves the rest
+    edited = merged.read_text().replace("duration = ", "duration = 2.0 # mine\nx = ", 1)
+    merged.write_text(edited)
+    assert tuned_config_problem(merged) == "it was edited since gtctlc tune wrote it"
+    assert main(["tune", "paper", "--controller", "CTC", "--out", str(tmp_path / "new"),
+                 "--write-config", str(merged), "--quiet", "--force"]) == 2
+    assert "it was edited since gtctlc tune wrote it" in capsys.readouterr().err
+    assert merged.read_text() == edited
 
 
 def test_bounds_file_and_per_joint_factors(tmp_path):

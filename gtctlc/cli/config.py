@@ -39,8 +39,7 @@ def config(args: argparse.Namespace) -> int:
 
         exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
         # the meshes the animations would read; none at all: they would be skipped
-        skipped = cfg.output.animations and not animatable(exp.robot, warn=False,
-                                                           quiet=False)
+        skipped = cfg.output.animations and not animatable(exp.robot, warn=False)
         check_suite_memory(exp)  # what `gtctlc run` would hold
         note = "; no visual geometry: animations would be skipped" if skipped else ""
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "

@@ -15,7 +15,7 @@ from pathlib import Path
 
 __all__ = ["Parser", "add_config", "add_distribution", "add_executor", "add_out", "add_quiet",
            "add_workers", "cap_workers", "csv_list", "nonneg_float", "pair", "pos_int",
-           "positive_float", "spec_from_args"]
+           "positive_float", "seed", "spec_from_args"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -62,6 +62,19 @@ def pos_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 1")
+    return value
+
+
+def seed(text: str) -> int:
+    """A seed: an integer in [0, 2⁶³ − 1] (TOML's range: it is written in config.toml)."""
+    from gtctlc.checks import MAX_SEED
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 0 and ≤ {MAX_SEED}")
     return value
 
 

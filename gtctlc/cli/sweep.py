@@ -31,7 +31,7 @@ def register(subparsers) -> None:
     p.add_argument("--duration", metavar="SECONDS", type=options.positive_float,
                    help="simulated time per run, overriding the config")
     options.add_distribution(p)
-    p.add_argument("--seed", type=int, default=None,
+    p.add_argument("--seed", type=options.seed, default=None,
                    help="seed of the draws (default: the config's seed)")
     options.add_executor(p)
     p.add_argument("--no-figures", action="store_true", help="skip the box plot")

@@ -53,7 +53,7 @@ def _add_search(p: argparse.ArgumentParser) -> None:
                    help="Monte Carlo plants besides the nominal one (default 0); their "
                         "distribution as for gtctlc sweep")
     options.add_distribution(p)
-    p.add_argument("--seed", type=int, default=None,
+    p.add_argument("--seed", type=options.seed, default=None,
                    help="seed of DE and of the Monte Carlo draws (default: the config's)")
     p.add_argument("--popsize", type=options.pos_int, default=d.popsize,
                    help="DE population per dimension (default %(default)s)")

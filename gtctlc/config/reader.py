@@ -18,7 +18,7 @@ import typing
 from pathlib import Path
 from typing import Union
 
-from gtctlc.checks import integer, number
+from gtctlc.checks import MAX_SEED, integer, number, read_input_file
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -36,7 +36,7 @@ from gtctlc.gains.rules import GainRules
 from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.settings import SimulationSettings
 
-__all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
+__all__ = ["FIGURE_FORMATS", "load_config", "parse_config", "read_toml"]
 
 #: File formats a run folder's figures may be saved in (``[output] figure_formats``).
 FIGURE_FORMATS = ("png", "svg", "pdf")
@@ -140,7 +140,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
                    str, "name")
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
-    integer(seed, "seed", error=ConfigError)
+    integer(seed, "seed", error=ConfigError, maximum=MAX_SEED)
     paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
     number(robot.max_mesh_mb, "robot.max_mesh_mb", error=ConfigError, sign="positive",
@@ -315,7 +315,7 @@ def load_config(path: str | Path) -> Config:
         ConfigError: file missing, not TOML, or any invalid key or value.
     """
     p = Path(path).expanduser()
-    if not p.is_file():
+    if not p.exists():
         shipped = shipped_configs()
         if str(path) in shipped:
             p = shipped[str(path)]
@@ -326,12 +326,25 @@ def load_config(path: str | Path) -> Config:
                 f"config file not found: {str(path)!r} (shipped configs: "
                 f"{', '.join(shipped)})"
             )
+    return parse_config(read_toml(p, "config file"), source=p)
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file's data: a regular file of bounded size (checks.read_input_file), UTF-8,
+    valid TOML, nested less deeply than Python's recursion allows.
+
+    Raises:
+        ConfigError: naming the file and what is wrong with it.
+    """
+    data = read_input_file(path, what, error=ConfigError)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(data.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p.name} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{path.name} is not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p.name} is not UTF-8 text: {exc}") from None
-    return parse_config(data, source=p)
+        raise ConfigError(f"{path.name} is not UTF-8 text: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path.name}: its arrays or tables are nested too deeply for a "
+                          "config") from None
 
 

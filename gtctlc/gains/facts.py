@@ -25,6 +25,10 @@ __all__ = ["ArmFacts", "arm_facts", "check_gravity_within_limits"]
 
 #: M_jj below this [kg·m²] is "no inertia" (a massless chain, no rotor).
 MIN_INERTIA = 1e-9
+#: The largest effort limit a joint may have [N·m or N]: four orders of magnitude above
+#: the strongest industrial arm's joints (about 1e5 N·m); larger limits are placeholders
+#: (1e20, 1e30), and the rules' root finding loses its precision long before them.
+MAX_EFFORT = 1e9
 
 
 @dataclass(frozen=True)
@@ -121,12 +125,14 @@ def arm_facts(robot, home: np.ndarray, goal: np.ndarray, control_dt: float) -> A
 
 
 def check_effort_limits(names, limits: np.ndarray, needed_by: str) -> None:
-    """Every effort limit finite and > 0, else a ConfigError naming the joint and the fix."""
+    """Every effort limit finite, > 0 and at most :data:`MAX_EFFORT`, else a ConfigError
+    naming the joint and the fix."""
     for name, limit in zip(names, np.asarray(limits, dtype=float), strict=True):
-        if not (np.isfinite(limit) and limit > 0):
+        if not (np.isfinite(limit) and 0 < limit <= MAX_EFFORT):
             raise ConfigError(
-                f"joint {name!r} has effort limit {limit:g} N·m (missing or a placeholder "
-                f"in the URDF), and {needed_by} cannot do without it: give "
+                f"joint {name!r} has effort limit {limit:g} N·m (missing, or a placeholder: "
+                f"expected > 0 and at most {MAX_EFFORT:g}), and {needed_by} cannot do "
+                "without it: give "
                 "robot.effort_limits = [...] in the config, one value per joint [N·m], as "
                 "double_pendulum.toml does")
 

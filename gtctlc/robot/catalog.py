@@ -5,8 +5,10 @@ builds every robot) and its tree of moving joints is read:
 
 * ``arm``: the moving joints form one serial chain from the base, optionally ending in a
   gripper (several joints branching off the last chain joint, none with joints of their
-  own, like the Panda's two fingers); no floating joint. Its chain joints are what a
-  config keeps (``robot.joints``; all of them by default, the gripper included).
+  own, like the Panda's two fingers, or the chain's last joints when their names say so,
+  as so101's and z1's jaw); no floating joint. The arm joints are what
+  ``gtctlc robots`` counts; a config keeps every joint by default (the gripper included:
+  ``robot.joints`` keeps some).
 * ``arm (continuous joints)``: such a chain with a continuous joint (nq ≠ nv), which
   gtctlc refuses.
 * ``branched``: a tree: legged robots, humanoids, hands, dual-arm and mobile robots,
@@ -139,8 +141,27 @@ def _classify(path: Path, name: str | None, aliases: tuple[str, ...], rel: str) 
     if fork is not None:
         return entry(kind=BRANCHED, joints=joint_names, continuous=continuous,
                           detail=f"branches at {fork}")
+    if not gripper:  # a jaw at the end of the chain (so101, z1) is the arm's gripper too
+        chain, gripper = _jaw_at_the_tip(chain)
     return entry(kind=CONTINUOUS if continuous else ARM, joints=chain,
                       gripper=gripper, continuous=continuous)
+
+
+#: Words that name a gripper's joint (case ignored).
+GRIPPER_WORDS = ("gripper", "jaw", "finger", "claw")
+
+
+def _jaw_at_the_tip(chain: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(arm joints, gripper joints): the chain's last joints, when their names say gripper,
+    jaw, finger or claw and no joint before them does (a finger robot's joints all say
+    finger: they are its arm)."""
+    for word in GRIPPER_WORDS:
+        cut = len(chain)
+        while cut > 0 and word in chain[cut - 1].lower():
+            cut -= 1
+        if 0 < cut < len(chain) and not any(word in j.lower() for j in chain[:cut]):
+            return chain[:cut], chain[cut:]
+    return chain, ()
 
 
 def _serial_chain(model) -> tuple[tuple[str, ...], tuple[str, ...], str | None]:

@@ -123,13 +123,13 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
             its folder, a NaN or negative mass or inertia, an unknown joint name.
     """
     path = Path(urdf).expanduser()
-    if not path.is_file():
-        raise RobotError(f"URDF file not found: {str(path)!r}")
-    check_mesh_paths(read_urdf_xml(path), path, allow_external=allow_external_meshes)
+    root = read_urdf_xml(path)  # a regular file of bounded size, well-formed
+    check_mesh_paths(root, path, allow_external=allow_external_meshes)
     check_link_inertias(parse_with_yourdfpy(path), path, known_nonphysical_inertias)
     model, visual = _build_models(path, load_visuals)
     locked = dict(locked or {})
     _check_joint_names(_joint_names(model), joints, locked, path.name)
+    _refuse_mimic_joints(root, _joint_names(model) if joints is None else joints, path.name)
     model, visual = _kept(model, visual, joints, locked)
     return model, visual, path
 
@@ -297,6 +297,23 @@ def _check_joint_names(all_joints: list[str], joints: Sequence[str] | None,
                 f"unknown locked joint {j!r} in {urdf_name}{did_you_mean(j, all_joints)}")
         if joints is not None and j in joints:
             raise RobotError(f"joint {j!r} is both kept and locked")
+
+
+def _refuse_mimic_joints(root, kept: Sequence[str], urdf_name: str) -> None:
+    """A kept joint that mimics another (``<mimic joint=...>``) is refused: gtctlc drives
+    every kept joint with its own torque, so it would move freely instead of following.
+
+    Raises:
+        RobotError: naming the joint, the one it mimics, and the way out (lock it).
+    """
+    for joint in root.iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and joint.get("name") in kept:
+            raise RobotError(
+                f"joint {joint.get('name')!r} of {urdf_name} mimics {mimic.get('joint')!r}; "
+                "gtctlc drives every kept joint with a torque of its own and does not "
+                "simulate mimic joints: keep the other joints (robot.joints), which locks "
+                "it")
 
 
 def _joint_names(model: pin.Model) -> list[str]:

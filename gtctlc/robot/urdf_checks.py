@@ -27,6 +27,7 @@ from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
 from xml.parsers import expat
 
+from gtctlc.checks import read_input_file
 from gtctlc.errors import RobotError
 
 __all__ = ["PACKAGE_PATH_VARIABLES", "check_mesh_paths", "only_package_dirs", "package_dirs",
@@ -41,12 +42,11 @@ def read_urdf_xml(urdf: Path) -> ET.Element:
     """The URDF's XML root, after checking the text (see the module docstring).
 
     Raises:
-        RobotError: unreadable file, malformed XML, a DOCTYPE, or a root other than <robot>.
+        RobotError: a file that is missing, not a regular file (/dev/zero, a folder) or
+            over :data:`~gtctlc.checks.MAX_INPUT_BYTES`, malformed XML, a DOCTYPE, or a
+            root other than <robot>.
     """
-    try:
-        data = urdf.read_bytes()
-    except OSError as exc:
-        raise RobotError(f"cannot read URDF {str(urdf)!r}: {exc.strerror}") from None
+    data = read_input_file(urdf, "URDF file", error=RobotError)
     checker = expat.ParserCreate()
 
     def refuse_doctype(*_args) -> None:

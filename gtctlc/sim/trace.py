@@ -109,16 +109,29 @@ class Trace:
 
     @classmethod
     def load_npz(cls, path: str | Path) -> Trace:
-        """Load a Trace written by :meth:`save_npz`."""
+        """Load a Trace written by :meth:`save_npz`.
+
+        Raises:
+            TraceFileError: not a file, not an ``.npz``, or not a gtctlc trace (a missing
+                array, metadata that is not the trace's, arrays of the wrong shapes).
+        """
+        import zipfile
+
         path = _existing(path)
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in (*_ARRAYS, "meta") if k not in z.files and k != "tau"]
-            if missing:
-                raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: missing {missing}")
-            arrays = {name: np.array(z[name]) for name in _ARRAYS if name in z.files}
-            meta = json.loads(str(z["meta"]))
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                missing = [k for k in (*_ARRAYS, "meta") if k not in z.files and k != "tau"]
+                if missing:
+                    raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: missing "
+                                         f"{missing}")
+                arrays = {name: np.array(z[name]) for name in _ARRAYS if name in z.files}
+                meta = json.loads(str(z["meta"]))
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            if isinstance(exc, TraceFileError):
+                raise
+            raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: {exc}") from None
         arrays.setdefault("tau", arrays["tau_cmd"].copy())  # left out: nothing saturated
-        return cls(**arrays, **meta)  # type: ignore[arg-type]
+        return _built(cls, arrays, meta, path)
 
     def columns(self) -> dict[str, np.ndarray]:
         """Flat columns ``t``, ``q[<joint>]``, ``q_d[<joint>]`` … for tables."""
@@ -151,28 +164,68 @@ class Trace:
 
     @classmethod
     def load_csv(cls, path: str | Path) -> Trace:
-        """Load a Trace written by :meth:`to_csv`."""
+        """Load a Trace written by :meth:`to_csv`.
+
+        Raises:
+            TraceFileError: not a file, or not a gtctlc trace CSV (no metadata line,
+                missing columns, numbers that do not parse, rows of the wrong length).
+        """
         path = _existing(path)
-        with path.open() as f:
-            first = f.readline()
-            header = f.readline().strip().split(",")
-        if not first.startswith("# {") or header[:1] != ["t"]:
-            raise TraceFileError(f"{str(path)!r} is not a gtctlc trace CSV (no metadata line)")
-        meta = json.loads(first[2:])
-        data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
-        col = {name: data[:, i] for i, name in enumerate(header)}
-        joints = meta["joint_names"]
-        arrays = {"t": col["t"]}
-        for name in _ARRAYS[1:]:
-            arrays[name] = np.column_stack([col[f"{name}[{j}]"] for j in joints])
+        try:
+            with path.open(encoding="utf-8") as f:
+                first = f.readline()
+                header = f.readline().strip().split(",")
+            if not first.startswith("# {") or header[:1] != ["t"]:
+                raise TraceFileError(f"{str(path)!r} is not a gtctlc trace CSV (no metadata "
+                                     "line)")
+            meta = json.loads(first[2:])
+            data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
+            col = {name: data[:, i] for i, name in enumerate(header)}
+            joints = meta["joint_names"]
+            arrays = {"t": col["t"]}
+            for name in _ARRAYS[1:]:
+                arrays[name] = np.column_stack([col[f"{name}[{j}]"] for j in joints])
+        except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+            if isinstance(exc, TraceFileError):
+                raise
+            raise TraceFileError(f"{str(path)!r} is not a gtctlc trace CSV: {exc!r}") from None
         arrays["saturated"] = arrays["saturated"].astype(bool)
-        return cls(**arrays, **meta)  # type: ignore[arg-type]
+        return _built(cls, arrays, meta, path)
 
     def to_pandas(self):
         """The columns of :meth:`columns` as a pandas DataFrame indexed by t."""
         import pandas as pd
 
         return pd.DataFrame(self.columns()).set_index("t")
+
+
+_META = ("controller", "scenario", "joint_names", "settings", "success", "message")
+
+
+def _built(cls, arrays: dict, meta, path: Path) -> Trace:
+    """A loaded Trace, after checking that its metadata and arrays are a trace's: the
+    metadata's keys, t of N+1 samples, every other array (N+1, n) with n the joint count,
+    saturated bool and the rest floats.
+
+    Raises:
+        TraceFileError: naming what does not fit.
+    """
+    where = f"{str(path)!r} is not a gtctlc trace"
+    if not isinstance(meta, dict) or set(meta) - set(_META) or "joint_names" not in meta:
+        raise TraceFileError(f"{where}: its metadata is not a trace's")
+    n = len(meta["joint_names"]) if isinstance(meta["joint_names"], list) else -1
+    t = arrays["t"]
+    if t.ndim != 1 or not np.issubdtype(t.dtype, np.floating):
+        raise TraceFileError(f"{where}: t has shape {t.shape}, dtype {t.dtype}; expected "
+                             "(N+1,) floats")
+    for name in _ARRAYS[1:]:
+        a = arrays[name]
+        kind, kinds = (np.bool_, "bools") if name == "saturated" else (np.floating, "floats")
+        if a.shape != (t.size, n) or not np.issubdtype(a.dtype, kind):
+            raise TraceFileError(f"{where}: {name} has shape {a.shape}, dtype {a.dtype}; "
+                                 f"expected ({t.size}, {n}) {kinds} ({t.size} samples, "
+                                 f"{n} joints)")
+    return cls(**arrays, **meta)
 
 
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:

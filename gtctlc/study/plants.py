@@ -29,7 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from gtctlc.checks import integer, is_finite_number, joint_vector, number
+from gtctlc.checks import MAX_SEED, integer, is_finite_number, joint_vector, number
 from gtctlc.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -85,7 +85,8 @@ class PlantSpec:
              _per_joint(self.extra_viscous_friction, "extra_viscous_friction"))
         set_(self, "payload_mass", number(self.payload_mass, "payload_mass", error=ConfigError,
                                           sign="nonnegative", unit="kg"))
-        integer(self.disturbance_seed, "disturbance_seed", error=ConfigError, optional=True)
+        integer(self.disturbance_seed, "disturbance_seed", error=ConfigError,
+                maximum=MAX_SEED, optional=True)
 
     def build(self, exp: Experiment) -> Robot:
         """The perturbed plant: a copy of the experiment's nominal robot.
@@ -153,7 +154,7 @@ class SweepSpec:
         for key, unit in (("payload_max", "kg"), ("friction_max", "N·m·s/rad")):
             number(getattr(self, key), f"sweep {key}", error=ConfigError, sign="nonnegative",
                    unit=unit)
-        integer(self.seed, "sweep seed", error=ConfigError, optional=True)
+        integer(self.seed, "sweep seed", error=ConfigError, maximum=MAX_SEED, optional=True)
 
 
 #: Memory of one drawn plant while the plants are drawn and held: its PlantSpec and

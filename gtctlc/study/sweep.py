@@ -17,7 +17,8 @@ of them as one batch of the engine. A member of a batch equals its run alone, so
 table does not depend on the blocks, the backend or the worker count. A run that
 diverges gives rows with status ``"diverged"`` and NaN metrics; a plant that cannot be
 built (or a block whose task raises) gives rows with status ``"error"`` and the message;
-neither stops the sweep. Ctrl-C keeps the finished blocks.
+neither stops the sweep. Ctrl-C keeps the finished blocks (none, if it comes before the
+first: the folder then holds the plants drawn and says the sweep was interrupted).
 """
 
 from __future__ import annotations
@@ -207,7 +208,7 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     """
     from gtctlc.config import load_config
     from gtctlc.config.selection import selected
-    from gtctlc.study.executors import SerialExecutor, TaskError
+    from gtctlc.study.executors import Completed, SerialExecutor, TaskError
     from gtctlc.study.progress import Progress
 
     if isinstance(config, str | Path):
@@ -218,9 +219,13 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     check_table_memory(len(plants) if plants is not None else (spec or SweepSpec()).n,
                        len(names), exp.robot.nv)
     spec, plants = _plants(config, exp, spec, plants)
-    power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
-             else None)
     executor = executor or SerialExecutor()
+    try:
+        power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
+                 else None)
+    except KeyboardInterrupt:  # before the first block: the plants drawn, no run finished
+        return _collect(config, spec, plants, names, [], Completed(0, interrupted=True), exp,
+                        executor, None)
     tasks = _blocks(config, exp, plants, names, power, executor.workers, batch_size)
     progress = Progress(len(plants) * len(names), quiet=quiet, desc="sweep")
 

@@ -39,13 +39,12 @@ import dataclasses
 import math
 import sys
 import time
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.checks import integer, is_finite_number, number
+from gtctlc.checks import MAX_SEED, integer, is_finite_number, number
 from gtctlc.controllers.registry import GAIN_UNITS, family
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.names import resolve_name
@@ -108,7 +107,7 @@ class TuneSpec:
         for key, low in (("mc", 0), ("popsize", 2), ("maxiter", 1)):
             integer(getattr(self, key), f"tune {key}", error=ConfigError, minimum=low)
         number(self.tol, "tune tol", error=ConfigError, sign="nonnegative")
-        integer(self.seed, "tune seed", error=ConfigError, optional=True)
+        integer(self.seed, "tune seed", error=ConfigError, maximum=MAX_SEED, optional=True)
 
 
 def _check_bound(key: str, b, where: str) -> tuple[float, float]:
@@ -132,13 +131,10 @@ def read_bounds(path: str | Path, controller: str, ctype: str,
     Raises:
         ConfigError: missing/invalid file, unknown controller or gain key, bad bound.
     """
+    from gtctlc.config.reader import read_toml
+
     p = Path(path).expanduser()
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"bounds file not found: {str(p)!r}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"bounds file {p.name} is not valid TOML: {exc}") from None
+    data = read_toml(p, "bounds file")
     tables = {}
     for name, table in data.items():
         try:

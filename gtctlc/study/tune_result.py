@@ -126,9 +126,10 @@ class TuneResult:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         state = " (INTERRUPTED: the best gains so far)" if self.interrupted else ""
+        body = tomli_w.dumps(self.merged_config())
         head = (f"# {self.config.name} with {self.spec.controller}'s gains {TUNED_BY}"
-                f"{state} (see tune.md for the before/after table)\n")
-        text = head + tomli_w.dumps(self.merged_config())
+                f"{state} (see tune.md for the before/after table) {_digest(body)}\n")
+        text = head + body
         try:
             with open(path, "w" if replace else "x", encoding="utf-8") as f:
                 f.write(text)
@@ -240,19 +241,30 @@ class TuneResult:
         }
 
 
+def _digest(body: str) -> str:
+    """The mark of a written config's body, on its first line: ``[sha256 <16 hex>]``."""
+    import hashlib
+
+    return f"[sha256 {hashlib.sha256(body.encode('utf-8')).hexdigest()[:16]}]"
+
+
 def tuned_config_problem(path: Path) -> str | None:
-    """Why ``path`` is not a config file that ``gtctlc tune --write-config`` wrote (None
-    when it is: a regular file whose first line says so), for
-    :func:`gtctlc.output.runfolder.check_free`."""
+    """Why ``path`` is not a config file that ``gtctlc tune --write-config`` wrote and
+    nobody edited since (None when it is: a regular file whose first line says so and
+    ends with the digest of the rest), for :func:`gtctlc.output.runfolder.check_free`."""
+    from gtctlc.checks import read_input_file
+    from gtctlc.errors import GtctlcError
+
     if path.is_symlink() or not path.is_file():
         return "it is not a regular file"
     try:
-        with open(path, encoding="utf-8") as f:
-            first = f.readline()
-    except (OSError, UnicodeDecodeError):
+        first, _, body = read_input_file(path, "config file").decode("utf-8").partition("\n")
+    except (GtctlcError, UnicodeDecodeError):
         return "it cannot be read"
     if not (first.startswith("# ") and TUNED_BY in first):
         return "it is not a config file that gtctlc tune wrote"
+    if not first.endswith(" " + _digest(body)):
+        return "it was edited since gtctlc tune wrote it"
     return None
 
 
