@@ -7,21 +7,26 @@ ARGS ?=
 
 .PHONY: run test lint bench mutate clean
 
+# What pip and setuptools print goes to $(PIP_LOG), shown only when an install fails:
+# `make run` prints gtctlc's output alone.
+PIP_LOG := $(VENV)/pip.log
+QUIET_PIP = > $(PIP_LOG) 2>&1 || { cat $(PIP_LOG); echo "make: pip failed (log: $(PIP_LOG))"; exit 1; }
+
 $(BIN)/python:
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
+	@$(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -m pip install --quiet --upgrade pip $(QUIET_PIP)
 
 # Stamp files: reinstall only when pyproject.toml changes.
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
-	touch $@
+	@$(BIN)/python -m pip install --quiet -e . $(QUIET_PIP)
+	@touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,dev]"
-	touch $@ $(VENV)/.installed
+	@$(BIN)/python -m pip install --quiet -e ".[test,dev]" $(QUIET_PIP)
+	@touch $@ $(VENV)/.installed
 
 run: $(VENV)/.installed
-	$(BIN)/gtctlc run $(CONFIG) $(ARGS)
+	@$(BIN)/gtctlc run $(CONFIG) $(ARGS)
 
 # Both cores (pytest-xdist; a module's tests stay on one worker, see tests/conftest.py)
 # and branch coverage of gtctlc, worker processes included; under 90 % fails the run.

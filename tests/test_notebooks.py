@@ -44,6 +44,13 @@ def test_the_notebooks_are_there():
     assert [p.stem for p in NOTEBOOKS] == list(EXPECTED)
 
 
+def test_what_the_notebooks_write_is_ignored_by_git():
+    import subprocess
+
+    done = subprocess.run(["git", "check-ignore", "-q", "notebooks/out/my_ur3.toml"], cwd=ROOT)
+    assert done.returncode == 0  # ignored
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_stored_without_outputs(path):
     nb = nbformat.read(path, as_version=4)
@@ -67,7 +74,10 @@ def test_notebook_runs(path, tmp_path, kernel_dirs):
     env = {**os.environ, "GTCTLC_NOTEBOOK_DURATION": "0.5", "MPLBACKEND": "Agg"}
     client = NotebookClient(nb, km=km, timeout=120, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
+    before = set(tmp_path.iterdir())
     client.execute(env=env)  # raises CellExecutionError on the first failing cell
+    # issue 30 saw notebook 03 leave my_ur3.toml in notebooks/: each writes under out/ only
+    assert set(tmp_path.iterdir()) - before <= {tmp_path / "out"}
 
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]

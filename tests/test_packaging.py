@@ -3,6 +3,7 @@ inside the wheel."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -51,3 +52,46 @@ def test_installed_copy_finds_its_data(wheel, tmp_path):
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert "paper: ok (puma560_3dof, 3 joints, 6 controllers)" in run.stdout
+
+
+_FAKE_PIP = """#!/bin/sh
+# stands for the venv's python: pip and setuptools are noisy, and fail on demand
+echo "WARNING: Location 'file:///somewhere' is ignored: it is neither a file nor a directory."
+echo "  BuildBackendWarning: Package 'x' is absent from the packages configuration." >&2
+[ -e "$(dirname "$0")/../fail" ] && { echo "ERROR: no matching distribution" >&2; exit 1; }
+exit 0
+"""
+
+
+def _fake_venv(folder: Path) -> None:
+    """A copy of the Makefile beside a venv whose python is noisy and whose gtctlc prints
+    one line: what `make run` shows, without installing anything."""
+    import shutil
+
+    shutil.copy(ROOT / "Makefile", folder / "Makefile")
+    (folder / "pyproject.toml").write_text("[project]\nname = 'x'\n")
+    bin_ = folder / ".venv" / "bin"
+    bin_.mkdir(parents=True)
+    (bin_ / "python").write_text(_FAKE_PIP)
+    (bin_ / "gtctlc").write_text('#!/bin/sh\necho "gtctlc $*"\n')
+    for exe in bin_.iterdir():
+        exe.chmod(0o755)
+
+
+def test_make_run_prints_gtctlcs_output_alone(tmp_path):
+    """Issue 30 saw: the first `make run` printed 40+ lines of setuptools and pip warnings."""
+    _fake_venv(tmp_path)
+    done = subprocess.run(["make", "run", "ARGS=--duration 1"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert (done.stdout, done.stderr) == ("gtctlc run --duration 1\n", "")
+    assert "BuildBackendWarning" in (tmp_path / ".venv" / "pip.log").read_text()  # kept
+    # a failing install shows what pip said, and make fails
+    (tmp_path / ".venv" / "fail").touch()
+    os.utime(tmp_path / ".venv" / ".installed", (0, 0))  # older than pyproject: reinstall
+    done = subprocess.run(["make", "run"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode != 0
+    assert "ERROR: no matching distribution" in done.stdout + done.stderr
+    assert "make: pip failed (log: .venv/pip.log)" in done.stdout
+    assert "gtctlc run" not in done.stdout
