@@ -271,8 +271,18 @@ def test_meshes_over_the_size_bound_are_refused_before_they_are_read(tmp_path):
         _ = Robot.from_urdf(urdf, max_mesh_mb=1e-5).visual_model
 
 
-def test_the_config_default_is_the_loaders():
-    from gtctlc.config import RobotConfig
-    from gtctlc.robot.loading import MAX_MESH_MB
+def test_the_config_key_reaches_the_loader(tmp_path):
+    from gtctlc.config import parse_config
+    from gtctlc.study.experiment import build_robot
 
-    assert RobotConfig().max_mesh_mb == MAX_MESH_MB
+    urdf = _with_mesh(tmp_path / "arm", "m.stl")
+    (tmp_path / "arm" / "m.stl").write_text(TRIANGLE)
+    for limit, ok in ((None, True), (1e-3, True), (1e-5, False)):
+        cfg = parse_config({"robot": {"urdf": str(urdf), **({"max_mesh_mb": limit} if limit
+                                                             else {})}})
+        robot = build_robot(cfg)
+        if ok:
+            assert robot.visual_model.ngeoms == 1
+        else:
+            with pytest.raises(RobotError, match=r"over robot.max_mesh_mb = 1e-05 MB"):
+                _ = robot.visual_model

@@ -143,8 +143,9 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     integer(seed, "seed", error=ConfigError, maximum=MAX_SEED)
     paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
-    number(robot.max_mesh_mb, "robot.max_mesh_mb", error=ConfigError, sign="positive",
-           unit="MB")
+    if robot.max_mesh_mb is not None:
+        number(robot.max_mesh_mb, "robot.max_mesh_mb", error=ConfigError, sign="positive",
+               unit="MB")
     if (robot.urdf is None) == (robot.example_robot_data is None):
         raise ConfigError(
             "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "

@@ -43,7 +43,6 @@ __all__ = [
 
 #: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`).
 SCENARIOS = ("step", "disturbance", "model_error")
-
 #: Scalar or one value per joint.
 PerJoint = Union[float, list[float]]  # noqa: UP007 (runtime introspection below)
 
@@ -71,7 +70,8 @@ class RobotConfig:
             not exist, or whose inertia is physical, is an error).
         allow_external_meshes: Load mesh files outside the URDF's folder or package
             (absolute paths, ``file://``, ``..``); default false.
-        max_mesh_mb: The visual meshes' total size at most [MB] (only animations read them).
+        max_mesh_mb: The visual meshes' total size at most [MB] (only animations read
+            them); None: 64 MB (``gtctlc.robot.loading.MAX_MESH_MB``).
     """
 
     urdf: str | None = None
@@ -87,7 +87,7 @@ class RobotConfig:
     upper_limits: PerJoint | None = None
     known_nonphysical_inertias: list[str] = field(default_factory=list)
     allow_external_meshes: bool = False
-    max_mesh_mb: float = 64.0  # gtctlc.robot.loading.MAX_MESH_MB (no Pinocchio here)
+    max_mesh_mb: float | None = None
 
 
 @dataclass(frozen=True)

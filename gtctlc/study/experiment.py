@@ -161,8 +161,10 @@ def build_robot(cfg: Config) -> Robot:
         joints=rc.joints, locked=rc.locked, armature=rc.armature,
         viscous_friction=rc.viscous_friction, coulomb_friction=rc.coulomb_friction,
         known_nonphysical_inertias=tuple(rc.known_nonphysical_inertias),
-        allow_external_meshes=rc.allow_external_meshes, max_mesh_mb=rc.max_mesh_mb,
+        allow_external_meshes=rc.allow_external_meshes,
     )
+    if rc.max_mesh_mb is not None:
+        kwargs["max_mesh_mb"] = rc.max_mesh_mb
     if rc.example_robot_data is not None:
         robot = Robot.from_example_robot_data(rc.example_robot_data, **kwargs)
     else:
