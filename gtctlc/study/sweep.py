@@ -189,9 +189,7 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             ``plants`` is given.
         plants: Explicit plants instead of a random draw.
         controllers: Controller names (default: all in the config, in order).
-        executor: Where the runs go (default:
-            :class:`~gtctlc.study.executors.SerialExecutor`). The caller keeps ownership
-            (it is not closed here).
+        executor: Where the runs go (default: a SerialExecutor); the caller's to close.
         quiet: No progress output (tqdm on a terminal, plain lines otherwise).
         batch_size: Plants per task at most (default: the engine's batch limit for the
             horizon, :func:`gtctlc.study.batching.batch_limit`); the plants are split into
@@ -211,9 +209,8 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     from gtctlc.study.executors import Completed, SerialExecutor, TaskError
     from gtctlc.study.progress import Progress
 
-    if isinstance(config, str | Path):
-        config = load_config(config)
-    config = selected(config, None, controllers)  # build and check only what runs
+    config = selected(load_config(config) if isinstance(config, str | Path) else config,
+                      None, controllers)  # build and check only what runs
     exp = build_and_cache(config)
     names = _controllers(exp, controllers)
     check_table_memory(len(plants) if plants is not None else (spec or SweepSpec()).n,
@@ -221,8 +218,7 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     spec, plants = _plants(config, exp, spec, plants)
     executor = executor or SerialExecutor()
     try:
-        power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
-                 else None)
+        power = signal_noise_power(exp) if _noisy(plants) else None
     except KeyboardInterrupt:  # before the first block: the plants drawn, no run finished
         return _collect(config, spec, plants, names, [], Completed(0, interrupted=True), exp,
                         executor, None)
@@ -239,6 +235,11 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     finally:
         progress.close()
     return _collect(config, spec, plants, names, tasks, done, exp, executor, power)
+
+
+def _noisy(plants: Sequence[PlantSpec]) -> bool:
+    """Whether some plant has a disturbance (the noise's power must then be measured)."""
+    return any(p.disturbance_seed is not None for p in plants)
 
 
 def _plants(config: Config, exp: Experiment, spec: SweepSpec | None,
