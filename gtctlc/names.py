@@ -2,10 +2,11 @@
 
 A config's ``name`` names its run folder (``runs/<time>-<name>``) and a controller's name
 its trace files (``traces/<scenario>-<controller>.npz``), so both are one path
-component of safe characters (:func:`check_name`): ASCII letters, digits, ``_``, ``-``
-and ``.``, starting with a letter or a digit, at most :data:`MAX_NAME` characters. No
-``/``, no ``..``, no space, no control character, nothing a spreadsheet reads as a
-formula. A config file's stem, the default name, is made one (:func:`name_from_stem`).
+component of safe characters (:func:`check_name`): ASCII letters, digits, spaces and
+``_ - . + ( )``, starting with a letter or a digit, not ending with a space, at most
+:data:`MAX_NAME` characters. No slash or backslash, no ``..`` at the start, no control
+character, no quote, nothing a spreadsheet reads as a formula. A config file's stem, the
+default name, is made one (:func:`name_from_stem`).
 
 Controller and scenario names are case-insensitive where a person types them (the
 command line, ``controllers.order``, ``signal_controller``, a controller's ``type``):
@@ -27,9 +28,10 @@ __all__ = ["MAX_NAME", "SAFE_CHARACTERS", "check_name", "check_unique", "name_fr
 #: The longest name [characters]: a run folder's name adds a time stamp and a suffix.
 MAX_NAME = 64
 #: What a name may hold, in words (for messages).
-SAFE_CHARACTERS = ("ASCII letters, digits, '_', '-' and '.', starting with a letter or "
-                   f"a digit, at most {MAX_NAME} characters")
-_SAFE = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_.-]{{0,{MAX_NAME - 1}}}")
+SAFE_CHARACTERS = ("ASCII letters, digits, spaces and _ - . + ( ), starting with a letter "
+                   f"or a digit, not ending with a space, at most {MAX_NAME} characters")
+_SAFE = re.compile(rf"(?=.{{1,{MAX_NAME}}}$)"  # the length, then the characters
+                   r"[A-Za-z0-9]([A-Za-z0-9_.+() -]*[A-Za-z0-9_.+()-])?")
 
 
 def check_name(value, what: str, *, error: type[GtctlcError] = ConfigError) -> str:
@@ -51,8 +53,8 @@ def check_name(value, what: str, *, error: type[GtctlcError] = ConfigError) -> s
 
 def name_from_stem(stem: str) -> str:
     """A config file's stem made a safe name: every other character becomes ``_``
-    (``"my arm (v2)"`` → ``"my_arm__v2_"``); ``"unnamed"`` when nothing is left."""
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", stem).lstrip("_.-")[:MAX_NAME]
+    (``"my arm [v2]"`` → ``"my arm _v2_"``); ``"unnamed"`` when nothing is left."""
+    name = re.sub(r"[^A-Za-z0-9_.+() -]", "_", stem).lstrip("_.+() -")[:MAX_NAME].rstrip()
     return name or "unnamed"
 
 

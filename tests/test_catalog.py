@@ -48,10 +48,22 @@ def test_what_is_not_an_arm(by_name, name, kind):
     assert name not in {e.name for e in arms()}
 
 
-def test_every_listed_arm_loads_with_all_its_joints():
+def test_every_listed_arm_loads_with_all_its_joints_but_mimic_ones():
+    """Issue 24 saw a mimic joint simulated as an independent driven joint: kept, it is
+    refused, and the catalog names it (the Panda's second finger, Talos' gripper)."""
+    from gtctlc.errors import RobotError
+
+    mimicking = {e.name: e.mimic for e in arms() if e.mimic}
+    assert mimicking["panda"] == ("panda_finger_joint2",)
     for entry in arms():
-        robot = Robot.from_example_robot_data(entry.name, load_visuals=False)
-        assert robot.joint_names == [*entry.joints, *entry.gripper], entry.name
+        every = [*entry.joints, *entry.gripper]
+        kept = [j for j in every if j not in entry.mimic]
+        robot = Robot.from_example_robot_data(entry.name, load_visuals=False,
+                                              joints=None if kept == every else kept)
+        assert robot.joint_names == kept, entry.name
+        if entry.mimic:
+            with pytest.raises(RobotError, match=rf"joint '{entry.mimic[0]}' of .* mimics"):
+                Robot.from_example_robot_data(entry.name, load_visuals=False)
 
 
 def test_the_continuous_arm_says_which_joints(by_name):
@@ -64,7 +76,8 @@ def test_robots_lists_arms_with_joint_counts_and_short_names(capsys):
     out = capsys.readouterr().out
     rows = {line.split()[0]: line for line in out.splitlines()[1:] if line.strip()}
     assert "ur10_robot.urdf" in rows["ur10"] and rows["ur10"].split()[1] == "6"
-    assert "7 +2 gripper" in rows["panda"]
+    assert "7 +2 gripper  mimic panda_finger_joint2: lock" in rows["panda"]
+    assert rows["so101"].split()[1:4] == ["5", "+1", "gripper"]
     assert "arm (continuous joints)" in rows["kinova"]
     for legged in ("solo12", "anymal", "talos_full_v2", "iris"):
         assert legged not in rows

@@ -146,48 +146,56 @@ def _parent(pid: int) -> int | None:
 
 
 @pytest.mark.parametrize("sig", SIGNALS)
-def test_interrupted_run(tmp_path, capsys, sig):
+def test_interrupted_run(tmp_path, capsys, sig, own_tmpdir):
     """The issue saw, on SIGTERM to gtctlc run: exit -15, staging left, orphaned workers
     (and tested SIGINT, Ctrl-C, too). Issue 24 saw, on SIGHUP (a closed terminal): the
     staging folder, a pymp-* folder in TMPDIR and a leaked-semaphore warning left."""
     proc = gtctlc_process(["run", "--out", "r", "--quiet", *LONG_RUN], tmp_path,
-                          start_new_session=True, env=_own_tmpdir(tmp_path))
+                          start_new_session=True, env=own_tmpdir)
     out, err, tree = _signal_when(proc, _workers_running, sig)
-    _cleanly_interrupted(tmp_path, proc, err, tree, sig)
+    _cleanly_interrupted(tmp_path, own_tmpdir, proc, err, tree, sig)
 
 
-def _own_tmpdir(tmp_path: Path) -> dict[str, str]:
-    """The environment with TMPDIR an empty folder of the test's (multiprocessing makes
-    its pymp-* folder there)."""
-    (tmp_path / "tmp").mkdir()
-    return {**os.environ, "TMPDIR": str(tmp_path / "tmp")}
+@pytest.fixture()
+def own_tmpdir():
+    """The environment with TMPDIR an empty folder of the test's, where multiprocessing
+    makes its pymp-* folder (short: the forkserver's socket path must fit in 108 bytes)."""
+    import shutil
+    import tempfile
+
+    folder = tempfile.mkdtemp(prefix="gt")
+    yield {**os.environ, "TMPDIR": folder}
+    shutil.rmtree(folder, ignore_errors=True)
 
 
-def _cleanly_interrupted(tmp_path: Path, proc, err: str, tree: list[int], sig: int) -> None:
+def _cleanly_interrupted(tmp_path: Path, env: dict, proc, err: str, tree: list[int],
+                         sig: int) -> None:
     """Status 128 + sig, one line (no leaked-semaphore warning), nothing left: no run
-    folder, no staging folder, no pymp-* folder, no worker."""
+    folder, no staging folder, no pymp-* folder in TMPDIR, no worker."""
     name = signal.Signals(sig).name
     assert proc.returncode == 128 + sig
     assert err == f"gtctlc: interrupted by {name}; no partial run folder was left behind\n"
-    assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
-    assert list((tmp_path / "tmp").iterdir()) == []
-    assert len(tree) >= 3
+    assert list(tmp_path.iterdir()) == []
     _no_orphans(tree)
+    # (not the whole folder: a worker terminated mid-way through tempfile's first probe of
+    # TMPDIR can leave that 8-letter probe file, which is Python's, not a gtctlc folder)
+    assert list(Path(env["TMPDIR"]).glob("pymp-*")) == []
+    assert len(tree) >= 3
 
 
 @pytest.mark.parametrize("sig", SIGNALS)
-def test_interrupted_while_writing(tmp_path, capsys, sig):
+def test_interrupted_while_writing(tmp_path, capsys, sig, own_tmpdir):
     """Issue 24 saw: Ctrl-C while the run folder was written took 3-7 s, while the workers
     went on drawing figures (14 s measured on main under load, 0.5-0.7 s now)."""
     proc = gtctlc_process(["run", "--out", "r", "--duration", "3", "--no-animations",
                            "--workers", "2", "--controllers", "CTC,GTCTLC"], tmp_path,
-                          start_new_session=True, env=_own_tmpdir(tmp_path))
+                          start_new_session=True, env=own_tmpdir)
     out, err, tree = _signal_when(proc, lambda seen, p: "metrics, comparison" in seen, sig)
     last = err.splitlines()[-1] + "\n"
     # progress only (and, under `make test`, coverage's warnings from the worker processes)
     assert all(line.startswith("[") for line in err.splitlines()[:-1]
                if "CoverageWarning" not in line and "self.warn(" not in line), err
-    _cleanly_interrupted(tmp_path, proc, last, tree, sig)
+    _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig)
 
 
 @pytest.mark.parametrize("sig", SIGNALS)

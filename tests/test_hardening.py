@@ -70,7 +70,8 @@ def test_the_config_name_is_not_a_path(tmp_path, capsys, name):
     for command in (["config", "validate", config], ["run", config, *SHORT]):
         status, out, err = cli(capsys, *command)
         assert status == 2 and out == ""
-        one_error(err, r"name = '.*': expected one path component of ASCII letters, digits")
+        one_error(err, r"name = '.*': expected one path component of ASCII letters, digits, "
+                       r"spaces")
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["c.toml", "deep", "er"]
 
 
@@ -299,8 +300,11 @@ def test_a_disk_that_fills_during_a_workers_figure_is_one_line(tmp_path):
                     "--no-animations", "--controllers", "CTC", "--workers", "2",
                     "--out", tmp_path / "mnt" / "r")
     assert done.returncode == 2, done.stderr
-    one_error(done.stderr, r"^gtctlc: error: cannot write run folder '.*mnt/r': No space left "
-                           r"on device \(figures/\w+\.png\); nothing was left behind$")
+    # (under `make test`, coverage warns from the worker processes: those lines left out)
+    err = "".join(line for line in done.stderr.splitlines(keepends=True)
+                  if "CoverageWarning" not in line and "self.warn(" not in line)
+    one_error(err, r"^gtctlc: error: cannot write run folder '.*mnt/r': No space left on "
+                   r"device \(figures/\w+\.png\); nothing was left behind$")
     assert list((tmp_path / "mnt").iterdir()) == []
 
 
@@ -626,3 +630,20 @@ def test_reading_the_meshes_shows_a_line_before_and_after(tmp_path, capsys):
     status, out, err = cli(capsys, "run", config, "--duration", "0.05", "--no-figures", "-q",
                            "--controllers", "CTC", "--scenarios", "step", "--out", "q")
     assert status == 0 and err == ""
+
+
+def test_a_tmpdir_too_long_for_the_forkservers_socket_is_one_line(tmp_path):
+    """Found while testing issue 24: with a TMPDIR over ~90 characters, starting worker
+    processes failed with a traceback (the forkserver's socket path is at most 108 bytes)."""
+    long = tmp_path / ("t" * max(1, 100 - len(str(tmp_path))))
+    long.mkdir()
+    done = subprocess.run([sys.executable, "-m", "gtctlc.cli", *RUN, "--quiet", "--workers",
+                           "2"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "TMPDIR": str(long)})
+    assert done.returncode == 2
+    err = "".join(line for line in done.stderr.splitlines(keepends=True)
+                  if "CoverageWarning" not in line and "self.warn(" not in line)
+    one_error(err, r"cannot start worker processes: AF_UNIX path too long \(the forkserver's "
+                   r"socket is made in TMPDIR, '.*'\); set TMPDIR to a short folder, or use "
+                   r"--workers 1$")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [long.name]

@@ -11,19 +11,21 @@ from gtctlc.config import parse_config
 from gtctlc.errors import ConfigError, RunFolderError
 from gtctlc.names import MAX_NAME, check_name, check_unique, name_from_stem, resolve_name
 
-BAD_NAMES = ["../../x", "a/b", "/abs", "..", ".hidden", "-rf", "a\x00b", "a\nb", "my run",
-             "=HYPERLINK(1)", "+cmd", "@x", "", "x" * (MAX_NAME + 1), "naïve", "a\\b", 7]
+BAD_NAMES = ["../../x", "a/b", "/abs", "..", ".hidden", "-rf", "a\x00b", "a\nb", "trailing ",
+             " lead", "a\tb", "=HYPERLINK(1)", "+cmd", "@x", "", "x" * (MAX_NAME + 1), "naïve",
+             "a\\b", "it's", 'say "x"', "a;b", "a|b", "a<b>", 7]
 
 
 @pytest.mark.parametrize("value", BAD_NAMES, ids=repr)
 def test_a_name_that_is_not_one_safe_path_component_is_refused(value):
     with pytest.raises(ConfigError, match=r"^name = .*: expected one path component of "
-                                          r"ASCII letters, digits, '_', '-' and '.'"):
+                                          r"ASCII letters, digits, spaces and _ - . \+ \( \)"):
         check_name(value, "name")
 
 
 @pytest.mark.parametrize("value", ["paper", "ur10", "double_pendulum", "CTC", "GTFSMC-2",
-                                   "v1.2", "9lives", "x" * MAX_NAME])
+                                   "v1.2", "9lives", "x" * MAX_NAME, "CTC fast",
+                                   "GTFSMC (tuned)", "FSMC+ki", "a.."])
 def test_safe_names_pass_and_each_is_one_path_component(value, tmp_path):
     assert check_name(value, "name") == value
     (tmp_path / value).mkdir()  # a real folder of that name, directly under tmp_path
@@ -37,9 +39,9 @@ def test_the_error_type_is_the_callers():
 
 
 @pytest.mark.parametrize("stem, expected", [
-    ("my arm (v2)", "my_arm__v2_"), ("paper", "paper"), ("..", "unnamed"),
+    ("my arm [v2]", "my arm _v2_"), ("paper", "paper"), ("..", "unnamed"),
     ("___", "unnamed"), ("-x", "x"), ("a\nb", "a_b"), ("é" * 3, "unnamed"),
-    ("y" * 100, "y" * MAX_NAME)])
+    ("y" * 100, "y" * MAX_NAME), ("x" * 63 + " y", "x" * 63)])
 def test_a_file_stem_is_made_a_safe_name(stem, expected):
     assert name_from_stem(stem) == expected
     check_name(name_from_stem(stem), "name")
@@ -106,8 +108,8 @@ def test_config_references_are_case_insensitive_and_stored_as_the_config_spells_
 
 
 def test_the_default_name_comes_from_the_file_stem_made_safe(tmp_path):
-    path = tmp_path / "my arm (v2).toml"
+    path = tmp_path / "my arm [v2].toml"
     path.write_text('[robot]\nurdf = "puma560_3dof.urdf"\n')
     from gtctlc.config import load_config
 
-    assert load_config(path).name == "my_arm__v2_"
+    assert load_config(path).name == "my arm _v2_"

@@ -81,7 +81,9 @@ def _fake_venv(folder: Path) -> None:
 def test_make_run_prints_gtctlcs_output_alone(tmp_path):
     """Issue 30 saw: the first `make run` printed 40+ lines of setuptools and pip warnings."""
     _fake_venv(tmp_path)
-    done = subprocess.run(["make", "run", "ARGS=--duration 1"], cwd=tmp_path,
+    # as from a shell, not from inside `make test` (whose make would print its directory)
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKELEVEL", "MAKEFLAGS", "MFLAGS")}
+    done = subprocess.run(["make", "run", "ARGS=--duration 1"], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert (done.stdout, done.stderr) == ("gtctlc run --duration 1\n", "")
@@ -89,8 +91,8 @@ def test_make_run_prints_gtctlcs_output_alone(tmp_path):
     # a failing install shows what pip said, and make fails
     (tmp_path / ".venv" / "fail").touch()
     os.utime(tmp_path / ".venv" / ".installed", (0, 0))  # older than pyproject: reinstall
-    done = subprocess.run(["make", "run"], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=120)
+    done = subprocess.run(["make", "run"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=120)
     assert done.returncode != 0
     assert "ERROR: no matching distribution" in done.stdout + done.stderr
     assert "make: pip failed (log: .venv/pip.log)" in done.stdout

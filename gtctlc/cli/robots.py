@@ -18,7 +18,9 @@ def register(subparsers) -> None:
                     "serial arms (decided from each model: one chain of joints from the "
                     "base, maybe ending in a gripper), with their joint count and the name "
                     "to give as robot.example_robot_data in a config. Arms with a "
-                    "continuous joint are listed too, marked: gtctlc refuses them.")
+                    "continuous joint are listed too, marked: gtctlc refuses them; mimic "
+                    "joints (which gtctlc does not simulate) are named: leave them out "
+                    "of robot.joints.")
     p.add_argument("--all", action="store_true",
                    help="list every robot (legged, humanoid, hands, drones …) with its kind")
     p.add_argument("--json", action="store_true", help="print JSON (one object per robot)")
@@ -37,7 +39,7 @@ def robots(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([e.as_dict() for e in shown], indent=1, ensure_ascii=False))
         return 0
-    rows = [(e.name or "-", _joints(e), e.kind if e.kind != ARM else "",
+    rows = [(e.name or "-", _joints(e), _note(e, args.all),
              e.urdf + (f"  (also: {', '.join(e.aliases)})" if e.aliases else ""))
             for e in shown]
     head = ("name", "joints", "note" if not args.all else "kind", "urdf (under "
@@ -49,6 +51,15 @@ def robots(args: argparse.Namespace) -> int:
         print("\nIn a config: [robot] example_robot_data = \"NAME\" (every joint kept; "
               "robot.joints = [...] keeps some). --all lists every robot.")
     return 0
+
+
+def _note(entry, all_: bool) -> str:
+    """The kind (with --all, or when not a plain arm), and the mimic joints to lock."""
+    from gtctlc.robot.catalog import ARM
+
+    kind = entry.kind if all_ or entry.kind != ARM else ""
+    mimic = f"mimic {', '.join(entry.mimic)}: lock" if entry.mimic else ""
+    return "; ".join(p for p in (kind, mimic) if p)
 
 
 def _joints(entry) -> str:

@@ -161,7 +161,7 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
             result.timings["figures"] = _figures(result, folder, progress)
         (folder / "report.html").write_text(report_html(result, folder, comparison))
         progress.step(label="report.html")
-    except BaseException:  # an interrupt, a full disk: the figures are not waited for
+    except KeyboardInterrupt:  # SIGINT, SIGTERM, SIGHUP: the figures are not waited for
         abort = getattr(pool, "abort", None)
         if abort is not None:  # local processes: terminated now
             abort()

@@ -54,6 +54,8 @@ class RobotEntry:
         joints: The serial chain's joints, base to tip (arms), else every moving joint.
         gripper: The joints branching off the chain's last joint (arms).
         continuous: Joints whose configuration is not one angle (nq ≠ nv).
+        mimic: Joints that mimic another (``<mimic>``), which gtctlc refuses to keep:
+            a config leaves them out of ``robot.joints`` (they are then locked).
         detail: Why it is not an arm, or what Pinocchio said.
     """
 
@@ -64,6 +66,7 @@ class RobotEntry:
     joints: tuple[str, ...] = ()
     gripper: tuple[str, ...] = ()
     continuous: tuple[str, ...] = ()
+    mimic: tuple[str, ...] = ()
     detail: str = ""
 
     @property
@@ -76,7 +79,7 @@ class RobotEntry:
         return {"name": self.name, "aliases": list(self.aliases), "urdf": self.urdf,
                 "kind": self.kind, "joints": len(self.joints), "joint_names": list(self.joints),
                 "gripper_joints": list(self.gripper), "continuous_joints": list(self.continuous),
-                "detail": self.detail}
+                "mimic_joints": list(self.mimic), "detail": self.detail}
 
 
 def _robots_root() -> Path | None:
@@ -125,6 +128,8 @@ def _classify(path: Path, name: str | None, aliases: tuple[str, ...], rel: str) 
             return entry(kind=UNREADABLE, detail="no <robot name=...>")
         floating = [j.get("name", "?") for j in root.iter("joint")
                     if j.get("type") in ("floating", "planar")]
+        mimic = tuple(j.get("name", "?") for j in root.iter("joint")
+                      if j.find("mimic") is not None)
         model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # ElementTree's ParseError, Pinocchio's ValueError alike
         return entry(kind=UNREADABLE, detail=" ".join(str(exc).split())[:120])
@@ -144,7 +149,8 @@ def _classify(path: Path, name: str | None, aliases: tuple[str, ...], rel: str) 
     if not gripper:  # a jaw at the end of the chain (so101, z1) is the arm's gripper too
         chain, gripper = _jaw_at_the_tip(chain)
     return entry(kind=CONTINUOUS if continuous else ARM, joints=chain,
-                      gripper=gripper, continuous=continuous)
+                      gripper=gripper, continuous=continuous,
+                      mimic=tuple(j for j in mimic if j in joint_names))
 
 
 #: Words that name a gripper's joint (case ignored).

@@ -157,8 +157,11 @@ class SuiteResult:
         from gtctlc.plots import plot_tracking
         from gtctlc.robot.units import joint_units
 
-        kwargs.setdefault("units", joint_units(self.experiment.robot.model))
-        return plot_tracking([t for t in self.traces if t.scenario == scenario], **kwargs)
+        units = kwargs.pop("units", None)
+        if units is None and self.experiment is not None:
+            units = joint_units(self.experiment.robot.model)
+        return plot_tracking([t for t in self.traces if t.scenario == scenario], units=units,
+                             **kwargs)
 
     def animate(self, scenario: str = "step", controller: str | Sequence[str] | None = None,
                 path=None, fps: float | None = None, height: int = 520):

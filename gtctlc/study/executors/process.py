@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import tempfile
 import threading
 from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
+from gtctlc.errors import ExecutorError
 from gtctlc.output.staging import own_start, process_gone
 from gtctlc.study.executors.base import (
     Executor,
@@ -169,7 +171,14 @@ class ProcessExecutor(Executor):
                 # is forked, and a Ctrl-C before _init_worker ran would otherwise raise
                 # in it (a traceback of its own in the middle of the parent's clean-up)
                 with sigint_ignored():
-                    forkserver.ensure_running()
+                    try:
+                        forkserver.ensure_running()
+                    except OSError as exc:  # its socket lives in TMPDIR (108 bytes at most)
+                        raise ExecutorError(
+                            f"cannot start worker processes: {exc.strerror or exc} (the "
+                            "forkserver's socket is made in TMPDIR, "
+                            f"{tempfile.gettempdir()!r}); set TMPDIR to a short folder, or "
+                            "use --workers 1") from None
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
                                              initializer=_init_worker,
                                              initargs=((os.getpid(), own_start()),))
