@@ -192,6 +192,15 @@ def test_snippet_and_written_config_round_trip_through_run(tmp_path, capsys):
                      r"config file that gtctlc tune wrote", capsys.readouterr().err)
     assert mine.read_text() == shipped_config("paper").read_text()
     assert not (tmp_path / "new").exists()
+    # issue 24 saw: --force replaced a config that gtctlc tune wrote and the user then
+    # edited by hand (its first line unchanged); the digest on that line proves the rest
+    edited = merged.read_text().replace("duration = ", "duration = 2.0 # mine\nx = ", 1)
+    merged.write_text(edited)
+    assert tuned_config_problem(merged) == "it was edited since gtctlc tune wrote it"
+    assert main(["tune", "paper", "--controller", "CTC", "--out", str(tmp_path / "new"),
+                 "--write-config", str(merged), "--quiet", "--force"]) == 2
+    assert "it was edited since gtctlc tune wrote it" in capsys.readouterr().err
+    assert merged.read_text() == edited
 
 
 def test_bounds_file_and_per_joint_factors(tmp_path):
@@ -237,7 +246,7 @@ def test_bad_bounds_files(text, match, tmp_path):
 
 
 @pytest.mark.parametrize("make, match", [
-    (lambda: tune(CFG, TuneSpec("GTCTCL")), r"no controller named 'GTCTCL'.*did you mean"),
+    (lambda: tune(CFG, TuneSpec("GTCTCL")), r"unknown controller 'GTCTCL'.*did you mean"),
     (lambda: tune(CFG, TuneSpec("CTC", gains=("kpp",))),
      r"'kpp' is not a tunable gain of a CTC controller \(did you mean 'kp'\?\)"),
     (lambda: tune(CFG, TuneSpec("CTC", gains=())), r"list of gains to tune is empty"),
@@ -266,5 +275,5 @@ def test_cli_tune_unknown_controller_is_one_line(capsys, tmp_path):
     assert main(["tune", "paper", "--controller", "GTCTCL", "--out", str(tmp_path / "t"),
                  "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("gtctlc: error: no controller named 'GTCTCL'") and "\n" not in err
+    assert err.startswith("gtctlc: error: unknown controller 'GTCTCL'") and "\n" not in err
     assert "did you mean 'GTCTLC'" in err

@@ -69,34 +69,34 @@ def test_warnings_txt_holds_every_warning_in_full(tmp_path):
         result = run_suite(cfg, scenarios=["step"], controllers=["CTC", "FSMC", "CTLC"])
     texts = list(dict.fromkeys(f"{w.category.__name__}: {' '.join(str(w.message).split())}"
                                for w in seen))
-    # building the experiment derives every controller's gains, run or not: 4 softened
-    assert [t.split(":")[1] for t in texts] == [" controllers.FSMC", " controllers.CTLC",
-                                                " controllers.GTFSMC", " controllers.GTCTLC"]
+    # only the controllers that run are built (config/selection): 2 of them softened
+    assert [t.split(":")[1] for t in texts] == [" controllers.FSMC", " controllers.CTLC"]
     assert all(len(t) > 300 for t in texts)  # the full text, not the console's line
     folder = write_run(result, tmp_path / "run", figures=False, animations=False)
     lines = (folder / "warnings.txt").read_text().splitlines()
-    assert lines[0] == "4 warnings, in full, one per line:"
+    assert lines[0] == "2 warnings, in full, one per line:"
     assert [x for x in lines[1:] if x] == texts
     report = (folder / "report.html").read_text()
     assert "<h2 id='warnings'>Warnings</h2>" in report and "href='#warnings'" in report
-    assert report.count("<li>GainSofteningWarning: controllers.") == 4
+    assert report.count("<li>GainSofteningWarning: controllers.") == 2
     assert warning_text(seen[0].message, seen[0].category) in texts
 
 
 def test_the_cli_shows_each_warning_on_one_line_and_keeps_it_in_full(tmp_path):
-    """In its own process (pytest would catch the warnings): 4 short lines on stderr."""
+    """In its own process (pytest would catch the warnings): 2 short lines on stderr (FSMC
+    and CTLC softened; the controllers that do not run are not built)."""
     import subprocess
 
     done = subprocess.run([sys.executable, "-m", "gtctlc.cli", "run", *PANDA7, "--out",
                            str(tmp_path / "r")], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     err = [x for x in done.stderr.splitlines() if x.startswith("gtctlc: warning")]
-    assert len(err) == 4, done.stderr
+    assert len(err) == 2, done.stderr
     for line in err:
         assert len(line) <= CONSOLE_WIDTH and line.endswith(" (see warnings.txt)"), line
     assert err[0].startswith("gtctlc: warning: controllers.FSMC: softened (R9): offsets to ")
     kept = (tmp_path / "r" / "warnings.txt").read_text()
-    assert kept.count("GainSofteningWarning: controllers.") == 4
+    assert kept.count("GainSofteningWarning: controllers.") == 2
     assert "R8 kept: λ lowered on panda_joint1, panda_joint3" in kept
 
 

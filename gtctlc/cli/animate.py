@@ -6,7 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-from gtctlc.cli.options import csv_list, pos_int, positive_float
+from gtctlc.cli.options import add_quiet, csv_list, pos_int, positive_float
 
 __all__ = ["register"]
 
@@ -44,7 +44,7 @@ def register(subparsers) -> None:
                         "yes)")
     p.add_argument("--force", action="store_true",
                    help="replace the videos the folder already has")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    add_quiet(p)
     p.set_defaults(handler=animate)
 
 

@@ -10,6 +10,7 @@ from dataclasses import replace
 from gtctlc.cli.options import (
     add_config,
     add_out,
+    add_quiet,
     add_workers,
     csv_list,
     pos_int,
@@ -58,7 +59,7 @@ def register(subparsers) -> None:
                    help="exit with status 3 when any run is flagged or diverged (without "
                         "it: only when every run diverged); a run whose flags are all its "
                         "controller's expected_flags does not count")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_quiet(p)
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-animations", action="store_true",
                    help="skip the animations (one HTML page per scenario comparing the "
@@ -115,8 +116,8 @@ def _run(args: argparse.Namespace) -> int:
     result, folder = run_and_write(
         cfg, out, scenarios=args.scenarios, controllers=args.controllers, quiet=args.quiet,
         workers=args.workers, force=args.force, figures=False if args.no_figures else None,
-        animations=False if args.no_animations else None, before_writing=print_tables,
-        command="run")
+        animations=False if args.no_animations else None, command="run")
+    print_tables(result)  # the folder is complete: the console cannot lose it
     print(f"Results in {folder} (start with report.html)")
     print(timing_line(result, time.perf_counter() - t0))
     runs = list(run_statuses(result.records).values())

@@ -18,7 +18,7 @@ import typing
 from pathlib import Path
 from typing import Union
 
-from gtctlc.checks import integer
+from gtctlc.checks import MAX_SEED, integer, number, read_input_file
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.schema import (
     Config,
@@ -34,10 +34,11 @@ from gtctlc.config.shipped import shipped_configs
 from gtctlc.controllers.registry import TYPES, family
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
+from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.disturbance import POWER_OF
 from gtctlc.sim.settings import SimulationSettings
 
-__all__ = ["FIGURE_FORMATS", "load_config", "parse_config"]
+__all__ = ["FIGURE_FORMATS", "load_config", "parse_config", "read_toml"]
 
 #: File formats a run folder's figures may be saved in (``[output] figure_formats``).
 FIGURE_FORMATS = ("png", "svg", "pdf")
@@ -137,14 +138,18 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     for key in data:
         if key not in _TOP_KEYS:
             raise ConfigError(f"unknown key {where}: {key}{did_you_mean(key, _TOP_KEYS)}")
-    name = _coerce(data.get("name", Path(source).stem if source else "unnamed"), str, "name")
+    name = _coerce(data.get("name", name_from_stem(Path(source).stem) if source else "unnamed"),
+                   str, "name")
     description = _coerce(data.get("description", ""), str, "description")
     seed = _coerce(data.get("seed", 0), int, "seed")
-    integer(seed, "seed", error=ConfigError)
+    integer(seed, "seed", error=ConfigError, maximum=MAX_SEED)
     seeds = _coerce(data.get("seeds", 1), int, "seeds")
     integer(seeds, "seeds", error=ConfigError, minimum=1)
     paper = _coerce(data.get("paper_experiment", False), bool, "paper_experiment")
     robot = _read(RobotConfig, data.get("robot", {}), "robot")
+    if robot.max_mesh_mb is not None:
+        number(robot.max_mesh_mb, "robot.max_mesh_mb", error=ConfigError, sign="positive",
+               unit="MB")
     if (robot.urdf is None) == (robot.example_robot_data is None):
         raise ConfigError(
             "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "
@@ -164,7 +169,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
         if key not in ("tau", "alpha"):
             raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
     scenarios = _read(ScenariosConfig, data.get("scenarios", {}), "scenarios")
-    _check_scenarios(scenarios, simulation, controllers)
+    scenarios = _check_scenarios(scenarios, simulation, controllers)
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     _check_output(output)
@@ -217,9 +222,7 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     out = [_read_controller(name, body) for name, body in entries.items()]
     if order is not None:
         known = [c.name for c in out]
-        for n in order:
-            if n not in known:
-                raise ConfigError(f"controllers.order names {n!r}{did_you_mean(n, known)}")
+        order = [_named(n, known, "controllers.order") for n in order]
         by_name = {c.name: c for c in out}
         out = [by_name[n] for n in order]
     if not out:
@@ -234,11 +237,11 @@ _NAME_GAINS = ("alpha_scales",)
 def _read_controller(name: str, body) -> ControllerConfig:
     if not isinstance(body, dict):
         raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
-    ctype = body.get("type", name)
     try:
-        allowed = family(ctype).gain_keys
+        fam = family(body.get("type", name))
     except ConfigError as exc:
         raise ConfigError(f"controllers.{name}: {exc}") from None
+    ctype, allowed = fam.type, fam.gain_keys
     gains = {}
     expected = _expected_flags(body.get("expected_flags", []),
                                f"controllers.{name}.expected_flags")
@@ -285,8 +288,17 @@ def _check_gain_value(value, where: str):
     return float(value)
 
 
+def _named(name: str, names: list[str], where: str) -> str:
+    """The controller name meant (exactly or up to case), or an error naming the key."""
+    try:
+        return resolve_name(name, names, "controller")
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
 def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
-                     controllers: tuple[ControllerConfig, ...]) -> None:
+                     controllers: tuple[ControllerConfig, ...]) -> ScenariosConfig:
+    """The scenarios checked, with the signal controller's name as the config spells it."""
     d = sc.disturbance
     if d.power_of not in POWER_OF:
         raise ConfigError(f"scenarios.disturbance.power_of = {d.power_of!r}"
@@ -301,12 +313,9 @@ def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
             f"of simulation.control_dt = {sim.control_dt} s"
         )
     if d.enabled:
-        names = [c.name for c in controllers]
-        if d.signal_controller not in names:
-            raise ConfigError(
-                f"scenarios.disturbance.signal_controller = {d.signal_controller!r}"
-                f"{did_you_mean(d.signal_controller, names)}"
-            )
+        signal = _named(d.signal_controller, [c.name for c in controllers],
+                        "scenarios.disturbance.signal_controller")
+        sc = dataclasses.replace(sc, disturbance=dataclasses.replace(d, signal_controller=signal))
     m = sc.model_error
     if m.payload_mass < 0:
         raise ConfigError(f"scenarios.model_error.payload_mass = {m.payload_mass}: expected ≥ 0 kg")
@@ -318,6 +327,7 @@ def _check_scenarios(sc: ScenariosConfig, sim: SimulationSettings,
     if len(m.payload_offset) != 3:
         raise ConfigError(
             f"scenarios.model_error.payload_offset = {m.payload_offset}: expected 3 numbers [m]")
+    return sc
 
 
 def _check_fuzzy(cfg: Config) -> None:
@@ -343,7 +353,7 @@ def load_config(path: str | Path) -> Config:
         ConfigError: file missing, not TOML, or any invalid key or value.
     """
     p = Path(path).expanduser()
-    if not p.is_file():
+    if not p.exists():
         shipped = shipped_configs()
         if str(path) in shipped:
             p = shipped[str(path)]
@@ -354,12 +364,25 @@ def load_config(path: str | Path) -> Config:
                 f"config file not found: {str(path)!r} (shipped configs: "
                 f"{', '.join(shipped)})"
             )
+    return parse_config(read_toml(p, "config file"), source=p)
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file's data: a regular file of bounded size (checks.read_input_file), UTF-8,
+    valid TOML, nested less deeply than Python's recursion allows.
+
+    Raises:
+        ConfigError: naming the file and what is wrong with it.
+    """
+    data = read_input_file(path, what, error=ConfigError)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(data.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p.name} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{path.name} is not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p.name} is not UTF-8 text: {exc}") from None
-    return parse_config(data, source=p)
+        raise ConfigError(f"{path.name} is not UTF-8 text: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path.name}: its arrays or tables are nested too deeply for a "
+                          "config") from None
 
 

@@ -23,8 +23,9 @@ from typing import Any, Union
 
 from gtctlc.checks import integer
 from gtctlc.config.health import HealthConfig
-from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.errors import ConfigError
 from gtctlc.gains.rules import GainRules
+from gtctlc.names import check_name, check_unique, resolve_name
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = [
@@ -44,7 +45,6 @@ __all__ = [
 
 #: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`).
 SCENARIOS = ("step", "disturbance", "model_error")
-
 #: Scalar or one value per joint.
 PerJoint = Union[float, list[float]]  # noqa: UP007 (runtime introspection below)
 
@@ -72,6 +72,8 @@ class RobotConfig:
             not exist, or whose inertia is physical, is an error).
         allow_external_meshes: Load mesh files outside the URDF's folder or package
             (absolute paths, ``file://``, ``..``); default false.
+        max_mesh_mb: The visual meshes' total size at most [MB] (only animations read
+            them); None: 64 MB (``gtctlc.robot.loading.MAX_MESH_MB``).
     """
 
     urdf: str | None = None
@@ -87,6 +89,7 @@ class RobotConfig:
     upper_limits: PerJoint | None = None
     known_nonphysical_inertias: list[str] = field(default_factory=list)
     allow_external_meshes: bool = False
+    max_mesh_mb: float | None = None
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,9 @@ class ControllerConfig:
     type: str
     gains: dict[str, Any]
     expected_flags: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "controller name")  # it names trace files and table rows
 
 
 @dataclass(frozen=True)
@@ -301,6 +307,8 @@ class Config:
 
     def __post_init__(self) -> None:
         integer(self.seeds, "seeds", error=ConfigError, minimum=1)
+        check_name(self.name, "name")  # it names the run folder
+        check_unique((c.name for c in self.controllers), "controllers")
 
     @property
     def horizon(self) -> float:
@@ -309,14 +317,10 @@ class Config:
         return self.simulation.duration if self.own_duration is None else self.own_duration
 
     def controller(self, name: str) -> ControllerConfig:
-        """The controller config called name."""
-        for c in self.controllers:
-            if c.name == name:
-                return c
-        raise ConfigError(
-            f"no controller named {name!r} in config {self.name!r}"
-            f"{did_you_mean(name, [c.name for c in self.controllers])}"
-        )
+        """The controller config called name (exactly, or up to case)."""
+        names = [c.name for c in self.controllers]
+        return self.controllers[names.index(resolve_name(
+            name, names, "controller"))]
 
     def with_controllers(self, names: list[str]) -> Config:
         """A copy keeping only the named controllers, in the given order.

@@ -21,7 +21,8 @@ if TYPE_CHECKING:
     from gtctlc.study.suite import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "comparison_arms", "scenario_arms", "write_animations"]
+__all__ = ["SCENARIO_TITLES", "animatable", "comparison_arms", "scenario_arms",
+           "write_animations"]
 
 #: What each scenario shows, in a few words (animation subtitles, report headings).
 SCENARIO_TITLES = {
@@ -53,6 +54,46 @@ def comparison_arms(traces: Sequence[Trace], order: Sequence[str],
                         note="" if stop is None else f"diverged at {stop:.3g} s"))
     longest = max(traces, key=lambda tr: tr.t.size)  # q_d is the same for every run
     return arms, Arm(REFERENCE_LABEL, longest.t, longest.q_d)
+
+
+def animatable(robot: Robot, *, warn: bool = True, quiet: bool = True,
+               videos: bool = False) -> bool:
+    """Whether the arm has visual geometry to animate; its meshes are read now, so that a
+    mesh that cannot be read (or is over ``robot.max_mesh_mb``) is an error before any
+    run, with a line on stderr before and after unless ``quiet``. An arm without any (a
+    URDF with no ``<visual>``) is False, with one :class:`~gtctlc.errors.GtctlcWarning`
+    unless ``warn`` is False: its run folder then has figures and tables, no animations
+    (and no videos: ``videos`` says that they were asked for too).
+
+    Raises:
+        RobotError: a mesh that cannot be read (or leads outside the URDF's folder).
+    """
+    import sys
+    import time
+    import warnings
+
+    from gtctlc.errors import GtctlcWarning
+    from gtctlc.robot.loading import mesh_size
+
+    count = 0
+    if not quiet and not robot.visuals_read and robot.urdf_path is not None:
+        count, size, _ = mesh_size(robot.urdf_path)
+        if count:
+            print(f"[meshes] reading {count} mesh files ({size / 1e6:.1f} MB) of "
+                  f"{robot.name} for the {'animations and videos' if videos else 'animations'}",
+                  file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    visual = robot.visual_model
+    if count:
+        print(f"[meshes] read in {time.perf_counter() - t0:.2f} s", file=sys.stderr,
+              flush=True)
+    if visual is not None and visual.ngeoms > 0:
+        return True
+    if warn:
+        skipped = "the animations and videos are" if videos else "the animations are"
+        warnings.warn(GtctlcWarning(f"{robot.name} has no visual geometry (no <visual> in "
+                                    f"its URDF): {skipped} skipped"), stacklevel=2)
+    return False
 
 
 def scenario_arms(result: SuiteResult, scenario: str,

@@ -29,40 +29,64 @@ class _FigureTask:
     window: float | None
     formats: tuple[str, ...]
     folder: Path
+    units: tuple = ()
 
 
-def _draw_figure(task: _FigureTask) -> list[Path]:
+@dataclass(frozen=True)
+class _WriteFailed:
+    """An OSError saving a figure (a full disk …), sent back as data: the run folder's
+    guard reports it as one line, as for any file it writes."""
+
+    errno: int | None
+    strerror: str | None
+    filename: str | None
+
+    def error(self) -> OSError:
+        return OSError(self.errno, self.strerror, self.filename)
+
+
+def _draw_figure(task: _FigureTask) -> list[Path] | _WriteFailed:
     from gtctlc.plots import plot_scenario, save_figure
 
-    fig = plot_scenario(task.traces, title=task.title, t_max=task.window)
-    return save_figure(fig, task.folder, task.scenario, formats=task.formats)
+    fig = plot_scenario(task.traces, title=task.title, t_max=task.window,
+                        units=task.units or None)
+    try:
+        return save_figure(fig, task.folder, task.scenario, formats=task.formats)
+    except OSError as exc:
+        return _WriteFailed(exc.errno, exc.strerror, str(exc.filename or task.folder /
+                                                         f"{task.scenario}.{task.formats[0]}"))
 
 
 def write_figures(result: SuiteResult, folder: Path,
-                  on_figure: Callable[[Path], None] | None = None) -> None:
+                  on_figure: Callable[[Path], None] | None = None, *, executor=None) -> None:
     """Every scenario's figure; on worker processes when the suite ran on several.
 
     Args:
         result: The suite.
         folder: The run folder's ``figures/``.
         on_figure: Called with each figure's first file as it is done (from a thread).
+        executor: An open executor to draw on (left open); default the suite's, if
+            still open, else new worker processes when the suite used several.
     """
     from gtctlc.errors import TaskFailed
     from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.robot.units import joint_units
     from gtctlc.study.executors import ProcessExecutor, SerialExecutor
 
     out = result.experiment.config.output
     robot = result.experiment.robot.name
     tasks = [_FigureTask(scenario, f"{robot}, {scenario}: {SCENARIO_TITLES.get(scenario, '')}",
                          tuple(t for t in result.traces if t.scenario == scenario),
-                         out.figure_window, tuple(out.figure_formats), folder)
+                         out.figure_window, tuple(out.figure_formats), folder,
+                         tuple(joint_units(result.experiment.robot.model)))
              for scenario in result.scenarios()]
     def done_one(i: int, paths) -> None:
         if on_figure is not None and isinstance(paths, list) and paths:
             on_figure(paths[0])
 
-    if result.executor is not None:  # the caller's pool, still open: reuse its workers
-        done = result.executor.run(_draw_figure, tasks, on_result=done_one)
+    executor = executor if executor is not None else result.executor
+    if executor is not None:  # the caller's pool, still open: reuse its workers
+        done = executor.run(_draw_figure, tasks, on_result=done_one)
     else:
         executor = (ProcessExecutor(result.workers,
                                     preload=("gtctlc.plots", "matplotlib.pyplot"))
@@ -73,3 +97,6 @@ def write_figures(result: SuiteResult, folder: Path,
         raise KeyboardInterrupt
     if done.errors:
         raise TaskFailed(done.errors[0])
+    for _, r in done.ordered():
+        if isinstance(r, _WriteFailed):
+            raise r.error()

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.output.animations import write_animations
+from gtctlc.output.animations import animatable, write_animations
 from gtctlc.output.comparison import comparison_markdown
 from gtctlc.output.figures import write_figures
 from gtctlc.output.metrics import write_metrics
@@ -144,7 +144,7 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
 
 def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = None,
                    animations: bool | None = None, traces: bool | None = None,
-                   quiet: bool = True) -> dict:
+                   quiet: bool = True, videos: bool | None = None) -> dict:
     """Write a suite result's artefacts into a (staging) folder; see :func:`write_run`.
 
     Returns:
@@ -156,31 +156,45 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     out = cfg.output
     figures = out.figures if figures is None else figures
     animations = out.animations if animations is None else animations
+    videos = out.video if videos is None else videos
+    during: list[str] = []  # writing's warnings, for warnings.txt
+    with recorded(during):
+        if (animations or videos) and not animatable(result.experiment.robot, videos=videos):
+            animations = videos = False  # no visual geometry: figures and tables only
     traces = out.traces if traces is None else traces
     records = result.records
     comparison = result.comparison()
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
-    during: list[str] = []
+    # Figures on worker processes (when the suite used them) while this process writes
+    # the tables, traces and animations; otherwise here, after them.
+    pool = _figure_pool(result) if figures and result.workers > 1 else None
+    background = ThreadPoolExecutor(1)
     try:
-        with ThreadPoolExecutor(1) as background, recorded(during):
-            # Figures on worker processes (when the suite used them) while this process
-            # writes the tables, traces and animations; otherwise here, after them.
-            drawing = (background.submit(_figures, result, folder, progress)
-                       if figures and result.workers > 1 else None)
+        with recorded(during):
+            drawing = (background.submit(_figures, result, folder, progress, pool)
+                       if pool is not None else None)
             _tables_traces_animations(result, folder, records, comparison, progress,
                                       traces=traces, animations=animations)
             if drawing is not None:
                 result.timings["figures"] = drawing.result()  # re-raises a failure
             elif figures:
                 result.timings["figures"] = _figures(result, folder, progress)
-            if out.video:
+            if videos:
                 _videos(result, folder, quiet)
         result.warnings = merged(result.warnings, during)  # writing's too (matplotlib …)
         (folder / "warnings.txt").write_text(warnings_text(result.warnings))
         (folder / "report.html").write_text(report_html(result, folder, comparison))
         progress.step(label="report.html")
+    except KeyboardInterrupt:  # SIGINT, SIGTERM, SIGHUP: the figures are not waited for
+        abort = getattr(pool, "abort", None)
+        if abort is not None:  # local processes: terminated now
+            abort()
+        raise
     finally:
+        background.shutdown(wait=False, cancel_futures=True)
+        if pool is not None and pool is not result.executor:
+            pool.close()
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
             "controllers": result.controllers()}
@@ -218,24 +232,39 @@ def _videos(result: SuiteResult, folder: Path, quiet: bool) -> None:
     result.timings["videos"] = time.perf_counter() - t0
 
 
-def _figures(result: SuiteResult, folder: Path, progress) -> float:
-    """Draw the figures (a progress step each); their wall time [s]."""
+def _figure_pool(result: SuiteResult):
+    """The worker processes that draw the figures: the suite's own pool if it is still
+    open, else new ones (which the figures' matplotlib import warms)."""
+    from gtctlc.study.executors import ProcessExecutor
+
+    if result.executor is not None:
+        return result.executor
+    return ProcessExecutor(result.workers, preload=("gtctlc.plots", "matplotlib.pyplot"))
+
+
+def _figures(result: SuiteResult, folder: Path, progress, pool=None) -> float:
+    """Draw the figures (a progress step each), on ``pool`` if given; their wall time [s]."""
     t0 = time.perf_counter()
-    write_figures(result, folder / "figures",
+    write_figures(result, folder / "figures", executor=pool,
                   on_figure=lambda p: progress.step(label=f"figures/{p.name}"))
     return time.perf_counter() - t0
 
 
-def _check_drawable(exp, animations: bool | None) -> None:
-    """What the animations and videos need, before the runs: the meshes (read on first
-    use: one that cannot be is an error now, not after the runs) and imageio-ffmpeg."""
+def _check_drawable(exp, animations: bool | None, quiet: bool) -> tuple[bool, bool]:
+    """What the animations and videos need, before the runs: imageio-ffmpeg and the
+    meshes (read on first use: one that cannot be is an error now, not after the runs);
+    (animations, videos) to write: neither for an arm without visual geometry (one
+    warning, :func:`~gtctlc.output.animations.animatable`)."""
     out = exp.config.output
+    animations = out.animations if animations is None else animations
     if out.video:
         from gtctlc.viz.video import video_modules
 
         video_modules()
-    if out.video or (out.animations if animations is None else animations):
-        _ = exp.robot.visual_model
+    if not (out.video or animations):
+        return False, False
+    drawable = animatable(exp.robot, quiet=quiet, videos=out.video)
+    return animations and drawable, out.video and drawable
 
 
 def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
@@ -265,6 +294,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     """
     from contextlib import nullcontext
 
+    from gtctlc.config.selection import selected
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES, build_experiment
     from gtctlc.study.main_guard import serial_if_unguarded
@@ -272,6 +302,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
 
     log: list[str] = []
     with recorded(log):
+        cfg = selected(cfg, scenarios, controllers)  # only what runs is built and checked
         workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
                                       "run_and_write")
     manifest: dict = {}
@@ -283,7 +314,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             if pool is not None:
                 pool.start()
             exp = build_experiment(cfg)
-            _check_drawable(exp, animations)
+            animations, videos = _check_drawable(exp, animations, quiet)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             result.warnings = merged(log, result.warnings)
@@ -291,6 +322,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
                 before_writing(result)
             t_start = time.perf_counter()
             manifest.update(write_contents(result, folder, figures=figures,
-                                           animations=animations, quiet=quiet))
+                                           animations=animations, quiet=quiet,
+                                           videos=videos))
     result.timings["writing"] = time.perf_counter() - t_start
     return result, Path(dest).expanduser().resolve()

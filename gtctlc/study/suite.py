@@ -26,8 +26,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gtctlc.config import SCENARIOS, Config
+from gtctlc.config import SCENARIOS, Config, load_config
+from gtctlc.config.selection import selected
 from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.names import check_unique, resolve_name
 from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
@@ -209,10 +211,16 @@ class SuiteResult:
         return list(dict.fromkeys(t.controller for t in self.traces))
 
     def plot(self, scenario: str = "step", **kwargs):
-        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`)."""
+        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`),
+        each joint in its unit (rad or m)."""
         from gtctlc.plots import plot_tracking
+        from gtctlc.robot.units import joint_units
 
-        return plot_tracking([t for t in self.traces if t.scenario == scenario], **kwargs)
+        units = kwargs.pop("units", None)
+        if units is None and self.experiment is not None:
+            units = joint_units(self.experiment.robot.model)
+        return plot_tracking([t for t in self.traces if t.scenario == scenario], units=units,
+                             **kwargs)
 
     def animate(self, scenario: str = "step", controller: str | Sequence[str] | None = None,
                 path=None, fps: float | None = None, height: int = 520):
@@ -302,7 +310,10 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
     """run_suite's work, its warnings recorded by the caller."""
     from gtctlc.study.executors import ProcessExecutor
 
-    exp = cfg if isinstance(cfg, Experiment) else build_experiment(cfg)
+    if not isinstance(cfg, Experiment):  # build and check only what runs
+        cfg = build_experiment(selected(cfg if isinstance(cfg, Config) else load_config(cfg),
+                                        scenarios, controllers))
+    exp = cfg
     scenarios, names = _selection(exp, scenarios, controllers)
     check_suite_memory(exp, scenarios, names)
     if executor is not None:
@@ -349,19 +360,17 @@ def _selection(exp: Experiment, scenarios: Sequence[str] | None,
                controllers: Sequence[str] | None) -> tuple[list[str], list[str]]:
     """The scenarios and controller names to run, checked against the config."""
     sc = exp.config.scenarios
-    chosen = list(scenarios) if scenarios is not None else [
-        s for s in SCENARIOS if getattr(sc, s).enabled]
+    chosen = ([resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
+              if scenarios is not None else [s for s in SCENARIOS if getattr(sc, s).enabled])
     if not chosen:
         raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
-    for s in chosen:
-        if s not in SCENARIOS:
-            raise ConfigError(f"unknown scenario {s!r}{did_you_mean(s, SCENARIOS)}")
     names = list(controllers) if controllers is not None else exp.controller_names
     if not names:
         raise ConfigError("no controller to run; expected some of: "
                           + ", ".join(exp.controller_names))
-    for n in names:
-        exp.config.controller(n)  # raises with the valid names
+    names = [exp.config.controller(n).name for n in names]  # as the config spells them
+    check_unique(chosen, "scenarios")
+    check_unique(names, "controllers")
     return chosen, names
 
 

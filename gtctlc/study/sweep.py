@@ -17,7 +17,8 @@ of them as one batch of the engine. A member of a batch equals its run alone, so
 table does not depend on the blocks, the backend or the worker count. A run that
 diverges gives rows with status ``"diverged"`` and NaN metrics; a plant that cannot be
 built (or a block whose task raises) gives rows with status ``"error"`` and the message;
-neither stops the sweep. Ctrl-C keeps the finished blocks.
+neither stops the sweep. Ctrl-C keeps the finished blocks (none, if it comes before the
+first: the folder then holds the plants drawn and says the sweep was interrupted).
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gtctlc.checks import integer
-from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
+from gtctlc.errors import ArgumentError, ConfigError
+from gtctlc.names import resolve_name
 from gtctlc.study.cache import build_and_cache, experiment_for
 from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
 from gtctlc.study.sweep_result import STATUSES, SUMMARY_METRICS, SweepResult
@@ -188,9 +190,7 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             ``plants`` is given.
         plants: Explicit plants instead of a random draw.
         controllers: Controller names (default: all in the config, in order).
-        executor: Where the runs go (default:
-            :class:`~gtctlc.study.executors.SerialExecutor`). The caller keeps ownership
-            (it is not closed here).
+        executor: Where the runs go (default: a SerialExecutor); the caller's to close.
         quiet: No progress output (tqdm on a terminal, plain lines otherwise).
         batch_size: Plants per task at most (default: the engine's batch limit for the
             horizon, :func:`gtctlc.study.batching.batch_limit`); the plants are split into
@@ -206,19 +206,23 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             batch_size < 1.
     """
     from gtctlc.config import load_config
-    from gtctlc.study.executors import SerialExecutor, TaskError
+    from gtctlc.config.selection import selected
+    from gtctlc.study.executors import Completed, SerialExecutor, TaskError
     from gtctlc.study.progress import Progress
 
-    if isinstance(config, str | Path):
-        config = load_config(config)
+    config = selected(load_config(config) if isinstance(config, str | Path) else config,
+                      None, controllers)  # build and check only what runs
     exp = build_and_cache(config)
     names = _controllers(exp, controllers)
     check_table_memory(len(plants) if plants is not None else (spec or SweepSpec()).n,
                        len(names), exp.robot.nv)
     spec, plants = _plants(config, exp, spec, plants)
-    power = (signal_noise_power(exp) if any(p.disturbance_seed is not None for p in plants)
-             else None)
     executor = executor or SerialExecutor()
+    try:
+        power = signal_noise_power(exp) if _noisy(plants) else None
+    except KeyboardInterrupt:  # before the first block: the plants drawn, no run finished
+        return _collect(config, spec, plants, names, [], Completed(0, interrupted=True), exp,
+                        executor, None)
     tasks = _blocks(config, exp, plants, names, power, executor.workers, batch_size)
     progress = Progress(len(plants) * len(names), quiet=quiet, desc="sweep")
 
@@ -232,6 +236,11 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     finally:
         progress.close()
     return _collect(config, spec, plants, names, tasks, done, exp, executor, power)
+
+
+def _noisy(plants: Sequence[PlantSpec]) -> bool:
+    """Whether some plant has a disturbance (the noise's power must then be measured)."""
+    return any(p.disturbance_seed is not None for p in plants)
 
 
 def _plants(config: Config, exp: Experiment, spec: SweepSpec | None,
@@ -280,13 +289,7 @@ def _controllers(exp: Experiment, controllers: Sequence[str] | None) -> list[str
     names = list(controllers) if controllers is not None else exp.controller_names
     if not names:
         raise ConfigError("sweep: no controller to run")
-    for name in names:
-        if name not in exp.controller_names:
-            raise ConfigError(f"unknown controller {name!r}"
-                              f"{did_you_mean(name, exp.controller_names)}")
-    if len(set(names)) != len(names):
-        raise ConfigError(f"sweep controllers {names}: each name may appear only once")
-    return names
+    return [resolve_name(n, exp.controller_names, "controller") for n in names]
 
 
 def _explicit(plants: Sequence[PlantSpec]) -> list[PlantSpec]:

@@ -39,15 +39,15 @@ import dataclasses
 import math
 import sys
 import time
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gtctlc.checks import integer, is_finite_number, number
+from gtctlc.checks import MAX_SEED, integer, is_finite_number, number
 from gtctlc.controllers.registry import GAIN_UNITS, family
 from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.names import resolve_name
 from gtctlc.study.tune_cost import CostBreakdown, CostWeights, GainCost
 from gtctlc.study.tune_result import TuneResult
 
@@ -107,7 +107,7 @@ class TuneSpec:
         for key, low in (("mc", 0), ("popsize", 2), ("maxiter", 1)):
             integer(getattr(self, key), f"tune {key}", error=ConfigError, minimum=low)
         number(self.tol, "tune tol", error=ConfigError, sign="nonnegative")
-        integer(self.seed, "tune seed", error=ConfigError, optional=True)
+        integer(self.seed, "tune seed", error=ConfigError, maximum=MAX_SEED, optional=True)
 
 
 def _check_bound(key: str, b, where: str) -> tuple[float, float]:
@@ -131,23 +131,22 @@ def read_bounds(path: str | Path, controller: str, ctype: str,
     Raises:
         ConfigError: missing/invalid file, unknown controller or gain key, bad bound.
     """
+    from gtctlc.config.reader import read_toml
+
     p = Path(path).expanduser()
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"bounds file not found: {str(p)!r}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"bounds file {p.name} is not valid TOML: {exc}") from None
+    data = read_toml(p, "bounds file")
+    tables = {}
     for name, table in data.items():
-        if name not in names:
-            raise ConfigError(f"bounds file {p.name}: unknown controller {name!r}"
-                              f"{did_you_mean(name, names)}")
+        try:
+            tables[resolve_name(name, names, "controller")] = table  # up to case
+        except ConfigError as exc:
+            raise ConfigError(f"bounds file {p.name}: {exc}") from None
         if not isinstance(table, dict):
             raise ConfigError(f"bounds file {p.name}: [{name}] must be a table of "
                               "gain = [low, high]")
     out = {}
     tunable = family(ctype).tunable
-    for key, b in data.get(controller, {}).items():
+    for key, b in tables.get(controller, {}).items():
         if key not in tunable:
             raise ConfigError(f"bounds file {p.name}: {controller}.{key} is not a tunable gain "
                               f"of a {ctype} controller{did_you_mean(key, tunable)}")
@@ -259,7 +258,9 @@ def tune(config: Config | str, spec: TuneSpec, *, executor: Executor | None = No
 
     if isinstance(config, str | Path):
         config = load_config(config)
-    ctype = config.controller(spec.controller).type  # did-you-mean on a wrong name
+    cc = config.controller(spec.controller)  # did-you-mean on a wrong name
+    ctype = cc.type
+    spec = dataclasses.replace(spec, controller=cc.name)  # as the config spells it
     if spec.seed is None:  # the config's: recorded in tune.json as the seed actually used
         spec = dataclasses.replace(spec, seed=config.seed)
     cost, fbounds = cost_of(config, spec)
@@ -311,12 +312,14 @@ def _interrupted(cost: GainCost, demap: _DEMap, common: dict, seconds: float) ->
 def cost_of(config: Config, spec: TuneSpec) -> tuple[GainCost, list[tuple[float, float]]]:
     """The cost :func:`tune` minimises for a spec (a GainCost of x, the ln factors of the
     spec's variables), and each variable's bounds on its factor (lo, hi), x = ln(factor)."""
+    from gtctlc.config.selection import selected
     from gtctlc.study.cache import build_and_cache
     from gtctlc.study.plants import PlantSpec, SweepSpec, draw_plants
     from gtctlc.study.sweep import signal_noise_power
 
     cc = config.controller(spec.controller)
-    horizon = config.with_duration(spec.duration) if spec.duration is not None else config
+    horizon = selected(config.with_duration(spec.duration) if spec.duration is not None
+                       else config, None, [cc.name])  # only the tuned one is built
     exp = build_and_cache(horizon)
     n, names = exp.robot.nv, exp.robot.joint_names
     all_gains = exp.controller(spec.controller).gains()
