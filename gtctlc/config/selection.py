@@ -19,7 +19,38 @@ from gtctlc.config.schema import SCENARIOS, Config
 from gtctlc.errors import ConfigError
 from gtctlc.names import check_unique, resolve_name
 
-__all__ = ["selected"]
+__all__ = ["controller_names", "scenario_names", "selected"]
+
+
+def scenario_names(cfg: Config, scenarios: Sequence[str] | None = None) -> list[str]:
+    """The scenarios meant: these (names as typed, any case), or those the config enables.
+
+    Raises:
+        ConfigError: an unknown scenario (did-you-mean), one given twice, or none.
+    """
+    if scenarios is None:
+        chosen = [s for s in SCENARIOS if getattr(cfg.scenarios, s).enabled]
+    else:
+        chosen = [resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
+        check_unique(chosen, "scenarios")
+    if not chosen:
+        raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
+    return chosen
+
+
+def controller_names(cfg: Config, controllers: Sequence[str] | None = None) -> list[str]:
+    """The controllers meant, as the config spells them: these (any case), or all.
+
+    Raises:
+        ConfigError: an unknown controller (did-you-mean), one given twice, or none.
+    """
+    names = ([c.name for c in cfg.controllers] if controllers is None
+             else [cfg.controller(n).name for n in controllers])
+    if not names:
+        raise ConfigError("no controller to run; expected some of: "
+                          + ", ".join(c.name for c in cfg.controllers))
+    check_unique(names, "controllers")
+    return names
 
 
 def selected(cfg: Config, scenarios: Sequence[str] | None = None,
@@ -33,19 +64,12 @@ def selected(cfg: Config, scenarios: Sequence[str] | None = None,
     """
     sc = cfg.scenarios
     if scenarios is not None:
-        chosen = [resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
-        check_unique(chosen, "scenarios")
-        if not chosen:
-            raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
+        chosen = scenario_names(cfg, scenarios)
         sc = dataclasses.replace(sc, **{s: dataclasses.replace(getattr(sc, s), enabled=s in chosen)
                                         for s in SCENARIOS})
     if controllers is None:
         return dataclasses.replace(cfg, scenarios=sc)
-    names = [cfg.controller(n).name for n in controllers]
-    if not names:
-        raise ConfigError("no controller to run; expected some of: "
-                          + ", ".join(c.name for c in cfg.controllers))
-    check_unique(names, "controllers")
+    names = controller_names(cfg, controllers)
     d = sc.disturbance
     if d.enabled and d.signal_power is None and d.signal_controller not in names:
         names.append(d.signal_controller)  # its undisturbed run scales the noise

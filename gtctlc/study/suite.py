@@ -27,9 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gtctlc.config import SCENARIOS, Config, load_config
-from gtctlc.config.selection import selected
-from gtctlc.errors import ArgumentError, ConfigError, did_you_mean
-from gtctlc.names import check_unique, resolve_name
+from gtctlc.config.selection import controller_names, scenario_names, selected
+from gtctlc.errors import ArgumentError, did_you_mean
 from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
@@ -359,19 +358,7 @@ def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
 def _selection(exp: Experiment, scenarios: Sequence[str] | None,
                controllers: Sequence[str] | None) -> tuple[list[str], list[str]]:
     """The scenarios and controller names to run, checked against the config."""
-    sc = exp.config.scenarios
-    chosen = ([resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
-              if scenarios is not None else [s for s in SCENARIOS if getattr(sc, s).enabled])
-    if not chosen:
-        raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
-    names = list(controllers) if controllers is not None else exp.controller_names
-    if not names:
-        raise ConfigError("no controller to run; expected some of: "
-                          + ", ".join(exp.controller_names))
-    names = [exp.config.controller(n).name for n in names]  # as the config spells them
-    check_unique(chosen, "scenarios")
-    check_unique(names, "controllers")
-    return chosen, names
+    return scenario_names(exp.config, scenarios), controller_names(exp.config, controllers)
 
 
 def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteResult,

@@ -1,0 +1,102 @@
+"""The ``[scenarios]`` table: the paper's three scenarios and their settings.
+
+:class:`ScenariosConfig` is a config's ``[scenarios]`` table (re-exported by
+:mod:`gtctlc.config.schema`): the step, the disturbance (band-limited white noise at
+the torque input) and the model error (a plant that differs from the nominal model).
+The reader (:mod:`gtctlc.config.reader`) checks what the types cannot. Like the other
+tables it imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+__all__ = ["SCENARIOS", "DisturbanceScenario", "ModelErrorScenario", "PerJoint",
+           "ScenariosConfig", "StepScenario"]
+
+#: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`).
+SCENARIOS = ("step", "disturbance", "model_error")
+#: Scalar or one value per joint (the schema's tables use it too).
+PerJoint = Union[float, list[float]]  # noqa: UP007 (runtime introspection by the reader)
+
+
+@dataclass(frozen=True)
+class StepScenario:
+    """Scenario 1: step tracking, no disturbance."""
+
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class DisturbanceScenario:
+    """Scenario 2: band-limited white noise at the torque input.
+
+    Like Simulink's Band-Limited White Noise block: a new Gaussian sample every
+    ``sample_time`` T_s, held in between, with variance = noise power / T_s. The noise
+    power is chosen so that the noise's variance is ``power_fraction`` times "the
+    signal's power" P_signal of each joint's applied torque in the undisturbed step run
+    of ``signal_controller`` (a per-joint value [N²·m²]), as ``power_of`` defines it: its
+    variance (the default) or its mean square (the constant part, gravity's, included);
+    i.e. the Simulink power parameter is power_fraction · P_signal · T_s.
+
+    The signal is measured once per config, over the config's own horizon
+    (:attr:`Config.horizon`), never over a ``--duration`` override: a shorter run sees the
+    first samples of the same noise. A run folder's config.toml carries the power it
+    used as ``signal_power``, so that the folder's config reproduces the same noise.
+
+    Attributes:
+        enabled: Run it.
+        power_fraction: Noise variance / signal power (0.4 in the paper).
+        sample_time: T_s [s], a whole multiple of control_dt.
+        signal_controller: Controller whose undisturbed torque defines the signal.
+        signal_power: P_signal per joint [N²·m²], used as given instead of measured
+            (None: measure it).
+        power_of: What P_signal is: ``"variance"`` (default) or ``"mean_square"``
+            (:data:`gtctlc.sim.disturbance.POWER_OF`). The variance is the default
+            because it measures what the controller does: the mean square also counts
+            the constant torque of the goal pose (gravity), so that the same step would
+            get a larger noise on a more heavily loaded pose.
+    """
+
+    enabled: bool = True
+    power_fraction: float = 0.4
+    sample_time: float = 0.01
+    signal_controller: str = "CTC"
+    signal_power: PerJoint | None = None
+    power_of: str = "variance"
+
+
+@dataclass(frozen=True)
+class ModelErrorScenario:
+    """Scenario 3: the plant differs from the nominal model CTC and SMC use.
+
+    Attributes:
+        enabled: Run it.
+        mass_scale: Plant link mass factor per joint body.
+        inertia_scale: Plant link inertia factor (default: mass_scale).
+        payload_mass: Payload mass [kg] (0: none).
+        payload_frame: Frame the payload is attached to.
+        payload_offset: Payload COM in that frame [m].
+        seed_spread: With ``seeds = N`` > 1, plant k ≥ 1 multiplies each deviation from
+            the nominal (mass_scale − 1 and inertia_scale − 1 per joint, payload_mass) by
+            its own factor drawn uniformly in [1 − seed_spread, 1 + seed_spread]: the
+            same kind of error, of another size (:mod:`gtctlc.study.seeds`).
+    """
+
+    enabled: bool = True
+    mass_scale: PerJoint = 1.2
+    inertia_scale: PerJoint | None = None
+    payload_mass: float = 0.0
+    payload_frame: str | None = None
+    payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    seed_spread: float = 0.5
+
+
+@dataclass(frozen=True)
+class ScenariosConfig:
+    """The paper's three scenarios."""
+
+    step: StepScenario = field(default_factory=StepScenario)
+    disturbance: DisturbanceScenario = field(default_factory=DisturbanceScenario)
+    model_error: ModelErrorScenario = field(default_factory=ModelErrorScenario)
