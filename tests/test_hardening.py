@@ -456,6 +456,12 @@ def test_a_urdf_without_visuals_runs_with_figures_and_tables(tmp_path, capsys):
     assert "animations" not in names
     assert sorted(p.name for p in (tmp_path / "r" / "figures").iterdir()) == [
         "disturbance.png", "model_error.png", "step.png"]
+    # the lift (j1) is prismatic: the summaries' position and torque columns say so
+    step = out.split("\n\n")[0].splitlines()
+    assert step[2].split()[3:9] == ["m", "or", "rad", "m", "or", "rad"]  # e_ss, RMS
+    assert "The noise's std σ per joint: " in out and " N, " in out and " N·m = " in out
+    report = (tmp_path / "r" / "report.html").read_text()
+    assert "steady_state_error_rad [m or rad]" in report and "RMS [m or rad]" in report
 
 
 def test_a_prismatic_joint_is_labelled_in_m_and_n(tmp_path, monkeypatch):

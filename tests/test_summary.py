@@ -130,6 +130,32 @@ def test_console_summary_is_aligned_and_wraps_at_the_width():
                                        "SMC         diverged"]  # no unit line without units
 
 
+def test_prismatic_joints_are_in_m_and_n_in_the_summary():
+    """Each column's unit is its joints': m and N on a prismatic one (j2 here), and where
+    a column mixes both kinds each cell says its own (its worst joint's) unit."""
+    from gtctlc.robot.units import PRISMATIC, REVOLUTE
+
+    records = [{**r, "effort": 10.0 * (i + 1)} for i, r in enumerate(_records())]
+    mixed = {"j1": REVOLUTE, "j2": PRISMATIC, "j3": REVOLUTE}
+    lines = summary_text(records, "step", units=mixed).splitlines()
+    assert lines[1].split() == ["%", "s", "s", "rad", "or", "m", "rad", "or", "m", "N²·m²·s",
+                                "or", "N²·s", "N·m", "or", "N"]  # %, s: no joint's unit
+    # CTC: RMS worst on j2 (0.05, prismatic), e_ss on j3 (+0.003, revolute), effort
+    # largest on j3 (30, the third record): N²·m²·s
+    ctc = lines[2]
+    assert "0.05 m (j2)" in ctc and "0.003 rad (j3)" in ctc and "30 N²·m²·s (j3)" in ctc
+    # the HTML summary the same, with the full joint names
+    html = summary_html(records, "step", units=mixed)
+    assert "RMS [rad or m]" in html and "<td class='num'>0.05 m (j2)</td>" in html
+    # one kind only: the column's unit says it, the cells do not repeat it
+    lines = summary_text(records, "step", units=dict.fromkeys(mixed, PRISMATIC)).splitlines()
+    assert lines[1].split() == ["%", "s", "s", "m", "m", "N²·s", "N", "N"]
+    assert lines[2].split()[7:11] == ["0.003", "(j3)", "0.05", "(j2)"]  # no unit repeated
+    # no units given: revolute, as the summary always was
+    assert summary_text(records, "step") == summary_text(
+        records, "step", units=dict.fromkeys(mixed, REVOLUTE))
+
+
 def test_summary_html_right_aligns_the_formatted_cells():
     html = summary_html(_records(), "step")
     assert "<td class='num'>3 (j3)</td>" in html and "<td class='text'>CTC</td>" in html

@@ -174,12 +174,14 @@ def print_tables(result) -> None:
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
     from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_text
+    from gtctlc.robot.units import joint_unit_map
 
     records = result.records
+    units = joint_unit_map(result.experiment.robot)  # a prismatic joint's in m and N
     for scenario in scenario_order(result.scenarios()):
         print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each metric on the "
               "controller's worst joint (jk):")
-        print(summary_text(records, scenario, CONSOLE_WIDTH))
+        print(summary_text(records, scenario, CONSOLE_WIDTH, units))
         if seeds_note(records, scenario):
             print(textwrap.fill(seeds_note(records, scenario), CONSOLE_WIDTH) + "\n")
         if scenario == "disturbance" and noise_line(result):

@@ -1,4 +1,5 @@
-"""How large the disturbance of scenario 2 is: per joint, in N·m and as a share of the limit.
+"""How large the disturbance of scenario 2 is: per joint, in N·m (N on a prismatic joint)
+and as a share of the limit.
 
 The noise's variance is power_fraction · P_signal (:mod:`gtctlc.sim.disturbance`), P_signal
 the signal run's torque variance or mean square as the config's ``power_of`` says; so its
@@ -47,6 +48,15 @@ def noise_rows(result: SuiteResult) -> list[dict]:
                                         measured, share, strict=True)]
 
 
+def _columns(result: SuiteResult) -> list[Column]:
+    """:data:`NOISE_COLUMNS` in the arm's joints' units (N and N² on a prismatic joint)."""
+    from gtctlc.robot.units import joint_units, units_label
+
+    joints = joint_units(result.experiment.robot.model)
+    return [Column(c.key, c.header, units_label(c.unit, joints), c.resolution)
+            for c in NOISE_COLUMNS]
+
+
 def noise_html(result: SuiteResult) -> str:
     """The report's paragraph on the noise's size: its definition and the table."""
     rows = noise_rows(result)
@@ -62,16 +72,23 @@ def noise_html(result: SuiteResult) -> str:
             f"σ = √({d.power_fraction:g}·P_signal) "
             "per joint, beside the standard deviation of the realisation these runs saw "
             "and σ as a share of the joint's effort limit.</p>"
-            + table(rows, list(NOISE_COLUMNS)))
+            + table(rows, _columns(result)))
 
 
 def noise_line(result: SuiteResult) -> str:
-    """The console's line on the noise: σ per joint [N·m] and as % of the effort limits."""
+    """The console's line on the noise: σ per joint [N·m; N on a prismatic joint, each
+    value with its unit on an arm with both] and as % of the effort limits."""
+    from gtctlc.robot.units import joint_units
+
     rows = noise_rows(result)
     if not rows:
         return ""
     power_of = result.experiment.config.scenarios.disturbance.power_of
-    sigma = ", ".join(f"{r['std_nm']:.3g}" for r in rows)
+    effort = [u.effort for u in joint_units(result.experiment.robot.model)]
+    mixed = len(set(effort)) > 1
+    sigma = ", ".join(f"{r['std_nm']:.3g}" + (f" {u}" if mixed else "")
+                      for r, u in zip(rows, effort, strict=True))
+    unit = "" if mixed else f" {effort[0]}"
     share = ", ".join(f"{r['std_pct_of_limit']:.3g}" for r in rows)
-    return (f"The noise's std σ per joint: {sigma} N·m = {share} % of the effort limits "
+    return (f"The noise's std σ per joint: {sigma}{unit} = {share} % of the effort limits "
             f"(power_of = {power_of}).")

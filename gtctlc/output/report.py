@@ -79,7 +79,7 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
             + "</ul>")
     if result.warnings:
         parts.append(_warnings(result.warnings))
-    parts += [_every_metric(records), _definitions(records), _files(folder)]
+    parts += [_every_metric(records, result), _definitions(records), _files(folder)]
     return page(f"gtctlc run: {result.experiment.config.name}", parts)
 
 
@@ -117,6 +117,7 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
     from gtctlc.output.animations import SCENARIO_TITLES
     from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_html
+    from gtctlc.robot.units import joint_unit_map
 
     esc = html.escape
     heading = SCENARIO_HEADINGS.get(scenario, scenario)
@@ -125,7 +126,7 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
              "controller: each metric on its worst joint, named in brackets (the largest; "
              "a steady-state error largest in magnitude, with its sign)."
              f"{esc(SCENARIO_NOTES.get(scenario, ''))}</p>",
-             summary_html(records, scenario)]
+             summary_html(records, scenario, units=joint_unit_map(result.experiment.robot))]
     if seeds_note(records, scenario):
         parts.append(f"<p>{esc(seeds_note(records, scenario))}</p>")
     if scenario == "disturbance":
@@ -180,14 +181,16 @@ def _warnings(texts: list[str]) -> str:
             + "</ul>")
 
 
-def _every_metric(records: list[dict]) -> str:
+def _every_metric(records: list[dict], result: SuiteResult) -> str:
     from gtctlc.output.health import flags_text
     from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
     from gtctlc.output.summary import RESOLUTION
+    from gtctlc.robot.units import joint_units, units_label
 
+    joints = joint_units(result.experiment.robot.model)  # a prismatic joint's: m, N
     cols: list[Column | str] = ["scenario", "controller", "joint"]
     cols += ["seed"] if any("seed" in r for r in records) else []
-    cols += [Column(k, k, METRIC_UNITS.get(k, ""), RESOLUTION.get(k, 0.0))
+    cols += [Column(k, k, units_label(METRIC_UNITS.get(k, ""), joints), RESOLUTION.get(k, 0.0))
              for k in (*METRIC_KEYS, *PAIRED_KEYS) if any(k in r for r in records)]
     cols += ["status", "flags"]
     rows = [{**r, "flags": flags_text(r.get("flags") or [], r.get("expected_flags") or [])}

@@ -19,15 +19,19 @@ over the seeds and its 95 % interval, :mod:`gtctlc.output.seed_stats`), and each
 ends with the run's health (``ok``, ``flagged: <flags>`` with an expected flag marked
 ``*``, or ``diverged``, :mod:`gtctlc.output.health`; over seeds, the worst seed's).
 Numbers have 4 significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
-printed as 0, so numerical dust (1.7e-11 %) reads as what it is.
+printed as 0, so numerical dust (1.7e-11 %) reads as what it is. Units are the joints'
+(given as ``units``, joint name → :class:`~gtctlc.robot.units.JointUnits`): a column of
+prismatic joints says m and N where revolute ones say rad and N·m, and on an arm with
+both each cell of such a column states its own unit (``0.02 m (j1)``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from gtctlc.output.html import Column, number, table
+from gtctlc.robot.units import REVOLUTE, JointUnits, unit_for, units_label
 
 __all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "joint_labels",
            "scenario_summary", "summary_cell", "summary_columns", "summary_html",
@@ -72,14 +76,36 @@ def summary_keys(scenario: str) -> tuple[str, ...]:
     return SCENARIO_KEYS.get(scenario, SUMMARY_KEYS)
 
 
-def summary_columns(scenario: str = "step") -> list[Column]:
-    """A scenario's summary columns: key, heading, unit and resolution."""
+def summary_columns(scenario: str = "step", joints: Iterable[JointUnits] = ()) -> list[Column]:
+    """A scenario's summary columns: key, heading, unit (over these joints' units, default
+    revolute: :func:`~gtctlc.robot.units.units_label`) and resolution."""
     from gtctlc.output.metrics import METRIC_UNITS
 
+    joints = list(joints)
     return [Column("controller"),
-            *[Column(k, _SHORT[k], METRIC_UNITS.get(k, ""), RESOLUTION[k])
+            *[Column(k, _SHORT[k], units_label(METRIC_UNITS.get(k, ""), joints), RESOLUTION[k])
               for k in summary_keys(scenario)],
             Column("health")]
+
+
+def _units(records: Sequence[dict], scenario: str, units: Mapping[str, JointUnits] | None
+           ) -> tuple[list[JointUnits], dict[str, Callable[[str], str]]]:
+    """The units of a scenario's joints, and for each summary metric whose unit differs
+    between them (an arm with prismatic and revolute joints) the unit of a joint's cell."""
+    from gtctlc.output.metrics import METRIC_UNITS
+
+    units = dict(units or {})
+    names = dict.fromkeys(r["joint"] for r in records if r["scenario"] == scenario)
+    joints = [units.get(j, REVOLUTE) for j in names]
+    def cell_unit(unit: str) -> Callable[[str], str]:
+        return lambda joint: unit_for(unit, units.get(joint, REVOLUTE))
+
+    per_cell = {}
+    for key in summary_keys(scenario):
+        unit = METRIC_UNITS.get(key, "")
+        if len({unit_for(unit, j) for j in joints}) > 1:
+            per_cell[key] = cell_unit(unit)
+    return joints, per_cell
 
 
 def _worst(values: list[tuple[float, str]], signed: bool = False) -> tuple[float, str]:
@@ -131,12 +157,15 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
 
 
 def summary_cell(row: dict, column: Column,
-                 joint_label: Callable[[str], str] = str) -> str:
+                 joint_label: Callable[[str], str] = str,
+                 unit: Callable[[str], str] | None = None) -> str:
     """One cell of a summary: the value (4 significant digits, 0 under the column's
     resolution, — for none), with ``seeds = N`` > 1 the mean and its 95 % interval
-    ``mean [low, high]``, and after it the joint it is the worst on, e.g.
-    ``6.468 (joint3)`` or ``0.0223 [0.0201, 0.0245] (joint2)`` (not after a 0 or a
-    [0, 0]: no joint is worse); other columns (controller, health) as they are."""
+    ``mean [low, high]``, then its unit if ``unit`` gives the joint's (a column of
+    joints with different units), and after it the joint it is the worst on, e.g.
+    ``6.468 (joint3)``, ``0.0223 [0.0201, 0.0245] (joint2)`` or ``0.02 m (lift)`` (not
+    after a 0 or a [0, 0]: no joint is worse); other columns (controller, health) as
+    they are."""
     value = row.get(column.key)
     text = number(value, resolution=column.resolution)
     bounds = row.get(f"{column.key}_ci95")
@@ -147,6 +176,8 @@ def summary_cell(row: dict, column: Column,
     joint = row.get(f"{column.key}_joint")
     if not joint or zero or not isinstance(value, float):
         return text
+    if unit is not None:
+        text = f"{text} {unit(joint)}"
     return f"{text} ({joint_label(joint)})"
 
 
@@ -157,36 +188,42 @@ def joint_labels(records: Sequence[dict]) -> Callable[[str], str]:
     return lambda name: index.get(name, name)
 
 
-def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True) -> str:
+def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True,
+                 units: Mapping[str, JointUnits] | None = None) -> str:
     """:func:`scenario_summary` as an HTML table (rows tinted by status), each cell as
-    :func:`summary_cell` writes it, with full joint names; below it, where a flag is
-    marked expected, what the mark means."""
+    :func:`summary_cell` writes it, with full joint names and the joints' ``units``
+    (module docstring); below it, where a flag is marked expected, what the mark
+    means."""
     import html
 
     from gtctlc.output.health import EXPECTED_LEGEND, EXPECTED_MARK
 
-    cols = summary_columns(scenario)
+    joints, per_cell = _units(records, scenario, units)
+    cols = summary_columns(scenario, joints)
     summary = scenario_summary(records, scenario)
-    rows = [{**{c.key: summary_cell(r, c) for c in cols}, "status": r["status"]}
-            for r in summary]
+    rows = [{**{c.key: summary_cell(r, c, unit=per_cell.get(c.key)) for c in cols},
+             "status": r["status"]} for r in summary]
     legend = (f"<p class='muted'>{html.escape(EXPECTED_LEGEND)}.</p>"
               if any(EXPECTED_MARK in r["health"] for r in summary) else "")
     return table(rows, cols, scroll=scroll, row_class="status",
                  numeric=[c.key for c in cols[1:-1]]) + legend
 
 
-def summary_text(records: Sequence[dict], scenario: str, width: int = 100) -> str:
+def summary_text(records: Sequence[dict], scenario: str, width: int = 100,
+                 units: Mapping[str, JointUnits] | None = None) -> str:
     """:func:`scenario_summary` as aligned plain text for the console: a heading line
     and a unit line (where a column has a unit), numbers right-aligned with the joint as
     ``(jk)``, names left; the controller, the scenario's metrics and the status alone,
     ``flagged*`` where every flag is expected (the flags: the run health line,
-    :func:`gtctlc.output.health.health_line`). Columns that do not fit in ``width``
-    characters go to a further block, which repeats the controller column."""
-    cols = [*summary_columns(scenario)[:-1], Column("status_mark", "health")]
+    :func:`gtctlc.output.health.health_line`), in the joints' ``units`` (module
+    docstring). Columns that do not fit in ``width`` characters go to a further block,
+    which repeats the controller column."""
+    joints, per_cell = _units(records, scenario, units)
+    cols = [*summary_columns(scenario, joints)[:-1], Column("status_mark", "health")]
     label = joint_labels([r for r in records if r["scenario"] == scenario])
     rows = scenario_summary(records, scenario)
     cells = [[c.header or c.key for c in cols], [c.unit for c in cols]] + [
-        [summary_cell(r, c, label) for c in cols] for r in rows]
+        [summary_cell(r, c, label, per_cell.get(c.key)) for c in cols] for r in rows]
     widths = [max(len(line[i]) for line in cells) for i in range(len(cols))]
     blocks: list[list[int]] = [[0]]
     for i in range(1, len(cols)):

@@ -176,14 +176,16 @@ class SuiteResult:
         import html
 
         from gtctlc.output.summary import summary_html
+        from gtctlc.robot.units import joint_unit_map
 
         records = self.records  # with seeds: the seeded scenarios' means and intervals
+        units = joint_unit_map(self.experiment.robot)
         parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
                  f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
                  f"{len(self.failures)} diverged</p>"]
         for scenario in self.scenarios():
             parts.append(f"<p><b>{html.escape(scenario)}</b></p>")
-            parts.append(summary_html(records, scenario, scroll=False))
+            parts.append(summary_html(records, scenario, scroll=False, units=units))
         return "".join(parts)
 
     def runs(self) -> Runs:
