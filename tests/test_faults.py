@@ -169,9 +169,10 @@ def own_tmpdir():
 
 
 def _cleanly_interrupted(tmp_path: Path, env: dict, proc, err: str, tree: list[int],
-                         sig: int) -> None:
+                         sig: int, processes: int = 3) -> None:
     """Status 128 + sig, one line (no leaked-semaphore warning), nothing left: no run
-    folder, no staging folder, no pymp-* folder in TMPDIR, no worker."""
+    folder, no staging folder, no pymp-* folder in TMPDIR, none of the ``processes`` (at
+    least) that ran below it (workers, ffmpeg)."""
     name = signal.Signals(sig).name
     assert proc.returncode == 128 + sig
     assert err == f"gtctlc: interrupted by {name}; no partial run folder was left behind\n"
@@ -180,7 +181,7 @@ def _cleanly_interrupted(tmp_path: Path, env: dict, proc, err: str, tree: list[i
     # (not the whole folder: a worker terminated mid-way through tempfile's first probe of
     # TMPDIR can leave that 8-letter probe file, which is Python's, not a gtctlc folder)
     assert list(Path(env["TMPDIR"]).glob("pymp-*")) == []
-    assert len(tree) >= 3
+    assert len(tree) >= processes
 
 
 @pytest.mark.parametrize("sig", SIGNALS)
@@ -196,6 +197,53 @@ def test_interrupted_while_writing(tmp_path, capsys, sig, own_tmpdir):
     assert all(line.startswith("[") for line in err.splitlines()[:-1]
                if "CoverageWarning" not in line and "self.warn(" not in line), err
     _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig)
+
+
+def _video_config(tmp_path: Path) -> Path:
+    """The paper's config with [output] video = true (1280 x 720: a frame takes 0.1-0.3 s)."""
+    from gtctlc.config.shipped import shipped_configs
+
+    text = shipped_configs()["paper"].read_text()
+    assert "\n[output]\n" in text
+    (tmp_path.parent / "video.toml").write_text(text.replace("\n[output]\n",
+                                                             "\n[output]\nvideo = true\n"))
+    return tmp_path.parent / "video.toml"
+
+
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_interrupted_while_writing_the_videos(tmp_path, capsys, sig, own_tmpdir):
+    """`gtctlc run` with [output] video = true, signalled while ffmpeg encodes: as for the
+    rest of the folder, one line, nothing left (ffmpeg killed, not waited for: it
+    runs in its own process group, so a Ctrl-C or a hang-up does not reach it)."""
+    pytest.importorskip("imageio_ffmpeg")
+    proc = gtctlc_process(["run", _video_config(tmp_path), "--out", "r", "--duration", "0.5",
+                           "--no-figures", "--no-animations", "--scenarios", "step",
+                           "--controllers", "CTC,SMC"], tmp_path, start_new_session=True,
+                          env=own_tmpdir)
+    out, err, tree = _signal_when(proc, lambda seen, p: "] videos/step.mp4" in seen, sig)
+    last = err.splitlines()[-1] + "\n"
+    assert all(line.startswith("[") for line in err.splitlines()[:-1]
+               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig, processes=2)  # ffmpeg×2
+
+
+def test_animate_hung_up_leaves_the_run_folder_as_it_was(tmp_path, capsys, own_tmpdir):
+    """`gtctlc animate RUN --video` and a closed terminal (SIGHUP to the group): exit 129,
+    one line, the folder byte for byte as it was, no staging folder, no ffmpeg left."""
+    pytest.importorskip("imageio_ffmpeg")
+    assert cli(capsys, "run", "--out", "r", "--duration", "0.5", "--quiet", "--no-figures",
+               "--scenarios", "step", "--controllers", "CTC,SMC")[0] == 0
+    before = _listing(tmp_path)
+    proc = gtctlc_process(["animate", "r", "--video"], tmp_path, start_new_session=True,
+                          env=own_tmpdir)
+    out, err, tree = _signal_when(proc, lambda seen, p: "] videos/step.mp4" in seen,
+                                  signal.SIGHUP)
+    assert proc.returncode == 129 and out == ""
+    assert err.splitlines()[-1] == ("gtctlc: interrupted by SIGHUP; no partial run folder "
+                                    "was left behind")
+    assert _listing(tmp_path) == before
+    _no_orphans(tree)
+    assert len(tree) >= 2  # the MP4's and the GIF's ffmpeg were running
 
 
 @pytest.mark.parametrize("sig", SIGNALS)

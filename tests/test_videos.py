@@ -200,3 +200,79 @@ def test_a_missing_imageio_ffmpeg_says_how_to_install_it(run_folder, monkeypatch
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
     assert main(["animate", str(run_folder), "--video"]) == 2
     assert "pip install 'gtctlc[video]'" in capsys.readouterr().err
+
+
+def test_an_interrupt_kills_ffmpeg_instead_of_waiting_for_it(run_folder, tmp_path,
+                                                             monkeypatch):
+    """An interrupt must act within 1 s (issue 24): ffmpeg, fed two frames, is killed and
+    its files removed, not left to encode what it holds (closing it, as a finished video
+    does, lets it end with status 0 after encoding)."""
+    import signal
+    import subprocess
+
+    from gtctlc.config import load_config
+    from gtctlc.output.videos import folder_arms
+    from gtctlc.study.experiment import build_robot
+    from gtctlc.viz import frames
+    from gtctlc.viz.video import export_video
+
+    robot = build_robot(load_config(run_folder / "config.toml"))
+    arms, ref = folder_arms(run_folder, "step", ["CTC", "SMC"], {})
+    started: list[subprocess.Popen] = []
+
+    class Recorded(subprocess.Popen):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            started.append(self)
+
+    real, calls = frames.FrameRenderer.frame, {"n": 0}
+
+    def interrupted(self, k):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(self, k)
+
+    monkeypatch.setattr(subprocess, "Popen", Recorded)
+    monkeypatch.setattr(frames.FrameRenderer, "frame", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        export_video(robot.model, robot.visual_model, arms, tmp_path / "v.mp4",
+                     reference=(ref.t, ref.q), width=W, height=H, gif=True)
+    encoders = [p for p in started if str(tmp_path) in " ".join(map(str, p.args))]
+    assert len(encoders) == 2  # the MP4's ffmpeg and the GIF's
+    assert [p.returncode for p in encoders] == [-signal.SIGKILL] * 2  # killed and reaped
+    assert list(tmp_path.iterdir()) == []  # no partial file
+
+
+@pytest.mark.parametrize("key, names, message", [
+    ("controllers", ["../../etc/x"], "lists a controller: name = '../../etc/x': expected one "
+                                     "path component"),
+    ("scenarios", ["step/../../x"], "lists the scenario 'step/../../x'; expected some of"),
+    ("controllers", "CTC", "does not list its scenarios and controllers"),
+])
+def test_names_a_manifest_lists_are_checked_before_they_name_files(run_folder, tmp_path,
+                                                                   capsys, key, names,
+                                                                   message):
+    """The manifest's scenarios and controllers name the traces read and the videos
+    written: checked as a config's names are (gtctlc.names); one line, exit 2, nothing
+    written."""
+    folder = tmp_path / "run"
+    shutil.copytree(run_folder, folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (folder / "manifest.json").write_text(json.dumps({**manifest, key: names}))
+    assert main(["animate", str(folder), "--video", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("gtctlc: error: run folder ") and message in err, err
+    assert err.count("\n") == 1 and not (folder / "videos").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_trace_of_another_run_is_refused(run_folder, tmp_path):
+    from gtctlc.errors import TraceFileError
+    from gtctlc.output.videos import folder_arms
+
+    folder = tmp_path / "run"
+    shutil.copytree(run_folder, folder)
+    shutil.copy(folder / "traces" / "step-CTC.npz", folder / "traces" / "step-SMC.npz")
+    with pytest.raises(TraceFileError, match="holds the run 'step/CTC'; expected step/SMC"):
+        folder_arms(folder, "step", ["CTC", "SMC"], {})

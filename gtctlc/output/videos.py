@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gtctlc.errors import ArgumentError, RunFolderError, TraceFileError, did_you_mean
+from gtctlc.errors import ArgumentError, RunFolderError, TraceFileError
+from gtctlc.names import check_name, check_unique, resolve_name
 from gtctlc.output.animations import SCENARIO_TITLES, comparison_arms, scenario_arms
 
 if TYPE_CHECKING:
@@ -109,18 +110,36 @@ def _read_json(folder: Path, name: str):
 
 
 def _pick(scenarios: Sequence[str] | None, ran: list[str]) -> list[str]:
+    """The scenarios asked for (any case, with a did-you-mean), of those the folder ran."""
     if scenarios is None:
         return ran
-    lower = {s.lower(): s for s in ran}
-    picked = []
-    for name in scenarios:
-        if name.lower() not in lower:
-            raise ArgumentError(f"scenario {name!r} is not in this run folder"
-                                f"{did_you_mean(name, ran)}")
-        picked.append(lower[name.lower()])
+    picked = [resolve_name(name, ran, "scenario in this run folder", error=ArgumentError)
+              for name in scenarios]
     if not picked:
         raise ArgumentError(f"no scenario given; expected some of: {', '.join(ran)}")
-    return list(dict.fromkeys(picked))
+    check_unique(picked, "scenarios")
+    return picked
+
+
+def _listed(folder: Path, manifest: dict) -> tuple[list[str], list[str]]:
+    """The scenarios and controllers a run folder's manifest lists, checked as a run's
+    names are (:mod:`gtctlc.names`): they name the trace files read and the videos
+    written, so an edited manifest cannot point outside the folder."""
+    from gtctlc.config import SCENARIOS
+
+    where = f"run folder {str(folder)!r}: manifest.json"
+    if not isinstance(manifest, dict):
+        raise RunFolderError(f"{where} is not a gtctlc manifest")
+    scenarios, controllers = manifest.get("scenarios", []), manifest.get("controllers", [])
+    if not (isinstance(scenarios, list) and isinstance(controllers, list)):
+        raise RunFolderError(f"{where} does not list its scenarios and controllers")
+    for name in scenarios:
+        if name not in SCENARIOS:
+            raise RunFolderError(f"{where} lists the scenario {name!r}; expected some of: "
+                                 f"{', '.join(SCENARIOS)}")
+    for name in controllers:
+        check_name(name, f"{where} lists a controller: name", error=RunFolderError)
+    return list(scenarios), list(controllers)
 
 
 def folder_arms(folder: Path, scenario: str, controllers: list[str],
@@ -137,7 +156,11 @@ def folder_arms(folder: Path, scenario: str, controllers: list[str],
             raise TraceFileError(f"run folder {str(folder)!r} has no trace {path.name!r} "
                                  "(written with [output] traces = false?); expected "
                                  f"traces/<scenario>-<controller>.npz")
-        traces.append(Trace.load(path))
+        trace = Trace.load(path)
+        if (trace.scenario, trace.controller) != (scenario, name):
+            raise TraceFileError(f"{str(path)!r} holds the run {trace.label!r}; expected "
+                                 f"{scenario}/{name}")
+        traces.append(trace)
     return comparison_arms(traces, controllers, {c: t for (s, c), t in diverged.items()
                                                  if s == scenario})
 
@@ -174,11 +197,14 @@ def add_videos(run_folder: str | Path, *, scenarios: Sequence[str] | None = None
     if problem is not None:
         raise RunFolderError(f"cannot add videos to {str(run_folder)!r}: {problem}")
     video_modules()  # missing: say so before reading anything
-    manifest = _read_json(folder, "manifest.json")
-    picked = _pick(scenarios, list(manifest.get("scenarios", [])))
-    controllers = list(manifest.get("controllers", []))
-    failures = _read_json(folder, "failures.json")
-    diverged = {(f["scenario"], f["controller"]): float(f["time"]) for f in failures}
+    ran, controllers = _listed(folder, _read_json(folder, "manifest.json"))
+    picked = _pick(scenarios, ran)
+    try:
+        diverged = {(f["scenario"], f["controller"]): float(f["time"])
+                    for f in _read_json(folder, "failures.json")}
+    except (TypeError, KeyError, ValueError):
+        raise RunFolderError(f"run folder {str(folder)!r}: failures.json does not list "
+                             "runs with their scenario, controller and time") from None
     cfg = load_config(folder / "config.toml")
     out = cfg.output
     options = options or VideoOptions(out.animation_fps, out.video_width, out.video_height,

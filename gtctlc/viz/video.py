@@ -15,6 +15,7 @@ Units: times [s], frame rates [frames/s], sizes [px].
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -68,7 +69,19 @@ class _Writer:
         self._gen.send(np.ascontiguousarray(frame, dtype=np.uint8).tobytes())
 
     def close(self) -> None:
+        """Finish the file: ffmpeg encodes what it holds and exits (waited for)."""
         self._gen.close()
+
+    def kill(self) -> None:
+        """Stop ffmpeg at once, its file thrown away (an interrupt must act within 1 s,
+        and an ffmpeg fed half a frame would print its complaint on the console)."""
+        frame = self._gen.gi_frame  # the generator's process, to reap it once killed
+        process = frame.f_locals.get("p") if frame is not None else None
+        with contextlib.suppress(KeyboardInterrupt, StopIteration):
+            self._gen.throw(KeyboardInterrupt())  # imageio-ffmpeg's "kill" stop policy
+        if hasattr(process, "wait"):
+            with contextlib.suppress(Exception):
+                process.wait(timeout=1.0)  # no zombie left behind
 
 
 #: (codec, pixel format, ffmpeg options): H.264 (streamable), and a GIF with one palette.
@@ -143,9 +156,13 @@ def _write_files(ffmpeg: Any, renderer: FrameRenderer, targets: list[Path], fps:
                 gif_size = (size[0] // 4 * 2, size[1] // 4 * 2)  # half, even
                 writers.append(_Writer(ffmpeg, partials[1], gif_size, fps / every, *_GIF))
             _encode(renderer, writers, every, on_frame)
-        finally:
-            for writer in writers:
-                writer.close()
+            while writers:  # each file finished, in turn
+                writers[0].close()
+                writers.pop(0)
+        except BaseException:
+            for writer in writers:  # failed or interrupted: nothing is kept, nor waited for
+                writer.kill()
+            raise
         for partial, target in zip(partials, targets, strict=True):
             os.replace(partial, target)
     except BaseException as exc:
