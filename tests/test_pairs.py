@@ -92,6 +92,34 @@ def test_a_suite_without_the_step_runs_each_twin(cfg, suite):
         np.testing.assert_array_equal(twin.q, suite.trace("step", twin.controller).q)
 
 
+def test_narrowed_to_the_disturbance_the_twin_still_runs(tmp_path):
+    """--scenarios disturbance --controllers smc-sgn (config/selection narrows the config
+    before it is built): SMC-sgn's step runs as its twin, CTC is built for the noise but
+    not run, the expected flags are kept, and the numbers are those of a suite of the
+    two controllers that ran everything."""
+    from gtctlc.output.writer import run_and_write
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        paper = load_config("paper").with_duration(1.2)
+        narrow, folder = run_and_write(paper, tmp_path / "r", scenarios=["Disturbance"],
+                                       controllers=["smc-sgn"], figures=False,
+                                       animations=False)
+        whole = run_suite(paper.with_controllers(["CTC", "SMC-sgn"]))
+    assert [t.label for t in narrow.traces] == ["disturbance/SMC-sgn"]
+    assert [t.label for t in narrow.twins] == ["step/SMC-sgn"]
+    assert [c.name for c in narrow.experiment.config.controllers] == ["CTC", "SMC-sgn"]
+    expected = [r for r in whole.records if (r["scenario"], r["controller"])
+                == ("disturbance", "SMC-sgn")]
+    assert repr(narrow.records) == repr(expected)  # the paired metrics included
+    assert all(r["expected_flags"] == ["chattering", "saturated"] for r in narrow.records)
+    assert all(math.isfinite(r["dist_rms_rad"]) for r in narrow.records)
+    written = load_config(folder / "config.toml")
+    assert [c.name for c in written.controllers] == ["SMC-sgn", "CTC"]  # CTC: the signal
+    assert [s for s in ("step", "disturbance", "model_error")
+            if getattr(written.scenarios, s).enabled] == ["disturbance"]
+
+
 def test_the_twins_count_against_the_trace_memory(cfg):
     from gtctlc.errors import ConfigError
     from gtctlc.study.experiment import build_experiment
