@@ -269,6 +269,24 @@ def test_a_console_that_cannot_encode_gets_ascii(tmp_path, encoding):
     _complete(tmp_path / "r")
 
 
+def test_warnings_seed_intervals_and_deltas_on_an_ascii_console(tmp_path):
+    """Main's console lines too (a warning on one line, the seeds' intervals, Δ columns):
+    spelled in ASCII on an ASCII console, printed in full to warnings.txt (UTF-8)."""
+    done = subprocess.run([sys.executable, "-m", "gtctlc.cli", "run", "panda7", "--duration",
+                           "0.2", "--scenarios", "step,model_error", "--controllers", "fsmc",
+                           "--seeds", "2", "--no-figures", "--no-animations", "-q", "--out",
+                           "r"], cwd=tmp_path, capture_output=True, timeout=300,
+                          env={**os.environ, "PYTHONIOENCODING": "ascii"})
+    assert done.returncode == 0, done.stderr
+    out, err = done.stdout.decode("ascii"), done.stderr.decode("ascii")
+    assert err.startswith("gtctlc: warning: controllers.FSMC: softened (R9): offsets to ")
+    assert err.endswith(", lambda lowered (see warnings.txt)\n") and err.count("\n") == 1
+    assert "Over 2 seeds" in out and "d overshoot" in out and "?" not in out
+    assert re.search(r"\d \[-?[\d.]+, -?[\d.]+\] \(j\d\)", out)  # mean [low, high] (jk)
+    assert "λ lowered" in (tmp_path / "r" / "warnings.txt").read_text(encoding="utf-8")
+    _complete(tmp_path / "r")
+
+
 def test_a_full_stdout_is_not_blamed_on_the_run_folder(tmp_path):
     """The issue saw: stdout to /dev/full was reported as the run folder's disk being full."""
     with open("/dev/full", "w") as full:

@@ -276,3 +276,23 @@ def test_a_trace_of_another_run_is_refused(run_folder, tmp_path):
     shutil.copy(folder / "traces" / "step-CTC.npz", folder / "traces" / "step-SMC.npz")
     with pytest.raises(TraceFileError, match="holds the run 'step/CTC'; expected step/SMC"):
         folder_arms(folder, "step", ["CTC", "SMC"], {})
+
+
+def test_animate_on_a_full_console_keeps_its_videos(run_folder, tmp_path):
+    """The videos are in the folder (and its manifest) before animate prints where they
+    are: a console that fails (stdout to /dev/full) loses nothing; one note, status 0."""
+    import subprocess
+
+    folder = tmp_path / "run"
+    shutil.copytree(run_folder, folder)
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "gtctlc.cli", "animate", str(folder),
+                               "--video", "--width", str(W), "--height", str(H),
+                               "--scenarios", "step", "--no-gif", "-q"], stdout=full,
+                              stderr=subprocess.PIPE, text=True, timeout=300)
+    assert done.returncode == 0
+    assert done.stderr == ("gtctlc: note: the console failed (stdout: No space left on "
+                           "device); what it shows is incomplete, the files written are not\n")
+    assert imageio.imread(folder / "videos" / "step.mp4", index=None).shape == (
+        N_FRAMES, H, W, 3)
+    assert run_folder_problem(folder) is None  # the manifest lists it
