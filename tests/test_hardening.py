@@ -144,6 +144,19 @@ def test_hostile_joint_names_are_quoted_in_every_csv_and_escaped_in_markdown(tmp
     assert len(widths) == 1
     report = (tmp_path / "r" / "report.html").read_text()
     assert "<img src=x" not in report
+    # main's seed rows (per seed, mean, interval) and paired columns go the same way
+    status, out, err = cli(capsys, "run", config, *SHORT, "--seeds", "2", "--out", "r2")
+    assert status == 0, err
+    cells = _text_cells(tmp_path / "r2" / "metrics.csv")
+    assert not [c for c in cells if _spreadsheet_would_run(c)]
+    assert "dist_rms_rad" in cells and "seed" in cells
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "r2" / "metrics.csv").read_text())))
+    assert {r["joint"] for r in rows} == {"'" + n if _spreadsheet_would_run(n) else n
+                                          for n in DECODED}
+    md = (tmp_path / "r2" / "metrics.md").read_text()
+    assert "<img" not in md and len({len(re.findall(r"(?<!\\)\|", line))
+                                     for line in md.splitlines()}) == 1
+    assert "<img src=x" not in (tmp_path / "r2" / "report.html").read_text()
 
 
 # ---------------------------------------------------------------------- the command line
@@ -285,6 +298,28 @@ def test_warnings_seed_intervals_and_deltas_on_an_ascii_console(tmp_path):
     assert re.search(r"\d \[-?[\d.]+, -?[\d.]+\] \(j\d\)", out)  # mean [low, high] (jk)
     assert "λ lowered" in (tmp_path / "r" / "warnings.txt").read_text(encoding="utf-8")
     _complete(tmp_path / "r")
+
+
+def test_the_run_folder_is_utf_8_whatever_the_locale(tmp_path):
+    """A locale whose encoding is ASCII (LC_ALL=C without Python's UTF-8 mode) made
+    comparison.md's '≈' a UnicodeEncodeError traceback; every text file of the run folder
+    is UTF-8 (a URDF's joint name 'θ2' in metrics.csv and the trace CSV too), the console
+    spelled in ASCII."""
+    from gtctlc.sim.trace import Trace
+
+    config = user_arm(tmp_path, {'<joint name="joint2"': '<joint name="θ2"'},
+                      {"trace_csv = false": "trace_csv = true"})
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("LC_", "LANG"))}
+    done = subprocess.run([sys.executable, "-m", "gtctlc.cli", "run", config, *SHORT,
+                           "--out", "r"], cwd=tmp_path, capture_output=True, timeout=300,
+                          env={**env, "LC_ALL": "C", "PYTHONUTF8": "0"})
+    assert done.returncode == 0, done.stderr.decode()
+    assert "overshoot ~ 6.44 %" in done.stdout.decode("ascii")
+    folder = tmp_path / "r"
+    assert "overshoot ≈ 6.44 %" in (folder / "comparison.md").read_text(encoding="utf-8")
+    assert "θ2" in (folder / "metrics.csv").read_text(encoding="utf-8")
+    assert Trace.load_csv(folder / "traces" / "step-CTC.csv").joint_names[1] == "θ2"
+    _complete(folder)
 
 
 def test_a_full_stdout_is_not_blamed_on_the_run_folder(tmp_path):

@@ -284,7 +284,7 @@ def write_metrics(records: Sequence[dict], folder: str | Path, stem: str = "metr
     json_path.write_text(json.dumps([{k: _json_safe(v) for k, v in r.items()}
                                      for r in records], indent=1) + "\n")
     csv_path = folder / f"{stem}.csv"
-    csv_path.write_text(records_to_csv(records))
+    csv_path.write_text(records_to_csv(records), encoding="utf-8")
     md_path = folder / f"{stem}.md"
-    md_path.write_text(records_to_markdown(records))
+    md_path.write_text(records_to_markdown(records), encoding="utf-8")
     return [json_path, csv_path, md_path]

@@ -72,13 +72,13 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
     """metrics.*, comparison.*, failures.json, config.toml (as it ran), versions.json."""
     write_metrics(records, folder)
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
-    (folder / "comparison.md").write_text(comparison_markdown(comparison))
+    (folder / "comparison.md").write_text(comparison_markdown(comparison), encoding="utf-8")
     (folder / "failures.json").write_text(json.dumps(
         [f.__dict__ for f in result.failures]
         + [{**f.__dict__, "seed": k} for k, f in result.seed_failures], indent=1) + "\n")
     (folder / "config.toml").write_text(resolved_config(
         result.experiment, result.scenarios(), result.controllers(),
-        result.signal_power).to_toml())
+        result.signal_power).to_toml(), encoding="utf-8")
     (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
 
 
@@ -183,8 +183,9 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
             if videos:
                 _videos(result, folder, quiet)
         result.warnings = merged(result.warnings, during)  # writing's too (matplotlib …)
-        (folder / "warnings.txt").write_text(warnings_text(result.warnings))
-        (folder / "report.html").write_text(report_html(result, folder, comparison))
+        (folder / "warnings.txt").write_text(warnings_text(result.warnings), encoding="utf-8")
+        (folder / "report.html").write_text(report_html(result, folder, comparison),
+                                             encoding="utf-8")
         progress.step(label="report.html")
     except KeyboardInterrupt:  # SIGINT, SIGTERM, SIGHUP: the figures are not waited for
         abort = getattr(pool, "abort", None)

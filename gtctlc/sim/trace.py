@@ -159,7 +159,7 @@ class Trace:
         meta = json.dumps(self._meta(), default=_json_default)
         data = np.column_stack(list(cols.values()))
         np.savetxt(path, data, delimiter=",", header=f"# {meta}\n" + ",".join(cols),
-                   comments="", fmt="%.17g")
+                   comments="", fmt="%.17g", encoding="utf-8")
         return path
 
     @classmethod

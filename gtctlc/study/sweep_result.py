@@ -103,12 +103,13 @@ class SweepResult:
         folder.mkdir(parents=True, exist_ok=True)
         paths = [folder / "sweep.csv", folder / "summary.csv", folder / "plants.csv",
                  folder / "sweep.json", folder / "config.toml"]
-        paths[0].write_text(_csv(self.rows, _columns()))
+        paths[0].write_text(_csv(self.rows, _columns()), encoding="utf-8")
         summ = self.summary()
-        paths[1].write_text(_csv(summ, list(summ[0]) if summ else ["controller"]))
-        paths[2].write_text(self._plants_csv())
+        paths[1].write_text(_csv(summ, list(summ[0]) if summ else ["controller"]),
+                            encoding="utf-8")
+        paths[2].write_text(self._plants_csv(), encoding="utf-8")
         paths[3].write_text(json.dumps(self._meta(), indent=1) + "\n")
-        paths[4].write_text(self.config.to_toml())
+        paths[4].write_text(self.config.to_toml(), encoding="utf-8")
         box = None
         if figures and self.rows:
             from gtctlc.plots import save_figure
