@@ -517,6 +517,30 @@ def test_a_urdf_without_visuals_runs_with_figures_and_tables(tmp_path, capsys):
     assert "steady_state_error_rad [m or rad]" in report and "RMS [m or rad]" in report
 
 
+def test_a_urdf_without_visuals_and_video_true_skips_both_with_one_warning(tmp_path, capsys):
+    """[output] video = true on an arm without visual geometry: the videos are skipped with
+    the animations (one warning, kept in warnings.txt), the run folder has the rest."""
+    pytest.importorskip("imageio_ffmpeg")
+    config = _lift_config(tmp_path, "\n[output]\nvideo = true\n")
+    status, out, err = cli(capsys, "config", "validate", config)
+    assert status == 0
+    assert out.endswith("; no visual geometry: animations and videos would be skipped)\n")
+    import warnings
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        status, out, err = cli(capsys, "run", config, "--duration", "0.2", "--quiet",
+                               "--no-figures", "--controllers", "CTC", "--scenarios",
+                               "step", "--out", "r")
+    assert status == 0, err
+    skipped = [str(w.message) for w in seen if "no visual geometry" in str(w.message)]
+    assert skipped == ["lift_arm has no visual geometry (no <visual> in its URDF): the "
+                       "animations and videos are skipped"]
+    names = {p.name for p in (tmp_path / "r").iterdir()}
+    assert "videos" not in names and "animations" not in names and "traces" in names
+    assert skipped[0] in (tmp_path / "r" / "warnings.txt").read_text(encoding="utf-8")
+
+
 def test_a_prismatic_joint_is_labelled_in_m_and_n(tmp_path, monkeypatch):
     """The issue saw: a prismatic joint labelled in rad."""
     import gtctlc.plots

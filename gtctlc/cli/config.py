@@ -38,10 +38,13 @@ def config(args: argparse.Namespace) -> int:
         from gtctlc.output.animations import animatable
 
         exp = build_experiment(cfg)  # robot, joints, home pose, reference, gains
-        # the meshes the animations would read; none at all: they would be skipped
-        skipped = cfg.output.animations and not animatable(exp.robot, warn=False)
+        # the meshes the animations and videos would read; none at all: they would be
+        # skipped
+        out = cfg.output
+        skipped = (out.animations or out.video) and not animatable(exp.robot, warn=False)
         check_suite_memory(exp)  # what `gtctlc run` would hold
-        note = "; no visual geometry: animations would be skipped" if skipped else ""
+        what = "animations and videos" if out.video else "animations"
+        note = f"; no visual geometry: {what} would be skipped" if skipped else ""
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
               f"{len(cfg.controllers)} controllers{note})")
     else:

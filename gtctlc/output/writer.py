@@ -314,11 +314,13 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
         with pool_cm as pool:
             if pool is not None:
                 pool.start()
-            exp = build_experiment(cfg)
-            animations, videos = _check_drawable(exp, animations, quiet)
+            checks: list[str] = []  # kept now: this block's log is filled only at its end
+            with recorded(checks):
+                exp = build_experiment(cfg)
+                animations, videos = _check_drawable(exp, animations, quiet)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
-            result.warnings = merged(log, result.warnings)
+            result.warnings = merged(log, checks, result.warnings)
             if before_writing is not None:
                 before_writing(result)
             t_start = time.perf_counter()
