@@ -268,6 +268,20 @@ def _check_drawable(exp, animations: bool | None, quiet: bool) -> tuple[bool, bo
     return animations and drawable, out.video and drawable
 
 
+def _prepared(cfg, animations: bool | None, quiet: bool):
+    """The experiment built and what its animations and videos need checked
+    (:func:`_check_drawable`), with the warnings of both, kept for warnings.txt now (the
+    caller's log fills only when its block ends, after the folder is written):
+    (experiment, animations, videos, warnings)."""
+    from gtctlc.study.experiment import build_experiment
+
+    checks: list[str] = []
+    with recorded(checks):
+        exp = build_experiment(cfg)
+        animations, videos = _check_drawable(exp, animations, quiet)
+    return exp, animations, videos, checks
+
+
 def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
                   controllers: Sequence[str] | None = None, quiet: bool = True,
                   workers: int | None = None, force: bool = False,
@@ -297,7 +311,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
 
     from gtctlc.config.selection import selected
     from gtctlc.study.executors import ProcessExecutor
-    from gtctlc.study.experiment import WORKER_MODULES, build_experiment
+    from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.main_guard import serial_if_unguarded
     from gtctlc.study.suite import run_suite, suite_workers
 
@@ -314,10 +328,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
         with pool_cm as pool:
             if pool is not None:
                 pool.start()
-            checks: list[str] = []  # kept now: this block's log is filled only at its end
-            with recorded(checks):
-                exp = build_experiment(cfg)
-                animations, videos = _check_drawable(exp, animations, quiet)
+            exp, animations, videos, checks = _prepared(cfg, animations, quiet)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             result.warnings = merged(log, checks, result.warnings)

@@ -75,12 +75,14 @@ class _Writer:
     def kill(self) -> None:
         """Stop ffmpeg at once, its file thrown away (an interrupt must act within 1 s,
         and an ffmpeg fed half a frame would print its complaint on the console)."""
+        import subprocess
+
         frame = self._gen.gi_frame  # the generator's process, to reap it once killed
         process = frame.f_locals.get("p") if frame is not None else None
         with contextlib.suppress(KeyboardInterrupt, StopIteration):
             self._gen.throw(KeyboardInterrupt())  # imageio-ffmpeg's "kill" stop policy
-        if hasattr(process, "wait"):
-            with contextlib.suppress(Exception):
+        if isinstance(process, subprocess.Popen):
+            with contextlib.suppress(subprocess.TimeoutExpired):
                 process.wait(timeout=1.0)  # no zombie left behind
 
 
