@@ -419,6 +419,32 @@ def test_force_onto_a_mount_point_replaces_its_contents(tmp_path, capsys, foreig
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mnt", "src"]
 
 
+def test_animate_adds_videos_to_a_run_folder_that_is_a_mount_point(tmp_path, capsys):
+    """gtctlc animate staged its videos beside the run folder: into a bind mount the
+    renames failed (EXDEV), a traceback and an empty videos/ left in the folder. Staged
+    inside the mount, they are renamed in; the folder stays provably gtctlc's."""
+    pytest.importorskip("imageio_ffmpeg")
+    if not namespace_available():
+        pytest.skip("user namespaces (unshare --user --mount) are not available here")
+    from gtctlc.output.runfolder import run_folder_problem
+
+    src = _run_folder(tmp_path, "src")
+    capsys.readouterr()
+    (tmp_path / "mnt").mkdir()
+    script = ('mount --bind src mnt && "$@" > /dev/null; echo "status $?"; '
+              'grep -c " $PWD/mnt " /proc/self/mountinfo')
+    done = subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c",
+                           script, "sh", sys.executable, "-m", "gtctlc.cli", "animate", "mnt",
+                           "--video", "--width", "160", "--height", "96", "--no-gif", "-q"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.stdout == "status 0\n1\n", done.stderr  # added, and still mounted
+    assert done.stderr == ""
+    assert (src / "videos" / "step.mp4").stat().st_size > 0
+    assert run_folder_problem(src) is None  # the manifest lists the video
+    assert not [p for p in src.iterdir() if p.name.startswith(".")]  # no staging left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mnt", "src"]
+
+
 def test_a_destination_that_cannot_be_renamed_aside_keeps_the_new_results(tmp_path, capsys,
                                                                           monkeypatch):
     """Where the mount is not seen (no /proc), EBUSY at the end keeps this run's folder."""

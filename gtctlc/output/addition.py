@@ -9,7 +9,10 @@ folder that ``gtctlc run`` finished:
    one too, unless ``force`` (the folder's own files are gtctlc's to replace).
 2. The new files are written into a staging folder beside the run folder (the same
    ``.<name>.partial-…`` folders and markers as a run's, :mod:`gtctlc.output.staging`,
-   so a killed command's leftovers are removed by the next one), never into it.
+   so a killed command's leftovers are removed by the next one), never into it; a run
+   folder that is a mount point (a bind mount, a container volume, which nothing can be
+   renamed into from outside: ``EXDEV``) gets its staging folder inside itself, hidden
+   and left out of the checks, as ``run --force`` does (:mod:`gtctlc.output.mounts`).
 3. When all are written: with SIGINT, SIGTERM and SIGHUP held back, the new manifest
    (the old one's entries, the new files' sizes and SHA-256 added) is renamed over
    ``manifest.json``, then each file into place. Any failure or interrupt before that
@@ -31,6 +34,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from gtctlc.errors import GtctlcError, RunFolderError
+from gtctlc.output.mounts import is_mount_point
 from gtctlc.output.runfolder import MANIFEST, run_folder_problem
 from gtctlc.output.staging import mark, remove_stale, stage_name
 
@@ -41,9 +45,11 @@ _STORAGE = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, 
             errno.EFBIG}
 
 
-def _checked(folder: Path, names: Sequence[str], force: bool) -> Path:
-    """The run folder's real path, after the checks of step 1."""
-    problem = run_folder_problem(folder)
+def _checked(folder: Path, names: Sequence[str], force: bool, ignore: Sequence[str] = ()
+             ) -> Path:
+    """The run folder's real path, after the checks of step 1 (top-level entries named in
+    ``ignore`` left out: a staging folder inside it)."""
+    problem = run_folder_problem(folder, ignore)
     if problem is not None:
         raise RunFolderError(f"cannot add to {str(folder)!r}: {problem}")
     there = [name for name in names if (folder / name).exists()]
@@ -88,12 +94,14 @@ def adding_to_run_folder(folder: str | Path, names: Sequence[str], *,
         RunFolderError: not a gtctlc run folder, a file exists (without ``force``), a
             name not written, or the disk is full or read-only.
     """
-    shown = str(folder)
-    real = _checked(Path(folder).expanduser(), names, force)
-    for old in remove_stale(real.parent):
+    shown, path = str(folder), Path(folder).expanduser()
+    inside = path.is_dir() and is_mount_point(path)  # staged inside: renames stay in it
+    stale = remove_stale(path) if inside else []
+    real = _checked(path, names, force)
+    for old in [*remove_stale(real.parent), *stale]:
         print(f"gtctlc: removed {str(old)!r}, the staging folder of a run that was killed",
               file=sys.stderr)
-    staging = stage_name(real)
+    staging = stage_name(real, parent=real if inside else None)
     try:
         os.mkdir(staging)
         mark(staging, real)
@@ -101,7 +109,7 @@ def adding_to_run_folder(folder: str | Path, names: Sequence[str], *,
         missing = [name for name in names if not (staging / name).is_file()]
         if missing:
             raise RunFolderError(f"{missing[0]} was not written; {shown!r} is unchanged")
-        _checked(real, [], force)  # again: it may have changed meanwhile
+        _checked(real, [], force, (staging.name,))  # again: it may have changed meanwhile
         _commit(real, staging, names)
     except OSError as exc:
         if isinstance(exc, GtctlcError) or exc.errno not in _STORAGE:
