@@ -3,6 +3,8 @@ loop, and batches: every member equals its run alone, a diverging member stops a
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -271,6 +273,64 @@ def test_every_member_equals_its_run_alone_and_a_diverging_one_stops_alone(puma,
     assert any(batch.trace(b).saturated.any() for b in range(B))  # saturation is covered
 
 
+def _same_trace(a, b) -> None:
+    """Every field of two traces bit for bit (and the same end, message and success)."""
+    assert (a.t.size, a.message, a.success, a.controller, a.scenario) == (
+        b.t.size, b.message, b.success, b.controller, b.scenario)
+    for f in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    assert a.settings == b.settings
+
+
+def _mixed_members(puma, rng):
+    """Three members of each of the six families, on the plants of _mixed_plants and more:
+    per-member gains, a second CTC model (a copy: a group of its own)."""
+    plants = _mixed_plants(puma, rng)  # 8: shared with friction, stacked, payload
+    plants += [puma, puma, puma.perturbed(mass_scale=0.9), puma.copy()]
+    ctrls = []
+    for base in _six_controllers(puma):
+        scaled = [k for k in base.gains() if k not in ("m_hat", "alpha_scales")]
+        ctrls += [base.with_gains(**{k: np.asarray(base.gains()[k]) * rng.uniform(0.8, 1.25, 3)
+                                     for k in scaled}) for _ in range(2)]
+    ctrls += [CTC(puma.copy(), kp=80.0), GTCTLC(3, np.diag(puma.mass_matrix(PUMA_HOME)),
+                                               alpha_scales=["kp"], kp=90.0, kv=12.0,
+                                               input_scale=50.0), Constant([1.0, -2.0, 0.5]),
+              Constant([0.0, 3.0, -1.0])]
+    return plants * 2, ctrls  # 16 plants, 16 controllers
+
+
+@pytest.mark.parametrize("order", ["families together", "interleaved"])
+def test_a_batch_of_every_family_equals_each_run_alone_bit_for_bit(puma, order):
+    """The six families (two members each, own gains), a CTC on a model of its own, a
+    GTCTLC with other alpha_scales and two distinct test doubles in one batch, with
+    saturation, disturbance, friction, shared, stacked and perturbed plants, and one
+    member driven to diverge: each member's trace is its run alone, bit for bit."""
+    rng = np.random.default_rng(26)
+    plants, ctrls = _mixed_members(puma, rng)
+    B = len(ctrls)
+    order_ = np.arange(B) if order == "families together" else rng.permutation(B)
+    plants, ctrls = [plants[i] for i in order_], [ctrls[i] for i in order_]
+    s = SimulationSettings(duration=0.4, plant_dt=5e-4)
+    N = s.n_steps
+    q0 = PUMA_HOME + rng.uniform(-0.05, 0.05, (B, 3))
+    dist = list(rng.normal(0.0, 5.0, (B, N + 1, 3)))
+    dist[5] = None
+    bad = 7  # this member leaves the sane bound after a third of the run
+    dist[bad] = rng.normal(0.0, 5.0, (N + 1, 3))
+    dist[bad][N // 3:, 1] += 5e4
+    refs = [Step(PUMA_HOME, 1.0)] * (B - 2) + [Sine(PUMA_HOME, 0.2, 1.0), Step(PUMA_HOME, -0.5)]
+    batch = simulate_batch(plants, ctrls, refs, s, q0=q0, disturbance=dist,
+                           scenario=[f"s{b}" for b in range(B)])
+    assert sorted(batch.diverged) == [bad]
+    for b in range(B):
+        alone = simulate_batch(plants[b], ctrls[b], refs[b], s, q0=q0[b],
+                               disturbance=[dist[b]], scenario=f"s{b}")
+        _same_trace(batch.trace(b), alone.trace(0))
+        if b == bad:
+            assert batch.diverged[bad] == dataclasses.replace(alone.diverged[0], member=bad)
+    assert sum(batch.trace(b).saturated.any() for b in range(B)) >= 4  # saturation covered
+
+
 def test_a_trace_of_a_batch_is_what_simulate_returns(puma):
     """Same fields and values as the single run, including the gains of each member."""
     s = SimulationSettings(duration=0.2)
@@ -312,10 +372,6 @@ def test_the_adaptive_integrator_runs_members_alone_too(puma):
      "members per argument differ: controllers 2, q0 3"),
     (lambda p, c, r, s: simulate_batch(p, c, r, s, disturbance=np.zeros((5, 3))),
      ShapeError, r"disturbance has shape \(5, 3\); expected \(11, 3\)"),
-    (lambda p, c, r, s: simulate_batch(p, [c, Constant([0.0] * 3)], r, s), ArgumentError,
-     "one family per batch"),
-    (lambda p, c, r, s: simulate_batch(p, [c, CTC(p.copy())], r, s), ArgumentError,
-     "do not share their model"),
     (lambda p, c, r, s: simulate(p, c, r, s, q0=np.zeros((2, 3))), ShapeError,
      "a single run takes one value per joint"),
     (lambda p, c, r, s: simulate(p, c, r, s, q0=np.zeros((2, 3))), ShapeError,

@@ -8,13 +8,15 @@ torque is added after saturation. The plant is integrated between samples by RK4
 (``integrator="scipy"``) (:mod:`gtctlc.sim.integrator`).
 
 :func:`simulate_batch` steps a batch of B runs: states are (2, B, n) arrays, the
-controller computes (B, n) torques in array form, and Pinocchio evaluates every member's
-dynamics in one call per RK4 stage (:mod:`gtctlc.sim.dynamics`). Members may differ in
-plant, gains, reference, initial state, disturbance and scenario; they share one
-controller family and the settings. Each member equals the same run simulated alone,
-and a member that diverges (NaN/inf, or a state outside the sane bound |q| ≤
-``max_position``, |q̇| ≤ ``max_velocity``) stops alone, recorded with its time and joint,
-while the others go on (:mod:`gtctlc.sim.divergence`).
+controllers compute (B, n) torques in array form, and Pinocchio evaluates the dynamics
+of every member that shares a model in one call per RK4 stage
+(:mod:`gtctlc.sim.dynamics`). Members may differ in plant, controller family, gains,
+reference, initial state, disturbance and scenario; they share the settings. The
+members of one family (on one model and fuzzy systems) run as one array law on their
+slice of the batch (:mod:`gtctlc.sim.batch_laws`). Each member equals the same run
+simulated alone, bit for bit, and a member that diverges (NaN/inf, or a state outside
+the sane bound |q| ≤ ``max_position``, |q̇| ≤ ``max_velocity``) stops alone, recorded
+with its time and joint, while the others go on (:mod:`gtctlc.sim.divergence`).
 
 :func:`simulate` is one run: a batch of one. It returns the run's Trace, or raises
 :class:`~gtctlc.errors.SimulationDiverged` naming time, joint and controller, carrying
@@ -23,7 +25,7 @@ the trace up to that point.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -32,6 +34,7 @@ from gtctlc.controllers.base import Controller
 from gtctlc.errors import ArgumentError, ShapeError
 from gtctlc.robot import Robot
 from gtctlc.sim.batch import BatchResult, Member
+from gtctlc.sim.batch_laws import BatchLaws
 from gtctlc.sim.divergence import CHECK_EVERY, DivergenceWatch
 from gtctlc.sim.dynamics import DEFAULT_THREADS
 from gtctlc.sim.integrator import Integrator, make_integrator
@@ -112,8 +115,10 @@ def simulate_batch(
             one Pinocchio call; put them next to each other. Or a
             :class:`~gtctlc.sim.plant.BatchPlant` of B, built once to run several
             controllers on the same plants (``threads`` is then the plant's).
-        controllers: One controller, or B of one family sharing their model and fuzzy
-            systems (:meth:`Controller.stack`).
+        controllers: One controller, or B of any families. Members of one family on
+            the same model and fuzzy systems run as one law (:meth:`Controller.stack`):
+            put them next to each other (a family spread over the batch gathers its
+            members' rows at every sample).
         reference: One reference, or B.
         settings: Shared by all members.
         q0: Initial positions, (n,) shared or (B, n) [rad]; default each reference's start.
@@ -130,7 +135,7 @@ def simulate_batch(
 
     Raises:
         ShapeError: inconsistent joint counts, member counts or disturbance shapes.
-        ArgumentError: a non-finite initial state, or controllers that cannot share a batch.
+        ArgumentError: a non-finite initial state.
     """
     s = settings or SimulationSettings()
     built = plants if isinstance(plants, BatchPlant) else None
@@ -144,7 +149,7 @@ def _run(members: list[Member], x0: np.ndarray, plant: BatchPlant,
          s: SimulationSettings) -> BatchResult:
     """Set up the batch's buffers, run the loop, and collect the result."""
     n, B, N = members[0].plant.nv, len(members), s.n_steps
-    law = type(members[0].controller).stack([m.controller for m in members])
+    laws = BatchLaws([m.controller for m in members])
     q_d, v_d, a_d = _reference_rows(members, s)
     limit = plant.effort if s.saturate else np.full((B, n), np.inf)
     U = np.empty((B, n))  # the torque held over the control period
@@ -153,23 +158,23 @@ def _run(members: list[Member], x0: np.ndarray, plant: BatchPlant,
     X = np.empty((N + 1, 2, B, n))
     tau_cmd = np.empty((N + 1, B, n))
     watch = DivergenceWatch(X, tau_cmd, integrator.x, s.times, s)
-    refs = [RefSample(*r) for r in zip(q_d, v_d, a_d, strict=True)]
-    law.reset()
-    _loop(law, integrator, refs, _disturbance_rows(members, N, n), limit, U, X, tau_cmd,
+    q, v = integrator.x[0].view(), integrator.x[1].view()
+    q.flags.writeable = v.flags.writeable = False  # controllers read the state only
+    control = laws.bind(q, v, RefSample(q_d, v_d, a_d), tau_cmd)
+    laws.reset()  # the one place a run clears its laws' state
+    _loop(control, integrator, _disturbance_rows(members, N, n), limit, U, X, tau_cmd,
           watch, s)
     tau = np.maximum(np.minimum(tau_cmd, limit), -limit)  # as applied, in one pass
     return BatchResult(s, members, s.times, X, tau_cmd, tau, limit, q_d, v_d, watch.found)
 
 
-def _loop(law: Controller, integrator: Integrator, refs: list[RefSample],
+def _loop(control: Callable[[int, float], None], integrator: Integrator,
           dist: np.ndarray | None, limit: np.ndarray, U: np.ndarray, X: np.ndarray,
           tau_cmd: np.ndarray, watch: DivergenceWatch, s: SimulationSettings) -> None:
     """The sampled-data loop: record, check, control, saturate, disturb, integrate."""
     x = integrator.x
-    q, v = x[0].view(), x[1].view()
-    q.flags.writeable = v.flags.writeable = False  # controllers read the state only
-    N = len(refs) - 1
-    torque, advance, hold, dead = law.torque, integrator.advance, watch.hold, watch.dead
+    N = s.n_steps
+    advance, hold, dead = integrator.advance, watch.hold, watch.dead
     copyto, minimum, maximum, add = np.copyto, np.minimum, np.maximum, np.add
     neg_limit = -limit
     times = s.times.tolist()
@@ -181,7 +186,7 @@ def _loop(law: Controller, integrator: Integrator, refs: list[RefSample],
         if k - last >= CHECK_EVERY:
             watch.check(last, k + 1)
             last = k  # torque k is computed below: the next block starts with it
-        copyto(cmd_rows[k], torque(times[k], q, v, refs[k]))
+        control(k, times[k])
         if k < N:
             minimum(cmd_rows[k], limit, out=U)
             maximum(U, neg_limit, out=U)

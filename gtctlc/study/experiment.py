@@ -8,8 +8,8 @@ families; given gains win over derived ones, gain by gain). Model-based controll
 (CTC, SMC) are handed the nominal Robot; the fuzzy ones get only the joint count (and
 CTLC/GTCTLC a constant M̂ computed once here), never a Robot.
 
-:func:`run_one` simulates one controller on one plant, :func:`run_batch` many runs of one
-controller family as one batch of the engine; both return a divergence as data.
+:func:`run_one` simulates one controller on one plant, :func:`run_batch` many runs (of
+any controller families) as one batch of the engine; both return a divergence as data.
 The disturbance of scenario 2 is scaled by "the signal": the undisturbed step run of the
 config's ``signal_controller`` on the nominal robot (:func:`signal_trace`), measured once
 per config, over the config's own horizon (a ``--duration`` override runs on the first
@@ -317,7 +317,8 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
 
     Args:
         exp: The experiment.
-        controllers: One per member, of one family (CTC/SMC on the nominal model).
+        controllers: One per member, of any families (CTC/SMC on the nominal model;
+            put a family's members next to each other: :mod:`gtctlc.sim.batch_laws`).
         scenarios: The scenario name of each member.
         plants: One Robot per member (the same object where members share a plant), or a
             :class:`~gtctlc.sim.plant.BatchPlant` built once for several batches.
