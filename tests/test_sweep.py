@@ -155,6 +155,43 @@ def test_the_table_does_not_depend_on_the_blocks():
     assert set(tables[0].status) == {"ok"}
 
 
+def test_a_block_runs_every_controller_as_one_batch_and_each_row_is_its_run_alone(
+        monkeypatch):
+    """The six controllers on four plants (one with its own noise, one diverging) in one
+    block, one batch of 24 members: every row's metrics are those of its run alone."""
+    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.study import experiment
+    from gtctlc.study.sweep import plant_noise, signal_noise_power
+
+    plants = [PlantSpec(label="nominal"), PlantSpec(mass_scale=1.2, disturbance_seed=3),
+              PlantSpec(extra_viscous_friction=-200.0), PlantSpec(mass_scale=[0.9, 1.1, 1.0],
+                                                                  payload_mass=0.5)]
+    sizes = []
+    batch = experiment.simulate_batch
+    monkeypatch.setattr(experiment, "simulate_batch", lambda p, c, *a, **k: (
+        sizes.append(len(c)), batch(p, c, *a, **k))[1])
+    res = run_sweep(CFG, plants=plants)
+    exp = experiment_for(CFG)
+    assert sizes[-1] == 4 * len(exp.controller_names) == 24
+    power = signal_noise_power(exp)
+    rows = res.table.set_index(["plant", "controller", "joint"]).sort_index()
+    for key, spec in enumerate(plants):
+        plant = spec.build(exp)
+        for name in exp.controller_names:
+            alone = batch(plant, exp.controller(name), exp.reference, exp.settings,
+                          q0=exp.home, disturbance=[plant_noise(exp, spec, power)]).trace(0)
+            got = rows.loc[(key, name)]
+            if not alone.success:
+                assert key == 2 and set(got.status) == {"diverged"}
+                assert set(got.message) == {alone.message}
+                continue
+            assert set(got.status) == {"ok"}
+            for j, m in enumerate(trace_metrics(alone)):
+                for k in METRIC_KEYS:  # the same bits, so the same numbers (NaN where NaN)
+                    assert got[k].iloc[j] == m[k] or (math.isnan(got[k].iloc[j])
+                                                      and math.isnan(m[k])), (key, name, k)
+
+
 # ---------------------------------------------------------------------- distribution
 def test_draws_are_seeded_bounded_and_prefix_stable():
     spec = SweepSpec(n=5, mass_spread=0.3, payload_max=1.5, friction_max=0.8)

@@ -9,12 +9,14 @@ them), so their errors grow with the perturbation while a model-free law's may n
 Explicit plants (``run_sweep(cfg, plants=[PlantSpec(...)])``) skip the distribution.
 
 The plants are cut into blocks (:mod:`gtctlc.study.batching`: equal blocks, a multiple
-of the worker count, each within the engine's batch limit), and each block is one task of
+of the worker count, each block's batch of plants × controllers within the engine's batch
+limit), and each block is one task of
 an :class:`~gtctlc.study.executors.Executor`: the payload is the config and the block's
 :class:`~gtctlc.study.plants.PlantSpec` s; the worker builds the Experiment once
 (:mod:`gtctlc.study.cache`) and the block's plants once, and runs every controller on all
-of them as one batch of the engine. A member of a batch equals its run alone, so the
-table does not depend on the blocks, the backend or the worker count. A run that
+of them as one batch of the engine (families mixed: each controller's law on its own
+members, the plant stepped once per RK4 stage for all). A member of a batch equals its
+run alone, so the table does not depend on the blocks, the backend or the worker count. A run that
 diverges gives rows with status ``"diverged"`` and NaN metrics; a plant that cannot be
 built (or a block whose task raises) gives rows with status ``"error"`` and the message;
 neither stops the sweep. Ctrl-C keeps the finished blocks.
@@ -96,15 +98,16 @@ def signal_noise_power(exp: Experiment) -> tuple[float, ...]:
 
 
 def run_block(block: SweepBlock) -> list[list[dict]]:
-    """Every controller on every plant of a block, one batch per controller.
+    """Every controller on every plant of a block, as one batch of the engine.
 
-    This is the function the executor ships to the workers.
+    The batch holds each controller's members next to each other (controller × plant:
+    one law per controller, the block's plants stacked once per controller). This is the
+    function the executor ships to the workers.
 
     Returns:
         The rows (one per joint, status ok, diverged or error) of each run, in plant ×
         controller order.
     """
-    from gtctlc.sim.plant import BatchPlant
     from gtctlc.study.experiment import run_batch
 
     exp = experiment_for(block.config)
@@ -117,13 +120,16 @@ def run_block(block: SweepBlock) -> list[list[dict]]:
             broken[key] = f"{type(exc).__name__}: {exc}"
     rows: dict[tuple[int, str], list[dict]] = {}
     if built:
-        plants = BatchPlant([robot for _, _, robot in built])  # stacked once, for all laws
+        names = block.controllers
+        ctrls = [exp.controller(name) for name in names]  # one object per law
         noises = [plant_noise(exp, spec, block.noise_power) for _, spec, _ in built]
-        for name in block.controllers:
-            outcomes = run_batch(exp, [exp.controller(name)] * len(built),
-                                 ["sweep"] * len(built), plants, noises)
-            for (key, spec, _), outcome in zip(built, outcomes, strict=True):
-                rows[key, name] = _run_rows(key, spec, name, joints, outcome)
+        outcomes = run_batch(exp, [c for c in ctrls for _ in built],
+                             ["sweep"] * (len(names) * len(built)),
+                             [robot for _ in names for _, _, robot in built],
+                             noises * len(names))
+        for name in names:  # the members in batch order, each trace made as it is read
+            for key, spec, _ in built:
+                rows[key, name] = _run_rows(key, spec, name, joints, next(outcomes))
     for key, spec in block.plants:
         for name in block.controllers:
             if key in broken:
@@ -191,10 +197,11 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
             :class:`~gtctlc.study.executors.SerialExecutor`). The caller keeps ownership
             (it is not closed here).
         quiet: No progress output (tqdm on a terminal, plain lines otherwise).
-        batch_size: Plants per task at most (default: the engine's batch limit for the
-            horizon, :func:`gtctlc.study.batching.batch_limit`); the plants are split into
-            equal blocks, a multiple of the executor's workers. The table is the same for
-            every value.
+        batch_size: Plants per task at most (default: as many as keep the task's batch,
+            every controller on each of its plants, within the engine's batch limit for
+            the horizon, :func:`gtctlc.study.batching.batch_limit`); the plants are split
+            into equal blocks, a multiple of the executor's workers. The table is the same
+            for every value.
 
     Returns:
         The SweepResult; rows in plant × controller × joint order whatever the backend.
@@ -246,12 +253,13 @@ def _plants(config: Config, exp: Experiment, spec: SweepSpec | None,
 
 def _blocks(config: Config, exp: Experiment, plants: list[PlantSpec], names: list[str],
             power, workers: int, batch_size: int | None) -> list[SweepBlock]:
-    """The plants in equal blocks, a multiple of the workers, each within the batch limit
-    (or ``batch_size``)."""
+    """The plants in equal blocks, a multiple of the workers, each block's batch (every
+    controller on each plant) within the batch limit (or ``batch_size`` plants)."""
     from gtctlc.study.batching import batch_limit, blocks
 
-    limit = batch_limit(exp.settings, exp.robot.nv) if batch_size is None else int(
-        integer(batch_size, "sweep batch_size", minimum=1))  # type: ignore[arg-type]
+    limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names)) \
+        if batch_size is None else int(
+            integer(batch_size, "sweep batch_size", minimum=1))  # type: ignore[arg-type]
     return [SweepBlock(config, tuple((i, plants[i]) for i in block), tuple(names), power)
             for block in blocks(len(plants), workers, limit)]
 
