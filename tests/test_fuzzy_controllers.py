@@ -399,6 +399,39 @@ def test_a_full_inertia_estimate_is_the_matrix_product(rng, B):
                                rtol=1e-13, atol=1e-13)
 
 
+@pytest.mark.parametrize("rows", [False, True], ids=["(n,) scales", "(1, n) scales"])
+def test_a_scaled_fuzzy_on_one_runs_joints_gives_the_array_paths_bits(rng, rows):
+    """A few inputs go through Python floats: bit for bit the array path's products and
+    system (here forced by a system without evaluate_floats), NaN, ±inf and inputs past
+    the universe included; larger inputs and other shapes take the array path."""
+    from gtctlc.controllers.fuzzy_common import ScaledFuzzy
+
+    F = paper_tau_fuzzy()
+    seen = []
+
+    def array_only(x):
+        seen.append(np.shape(x))
+        return F(x)
+
+    scales = {k: rng.uniform(0.3, 3.0, (1, 3) if rows else 3) for k in ("input_scale",
+                                                                        "output_scale")}
+    fast, reference = ScaledFuzzy(F, 3, **scales), ScaledFuzzy(array_only, 3, **scales)
+    inputs = [*rng.normal(0.0, 3.0, (200, 1, 3)), rng.normal(0.0, 3.0, (1, 3)) * 1e3,
+              np.array([[np.nan, np.inf, -np.inf]]), np.array([[-0.0, 1e-300, 5.0]])]
+    if not rows:
+        inputs.append(rng.normal(0.0, 3.0, 3))
+    for x in inputs:
+        got = fast(x)
+        assert got.shape == x.shape and got.dtype == np.float64
+        np.testing.assert_array_equal(got, reference(x))
+        assert np.array_equal(np.signbit(got), np.signbit(reference(x)))
+    assert set(seen) == {x.shape for x in inputs}  # the reference ran on arrays
+    many = rng.normal(0.0, 3.0, (50, 3))  # a batch: the array path
+    np.testing.assert_array_equal(fast(many), reference(many))
+    unit = ScaledFuzzy(F, 3)  # no scaling at all, on floats too
+    np.testing.assert_array_equal(unit(inputs[0]), F(inputs[0]))
+
+
 def test_scaled_fuzzy_defaults_are_unit_scales():
     from gtctlc.controllers.fuzzy_common import ScaledFuzzy
 

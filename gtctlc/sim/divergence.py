@@ -61,10 +61,16 @@ class DivergenceWatch:
         self.dead: list[int] = []
         self.found: dict[int, Divergence] = {}
         self.frozen = np.empty_like(x)
+        # |q| and |q̇| bounds in the recorded blocks' shape, at most the largest finite
+        # float, so that an infinite state is never within them
+        self._bounds = np.minimum([settings.max_position, settings.max_velocity],
+                                  np.finfo(float).max)[None, :, None, None]
 
     def check(self, k0: int, k1: int) -> None:
         """Stop the alive members whose state in samples [k0, k1), or whose torque in
         [k0, k1 − 1), went bad."""
+        if self._all_good(k0, k1):
+            return
         s = self.s
         block = self.X[k0:k1]  # (m, 2, B, n)
         bad = ~np.all(np.isfinite(block), axis=(1, 3))  # (m, B)
@@ -80,6 +86,13 @@ class DivergenceWatch:
             else:
                 found = self._bad_state(b, k0 + int(k_state))
             self._freeze(found, k1)
+
+    def _all_good(self, k0: int, k1: int) -> bool:
+        """The quick look that usually ends a check (5 NumPy calls instead of ~15): every
+        state of the block within its bound (NaN is not), every torque finite."""
+        every = np.logical_and.reduce
+        return bool(every(np.abs(self.X[k0:k1]) <= self._bounds, axis=None)) and \
+            bool(every(np.isfinite(self.tau_cmd[k0:k1 - 1]), axis=None))
 
     def hold(self) -> None:
         """Put the frozen members back where they stopped (after the integrator ran)."""

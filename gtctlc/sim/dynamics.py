@@ -74,6 +74,10 @@ class BatchDynamics(ABC):
 class SharedModel(BatchDynamics):
     """Members sharing one model: ``pin.abaInParallel`` / ``pin.rneaInParallel``.
 
+    One member alone (a single run) is Pinocchio's own ``pin.aba`` / ``pin.rnea`` on its
+    row: the same bits (the pool calls them column by column), without the pool's
+    per-call cost (~0.3 µs of ~2.4 for ABA and ~0.8 of ~2.3 for RNEA on the PUMA).
+
     Args:
         model: The shared ``pin.Model``.
         threads: OpenMP threads per call (1 unless the machine is yours alone).
@@ -83,16 +87,36 @@ class SharedModel(BatchDynamics):
         self.model = model
         self.threads = check_threads(threads)
         self.pool = pin.ModelPool(model, self.threads)  # its default size is not the CPUs
+        self.data = model.createData()  # for one member's calls
 
     def aba(self, q, v, tau, out) -> None:
-        pin.abaInParallel(self.threads, self.pool, q.T, v.T, tau.T, out.T)
+        if _one_member(q):
+            out[0] = pin.aba(self.model, self.data, q[0], v[0], tau[0], WORLD)
+        else:
+            pin.abaInParallel(self.threads, self.pool, q.T, v.T, tau.T, out.T)
 
     def rnea(self, q, v, a, out) -> None:
-        pin.rneaInParallel(self.threads, self.pool, q.T, v.T, a.T, out.T)
+        if _one_member(q):
+            out[0] = pin.rnea(self.model, self.data, q[0], v[0], a[0])
+        else:
+            pin.rneaInParallel(self.threads, self.pool, q.T, v.T, a.T, out.T)
 
     def bind_aba(self, q, v, tau, out) -> Callable[[], None]:
-        # the transposed views made once: at one member they cost ~15 % of a call
-        return partial(pin.abaInParallel, self.threads, self.pool, q.T, v.T, tau.T, out.T)
+        if not _one_member(q):
+            # the transposed views made once: at one member they cost ~15 % of a call
+            return partial(pin.abaInParallel, self.threads, self.pool, q.T, v.T, tau.T, out.T)
+        aba, model, data, q0, v0, tau0, out0 = pin.aba, self.model, self.data, q[0], v[0], \
+            tau[0], out[0]
+
+        def aba_of_one_member() -> None:
+            out0[...] = aba(model, data, q0, v0, tau0, WORLD)  # (cheaper than [:])
+
+        return aba_of_one_member
+
+
+def _one_member(q: np.ndarray) -> bool:
+    """Whether these are the rows of one member, (1, n)."""
+    return q.ndim == 2 and q.shape[0] == 1
 
 
 def stack_models(models: Sequence[pin.Model]) -> pin.Model:

@@ -16,6 +16,8 @@ at different B).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from gtctlc.sim.plant import BatchPlant
@@ -66,24 +68,31 @@ class RK4(Integrator):
         self.h, self.half_h, self.sixth_h, self.two = (np.full_like(self.x, c) for c in
                                                        (h, h / 2, h / 6, 2.0))
         self.total = np.empty_like(self.x)
+        # everything a step reads, bound once (a step is ~12 ufuncs on a few numbers: the
+        # look-ups would be a tenth of it at one member)
+        self._step: tuple[Any, ...] = (self.x, self.total, *self.xs[1:], *self.ks, *self.f, self.half_h,
+                      self.h, self.sixth_h, self.two)
+        if substeps == 1:
+            self.advance = self.step  # type: ignore[method-assign]
 
     def step(self) -> None:
-        """One RK4 step of h."""
-        x, total, (_, x2, x3, x4), (k1, k2, k3, k4) = self.x, self.total, self.xs, self.ks
-        f1, f2, f3, f4 = self.f
+        """One RK4 step of h. (The ufuncs' outputs are given by position: a keyword costs
+        ~0.05 µs more per call.)"""
+        x, total, x2, x3, x4, k1, k2, k3, k4, f1, f2, f3, f4, half_h, h, sixth_h, two = \
+            self._step
         multiply, add = np.multiply, np.add
         f1()                                                   # k1 = f(x)
-        add(x, multiply(self.half_h, k1, out=x2), out=x2)
+        add(x, multiply(half_h, k1, x2), x2)
         f2()                                                   # k2 = f(x + h/2·k1)
-        add(x, multiply(self.half_h, k2, out=x3), out=x3)
+        add(x, multiply(half_h, k2, x3), x3)
         f3()                                                   # k3 = f(x + h/2·k2)
-        add(x, multiply(self.h, k3, out=x4), out=x4)
+        add(x, multiply(h, k3, x4), x4)
         f4()                                                   # k4 = f(x + h·k3)
-        add(k2, k3, out=total)
-        multiply(self.two, total, out=total)
-        add(k1, total, out=total)
-        add(total, k4, out=total)                              # k1 + 2(k2 + k3) + k4
-        add(x, multiply(self.sixth_h, total, out=total), out=x)
+        add(k2, k3, total)
+        multiply(two, total, total)
+        add(k1, total, total)
+        add(total, k4, total)                                  # k1 + 2(k2 + k3) + k4
+        add(x, multiply(sixth_h, total, total), x)
 
     def advance(self) -> None:
         for _ in self.substeps:
