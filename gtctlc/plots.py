@@ -5,9 +5,11 @@ row of axes per joint: :func:`plot_scenario` (position, error and torque side by
 the run folder's one figure per scenario), or one kind alone (:func:`plot_tracking`,
 :func:`plot_error`, :func:`plot_torque`); :func:`plot_sweep` draws a sweep's table and
 :func:`plot_convergence` a tuning's best cost per generation. Each
-returns its Figure; pass ``axes`` to draw into existing axes instead. Lines longer than
-:data:`MAX_POINTS` are drawn as min/max envelopes (what a pixel shows, at a fraction of
-the cost); the legend sits under the title, never over an axes. Nothing here displays a
+returns its Figure; pass ``axes`` to draw into existing axes instead. A long trace is
+drawn from the samples that keep every pixel column's first, lowest, highest and last
+value at :data:`DPI` (:mod:`gtctlc.decimation`: the same pixels, at a fraction of the
+cost); the trace panels' x range is therefore fixed once drawn (the data's, with
+matplotlib's margins). The legend sits under the title, never over an axes. Nothing here displays a
 window: figures are saved by :func:`save_figure` and shown inline by Jupyter. matplotlib
 is imported lazily with the Agg backend when no backend was chosen. Colours are the
 controller families' (:mod:`gtctlc.controllers.registry`).
@@ -21,17 +23,18 @@ from pathlib import Path
 import numpy as np
 
 from gtctlc.controllers.registry import FAMILIES
+from gtctlc.decimation import decimate, pixel_columns
 from gtctlc.sim.trace import Trace
 
-__all__ = ["COLORS", "MAX_POINTS", "PANELS", "controller_color", "plot_convergence",
-           "plot_error", "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking",
-           "save_figure"]
+__all__ = ["COLORS", "DPI", "PANELS", "controller_color", "plot_convergence", "plot_error",
+           "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
 _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
-#: Points per line at most (min/max envelope): ~2 per pixel of a 4.4 in panel at 100 dpi.
-MAX_POINTS = 1000
+#: Dots per inch of saved figures; traces are decimated to the pixel columns of the
+#: finer of this and the figure's own dpi.
+DPI = 100
 
 
 def _pyplot():
@@ -63,19 +66,30 @@ def _window(tr: Trace, t_max: float | None) -> slice:
     return slice(0, int(np.searchsorted(tr.t, t_max, side="right")))
 
 
-def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
-    """At most ~max_points samples that keep every bin's min and max (so a chattering
-    band or an overshoot peak looks the same), or the signal itself when it is short."""
-    if t.size <= max_points:
-        return t, y
-    bins = max_points // 2
-    edges = np.linspace(0, t.size, bins + 1).astype(np.intp)
-    lo = np.minimum.reduceat(y, edges[:-1])
-    hi = np.maximum.reduceat(y, edges[:-1])
-    tt = np.repeat(t[edges[:-1]], 2)
-    yy = np.empty(2 * bins)
-    yy[0::2], yy[1::2] = lo, hi
-    return tt, yy
+def _envelope(ax, t: np.ndarray, y: np.ndarray):
+    """The samples of (t, y) that draw the same pixels on ``ax`` as the whole line (per
+    pixel column its first, lowest, highest and last), from the axes' final x range and
+    place in the figure."""
+    fig = ax.figure
+    box, width_in = ax.get_position(), fig.get_figwidth()
+    dpi = max(float(fig.dpi), DPI)  # a finer grid of columns nests the coarser one
+    columns = pixel_columns(t, ax.get_xlim(), box.x0 * width_in * dpi,
+                            box.width * width_in * dpi)
+    return decimate(t, y, columns)
+
+
+def _fix_x_range(axes: Sequence, traces: Sequence[Trace], t_max: float | None) -> None:
+    """Set the x range a column of panels would autoscale to (the windowed times with
+    matplotlib's margins), so that the lines can be decimated to its pixels."""
+    spans = [tr.t[_window(tr, t_max)] for tr in traces]
+    spans = [t for t in spans if t.size]
+    if not spans:
+        return
+    lo, hi = min(float(t[0]) for t in spans), max(float(t[-1]) for t in spans)
+    if hi > lo:
+        margin = axes[0].margins()[0] * (hi - lo)
+        for ax in axes:
+            ax.set_xlim(lo - margin, hi + margin)
 
 
 #: What each panel shows: (axis label, column title).
@@ -90,12 +104,12 @@ def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None) 
     """One joint's panel of one kind: a line per controller (and the reference)."""
     if kind == "tracking":
         w = _window(traces[0], t_max)
-        ax.plot(*_envelope(traces[0].t[w], traces[0].q_d[w, j]), "k--", lw=1.0,
+        ax.plot(*_envelope(ax, traces[0].t[w], traces[0].q_d[w, j]), "k--", lw=1.0,
                 label="reference q_d")
     for i, tr in enumerate(traces):
         w = _window(tr, t_max)
         y = {"tracking": tr.q, "error": tr.e, "torque": tr.tau}[kind][w, j]
-        ax.plot(*_envelope(tr.t[w], y), color=controller_color(tr.controller, i),
+        ax.plot(*_envelope(ax, tr.t[w], y), color=controller_color(tr.controller, i),
                 lw=0.8 if kind == "torque" else 1.1, label=tr.controller)
     if kind == "error":
         ax.axhline(0.0, color="k", lw=0.6)
@@ -112,11 +126,14 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
     if axes is None:
         fig, grid = _pyplot().subplots(n, len(kinds), squeeze=False, sharex="col",
                                        figsize=(4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        # laid out before drawing: the panels' pixels are then where the lines go
+        _margins(fig, grid[0, 0], len(traces) + (kinds[0] == "tracking"))
     else:
         grid = np.asarray(axes, dtype=object).reshape(n, len(kinds))
         fig = grid[0, 0].figure
     t_end = max(float(tr.t[-1]) for tr in traces)
     for c, (kind, t_max) in enumerate(zip(kinds, windows, strict=True)):
+        _fix_x_range(grid[:, c], traces, t_max)
         for j in range(n):
             _panel(grid[j, c], kind, traces, j, t_max)
         grid[-1, c].set_xlabel("time [s]")
@@ -131,17 +148,18 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
     return fig
 
 
-def _figure_legend(fig, ax, title: str) -> None:
-    """The title, one legend for the whole figure under it (never over an axes), and
-    fixed margins around the axes: no tight_layout, whose text measuring would cost as
-    much as drawing the figure again."""
+def _legend_columns(fig, labels: int) -> tuple[int, int]:
+    """The figure legend's columns and rows for this many labels."""
+    ncol = min(labels, max(1, int(fig.get_figwidth() / 1.3)))
+    return ncol, -(-labels // ncol)
+
+
+def _margins(fig, ax, labels: int) -> None:
+    """Fixed margins around the axes, room for the title and a legend of ``labels``
+    entries above them: no tight_layout, whose text measuring would cost as much as
+    drawing the figure again."""
     width, height = fig.get_figwidth(), fig.get_figheight()
-    handles, labels = ax.get_legend_handles_labels()
-    fig.suptitle(title, y=1 - 0.1 / height, va="top")
-    ncol = min(len(labels), max(1, int(width / 1.3)))
-    rows = -(-len(labels) // ncol)
-    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize="small",
-               frameon=False, bbox_to_anchor=(0.5, 1 - 0.38 / height))
+    rows = _legend_columns(fig, max(labels, 1))[1]
     columns = ax.get_gridspec().ncols
     top = 0.42 + 0.2 * rows + (0.3 if columns > 1 else 0.05)  # [in]
     panel_width = (width - 0.85 - 0.2 - 0.85 * (columns - 1)) / columns
@@ -150,6 +168,17 @@ def _figure_legend(fig, ax, title: str) -> None:
     fig.subplots_adjust(left=0.85 / width, right=1 - 0.2 / width, bottom=0.5 / height,
                         top=1 - top / height, wspace=0.85 / panel_width,
                         hspace=0.15 / panel_height)
+
+
+def _figure_legend(fig, ax, title: str) -> None:
+    """The title and one legend for the whole figure under it (never over an axes), in
+    the room :func:`_margins` left."""
+    height = fig.get_figheight()
+    handles, labels = ax.get_legend_handles_labels()
+    fig.suptitle(title, y=1 - 0.1 / height, va="top")
+    fig.legend(handles, labels, loc="upper center",
+               ncol=_legend_columns(fig, max(len(labels), 1))[0], fontsize="small",
+               frameon=False, bbox_to_anchor=(0.5, 1 - 0.38 / height))
 
 
 def plot_scenario(traces: Sequence[Trace], title: str | None = None,
@@ -193,8 +222,8 @@ def plot_torque(traces: Sequence[Trace], axes=None, title: str | None = None,
                 t_max: float | None = None):
     """Applied torque τ(t) of every controller [N·m]; chattering shows as a thick band.
 
-    Plotted for t ≤ t_max if given. Every line is drawn as a min/max envelope of at most
-    MAX_POINTS points, which keeps every sample's extremes (and so the band).
+    Plotted for t ≤ t_max if given. Every line keeps each pixel column's extremes (and
+    so the band), drawn from at most four samples per column.
     """
     scenario = traces[0].scenario if traces else ""
     return _grid(traces, ("torque",), axes, title or f"{scenario}: applied torque", (t_max,))

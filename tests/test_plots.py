@@ -6,26 +6,54 @@ import numpy as np
 import pytest
 
 
-def test_torque_plot_envelope_keeps_every_extreme():
-    from gtctlc.plots import _envelope
+def _long_traces():
+    """Two controllers over 10 s at 1 kHz, a chattering torque on a slow motion."""
+    from gtctlc.sim.trace import Trace
 
-    t = np.linspace(0, 10, 10001)
-    y = np.sin(t) + 0.5 * (-1.0) ** np.arange(t.size)  # chattering on a slow signal
-    tt, yy = _envelope(t, y)
-    assert yy.size <= 4000
-    assert yy.max() == y.max() and yy.min() == y.min()
-    # every sample of the original lies within the envelope drawn for its bin, and each
-    # bin's low and high are its own samples' min and max
-    assert np.all(np.diff(tt) >= 0) and np.array_equal(tt[0::2], tt[1::2])
-    starts = tt[0::2]
-    bin_of = np.searchsorted(starts, t, side="right") - 1
-    assert bin_of[0] == 0 and np.all(np.diff(bin_of) >= 0)
-    for b in range(starts.size):
-        members = y[bin_of == b]
-        assert members.size >= 1
-        assert (yy[2 * b], yy[2 * b + 1]) == (members.min(), members.max())
-    short_t, short_y = _envelope(t[:100], y[:100])
-    assert np.array_equal(short_y, y[:100])
+    t = np.linspace(0.0, 10.0, 10001)
+    out = []
+    for name, gain in (("CTC", 1.0), ("SMC", 0.7)):
+        q = np.column_stack([gain * (1 - np.exp(-3 * t)), 0.2 * np.sin(t)])
+        tau = 20 * q + gain * 5.0 * (-1.0) ** np.arange(t.size)[:, None]
+        out.append(Trace(t=t, q=q, v=np.gradient(q, t, axis=0), q_d=np.ones_like(q),
+                         v_d=np.zeros_like(q), tau_cmd=tau, tau=tau,
+                         tau_dist=np.zeros_like(q), saturated=np.zeros_like(q, bool),
+                         controller=name, scenario="step", joint_names=["j1", "j2"]))
+    return out
+
+
+def test_a_figures_lines_keep_every_pixel_columns_extremes_of_their_trace():
+    """In the run folder's figure of long traces, every line is drawn from fewer samples
+    that have, in each pixel column of the saved PNG (matplotlib's own transform at the
+    saving dpi), the minimum and maximum of the whole trace there."""
+    import matplotlib.pyplot as plt
+
+    from gtctlc import plots
+
+    traces = _long_traces()
+    fig = plots.plot_scenario(traces, t_max=2.0)
+    assert fig.dpi == plots.DPI
+    kinds = {0: lambda tr: tr.q, 1: lambda tr: tr.e, 2: lambda tr: tr.tau}
+    for j in range(2):
+        for c, values in kinds.items():
+            ax = fig.axes[j * 3 + c]
+            t_max = 2.0 if c < 2 else 10.0
+            lines = [ln for ln in ax.lines if ln.get_label() in ("CTC", "SMC")]
+            assert len(lines) == 2
+            for ln, tr in zip(lines, traces, strict=True):
+                x, y = (np.asarray(a) for a in ln.get_data())
+                w = tr.t <= t_max
+                t_full, y_full = tr.t[w], values(tr)[w, j]
+                full_col, line_col = (np.floor(ax.transData.transform(np.column_stack(
+                    [u, np.zeros_like(u)]))[:, 0]).astype(int) for u in (t_full, x))
+                per_column = t_full.size / np.unique(full_col).size
+                assert x.size < t_full.size or per_column <= 6  # decimated where it pays
+                assert c < 2 or x.size < t_full.size / 3  # the torque's 10 s: ~13 per column
+                for col in np.unique(full_col):
+                    here = y_full[full_col == col]
+                    drawn = y[line_col == col]
+                    assert (drawn.min(), drawn.max()) == (here.min(), here.max()), (j, c, col)
+    plt.close(fig)
 
 
 def _traces():
@@ -114,7 +142,7 @@ def test_scenario_figure_legend_covers_neither_title_nor_axes():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gtctlc.plots import MAX_POINTS, plot_scenario
+    from gtctlc.plots import DPI, plot_scenario
 
     traces = _many_joints(7)
     fig = plot_scenario(traces, title="panda, step: a long title", t_max=2.0)
@@ -134,9 +162,10 @@ def test_scenario_figure_legend_covers_neither_title_nor_axes():
         assert not ax.get_legend()
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels == ["reference q_d", "CTC", "SMC", "GTCTLC"]
-    for ax in fig.axes:  # ≤ MAX_POINTS per line, and the extremes kept
+    for ax in fig.axes:  # ≤ 6 points per pixel column of the panel, and the extremes kept
         for line in ax.lines:
-            assert len(line.get_xdata()) <= MAX_POINTS
+            width = ax.get_position().width * fig.get_figwidth() * DPI
+            assert len(line.get_xdata()) <= 6 * (width + 1)
     window = traces[1].t <= 2.0
     drawn = next(ln for ln in fig.axes[3].lines if ln.get_label() == "SMC")
     assert drawn.get_ydata().max() == traces[1].q[window, 1].max()

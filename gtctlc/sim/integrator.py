@@ -70,8 +70,8 @@ class RK4(Integrator):
         self.total = np.empty_like(self.x)
         # everything a step reads, bound once (a step is ~12 ufuncs on a few numbers: the
         # look-ups would be a tenth of it at one member)
-        self._step: tuple[Any, ...] = (self.x, self.total, *self.xs[1:], *self.ks, *self.f, self.half_h,
-                      self.h, self.sixth_h, self.two)
+        self._step: tuple[Any, ...] = (self.x, self.total, *self.xs[1:], *self.ks, *self.f,
+                                       self.half_h, self.h, self.sixth_h, self.two)
         if substeps == 1:
             self.advance = self.step  # type: ignore[method-assign]
 
