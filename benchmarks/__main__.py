@@ -15,8 +15,8 @@ import platform
 import time
 from pathlib import Path
 
-MODULES = ("bench_control_step", "bench_fuzzy", "bench_suite", "bench_import", "bench_sweep",
-           "bench_tune", "bench_run_folder")
+MODULES = ("bench_control_step", "bench_mixed", "bench_fuzzy", "bench_suite", "bench_import",
+           "bench_sweep", "bench_tune", "bench_run_folder")
 
 
 def main() -> int:

@@ -54,17 +54,16 @@ def _timed_block(block):
 def _cpu_account(cfg, n: int, executor) -> float:
     """CPU seconds of the busiest worker over the sweep's blocks."""
     from gtctlc import SweepSpec
-    from gtctlc.study.batching import batch_limit, blocks
     from gtctlc.study.cache import build_and_cache
     from gtctlc.study.plants import draw_plants
-    from gtctlc.study.sweep import SweepBlock, signal_noise_power
+    from gtctlc.study.sweep import SweepBlock, plant_blocks, signal_noise_power
 
     exp = build_and_cache(cfg)
     plants = draw_plants(cfg, SweepSpec(n=n), exp.robot.nv)
     power = signal_noise_power(exp)
-    tasks = [SweepBlock(cfg, tuple((i, plants[i]) for i in b), tuple(exp.controller_names),
-                        power)
-             for b in blocks(n, executor.workers, batch_limit(exp.settings, exp.robot.nv))]
+    names = tuple(exp.controller_names)
+    tasks = [SweepBlock(cfg, tuple((i, plants[i]) for i in b), names, power)
+             for b in plant_blocks(exp, n, len(names), executor.workers)]
     per_worker: dict[int, float] = {}
     for pid, cpu in executor.map(_timed_block, tasks):
         per_worker[pid] = per_worker.get(pid, 0.0) + cpu
@@ -142,16 +141,22 @@ def _per_core(cfg, n: int) -> dict:
     (the signal run that sets the noise power, common to both, made beforehand)."""
     from benchmarks.legacy import legacy_controller, legacy_simulate
     from gtctlc import SweepSpec
-    from gtctlc.study.batching import batch_limit, blocks
     from gtctlc.study.cache import build_and_cache
     from gtctlc.study.plants import draw_plants
-    from gtctlc.study.sweep import SweepBlock, plant_noise, run_block, signal_noise_power
+    from gtctlc.study.sweep import (
+        SweepBlock,
+        plant_blocks,
+        plant_noise,
+        run_block,
+        signal_noise_power,
+    )
 
     exp = build_and_cache(cfg)
     plants = draw_plants(cfg, SweepSpec(n=n), exp.robot.nv)
     power = signal_noise_power(exp)
-    tasks = [SweepBlock(cfg, tuple((i, plants[i]) for i in b), tuple(exp.controller_names),
-                        power) for b in blocks(n, 1, batch_limit(exp.settings, exp.robot.nv))]
+    names = tuple(exp.controller_names)
+    tasks = [SweepBlock(cfg, tuple((i, plants[i]) for i in b), names, power)
+             for b in plant_blocks(exp, n, len(names), 1)]
     t0 = time.process_time()
     for task in tasks:
         run_block(task)

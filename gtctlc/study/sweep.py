@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from gtctlc.study.experiment import Experiment
 
 __all__ = ["ROW_BYTES", "STATUSES", "SUMMARY_METRICS", "SweepBlock", "check_table_memory",
-           "plant_noise", "run_block", "run_sweep", "signal_noise_power"]
+           "plant_blocks", "plant_noise", "run_block", "run_sweep", "signal_noise_power"]
 
 
 #: Memory of one row of a sweep's table, a dict of about 25 numbers and labels [bytes]
@@ -253,15 +253,26 @@ def _plants(config: Config, exp: Experiment, spec: SweepSpec | None,
 
 def _blocks(config: Config, exp: Experiment, plants: list[PlantSpec], names: list[str],
             power, workers: int, batch_size: int | None) -> list[SweepBlock]:
-    """The plants in equal blocks, a multiple of the workers, each block's batch (every
-    controller on each plant) within the batch limit (or ``batch_size`` plants)."""
+    """The tasks: :func:`plant_blocks` of the plants, every controller on each."""
+    return [SweepBlock(config, tuple((i, plants[i]) for i in block), tuple(names), power)
+            for block in plant_blocks(exp, len(plants), len(names), workers, batch_size)]
+
+
+def plant_blocks(exp: Experiment, plants: int, controllers: int, workers: int,
+                 batch_size: int | None = None) -> list[range]:
+    """How a sweep cuts its plants into tasks: equal blocks, a multiple of the workers,
+    each block's batch (every controller on each of its plants) within the engine's
+    batch limit for the horizon (or ``batch_size`` plants per block).
+
+    Raises:
+        ArgumentError: a batch_size < 1.
+    """
     from gtctlc.study.batching import batch_limit, blocks
 
-    limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names)) \
+    limit = max(1, batch_limit(exp.settings, exp.robot.nv) // controllers) \
         if batch_size is None else int(
             integer(batch_size, "sweep batch_size", minimum=1))  # type: ignore[arg-type]
-    return [SweepBlock(config, tuple((i, plants[i]) for i in block), tuple(names), power)
-            for block in blocks(len(plants), workers, limit)]
+    return blocks(plants, workers, limit)
 
 
 def check_table_memory(plants: int, controllers: int, joints: int) -> None:
