@@ -27,6 +27,8 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
+from benchmarks import verdict
+
 TARGET_SHARED = 0.7  # × floor, B = 64 on one plant
 TARGET_OWN = 1.5  # × floor, B = 64 on plants of their own
 BATCHES = (1, 8, 64, 256)
@@ -123,10 +125,6 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
             "target_own": TARGET_OWN}
 
 
-def _verdict(ratio: float, target: float) -> str:
-    return "ok" if ratio <= target else f"MISSED by {ratio / target:.2f}×"
-
-
 def report(result: dict) -> str:
     lines = [f"Run-step cost (PUMA, 1 kHz RK4, 1 thread; load {result['load_before']:.1f} → "
              f"{result['load_after']:.1f}), µs per run-step and × the floor of one run's "
@@ -137,9 +135,9 @@ def report(result: dict) -> str:
              f"own ≤ {result['target_own']}, B=1 ≤ today)"]
     for r in result["rows"]:
         cells = " ".join(f"{r[f'B{B}_us']:6.2f} {r[f'B{B}_floor']:4.2f}×" for B in BATCHES[1:])
-        verdicts = ", ".join([_verdict(r["B64_floor"], result["target_shared"]),
-                              _verdict(r["own64_floor"], result["target_own"]),
-                              _verdict(r["B1_today"], 1.0)])
+        verdicts = ", ".join([verdict(r["B64_floor"], result["target_shared"]),
+                              verdict(r["own64_floor"], result["target_own"]),
+                              verdict(r["B1_today"], 1.0)])
         lines.append(f"  {r['controller']:<7} {r['floor_us']:6.2f} {r['today_us']:6.2f} "
                      f"{r['B1_us']:6.2f} {r['B1_today']:6.2f} {cells} "
                      f"{r['own64_us']:6.2f} {r['own64_floor']:4.2f}×  {verdicts}")

@@ -26,6 +26,8 @@ import warnings
 
 import numpy as np
 
+from benchmarks import verdict
+
 TARGET = 1.0
 
 
@@ -128,7 +130,7 @@ def report(result: dict) -> str:
         us = c["us_per_run_step"]
         cells = ", ".join(
             f"{k} {us[k]:.2f} µs/run-step = {r:.2f}× "
-            f"({'ok' if r <= target else f'MISSED by {r / target:.2f}×'})"
+            f"({verdict(r, target)})"
             for k, r in c["ratio"].items())
         lines.append(f"  {name} ({c['runs']} runs × {c['steps']} steps): per family "
                      f"{us['per_family']:.2f} µs/run-step; mixed {cells}; every member "

@@ -22,6 +22,8 @@ import time
 import warnings
 from pathlib import Path
 
+from benchmarks import verdict
+
 TARGET_S = 10.0
 TARGET_BATCHED = 1.5  # the suite's simulation × 18 runs at the batched cost (B = 64)
 
@@ -95,27 +97,23 @@ def run(quick: bool = False, repeats: int = 2) -> dict:
             "simulation_serial": side}
 
 
-def _verdict(ratio: float, target: float) -> str:
-    return "ok" if ratio <= target else f"MISSED by {ratio / target:.2f}×"
-
-
 def report(result: dict) -> str:
-    verdict = _verdict(result["total_s"], TARGET_S)
+    total = verdict(result["total_s"], TARGET_S)
     phases = ", ".join(f"{k} {v:.2f} s" for k, v in result["phases"].items())
     side = result["simulation_serial"]
     rates = ", ".join(f"{k} {v:.2f}" for k, v in side["batched_us_per_run_step"].items())
     sim, writing = result["phases"]["simulation"], result["phases"]["writing"]
     return (f"Paper suite (6 × 3 runs of {result['duration_s']:g} s), target ≤ {TARGET_S:g} "
-            f"s:\n  total {result['total_s']:.2f} s ({phases})  {verdict}\n"
+            f"s:\n  total {result['total_s']:.2f} s ({phases})  {total}\n"
             f"  writing {writing:.2f} s × its simulation {sim:.2f} s = {writing / sim:.2f} "
-            f"(target ≤ 1)  {_verdict(writing / sim, 1.0)}\n"
+            f"(target ≤ 1)  {verdict(writing / sim, 1.0)}\n"
             f"  its runs serially, CPU time: the engine {side['engine_cpu_s']:.2f} s, today's "
             f"loop {side['today_cpu_s']:.2f} s ({side['ratio']:.2f}× today's)  "
-            f"{_verdict(side['ratio'], 1.0)}\n"
+            f"{verdict(side['ratio'], 1.0)}\n"
             f"  the same {side['runs']} runs at the batched rate (B = 64, µs per run-step: "
             f"{rates}): {side['at_batched_cpu_s']:.2f} s; the suite {side['batched_ratio']:.2f}× "
             f"that (target ≤ {TARGET_BATCHED:g}; the suite's plan is still a batch per "
-            f"controller)  {_verdict(side['batched_ratio'], TARGET_BATCHED)}")
+            f"controller)  {verdict(side['batched_ratio'], TARGET_BATCHED)}")
 
 
 if __name__ == "__main__":
