@@ -57,6 +57,29 @@ def test_a_shared_pool_gives_each_member_the_bits_of_its_own_call(puma, rng):
         np.testing.assert_allclose(M @ acc[b] + N, tau[b], atol=1e-9)
 
 
+def test_one_member_alone_gets_the_bits_it_gets_in_a_pool(puma, rng):
+    """A single run's rows take Pinocchio's own calls (aba, rnea, a bound aba writing in
+    place): the same bits as that member among others in the pool's call."""
+    q, v, tau = _states(puma, rng, 4)
+    pool = SharedModel(puma.model)
+    acc, inv = np.empty_like(q), np.empty_like(q)
+    pool.aba(q, v, tau, acc)
+    pool.rnea(q, v, tau, inv)
+    for b in range(4):
+        one = SharedModel(puma.model)
+        rows = (q[b:b + 1], v[b:b + 1], tau[b:b + 1])
+        a1, r1, bound = np.full((1, 3), np.nan), np.full((1, 3), np.nan), np.empty((1, 3))
+        one.aba(*rows, a1)
+        one.rnea(*rows, r1)
+        one.bind_aba(*rows, bound)()
+        np.testing.assert_array_equal(a1[0], acc[b])
+        np.testing.assert_array_equal(bound[0], acc[b])
+        np.testing.assert_array_equal(r1[0], inv[b])
+    in_place = tau[:1].copy()  # rnea's output may be its input (the laws do so)
+    SharedModel(puma.model).rnea(q[:1], v[:1], in_place, in_place)
+    np.testing.assert_array_equal(in_place[0], inv[0])
+
+
 def test_a_stack_of_perturbed_arms_gives_each_the_bits_of_its_own_model(puma, rng):
     robots = _perturbed(puma, rng, 5)
     models = [r.model for r in robots]

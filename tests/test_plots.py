@@ -56,6 +56,25 @@ def test_a_figures_lines_keep_every_pixel_columns_extremes_of_their_trace():
     plt.close(fig)
 
 
+def test_a_trace_of_one_sample_or_none_in_the_window_still_draws():
+    """No time span to fix the x range on: the line is drawn as it is."""
+    import matplotlib.pyplot as plt
+
+    from gtctlc import plots
+
+    one = _long_traces()
+    for tr in one:
+        for f in ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated"):
+            setattr(tr, f, getattr(tr, f)[:1])
+    fig = plots.plot_scenario(one, t_max=2.0)
+    assert [len(ln.get_xdata()) for ln in fig.axes[0].lines] == [1, 1, 1]
+    plt.close(fig)
+    late = _long_traces()
+    fig = plots.plot_tracking(late, t_max=-1.0)  # a window before the first sample
+    assert all(len(ln.get_xdata()) == 0 for ln in fig.axes[0].lines)
+    plt.close(fig)
+
+
 def _traces():
     from gtctlc.sim.trace import Trace
 
