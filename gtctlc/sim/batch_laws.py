@@ -22,6 +22,7 @@ calls it once before the first sample, and it resets every group's law once.
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
+from itertools import repeat
 from typing import NamedTuple
 
 import numpy as np
@@ -147,4 +148,6 @@ def _samples(reference: RefSample, members: Members) -> list[RefSample]:
     as they are, else the members' rows (views of a slice; a gathered copy otherwise)."""
     if reference.q.shape[1] != 1:
         reference = RefSample(*(a[:, members] for a in reference))
-    return [RefSample(*r) for r in zip(*reference, strict=True)]
+    # RefSample(q, v, a) made by tuple.__new__, without the named tuple's Python-level
+    # __new__: 6 instead of 15 ms for a 10 s run (~1 µs per sample of a single run)
+    return list(map(tuple.__new__, repeat(RefSample), zip(*reference, strict=True)))
