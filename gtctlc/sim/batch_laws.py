@@ -97,7 +97,6 @@ class BatchLaws:
         by_key: dict[Hashable, list[int]] = {}
         for b, c in enumerate(controllers):
             by_key.setdefault(law_key(c), []).append(b)
-        self.size = len(controllers)
         self.groups = [LawGroup(_members(idx), type(controllers[idx[0]]).stack(
             [controllers[b] for b in idx])) for idx in by_key.values()]
 
