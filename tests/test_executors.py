@@ -87,6 +87,36 @@ def test_ctrl_c_on_processes_cancels_pending_tasks():
     assert ex._pool is None  # shut down, the pending tasks cancelled
 
 
+def test_an_interrupt_leaves_the_pending_tasks_to_the_pools_own_shutdown(monkeypatch):
+    """CPython 3.11's pool, finding itself broken (its workers stopped), sets an exception
+    on every pending work item; one already cancelled raises InvalidStateError in the
+    pool's thread, a traceback on the console. So when the interrupt reaches the pool's
+    stop, none of its pending work items has been cancelled by hand."""
+    from gtctlc.study.executors import process
+
+    pending_states = []
+    stop = process.stop_pool
+
+    def spy(pool, timeout=5.0):
+        pending_states.extend(w.future.cancelled() for w in pool._pending_work_items.values())
+        stop(pool, timeout)
+
+    monkeypatch.setattr(process, "stop_pool", spy)
+    ex = ProcessExecutor(2)
+    seen = []
+
+    def on_result(i, r):
+        seen.append(i)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    try:
+        assert ex.run(_slow, range(40), on_result=on_result).interrupted
+    finally:
+        ex.close()
+    assert pending_states and not any(pending_states)
+
+
 @pytest.mark.parametrize("make, match", [
     (lambda: ProcessExecutor(0), r"workers = 0: expected an integer ≥ 1"),
     (lambda: make_executor(workers=-2), r"workers = -2"),

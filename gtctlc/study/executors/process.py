@@ -202,8 +202,11 @@ class ProcessExecutor(Executor):
                     self._restart()
                     suspects = sorted(set(suspects) | set(lost), reverse=True)
         except BaseException:  # KeyboardInterrupt (SIGINT/SIGTERM) or generator closed early
-            for fut in running:
-                fut.cancel()
+            # the pending tasks are cancelled by the pool's own shutdown (stop_pool), not
+            # here: a future cancelled here stays among the pool's pending work items, and
+            # if its manager thread finds the pool broken (the workers stopped) before it
+            # sees the shutdown, CPython 3.11 sets an exception on that cancelled future
+            # and prints the thread's InvalidStateError (test_faults' SIGTERM sweep, once)
             if self._pool is not None:  # the running tasks are stopped, not waited for
                 stop_pool(self._pool)
                 self._pool = None
