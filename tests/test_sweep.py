@@ -157,8 +157,9 @@ def test_the_table_does_not_depend_on_the_blocks():
 
 def test_a_block_runs_every_controller_as_one_batch_and_each_row_is_its_run_alone(
         monkeypatch):
-    """The six controllers on four plants (one with its own noise, one diverging) in one
-    block, one batch of 24 members: every row's metrics are those of its run alone."""
+    """The paper's seven controllers on four plants (one with its own noise, one
+    diverging) in one block, one batch of 28 members: every row's metrics are those of
+    its run alone."""
     from gtctlc.output.metrics import METRIC_KEYS
     from gtctlc.study import experiment
     from gtctlc.study.sweep import plant_noise, signal_noise_power
@@ -172,7 +173,7 @@ def test_a_block_runs_every_controller_as_one_batch_and_each_row_is_its_run_alon
         sizes.append(len(c)), batch(p, c, *a, **k))[1])
     res = run_sweep(CFG, plants=plants)
     exp = experiment_for(CFG)
-    assert sizes[-1] == 4 * len(exp.controller_names) == 24
+    assert sizes[-1] == 4 * len(exp.controller_names) == 28
     power = signal_noise_power(exp)
     rows = res.table.set_index(["plant", "controller", "joint"]).sort_index()
     for key, spec in enumerate(plants):
@@ -185,7 +186,8 @@ def test_a_block_runs_every_controller_as_one_batch_and_each_row_is_its_run_alon
                 assert key == 2 and set(got.status) == {"diverged"}
                 assert set(got.message) == {alone.message}
                 continue
-            assert set(got.status) == {"ok"}
+            if name != "SMC-sgn":  # the sign-switching reference's health is its own
+                assert set(got.status) == {"ok"}
             for j, m in enumerate(trace_metrics(alone)):
                 for k in METRIC_KEYS:  # the same bits, so the same numbers (NaN where NaN)
                     assert got[k].iloc[j] == m[k] or (math.isnan(got[k].iloc[j])
