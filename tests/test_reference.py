@@ -6,12 +6,15 @@ import numpy as np
 import pytest
 
 from gtctlc.errors import TrajectoryError
+from gtctlc.sim.periodic import FourierSeries, SumOfSines
 from gtctlc.sim.reference import Quintic, Sine, Step
 
 
 @pytest.mark.parametrize("ref", [
     Quintic([0.0, 1.0, -0.5], [1.0, 0.0, 0.5], duration=2.0, t0=0.5),
     Sine([0.1, 0.2], amplitude=[0.3, 0.1], frequency=[0.5, 2.0], phase=[0.0, 1.0]),
+    SumOfSines([0.1, 0.2], [[0.3, 0.1], 0.05], [0.5, [1.0, 2.0]], [0.0, [1.0, -0.5]]),
+    FourierSeries([0.1, 0.2], 0.3, [[0.2, -0.1], [0.1, -0.1]], [[0.05, 0.1], [0.0, 0.2]]),
 ])
 def test_derivatives_match_finite_differences(ref):
     t = np.linspace(0.6, 2.4, 50)

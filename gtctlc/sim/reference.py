@@ -16,7 +16,11 @@ import numpy as np
 from gtctlc.checks import joint_vector
 from gtctlc.errors import TrajectoryError
 
-__all__ = ["Quintic", "RefSample", "Reference", "Sine", "Step"]
+__all__ = ["POINT_TO_POINT", "Quintic", "RefSample", "Reference", "Sine", "Step"]
+
+#: The kinds (:meth:`Reference.describe`'s ``kind``) that go to one pose and stay there,
+#: whose runs the step-response metrics describe (:mod:`gtctlc.output.metrics`).
+POINT_TO_POINT = ("step", "quintic", "trapezoid")
 
 
 class RefSample(NamedTuple):
@@ -44,6 +48,9 @@ class Reference(ABC):
     #: The reference's base pose [rad], shape (n,): the step's and the quintic's start
     #: position, the sine's centre. Runs start here unless given another q0.
     start: np.ndarray
+    #: Whether it goes to one pose and stays (a step, a point-to-point move): then the
+    #: step-response metrics apply (:data:`POINT_TO_POINT` lists these kinds).
+    point_to_point: bool = False
 
     @property
     def n(self) -> int:
@@ -100,6 +107,8 @@ class Step(Reference):
         t0: Step time [s], ≥ 0.
     """
 
+    point_to_point = True
+
     def __init__(self, start, amplitude=1.0, t0: float = 0.0) -> None:
         self.start = _vector(start, "step start")
         self.amplitude = _vector(amplitude, "step amplitude", self.n)
@@ -139,6 +148,8 @@ class Quintic(Reference):
         duration: Transfer time [s], > 0.
         t0: Start time [s], ≥ 0.
     """
+
+    point_to_point = True
 
     def __init__(self, start, goal, duration: float, t0: float = 0.0) -> None:
         self.start = _vector(start, "quintic start")
