@@ -207,9 +207,9 @@ def test_a_joint_without_a_step_or_a_sine_reference_cannot_use_the_rules():
     data["reference"] = {"amplitude": [0.5, 0.0]}
     with pytest.raises(ConfigError, match=r"joint 'joint2' has no step"):
         build_experiment(parse_config(data))
-    data["reference"] = {"kind": "sine", "amplitude": 0.2}
+    data["reference"] = {"kind": "sines", "sines": [{"amplitude": 0.2, "frequency": 0.5}]}
     with pytest.raises(ConfigError, match=r"worked out for a step .* not reference.kind = "
-                                          r"'sine'"):
+                                          r"'sines'"):
         build_experiment(parse_config(data))
 
 

@@ -104,7 +104,8 @@ BAD_CONFIGS = [
     ("step leaves the joint limits", _mutate(("robot", "home"), [0.0, 0.0, 0.0]),
      r"reference on joint 'joint3' spans \[0, 1\] rad, outside the joint limits"),
     ("unknown reference kind", _mutate(("reference", "kind"), "ramp"),
-     r"reference.kind = 'ramp'; expected one of: quintic, sine, step"),
+     r"reference.kind = 'ramp'; expected one of: circle, fourier, quintic, sine, sines, "
+     r"step, trapezoid"),
     ("rule naming an unknown set", _mutate(("fuzzy",), {"tau": {
         "input": {"universe": [-1.0, 1.0], "evenly_spaced": ["N", "Z", "P"]},
         "output": {"universe": [-85.0, 85.0], "evenly_spaced": ["L", "Z", "R"]},

@@ -535,7 +535,7 @@ def test_a_suite_without_the_step_still_judges_the_disturbance():
 
 def test_a_sine_reference_gets_no_step_model_and_every_verdict_n_a():
     data = tomllib.loads(shipped_config("paper").read_text())
-    data["reference"] = {"kind": "sine", "amplitude": 0.2, "frequency": 0.5}
+    data["reference"] = {"kind": "sines", "sines": [{"amplitude": 0.2, "frequency": 0.5}]}
     data["simulation"]["duration"] = 0.3
     result = run_suite(parse_config(data, source=shipped_config("paper")),
                        controllers=["CTC", "GTCTLC"])

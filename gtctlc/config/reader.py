@@ -20,6 +20,7 @@ from typing import Union
 
 from gtctlc.checks import integer
 from gtctlc.config.health import HEALTH_FLAGS
+from gtctlc.config.references import REFERENCE_KINDS
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -64,6 +65,9 @@ def _coerce(value, tp, where: str):
         args = typing.get_args(tp)
         if value is None and type(None) in args:
             return None
+        others = [a for a in args if a is not type(None)]
+        if len(others) == 1:  # X or nothing: X's own message
+            return _coerce(value, others[0], where)
         for arg in args:
             if arg is type(None):
                 continue
@@ -152,11 +156,9 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
         )
     simulation = _read(SimulationSettings, data.get("simulation", {}), "simulation")
     reference = _read(ReferenceConfig, data.get("reference", {}), "reference")
-    kinds = ("step", "quintic", "sine")
-    if reference.kind not in kinds:
-        raise ConfigError(
-            f"reference.kind = {reference.kind!r}{did_you_mean(reference.kind, kinds)}"
-        )
+    if reference.kind not in REFERENCE_KINDS:
+        raise ConfigError(f"reference.kind = {reference.kind!r}"
+                          f"{did_you_mean(reference.kind, REFERENCE_KINDS)}")
     controllers = _read_controllers(data.get("controllers", {}))
     auto_gains = _read(GainRules, data.get("auto_gains", {}), "auto_gains")
     fuzzy = _coerce(data.get("fuzzy", {}), dict[str, dict], "fuzzy")

@@ -23,6 +23,7 @@ from typing import Any, Union
 
 from gtctlc.checks import integer
 from gtctlc.config.health import HealthConfig
+from gtctlc.config.references import ReferenceConfig
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.sim.settings import SimulationSettings
@@ -87,27 +88,6 @@ class RobotConfig:
     upper_limits: PerJoint | None = None
     known_nonphysical_inertias: list[str] = field(default_factory=list)
     allow_external_meshes: bool = False
-
-
-@dataclass(frozen=True)
-class ReferenceConfig:
-    """The desired trajectory, relative to the home pose.
-
-    Attributes:
-        kind: ``"step"``, ``"quintic"`` or ``"sine"``.
-        amplitude: Step size / quintic travel / sine amplitude [rad], per joint.
-        t0: Step or quintic start time [s].
-        duration: Quintic transfer time [s].
-        frequency: Sine frequency [Hz].
-        phase: Sine phase [rad].
-    """
-
-    kind: str = "step"
-    amplitude: PerJoint = 1.0
-    t0: float = 0.0
-    duration: float = 1.0
-    frequency: PerJoint = 0.5
-    phase: PerJoint = 0.0
 
 
 @dataclass(frozen=True)

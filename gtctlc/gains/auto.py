@@ -40,21 +40,22 @@ def needs_rules(cc: ControllerConfig) -> bool:
 
 
 def step_goal(reference: Reference, what: str) -> np.ndarray:
-    """The pose a step or quintic reference goes to [rad].
+    """The pose a step or point-to-point (quintic, trapezoid) reference goes to [rad].
 
     Raises:
         ConfigError: another reference kind (the rules are a step's).
     """
     from gtctlc.sim.reference import Quintic, Step
+    from gtctlc.sim.trapezoid import Trapezoid
 
     if isinstance(reference, Step):
         return reference.start + reference.amplitude
-    if isinstance(reference, Quintic):
+    if isinstance(reference, Quintic | Trapezoid):
         return reference.goal.copy()
     raise ConfigError(
-        f"{what}: the automatic gains are worked out for a step (or quintic) reference, "
-        f"not reference.kind = {type(reference).__name__.lower()!r}; give every gain of "
-        "these controllers explicitly")
+        f"{what}: the automatic gains are worked out for a step (or a quintic or "
+        f"trapezoid) reference, not reference.kind = {reference.describe()['kind']!r}; give "
+        "every gain of these controllers explicitly")
 
 
 def check_torque_room(cfg: Config, robot: Robot, home: np.ndarray,

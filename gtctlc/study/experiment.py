@@ -36,7 +36,7 @@ from gtctlc.robot.physical import check_mass_matrix
 from gtctlc.sim.disturbance import band_limited_white_noise
 from gtctlc.sim.engine import simulate_batch
 from gtctlc.sim.plant import BatchPlant
-from gtctlc.sim.reference import Quintic, Reference, Sine, Step
+from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
 from gtctlc.study.warning_log import recorded
@@ -215,17 +215,11 @@ def _home(cfg: Config, robot: Robot) -> np.ndarray:
 
 
 def build_reference(cfg: Config, robot: Robot, home: np.ndarray) -> Reference:
-    """The config's reference, from the home pose, checked against the joint limits."""
-    r = cfg.reference
-    if r.kind == "step":
-        ref: Reference = Step(home, r.amplitude, r.t0)
-    elif r.kind == "quintic":
-        amp = robot.check_vector(r.amplitude, "reference.amplitude")
-        ref = Quintic(home, home + amp, r.duration, r.t0)
-    else:
-        ref = Sine(home, r.amplitude, r.frequency, r.phase)
-    ref.check_limits(robot.lower_limits, robot.upper_limits, robot.joint_names)
-    return ref
+    """The config's reference, from the home pose, checked on the arm
+    (:func:`gtctlc.study.references.reference_from_config`)."""
+    from gtctlc.study.references import reference_from_config
+
+    return reference_from_config(cfg.reference, robot, home, cfg.simulation)
 
 
 def _fuzzy_systems(cfg: Config):
