@@ -346,3 +346,78 @@ def test_transient_chattering_by_a_plain_loop_on_real_runs(real_runs):
     for a, b in zip(fsmc, sgn, strict=True):
         assert b["transient_torque_d2_rms"] > 200.0 > 300 * a["transient_torque_d2_rms"]
         assert b["torque_d2_rms"] > 200.0 > 1e4 * a["torque_d2_rms"]
+
+
+# ---------------------------------------------------------------------- tracking metrics
+def test_ise_and_max_error_closed_forms():
+    """e = e^(−t) on [0, 2]: ISE = ∫e² = (1 − e^(−4))/2, max |e| = 1 (at t = 0)."""
+    t = np.linspace(0.0, 2.0, 20001)
+    m = joint_metrics(t, 1 - np.exp(-t), np.ones_like(t), np.zeros_like(t))
+    assert m["ise"] == pytest.approx((1 - math.exp(-4)) / 2, rel=1e-7)
+    assert m["max_abs_error_rad"] == 1.0
+    down = joint_metrics(t, np.sin(3 * t), np.zeros_like(t), np.zeros_like(t))
+    assert down["max_abs_error_rad"] == pytest.approx(1.0, abs=1e-7)  # |sin| peaks at π/6
+
+
+@pytest.fixture(scope="module")
+def tracking_trace(puma):
+    """CTC on the exact PUMA tracking a sum of sines from rest at home for 0.5 s."""
+    from gtctlc.controllers.ctc import CTC
+    from gtctlc.sim.engine import simulate
+    from gtctlc.sim.periodic import SumOfSines
+    from gtctlc.sim.settings import SimulationSettings
+
+    from conftest import PUMA_HOME
+
+    ref = SumOfSines(PUMA_HOME, [[0.2, 0.1, 0.2], 0.05], [0.5, 2.0])
+    ctc = CTC(puma, kp=[20.0, 30.0, 40.0], kv=[6.0, 8.0, 10.0])
+    return simulate(puma, ctc, ref, SimulationSettings(duration=0.5, control_dt=1e-3),
+                    q0=PUMA_HOME + [0.01, -0.02, 0.0])  # off the reference: e ≠ 0
+
+
+def test_tracking_metrics_against_plain_loops_on_a_real_trace(tracking_trace):
+    """ISE, IAE, ITAE (trapezoids by hand), RMS, max |e| and effort, sample by sample; the
+    step metrics are NaN on every joint of a sum of sines, and the record names it."""
+    tr = tracking_trace
+    assert tr.settings["reference"]["kind"] == "sines"
+    records = metrics_table([tr])
+    for j, rec in enumerate(records):
+        e, tau, t = tr.q_d[:, j] - tr.q[:, j], tr.tau[:, j], tr.t
+        ise = iae = itae = effort = 0.0
+        for k in range(t.size - 1):
+            h = t[k + 1] - t[k]
+            ise += 0.5 * (e[k] ** 2 + e[k + 1] ** 2) * h
+            iae += 0.5 * (abs(e[k]) + abs(e[k + 1])) * h
+            itae += 0.5 * ((t[k] - t[0]) * abs(e[k]) + (t[k + 1] - t[0]) * abs(e[k + 1])) * h
+            effort += 0.5 * (tau[k] ** 2 + tau[k + 1] ** 2) * h
+        rms = math.sqrt(sum(x * x for x in e) / e.size)
+        assert rec["reference"] == "sines"
+        assert rec["ise"] == pytest.approx(ise, rel=1e-12)
+        assert rec["iae"] == pytest.approx(iae, rel=1e-12)
+        assert rec["itae"] == pytest.approx(itae, rel=1e-12)
+        assert rec["effort"] == pytest.approx(effort, rel=1e-12)
+        assert rec["rms_error_rad"] == pytest.approx(rms, rel=1e-12)
+        assert rec["max_abs_error_rad"] == max(abs(x) for x in e)
+        for key in ("overshoot_pct", "overshoot_vs_reference_pct", "rise_time_s",
+                    "settling_time_s"):
+            assert math.isnan(rec[key]), key
+    assert max(r["max_abs_error_rad"] for r in records) >= 0.02  # it did start off
+
+
+def test_step_metrics_stay_for_a_point_to_point_move_and_an_unlabelled_trace():
+    """A trapezoid ends at rest on its goal: the step metrics describe it. A trace that
+    does not say its reference (an old .npz) is read as a step."""
+    t = np.linspace(0.0, 3.0, 3001)
+    q_d = np.clip(t, 0.0, 1.0)
+    arr = np.column_stack([q_d, q_d])
+    q = arr * 0.98
+    base = dict(t=t, q=q, v=arr * 0, q_d=arr, v_d=arr * 0, tau_cmd=arr * 0, tau=arr * 0,
+                tau_dist=arr * 0, saturated=arr.astype(bool), controller="X",
+                scenario="step", joint_names=["a", "b"])
+    for settings, kind in (({"reference": {"kind": "trapezoid"}}, "trapezoid"), ({}, "step")):
+        rec = metrics_table([Trace(**base, settings=settings)])[0]
+        assert rec["reference"] == kind
+        assert rec["steady_state_error_rad"] == pytest.approx(0.02, rel=1e-9)
+        assert rec["rise_time_s"] == pytest.approx(0.8, abs=2e-3)
+    rec = metrics_table([Trace(**base, settings={"reference": {"kind": "circle"}})])[0]
+    assert math.isnan(rec["rise_time_s"]) and rec["max_abs_error_rad"] == pytest.approx(0.02)

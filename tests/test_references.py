@@ -152,3 +152,26 @@ def test_a_bad_reference_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
     assert "reference (sine) starts moving: q̇_d(0) = 0.6283 rad/s on joint 'joint1'" in err
+
+
+def test_a_tracking_suite_reports_tracking_metrics_and_no_step_metrics():
+    """The paper's gains on a sum of sines for 0.5 s: every record names the reference and
+    has no step metrics; the console summary's columns are the tracking metrics, each
+    cell the worst joint of the records."""
+    from gtctlc.output.summary import scenario_summary, summary_text
+    from gtctlc.study.suite import run_suite
+
+    cfg = _config(TABLES["sines"]).with_duration(0.5)
+    result = run_suite(cfg, scenarios=["step"], controllers=["CTC", "GTCTLC"], workers=1)
+    records = result.records
+    assert {r["reference"] for r in records} == {"sines"} and len(records) == 6
+    for r in records:
+        assert math.isnan(r["overshoot_pct"]) and math.isnan(r["settling_time_s"])
+        assert r["ise"] > 0 and r["max_abs_error_rad"] > 0 and r["status"] in ("ok", "flagged")
+    rows = {r["controller"]: r for r in scenario_summary(records, "step")}
+    for name in ("CTC", "GTCTLC"):
+        mine = [r for r in records if r["controller"] == name]
+        for key in ("ise", "itae", "max_abs_error_rad"):
+            assert rows[name][key] == max(r[key] for r in mine)
+    head = summary_text(records, "step").splitlines()[0].split()
+    assert head[:3] == ["controller", "ISE", "IAE"] and "overshoot" not in head

@@ -41,7 +41,9 @@ UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_time_s":
          "transient_torque_tv_per_s": "N·m/s", "transient_torque_d2_rms": "N·m",  # Δ²τ
          "torque_d2_rms": "N·m", "dist_rms_rad": "rad", "dist_peak_rad": "rad",
          "post_transient_rms_rad": "rad", "delta_overshoot_pct": "points",
-         "delta_steady_state_error_rad": "rad", "delta_rms_error_rad": "rad"}
+         "delta_steady_state_error_rad": "rad", "delta_rms_error_rad": "rad",
+         "ise": "rad²·s",  # ∫ e² dt
+         "max_abs_error_rad": "rad"}
 #: The summary's headings per scenario: what each scenario is about (no step metrics
 #: for the noise-driven runs), effort in every one.
 HEADINGS = {

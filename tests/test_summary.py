@@ -12,6 +12,8 @@ from gtctlc.output.summary import (
     RESOLUTION,
     SCENARIO_KEYS,
     SUMMARY_KEYS,
+    TRACKING_KEYS,
+    is_tracking,
     scenario_summary,
     summary_cell,
     summary_columns,
@@ -142,3 +144,54 @@ def test_table_tints_rows_by_status_and_scrolls_when_asked():
                  scroll=True, row_class="status")
     assert html.startswith("<div class='scroll'><table>") and "<th class='num'>RMS [rad]" in html
     assert "<tr class='diverged'>" in html and "<td class='text'>CTC</td>" in html
+
+
+def _tracking_records(kind: str = "circle"):
+    """Two controllers on three joints tracking a reference that is not a step: no step
+    metrics (NaN), the tracking metrics with a known worst joint each."""
+    rows = []
+    for controller, scale in (("CTC", 1.0), ("GTCTLC", 3.0)):
+        for j, joint in enumerate(("j1", "j2", "j3")):
+            rows.append({"scenario": "step", "controller": controller, "joint": joint,
+                         "reference": kind, "overshoot_pct": math.nan,
+                         "rise_time_s": math.nan, "settling_time_s": math.nan,
+                         "ise": [1e-4, 4e-4, 2e-4][j] * scale,
+                         "iae": [0.01, 0.02, 0.03][j] * scale,
+                         "itae": [0.05, 0.01, 0.02][j] * scale,
+                         "rms_error_rad": [0.003, 0.006, 0.004][j] * scale,
+                         "max_abs_error_rad": [0.02, 0.01, 0.03][j] * scale,
+                         "effort": [10.0, 900.0, 40.0][j] * scale,
+                         "chattering": [0.1, 0.0, 0.2][j], "status": "ok", "flags": []})
+    return rows
+
+
+def test_a_tracking_run_is_summarised_by_its_tracking_metrics():
+    """No overshoot, rise or settling column (they are NaN); each tracking cell is the
+    worst joint, as by hand from the records above."""
+    records = _tracking_records()
+    assert is_tracking(records, "step") and not is_tracking(_records(), "step")
+    assert not is_tracking(records, "disturbance")  # no such runs
+    keys = [c.key for c in summary_columns("step", tracking=True)][1:-1]
+    assert keys == list(TRACKING_KEYS["step"]) == ["ise", "iae", "itae", "rms_error_rad",
+                                                    "max_abs_error_rad", "effort",
+                                                    "chattering"]
+    ctc, gt = scenario_summary(records, "step")
+    assert set(ctc) >= set(keys) and "overshoot_pct" not in ctc
+    assert (ctc["ise"], ctc["ise_joint"]) == (4e-4, "j2")
+    assert (ctc["iae"], ctc["iae_joint"]) == (0.03, "j3")
+    assert (ctc["itae"], ctc["itae_joint"]) == (0.05, "j1")
+    assert (gt["max_abs_error_rad"], gt["max_abs_error_rad_joint"]) == (
+        pytest.approx(0.09), "j3")
+    assert gt["effort"] == pytest.approx(2700.0) and gt["effort_joint"] == "j2"
+    text = summary_text(records, "step")
+    assert text.splitlines()[0].split()[:6] == ["controller", "ISE", "IAE", "ITAE", "RMS",
+                                                "max"]
+    assert "overshoot" not in text and "0.0004 (j2)" in text
+    html = summary_html(records, "step")
+    assert "max |e|" in html and "overshoot" not in html
+    for kind in ("trapezoid", "quintic", "step"):  # a move to a goal keeps the step's
+        assert not is_tracking(_tracking_records(kind), "step")
+    model = [c.key for c in summary_columns("model_error", tracking=True)][1:-1]
+    assert "delta_overshoot_pct" not in model and "delta_rms_error_rad" in model
+    every = {k for ks in TRACKING_KEYS.values() for k in ks}
+    assert every <= set(RESOLUTION) and every <= set(METRIC_KEYS) | set(PAIRED_KEYS)

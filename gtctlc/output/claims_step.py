@@ -163,7 +163,9 @@ def _rise_set(c: Claim, runs: list[Run], wanted: list[str], ctx: Context) -> lis
     present = [r.name for r in runs]
     if len(runs) < 2:
         return missing(c, "pair of " + "/".join(wanted))
-    rise = np.array([r.get("rise_time_s") for r in runs])
+    rise = np.array([r.get("rise_time_s") for r in runs], dtype=float)
+    if not np.any(np.isfinite(rise)):  # no rise at all (a reference that is not a step)
+        return [row(c, ", ".join(present), "n/a", None, "no rise time: nothing rose")]
     median = np.nanmedian(rise, axis=0)
     dev = rise / median - 1.0
     worst = np.unravel_index(np.nanargmax(np.abs(dev)), dev.shape)

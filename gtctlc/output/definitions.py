@@ -28,6 +28,8 @@ METRIC_DEFINITIONS = {
     "rms_error_rad": ("RMS", "root mean square of e over the run"),
     "iae": ("IAE", "∫|e| dt over the run"),
     "itae": ("ITAE", "∫ t·|e| dt over the run"),
+    "ise": ("ISE", "∫ e² dt over the run"),
+    "max_abs_error_rad": ("max |e|", "the largest |e| over the run"),
     "peak_torque_nm": ("peak τ", "max |τ| of the applied (saturated) torque"),
     "effort": ("effort", "∫ τ² dt over the run"),
     "chattering": ("chattering",

@@ -17,7 +17,9 @@ mean of q over the last 5 % of the samples), T the run length [s] and τ the app
 * ``steady_state_error_rad`` [rad]: the mean of e over the last 5 % of the samples
   (= r − y_f for a constant final reference).
 * ``rms_error_rad`` [rad]: √(mean e²) over the run.
-* ``iae`` [rad·s]: ∫|e| dt; ``itae`` [rad·s²]: ∫ t|e| dt (trapezoidal rule).
+* ``iae`` [rad·s]: ∫|e| dt; ``itae`` [rad·s²]: ∫ t|e| dt; ``ise`` [rad²·s]: ∫ e² dt
+  (trapezoidal rule); ``max_abs_error_rad`` [rad]: max |e|. With the RMS error and the
+  effort, the tracking metrics of a reference that is not a step.
 * ``peak_torque_nm`` [N·m]: max |τ|.
 * ``effort`` [N²·m²·s]: ∫ τ² dt.
 * ``chattering`` [N·m]: RMS of the control-step torque increment Δτ_k = τ_{k+1} − τ_k
@@ -38,7 +40,10 @@ mean of q over the last 5 % of the samples), T the run length [s] and τ the app
   (NaN where the URDF gives none).
 
 Overshoot, rise and settling time are NaN for a joint with no step (r = y₀) or no net
-motion (y_f = y₀).
+motion (y_f = y₀), and on every joint of a run whose reference is not a step or a
+point-to-point move (:data:`gtctlc.sim.reference.POINT_TO_POINT`: a sum of sines, a
+Fourier series, a circle; the trace's ``settings["reference"]["kind"]``, also each
+record's ``reference``), which never settles on a final value.
 """
 
 from __future__ import annotations
@@ -59,6 +64,7 @@ from gtctlc.output.stepinfo import (
     step_overshoot,
     tail_start,
 )
+from gtctlc.sim.reference import POINT_TO_POINT
 from gtctlc.sim.trace import Trace
 
 __all__ = [
@@ -93,6 +99,8 @@ METRIC_KEYS = (
     "transient_torque_tv_per_s",
     "transient_torque_d2_rms",
     "torque_d2_rms",
+    "ise",
+    "max_abs_error_rad",
 )
 #: Metrics of a run against its undisturbed twin (:mod:`gtctlc.output.pairs`): only on
 #: the records of the scenarios they are defined for, in table order after METRIC_KEYS.
@@ -113,7 +121,8 @@ METRIC_UNITS = {"overshoot_pct": "%", "overshoot_vs_reference_pct": "%", "rise_t
                 "peak_torque_nm": "N·m", "effort": "N²·m²·s", "chattering": "N·m",
                 "torque_tv_per_s": "N·m/s", "saturation_pct": "%", "velocity_limit_pct": "%",
                 "transient_torque_tv_per_s": "N·m/s", "transient_torque_d2_rms": "N·m",
-                "torque_d2_rms": "N·m", "dist_rms_rad": "rad", "dist_peak_rad": "rad",
+                "torque_d2_rms": "N·m", "ise": "rad²·s", "max_abs_error_rad": "rad",
+                "dist_rms_rad": "rad", "dist_peak_rad": "rad",
                 "post_transient_rms_rad": "rad", "delta_overshoot_pct": "points",
                 "delta_steady_state_error_rad": "rad", "delta_rms_error_rad": "rad"}
 
@@ -154,12 +163,15 @@ def _roughness(t: np.ndarray, tau: np.ndarray, k0: int) -> dict[str, float]:
             "torque_d2_rms": _second_difference_rms(tau[k0:])}
 
 
+#: The step-response metrics (NaN without a step).
+_STEP_KEYS = ("overshoot_pct", "overshoot_vs_reference_pct", "rise_time_s", "settling_time_s")
+
+
 def _step_metrics(t: np.ndarray, q: np.ndarray, r: float) -> dict[str, float]:
     """Overshoot (vs y_f and vs r), rise and settling time; NaN without a step."""
     y0 = float(q[0])
     if r == y0:
-        return dict.fromkeys(("overshoot_pct", "overshoot_vs_reference_pct", "rise_time_s",
-                              "settling_time_s"), math.nan)
+        return dict.fromkeys(_STEP_KEYS, math.nan)
     y_f = settled_value(q)
     return {"overshoot_pct": step_overshoot(q, y0, y_f),
             "overshoot_vs_reference_pct": step_overshoot(q, y0, r),
@@ -169,7 +181,8 @@ def _step_metrics(t: np.ndarray, q: np.ndarray, r: float) -> dict[str, float]:
 
 def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray,
                   saturated: np.ndarray | None = None, v: np.ndarray | None = None,
-                  velocity_limit: float | None = None) -> dict[str, float]:
+                  velocity_limit: float | None = None, step: bool = True
+                  ) -> dict[str, float]:
     """Every metric of one joint.
 
     Args:
@@ -180,15 +193,18 @@ def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray
         saturated: Whether the torque was clipped, (N+1,) bool.
         v: Velocity (N+1,) [rad/s], for ``velocity_limit_pct``.
         velocity_limit: The joint's speed limit [rad/s] (None, 0 or inf: none).
+        step: The reference is a step or point-to-point move; False: the step metrics
+            are NaN.
     """
     if t.size == 0:  # a run that diverged at its first sample
         return dict.fromkeys(METRIC_KEYS, math.nan)
     e = q_d - q
-    step = _step_metrics(t, q, float(q_d[-1]))
-    k0 = post_transient_start(t, step["settling_time_s"])
+    steps = (_step_metrics(t, q, float(q_d[-1])) if step
+             else dict.fromkeys(_STEP_KEYS, math.nan))
+    k0 = post_transient_start(t, steps["settling_time_s"])
     chattering, tv = _increments(t, tau, k0)
     return {
-        **step,
+        **steps,
         "steady_state_error_rad": float(np.mean(e[tail_start(e.size):])),
         "rms_error_rad": float(np.sqrt(np.mean(e**2))),
         "iae": _trapezoid(np.abs(e), t),
@@ -201,6 +217,8 @@ def joint_metrics(t: np.ndarray, q: np.ndarray, q_d: np.ndarray, tau: np.ndarray
                            if saturated is not None and saturated.size else 0.0),
         "velocity_limit_pct": _over_limit_pct(v, velocity_limit),
         **_roughness(t, tau, k0),
+        "ise": _trapezoid(e**2, t),
+        "max_abs_error_rad": float(np.max(np.abs(e))),
     }
 
 
@@ -212,14 +230,17 @@ def _over_limit_pct(v: np.ndarray | None, limit: float | None) -> float:
 
 
 def trace_metrics(trace: Trace) -> list[dict]:
-    """One record per joint: scenario, controller, joint, then :data:`METRIC_KEYS`."""
+    """One record per joint: scenario, controller, joint, the reference's kind
+    (``reference``; ``"step"`` for a trace that does not say), then :data:`METRIC_KEYS`."""
     records = []
     limits = trace.settings.get("velocity_limits") or [None] * trace.n
+    kind = (trace.settings.get("reference") or {}).get("kind", "step")
     for i, joint in enumerate(trace.joint_names):
         m = joint_metrics(trace.t, trace.q[:, i], trace.q_d[:, i], trace.tau[:, i],
-                          trace.saturated[:, i], trace.v[:, i], limits[i])
+                          trace.saturated[:, i], trace.v[:, i], limits[i],
+                          step=kind in POINT_TO_POINT)
         records.append({"scenario": trace.scenario, "controller": trace.controller,
-                        "joint": joint, **m})
+                        "joint": joint, "reference": kind, **m})
     return records
 
 

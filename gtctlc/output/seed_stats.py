@@ -31,7 +31,8 @@ __all__ = ["AGGREGATES", "configured_records", "interval_bounds", "seed_count",
 #: The ``seed`` labels of the aggregate rows.
 AGGREGATES = ("mean", "ci95_low", "ci95_high")
 #: The record keys that are not metrics.
-_NOT_METRICS = ("scenario", "controller", "joint", "status", "flags", "expected_flags", "seed")
+_NOT_METRICS = ("scenario", "controller", "joint", "reference", "status", "flags",
+                "expected_flags", "seed")
 _WORST_STATUS = ("diverged", "flagged", "ok")
 
 
@@ -59,7 +60,7 @@ def _aggregate(rows: list[dict]) -> list[dict]:
     flags = list(dict.fromkeys(f for r in rows for f in (r.get("flags") or [])))
     metrics = [k for k in first if k not in _NOT_METRICS]
     stats = {k: t_interval([r.get(k, math.nan) for r in rows]) for k in metrics}
-    ids = {k: first[k] for k in ("scenario", "controller", "joint")}
+    ids = {k: first[k] for k in ("scenario", "controller", "joint", "reference") if k in first}
     expected = {"expected_flags": first["expected_flags"]} if "expected_flags" in first else {}
     return [{**ids, **{k: stats[k][i] for k in metrics}, "status": status, "flags": flags,
              **expected, "seed": label} for i, label in enumerate(AGGREGATES)]

@@ -12,6 +12,11 @@ columns that measure what it is about (:data:`SCENARIO_KEYS`):
 * ``model_error``: the degradation against the nominal run (Δ overshoot, Δ e_ss, Δ RMS)
   and effort.
 
+A scenario whose reference is not a step or a point-to-point move (the records'
+``reference``, :data:`gtctlc.sim.reference.POINT_TO_POINT`) has no step metrics: its
+columns are the tracking metrics (:data:`TRACKING_KEYS`: ISE, IAE, ITAE, RMS and max |e|,
+effort, and chattering; under model error Δ RMS beside them).
+
 Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
 place a cell is formatted; with ``seeds = N`` > 1 a seeded scenario's cell is the mean
@@ -29,9 +34,9 @@ from collections.abc import Callable, Sequence
 
 from gtctlc.output.html import Column, number, table
 
-__all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "joint_labels",
-           "scenario_summary", "summary_cell", "summary_columns", "summary_html",
-           "summary_keys", "summary_text"]
+__all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "TRACKING_KEYS", "is_tracking",
+           "joint_labels", "scenario_summary", "summary_cell", "summary_columns",
+           "summary_html", "summary_keys", "summary_text"]
 
 #: The metrics of each scenario's summary, in column order (any other scenario: the
 #: step's).
@@ -42,6 +47,15 @@ SCENARIO_KEYS = {
                     "chattering"),
     "model_error": ("delta_overshoot_pct", "delta_steady_state_error_rad",
                     "delta_rms_error_rad", "effort"),
+}
+#: The metrics of each scenario's summary for a tracking reference (any other scenario:
+#: the step's); the disturbance's are differences to the undisturbed twin, as for a step.
+TRACKING_KEYS = {
+    "step": ("ise", "iae", "itae", "rms_error_rad", "max_abs_error_rad", "effort",
+             "chattering"),
+    "disturbance": SCENARIO_KEYS["disturbance"],
+    "model_error": ("delta_rms_error_rad", "rms_error_rad", "max_abs_error_rad", "ise",
+                    "effort"),
 }
 #: The step summary's metrics (what the other scenarios fall back to).
 SUMMARY_KEYS = SCENARIO_KEYS["step"]
@@ -58,27 +72,40 @@ RESOLUTION = {
     "torque_d2_rms": 1e-6, "dist_rms_rad": 1e-9, "dist_peak_rad": 1e-9,
     "post_transient_rms_rad": 1e-9, "delta_overshoot_pct": 1e-3,
     "delta_steady_state_error_rad": 1e-9, "delta_rms_error_rad": 1e-9,
+    "ise": 1e-15, "max_abs_error_rad": 1e-9,
 }
 _SHORT = {"overshoot_pct": "overshoot", "rise_time_s": "rise", "settling_time_s": "settling",
           "steady_state_error_rad": "e_ss", "rms_error_rad": "RMS", "effort": "effort",
           "chattering": "chattering", "transient_torque_d2_rms": "transient Δ²τ",
           "dist_rms_rad": "dist RMS", "dist_peak_rad": "dist peak",
           "post_transient_rms_rad": "RMS after settling", "delta_overshoot_pct": "Δ overshoot",
-          "delta_steady_state_error_rad": "Δ e_ss", "delta_rms_error_rad": "Δ RMS"}
+          "delta_steady_state_error_rad": "Δ e_ss", "delta_rms_error_rad": "Δ RMS",
+          "ise": "ISE", "iae": "IAE", "itae": "ITAE", "max_abs_error_rad": "max |e|"}
 
 
-def summary_keys(scenario: str) -> tuple[str, ...]:
-    """The metrics of a scenario's summary (:data:`SCENARIO_KEYS`)."""
-    return SCENARIO_KEYS.get(scenario, SUMMARY_KEYS)
+def summary_keys(scenario: str, tracking: bool = False) -> tuple[str, ...]:
+    """The metrics of a scenario's summary (:data:`SCENARIO_KEYS`; with ``tracking``,
+    a reference that is not a step: :data:`TRACKING_KEYS`)."""
+    table = TRACKING_KEYS if tracking else SCENARIO_KEYS
+    return table.get(scenario, table["step"])
 
 
-def summary_columns(scenario: str = "step") -> list[Column]:
+def is_tracking(records: Sequence[dict], scenario: str) -> bool:
+    """Whether a scenario's runs follow a reference that is not a step or a
+    point-to-point move (the records' ``reference``; none: a step)."""
+    from gtctlc.sim.reference import POINT_TO_POINT
+
+    return any(r.get("reference", "step") not in POINT_TO_POINT for r in records
+               if r["scenario"] == scenario)
+
+
+def summary_columns(scenario: str = "step", tracking: bool = False) -> list[Column]:
     """A scenario's summary columns: key, heading, unit and resolution."""
     from gtctlc.output.metrics import METRIC_UNITS
 
     return [Column("controller"),
             *[Column(k, _SHORT[k], METRIC_UNITS.get(k, ""), RESOLUTION[k])
-              for k in summary_keys(scenario)],
+              for k in summary_keys(scenario, tracking)],
             Column("health")]
 
 
@@ -108,9 +135,10 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         if r["scenario"] == scenario:
             by_controller.setdefault(r["controller"], []).append(r)
     bounds = interval_bounds(records, scenario)
+    keys = summary_keys(scenario, is_tracking(records, scenario))
     for controller, recs in by_controller.items():
         row: dict = {"controller": controller}
-        for key in summary_keys(scenario):
+        for key in keys:
             row[key], row[f"{key}_joint"] = _worst(
                 [(r.get(key, math.nan), r["joint"]) for r in recs], signed=key in _SIGNED)
             if (controller, row[f"{key}_joint"]) in bounds:
@@ -165,7 +193,7 @@ def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True)
 
     from gtctlc.output.health import EXPECTED_LEGEND, EXPECTED_MARK
 
-    cols = summary_columns(scenario)
+    cols = summary_columns(scenario, is_tracking(records, scenario))
     summary = scenario_summary(records, scenario)
     rows = [{**{c.key: summary_cell(r, c) for c in cols}, "status": r["status"]}
             for r in summary]
@@ -182,7 +210,8 @@ def summary_text(records: Sequence[dict], scenario: str, width: int = 100) -> st
     ``flagged*`` where every flag is expected (the flags: the run health line,
     :func:`gtctlc.output.health.health_line`). Columns that do not fit in ``width``
     characters go to a further block, which repeats the controller column."""
-    cols = [*summary_columns(scenario)[:-1], Column("status_mark", "health")]
+    cols = [*summary_columns(scenario, is_tracking(records, scenario))[:-1],
+            Column("status_mark", "health")]
     label = joint_labels([r for r in records if r["scenario"] == scenario])
     rows = scenario_summary(records, scenario)
     cells = [[c.header or c.key for c in cols], [c.unit for c in cols]] + [
