@@ -140,3 +140,21 @@ def test_a_scalar_start_is_a_one_joint_reference(build):
     for part in sample:
         assert part.shape == (5, 1)
     assert sample.q[0, 0] == 0.25  # every reference starts at its start pose at t = 0
+
+
+def test_quintic_against_its_closed_form_peaks():
+    """D = 0.8 rad over T = 2 s: q̇ peaks at mid-move at 15/8·D/T; q̈ at s = ½ ∓ √3/6 at
+    ±10/√3·D/T²; q(s) = D·(10s³ − 15s⁴ + 6s⁵) at s = 0.3 by hand."""
+    D, T, t0 = 0.8, 2.0, 0.5
+    ref = Quintic([0.1], [0.1 + D], duration=T, t0=t0)
+    assert ref.sample(t0 + T / 2).v[0] == pytest.approx(15 / 8 * D / T, rel=1e-12)
+    s = 0.5 - np.sqrt(3) / 6
+    assert ref.sample(t0 + s * T).a[0] == pytest.approx(10 / np.sqrt(3) * D / T**2, rel=1e-12)
+    assert ref.sample(t0 + (1 - s) * T).a[0] == pytest.approx(-10 / np.sqrt(3) * D / T**2,
+                                                              rel=1e-12)
+    assert ref.sample(t0 + 0.3 * T).q[0] == pytest.approx(
+        0.1 + D * (10 * 0.3**3 - 15 * 0.3**4 + 6 * 0.3**5), rel=1e-14)
+    t = np.linspace(0.0, 3.0, 30001)
+    _, v, a = ref.evaluate(t)
+    assert np.max(np.abs(v)) == pytest.approx(15 / 8 * D / T, rel=1e-8)
+    assert np.max(np.abs(a)) == pytest.approx(10 / np.sqrt(3) * D / T**2, rel=1e-6)

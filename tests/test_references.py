@@ -92,9 +92,7 @@ def test_defaults_of_the_kind_are_filled_and_shown_and_round_trip():
         cfg = _config(table)
         shown = tomllib.loads(cfg.to_toml())["reference"]
         assert set(table) <= set(shown)
-        others = {k for kind, keys in _kind_keys().items() if kind != table["kind"]
-                  for k in keys} - _shared()
-        assert not others & set(shown), others & set(shown)
+        assert set(shown) <= {"kind", "velocity_limit_factor", *_kind_keys()[table["kind"]]}
         again = parse_config(tomllib.loads(cfg.to_toml()), source=shipped_config("paper"))
         assert again.reference == cfg.reference
 
@@ -104,10 +102,6 @@ def _kind_keys():
 
     return KIND_KEYS
 
-
-def _shared() -> set[str]:
-    return {"kind", "amplitude", "t0", "duration", "frequency", "phase",
-            "velocity_limit_factor"}
 
 
 @pytest.mark.parametrize("table, match", [
@@ -175,3 +169,37 @@ def test_a_tracking_suite_reports_tracking_metrics_and_no_step_metrics():
             assert rows[name][key] == max(r[key] for r in mine)
     head = summary_text(records, "step").splitlines()[0].split()
     assert head[:3] == ["controller", "ISE", "IAE"] and "overshoot" not in head
+
+
+def test_the_readmes_references_build_on_the_puma(puma):
+    """README's "References beyond a step": each TOML block is a [reference] the PUMA
+    follows from HOME, of the kind it says, at rest at home."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = readme.split("## References beyond a step")[1].split("\n## ")[0]
+    blocks = [b.split("```")[0] for b in section.split("```toml\n")[1:]]
+    assert [tomllib.loads(b)["reference"]["kind"] for b in blocks] == [
+        "trapezoid", "sines", "fourier", "circle"]
+    for block in blocks:
+        table = tomllib.loads(block)["reference"]
+        ref = _build(table, puma)
+        assert ref.describe()["kind"] == table["kind"]
+        q, v, _ = ref.sample(0.0)
+        np.testing.assert_allclose(q, HOME, atol=1e-12)
+        np.testing.assert_allclose(v, 0.0, atol=1e-12)
+
+
+def test_config_show_prints_the_kinds_keys_resolved(tmp_path, capsys):
+    data = copy.deepcopy(PAPER)
+    data["robot"]["home"] = HOME.tolist()
+    data["reference"] = {k: v for k, v in TABLES["circle"].items() if k != "ramp"}
+    path = tmp_path / "circle.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["config", "show", str(path)]) == 0
+    shown = tomllib.loads(capsys.readouterr().out)["reference"]
+    assert shown == {"kind": "circle", "frame": "wrist_centre",
+                     "centre": [-0.0982, 0.0188, 0.0], "normal": [0.0, 0.0, 1.0],
+                     "period": 2.0, "ramp": 2.0, "velocity_limit_factor": 1.0}
+    step = tomllib.loads(parse_config(PAPER).to_toml())["reference"]
+    assert step == {"kind": "step", "amplitude": 1.0, "t0": 0.0, "velocity_limit_factor": 1.0}

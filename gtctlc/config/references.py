@@ -150,6 +150,13 @@ class ReferenceConfig:
         if self.kind == "fourier" and self.b is None:
             object.__setattr__(self, "b", [[0.0] * len(row) for row in self.a or []])
 
+    def table(self) -> dict:
+        """The table as a config writes it: ``kind``, the kind's own keys
+        (:data:`KIND_KEYS`, resolved; none that is None) and ``velocity_limit_factor``."""
+        keys = ("kind", *KIND_KEYS.get(self.kind, ()), "velocity_limit_factor")
+        plain = dataclasses.asdict(self)
+        return {k: plain[k] for k in keys if plain[k] is not None}
+
 
 _NEEDS = {"sines": "one [[reference.sines]] table per component: amplitude, frequency, "
                    "phase",

@@ -337,7 +337,7 @@ class Config:
             "paper_experiment": self.paper_experiment,
             "robot": _plain(self.robot),
             "simulation": _plain(self.simulation),
-            "reference": _plain(self.reference),
+            "reference": self.reference.table(),
             "controllers": {"order": [c.name for c in self.controllers]},
             "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
             "health": _plain(self.health),

@@ -2,7 +2,11 @@
 
 * :mod:`~gtctlc.sim.settings`: :class:`SimulationSettings` (also a config's
   ``[simulation]`` table).
-* :mod:`~gtctlc.sim.reference`: references (:class:`Step`, :class:`Quintic`, :class:`Sine`).
+* :mod:`~gtctlc.sim.reference`: references (:class:`Step`, :class:`Quintic`, :class:`Sine`);
+  :mod:`~gtctlc.sim.trapezoid` (:class:`Trapezoid`), :mod:`~gtctlc.sim.periodic`
+  (:class:`SumOfSines`, :class:`FourierSeries`), :mod:`~gtctlc.sim.circle`
+  (:class:`TaskCircle`, through :mod:`~gtctlc.sim.ik`), and the checks a reference passes
+  (:mod:`~gtctlc.sim.reference_checks`).
 * :mod:`~gtctlc.sim.disturbance`: band-limited white noise and its power (scenario 2).
 * :mod:`~gtctlc.sim.engine`: :func:`simulate` (one run → :class:`Trace`) and
   :func:`simulate_batch` (B runs stepped at once → :class:`BatchResult`), controller at
@@ -24,6 +28,10 @@ _WHERE = {
     "Step": "gtctlc.sim.reference",
     "Quintic": "gtctlc.sim.reference",
     "Sine": "gtctlc.sim.reference",
+    "Trapezoid": "gtctlc.sim.trapezoid",
+    "SumOfSines": "gtctlc.sim.periodic",
+    "FourierSeries": "gtctlc.sim.periodic",
+    "TaskCircle": "gtctlc.sim.circle",
     "band_limited_white_noise": "gtctlc.sim.disturbance",
     "noise_power": "gtctlc.sim.disturbance",
     "simulate": "gtctlc.sim.engine",
