@@ -25,6 +25,7 @@ from typing import Any
 
 from gtctlc.checks import integer
 from gtctlc.config.health import HealthConfig
+from gtctlc.config.references import ReferenceConfig
 from gtctlc.config.scenarios import (  # PerJoint: scalar or one value per joint
     SCENARIOS,
     DisturbanceScenario,
@@ -96,27 +97,6 @@ class RobotConfig:
     known_nonphysical_inertias: list[str] = field(default_factory=list)
     allow_external_meshes: bool = False
     max_mesh_mb: float | None = None
-
-
-@dataclass(frozen=True)
-class ReferenceConfig:
-    """The desired trajectory, relative to the home pose.
-
-    Attributes:
-        kind: ``"step"``, ``"quintic"`` or ``"sine"``.
-        amplitude: Step size / quintic travel / sine amplitude [rad], per joint.
-        t0: Step or quintic start time [s].
-        duration: Quintic transfer time [s].
-        frequency: Sine frequency [Hz].
-        phase: Sine phase [rad].
-    """
-
-    kind: str = "step"
-    amplitude: PerJoint = 1.0
-    t0: float = 0.0
-    duration: float = 1.0
-    frequency: PerJoint = 0.5
-    phase: PerJoint = 0.0
 
 
 @dataclass(frozen=True)
@@ -286,7 +266,7 @@ class Config:
             "paper_experiment": self.paper_experiment,
             "robot": _plain(self.robot),
             "simulation": _plain(self.simulation),
-            "reference": _plain(self.reference),
+            "reference": self.reference.table(),
             "controllers": {"order": [c.name for c in self.controllers]},
             "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
             "health": _plain(self.health),
