@@ -184,6 +184,25 @@ def _cleanly_interrupted(tmp_path: Path, env: dict, proc, err: str, tree: list[i
     assert len(tree) >= processes
 
 
+def _gtctlc_lines(err: str) -> list[str]:
+    """stderr's lines without what coverage (under `make test`) writes from the worker
+    processes it measures: its warnings, and the traceback of its own SIGTERM handler
+    when a worker is terminated before coverage has started in it (coverage's
+    ``assert self._collectors``)."""
+    lines, kept, block = err.splitlines(), [], []
+    for line in lines:
+        if block or line.startswith(("Process ", "Traceback (most recent call last)")):
+            block.append(line)
+            if not line.startswith((" ", "Traceback", "Process ")):  # the exception line
+                if not any("/coverage/" in b for b in block):
+                    kept.extend(block)
+                block = []
+            continue
+        if "CoverageWarning" not in line and "self.warn(" not in line:
+            kept.append(line)
+    return kept + block
+
+
 @pytest.mark.parametrize("sig", SIGNALS)
 def test_interrupted_while_writing(tmp_path, capsys, sig, own_tmpdir):
     """Issue 24 saw: Ctrl-C while the run folder was written took 3-7 s, while the workers
@@ -194,8 +213,7 @@ def test_interrupted_while_writing(tmp_path, capsys, sig, own_tmpdir):
     out, err, tree = _signal_when(proc, lambda seen, p: "metrics, comparison" in seen, sig)
     last = err.splitlines()[-1] + "\n"
     # progress only (and, under `make test`, coverage's warnings from the worker processes)
-    assert all(line.startswith("[") for line in err.splitlines()[:-1]
-               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1]), err
     _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig)
 
 
@@ -222,8 +240,7 @@ def test_interrupted_while_writing_the_videos(tmp_path, capsys, sig, own_tmpdir)
                           env=own_tmpdir)
     out, err, tree = _signal_when(proc, lambda seen, p: "] videos/step.mp4" in seen, sig)
     last = err.splitlines()[-1] + "\n"
-    assert all(line.startswith("[") for line in err.splitlines()[:-1]
-               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1]), err
     _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig, processes=2)  # ffmpeg×2
 
 
@@ -261,8 +278,7 @@ def test_interrupted_sweep(tmp_path, capsys, sig):
     finished = int(re.fullmatch(rf"gtctlc: sweep interrupted by {signal.Signals(sig).name}; its "
                                 r"(\d+) finished runs were written to 'sw'", last)[1])
     # progress only (and, under `make test`, coverage's warnings from the worker processes)
-    assert all(line.startswith("[") for line in err.splitlines()[:-1]
-               if "CoverageWarning" not in line and "self.warn(" not in line), err
+    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1]), err
     # the finished blocks are kept, and not every block finished
     assert 0 < finished < 1200, finished
     assert "INTERRUPTED (finished runs kept)" in out
