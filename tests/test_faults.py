@@ -154,6 +154,7 @@ def test_interrupted_run(tmp_path, capsys, sig, own_tmpdir):
                           start_new_session=True, env=own_tmpdir)
     out, err, tree = _signal_when(proc, _workers_running, sig)
     _cleanly_interrupted(tmp_path, own_tmpdir, proc, err, tree, sig)
+    assert proc.returncode == 128 + sig and not (tmp_path / "r").exists()
 
 
 @pytest.fixture()
