@@ -20,6 +20,7 @@ from typing import Union
 
 from gtctlc.checks import MAX_SEED, integer, number, read_input_file
 from gtctlc.config.health import HEALTH_FLAGS
+from gtctlc.config.realism import realism_table, with_loop_rates
 from gtctlc.config.references import REFERENCE_KINDS
 from gtctlc.config.schema import (
     Config,
@@ -37,6 +38,7 @@ from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.disturbance import POWER_OF
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = ["FIGURE_FORMATS", "load_config", "parse_config", "read_toml"]
@@ -127,7 +129,8 @@ def _read(cls, table, where: str, **extra):
 
 
 _TOP_KEYS = ("name", "description", "seed", "seeds", "paper_experiment", "robot", "simulation",
-             "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
+             "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output",
+             "realism")
 #: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
 AUTO = "auto"
 
@@ -159,7 +162,10 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
             "robot: give exactly one of robot.urdf (a URDF path or shipped name) and "
             "robot.example_robot_data (a robot name, see `gtctlc robots`)"
         )
-    simulation = _read(SimulationSettings, data.get("simulation", {}), "simulation")
+    realism = _read(Realism, realism_table(data.get("realism"), seed), "realism")
+    simulation = _read(SimulationSettings, with_loop_rates(data.get("simulation", {}), realism),
+                       "simulation")
+    realism.check(simulation)
     reference = _read(ReferenceConfig, data.get("reference", {}), "reference")
     if reference.kind not in REFERENCE_KINDS:
         raise ConfigError(f"reference.kind = {reference.kind!r}"
@@ -179,7 +185,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
                  paper_experiment=paper, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
-                 output=output, source=str(source) if source else None)
+                 output=output, source=str(source) if source else None, realism=realism)
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg

@@ -37,6 +37,7 @@ from gtctlc.config.scenarios import (  # PerJoint: scalar or one value per joint
 from gtctlc.errors import ConfigError
 from gtctlc.gains.rules import GainRules
 from gtctlc.names import check_name, check_unique, resolve_name
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.settings import SimulationSettings
 
 __all__ = [
@@ -191,6 +192,8 @@ class Config:
         source: The file it was read from (None for dicts).
         own_duration: The config's own simulated duration [s] when
             :meth:`with_duration` overrode it (not a config key), else None.
+        realism: The digital loop every run sees (``[realism]``,
+            :mod:`gtctlc.config.realism`); the ideal one by default.
     """
 
     name: str = "unnamed"
@@ -209,6 +212,7 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
     source: str | None = None
     own_duration: float | None = None
+    realism: Realism = field(default_factory=Realism)
 
     def __post_init__(self) -> None:
         integer(self.seeds, "seeds", error=ConfigError, minimum=1)
@@ -280,6 +284,8 @@ class Config:
             out["auto_gains"] = _plain(self.auto_gains)
         if self.fuzzy:
             out["fuzzy"] = dict(self.fuzzy)
+        if not self.realism.is_ideal:
+            out["realism"] = self.realism.table()
         return out
 
     def to_toml(self) -> str:

@@ -19,6 +19,7 @@ from gtctlc.controllers.base import Controller
 from gtctlc.errors import SimulationDiverged
 from gtctlc.robot import Robot
 from gtctlc.sim.divergence import Divergence
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
@@ -36,6 +37,7 @@ class Member:
         reference: Its desired trajectory.
         scenario: Scenario name recorded in the Trace.
         disturbance: Its torque disturbance (N+1, n) [N·m], or None.
+        realism: Its digital loop (:class:`~gtctlc.sim.realism.Realism`); None: ideal.
     """
 
     plant: Robot
@@ -43,6 +45,7 @@ class Member:
     reference: Reference
     scenario: str
     disturbance: np.ndarray | None
+    realism: Realism | None = None
 
 
 @dataclass
@@ -56,11 +59,16 @@ class BatchResult:
         X: States [q, q̇] per sample, (N+1, 2, B, n) [rad, rad/s] (a diverged member's
             rows from its first bad sample on hold its last good state).
         tau_cmd: Commanded torques, (N+1, B, n) [N·m].
-        tau: Applied torques after saturation, (N+1, B, n) [N·m].
+        tau: Applied torques, (N+1, B, n) [N·m]: after saturation, and in a realistic
+            loop as they act (after delay, lag, envelope and ripple).
         limit: Effort limit per member and joint, (B, n) [N·m] (inf: none or no
             saturation).
         q_d, v_d: The references, (N+1, 1, n) when shared, else (N+1, B, n).
         diverged: The members that stopped early, by index.
+        X_seen: What the controllers saw [q_meas, q̇_meas], (N+1, 2, B, n), or None: the
+            true state (the ideal loop).
+        clipped: Where the torque–speed envelope bounded the torque acting, (N+1, B, n)
+            bool, or None (no envelope).
     """
 
     settings: SimulationSettings
@@ -73,6 +81,8 @@ class BatchResult:
     q_d: np.ndarray
     v_d: np.ndarray
     diverged: dict[int, Divergence]
+    X_seen: np.ndarray | None = None
+    clipped: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.members)
@@ -100,13 +110,20 @@ class BatchResult:
                     "gains": m.controller.gains(), "reference": m.reference.describe(),
                     "effort_limits": m.plant.effort_limits.tolist(),
                     "velocity_limits": m.plant.velocity_limits.tolist()}
+        if m.realism is not None and not m.realism.is_ideal:
+            settings["realism"] = m.realism.table()
+        saturated = np.abs(self.tau_cmd[:k, b]) > self.limit[b]
+        if self.clipped is not None:
+            saturated |= self.clipped[:k, b]
+        seen = self.X_seen  # None: the true state (the Trace's q_meas, v_meas are q, v)
         tr = Trace(t=self.t[:k].copy(), q=self.X[:k, 0, b].copy(), v=self.X[:k, 1, b].copy(),
                    q_d=self.q_d[:k, ref].copy(), v_d=self.v_d[:k, ref].copy(),
                    tau_cmd=self.tau_cmd[:k, b].copy(), tau=self.tau[:k, b].copy(),
                    tau_dist=np.array(dist[:k], dtype=float),
-                   saturated=np.abs(self.tau_cmd[:k, b]) > self.limit[b],
-                   controller=m.controller.name, scenario=m.scenario, joint_names=list(names),
-                   settings=settings)
+                   saturated=saturated, controller=m.controller.name, scenario=m.scenario,
+                   joint_names=list(names), settings=settings,
+                   q_meas=None if seen is None else seen[:k, 0, b].copy(),  # type: ignore[arg-type]
+                   v_meas=None if seen is None else seen[:k, 1, b].copy())  # type: ignore[arg-type]
         if found is not None:
             tr.success = False
             tr.message = (f"{m.controller.name} diverged at t = {found.time:.6g} s on joint "

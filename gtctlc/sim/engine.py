@@ -18,6 +18,11 @@ simulated alone, bit for bit, and a member that diverges (NaN/inf, or a state ou
 the sane bound |q| ≤ ``max_position``, |q̇| ≤ ``max_velocity``) stops alone, recorded
 with its time and joint, while the others go on (:mod:`gtctlc.sim.divergence`).
 
+A member may carry a realistic digital loop (``realism=``: encoders, noise, a velocity
+estimate and delays, a torque lag and envelope, friction, jitter:
+:mod:`gtctlc.sim.realism`); a batch with one runs :mod:`gtctlc.sim.digital_loop`'s loop.
+Off by default: ``realism=None`` (or the ideal one) is the loop here, bit for bit.
+
 :func:`simulate` is one run: a batch of one. It returns the run's Trace, or raises
 :class:`~gtctlc.errors.SimulationDiverged` naming time, joint and controller, carrying
 the trace up to that point.
@@ -39,6 +44,7 @@ from gtctlc.sim.divergence import CHECK_EVERY, DivergenceWatch
 from gtctlc.sim.dynamics import DEFAULT_THREADS
 from gtctlc.sim.integrator import Integrator, make_integrator
 from gtctlc.sim.plant import BatchPlant
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.reference import Reference, RefSample
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
@@ -56,6 +62,7 @@ def simulate(
     v0: np.ndarray | None = None,
     disturbance: np.ndarray | None = None,
     scenario: str = "step",
+    realism: Realism | None = None,
 ) -> Trace:
     """Run one closed-loop simulation (a batch of one).
 
@@ -71,6 +78,8 @@ def simulate(
         disturbance: Joint torque disturbance [N·m], shape (N+1, n), value k held over
             [t_k, t_{k+1}) and added to the applied (saturated) torque.
         scenario: Scenario name recorded in the Trace.
+        realism: The digital loop (sensing, actuation, friction, jitter:
+            :class:`~gtctlc.sim.realism.Realism`); None or ideal: the ideal loop.
 
     Returns:
         The Trace of the run.
@@ -86,7 +95,7 @@ def simulate(
                              "value per joint (simulate_batch takes one row per member)")
     result = simulate_batch([plant], [controller], reference, settings, q0=q0, v0=v0,
                             disturbance=None if disturbance is None else [disturbance],
-                            scenario=scenario)
+                            scenario=scenario, realism=realism)
     error = result.error(0)
     if error is not None:
         raise error
@@ -104,6 +113,7 @@ def simulate_batch(
     disturbance: np.ndarray | Sequence[np.ndarray | None] | None = None,
     scenario: str | Sequence[str] = "step",
     threads: int = DEFAULT_THREADS,
+    realism: Realism | Sequence[Realism | None] | None = None,
 ) -> BatchResult:
     """Run B closed loops at once; member b is the run of ``controllers[b]`` on ``plants[b]``.
 
@@ -128,6 +138,10 @@ def simulate_batch(
         scenario: One name, or B, recorded in the Traces.
         threads: OpenMP threads inside each Pinocchio call of the plant (keep 1 when
             other processes share the CPUs).
+        realism: One digital loop, or B (:class:`~gtctlc.sim.realism.Realism`; None:
+            ideal). When every member's is ideal, the ideal loop runs; else the realistic
+            one (:mod:`gtctlc.sim.digital_loop`), in which an ideal member gets the same
+            bits.
 
     Returns:
         The :class:`~gtctlc.sim.batch.BatchResult`: ``result.trace(b)`` is member b's
@@ -136,11 +150,12 @@ def simulate_batch(
     Raises:
         ShapeError: inconsistent joint counts, member counts or disturbance shapes.
         ArgumentError: a non-finite initial state.
+        ConfigError: a realism the settings or the arm cannot run.
     """
     s = settings or SimulationSettings()
     built = plants if isinstance(plants, BatchPlant) else None
     members = _members(plants if built is None else built.robots, controllers, reference,
-                       disturbance, scenario, q0, v0, s)
+                       disturbance, scenario, q0, v0, s, realism)
     x0 = _initial_state(members, q0, v0)
     return _run(members, x0, built or BatchPlant([m.plant for m in members], threads), s)
 
@@ -149,6 +164,11 @@ def _run(members: list[Member], x0: np.ndarray, plant: BatchPlant,
          s: SimulationSettings) -> BatchResult:
     """Set up the batch's buffers, run the loop, and collect the result."""
     n, B, N = members[0].plant.nv, len(members), s.n_steps
+    if not all(m.realism is None or m.realism.is_ideal for m in members):
+        from gtctlc.sim.digital_loop import run_digital
+
+        return run_digital(members, x0, plant, s, _reference_rows(members, s),
+                           _disturbance_rows(members, N, n))
     laws = BatchLaws([m.controller for m in members])
     q_d, v_d, a_d = _reference_rows(members, s)
     limit = plant.effort if s.saturate else np.full((B, n), np.inf)
@@ -205,15 +225,18 @@ def _is_many(value) -> bool:
 
 
 def _members(plants, controllers, reference, disturbance, scenario, q0, v0,
-             s: SimulationSettings) -> list[Member]:
-    """Every member's plant, controller, reference, scenario and disturbance, checked."""
+             s: SimulationSettings, realism=None) -> list[Member]:
+    """Every member's plant, controller, reference, scenario, disturbance and realism,
+    checked."""
     many = {"plants": _is_many(plants), "controllers": _is_many(controllers),
             "reference": _is_many(reference), "scenario": _is_many(scenario),
+            "realism": _is_many(realism),
             "disturbance": disturbance is not None and (
                 not isinstance(disturbance, np.ndarray) or disturbance.ndim == 3),
             "q0": np.ndim(q0) == 2, "v0": np.ndim(v0) == 2}
     given = {"plants": plants, "controllers": controllers, "reference": reference,
-             "scenario": scenario, "disturbance": disturbance, "q0": q0, "v0": v0}
+             "scenario": scenario, "disturbance": disturbance, "q0": q0, "v0": v0,
+             "realism": realism}
     sizes = {k: len(given[k]) for k, is_many in many.items() if is_many}
     if len(set(sizes.values())) > 1:
         raise ShapeError("members per argument differ: "
@@ -226,9 +249,14 @@ def _members(plants, controllers, reference, disturbance, scenario, q0, v0,
         return list(given[key]) if many[key] else [given[key]] * B
 
     members = []
-    for p, c, r, sc, d in zip(each("plants"), each("controllers"), each("reference"),
-                              each("scenario"), each("disturbance"), strict=True):
-        members.append(Member(p, c, r, str(sc), _checked_disturbance(d, s, p)))
+    for p, c, r, sc, d, rl in zip(each("plants"), each("controllers"), each("reference"),
+                                  each("scenario"), each("disturbance"), each("realism"),
+                                  strict=True):
+        if rl is not None and not isinstance(rl, Realism):
+            raise ArgumentError(f"realism = {rl!r}: expected a gtctlc.sim.realism.Realism "
+                                "or None (the ideal loop); a config's preset by name is read "
+                                "by gtctlc.config (realism = \"puma-1khz\")")
+        members.append(Member(p, c, r, str(sc), _checked_disturbance(d, s, p), rl))
         if c.n != p.nv or r.n != p.nv or p.nv != members[0].plant.nv:
             raise ShapeError(f"controller {c.name!r} has {c.n} joints and the reference "
                              f"{r.n}; the plant {p.name!r} has {p.nv}"

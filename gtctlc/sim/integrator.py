@@ -61,7 +61,7 @@ class RK4(Integrator):
         self.x = self.stages[0, :2]
         self.xs = [stage[:2] for stage in self.stages]  # x_i = [q_i, q̇_i]
         self.ks = [stage[1:] for stage in self.stages]  # k_i = [q̇_i, q̈_i]
-        self.f = [plant.acceleration(u, self.stages[i]) for i in range(4)]
+        self.f = [self.derivative(plant, u, i) for i in range(4)]
         self.substeps = range(substeps)
         # constants of the operands' shapes: a ufunc on equal shapes has the least overhead
         # (a Python float operand costs twice as much on a few numbers)
@@ -74,6 +74,11 @@ class RK4(Integrator):
                                        self.half_h, self.h, self.sixth_h, self.two)
         if substeps == 1:
             self.advance = self.step  # type: ignore[method-assign]
+
+    def derivative(self, plant: BatchPlant, u: np.ndarray, i: int) -> Any:
+        """The call writing stage i's derivative (q̈ into ``stages[i, 2]``): the plant's
+        ABA with friction, the torque held in ``u``."""
+        return plant.acceleration(u, self.stages[i])
 
     def step(self) -> None:
         """One RK4 step of h. (The ufuncs' outputs are given by position: a keyword costs

@@ -19,14 +19,17 @@ from gtctlc.errors import TraceFileError
 __all__ = ["Trace"]
 
 _ARRAYS = ("t", "q", "v", "q_d", "v_d", "tau_cmd", "tau", "tau_dist", "saturated")
+#: What the controller saw, and the state it stands for: left out of files where equal.
+_MEASURED = {"q_meas": "q", "v_meas": "v"}
 
 
 @dataclass
 class Trace:
     """One run: samples at the control instants t_k = k·control_dt, k = 0 … N.
 
-    Row k holds the state measured at t_k and the torque computed from it, which is
-    held over [t_k, t_{k+1}).
+    Row k holds the state at t_k, what the controller saw of it and the torque it
+    computed from that, held over [t_k, t_{k+1}) (in a realistic loop, acting from
+    t_{k+d_a}: :mod:`gtctlc.sim.realism`).
 
     Attributes:
         t: Sample times, shape (N+1,) [s].
@@ -35,16 +38,24 @@ class Trace:
         q_d: Desired positions, (N+1, n) [rad].
         v_d: Desired velocities, (N+1, n) [rad/s].
         tau_cmd: Torque the controller commanded, (N+1, n) [N·m].
-        tau: Torque applied to the plant after saturation, (N+1, n) [N·m]
-            (the disturbance ``tau_dist`` is added on top of it).
+        tau: Torque applied to the plant, (N+1, n) [N·m]: after saturation, and in a
+            realistic loop as it acts (after delay, lag, torque–speed envelope and
+            ripple, at t_k); the disturbance ``tau_dist`` is added on top of it.
         tau_dist: External disturbance torque at the joints, (N+1, n) [N·m].
-        saturated: Whether |tau_cmd| exceeded the effort limit, (N+1, n) bool.
+        saturated: Whether |tau_cmd| exceeded the effort limit (or the torque–speed
+            envelope bounded the torque acting), (N+1, n) bool.
         controller: Controller name.
         scenario: Scenario name (``"step"``, ``"disturbance"``, ``"model_error"`` …).
         joint_names: Names of the n joints.
         settings: Run settings (time steps, integrator, gains, reference …), JSON-able.
         success: False when the run stopped early (see ``message``).
         message: Why the run stopped early, or "".
+        q_meas: The positions the controller saw, (N+1, n) [rad] (quantised, noisy,
+            delayed); ``q`` itself when it saw the true ones (None given).
+        v_meas: The velocities it saw, (N+1, n) [rad/s]; ``v`` itself when true.
+
+    Metrics read the true state (``q``, ``v``); ``q_meas`` and ``v_meas`` are what the
+    controller acted on.
     """
 
     t: np.ndarray
@@ -62,6 +73,20 @@ class Trace:
     settings: dict[str, Any] = field(default_factory=dict)
     success: bool = True
     message: str = ""
+    # None given: the true q, v themselves (set in __post_init__)
+    q_meas: np.ndarray = None  # type: ignore[assignment]
+    v_meas: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        for name, true in _MEASURED.items():
+            if getattr(self, name) is None:
+                setattr(self, name, getattr(self, true))
+
+    @property
+    def measured(self) -> bool:
+        """Whether the controller saw something else than the true state."""
+        return not all(_same_bits(getattr(self, m), getattr(self, t))
+                       for m, t in _MEASURED.items())
 
     @property
     def n(self) -> int:
@@ -88,12 +113,14 @@ class Trace:
         """Save losslessly to an ``.npz`` file (zlib-compressed unless told not to).
 
         One array per attribute, except ``tau`` when it is ``tau_cmd`` bit for bit (no
-        sample saturated): it is then left out and :meth:`load_npz` copies it back.
+        sample saturated) and ``q_meas``, ``v_meas`` when they are ``q``, ``v``: they are
+        then left out and :meth:`load_npz` puts them back.
         """
         path = Path(path)
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
-        if _same_bits(self.tau, self.tau_cmd):
-            del arrays["tau"]
+        arrays = {name: getattr(self, name) for name in (*_ARRAYS, *_MEASURED)}
+        for name, same_as in (("tau", "tau_cmd"), *_MEASURED.items()):
+            if _same_bits(arrays[name], arrays[same_as]):
+                del arrays[name]
         (np.savez_compressed if compress else np.savez)(
             path, **arrays, meta=np.array(json.dumps(self._meta(), default=_json_default)))
         return path
@@ -124,7 +151,8 @@ class Trace:
                 if missing:
                     raise TraceFileError(f"{str(path)!r} is not a gtctlc trace: missing "
                                          f"{missing}")
-                arrays = {name: np.array(z[name]) for name in _ARRAYS if name in z.files}
+                arrays = {name: np.array(z[name]) for name in (*_ARRAYS, *_MEASURED)
+                          if name in z.files}
                 meta = json.loads(str(z["meta"]))
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             if isinstance(exc, TraceFileError):
@@ -134,9 +162,12 @@ class Trace:
         return _built(cls, arrays, meta, path)
 
     def columns(self) -> dict[str, np.ndarray]:
-        """Flat columns ``t``, ``q[<joint>]``, ``q_d[<joint>]`` … for tables."""
+        """Flat columns ``t``, ``q[<joint>]``, ``q_d[<joint>]`` … for tables (and
+        ``q_meas[<joint>]``, ``v_meas[<joint>]`` where the controller saw another state)."""
         cols: dict[str, np.ndarray] = {"t": self.t}
-        for name in _ARRAYS[1:]:
+        measured = [m for m, t in _MEASURED.items()
+                    if not _same_bits(getattr(self, m), getattr(self, t))]
+        for name in (*_ARRAYS[1:], *measured):
             arr = getattr(self, name)
             for i, joint in enumerate(self.joint_names):
                 cols[f"{name}[{joint}]"] = arr[:, i].astype(float)
@@ -148,7 +179,8 @@ class Trace:
                 "success": self.success, "message": self.message}
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write one row per sample: t [s], then q, v, q_d, v_d, τ_cmd, τ, τ_dist, sat.
+        """Write one row per sample: t [s], then q, v, q_d, v_d, τ_cmd, τ, τ_dist, sat
+        (then q_meas, v_meas where the controller saw another state).
 
         The first line is ``# `` and the run's metadata as JSON (controller, scenario,
         joints, settings); numbers use 17 significant digits, so :meth:`load_csv` gets the
@@ -183,8 +215,9 @@ class Trace:
             col = {name: data[:, i] for i, name in enumerate(header)}
             joints = meta["joint_names"]
             arrays = {"t": col["t"]}
-            for name in _ARRAYS[1:]:
-                arrays[name] = np.column_stack([col[f"{name}[{j}]"] for j in joints])
+            for name in (*_ARRAYS[1:], *_MEASURED):
+                if name in _ARRAYS or f"{name}[{joints[0]}]" in col:
+                    arrays[name] = np.column_stack([col[f"{name}[{j}]"] for j in joints])
         except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
             if isinstance(exc, TraceFileError):
                 raise
@@ -218,7 +251,7 @@ def _built(cls, arrays: dict, meta, path: Path) -> Trace:
     if t.ndim != 1 or not np.issubdtype(t.dtype, np.floating):
         raise TraceFileError(f"{where}: t has shape {t.shape}, dtype {t.dtype}; expected "
                              "(N+1,) floats")
-    for name in _ARRAYS[1:]:
+    for name in (*_ARRAYS[1:], *(m for m in _MEASURED if m in arrays)):
         a = arrays[name]
         kind, kinds = (np.bool_, "bools") if name == "saturated" else (np.floating, "floats")
         if a.shape != (t.size, n) or not np.issubdtype(a.dtype, kind):

@@ -348,7 +348,7 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     """
     result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
                             q0=exp.home, disturbance=list(disturbances),
-                            scenario=list(scenarios))
+                            scenario=list(scenarios), realism=exp.config.realism)
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
