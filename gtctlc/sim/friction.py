@@ -17,6 +17,7 @@ and its Robot's options; :class:`JointFriction` evaluates r element-wise on (B, 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -86,8 +87,11 @@ class JointFriction:
 
     def resistance(self, v: np.ndarray) -> np.ndarray:
         """r(q̇) [N·m] at velocities v (B, n) [rad/s]; the friction torque is −r."""
-        out = np.empty(np.broadcast_shapes(np.shape(v), self.viscous.shape))
-        self.bind(np.ascontiguousarray(np.broadcast_to(v, out.shape)), out)()
+        shape = np.broadcast_shapes(np.shape(v), self.viscous.shape)
+        out = np.empty(shape)
+        wide = JointFriction(*(np.broadcast_to(getattr(self, f.name), shape).copy()
+                               for f in dataclasses.fields(self)))
+        wide.bind(np.ascontiguousarray(np.broadcast_to(v, shape)), out)()
         return out
 
     def bind(self, v: np.ndarray, out: np.ndarray) -> Callable[[], None]:

@@ -161,6 +161,10 @@ def _build(cfg: Config) -> Experiment:
     M_home = robot.mass_matrix(home)
     m_hat = np.diag(M_home).copy()
     tau, alpha = _fuzzy_systems(cfg)
+    if not cfg.realism.is_ideal:  # its per-joint values on this arm, before any run
+        from gtctlc.sim.digital_loop import check_on_arm
+
+        check_on_arm(cfg.realism, robot, cfg.simulation)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
     # automatic gains name a joint without inertia first (gains/facts.py); this catches
