@@ -104,8 +104,9 @@ _REVOLUTE = {"position": "rad", "effort": "N·m"}
 
 
 def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None,
-           units=None) -> None:
-    """One joint's panel of one kind: a line per controller (and the reference)."""
+           units=None, measured: bool = False) -> None:
+    """One joint's panel of one kind: a line per controller (and the reference; with
+    ``measured``, a tracking panel's dotted line per controller of what it saw)."""
     if kind == "tracking":
         w = _window(traces[0], t_max)
         ax.plot(*_envelope(ax, traces[0].t[w], traces[0].q_d[w, j]), "k--", lw=1.0,
@@ -115,6 +116,10 @@ def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None,
         y = {"tracking": tr.q, "error": tr.e, "torque": tr.tau}[kind][w, j]
         ax.plot(*_envelope(ax, tr.t[w], y), color=controller_color(tr.controller, i),
                 lw=0.8 if kind == "torque" else 1.1, label=tr.controller)
+        if measured and kind == "tracking" and tr.measured:
+            ax.plot(*_envelope(ax, tr.t[w], tr.q_meas[w, j]), ":",
+                    color=controller_color(tr.controller, i), lw=1.1,
+                    label=f"{tr.controller} (measured)")
     if kind == "error":
         ax.axhline(0.0, color="k", lw=0.6)
     unit = _REVOLUTE if units is None else {"position": units[j].position,
@@ -125,7 +130,7 @@ def _panel(ax, kind: str, traces: Sequence[Trace], j: int, t_max: float | None,
 
 
 def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
-          windows: Sequence[float | None], units=None):
+          windows: Sequence[float | None], units=None, measured: bool = False):
     """Draw the panels (joints × kinds) into new or given axes; the Figure."""
     if not traces:
         raise ValueError("no traces to plot")
@@ -142,7 +147,7 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
     for c, (kind, t_max) in enumerate(zip(kinds, windows, strict=True)):
         _fix_x_range(grid[:, c], traces, t_max)
         for j in range(n):
-            _panel(grid[j, c], kind, traces, j, t_max, units)
+            _panel(grid[j, c], kind, traces, j, t_max, units, measured)
         grid[-1, c].set_xlabel("time [s]")
         if len(kinds) > 1:
             span = f" (first {t_max:g} s)" if t_max is not None and t_max < t_end else ""
@@ -189,7 +194,7 @@ def _figure_legend(fig, ax, title: str) -> None:
 
 
 def plot_scenario(traces: Sequence[Trace], title: str | None = None,
-                  t_max: float | None = None, axes=None, units=None):
+                  t_max: float | None = None, axes=None, units=None, measured: bool = False):
     """One scenario at a glance: per joint (rows), the position against the reference,
     the tracking error (both for t ≤ t_max) and the applied torque (the whole run).
 
@@ -200,14 +205,16 @@ def plot_scenario(traces: Sequence[Trace], title: str | None = None,
         axes: A (joints × 3) array of Axes to draw into (default: a new figure).
         units: Each joint's :class:`~gtctlc.robot.units.JointUnits` (default: revolute,
             rad and N·m), e.g. ``joint_units(robot.model)``.
+        measured: Also draw, dotted, the positions each controller saw (a realistic
+            loop's ``q_meas``: quantised, noisy, delayed), where they differ from q.
     """
     scenario = traces[0].scenario if traces else ""
     return _grid(traces, ("tracking", "error", "torque"), axes, title or scenario,
-                 (t_max, t_max, None), units)
+                 (t_max, t_max, None), units, measured)
 
 
 def plot_tracking(traces: Sequence[Trace], axes=None, title: str | None = None,
-                  t_max: float | None = None, units=None):
+                  t_max: float | None = None, units=None, measured: bool = False):
     """Joint positions q(t) of every controller against the reference q_d(t) [rad or m].
 
     Args:
@@ -216,10 +223,11 @@ def plot_tracking(traces: Sequence[Trace], axes=None, title: str | None = None,
         title: Figure title.
         t_max: Show only t ≤ t_max [s] (default: the whole run).
         units: Each joint's units (default: revolute), as for :func:`plot_scenario`.
+        measured: Also the measured positions, dotted, as for :func:`plot_scenario`.
     """
     scenario = traces[0].scenario if traces else ""
     return _grid(traces, ("tracking",), axes, title or f"{scenario}: step tracking", (t_max,),
-                 units)
+                 units, measured)
 
 
 def plot_error(traces: Sequence[Trace], axes=None, title: str | None = None,

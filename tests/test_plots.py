@@ -193,3 +193,32 @@ def test_scenario_figure_legend_covers_neither_title_nor_axes():
     assert torque.get_xdata().max() > 2.9  # the torque column shows the whole run
     assert fig.get_layout_engine() is None  # laid out once: savefig draws it once
     plt.close("all")
+
+
+def test_measured_positions_are_drawn_dotted_when_asked():
+    """``measured=True``: a dotted line of q_meas beside q for a trace whose controller
+    saw another state, in the trace's colour; none for a trace that saw the true one."""
+    import dataclasses
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gtctlc import plots
+
+    real, ideal = _long_traces()
+    real = dataclasses.replace(real, q_meas=np.round(real.q * 50) / 50)
+    fig, axes = plt.subplots(2, 1)
+    plots.plot_tracking([real, ideal], axes=axes, measured=True)
+    lines = {ln.get_label(): ln for ln in axes[0].lines}
+    assert set(lines) == {"reference q_d", "CTC", "CTC (measured)", "SMC"}
+    assert lines["CTC (measured)"].get_linestyle() == ":"
+    assert lines["CTC (measured)"].get_color() == lines["CTC"].get_color()
+    y = lines["CTC (measured)"].get_ydata()
+    np.testing.assert_allclose(y * 50, np.round(y * 50), atol=1e-9)  # the measured grid
+    plt.close(fig)
+    fig, axes = plt.subplots(2, 1)
+    plots.plot_tracking([real, ideal], axes=axes)
+    assert "CTC (measured)" not in {ln.get_label() for ln in axes[0].lines}
+    plt.close("all")
