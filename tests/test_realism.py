@@ -145,3 +145,21 @@ def test_is_ideal_of_the_parts():
     assert not Realism(jitter=1e-4).is_ideal
     assert not Realism(sensing=Sensing(delay_samples=1)).is_ideal
     assert not Realism(actuation=Actuation(ripple=0.1, ripple_periods=3.0)).is_ideal
+
+
+def test_the_readmes_realism_table_is_a_valid_loop(paper_data):
+    """README's "A realistic digital loop": its TOML block reads on the paper's PUMA
+    (at the RK4 step its 1 ms lag needs) and builds there."""
+    import tomllib
+    from pathlib import Path
+
+    from gtctlc.study.experiment import build_experiment
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = readme.split("## A realistic digital loop")[1].split("\n## ")[0]
+    block = section.split("```toml\n")[1].split("```")[0]
+    table = tomllib.loads(block)["realism"]
+    cfg = parse_config(_with(paper_data, table, plant_dt=5e-4))
+    r = cfg.realism
+    assert r.name == "puma-1khz" and r.actuation.lag == 1e-3 and r.friction.static == 30.0
+    build_experiment(cfg.with_duration(0.1))
