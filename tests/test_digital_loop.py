@@ -271,3 +271,17 @@ def test_the_trace_records_the_realism(puma, tmp_path):
     with np.load(ideal.save_npz(tmp_path / "i.npz")) as z:
         assert "q_meas" not in z.files and "v_meas" not in z.files
     assert math.isclose(back.t[-1], 0.05)
+
+
+def test_an_ideal_member_on_a_plant_with_friction_keeps_the_ideal_bits(puma):
+    """The Robot's own viscous and Coulomb friction in a realistic batch: an ideal
+    member's run is the ideal loop's, bit for bit, and a friction table adds to it."""
+    rough = puma.perturbed(viscous_friction=[2.0, 1.0, 0.5], coulomb_friction=[3.0, 2.0, 1.0])
+    s = _settings(0.2)
+    ref = Step(PUMA_HOME, 1.0)
+    batch = simulate_batch([rough] * 2, [CTC(rough), CTC(rough)], ref, s, q0=PUMA_HOME,
+                           realism=[None, Realism(actuation=Actuation(delay_samples=1))])
+    ideal = simulate(rough, CTC(rough), ref, s)
+    np.testing.assert_array_equal(batch.trace(0).q, ideal.q)
+    np.testing.assert_array_equal(batch.trace(0).v, ideal.v)
+    np.testing.assert_array_equal(batch.trace(0).tau, ideal.tau)

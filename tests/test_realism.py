@@ -163,3 +163,10 @@ def test_the_readmes_realism_table_is_a_valid_loop(paper_data):
     r = cfg.realism
     assert r.name == "puma-1khz" and r.actuation.lag == 1e-3 and r.friction.static == 30.0
     build_experiment(cfg.with_duration(0.1))
+
+
+def test_a_presets_plant_dt_is_the_largest_step_it_allows(paper_data):
+    data = _with(paper_data, "cobot-500hz", control_dt=0.002, plant_dt=0.00025)
+    assert parse_config(data).simulation.substeps == 8
+    with pytest.raises(ConfigError, match=r"needs plant_dt ≤ 0.0005 s; the run's is 0.001 s"):
+        parse_config(_with(paper_data, "cobot-500hz", control_dt=0.002, plant_dt=0.001))

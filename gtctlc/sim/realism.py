@@ -261,7 +261,8 @@ class Realism:
             of a batch: a member's draws do not depend on the batch.
         control_dt: The loop's period [s], if it fixes one (a preset's rate); the run's
             ``control_dt`` must then be it.
-        plant_dt: The RK4 step [s] the loop needs (a lag's T_a/2 at most), if it fixes one.
+        plant_dt: The largest RK4 step [s] the loop allows (a lag's T_a/2 at most), if it
+            fixes one (the run's step when ``[simulation]`` gives none).
         assumptions: What its numbers assume, in words (a preset states every one).
     """
 
@@ -298,16 +299,19 @@ class Realism:
         """What the loop asks of the run's settings.
 
         Raises:
-            ConfigError: another control_dt or plant_dt than the loop's, the adaptive
+            ConfigError: another control_dt than the loop's, a plant_dt above it, the adaptive
                 integrator, jitter not below control_dt, a cutoff at or above Nyquist,
                 a delay as long as the run, an RK4 step above T_a/2.
         """
         T, h = settings.control_dt, settings.control_dt / settings.substeps
-        for key, have in (("control_dt", T), ("plant_dt", h)):
-            want = getattr(self, key)
-            if want is not None and not math.isclose(want, have, rel_tol=1e-9):
-                raise ConfigError(f"realism {self.name!r} runs at {key} = {want:g} s; the "
-                                  f"run's is {have:g} s: set [simulation] {key} = {want:g}")
+        if self.control_dt is not None and not math.isclose(self.control_dt, T, rel_tol=1e-9):
+            raise ConfigError(f"realism {self.name!r} runs at control_dt = {self.control_dt:g}"
+                              f" s; the run's is {T:g} s: set [simulation] control_dt = "
+                              f"{self.control_dt:g}")
+        if self.plant_dt is not None and h > self.plant_dt * (1 + 1e-9):
+            raise ConfigError(f"realism {self.name!r} needs plant_dt ≤ {self.plant_dt:g} s; "
+                              f"the run's is {h:g} s: set [simulation] plant_dt = "
+                              f"{self.plant_dt:g} (or less, dividing control_dt)")
         if self.is_ideal:
             return
         if settings.integrator != "rk4":
