@@ -30,6 +30,8 @@ def test_wheel_holds_the_arm_and_the_configs(wheel):
     assert "gtctlc/urdf/puma560_3dof.urdf" in names
     for cfg in ("paper", "ur5", "panda", "double_pendulum"):
         assert f"gtctlc/config/shipped/{cfg}.toml" in names
+    for preset in ("puma-1khz", "cobot-500hz"):  # the realism presets are data too
+        assert f"gtctlc/config/presets/{preset}.toml" in names
     assert {"gtctlc/viz/static/player.js", "gtctlc/viz/static/player.css"} <= names
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/")) for n in names)
     for init in sorted((ROOT / "gtctlc").rglob("__init__.py")):  # every subpackage travels
