@@ -79,7 +79,9 @@ class RealismPair:
 
 def run_realism_pair(cfg: Config | str, first: str | dict | Realism = "ideal",
                      second: str | dict | Realism = "puma-1khz", *,
-                     scenarios: Sequence[str] | None = None, **suite_options) -> RealismPair:
+                     scenarios: Sequence[str] | None = None,
+                     controllers: Sequence[str] | None = None, quiet: bool = True,
+                     workers: int | None = None) -> RealismPair:
     """Run a config's suite under two digital loops (by default ``ideal`` and
     ``puma-1khz``), at the second loop's rate where it fixes one.
 
@@ -87,8 +89,8 @@ def run_realism_pair(cfg: Config | str, first: str | dict | Realism = "ideal",
         cfg: A Config, or a path / shipped config name.
         first, second: The two loops (a preset's name, a table, or a Realism).
         scenarios: Scenarios to run (default: those enabled in the config).
-        suite_options: Passed to :func:`~gtctlc.study.suite.run_suite` (``workers``,
-            ``controllers``, ``quiet`` …).
+        controllers, quiet, workers: As :func:`~gtctlc.study.suite.run_suite` takes
+            them (the controllers' names, no progress output, local processes).
 
     Returns:
         The :class:`RealismPair`; ``pair.records`` are the two sets of records.
@@ -99,5 +101,6 @@ def run_realism_pair(cfg: Config | str, first: str | dict | Realism = "ideal",
     rates = {k: v for k, v in (("control_dt", b.simulation.control_dt),
                                ("plant_dt", b.simulation.control_dt / b.simulation.substeps))}
     a = with_realism(cfg, first, rates)
-    results = tuple(run_suite(c, scenarios=scenarios, **suite_options) for c in (a, b))
+    results = tuple(run_suite(c, scenarios=scenarios, controllers=controllers, quiet=quiet,
+                              workers=workers) for c in (a, b))
     return RealismPair((a.realism.name, b.realism.name), (a, b), results)
