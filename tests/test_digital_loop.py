@@ -285,3 +285,35 @@ def test_an_ideal_member_on_a_plant_with_friction_keeps_the_ideal_bits(puma):
     np.testing.assert_array_equal(batch.trace(0).q, ideal.q)
     np.testing.assert_array_equal(batch.trace(0).v, ideal.v)
     np.testing.assert_array_equal(batch.trace(0).tau, ideal.tau)
+
+
+def test_the_disturbance_adds_to_the_torque_acting(puma):
+    """With a disturbance, the true state is an ideal run's replaying the torque acting
+    with the same disturbance, bit for bit."""
+    s = _settings(0.2)
+    ref = Step(PUMA_HOME, 1.0)
+    d = np.random.default_rng(2).normal(0, 5.0, (s.n_steps + 1, 3))
+    tr = simulate(puma, SMC(puma), ref, s, disturbance=d,
+                  realism=Realism(actuation=Actuation(delay_samples=2)))
+    replay = simulate(puma, Schedule(tr.tau, s.control_dt), ref, s, disturbance=d)
+    np.testing.assert_array_equal(replay.q, tr.q)
+    np.testing.assert_array_equal(tr.tau_dist, d)
+
+
+def test_a_diverging_member_stops_alone_in_a_realistic_batch(planar2):
+    """A runaway member (500 N·m, no saturation) is stopped and recorded; the other,
+    with its encoder and lag, equals its run alone."""
+    s = SimulationSettings(duration=1.0, saturate=False, max_velocity=50.0, plant_dt=5e-4)
+    rows = np.tile([0.0, 500.0], (s.n_steps + 1, 1))
+    calm = np.tile([1.0, 0.5], (s.n_steps + 1, 1))
+    r = Realism(sensing=Sensing(position_quantum=1e-3),
+                actuation=Actuation(lag=1e-3))
+    batch = simulate_batch([planar2] * 2, [Schedule(rows, 1e-3, "runaway"),
+                                           Schedule(calm, 1e-3, "calm")],
+                           Step(np.zeros(2), 0.0), s, realism=[r, r])
+    assert set(batch.diverged) == {0} and batch.diverged[0].joint == 1
+    alone = simulate(planar2, Schedule(calm, 1e-3, "calm"), Step(np.zeros(2), 0.0), s,
+                     realism=r)
+    np.testing.assert_array_equal(batch.trace(1).q, alone.q)
+    np.testing.assert_array_equal(batch.trace(1).q_meas, alone.q_meas)
+    assert not batch.trace(0).success and "diverged" in batch.trace(0).message

@@ -109,6 +109,15 @@ def test_the_resolved_config_reads_back_to_the_same_loop(paper_data):
     ({"sensing": {"bogus": 1}}, {}, r"bogus"),
     ({"jitter": 1e-4}, {"integrator": "scipy"}, r"needs integrator = \"rk4\""),
     (3, {}, r"realism = 3: expected a preset's name"),
+    ({"preset": 3}, {}, r"realism.preset = 3: expected a preset's name"),
+    ({"preset": "puma-1khz", "sensing": 1.0}, {}, r"realism.sensing = 1.0: expected a table"),
+    ({"sensing": {"encoder_counts": 4000, "gear_ratio": [1.0, 0.0, 2.0]}}, {},
+     r"gear_ratio = \[1.0, 0.0, 2.0\]: expected a non-zero ratio"),
+    ({"sensing": {"velocity": "estimated", "velocity_noise": 0.1}}, {},
+     r"velocity_noise applies to velocity = \"true\""),
+    ({"sensing": {"velocity_cutoff": 50.0}}, {}, r"velocity_cutoff filters an estimated"),
+    ({"actuation": {"ripple": 0.1}}, {}, r"ripple > 0 needs ripple_periods"),
+    ({"actuation": {"envelope": "motor"}}, {}, r"did you mean 'motoring'"),
 ])
 def test_bad_realism_is_one_clear_error(paper_data, realism, simulation, match):
     with pytest.raises(ConfigError, match=match):
@@ -170,3 +179,11 @@ def test_a_presets_plant_dt_is_the_largest_step_it_allows(paper_data):
     assert parse_config(data).simulation.substeps == 8
     with pytest.raises(ConfigError, match=r"needs plant_dt ≤ 0.0005 s; the run's is 0.001 s"):
         parse_config(_with(paper_data, "cobot-500hz", control_dt=0.002, plant_dt=0.001))
+
+
+def test_an_envelope_needs_the_joints_effort_limit():
+    from gtctlc.sim.actuation import BatchActuation
+
+    with pytest.raises(ConfigError, match=r"no_load_speed on joint 'a': the torque–speed "
+                                          r"envelope needs the joint's effort limit"):
+        BatchActuation([Actuation(no_load_speed=1.0)], np.array([[np.inf, 10.0]]), ["a", "b"])
