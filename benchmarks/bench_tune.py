@@ -28,8 +28,8 @@ BUDGET = dict(controller="FSMC", mc=8, popsize=2, maxiter=2, duration=1.0)
 def _legacy_J(cost, exp, gains) -> float:
     """J of one gain set, run by run through the legacy loop (the documented formula)."""
     from benchmarks.legacy import legacy_controller, legacy_simulate
+    from gtctlc.analysis.metrics import trace_metrics
     from gtctlc.config import ControllerConfig
-    from gtctlc.output.metrics import trace_metrics
     from gtctlc.study.experiment import make_controller
     from gtctlc.study.sweep import plant_noise
 

@@ -68,8 +68,8 @@ _WHERE = {
     "CostWeights": "gtctlc.study.tune_cost", "TuneResult": "gtctlc.study.tune_result",
     "make_executor": "gtctlc.study.executors",
     # outputs
-    "trace_metrics": "gtctlc.output.metrics", "metrics_table": "gtctlc.output.metrics",
-    "compare_with_paper": "gtctlc.output.comparison", "write_run": "gtctlc.output.writer",
+    "trace_metrics": "gtctlc.analysis.metrics", "metrics_table": "gtctlc.analysis.metrics",
+    "compare_with_paper": "gtctlc.analysis.comparison", "write_run": "gtctlc.output.writer",
     "run_and_write": "gtctlc.output.writer",
     "plot_tracking": "gtctlc.plots", "plot_error": "gtctlc.plots",
     "plot_torque": "gtctlc.plots", "plot_sweep": "gtctlc.plots",

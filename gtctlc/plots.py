@@ -259,7 +259,7 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
     Returns:
         The Figure.
     """
-    from gtctlc.output.metrics import METRIC_UNITS
+    from gtctlc.analysis.metrics import METRIC_UNITS
 
     joints = list(dict.fromkeys(r["joint"] for r in rows))
     if axes is None:

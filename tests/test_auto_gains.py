@@ -244,7 +244,7 @@ def test_the_readme_config_runs_all_six_and_flags_what_misses_its_design():
     (the controllers' own, controllers.static_offset) then lie 13–18 % of the step off
     where the target is 2 %, and whose coupled shoulder and elbow overshoot past their
     design (> 5 %, > 9.66 %): each is flagged softened and overshoot."""
-    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.analysis.static_offset import static_offset
     from gtctlc.study.suite import run_suite
 
     cfg = parse_config({"robot": {"example_robot_data": "ur3"},

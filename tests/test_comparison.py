@@ -9,10 +9,10 @@ import tomllib
 import numpy as np
 import pytest
 
+from gtctlc.analysis.comparison import compare_with_paper, comparison_markdown
 from gtctlc.config import load_config, parse_config, shipped_config
 from gtctlc.controllers.ctc import damping_for_overshoot, overshoot_for_damping
 from gtctlc.errors import ConfigError
-from gtctlc.output.comparison import compare_with_paper, comparison_markdown
 from gtctlc.study.suite import run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
@@ -513,7 +513,7 @@ def test_chattering_needs_a_reference_that_chatters():
 
 
 def test_a_law_that_needed_the_model_would_not_replace_it(monkeypatch):
-    from gtctlc.output.claim_rows import Context
+    from gtctlc.analysis.claim_rows import Context
 
     monkeypatch.setattr(Context, "uses_model", lambda self, name: True)
     got = _verdicts(_paper_like())

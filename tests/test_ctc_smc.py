@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+from gtctlc.analysis.metrics import trace_metrics
 from gtctlc.controllers import CTC, SMC, Controller
 from gtctlc.controllers.ctc import (
     DEFAULT_KP,
@@ -18,7 +19,6 @@ from gtctlc.controllers.ctc import (
 )
 from gtctlc.controllers.smc import Saturation, saturation
 from gtctlc.errors import ArgumentError, GainError
-from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Sine, Step
 

@@ -9,15 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from gtctlc.config import HealthConfig, load_config, parse_config
-from gtctlc.gains.design import ControllerDesign
-from gtctlc.output.health import (
+from gtctlc.analysis.health import (
     RunDesign,
     design_flags,
     offset_limits,
     overshoot_limits,
     records_with_health,
 )
+from gtctlc.config import HealthConfig, load_config, parse_config
+from gtctlc.gains.design import ControllerDesign
 from gtctlc.sim.trace import Trace
 
 pytestmark = [pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning"),
@@ -233,7 +233,7 @@ def test_a_law_with_ki_is_designed_without_an_offset(paper_suite, name):
     ki_band, ż = e acts at rest and drives e to 0: the predicted offset is 0 there (the
     paper's laws: +0.0200 rad on joint 2). A joint without ki, or whose rest point lies
     outside the band (z held there), keeps the memoryless offset."""
-    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.analysis.static_offset import static_offset
     from gtctlc.gains.design import controller_design
 
     exp = paper_suite.experiment

@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from gtctlc.analysis.metrics import trace_metrics
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC
 from gtctlc.errors import GainError
 from gtctlc.fuzzy import paper_tau_fuzzy
-from gtctlc.output.metrics import trace_metrics
 from gtctlc.robot import Robot
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Step

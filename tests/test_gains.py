@@ -293,7 +293,7 @@ def test_paper_toml_gains_are_the_rules(puma, name):
 def test_predicted_offsets_agree_with_the_controllers_own_rest_point(puma, name):
     """gains.offsets (the laws' closed forms) and controllers.static_offset (the
     controller's own torque) solve τ_law(e) = g(q_d − e) independently: same rest point."""
-    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.analysis.static_offset import static_offset
 
     ctrl = puma.controller(name)
     e = static_offset(ctrl, puma.home + 1.0, puma.robot.gravity)

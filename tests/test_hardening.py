@@ -132,7 +132,7 @@ def test_hostile_joint_names_are_quoted_in_every_csv_and_escaped_in_markdown(tmp
         quoted = {"'" + n if _spreadsheet_would_run(n) else n for n in DECODED}
         assert quoted <= set(cells) or path.name == "plants.csv", (path.name, cells[:40])
     # numbers stay numbers: every metric still reads as one (none quoted)
-    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.analysis.metrics import METRIC_KEYS
 
     rows = list(csv.DictReader(io.StringIO((tmp_path / "r" / "metrics.csv").read_text())))
     assert len(rows) == 9 and all(float(r[k]) == float(r[k]) or r[k] == "nan"

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import tomli_w
 
+from gtctlc.analysis.health import records_with_health, run_health, worst_window_pct
 from gtctlc.cli import main
 from gtctlc.config import HealthConfig, load_config, parse_config, shipped_config
 from gtctlc.errors import ConfigError
-from gtctlc.output.health import records_with_health, run_health, worst_window_pct
 from gtctlc.sim.trace import Trace
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
@@ -481,7 +481,7 @@ def test_runs_of_one_and_two_samples():
 
 
 def test_records_of_several_runs_and_the_health_line():
-    from gtctlc.output.health import health_line
+    from gtctlc.analysis.health import health_line
 
     bad = trace(saturated=np.ones(10001, bool))
     bad.controller = "Y"
@@ -498,7 +498,7 @@ def test_records_of_several_runs_and_the_health_line():
 
 # ---------------------------------------------------------------- expected flags
 def test_expected_flags_are_marked_and_not_counted_by_strict():
-    from gtctlc.output.health import EXPECTED_LEGEND, RunHealth, flags_text, health_line
+    from gtctlc.analysis.health import EXPECTED_LEGEND, RunHealth, flags_text, health_line
 
     assert flags_text(["saturated", "chattering"], ["chattering", "saturated"]) == \
         "saturated*, chattering*"

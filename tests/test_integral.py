@@ -9,13 +9,13 @@ import warnings
 import numpy as np
 import pytest
 
+from gtctlc.analysis.metrics import trace_metrics
+from gtctlc.analysis.static_offset import static_offset
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.integral import band_vector
-from gtctlc.controllers.static_offset import static_offset
 from gtctlc.errors import ArgumentError, GainError
 from gtctlc.gains.beyond import integral_gains
-from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample
 

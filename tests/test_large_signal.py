@@ -14,11 +14,11 @@ import warnings
 import numpy as np
 import pytest
 
+from gtctlc.analysis.decoupled_step import decoupled_overshoot, decoupled_step
+from gtctlc.analysis.noise_response import stationary_rms
+from gtctlc.analysis.static_offset import rest_damping_ratio, rest_linearisation
 from gtctlc.config import parse_config, shipped_config
 from gtctlc.controllers.ctc import damping_for_overshoot
-from gtctlc.controllers.decoupled_step import decoupled_overshoot, decoupled_step
-from gtctlc.controllers.noise_response import stationary_rms
-from gtctlc.controllers.static_offset import rest_damping_ratio, rest_linearisation
 from gtctlc.sim.reference import RefSample
 from gtctlc.study.experiment import build_experiment
 

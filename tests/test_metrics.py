@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from gtctlc.output.metrics import (
+from gtctlc.analysis.metrics import (
     METRIC_KEYS,
     joint_metrics,
     metrics_table,
@@ -117,7 +117,7 @@ def test_table_records_and_files(tmp_path):
 
 
 def test_a_run_that_diverges_at_its_first_sample_gives_nan_metrics():
-    from gtctlc.output.metrics import METRIC_KEYS, joint_metrics
+    from gtctlc.analysis.metrics import METRIC_KEYS, joint_metrics
 
     empty = np.empty(0)
     m = joint_metrics(empty, empty, empty, empty, empty.astype(bool))
@@ -196,7 +196,7 @@ def test_tables_as_text_exactly():
     """CSV (full precision, flags joined by ;), Markdown (4 digits, nan, flags joined by
     ", ") and JSON (NaN as null, one-space indent) of two records, character by character;
     written into a folder that does not exist yet, under the default stem."""
-    from gtctlc.output.metrics import records_to_csv, records_to_markdown
+    from gtctlc.analysis.metrics import records_to_csv, records_to_markdown
 
     records = [{"scenario": "step", "controller": "C", "joint": "a", "overshoot_pct": 1 / 3,
                 "flags": ["saturated", "unsettled"]},
@@ -264,7 +264,7 @@ def test_one_increment_in_the_window():
 
 
 def test_a_pipe_in_a_markdown_cell_is_escaped():
-    from gtctlc.output.metrics import records_to_markdown
+    from gtctlc.analysis.metrics import records_to_markdown
 
     text = records_to_markdown([{"scenario": "a|b", "controller": "C", "joint": "j"}])
     assert text.splitlines()[2] == "| a\\|b | C | j |"

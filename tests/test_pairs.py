@@ -9,8 +9,8 @@ import warnings
 import numpy as np
 import pytest
 
+from gtctlc.analysis.pairs import disturbance_effect, with_pairs
 from gtctlc.config import load_config
-from gtctlc.output.pairs import disturbance_effect, with_pairs
 from gtctlc.study.suite import check_suite_memory, run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gtctlc.study.progress import Progress
+from gtctlc.progress import Progress
 
 
 def test_a_line_per_named_run_with_the_time_since_the_phase_began(capsys):

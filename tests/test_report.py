@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import tomli_w
 
+from gtctlc.analysis.health import FLAGS
+from gtctlc.analysis.metrics import METRIC_KEYS, PAIRED_KEYS
 from gtctlc.cli import main
 from gtctlc.config.shipped import shipped_config
 from gtctlc.output.definitions import FLAG_DEFINITIONS, METRIC_DEFINITIONS
-from gtctlc.output.health import FLAGS
-from gtctlc.output.metrics import METRIC_KEYS, PAIRED_KEYS
 from gtctlc.output.thumbnail import spread_instant, stick_points
 
 from browser import Page

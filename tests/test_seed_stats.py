@@ -1,4 +1,4 @@
-"""seeds = N aggregates (gtctlc.output.seed_stats): the Student-t interval against
+"""seeds = N aggregates (gtctlc.analysis.seed_stats): the Student-t interval against
 scipy.stats and a hand computation, the aggregate rows, the summaries' records."""
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gtctlc.output.html import Column
-from gtctlc.output.seed_stats import (
+from gtctlc.analysis.seed_stats import (
     AGGREGATES,
     configured_records,
     seed_count,
@@ -19,6 +18,7 @@ from gtctlc.output.seed_stats import (
     summary_records,
     t_interval,
 )
+from gtctlc.output.html import Column
 from gtctlc.output.summary import scenario_summary, summary_cell, summary_text
 
 

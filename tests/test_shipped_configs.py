@@ -8,7 +8,7 @@ that the "unsettled" flag means something; the disturbance over 1 s, as saturati
 and over-speed show in the transient. 0.3 s and 0.25 s (through the CLI) for the rest.
 The long-run metrics are in the configs' comments.
 
-Health is the run-health module's (gtctlc.output.health, the config's [health]
+Health is the run-health module's (gtctlc.analysis.health, the config's [health]
 thresholds): every run of the health test must be ``ok``.
 """
 
@@ -21,11 +21,11 @@ import math
 import numpy as np
 import pytest
 
+from gtctlc.analysis.health import FLAGS
 from gtctlc.cli import main
 from gtctlc.config import SCENARIOS, load_config, shipped_configs
 from gtctlc.controllers.registry import TYPES
 from gtctlc.errors import ConfigError
-from gtctlc.output.health import FLAGS
 from gtctlc.study.suite import run_suite
 
 pytestmark = [pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning"),
@@ -100,7 +100,7 @@ def _softened_at_a_cost(exp, name: str) -> bool:
     """By the controller's own rest point (controllers.static_offset, not the rules'
     closed forms): an offset beyond 2 % of the step, or a λ below CTC's ω = √K_p (R8
     kept after R9). Only softened laws miss the 2 % target, R7 meets it otherwise."""
-    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.analysis.static_offset import static_offset
 
     ctrl = exp.controller(name)
     step = np.abs(exp.reference.amplitude) * np.ones(exp.robot.nv)

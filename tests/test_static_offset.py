@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from gtctlc.analysis.static_offset import rest_torque, static_offset
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC
-from gtctlc.controllers.static_offset import rest_torque, static_offset
 from gtctlc.fuzzy import paper_tau_fuzzy
 from gtctlc.study.experiment import build_experiment
 
@@ -80,7 +80,7 @@ def test_the_paper_fsmc_and_ctlc_by_hand_written_laws():
 def test_the_paper_runs_settle_on_the_predicted_coupled_offsets(paper_suite):
     """Each model-free law's measured e_ss (10 s step) equals its coupled prediction within
     1e-5 rad, and paper.toml's scales meet the 2 % target (joint 2 binds at 0.0200)."""
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     exp = paper_suite.experiment
     q_d = exp.home + 1.0

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from gtctlc.output.stepinfo import (
+from gtctlc.analysis.stepinfo import (
     rise_time,
     settled_value,
     settling_time,
@@ -110,7 +110,7 @@ def test_the_tail_is_the_last_five_percent():
 
 
 def test_real_traces_against_python_control(paper_suite):
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     compared = 0
     for tr in paper_suite.traces:
@@ -136,7 +136,7 @@ def test_the_paper_ctc_shows_its_designed_overshoot_out_of_saturation(paper_suit
     """K_p = ω², K_v = 2ζω with ζ = 0.657655 (6.44 % on the linearised exact model) and ω
     from the torque budget: CTC stays out of saturation and shows 6.44 ± 0.1 % on every
     joint (the former K_p = 100 saturated and gave 5.73 / 6.08 / 6.88 %)."""
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     zeta = -math.log(0.0644) / math.sqrt(math.pi**2 + math.log(0.0644) ** 2)
     assert 100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) == pytest.approx(6.44)

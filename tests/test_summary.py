@@ -6,8 +6,8 @@ import math
 
 import pytest
 
+from gtctlc.analysis.metrics import METRIC_KEYS, PAIRED_KEYS
 from gtctlc.output.html import Column, number, table
-from gtctlc.output.metrics import METRIC_KEYS, PAIRED_KEYS
 from gtctlc.output.summary import (
     RESOLUTION,
     SCENARIO_KEYS,

@@ -12,10 +12,10 @@ import tomllib
 import numpy as np
 import pytest
 
+from gtctlc.analysis.metrics import trace_metrics
 from gtctlc.cli import main
 from gtctlc.config import parse_config, shipped_config
 from gtctlc.errors import ArgumentError, ConfigError
-from gtctlc.output.metrics import trace_metrics
 from gtctlc.sim.engine import simulate
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.executors import DaskExecutor, SerialExecutor
@@ -160,7 +160,7 @@ def test_a_block_runs_every_controller_as_one_batch_and_each_row_is_its_run_alon
     """The paper's seven controllers on four plants (one with its own noise, one
     diverging) in one block, one batch of 28 members: every row's metrics are those of
     its run alone."""
-    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.analysis.metrics import METRIC_KEYS
     from gtctlc.study import experiment
     from gtctlc.study.sweep import plant_noise, signal_noise_power
 

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from gtctlc.analysis.metrics import joint_metrics
 from gtctlc.controllers.ctlc import inertia_estimate
 from gtctlc.errors import GainError, RobotError, ShapeError
-from gtctlc.output.metrics import joint_metrics
 from gtctlc.sim import SimulationSettings, simulate_batch
 from gtctlc.sim.reference import Step
 from gtctlc.sim.trace import Trace
@@ -147,7 +147,7 @@ def test_two_samples_and_the_speed_limit_edge():
 
 
 def test_trace_metrics_reads_the_saturation_flags():
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     t = np.linspace(0.0, 1.0, 4)
     z = np.zeros((4, 1))

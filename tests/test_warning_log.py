@@ -11,7 +11,7 @@ import pytest
 from gtctlc.cli import main
 from gtctlc.cli.run import CONSOLE_WIDTH, short_warning
 from gtctlc.errors import GainSofteningWarning, GtctlcWarning
-from gtctlc.study.warning_log import merged, recorded, warning_text
+from gtctlc.warning_log import merged, recorded, warning_text
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")
 

@@ -8,8 +8,8 @@ import tomllib
 import numpy as np
 import pytest
 
+from gtctlc.analysis.comparison import COLUMNS, PAPER_CLAIMS
 from gtctlc.cli import main
-from gtctlc.output.comparison import COLUMNS, PAPER_CLAIMS
 from gtctlc.viz import empty_scene_html
 
 from browser import Page, changed_fraction, decode_png, open_animation, render
@@ -56,7 +56,7 @@ def test_traces_are_compressed_and_load_back_bit_for_bit(run_folder):
     """Lossless: what the suite computed (metrics.json) is what the saved traces give."""
     import zipfile
 
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
     from gtctlc.sim.trace import Trace
 
     records = {(r["scenario"], r["controller"], r["joint"]): r

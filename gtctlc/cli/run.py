@@ -99,8 +99,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from gtctlc.analysis.health import run_statuses
     from gtctlc.config import load_config
-    from gtctlc.output.health import run_statuses
     from gtctlc.output.runfolder import default_run_folder
     from gtctlc.output.writer import run_and_write
 
@@ -169,10 +169,10 @@ def print_tables(result) -> None:
     (metrics.md, .csv, .json, report.html)."""
     import textwrap
 
-    from gtctlc.output.health import health_line
+    from gtctlc.analysis.health import health_line
+    from gtctlc.analysis.seed_stats import seeds_note
     from gtctlc.output.noise import noise_line
     from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
-    from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_text
     from gtctlc.robot.units import joint_unit_map
 

@@ -1,7 +1,7 @@
 """The ``[health]`` table: the thresholds of the run-health flags.
 
 :class:`HealthConfig` is a config's ``[health]`` table (re-exported by
-:mod:`gtctlc.config.schema`); :mod:`gtctlc.output.health` defines each flag. Like the
+:mod:`gtctlc.config.schema`); :mod:`gtctlc.analysis.health` defines each flag. Like the
 other tables it is validated on construction and imports nothing heavy.
 """
 
@@ -21,7 +21,7 @@ HEALTH_FLAGS = ("saturated", "chattering", "unsettled", "over_velocity", "oversh
 
 @dataclass(frozen=True)
 class HealthConfig:
-    """Thresholds of the run-health flags (:mod:`gtctlc.output.health` defines each).
+    """Thresholds of the run-health flags (:mod:`gtctlc.analysis.health` defines each).
 
     Attributes:
         window: Span of the windows that the shares below are taken over [s].

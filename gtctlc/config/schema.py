@@ -116,7 +116,7 @@ class ControllerConfig:
             such as the sign-switching SMC: chattering and saturated). They are still
             computed and shown, marked expected, and the run stays ``flagged``; ``gtctlc
             run --strict`` does not count a run whose flags are all expected
-            (:mod:`gtctlc.output.health`). Default: none.
+            (:mod:`gtctlc.analysis.health`). Default: none.
     """
 
     name: str
@@ -172,10 +172,10 @@ class Config:
         seeds: Realisations of a suite's random scenarios (default 1): N noise
             realisations of ``disturbance`` and N model-error plants, seed 0 the
             configured ones (:mod:`gtctlc.study.seeds`), every metric then with its mean
-            and 95 % interval over them (:mod:`gtctlc.output.seed_stats`).
+            and 95 % interval over them (:mod:`gtctlc.analysis.seed_stats`).
         paper_experiment: The config declares itself the paper's experiment (paper.toml
             does): only then are its step runs judged against the paper's claims
-            (:mod:`gtctlc.output.comparison`).
+            (:mod:`gtctlc.analysis.comparison`).
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.

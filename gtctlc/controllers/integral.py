@@ -1,7 +1,7 @@
 """The integral term ``ki`` of the model-free laws: ż = e, with conditional integration.
 
 A memoryless law of (e, ė) must leave a static offset under gravity
-(:mod:`gtctlc.controllers.static_offset`): at rest its torque equals g only at some
+(:mod:`gtctlc.analysis.static_offset`): at rest its torque equals g only at some
 e ≠ 0. An integral of the error removes it: FSMC and GTFSMC add k_i z to their surface
 (S = ė + λe + k_i z, k_i [1/s²]), CTLC and GTCTLC K_i z inside L
 (L = M̂(q̈_d + K_v ė + K_p e + K_i z), K_i [1/s³]), with z = ∫e dt [rad·s] per member

@@ -1,6 +1,6 @@
 """What a controller's gains were designed to give on the nominal arm: the verdict's yardstick.
 
-Run health (:mod:`gtctlc.output.health`) judges a run against its controller's design,
+Run health (:mod:`gtctlc.analysis.health`) judges a run against its controller's design,
 at the operating point the design holds for (the nominal plant, the step's goal):
 
 * the **design overshoot** per joint [%], where the law has one:
@@ -18,7 +18,7 @@ at the operating point the design holds for (the nominal plant, the step's goal)
 * the **predicted static offset** per joint [rad]: 0 for the model-based CTC and SMC;
   the rules' prediction (R7, :class:`~gtctlc.gains.derive.AutoGains`) for the model-free
   laws, or, where the config gives the input scale, the controller's own rest point
-  under gravity (:func:`gtctlc.controllers.static_offset.static_offset`); 0 on a joint
+  under gravity (:func:`gtctlc.analysis.static_offset.static_offset`); 0 on a joint
   where the law has integral action (``ki`` > 0, :mod:`gtctlc.controllers.integral`)
   and that rest point lies within its integration band ``ki_band`` (the integral acts
   there and drives e to 0; outside the band z is held and the memoryless offset stays);
@@ -117,7 +117,7 @@ def _design_overshoot(family: str, gains: dict, auto: AutoGains | None, tau_fuzz
 
 def _offsets(family: str, ctrl: Controller, auto: AutoGains | None, goal: np.ndarray,
              gravity: Callable[[np.ndarray], np.ndarray]) -> np.ndarray | None:
-    from gtctlc.controllers.static_offset import static_offset
+    from gtctlc.analysis.static_offset import static_offset
 
     if family in MODEL_BASED:
         return np.zeros(goal.size)

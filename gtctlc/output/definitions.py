@@ -1,7 +1,7 @@
 """What every column of the metrics tables means, with its unit, in words.
 
 The one place the report (and anyone else) reads a metric's definition from; the
-formulas are :mod:`gtctlc.output.metrics`' and :mod:`gtctlc.output.health`'s, and a test
+formulas are :mod:`gtctlc.analysis.metrics`' and :mod:`gtctlc.analysis.health`'s, and a test
 checks that every metric key and every health flag has its line here.
 """
 

@@ -61,7 +61,7 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
     Args:
         result: The suite that ran.
         folder: The (staging) run folder, whose figures and animations it links.
-        comparison: The rows of :func:`gtctlc.output.comparison.compare_with_paper`.
+        comparison: The rows of :func:`gtctlc.analysis.comparison.compare_with_paper`.
     """
     records = result.records
     order = scenario_order(result.scenarios())
@@ -84,7 +84,7 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
 
 
 def _intro(result: SuiteResult, records: list[dict]) -> str:
-    from gtctlc.output.health import health_line
+    from gtctlc.analysis.health import health_line
 
     esc = html.escape
     cfg, robot = result.experiment.config, result.experiment.robot
@@ -114,8 +114,8 @@ def _contents(order: list[str], comparison: bool, warned: bool = False) -> str:
 def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: str,
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
+    from gtctlc.analysis.seed_stats import seeds_note
     from gtctlc.output.animations import SCENARIO_TITLES
-    from gtctlc.output.seed_stats import seeds_note
     from gtctlc.output.summary import summary_html
     from gtctlc.robot.units import joint_unit_map
 
@@ -182,8 +182,8 @@ def _warnings(texts: list[str]) -> str:
 
 
 def _every_metric(records: list[dict], result: SuiteResult) -> str:
-    from gtctlc.output.health import flags_text
-    from gtctlc.output.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
+    from gtctlc.analysis.health import flags_text
+    from gtctlc.analysis.metrics import METRIC_KEYS, METRIC_UNITS, PAIRED_KEYS
     from gtctlc.output.summary import RESOLUTION
     from gtctlc.robot.units import joint_units, units_label
 
@@ -206,9 +206,9 @@ def _every_metric(records: list[dict], result: SuiteResult) -> str:
 
 
 def _definitions(records: list[dict]) -> str:
+    from gtctlc.analysis.health import EXPECTED_LEGEND
+    from gtctlc.analysis.metrics import METRIC_UNITS
     from gtctlc.output.definitions import FLAG_DEFINITIONS, METRIC_DEFINITIONS
-    from gtctlc.output.health import EXPECTED_LEGEND
-    from gtctlc.output.metrics import METRIC_UNITS
 
     esc = html.escape
     items = []

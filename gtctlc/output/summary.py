@@ -20,9 +20,9 @@ effort, and chattering; under model error Δ RMS beside them).
 Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
 place a cell is formatted; with ``seeds = N`` > 1 a seeded scenario's cell is the mean
-over the seeds and its 95 % interval, :mod:`gtctlc.output.seed_stats`), and each row
+over the seeds and its 95 % interval, :mod:`gtctlc.analysis.seed_stats`), and each row
 ends with the run's health (``ok``, ``flagged: <flags>`` with an expected flag marked
-``*``, or ``diverged``, :mod:`gtctlc.output.health`; over seeds, the worst seed's).
+``*``, or ``diverged``, :mod:`gtctlc.analysis.health`; over seeds, the worst seed's).
 Numbers have 4 significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
 printed as 0, so numerical dust (1.7e-11 %) reads as what it is. Units are the joints'
 (given as ``units``, joint name → :class:`~gtctlc.robot.units.JointUnits`): a column of
@@ -108,7 +108,7 @@ def summary_columns(scenario: str = "step", tracking: bool = False,
     """A scenario's summary columns (with ``tracking``, a reference that is not a step):
     key, heading, unit (over these joints' units, default revolute:
     :func:`~gtctlc.robot.units.units_label`) and resolution."""
-    from gtctlc.output.metrics import METRIC_UNITS
+    from gtctlc.analysis.metrics import METRIC_UNITS
 
     joints = list(joints)
     return [Column("controller"),
@@ -121,7 +121,7 @@ def _units(records: Sequence[dict], scenario: str, units: Mapping[str, JointUnit
            ) -> tuple[list[JointUnits], dict[str, Callable[[str], str]]]:
     """The units of a scenario's joints, and for each summary metric whose unit differs
     between them (an arm with prismatic and revolute joints) the unit of a joint's cell."""
-    from gtctlc.output.metrics import METRIC_UNITS
+    from gtctlc.analysis.metrics import METRIC_UNITS
 
     units = dict(units or {})
     names = dict.fromkeys(r["joint"] for r in records if r["scenario"] == scenario)
@@ -154,8 +154,8 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         records: Metric records (scenario × controller × joint), with ``status``.
         scenario: Which scenario.
     """
-    from gtctlc.output.health import EXPECTED_MARK, flags_text
-    from gtctlc.output.seed_stats import interval_bounds, summary_records
+    from gtctlc.analysis.health import EXPECTED_MARK, flags_text
+    from gtctlc.analysis.seed_stats import interval_bounds, summary_records
 
     rows = []
     by_controller: dict[str, list[dict]] = {}
@@ -226,7 +226,7 @@ def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True,
     means."""
     import html
 
-    from gtctlc.output.health import EXPECTED_LEGEND, EXPECTED_MARK
+    from gtctlc.analysis.health import EXPECTED_LEGEND, EXPECTED_MARK
 
     joints, per_cell = _units(records, scenario, units)
     cols = summary_columns(scenario, is_tracking(records, scenario), joints)
@@ -245,7 +245,7 @@ def summary_text(records: Sequence[dict], scenario: str, width: int = 100,
     and a unit line (where a column has a unit), numbers right-aligned with the joint as
     ``(jk)``, names left; the controller, the scenario's metrics and the status alone,
     ``flagged*`` where every flag is expected (the flags: the run health line,
-    :func:`gtctlc.output.health.health_line`), in the joints' ``units`` (module
+    :func:`gtctlc.analysis.health.health_line`), in the joints' ``units`` (module
     docstring). Columns that do not fit in ``width`` characters go to a further block,
     which repeats the controller column."""
     joints, per_cell = _units(records, scenario, units)

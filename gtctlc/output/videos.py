@@ -62,7 +62,7 @@ def video_names(scenarios: Sequence[str], gif: bool) -> list[str]:
 
 def _export(robot: Robot, arms: list[Arm], ref: Arm, scenario: str, folder: Path,
             options: VideoOptions, quiet: bool) -> list[Path]:
-    from gtctlc.study.progress import Progress
+    from gtctlc.progress import Progress
     from gtctlc.viz.geometry import GeometryCache
     from gtctlc.viz.video import export_video
 

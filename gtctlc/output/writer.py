@@ -39,15 +39,15 @@ from pathlib import Path
 
 import numpy as np
 
+from gtctlc.analysis.comparison import comparison_markdown
+from gtctlc.analysis.metrics import write_metrics
 from gtctlc.output.animations import animatable, write_animations
-from gtctlc.output.comparison import comparison_markdown
 from gtctlc.output.figures import write_figures
-from gtctlc.output.metrics import write_metrics
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.study.experiment import resolved_config
 from gtctlc.study.suite import SuiteResult
-from gtctlc.study.warning_log import merged, recorded
+from gtctlc.warning_log import merged, recorded
 
 __all__ = ["run_and_write", "warnings_text", "write_contents", "write_run"]
 
@@ -150,7 +150,7 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     Returns:
         What the manifest records of the run: config, seed, scenarios, controllers.
     """
-    from gtctlc.study.progress import Progress
+    from gtctlc.progress import Progress
 
     cfg = result.experiment.config
     out = cfg.output

@@ -52,7 +52,7 @@ _PRISMATIC_SPELLING = (("N²·m²", "N²"), ("N·m", "N"), ("rad", "m"))
 
 def unit_for(unit: str, joint: JointUnits = REVOLUTE) -> str:
     """A unit stated for a revolute joint (rad, N·m and their products, as the metrics
-    are, :data:`gtctlc.output.metrics.METRIC_UNITS`) as it is on ``joint``: on a
+    are, :data:`gtctlc.analysis.metrics.METRIC_UNITS`) as it is on ``joint``: on a
     prismatic joint rad → m and N·m → N (``rad·s`` → ``m·s``, ``N²·m²·s`` → ``N²·s``,
     ``N·m/s`` → ``N/s``); ``%``, ``s`` and the like unchanged."""
     if joint != PRISMATIC:

@@ -19,7 +19,7 @@ from gtctlc.errors import TrajectoryError
 __all__ = ["POINT_TO_POINT", "Quintic", "RefSample", "Reference", "Sine", "Step"]
 
 #: The kinds (:meth:`Reference.describe`'s ``kind``) that go to one pose and stay there,
-#: whose runs the step-response metrics describe (:mod:`gtctlc.output.metrics`).
+#: whose runs the step-response metrics describe (:mod:`gtctlc.analysis.metrics`).
 POINT_TO_POINT = ("step", "quintic", "trapezoid")
 
 

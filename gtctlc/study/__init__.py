@@ -10,7 +10,7 @@
   :mod:`~gtctlc.study.tune_result`: gain tuning by differential evolution (:func:`tune`).
 * :mod:`~gtctlc.study.executors`: serial, local-process and Dask backends for the runs;
   :mod:`~gtctlc.study.cache`: one Experiment per config and worker;
-  :mod:`~gtctlc.study.progress`: progress lines.
+  :mod:`~gtctlc.progress`: progress lines.
 """
 
 from gtctlc._lazy import lazy_exports

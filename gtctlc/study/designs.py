@@ -14,10 +14,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from gtctlc.analysis.health import RunDesign
 from gtctlc.errors import ConfigError
 from gtctlc.gains.auto import step_goal
 from gtctlc.gains.design import ControllerDesign, controller_design
-from gtctlc.output.health import RunDesign
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import Experiment
 
@@ -45,7 +45,7 @@ def controller_designs(exp: Experiment) -> dict[str, ControllerDesign]:
 def run_designs(exp: Experiment, traces: Iterable[Trace],
                 designs: dict[str, ControllerDesign] | None = None
                 ) -> dict[tuple[str, str], RunDesign]:
-    """(scenario, controller) → the run's :class:`~gtctlc.output.health.RunDesign`."""
+    """(scenario, controller) → the run's :class:`~gtctlc.analysis.health.RunDesign`."""
     designs = controller_designs(exp) if designs is None else designs
     return {(t.scenario, t.controller): RunDesign(designs[t.controller],
                                                   t.scenario not in PERTURBED_SCENARIOS)

@@ -40,7 +40,7 @@ from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
-from gtctlc.study.warning_log import recorded
+from gtctlc.warning_log import recorded
 
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
@@ -72,7 +72,7 @@ class Experiment:
         auto_gains: The derived gains (and their rules) of every controller that leaves
             some to the rules, by controller name.
         warnings: Every warning issued while it was built (the rules' softening, link
-            inertias …), in full (:mod:`gtctlc.study.warning_log`).
+            inertias …), in full (:mod:`gtctlc.warning_log`).
     """
 
     config: Config

@@ -40,7 +40,7 @@ GRID = np.geomspace(1 / 8, 8, 13)
 
 def _overshoots(exp: Experiment, members: list[Controller]) -> np.ndarray:
     """(members, n) overshoots [%] of the step runs (NaN for one that diverged)."""
-    from gtctlc.output.stepinfo import settled_value, step_overshoot
+    from gtctlc.analysis.stepinfo import settled_value, step_overshoot
     from gtctlc.study.experiment import run_batch
 
     out = np.full((len(members), exp.robot.nv), math.nan)

@@ -1,10 +1,10 @@
 """A suite's metric records, as :attr:`SuiteResult.records <gtctlc.study.suite.SuiteResult>`
 gives them.
 
-Per scenario × controller × joint: the run's metrics (:mod:`gtctlc.output.metrics`), the
-metrics against its undisturbed twin (:mod:`gtctlc.output.pairs`: the disturbance's
+Per scenario × controller × joint: the run's metrics (:mod:`gtctlc.analysis.metrics`), the
+metrics against its undisturbed twin (:mod:`gtctlc.analysis.pairs`: the disturbance's
 effect, the model error's degradation) and its ``status`` (ok / flagged / diverged) and
-``flags`` (:mod:`gtctlc.output.health`, the config's ``[health]`` thresholds, each run
+``flags`` (:mod:`gtctlc.analysis.health`, the config's ``[health]`` thresholds, each run
 judged against its controller's design: :mod:`gtctlc.study.designs`), and after them,
 for a controller that declares some, its ``expected_flags``.
 
@@ -12,11 +12,11 @@ Every run is judged with the controller's undisturbed step on the nominal arm be
 the suite's own step run, or the twin the suite ran for the purpose when it did not run
 the step (:attr:`SuiteResult.twins <gtctlc.study.suite.SuiteResult>`). It is the twin of
 the disturbance's effect and of the model error's deltas, and the rest that a disturbed
-run's ``offset`` check needs (:func:`gtctlc.output.health.records_with_health`).
+run's ``offset`` check needs (:func:`gtctlc.analysis.health.records_with_health`).
 
 With ``seeds = N`` > 1 (:mod:`gtctlc.study.seeds`) each record has its ``seed``, and the
 seeded scenarios' mean and 95 % interval rows follow each joint's seeds
-(:mod:`gtctlc.output.seed_stats`), every metric included: the paired ones too. The step
+(:mod:`gtctlc.analysis.seed_stats`), every metric included: the paired ones too. The step
 is deterministic and runs once, so each seed is paired with that one step: seed k's
 disturbance run with the same controller's undisturbed step on the same (nominal) plant,
 and seed k's model-error run, on plant k, with the nominal step (its ``delta_*`` are
@@ -28,8 +28,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from gtctlc.output.health import records_with_health
-from gtctlc.output.pairs import STEP, with_pairs
+from gtctlc.analysis.health import records_with_health
+from gtctlc.analysis.pairs import STEP, with_pairs
 from gtctlc.sim.trace import Trace
 from gtctlc.study.designs import run_designs
 
@@ -71,8 +71,8 @@ def judged_records(result: SuiteResult, traces: Sequence[Trace]) -> list[dict]:
 def with_seed_records(result: SuiteResult, base: list[dict]) -> list[dict]:
     """Seed 0's records (``base``), every other seed's (judged and paired as seed 0's,
     with the one step), and the seeded scenarios' mean and 95 % interval rows
-    (:func:`gtctlc.output.seed_stats.seeded_records`)."""
-    from gtctlc.output.seed_stats import seeded_records
+    (:func:`gtctlc.analysis.seed_stats.seeded_records`)."""
+    from gtctlc.analysis.seed_stats import seeded_records
 
     by_seed = {}
     for k in dict.fromkeys(k for k, _ in result.seeded):

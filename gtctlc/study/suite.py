@@ -29,13 +29,13 @@ import numpy as np
 from gtctlc.config import SCENARIOS, Config, load_config
 from gtctlc.config.selection import controller_names, scenario_names, selected
 from gtctlc.errors import ArgumentError, did_you_mean
+from gtctlc.progress import Progress
 from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import WORKER_MODULES, Experiment, RunFailure, build_experiment
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.noise import disturbance_for
-from gtctlc.study.progress import Progress
 from gtctlc.study.seeds import seeded_runs
 from gtctlc.study.suite_runs import (
     Runs,
@@ -46,7 +46,7 @@ from gtctlc.study.suite_runs import (
     seed_plan,
     with_noise,
 )
-from gtctlc.study.warning_log import merged, recorded
+from gtctlc.warning_log import merged, recorded
 
 if TYPE_CHECKING:
     from gtctlc.gains.design import ControllerDesign
@@ -67,7 +67,7 @@ class SuiteResult:
         experiment: The Experiment that ran.
         traces: One Trace per (scenario, controller) run, diverged ones truncated.
         twins: The undisturbed step runs made only as the twins of the disturbance and
-            model-error runs (:mod:`gtctlc.output.pairs`), when the suite did not run the
+            model-error runs (:mod:`gtctlc.analysis.pairs`), when the suite did not run the
             step scenario; not among ``traces`` and not written to a run folder.
         failures: Runs that diverged.
         disturbance: The shared noise of scenario 2 [N·m], or None.
@@ -142,13 +142,13 @@ class SuiteResult:
 
     def comparison(self) -> list[dict]:
         """The paper's claims beside this suite's runs, each judged with a ``why``
-        computed from them (:func:`gtctlc.output.comparison.compare_with_paper`,
+        computed from them (:func:`gtctlc.analysis.comparison.compare_with_paper`,
         controllers taken by family); [] unless the config declares itself the paper's
         experiment (``paper_experiment = true``). The evidence the whys cite is
         :meth:`evidence`'s. With ``seeds = N`` > 1 the claims are judged on seed 0, the
         configured noise and plant (the paper's experiment)."""
-        from gtctlc.output.comparison import compare_with_paper
-        from gtctlc.output.seed_stats import configured_records
+        from gtctlc.analysis.comparison import compare_with_paper
+        from gtctlc.analysis.seed_stats import configured_records
         from gtctlc.sim.reference import Step
 
         cfg = self.experiment.config
@@ -162,9 +162,9 @@ class SuiteResult:
 
     def evidence(self) -> dict[str, dict]:
         """What the comparison's whys cite, per controller
-        (:func:`gtctlc.output.paper_evidence.paper_evidence`), computed on first use and
+        (:func:`gtctlc.analysis.paper_evidence.paper_evidence`), computed on first use and
         kept (some of it is simulated: a few seconds on the paper's suite)."""
-        from gtctlc.output.paper_evidence import paper_evidence
+        from gtctlc.analysis.paper_evidence import paper_evidence
 
         if self._evidence is None:
             self._evidence = paper_evidence(self)

@@ -9,7 +9,7 @@ controller's undisturbed step run, so that run goes first, alone (it counts as t
 suite's own step run when the suite has one); then every controller's batch, the
 costliest first so that no worker idles at the end. A suite that runs the disturbance
 or the model error without the step also runs each controller's step in its batch, as
-the *twin* those runs are measured against (:mod:`gtctlc.output.pairs`), uncounted and
+the *twin* those runs are measured against (:mod:`gtctlc.analysis.pairs`), uncounted and
 apart from the suite's runs. The batches run in this process
 (:func:`run_serially`) or on an executor's workers (:func:`run_on`), with identical
 traces.
@@ -26,10 +26,10 @@ import numpy as np
 from gtctlc.config import Config
 from gtctlc.controllers.registry import family
 from gtctlc.errors import TaskFailed
+from gtctlc.progress import Progress
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
-from gtctlc.study.progress import Progress
 
 __all__ = ["Runs", "SuiteBatch", "needs_twins", "plan", "run_on", "run_serially",
            "run_suite_batch", "seed_plan", "with_noise"]

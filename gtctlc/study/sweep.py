@@ -2,7 +2,7 @@
 
 A sweep draws N plants from a seeded distribution of model errors
 (:mod:`gtctlc.study.plants`), runs every controller of a config on each (the config's
-reference, from its home pose), and tabulates the metrics of :mod:`gtctlc.output.metrics` per
+reference, from its home pose), and tabulates the metrics of :mod:`gtctlc.analysis.metrics` per
 plant × controller × joint (:class:`~gtctlc.study.sweep_result.SweepResult`). Only the
 plant changes: CTC and SMC keep the NOMINAL model (``Experiment.controller`` hands it to
 them), so their errors grow with the perturbation while a model-free law's may not.
@@ -143,7 +143,7 @@ def run_block(block: SweepBlock) -> list[list[dict]]:
 
 def _run_rows(key: int, spec: PlantSpec, name: str, joints: list[str], outcome) -> list[dict]:
     """The rows of one finished run: its metrics, or NaN and the divergence."""
-    from gtctlc.output.metrics import METRIC_KEYS, trace_metrics
+    from gtctlc.analysis.metrics import METRIC_KEYS, trace_metrics
 
     trace, failure = outcome
     if failure is None:
@@ -154,7 +154,7 @@ def _run_rows(key: int, spec: PlantSpec, name: str, joints: list[str], outcome) 
 
 
 def _nan_metrics(n: int) -> list[dict]:
-    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.analysis.metrics import METRIC_KEYS
 
     return [dict.fromkeys(METRIC_KEYS, math.nan) for _ in range(n)]
 
@@ -214,8 +214,8 @@ def run_sweep(config: Config | str, spec: SweepSpec | None = None, *,
     """
     from gtctlc.config import load_config
     from gtctlc.config.selection import selected
+    from gtctlc.progress import Progress
     from gtctlc.study.executors import Completed, SerialExecutor, TaskError
-    from gtctlc.study.progress import Progress
 
     config = selected(load_config(config) if isinstance(config, str | Path) else config,
                       None, controllers)  # build and check only what runs

@@ -171,7 +171,7 @@ class SweepResult:
 
 
 def _columns() -> list[str]:
-    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.analysis.metrics import METRIC_KEYS
 
     return ["plant", "label", "controller", "joint", "status", "message", "mass_scale",
             "inertia_scale", "payload_mass", "extra_viscous_friction", "disturbance_seed",
@@ -207,7 +207,7 @@ def summarize(rows: Sequence[dict], controllers: Sequence[str] | None = None) ->
     """
     import numpy as np
 
-    from gtctlc.output.metrics import METRIC_KEYS
+    from gtctlc.analysis.metrics import METRIC_KEYS
 
     names = list(controllers or dict.fromkeys(r["controller"] for r in rows))
     joints = list(dict.fromkeys(r["joint"] for r in rows))

@@ -1,6 +1,6 @@
 """The cost that gain tuning minimises, as a picklable function of the gains.
 
-For one plant p, with the metrics of :mod:`gtctlc.output.metrics` per joint j,
+For one plant p, with the metrics of :mod:`gtctlc.analysis.metrics` per joint j,
 
     J_p = Σ_j [ w_itae · ITAE_j + w_os · overshoot_pct_j / 100 + w_ch · chattering_j ]
 
@@ -175,7 +175,7 @@ class GainCost:
 
 def _parts(trace) -> tuple[float, float, float]:
     """Σ_j ITAE_j [rad·s²], Σ_j overshoot_j [%] and Σ_j chattering_j [N·m] of one run."""
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     m = trace_metrics(trace)
     return (sum(r["itae"] for r in m), sum(_zero_nan(r["overshoot_pct"]) for r in m),

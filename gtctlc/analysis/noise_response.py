@@ -1,7 +1,7 @@
 """How much a torque noise moves the loop linearised at rest: a small-signal prediction.
 
 About its rest point the closed loop is M·ë + D·ė + P·e = −w for a torque disturbance w
-at the joints (:func:`gtctlc.controllers.static_offset.rest_linearisation`; e = q_d − q,
+at the joints (:func:`gtctlc.analysis.static_offset.rest_linearisation`; e = q_d − q,
 so the disturbance's effect on q, q − q⁰, is −e's). For white noise of intensity W =
 diag(power) [N²·m²·s] (E[w(t)w(s)ᵀ] = W·δ(t − s)), the stationary covariance X of the
 state x = (e, ė) solves the Lyapunov equation

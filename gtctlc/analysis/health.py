@@ -66,10 +66,10 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from gtctlc.analysis.metrics import post_transient_start
+from gtctlc.analysis.stepinfo import SETTLING_BAND, tail_start
 from gtctlc.config import HealthConfig
 from gtctlc.config.health import HEALTH_FLAGS
-from gtctlc.output.metrics import post_transient_start
-from gtctlc.output.stepinfo import SETTLING_BAND, tail_start
 from gtctlc.sim.trace import Trace
 
 if TYPE_CHECKING:
@@ -278,7 +278,7 @@ def design_flags(trace: Trace, records: Sequence[dict], run: RunDesign,
 def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None,
                         designs: Mapping[tuple[str, str], RunDesign] | None = None
                         ) -> list[dict]:
-    """The metric records of every run (:func:`gtctlc.output.metrics.trace_metrics`), each
+    """The metric records of every run (:func:`gtctlc.analysis.metrics.trace_metrics`), each
     joint's record carrying its run's ``status`` and ``flags``.
 
     Args:
@@ -289,7 +289,7 @@ def records_with_health(traces: Sequence[Trace], cfg: HealthConfig | None = None
             is checked where its controller's undisturbed nominal run (a twin among
             ``traces``) is at rest by the time its last 5 % begin.
     """
-    from gtctlc.output.metrics import trace_metrics
+    from gtctlc.analysis.metrics import trace_metrics
 
     cfg = cfg or HealthConfig()
     designs = designs or {}

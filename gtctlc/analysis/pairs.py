@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gtctlc.output.metrics import post_transient_start, trace_metrics
+from gtctlc.analysis.metrics import post_transient_start, trace_metrics
 from gtctlc.sim.trace import Trace
 
 __all__ = ["DISTURBANCE", "MODEL_ERROR", "STEP", "disturbance_effect",

@@ -2,10 +2,10 @@
 
 :class:`Context` holds one suite's metric records by controller (:class:`Run`), each
 controller's family, the evidence the ``why`` column cites
-(:mod:`gtctlc.output.paper_evidence`) and which controllers are references outside the
+(:mod:`gtctlc.analysis.paper_evidence`) and which controllers are references outside the
 paper's six (the sign-switching SMC: it takes part in the chattering claim only). A claim
-module (:mod:`gtctlc.output.claims_step`, :mod:`gtctlc.output.claims_robust`) turns a
-Context into rows with :func:`row`; :mod:`gtctlc.output.comparison` brings them together.
+module (:mod:`gtctlc.analysis.claims_step`, :mod:`gtctlc.analysis.claims_robust`) turns a
+Context into rows with :func:`row`; :mod:`gtctlc.analysis.comparison` brings them together.
 """
 
 from __future__ import annotations

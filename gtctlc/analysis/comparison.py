@@ -8,13 +8,13 @@ Controllers are taken by family (:mod:`gtctlc.controllers.registry`: the gain-tu
 GTFSMC/GTCTLC, the CTC/SMC baselines, the four fuzzy laws), not by display name; a
 sign-switching SMC (φ = 0 on every joint) is the reference for the chattering claim and
 takes part in no other. Each claim is judged on the scenario it is about: the step claims
-(:mod:`gtctlc.output.claims_step`) on the step runs, the disturbance and model-error
+(:mod:`gtctlc.analysis.claims_step`) on the step runs, the disturbance and model-error
 claims on those runs against their undisturbed twins, the chattering and the
-conclusion's claims as :mod:`gtctlc.output.claims_robust` says. Every rule is two-sided;
+conclusion's claims as :mod:`gtctlc.analysis.claims_robust` says. Every rule is two-sided;
 a claim about a set (the rise time) is judged once, for the set; a diverged run
 reproduces nothing.
 
-The ``why`` column (from :func:`gtctlc.output.paper_evidence.paper_evidence`) says what
+The ``why`` column (from :func:`gtctlc.analysis.paper_evidence.paper_evidence`) says what
 holds where: beside an overshoot, the damping ratio of the loop linearised at rest (a
 small-signal figure, labelled so), and for the gain-tuned laws the large-signal picture
 (α through the step, the law through the step with each joint alone) and the K_v that
@@ -31,10 +31,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from gtctlc.output.claim_rows import COLUMNS, Context, Run
-from gtctlc.output.claims_robust import robust_rows
-from gtctlc.output.claims_step import PAPER_CLAIMS, step_rows
-from gtctlc.output.metrics import records_to_markdown
+from gtctlc.analysis.claim_rows import COLUMNS, Context, Run
+from gtctlc.analysis.claims_robust import robust_rows
+from gtctlc.analysis.claims_step import PAPER_CLAIMS, step_rows
+from gtctlc.analysis.metrics import records_to_markdown
 
 __all__ = ["COLUMNS", "PAPER_CLAIMS", "compare_with_paper", "comparison_markdown"]
 
@@ -49,14 +49,14 @@ def compare_with_paper(records: list[dict], scenario: str = "step",
 
     Args:
         records: The metric records (with ``status`` and the paired metrics of
-            :mod:`gtctlc.output.pairs`), scenario × controller × joint.
+            :mod:`gtctlc.analysis.pairs`), scenario × controller × joint.
         scenario: The step scenario's name (the step claims read its records; each
             other claim the scenario it is about).
         reference_kind: The reference's kind: anything but a step makes every verdict n/a.
         families: Controller name → family (its config ``type``; default: the names are
             the families), so that a renamed CTC is still a CTC.
         evidence: Controller name → what the ``why`` column cites
-            (:func:`gtctlc.output.paper_evidence.paper_evidence`); without it ``why``
+            (:func:`gtctlc.analysis.paper_evidence.paper_evidence`); without it ``why``
             gives only what the records hold.
         references: Controllers outside the paper's six (the sign-switching SMC): only
             the chattering claim reads them.

@@ -4,10 +4,10 @@ Per controller (:func:`paper_evidence`), from its step run:
 
 * ``rest_offset_rad``: the static offset its law leaves under gravity at the step's
   final reference, solving τ_law(e) = g(q_d − e) for every joint at once
-  (:func:`gtctlc.controllers.static_offset.static_offset`; 0 for the model-based CTC
+  (:func:`gtctlc.analysis.static_offset.static_offset`; 0 for the model-based CTC
   and SMC, ±inf where the law cannot hold the arm);
 * ``zeta``: the damping ratio of the closed loop linearised at that rest point
-  (:func:`gtctlc.controllers.static_offset.rest_damping_ratio`): a *small-signal*
+  (:func:`gtctlc.analysis.static_offset.rest_damping_ratio`): a *small-signal*
   figure, which says how a step ends near the rest point;
 * ``kp``: its K_p per joint [1/s²], for laws that have one, so that the comparison can
   give the K_v = 2ζ√K_p a claimed overshoot needs (exact for CTC, which linearises the
@@ -20,14 +20,14 @@ Per controller (:func:`paper_evidence`), from its step run:
 * for the gain-tuned laws of the paper's overshoot claim (model-free): ``alpha_min`` and
   ``alpha_rest``, the supervisor's α over the run and at its end, and
   ``decoupled_overshoot_pct``, the large-signal model of the law through the step, each
-  joint alone (:mod:`gtctlc.controllers.decoupled_step`); for those with a K_v,
+  joint alone (:mod:`gtctlc.analysis.decoupled_step`); for those with a K_v,
   ``kv_for_claim``: the K_v per joint that gives the claimed overshoot, found by
   simulating the step on the arm (:func:`gtctlc.study.gain_search.gain_for_overshoot`),
   with the overshoots that run gave.
 
 From the disturbance run, ``dist_rms_predicted_rad``: the stationary RMS response of the
 loop linearised at the rest point to white noise of the applied noise's intensity
-(:func:`gtctlc.controllers.noise_response.stationary_rms`), a small-signal prediction
+(:func:`gtctlc.analysis.noise_response.stationary_rms`), a small-signal prediction
 of ``dist_rms_rad``. From the model-error scenario, ``rest_offset_on_plant_rad``: the
 same static offset with the perturbed plant's gravity (the model-based laws keep their
 nominal model), so that Δ e_ss has a prediction.
@@ -40,8 +40,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gtctlc.analysis.static_offset import rest_damping_ratio, rest_linearisation, static_offset
 from gtctlc.controllers.registry import BASELINE, GAIN_TUNED, family
-from gtctlc.controllers.static_offset import rest_damping_ratio, rest_linearisation, static_offset
 from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
@@ -69,7 +69,7 @@ def _offset(ctrl: Controller, q_d: np.ndarray, gravity) -> np.ndarray:
 
 def _large_signal(exp: Experiment, ctrl: Controller, trace: Trace, target: float) -> dict:
     """α over the run, the decoupled model's overshoot and the K_v for the target."""
-    from gtctlc.controllers.decoupled_step import decoupled_overshoot
+    from gtctlc.analysis.decoupled_step import decoupled_overshoot
     from gtctlc.sim.reference import RefSample, Step
     from gtctlc.study.gain_search import gain_for_overshoot
 
@@ -83,7 +83,7 @@ def _large_signal(exp: Experiment, ctrl: Controller, trace: Trace, target: float
     out["decoupled_overshoot_pct"] = decoupled_overshoot(
         ctrl, exp.robot, exp.reference, exp.settings, exp.home).tolist()
     if "kv" in ctrl.gains():
-        from gtctlc.output.metrics import trace_metrics
+        from gtctlc.analysis.metrics import trace_metrics
 
         finite = [s for s in (r["settling_time_s"] for r in trace_metrics(trace))
                   if math.isfinite(s)]
@@ -133,7 +133,7 @@ def _applied_intensity(result: SuiteResult) -> np.ndarray | None:
 
 def _robustness(result: SuiteResult, name: str, step: Trace) -> dict:
     """The disturbance's predicted effect and the offset on the model-error plant."""
-    from gtctlc.controllers.noise_response import stationary_rms
+    from gtctlc.analysis.noise_response import stationary_rms
 
     exp = result.experiment
     ctrl = exp.controller(name)

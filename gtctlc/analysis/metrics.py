@@ -6,7 +6,7 @@ mean of q over the last 5 % of the samples), T the run length [s] and τ the app
 (saturated) torque:
 
 * ``overshoot_pct`` [%]: peak past y_f in the step's direction over y_f − y₀, as
-  ``stepinfo`` defines it (:mod:`gtctlc.output.stepinfo`): a steady offset is not
+  ``stepinfo`` defines it (:mod:`gtctlc.analysis.stepinfo`): a steady offset is not
   overshoot.
 * ``overshoot_vs_reference_pct`` [%]: peak past r over r − y₀ (what papers sometimes
   call overshoot; an offset beyond r counts).
@@ -57,14 +57,14 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.output.cells import csv_cell, markdown_cell
-from gtctlc.output.stepinfo import (
+from gtctlc.analysis.stepinfo import (
     rise_time,
     settled_value,
     settling_time,
     step_overshoot,
     tail_start,
 )
+from gtctlc.output.cells import csv_cell, markdown_cell
 from gtctlc.sim.reference import POINT_TO_POINT
 from gtctlc.sim.trace import Trace
 
@@ -103,7 +103,7 @@ METRIC_KEYS = (
     "ise",
     "max_abs_error_rad",
 )
-#: Metrics of a run against its undisturbed twin (:mod:`gtctlc.output.pairs`): only on
+#: Metrics of a run against its undisturbed twin (:mod:`gtctlc.analysis.pairs`): only on
 #: the records of the scenarios they are defined for, in table order after METRIC_KEYS.
 PAIRED_KEYS = (
     "dist_rms_rad",

@@ -1,7 +1,7 @@
 """A large-signal model of a law through a step: each joint alone, the others held.
 
 The damping ratio of the loop linearised at its rest point
-(:func:`gtctlc.controllers.static_offset.rest_damping_ratio`) predicts how a *small* step
+(:func:`gtctlc.analysis.static_offset.rest_damping_ratio`) predicts how a *small* step
 ends. A unit step takes a nonlinear law far from that point: the fuzzy term saturates,
 and the gain-tuned laws' α = A(S₀) falls to its floor (≈ 0.3 on the paper's supervisor),
 which scales GTCTLC's K_p and K_v, and with them its damping ratio by √α, until the
@@ -122,7 +122,7 @@ def decoupled_overshoot(ctrl: Controller, robot: Robot, reference: Step,
                         settings: SimulationSettings, q0) -> np.ndarray:
     """Per joint, the overshoot [%] of :func:`decoupled_step` as ``stepinfo`` defines it
     (past the model's own settled value, the mean of its last 5 %; NaN without a step)."""
-    from gtctlc.output.stepinfo import settled_value, step_overshoot
+    from gtctlc.analysis.stepinfo import settled_value, step_overshoot
 
     _, q = decoupled_step(ctrl, robot, reference, settings, q0)
     q0 = np.asarray(q0, dtype=float)

@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
+from gtctlc.analysis.claim_rows import FUZZY, Claim, Context, Run, missing, pair_rows, row, vec
 from gtctlc.controllers.ctc import damping_for_overshoot, overshoot_for_damping
 from gtctlc.controllers.registry import BASELINE, GAIN_TUNED
-from gtctlc.output.claim_rows import FUZZY, Claim, Context, Run, missing, pair_rows, row, vec
 
 __all__ = ["PAPER_CLAIMS", "step_rows"]
 

@@ -2,7 +2,7 @@
 chattering and the conclusion, each judged on the scenario it is about.
 
 Disturbance rejection is measured against each controller's undisturbed twin
-(:mod:`gtctlc.output.pairs`), model error as the degradation against the nominal run.
+(:mod:`gtctlc.analysis.pairs`), model error as the degradation against the nominal run.
 Two-sided rules (values per joint, j1 / j2 / …):
 
 * "fairly fluctuations in trajectory responses" (figs. 11-13): the noise visibly moves
@@ -35,8 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.registry import BASELINE, GAIN_TUNED
-from gtctlc.output.claim_rows import (
+from gtctlc.analysis.claim_rows import (
     PAPER_SIX,
     Claim,
     Context,
@@ -46,6 +45,7 @@ from gtctlc.output.claim_rows import (
     row,
     vec,
 )
+from gtctlc.controllers.registry import BASELINE, GAIN_TUNED
 
 __all__ = ["robust_rows"]
 
