@@ -9,10 +9,11 @@ import tomllib
 import numpy as np
 import pytest
 
-from gtctlc.analysis.comparison import compare_with_paper, comparison_markdown
+from gtctlc.analysis.comparison import compare_with_paper
 from gtctlc.config import load_config, parse_config, shipped_config
 from gtctlc.controllers.ctc import damping_for_overshoot, overshoot_for_damping
 from gtctlc.errors import ConfigError
+from gtctlc.output.tables import comparison_markdown
 from gtctlc.study.suite import run_suite
 
 pytestmark = pytest.mark.filterwarnings("ignore::gtctlc.errors.PhysicalInertiaWarning")

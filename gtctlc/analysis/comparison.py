@@ -34,9 +34,8 @@ import numpy as np
 from gtctlc.analysis.claim_rows import COLUMNS, Context, Run
 from gtctlc.analysis.claims_robust import robust_rows
 from gtctlc.analysis.claims_step import PAPER_CLAIMS, step_rows
-from gtctlc.analysis.metrics import records_to_markdown
 
-__all__ = ["COLUMNS", "PAPER_CLAIMS", "compare_with_paper", "comparison_markdown"]
+__all__ = ["COLUMNS", "PAPER_CLAIMS", "compare_with_paper"]
 
 
 def compare_with_paper(records: list[dict], scenario: str = "step",
@@ -76,11 +75,3 @@ def compare_with_paper(records: list[dict], scenario: str = "step",
             r.update(verdict="n/a", why=f"the reference is a {reference_kind}, and the "
                      "paper's claims are about a step")
     return rows
-
-
-def comparison_markdown(rows: list[dict]) -> str:
-    """The comparison as a Markdown table (a sentence when there is none)."""
-    if not rows:
-        return ("This config does not declare itself the paper's experiment "
-                "(paper_experiment = true): nothing is compared with the paper.\n")
-    return records_to_markdown(rows, list(COLUMNS))

@@ -1,4 +1,4 @@
-"""Performance metrics of a run, per joint, and tables of them.
+"""Performance metrics of a run, per joint, as records (written by :mod:`gtctlc.output.tables`).
 
 Every metric reads a :class:`~gtctlc.sim.trace.Trace`; nothing re-simulates. With
 e = q_d − q [rad], y₀ = q(0), r = q_d(T) the final reference, y_f the settled value (the
@@ -48,12 +48,8 @@ record's ``reference``), which never settles on a final value.
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
-from collections.abc import Iterable, Sequence
-from pathlib import Path
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -64,7 +60,6 @@ from gtctlc.analysis.stepinfo import (
     step_overshoot,
     tail_start,
 )
-from gtctlc.output.cells import csv_cell, markdown_cell
 from gtctlc.sim.reference import POINT_TO_POINT
 from gtctlc.sim.trace import Trace
 
@@ -75,10 +70,7 @@ __all__ = [
     "joint_metrics",
     "metrics_table",
     "post_transient_start",
-    "records_to_csv",
-    "records_to_markdown",
     "trace_metrics",
-    "write_metrics",
 ]
 
 #: The metric keys of every record, in table order (later versions add, never rename).
@@ -248,64 +240,3 @@ def trace_metrics(trace: Trace) -> list[dict]:
 def metrics_table(traces: Iterable[Trace]) -> list[dict]:
     """Records of every joint of every trace, in order."""
     return [rec for trace in traces for rec in trace_metrics(trace)]
-
-
-def _keys(records: Sequence[dict]) -> list[str]:
-    keys = list(ID_KEYS) + [k for k in (*METRIC_KEYS, *PAIRED_KEYS)
-                            if any(k in r for r in records)]
-    for r in records:
-        keys += [k for k in r if k not in keys]
-    return keys
-
-
-def _fmt(value) -> str:
-    if isinstance(value, list):  # flags
-        return ", ".join(map(str, value))
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        return f"{value:.4g}"
-    return str(value)
-
-
-def records_to_csv(records: Sequence[dict]) -> str:
-    """The records as CSV text (full precision; a list, e.g. flags, joined by ";"; text
-    that a spreadsheet would run as a formula quoted, :func:`~gtctlc.output.cells.csv_cell`)."""
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=_keys(records), lineterminator="\n")
-    writer.writeheader()
-    for r in records:
-        writer.writerow({k: (repr(v) if isinstance(v, float) else
-                             csv_cell(";".join(map(str, v)) if isinstance(v, list) else v))
-                         for k, v in r.items()})
-    return buf.getvalue()
-
-
-def records_to_markdown(records: Sequence[dict], keys: Sequence[str] | None = None) -> str:
-    """The records as a GitHub-flavoured Markdown table (4 significant digits; no cell
-    can open an HTML tag or end its cell, :func:`~gtctlc.output.cells.markdown_cell`)."""
-    keys = list(keys or _keys(records))
-    lines = ["| " + " | ".join(map(markdown_cell, keys)) + " |", "|" + "---|" * len(keys)]
-    for r in records:
-        lines.append("| " + " | ".join(markdown_cell(_fmt(r.get(k, ""))) for k in keys) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def _json_safe(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_metrics(records: Sequence[dict], folder: str | Path, stem: str = "metrics") -> list[Path]:
-    """Write ``<stem>.json`` (NaN as null), ``<stem>.csv`` and ``<stem>.md`` into folder."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    json_path = folder / f"{stem}.json"
-    json_path.write_text(json.dumps([{k: _json_safe(v) for k, v in r.items()}
-                                     for r in records], indent=1) + "\n")
-    csv_path = folder / f"{stem}.csv"
-    csv_path.write_text(records_to_csv(records), encoding="utf-8")
-    md_path = folder / f"{stem}.md"
-    md_path.write_text(records_to_markdown(records), encoding="utf-8")
-    return [json_path, csv_path, md_path]

@@ -69,7 +69,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def _print_summary(result, out: Path) -> None:
-    from gtctlc.analysis.metrics import records_to_markdown
+    from gtctlc.output.tables import records_to_markdown
     from gtctlc.study.sweep_result import SUMMARY_METRICS
 
     rows = [r for r in result.summary() if r["joint"] == "all"

@@ -39,12 +39,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gtctlc.analysis.comparison import comparison_markdown
-from gtctlc.analysis.metrics import write_metrics
 from gtctlc.output.animations import animatable, write_animations
 from gtctlc.output.figures import write_figures
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
+from gtctlc.output.tables import comparison_markdown, write_metrics
 from gtctlc.study.experiment import resolved_config
 from gtctlc.study.suite import SuiteResult
 from gtctlc.warning_log import merged, recorded
