@@ -127,6 +127,13 @@ class Controller(ABC):
                             f"{unknown}; its gains are {sorted(known)}")
         return self.rebuild({**known, **gains}) if known else self
 
+    @property
+    def rebuilds(self) -> bool:
+        """Whether this law can be rebuilt with other gains (its family overrides
+        :meth:`rebuild`): members of one family with different gains then run as one
+        law (:meth:`stack`)."""
+        return type(self).rebuild is not Controller.rebuild
+
     def rebuild(self, gains: dict[str, Any]) -> Controller:
         """A controller of this family with these gains (all of them), on the same model
         and fuzzy systems: what :meth:`with_gains` and :meth:`stack` call. A law with
@@ -163,10 +170,9 @@ class Controller(ABC):
                 raise ArgumentError(f"controllers {first.name!r} and {m.name!r} do not share "
                                     "their model or fuzzy systems; a batch needs one of each")
         every = [m.gains() for m in members]
-        rebuilds = type(first).rebuild is not Controller.rebuild
-        if not every[0] or (not rebuilds and all(m is first for m in members)):
+        if not every[0] or (not first.rebuilds and all(m is first for m in members)):
             return first  # one object runs every member, its (n,) gains broadcast
-        if not rebuilds:
+        if not first.rebuilds:
             raise ArgumentError(f"{type(first).__name__} cannot run members with different "
                                 "gains in one batch (it does not override Controller.rebuild)")
         return first.rebuild({k: _member_rows(k, [g[k] for g in every]) for k in every[0]})

@@ -12,16 +12,19 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller
 from gtctlc.errors import SimulationDiverged
 from gtctlc.robot import Robot
 from gtctlc.sim.divergence import Divergence
 from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
+
+if TYPE_CHECKING:  # the engine sits below the controllers: it only calls them
+    from gtctlc.controllers.base import Controller
 
 __all__ = ["BatchResult", "Member"]
 

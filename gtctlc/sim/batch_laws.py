@@ -23,12 +23,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
 from itertools import repeat
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller
 from gtctlc.sim.reference import RefSample
+
+if TYPE_CHECKING:  # the engine sits below the controllers: it only calls them
+    from gtctlc.controllers.base import Controller
 
 __all__ = ["BatchLaws", "LawGroup", "law_key"]
 
@@ -61,7 +63,7 @@ def law_key(controller: Controller) -> Hashable:
     numbers (e.g. GTCTLC's ``alpha_scales``); for a law that cannot be rebuilt with other
     gains (or has none), the object itself."""
     gains = controller.gains()
-    if type(controller).rebuild is Controller.rebuild or not gains:
+    if not controller.rebuilds or not gains:
         return ("object", id(controller))
     settings = tuple((k, repr(v)) for k, v in gains.items() if not _is_numbers(v))
     return (type(controller), controller.n, *map(id, controller.shared()), settings)

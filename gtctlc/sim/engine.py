@@ -26,11 +26,11 @@ the trace up to that point.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gtctlc.checks import joint_vector
-from gtctlc.controllers.base import Controller
 from gtctlc.errors import ArgumentError, ShapeError
 from gtctlc.robot import Robot
 from gtctlc.sim.batch import BatchResult, Member
@@ -42,6 +42,9 @@ from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Reference, RefSample
 from gtctlc.sim.settings import SimulationSettings
 from gtctlc.sim.trace import Trace
+
+if TYPE_CHECKING:  # the engine sits below the controllers: it only calls them
+    from gtctlc.controllers.base import Controller
 
 __all__ = ["simulate", "simulate_batch"]
 
