@@ -34,7 +34,7 @@ TARGET = 1.0
 def _suite_members(exp):
     """(controller, plant, disturbance) of the 18 runs, grouped per family."""
     from gtctlc.sim.disturbance import noise_power
-    from gtctlc.study.experiment import signal_power_of
+    from gtctlc.study.noise import signal_power_of
 
     d = exp.config.scenarios.disturbance
     noise = exp.noise(noise_power(signal_power_of(exp), d.power_fraction, d.sample_time),

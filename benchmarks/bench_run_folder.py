@@ -1,6 +1,6 @@
 """Run folders: their size, and the output phase against the simulation, side by side.
 
-Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on the paper
+Runs what ``gtctlc run`` runs (:func:`gtctlc.study.run.run_and_write`) on the paper
 config (10 s) and on the UR5 config (2 s, Collada meshes) into a temporary folder, and
 reports the folder's size by part (traces, animations, figures, the rest) and two wall
 times of the same run: the simulation (``timings["simulation"]``) and the output phase

@@ -1,6 +1,6 @@
 """The paper suite (6 controllers × 3 scenarios × 10 s at 1 kHz) wall time, by phase.
 
-Runs what ``gtctlc run`` runs (:func:`gtctlc.output.writer.run_and_write`) on the shipped paper
+Runs what ``gtctlc run`` runs (:func:`gtctlc.study.run.run_and_write`) on the shipped paper
 config into a temporary folder and reports the wall time, split into simulation and writing,
 and writing into tables and traces, the comparison animations and figures (drawn on the
 worker processes at the same time as the other two, so those parts overlap).

@@ -61,7 +61,7 @@ _WHERE = {
     "Quintic": "gtctlc.sim.reference", "Sine": "gtctlc.sim.reference",
     # studies
     "Experiment": "gtctlc.study.experiment", "build_experiment": "gtctlc.study.experiment",
-    "run_suite": "gtctlc.study.suite", "SuiteResult": "gtctlc.study.suite",
+    "run_suite": "gtctlc.study.suite", "SuiteResult": "gtctlc.study.suite_result",
     "run_sweep": "gtctlc.study.sweep", "SweepSpec": "gtctlc.study.plants",
     "PlantSpec": "gtctlc.study.plants", "SweepResult": "gtctlc.study.sweep_result",
     "tune": "gtctlc.study.tune", "TuneSpec": "gtctlc.study.tune",
@@ -70,7 +70,7 @@ _WHERE = {
     # outputs
     "trace_metrics": "gtctlc.analysis.metrics", "metrics_table": "gtctlc.analysis.metrics",
     "compare_with_paper": "gtctlc.analysis.comparison", "write_run": "gtctlc.output.writer",
-    "run_and_write": "gtctlc.output.writer",
+    "run_and_write": "gtctlc.study.run",
     "plot_tracking": "gtctlc.plots", "plot_error": "gtctlc.plots",
     "plot_torque": "gtctlc.plots", "plot_sweep": "gtctlc.plots",
     "export_comparison": "gtctlc.viz", "export_animation_html": "gtctlc.viz",
@@ -87,12 +87,9 @@ _getattr, _dir = lazy_exports(__name__, _WHERE)
 
 def __getattr__(name: str):
     if name == "__version__":  # the installed metadata, read on first use
-        from importlib.metadata import PackageNotFoundError, version
+        from gtctlc.version import installed_version
 
-        try:
-            found = version("gtctlc")
-        except PackageNotFoundError:  # a source tree that was never installed
-            found = "0+unknown"
+        found = installed_version()
         globals()["__version__"] = found
         return found
     return _getattr(name)

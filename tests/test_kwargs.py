@@ -61,7 +61,7 @@ def _trace():
 
 
 def _suite_plot():
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
     SuiteResult(experiment=None, traces=[_trace()]).plot("step", bogus=1)  # type: ignore
 
@@ -75,7 +75,7 @@ CALLS = {
     "gtctlc.robot.model.Robot.from_example_robot_data":
         lambda: gtctlc.Robot.from_example_robot_data("double_pendulum", bogus=1),
     "gtctlc.robot.model.Robot.puma560": lambda: gtctlc.Robot.puma560(bogus=1),
-    "gtctlc.study.suite.SuiteResult.plot": _suite_plot,
+    "gtctlc.study.suite_result.SuiteResult.plot": _suite_plot,
 }
 
 

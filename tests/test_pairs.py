@@ -97,7 +97,7 @@ def test_narrowed_to_the_disturbance_the_twin_still_runs(tmp_path):
     before it is built): SMC-sgn's step runs as its twin, CTC is built for the noise but
     not run, the expected flags are kept, and the numbers are those of a suite of the
     two controllers that ran everything."""
-    from gtctlc.output.writer import run_and_write
+    from gtctlc.study.run import run_and_write
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

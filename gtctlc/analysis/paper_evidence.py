@@ -1,6 +1,9 @@
 """What the comparison with the paper cites as ``why``: computed from the run itself.
 
-Per controller (:func:`paper_evidence`), from its step run:
+Pure functions of a controller (as it ran), its step trace and the arm; the study
+assembles them per controller (:func:`gtctlc.study.evidence.suite_evidence`), adding
+what must be simulated (the K_v of a claimed overshoot). From the step run
+(:func:`step_evidence`):
 
 * ``rest_offset_rad``: the static offset its law leaves under gravity at the step's
   final reference, solving τ_law(e) = g(q_d − e) for every joint at once
@@ -20,13 +23,15 @@ Per controller (:func:`paper_evidence`), from its step run:
 * for the gain-tuned laws of the paper's overshoot claim (model-free): ``alpha_min`` and
   ``alpha_rest``, the supervisor's α over the run and at its end, and
   ``decoupled_overshoot_pct``, the large-signal model of the law through the step, each
-  joint alone (:mod:`gtctlc.analysis.decoupled_step`); for those with a K_v,
-  ``kv_for_claim``: the K_v per joint that gives the claimed overshoot, found by
-  simulating the step on the arm (:func:`gtctlc.study.gain_search.gain_for_overshoot`),
+  joint alone (:mod:`gtctlc.analysis.decoupled_step`) (:func:`large_signal_evidence`);
+  for those with a K_v, ``kv_for_claim``: the K_v per joint that gives the claimed
+  overshoot, found by the study simulating the step on the arm
+  (:func:`gtctlc.study.gain_search.gain_for_overshoot`, over :func:`search_horizon`),
   with the overshoots that run gave.
 
-From the disturbance run, ``dist_rms_predicted_rad``: the stationary RMS response of the
-loop linearised at the rest point to white noise of the applied noise's intensity
+From the disturbance run (:func:`robustness_evidence`), ``dist_rms_predicted_rad``: the
+stationary RMS response of the loop linearised at the rest point to white noise of the
+applied noise's intensity
 (:func:`gtctlc.analysis.noise_response.stationary_rms`), a small-signal prediction
 of ``dist_rms_rad``. From the model-error scenario, ``rest_offset_on_plant_rad``: the
 same static offset with the perturbed plant's gravity (the model-based laws keep their
@@ -41,16 +46,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gtctlc.analysis.static_offset import rest_damping_ratio, rest_linearisation, static_offset
-from gtctlc.controllers.registry import BASELINE, GAIN_TUNED, family
+from gtctlc.controllers.registry import BASELINE, GAIN_TUNED
 from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
     from gtctlc.controllers.base import Controller
+    from gtctlc.robot import Robot
+    from gtctlc.sim.reference import Reference
+    from gtctlc.sim.settings import SimulationSettings
     from gtctlc.sim.trace import Trace
-    from gtctlc.study.experiment import Experiment
-    from gtctlc.study.suite import SuiteResult
 
-__all__ = ["CLAIMED_OVERSHOOT", "paper_evidence"]
+__all__ = ["CLAIMED_OVERSHOOT", "applied_intensity", "large_signal_evidence",
+           "robustness_evidence", "search_horizon", "step_evidence"]
 
 #: The overshoot [%] the paper claims for each role (figs. 8-10).
 CLAIMED_OVERSHOOT = {BASELINE: 6.44, GAIN_TUNED: 1.32}
@@ -67,95 +74,80 @@ def _offset(ctrl: Controller, q_d: np.ndarray, gravity) -> np.ndarray:
         return np.full(q_d.size, np.nan)
 
 
-def _large_signal(exp: Experiment, ctrl: Controller, trace: Trace, target: float) -> dict:
-    """α over the run, the decoupled model's overshoot and the K_v for the target."""
-    from gtctlc.analysis.decoupled_step import decoupled_overshoot
-    from gtctlc.sim.reference import RefSample, Step
-    from gtctlc.study.gain_search import gain_for_overshoot
-
-    out: dict = {}
-    if hasattr(ctrl, "gain_factor"):
-        ref = RefSample(*exp.reference.evaluate(trace.t))
-        alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
-        out.update(alpha_min=np.min(alpha, axis=0).tolist(), alpha_rest=alpha[-1].tolist())
-    if not isinstance(exp.reference, Step):  # an overshoot is a step's
-        return out
-    out["decoupled_overshoot_pct"] = decoupled_overshoot(
-        ctrl, exp.robot, exp.reference, exp.settings, exp.home).tolist()
-    if "kv" in ctrl.gains():
-        from gtctlc.analysis.metrics import trace_metrics
-
-        finite = [s for s in (r["settling_time_s"] for r in trace_metrics(trace))
-                  if math.isfinite(s)]
-        horizon = max(2.0, 3.0 * max(finite)) if finite else None
-        kv, got = gain_for_overshoot(exp, ctrl, target, horizon=horizon)
-        out["kv_for_claim"] = {"target": target, "kv": kv.tolist(), "overshoot_pct": got.tolist()}
-    return out
-
-
-def _evidence(exp: Experiment, trace: Trace) -> dict:
-    """The evidence for one controller's step run."""
-    name = trace.controller
-    ctrl = exp.controller(name)
-    cc = exp.config.controller(name)
+def step_evidence(ctrl: Controller, family: str, trace: Trace, robot: Robot) -> dict:
+    """The evidence of one controller's step run on the nominal ``robot``: its rest offset
+    and the damping ratio there, its K_p, and for an SMC (by ``family``) whether S kept
+    its sign (module docstring)."""
     q_d = trace.q_d[-1]
     n = q_d.size
-    offset = _offset(ctrl, q_d, exp.robot.gravity)
+    offset = _offset(ctrl, q_d, robot.gravity)
     at = np.where(np.isfinite(offset), offset, 0.0)
     out: dict = {"rest_offset_rad": offset.tolist(),
-                 "zeta": rest_damping_ratio(ctrl, q_d, at, exp.robot).tolist()}
+                 "zeta": rest_damping_ratio(ctrl, q_d, at, robot).tolist()}
     gains = ctrl.gains()
     if "kp" in gains:
         out["kp"] = _per_joint(gains["kp"], n).tolist()
-    if cc.type == "SMC":
+    if family == "SMC":
         lam = _per_joint(gains["lam"], n)
         s = trace.v_d - trace.v + lam * (trace.q_d - trace.q)
         out["surface_min"] = np.min(s * np.sign(s[0]), axis=0).tolist()
         out["surface_start"] = np.abs(s[0]).tolist()
         out["sign_switching"] = bool(np.all(_per_joint(gains["phi"], n) == 0))
-    fam = family(cc.type)
-    if fam.role == GAIN_TUNED and not fam.uses_model and trace.success:
-        out.update(_large_signal(exp, ctrl, trace, CLAIMED_OVERSHOOT[GAIN_TUNED]))
     return out
 
 
-def _applied_intensity(result: SuiteResult) -> np.ndarray | None:
+def large_signal_evidence(ctrl: Controller, trace: Trace, reference: Reference, robot: Robot,
+                          settings: SimulationSettings, home: np.ndarray) -> dict:
+    """α over the step run and at its end (a law with a supervisor), and for a step the
+    decoupled model's overshoot (module docstring)."""
+    from gtctlc.analysis.decoupled_step import decoupled_overshoot
+    from gtctlc.sim.reference import RefSample, Step
+
+    out: dict = {}
+    if hasattr(ctrl, "gain_factor"):
+        ref = RefSample(*reference.evaluate(trace.t))
+        alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
+        out.update(alpha_min=np.min(alpha, axis=0).tolist(), alpha_rest=alpha[-1].tolist())
+    if isinstance(reference, Step):  # an overshoot is a step's
+        out["decoupled_overshoot_pct"] = decoupled_overshoot(
+            ctrl, robot, reference, settings, home).tolist()
+    return out
+
+
+def search_horizon(trace: Trace) -> float | None:
+    """How long the K_v search's runs last [s]: three times the step run's largest
+    settling time, at least 2 s (None: it never settled, the run's own horizon)."""
+    from gtctlc.analysis.metrics import trace_metrics
+
+    finite = [s for s in (r["settling_time_s"] for r in trace_metrics(trace))
+              if math.isfinite(s)]
+    return max(2.0, 3.0 * max(finite)) if finite else None
+
+
+def applied_intensity(noise: np.ndarray | None, sample_time: float,
+                      control_dt: float) -> np.ndarray | None:
     """The applied noise's intensity per joint [N²·m²·s]: the mean square of its held
     samples times the sample time (what this realisation carried)."""
-    noise = result.disturbance
     if noise is None:
         return None
-    exp = result.experiment
-    sample_time = exp.config.scenarios.disturbance.sample_time
-    hold = max(1, int(round(sample_time / exp.settings.control_dt)))
+    hold = max(1, int(round(sample_time / control_dt)))
     return np.mean(noise[::hold] ** 2, axis=0) * sample_time
 
 
-def _robustness(result: SuiteResult, name: str, step: Trace) -> dict:
-    """The disturbance's predicted effect and the offset on the model-error plant."""
+def robustness_evidence(ctrl: Controller, q_d: np.ndarray, robot: Robot,
+                        intensity: np.ndarray | None = None,
+                        perturbed: Robot | None = None) -> dict:
+    """The disturbance's predicted effect (given the applied noise's ``intensity``) and
+    the rest offset on the ``perturbed`` plant (given the model-error plant) at the step's
+    final reference ``q_d`` (module docstring)."""
     from gtctlc.analysis.noise_response import stationary_rms
 
-    exp = result.experiment
-    ctrl = exp.controller(name)
-    q_d = step.q_d[-1]
-    ran = set(result.scenarios())
     out: dict = {}
-    power = _applied_intensity(result)
-    if "disturbance" in ran and power is not None:
-        offset = _offset(ctrl, q_d, exp.robot.gravity)
+    if intensity is not None:
+        offset = _offset(ctrl, q_d, robot.gravity)
         m, p, d = rest_linearisation(ctrl, q_d, np.where(np.isfinite(offset), offset, 0.0),
-                                     exp.robot)
-        out["dist_rms_predicted_rad"] = stationary_rms(m, p, d, power).tolist()
-    if "model_error" in ran:
-        out["rest_offset_on_plant_rad"] = _offset(ctrl, q_d,
-                                                  exp.plant("model_error").gravity).tolist()
+                                     robot)
+        out["dist_rms_predicted_rad"] = stationary_rms(m, p, d, intensity).tolist()
+    if perturbed is not None:
+        out["rest_offset_on_plant_rad"] = _offset(ctrl, q_d, perturbed.gravity).tolist()
     return out
-
-
-def paper_evidence(result: SuiteResult, scenario: str = "step") -> dict[str, dict]:
-    """Controller name → its evidence (module docstring), for every controller whose step
-    run (or step twin) is in the result."""
-    exp = result.experiment
-    steps = [tr for tr in [*result.twins, *result.traces] if tr.scenario == scenario]
-    return {tr.controller: {**_evidence(exp, tr), **_robustness(result, tr.controller, tr)}
-            for tr in steps}

@@ -39,14 +39,14 @@ COMMANDS = ("run", "animate", "config", "robots", "sweep", "tune")
 
 def parser() -> argparse.ArgumentParser:
     """The ``gtctlc`` argument parser with every sub-command registered."""
-    from gtctlc import __version__
+    from gtctlc.version import installed_version
 
     p = Parser(
         prog="gtctlc",
         description="Nonlinear robust control of robot manipulators: CTC, SMC, FSMC, CTLC, "
                     "GTFSMC and GTCTLC on exact Pinocchio dynamics.",
     )
-    p.add_argument("--version", action="version", version=f"gtctlc {__version__}")
+    p.add_argument("--version", action="version", version=f"gtctlc {installed_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for name in COMMANDS:
         importlib.import_module(f"gtctlc.cli.{name}").register(sub)

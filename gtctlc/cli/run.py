@@ -102,7 +102,7 @@ def _run(args: argparse.Namespace) -> int:
     from gtctlc.analysis.health import run_statuses
     from gtctlc.config import load_config
     from gtctlc.output.runfolder import default_run_folder
-    from gtctlc.output.writer import run_and_write
+    from gtctlc.study.run import run_and_write
 
     cfg = load_config(args.config)
     if args.duration is not None:

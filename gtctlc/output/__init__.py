@@ -1,27 +1,28 @@
-"""Outputs: what is made from finished runs, never re-simulating.
+"""Outputs: files and pictures made from finished results; nothing here simulates.
 
-* :mod:`~gtctlc.analysis.metrics`: per-joint metrics of a Trace, tables, CSV/JSON/Markdown.
-* :mod:`~gtctlc.analysis.comparison`: the paper's claims beside ours, judged by family.
-* :mod:`~gtctlc.analysis.paper_evidence`: the comparison's ``why``, from the run and its
-  laws at rest (static offsets, damping ratios; no simulation).
-* :mod:`~gtctlc.output.report`: report.html, the index of a run folder.
+Everything reads a result's data (a :class:`~gtctlc.study.suite_result.SuiteResult`: its
+traces, and its records, comparison and config as it ran, computed once by the study):
+
+* :mod:`~gtctlc.output.writer`: a suite's whole run folder (:func:`write_run`);
+  :mod:`~gtctlc.output.tables` (metrics.json/.csv/.md, comparison.md),
+  :mod:`~gtctlc.output.figures`, :mod:`~gtctlc.output.animations`,
+  :mod:`~gtctlc.output.videos` and :mod:`~gtctlc.output.report` (report.html) its parts.
+* :mod:`~gtctlc.output.summary`: a scenario at a glance (console, report, Jupyter);
+  :mod:`~gtctlc.output.html`, :mod:`~gtctlc.output.cells`: pages, tables, safe cells.
 * :mod:`~gtctlc.output.runfolder`: run folders staged, guarded (what ``--force`` may
   replace) and renamed into place; :mod:`~gtctlc.output.staging` (abandoned staging
-  folders) and :mod:`~gtctlc.output.rename` (no-replace rename) serve it.
-* :mod:`~gtctlc.output.writer`: a suite's whole run folder (:func:`write_run`) and
-  ``gtctlc run``'s :func:`run_and_write`.
+  folders), :mod:`~gtctlc.output.rename` (no-replace rename),
+  :mod:`~gtctlc.output.mounts` and :mod:`~gtctlc.output.addition` serve it.
+* :mod:`~gtctlc.output.study_reports`: the sweep's and the tuner's report.html.
+
+Running a suite and writing its folder (``gtctlc run``) is the study's:
+:func:`gtctlc.study.run.run_and_write`.
 """
 
 from gtctlc._lazy import lazy_exports
 
 _WHERE = {
-    "METRIC_KEYS": "gtctlc.analysis.metrics",
-    "metrics_table": "gtctlc.analysis.metrics",
-    "trace_metrics": "gtctlc.analysis.metrics",
-    "PAPER_CLAIMS": "gtctlc.analysis.comparison",
-    "compare_with_paper": "gtctlc.analysis.comparison",
     "staged_run_folder": "gtctlc.output.runfolder",
-    "run_and_write": "gtctlc.output.writer",
     "write_run": "gtctlc.output.writer",
 }
 __all__ = sorted(_WHERE)

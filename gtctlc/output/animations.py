@@ -18,11 +18,11 @@ from gtctlc.errors import ArgumentError
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
     from gtctlc.sim.trace import Trace
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "animatable", "comparison_arms", "scenario_arms",
-           "write_animations"]
+__all__ = ["SCENARIO_TITLES", "animatable", "comparison_arms", "notebook_animation",
+           "scenario_arms", "write_animations"]
 
 #: What each scenario shows, in a few words (animation subtitles, report headings).
 SCENARIO_TITLES = {
@@ -113,7 +113,31 @@ def scenario_arms(result: SuiteResult, scenario: str,
     traces = [result.trace(scenario, name) for name in names]
     diverged = {f.controller: f.time for f in result.failures if f.scenario == scenario}
     arms, ref = comparison_arms(traces, result.controllers(), diverged)
-    return result.experiment.plant(scenario), arms, ref
+    return result.plants.get(scenario, result.experiment.robot), arms, ref
+
+
+def notebook_animation(result: SuiteResult, scenario: str,
+                       controller: str | Sequence[str] | None, path, fps: float,
+                       height: int):
+    """:meth:`SuiteResult.animate <gtctlc.study.suite_result.SuiteResult.animate>`: a
+    standalone page (viewer, player and meshes inlined) comparing a scenario's runs, as
+    an ``IPython.display.HTML`` iframe; saved at ``path`` too if given, else nothing is
+    left behind."""
+    import tempfile
+
+    from gtctlc.viz import export_comparison, html_iframe
+
+    names = [controller] if isinstance(controller, str) else controller
+    robot, arms, ref = scenario_arms(result, scenario, names)
+    title = f"{robot.name}: {scenario}" if len(arms) > 1 else f"{robot.name}: " \
+        f"{scenario}/{arms[0].label}"
+    with tempfile.TemporaryDirectory(prefix="gtctlc-anim-") as tmp:
+        page = export_comparison(
+            robot.model, robot.visual_model, arms,
+            Path(path) if path is not None else Path(tmp) / f"{scenario}.html",
+            reference=(ref.t, ref.q), title=title,
+            subtitle=SCENARIO_TITLES.get(scenario, ""), standalone=True, fps=fps)
+        return html_iframe(page, height=height)
 
 
 def write_animations(result: SuiteResult, folder: Path, *, fps: float,

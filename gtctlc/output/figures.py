@@ -1,4 +1,4 @@
-"""A run folder's figures: one per scenario, drawn once, on the suite's worker processes.
+"""A run folder's figures: one per scenario, drawn once, here or on a pool's workers.
 
 ``figures/<scenario>.png`` (and ``.svg``/``.pdf`` with ``[output] figure_formats``) shows,
 for every joint, the position against the reference and the tracking error over the
@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
 __all__ = ["write_figures"]
 
@@ -59,19 +59,18 @@ def _draw_figure(task: _FigureTask) -> list[Path] | _WriteFailed:
 
 def write_figures(result: SuiteResult, folder: Path,
                   on_figure: Callable[[Path], None] | None = None, *, executor=None) -> None:
-    """Every scenario's figure; on worker processes when the suite ran on several.
+    """Every scenario's figure; on an executor's workers if given, else here.
 
     Args:
         result: The suite.
         folder: The run folder's ``figures/``.
         on_figure: Called with each figure's first file as it is done (from a thread).
-        executor: An open executor to draw on (left open); default the suite's, if
-            still open, else new worker processes when the suite used several.
+        executor: An open :class:`~gtctlc.study.executors.Executor` to draw on (left
+            open), e.g. the pool the suite ran on; default: drawn in this process.
     """
     from gtctlc.errors import TaskFailed
     from gtctlc.output.animations import SCENARIO_TITLES
     from gtctlc.robot.units import joint_units
-    from gtctlc.study.executors import ProcessExecutor, SerialExecutor
 
     out = result.experiment.config.output
     robot = result.experiment.robot.name
@@ -80,23 +79,23 @@ def write_figures(result: SuiteResult, folder: Path,
                          out.figure_window, tuple(out.figure_formats), folder,
                          tuple(joint_units(result.experiment.robot.model)))
              for scenario in result.scenarios()]
+
     def done_one(i: int, paths) -> None:
         if on_figure is not None and isinstance(paths, list) and paths:
             on_figure(paths[0])
 
-    executor = executor if executor is not None else result.executor
-    if executor is not None:  # the caller's pool, still open: reuse its workers
-        done = executor.run(_draw_figure, tasks, on_result=done_one)
+    if executor is None:
+        drawn = []
+        for i, task in enumerate(tasks):
+            drawn.append(_draw_figure(task))
+            done_one(i, drawn[-1])
     else:
-        executor = (ProcessExecutor(result.workers,
-                                    preload=("gtctlc.plots", "matplotlib.pyplot"))
-                    if result.workers > 1 else SerialExecutor())
-        with executor:
-            done = executor.run(_draw_figure, tasks, on_result=done_one)
-    if done.interrupted:
-        raise KeyboardInterrupt
-    if done.errors:
-        raise TaskFailed(done.errors[0])
-    for _, r in done.ordered():
+        done = executor.run(_draw_figure, tasks, on_result=done_one)
+        if done.interrupted:
+            raise KeyboardInterrupt
+        if done.errors:
+            raise TaskFailed(done.errors[0])
+        drawn = [r for _, r in done.ordered()]
+    for r in drawn:
         if isinstance(r, _WriteFailed):
             raise r.error()

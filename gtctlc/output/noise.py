@@ -19,7 +19,7 @@ import numpy as np
 from gtctlc.output.html import Column, table
 
 if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
 __all__ = ["NOISE_COLUMNS", "noise_html", "noise_line", "noise_rows"]
 

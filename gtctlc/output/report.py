@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 from gtctlc.output.html import Column, figure, page, table
 
 if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
 __all__ = ["SCENARIO_HEADINGS", "is_paper_config", "report_html", "scenario_order"]
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
 __all__ = ["spread_instant", "stick_points", "thumbnail_svg"]
 

@@ -30,7 +30,7 @@ from gtctlc.output.animations import SCENARIO_TITLES, comparison_arms, scenario_
 
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
     from gtctlc.viz import Arm
 
 __all__ = ["VIDEOS", "VideoOptions", "add_videos", "folder_arms", "video_names", "write_videos"]

@@ -24,8 +24,10 @@
     manifest.json        every artefact with its path, size and SHA-256
 
 The folder is staged and renamed into place only when complete
-(:mod:`gtctlc.output.runfolder`). :func:`run_and_write` is what ``gtctlc run`` does: the
-suite and its folder, on one pool of worker processes.
+(:mod:`gtctlc.output.runfolder`). Everything written is read from the result (its
+records, comparison and config as it ran were computed once by the study); nothing here
+simulates or builds a controller. :func:`gtctlc.study.run.run_and_write` is what
+``gtctlc run`` does: the suite and its folder, on one pool of worker processes.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -44,20 +47,21 @@ from gtctlc.output.figures import write_figures
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.output.tables import comparison_markdown, write_metrics
-from gtctlc.study.experiment import resolved_config
-from gtctlc.study.suite import SuiteResult
+from gtctlc.progress import Progress
+from gtctlc.version import installed_version
 from gtctlc.warning_log import merged, recorded
 
-__all__ = ["run_and_write", "warnings_text", "write_contents", "write_run"]
+if TYPE_CHECKING:
+    from gtctlc.study.suite_result import SuiteResult
+
+__all__ = ["warnings_text", "write_contents", "write_run"]
 
 
 def _versions(result: SuiteResult) -> dict:
     import pinocchio
 
-    import gtctlc
-
     return {
-        "gtctlc": gtctlc.__version__,
+        "gtctlc": installed_version(),
         "pin": pinocchio.__version__,
         "numpy": np.__version__,
         "python": platform.python_version(),
@@ -73,11 +77,10 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
     (folder / "comparison.md").write_text(comparison_markdown(comparison), encoding="utf-8")
     (folder / "failures.json").write_text(json.dumps(
-        [f.__dict__ for f in result.failures]
-        + [{**f.__dict__, "seed": k} for k, f in result.seed_failures], indent=1) + "\n")
-    (folder / "config.toml").write_text(resolved_config(
-        result.experiment, result.scenarios(), result.controllers(),
-        result.signal_power).to_toml(), encoding="utf-8")
+        [f.to_dict() for f in result.failures]
+        + [{**f.to_dict(), "seed": k} for k, f in result.seed_failures], indent=1) + "\n")
+    assert result.config_as_run is not None, "run_suite computes the config as it ran"
+    (folder / "config.toml").write_text(result.config_as_run.to_toml(), encoding="utf-8")
     (folder / "versions.json").write_text(json.dumps(_versions(result), indent=1) + "\n")
 
 
@@ -113,13 +116,13 @@ def _file_count(result: SuiteResult, figures: bool, animations: bool, traces: bo
 
 def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
               figures: bool | None = None, animations: bool | None = None,
-              traces: bool | None = None, quiet: bool = True) -> Path:
+              traces: bool | None = None, quiet: bool = True, executor=None) -> Path:
     """Write the whole run folder for a suite result (staged, renamed when complete).
 
     ``result.timings`` gains the wall time [s] of each part: ``tables`` (metrics,
-    comparison, config, and the traces), ``animations``, ``figures`` (on worker
-    processes alongside the others when the suite used workers) and ``writing`` (all
-    of it, from start to the folder renamed into place).
+    comparison, config, and the traces), ``animations``, ``figures`` (on the executor's
+    workers alongside the others when one is given) and ``writing`` (all of it, from
+    start to the folder renamed into place).
 
     Args:
         result: What :func:`gtctlc.study.suite.run_suite` returned.
@@ -128,6 +131,8 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
             (:func:`gtctlc.output.runfolder.check_free`).
         figures, animations, traces: Override the config's ``[output]`` switches.
         quiet: No progress output (else a line, or a bar on a terminal, per file).
+        executor: An open :class:`~gtctlc.study.executors.Executor` to draw the figures
+            on, alongside the rest (left open); default: drawn here, after the rest.
 
     Returns:
         The run folder's path.
@@ -136,21 +141,20 @@ def write_run(result: SuiteResult, dest: str | Path, *, force: bool = False,
     t_start = time.perf_counter()
     with staged_run_folder(dest, force=force, manifest_extra=manifest) as folder:
         manifest.update(write_contents(result, folder, figures=figures,
-                                       animations=animations, traces=traces, quiet=quiet))
+                                       animations=animations, traces=traces, quiet=quiet,
+                                       executor=executor))
     result.timings["writing"] = time.perf_counter() - t_start
     return Path(dest).expanduser().resolve()
 
 
 def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = None,
                    animations: bool | None = None, traces: bool | None = None,
-                   quiet: bool = True, videos: bool | None = None) -> dict:
+                   quiet: bool = True, videos: bool | None = None, executor=None) -> dict:
     """Write a suite result's artefacts into a (staging) folder; see :func:`write_run`.
 
     Returns:
         What the manifest records of the run: config, seed, scenarios, controllers.
     """
-    from gtctlc.progress import Progress
-
     cfg = result.experiment.config
     out = cfg.output
     figures = out.figures if figures is None else figures
@@ -161,19 +165,18 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
         if (animations or videos) and not animatable(result.experiment.robot, videos=videos):
             animations = videos = False  # no visual geometry: figures and tables only
     traces = out.traces if traces is None else traces
-    records = result.records
-    comparison = result.comparison()
+    comparison = result.comparison_rows
     progress = Progress(_file_count(result, figures, animations, traces), quiet=quiet,
                         desc="writing", unit="file")
-    # Figures on worker processes (when the suite used them) while this process writes
-    # the tables, traces and animations; otherwise here, after them.
-    pool = _figure_pool(result) if figures and result.workers > 1 else None
+    # Figures on the executor's workers (when given) while this process writes the
+    # tables, traces and animations; otherwise here, after them.
+    pool = executor if figures else None
     background = ThreadPoolExecutor(1)
     try:
         with recorded(during):
             drawing = (background.submit(_figures, result, folder, progress, pool)
                        if pool is not None else None)
-            _tables_traces_animations(result, folder, records, comparison, progress,
+            _tables_traces_animations(result, folder, result.records, comparison, progress,
                                       traces=traces, animations=animations)
             if drawing is not None:
                 result.timings["figures"] = drawing.result()  # re-raises a failure
@@ -193,8 +196,6 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
         raise
     finally:
         background.shutdown(wait=False, cancel_futures=True)
-        if pool is not None and pool is not result.executor:
-            pool.close()
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
             "controllers": result.controllers()}
@@ -232,110 +233,9 @@ def _videos(result: SuiteResult, folder: Path, quiet: bool) -> None:
     result.timings["videos"] = time.perf_counter() - t0
 
 
-def _figure_pool(result: SuiteResult):
-    """The worker processes that draw the figures: the suite's own pool if it is still
-    open, else new ones (which the figures' matplotlib import warms)."""
-    from gtctlc.study.executors import ProcessExecutor
-
-    if result.executor is not None:
-        return result.executor
-    return ProcessExecutor(result.workers, preload=("gtctlc.plots", "matplotlib.pyplot"))
-
-
 def _figures(result: SuiteResult, folder: Path, progress, pool=None) -> float:
     """Draw the figures (a progress step each), on ``pool`` if given; their wall time [s]."""
     t0 = time.perf_counter()
     write_figures(result, folder / "figures", executor=pool,
                   on_figure=lambda p: progress.step(label=f"figures/{p.name}"))
     return time.perf_counter() - t0
-
-
-def _check_drawable(exp, animations: bool | None, quiet: bool) -> tuple[bool, bool]:
-    """What the animations and videos need, before the runs: imageio-ffmpeg and the
-    meshes (read on first use: one that cannot be is an error now, not after the runs);
-    (animations, videos) to write: neither for an arm without visual geometry (one
-    warning, :func:`~gtctlc.output.animations.animatable`)."""
-    out = exp.config.output
-    animations = out.animations if animations is None else animations
-    if out.video:
-        from gtctlc.viz.video import video_modules
-
-        video_modules()
-    if not (out.video or animations):
-        return False, False
-    drawable = animatable(exp.robot, quiet=quiet, videos=out.video)
-    return animations and drawable, out.video and drawable
-
-
-def _prepared(cfg, animations: bool | None, quiet: bool):
-    """The experiment built and what its animations and videos need checked
-    (:func:`_check_drawable`), with the warnings of both, kept for warnings.txt now (the
-    caller's log fills only when its block ends, after the folder is written):
-    (experiment, animations, videos, warnings)."""
-    from gtctlc.study.experiment import build_experiment
-
-    checks: list[str] = []
-    with recorded(checks):
-        exp = build_experiment(cfg)
-        animations, videos = _check_drawable(exp, animations, quiet)
-    return exp, animations, videos, checks
-
-
-def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
-                  controllers: Sequence[str] | None = None, quiet: bool = True,
-                  workers: int | None = None, force: bool = False,
-                  figures: bool | None = None, animations: bool | None = None,
-                  before_writing=None, command: str = "python") -> tuple[SuiteResult, Path]:
-    """Run a config's suite and write its run folder: what ``gtctlc run`` does.
-
-    The staging folder is made first, so that an output location that cannot be
-    written is an error before anything is simulated. One pool of worker processes
-    serves the simulations and then the figures; it starts (its forkserver importing
-    Pinocchio) while this process builds the arm.
-
-    Args:
-        cfg: A validated Config.
-        dest: The run folder.
-        scenarios, controllers, quiet, workers: As for
-            :func:`gtctlc.study.suite.run_suite` (workers default: serial for short
-            suites); ``quiet`` also for :func:`write_run`.
-        force, figures, animations: As for :func:`write_run`.
-        before_writing: Called with the SuiteResult before the folder is written.
-        command: What runs it, for the manifest (``"run"`` from the command line).
-
-    Returns:
-        (the SuiteResult, the run folder's path).
-    """
-    from contextlib import nullcontext
-
-    from gtctlc.config.selection import selected
-    from gtctlc.study.executors import ProcessExecutor
-    from gtctlc.study.experiment import WORKER_MODULES
-    from gtctlc.study.main_guard import serial_if_unguarded
-    from gtctlc.study.suite import run_suite, suite_workers
-
-    log: list[str] = []
-    with recorded(log):
-        cfg = selected(cfg, scenarios, controllers)  # only what runs is built and checked
-        workers = serial_if_unguarded(workers or suite_workers(cfg, scenarios, controllers),
-                                      "run_and_write")
-    manifest: dict = {}
-    with staged_run_folder(dest, force=force, command=command,
-                           manifest_extra=manifest) as folder, recorded(log):
-        pool_cm = (ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1
-                   else nullcontext())
-        with pool_cm as pool:
-            if pool is not None:
-                pool.start()
-            exp, animations, videos, checks = _prepared(cfg, animations, quiet)
-            result = run_suite(exp, scenarios=scenarios, controllers=controllers,
-                               quiet=quiet, workers=workers, executor=pool)
-            result.warnings = merged(log, checks, result.warnings)
-            if before_writing is not None:
-                before_writing(result)
-            t_start = time.perf_counter()
-            manifest.update(write_contents(result, folder, figures=figures,
-                                           animations=animations, quiet=quiet,
-                                           videos=videos))
-    result.timings["writing"] = time.perf_counter() - t_start
-    return result, Path(dest).expanduser().resolve()

@@ -19,7 +19,7 @@ _WHERE = {
     "Experiment": "gtctlc.study.experiment",
     "build_experiment": "gtctlc.study.experiment",
     "run_one": "gtctlc.study.experiment",
-    "SuiteResult": "gtctlc.study.suite",
+    "SuiteResult": "gtctlc.study.suite_result",
     "run_suite": "gtctlc.study.suite",
     "PlantSpec": "gtctlc.study.plants",
     "SweepSpec": "gtctlc.study.plants",

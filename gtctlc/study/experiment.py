@@ -260,7 +260,9 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
     disturbance's signal power [N²·m²] that was used (so that the config reproduces the
     same noise on any horizon).
 
-    The disturbance's signal controller stays in when the disturbance scenario runs.
+    The disturbance's signal controller stays in when the disturbance scenario runs and
+    the experiment has it (a config given the signal power and narrowed to other
+    controllers has not).
     """
     cfg = exp.config
     sc = cfg.scenarios
@@ -272,7 +274,7 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
             s: dataclasses.replace(getattr(sc, s), enabled=s in scenarios) for s in SCENARIOS})
     names = list(controllers) if controllers is not None else exp.controller_names
     signal = sc.disturbance.signal_controller
-    if sc.disturbance.enabled and signal not in names:
+    if sc.disturbance.enabled and signal not in names and signal in exp.controller_names:
         names.append(signal)
     kept = tuple(dataclasses.replace(cc, gains=_compact(exp.controller(cc.name).gains()))
                  for cc in (cfg.controller(n) for n in names))
@@ -304,13 +306,32 @@ def _compact(gains: dict) -> dict:
 # ---------------------------------------------------------------------- running
 @dataclass(frozen=True)
 class RunFailure:
-    """A run that did not finish: which, when, and why."""
+    """A run that did not finish: which, when and on which joint. Why is said once, by
+    its trace (:attr:`Trace.message <gtctlc.sim.trace.Trace>`), which it keeps.
+
+    Attributes:
+        scenario: The run's scenario.
+        controller: Its controller's name.
+        time: When it diverged [s].
+        joint: The joint that left the sane state bound first.
+        trace: The run up to its divergence.
+    """
 
     scenario: str
     controller: str
     time: float
     joint: str
-    message: str
+    trace: Trace = field(repr=False, compare=False)
+
+    @property
+    def message(self) -> str:
+        """Why the run stopped (its trace's message)."""
+        return self.trace.message
+
+    def to_dict(self) -> dict:
+        """As failures.json lists it: scenario, controller, time, joint, message."""
+        return {"scenario": self.scenario, "controller": self.controller, "time": self.time,
+                "joint": self.joint, "message": self.message}
 
 
 def run_one(exp: Experiment, scenario: str, name: str, plant: Robot,
@@ -352,15 +373,5 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
-            m.scenario, m.controller.name, found.time, m.plant.joint_names[found.joint],
-            tr.message))
+            m.scenario, m.controller.name, found.time, m.plant.joint_names[found.joint], tr))
 
-
-def __getattr__(name: str):
-    """The signal and noise of scenario 2 moved to :mod:`gtctlc.study.noise`; their old
-    home still gives them (PEP 562)."""
-    if name in ("disturbance_for", "signal_power_of", "signal_trace"):
-        from gtctlc.study import noise
-
-        return getattr(noise, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

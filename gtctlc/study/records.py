@@ -34,7 +34,7 @@ from gtctlc.sim.trace import Trace
 from gtctlc.study.designs import run_designs
 
 if TYPE_CHECKING:
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
 
 __all__ = ["judged_records", "suite_records", "with_seed_records"]
 

@@ -20,23 +20,18 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from contextlib import nullcontext
-from dataclasses import dataclass, field
-from functools import cached_property
-from typing import TYPE_CHECKING, Any
-
-import numpy as np
 
 from gtctlc.config import SCENARIOS, Config, load_config
 from gtctlc.config.selection import controller_names, scenario_names, selected
-from gtctlc.errors import ArgumentError, did_you_mean
 from gtctlc.progress import Progress
 from gtctlc.sim.disturbance import noise_power
 from gtctlc.sim.settings import check_trace_memory
-from gtctlc.sim.trace import Trace
-from gtctlc.study.experiment import WORKER_MODULES, Experiment, RunFailure, build_experiment
+from gtctlc.study.experiment import WORKER_MODULES, Experiment, build_experiment
 from gtctlc.study.main_guard import serial_if_unguarded
 from gtctlc.study.noise import disturbance_for
 from gtctlc.study.seeds import seeded_runs
+from gtctlc.study.suite_analysis import analyse
+from gtctlc.study.suite_result import SuiteResult
 from gtctlc.study.suite_runs import (
     Runs,
     needs_twins,
@@ -48,216 +43,12 @@ from gtctlc.study.suite_runs import (
 )
 from gtctlc.warning_log import merged, recorded
 
-if TYPE_CHECKING:
-    from gtctlc.gains.design import ControllerDesign
-
 __all__ = ["PARALLEL_THRESHOLD_S", "SuiteResult", "check_suite_memory", "run_suite",
            "suite_workers"]
 
 #: Suites simulating less than this in total [s] run serially: starting worker
 #: processes (about 1 s) would cost more than it saves.
 PARALLEL_THRESHOLD_S = 30.0
-
-
-@dataclass
-class SuiteResult:
-    """Everything a suite produced: traces, metric records, failures, the noise.
-
-    Attributes:
-        experiment: The Experiment that ran.
-        traces: One Trace per (scenario, controller) run, diverged ones truncated.
-        twins: The undisturbed step runs made only as the twins of the disturbance and
-            model-error runs (:mod:`gtctlc.analysis.pairs`), when the suite did not run the
-            step scenario; not among ``traces`` and not written to a run folder.
-        failures: Runs that diverged.
-        disturbance: The shared noise of scenario 2 [N·m], or None.
-        signal_power: The per-joint signal power that scaled it [N²·m²], or None.
-        timings: Wall time per phase [s].
-        workers: Local processes the simulations ran on (as many draw the figures).
-        executor: The caller's executor the suite ran on, if any (figures reuse it).
-        warnings: Every warning of the run in full (building the experiment included),
-            once each: the run folder's warnings.txt.
-        seeded: With ``seeds = N`` > 1, the runs of seeds 1 … N − 1 as (seed, trace), in
-            seed, scenario, controller order (``traces`` are seed 0's).
-        seed_failures: Those of them that diverged, as (seed, failure).
-    """
-
-    experiment: Experiment
-    traces: list[Trace] = field(default_factory=list)
-    twins: list[Trace] = field(default_factory=list)
-    failures: list[RunFailure] = field(default_factory=list)
-    disturbance: np.ndarray | None = None
-    signal_power: np.ndarray | None = None
-    timings: dict[str, float] = field(default_factory=dict)
-    workers: int = 1
-    executor: Any = field(default=None, repr=False)
-    warnings: list[str] = field(default_factory=list)
-    seeded: list[tuple[int, Trace]] = field(default_factory=list)
-    seed_failures: list[tuple[int, RunFailure]] = field(default_factory=list)
-    _evidence: dict | None = field(default=None, init=False, repr=False, compare=False)
-
-    @property
-    def records(self) -> list[dict]:
-        """Metric records: scenario × controller × joint, with each run's metrics against
-        its undisturbed twin, its ``status`` and ``flags``, and with ``seeds = N`` > 1 each
-        seed's and their mean and 95 % interval rows (:mod:`gtctlc.study.records`)."""
-        from gtctlc.study.records import suite_records
-
-        return suite_records(self)
-
-    @cached_property
-    def designs(self) -> dict[str, ControllerDesign]:
-        """Each controller's design on the nominal arm (:mod:`gtctlc.gains.design`): the
-        yardstick of the ``overshoot``, ``offset`` and ``softened`` flags."""
-        from gtctlc.study.designs import controller_designs
-
-        return controller_designs(self.experiment)
-
-    @property
-    def table(self):
-        """The metric records as a pandas DataFrame indexed by scenario, controller, joint
-        (and seed, with ``seeds = N`` > 1)."""
-        import pandas as pd
-
-        records = self.records
-        index = ["scenario", "controller", "joint"] + (["seed"] if self.seeded else [])
-        return pd.DataFrame(records).set_index(index)
-
-    @property
-    def families(self) -> dict[str, str]:
-        """Each controller's family (its config ``type``), by controller name."""
-        return {c.name: c.type for c in self.experiment.config.controllers}
-
-    @property
-    def sign_switching(self) -> list[str]:
-        """The SMCs with φ = 0 on every joint (K·sgn S): the paper comparison's reference
-        for chattering, outside the paper's six."""
-        out = []
-        for c in self.experiment.config.controllers:
-            if c.type == "SMC":
-                phi = np.asarray(self.experiment.controller(c.name).gains()["phi"], float)
-                if np.all(phi == 0):
-                    out.append(c.name)
-        return out
-
-    def comparison(self) -> list[dict]:
-        """The paper's claims beside this suite's runs, each judged with a ``why``
-        computed from them (:func:`gtctlc.analysis.comparison.compare_with_paper`,
-        controllers taken by family); [] unless the config declares itself the paper's
-        experiment (``paper_experiment = true``). The evidence the whys cite is
-        :meth:`evidence`'s. With ``seeds = N`` > 1 the claims are judged on seed 0, the
-        configured noise and plant (the paper's experiment)."""
-        from gtctlc.analysis.comparison import compare_with_paper
-        from gtctlc.analysis.seed_stats import configured_records
-        from gtctlc.sim.reference import Step
-
-        cfg = self.experiment.config
-        if not cfg.paper_experiment:
-            return []
-        ref = self.experiment.reference
-        return compare_with_paper(configured_records(self.records), families=self.families,
-                                  reference_kind=cfg.reference.kind,
-                                  evidence=self.evidence(), references=self.sign_switching,
-                                  step_size=ref.amplitude if isinstance(ref, Step) else 1.0)
-
-    def evidence(self) -> dict[str, dict]:
-        """What the comparison's whys cite, per controller
-        (:func:`gtctlc.analysis.paper_evidence.paper_evidence`), computed on first use and
-        kept (some of it is simulated: a few seconds on the paper's suite)."""
-        from gtctlc.analysis.paper_evidence import paper_evidence
-
-        if self._evidence is None:
-            self._evidence = paper_evidence(self)
-        return self._evidence
-
-    def _repr_html_(self) -> str:
-        """Per scenario, one row per controller (its key metrics on its worst joint), as
-        Jupyter shows this result; ``result.table`` has every metric and joint."""
-        import html
-
-        from gtctlc.output.summary import summary_html
-        from gtctlc.robot.units import joint_unit_map
-
-        records = self.records  # with seeds: the seeded scenarios' means and intervals
-        units = joint_unit_map(self.experiment.robot)
-        parts = [f"<p><b>SuiteResult</b>: {html.escape(self.experiment.config.name)} on "
-                 f"{html.escape(self.experiment.robot.name)}, {len(self.traces)} runs, "
-                 f"{len(self.failures)} diverged</p>"]
-        for scenario in self.scenarios():
-            parts.append(f"<p><b>{html.escape(scenario)}</b></p>")
-            parts.append(summary_html(records, scenario, scroll=False, units=units))
-        return "".join(parts)
-
-    def runs(self) -> Runs:
-        """Every run's (trace, failure or None), by (scenario, controller)."""
-        failures = {(f.scenario, f.controller): f for f in self.failures}
-        return {(t.scenario, t.controller): (t, failures.get((t.scenario, t.controller)))
-                for t in self.traces}
-
-    def trace(self, scenario: str, controller: str) -> Trace:
-        """The trace of one run."""
-        for t in self.traces:
-            if t.scenario == scenario and t.controller == controller:
-                return t
-        labels = [t.label for t in self.traces]
-        raise ArgumentError(f"no run {scenario}/{controller}"
-                            f"{did_you_mean(f'{scenario}/{controller}', labels)}")
-
-    def scenarios(self) -> list[str]:
-        """Scenarios that ran, in order."""
-        return list(dict.fromkeys(t.scenario for t in self.traces))
-
-    def controllers(self) -> list[str]:
-        """Controllers that ran, in order."""
-        return list(dict.fromkeys(t.controller for t in self.traces))
-
-    def plot(self, scenario: str = "step", **kwargs):
-        """Per-joint tracking figure of a scenario (see :func:`gtctlc.plots.plot_tracking`),
-        each joint in its unit (rad or m)."""
-        from gtctlc.plots import plot_tracking
-        from gtctlc.robot.units import joint_units
-
-        units = kwargs.pop("units", None)
-        if units is None and self.experiment is not None:
-            units = joint_units(self.experiment.robot.model)
-        return plot_tracking([t for t in self.traces if t.scenario == scenario], units=units,
-                             **kwargs)
-
-    def animate(self, scenario: str = "step", controller: str | Sequence[str] | None = None,
-                path=None, fps: float | None = None, height: int = 520):
-        """An animation comparing the controllers of a scenario, shown inline in Jupyter.
-
-        The page is standalone (one file: viewer, player and meshes inlined) and goes
-        into the notebook itself, so it plays offline and after the folder is gone.
-
-        Args:
-            scenario: Which scenario.
-            controller: One controller's name, a list of names, or None for all.
-            path: Also save the page there (default: not saved; nothing is left behind).
-            fps: Frames per second (default: the config's).
-            height: Height of the inline view [px].
-
-        Returns:
-            An ``IPython.display.HTML`` (the last expression of a cell displays it).
-        """
-        import tempfile
-        from pathlib import Path
-
-        from gtctlc.output.animations import SCENARIO_TITLES, scenario_arms
-        from gtctlc.viz import export_comparison, html_iframe
-
-        names = [controller] if isinstance(controller, str) else controller
-        robot, arms, ref = scenario_arms(self, scenario, names)
-        title = f"{robot.name}: {scenario}" if len(arms) > 1 else f"{robot.name}: " \
-            f"{scenario}/{arms[0].label}"
-        with tempfile.TemporaryDirectory(prefix="gtctlc-anim-") as tmp:
-            page = export_comparison(
-                robot.model, robot.visual_model, arms,
-                Path(path) if path is not None else Path(tmp) / f"{scenario}.html",
-                reference=(ref.t, ref.q), title=title,
-                subtitle=SCENARIO_TITLES.get(scenario, ""), standalone=True,
-                fps=fps or self.experiment.config.output.animation_fps)
-            return html_iframe(page, height=height)
 
 
 def suite_workers(cfg: Config, scenarios: Sequence[str] | None = None,
@@ -291,12 +82,14 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
             ``if __name__ == "__main__":``, the suite runs serially instead, with one
             :class:`~gtctlc.errors.GtctlcWarning` (Jupyter needs nothing).
         executor: An open :class:`~gtctlc.study.executors.Executor` to run on instead (it
-            is left open, e.g. for :func:`gtctlc.output.writer.write_run` to draw figures on).
+            is left open, e.g. for :func:`gtctlc.output.writer.write_run` to draw figures
+            on; the result does not keep it).
 
     Returns:
-        The SuiteResult. Diverged runs are recorded in ``failures`` with their traces
-        truncated, and do not stop the suite. Its ``warnings`` keep every warning of the
-        run in full (they are also issued as usual).
+        The SuiteResult, its records, designs, comparison and evidence computed once
+        (:mod:`gtctlc.study.suite_analysis`). Diverged runs are recorded in ``failures``
+        with their traces truncated, and do not stop the suite. Its ``warnings`` keep
+        every warning of the run in full (they are also issued as usual).
     """
     log: list[str] = []
     with recorded(log):
@@ -323,7 +116,7 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
         workers = suite_workers(exp.config, scenarios, names)
     if executor is None:
         workers = serial_if_unguarded(workers, "run_suite")
-    result = SuiteResult(exp, workers=workers, executor=executor)
+    result = SuiteResult(exp, workers=workers)
     progress = Progress((len(scenarios) + len(seeded_runs(exp.config, scenarios)))
                         * len(names), quiet=quiet)
     t_start = time.perf_counter()
@@ -338,6 +131,9 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
     finally:
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
+    t_start = time.perf_counter()
+    analyse(result)  # records, designs, evidence, comparison: once, as data
+    result.timings["analysis"] = time.perf_counter() - t_start
     return result
 
 
