@@ -253,7 +253,7 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
         rows: A sweep's table rows (``SweepResult.rows``, :mod:`gtctlc.study.sweep_result`).
         controllers: The controllers, in box order.
         metrics: The metric keys, one row of axes each (a sweep's default:
-            :data:`gtctlc.study.sweep_result.SUMMARY_METRICS`).
+            :data:`gtctlc.analysis.metrics.SUMMARY_METRICS`).
         axes: A (metrics × joints) array of Axes to draw into (default: a new figure).
 
     Returns:

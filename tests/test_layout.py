@@ -73,3 +73,163 @@ def test_the_design_document_is_here_and_cited_sections_exist():
         for cited in re.findall(r'DESIGN\.md[,:]? (?:section )?[("“]([^")”]+)[")”]',
                                 path.read_text(encoding="utf-8", errors="replace")):
             assert cited in headings, f"{path.relative_to(ROOT)} cites DESIGN.md {cited!r}"
+
+
+# ---------------------------------------------------------------------- import graph
+#: Package edges left to another branch: config/reader and config/schema import
+#: gains/rules while gains/design imports analysis/, which reads config/ (the package
+#: cycle config → gains → analysis → config). H25f (branch i25f) removes config → gains;
+#: the lead drops this exception when merging it.
+KNOWN_PACKAGE_EDGES = {("config", "gains")}
+
+
+def _module_names(package: Path) -> dict[str, Path]:
+    """Dotted module name → file, for every module of the package under ``package``."""
+    out = {}
+    for path in sorted(package.rglob("*.py")):
+        parts = list(path.relative_to(package.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or \
+        (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _runtime_imports(tree: ast.AST, name: str, is_package: bool,
+                     modules: dict[str, Path]) -> set[str]:
+    """The ``modules`` a module imports when it runs (at its top or inside its functions),
+    without those under ``if TYPE_CHECKING:``: ``import a.b`` names a.b, ``from a import
+    b`` the module a.b if there is one, else a (relative imports resolved)."""
+    found: set[str] = set()
+
+    def visit(node: ast.AST) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and _is_type_checking(child.test):
+                for other in child.orelse:
+                    visit_one(other)
+                continue
+            visit_one(child)
+
+    def visit_one(node: ast.AST) -> None:
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name in modules)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                here = name.split(".") if is_package else name.split(".")[:-1]
+                here = here[:len(here) - node.level + 1]
+                base = ".".join(here + ([node.module] if node.module else []))
+            for a in node.names:
+                target = f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
+                if target in modules:
+                    found.add(target)
+        visit(node)
+
+    visit(tree)
+    return found - {name}
+
+
+def import_graph(package: Path) -> dict[str, set[str]]:
+    """Module → the package's modules it imports at run time (:func:`_runtime_imports`)."""
+    modules = _module_names(package)
+    return {name: _runtime_imports(ast.parse(path.read_text(encoding="utf-8")), name,
+                                   path.name == "__init__.py", modules)
+            for name, path in modules.items()}
+
+
+def package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The same imports between the package's sub-packages (a top-level module is its own)."""
+    def of(module: str) -> str:
+        parts = module.split(".")
+        return parts[1] if len(parts) > 1 else parts[0]
+
+    out: dict[str, set[str]] = {}
+    for source, targets in graph.items():
+        out.setdefault(of(source), set()).update(of(t) for t in targets if of(t) != of(source))
+    return out
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one node (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def connect(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt not in index:
+                connect(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            connect(node)
+    return sorted(found)
+
+
+def test_no_module_import_cycle():
+    """Run-time imports (not those under ``if TYPE_CHECKING:``) form no circle."""
+    assert cycles(import_graph(PACKAGE)) == []
+
+
+def test_no_package_import_cycle():
+    """No two sub-packages import each other, directly or around a circle (but the known
+    edges left to another branch, :data:`KNOWN_PACKAGE_EDGES`)."""
+    packages = package_graph(import_graph(PACKAGE))
+    for source, target in KNOWN_PACKAGE_EDGES:
+        packages.get(source, set()).discard(target)
+    assert cycles(packages) == []
+
+
+def _write(root: Path, files: dict[str, str]) -> Path:
+    for rel, text in files.items():
+        path = root / "gtctlc" / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    return root / "gtctlc"
+
+
+def test_the_import_graph_sees_runtime_imports_and_skips_type_checking_ones(tmp_path):
+    """A toy package: a ↔ b at run time (one of them inside a function) is a module and a
+    package cycle; c → d under ``if TYPE_CHECKING:`` (and d → c) is none; relative imports
+    and ``from package import module`` resolve to the module."""
+    package = _write(tmp_path, {
+        "__init__.py": "",
+        "p/__init__.py": "",
+        "p/a.py": "from gtctlc.q.b import thing\n",
+        "q/__init__.py": "",
+        "q/b.py": "def f():\n    from ..p import a\n",
+        "r/__init__.py": "",
+        "r/c.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                  "    from gtctlc.s import d\nelse:\n    import os\n",
+        "s/__init__.py": "",
+        "s/d.py": "import gtctlc.r.c\n",
+    })
+    graph = import_graph(package)
+    assert graph["gtctlc.p.a"] == {"gtctlc.q.b"}
+    assert graph["gtctlc.q.b"] == {"gtctlc.p.a"}
+    assert graph["gtctlc.r.c"] == set()
+    assert graph["gtctlc.s.d"] == {"gtctlc.r.c"}
+    assert cycles(graph) == [["gtctlc.p.a", "gtctlc.q.b"]]
+    assert cycles(package_graph(graph)) == [["p", "q"]]

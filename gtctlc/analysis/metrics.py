@@ -67,6 +67,7 @@ __all__ = [
     "METRIC_KEYS",
     "METRIC_UNITS",
     "PAIRED_KEYS",
+    "SUMMARY_METRICS",
     "joint_metrics",
     "metrics_table",
     "post_transient_start",
@@ -105,6 +106,8 @@ PAIRED_KEYS = (
     "delta_steady_state_error_rad",
     "delta_rms_error_rad",
 )
+#: The metrics a sweep summarises: its box plot, report table and CLI lines.
+SUMMARY_METRICS = ("rms_error_rad", "itae", "overshoot_pct", "chattering")
 #: Keys that identify a record.
 ID_KEYS = ("scenario", "controller", "joint")
 #: Units of the metrics, for axis labels.

@@ -32,8 +32,7 @@ def _links(names: list[str]) -> str:
 
 def sweep_summary_html(result: SweepResult) -> str:
     """The summary table (all joints pooled) of the box plot's metrics, with units."""
-    from gtctlc.analysis.metrics import METRIC_UNITS
-    from gtctlc.study.sweep_result import SUMMARY_METRICS
+    from gtctlc.analysis.metrics import METRIC_UNITS, SUMMARY_METRICS
 
     rows = [dict(r, metric=f"{r['metric']} [{METRIC_UNITS.get(r['metric'], '-')}]")
             for r in result.summary() if r["joint"] == "all" and r["metric"] in SUMMARY_METRICS]

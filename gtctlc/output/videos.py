@@ -189,7 +189,7 @@ def add_videos(run_folder: str | Path, *, scenarios: Sequence[str] | None = None
     from gtctlc.config import load_config
     from gtctlc.output.addition import adding_to_run_folder
     from gtctlc.output.runfolder import run_folder_problem
-    from gtctlc.study.experiment import build_robot
+    from gtctlc.robot.configured import build_robot
     from gtctlc.viz.video import video_modules
 
     folder = Path(run_folder).expanduser()

@@ -4,6 +4,7 @@
 * :mod:`~gtctlc.robot.loading`: shipped URDFs, example-robot-data, checks, reduction.
 * :mod:`~gtctlc.robot.perturb`: :class:`Payload` and :func:`scaled_plant`, the
   model-error plant.
+* :mod:`~gtctlc.robot.configured`: :func:`build_robot`, the nominal arm of a config.
 * :mod:`~gtctlc.robot.catalog`: which example-robot-data robots are arms
   (:func:`robot_catalog`, :func:`arms`; ``gtctlc robots``).
 """

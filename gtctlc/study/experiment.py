@@ -29,9 +29,10 @@ from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
 from gtctlc.controllers.sanity import check_torque_demand
-from gtctlc.errors import ConfigError, RobotError
+from gtctlc.errors import ConfigError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
-from gtctlc.robot import Robot, scaled_plant, shipped_urdf
+from gtctlc.robot import Robot, scaled_plant
+from gtctlc.robot.configured import build_robot
 from gtctlc.robot.physical import check_mass_matrix
 from gtctlc.robot.units import joint_units
 from gtctlc.sim.disturbance import band_limited_white_noise
@@ -174,33 +175,6 @@ def _build(cfg: Config) -> Experiment:
     if cfg.scenarios.model_error.enabled:
         exp.plant("model_error")  # validates the payload frame and scales
     return exp
-
-
-def build_robot(cfg: Config) -> Robot:
-    """The nominal Robot of a config."""
-    rc = cfg.robot
-    kwargs: dict[str, Any] = dict(
-        joints=rc.joints, locked=rc.locked, armature=rc.armature,
-        viscous_friction=rc.viscous_friction, coulomb_friction=rc.coulomb_friction,
-        known_nonphysical_inertias=tuple(rc.known_nonphysical_inertias),
-        allow_external_meshes=rc.allow_external_meshes,
-    )
-    if rc.max_mesh_mb is not None:
-        kwargs["max_mesh_mb"] = rc.max_mesh_mb
-    if rc.example_robot_data is not None:
-        robot = Robot.from_example_robot_data(rc.example_robot_data, **kwargs)
-    else:
-        assert rc.urdf is not None
-        path = cfg.resolve_path(rc.urdf)
-        if not path.is_file() and "/" not in rc.urdf:
-            try:
-                path = shipped_urdf(rc.urdf)
-            except RobotError:
-                raise RobotError(f"URDF file not found: {str(path)!r} (robot.urdf)") from None
-        robot = Robot.from_urdf(path, **kwargs)
-    if any(x is not None for x in (rc.effort_limits, rc.lower_limits, rc.upper_limits)):
-        robot.set_limits(effort=rc.effort_limits, lower=rc.lower_limits, upper=rc.upper_limits)
-    return robot
 
 
 def _home(cfg: Config, robot: Robot) -> np.ndarray:

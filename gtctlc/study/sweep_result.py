@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gtctlc.analysis.metrics import SUMMARY_METRICS
+
 if TYPE_CHECKING:
     from gtctlc.config import Config
     from gtctlc.study.plants import PlantSpec, SweepSpec
@@ -26,8 +28,6 @@ __all__ = ["PERCENTILES", "STATUSES", "SUMMARY_METRICS", "SweepResult", "summari
 
 #: Run statuses in the table.
 STATUSES = ("ok", "diverged", "error")
-#: Metrics drawn in the box plot and printed by the CLI.
-SUMMARY_METRICS = ("rms_error_rad", "itae", "overshoot_pct", "chattering")
 #: Percentiles of summary.csv [%].
 PERCENTILES = (5, 25, 50, 75, 95)
 
