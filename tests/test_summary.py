@@ -7,12 +7,11 @@ import math
 import pytest
 
 from gtctlc.analysis.metrics import METRIC_KEYS, PAIRED_KEYS
+from gtctlc.config.scenario_registry import registered_scenarios
 from gtctlc.output.html import Column, number, table
 from gtctlc.output.summary import (
     RESOLUTION,
-    SCENARIO_KEYS,
     SUMMARY_KEYS,
-    TRACKING_KEYS,
     is_tracking,
     scenario_summary,
     summary_cell,
@@ -84,7 +83,8 @@ def test_a_negative_error_can_be_the_worst():
 def test_each_scenario_has_its_own_columns():
     """A noise-driven run's overshoot, settling and e_ss are no summary's: the disturbance
     is summarised by its effect against the twin, the model error by its deltas."""
-    keys = {s: [c.key for c in summary_columns(s)] for s in SCENARIO_KEYS}
+    keys = {row.name: [c.key for c in summary_columns(row.name)]
+            for row in registered_scenarios()}
     assert keys["step"][1:-1] == list(SUMMARY_KEYS)
     assert keys["disturbance"][1:-1] == ["dist_rms_rad", "dist_peak_rad",
                                          "post_transient_rms_rad", "effort", "chattering"]
@@ -93,7 +93,7 @@ def test_each_scenario_has_its_own_columns():
     for scenario in ("disturbance", "model_error"):
         assert not {"overshoot_pct", "settling_time_s", "steady_state_error_rad"} & set(
             keys[scenario])
-    every = {k for ks in SCENARIO_KEYS.values() for k in ks}
+    every = {k for row in registered_scenarios() for k in row.metrics}
     assert every <= set(RESOLUTION) and every <= set(METRIC_KEYS) | set(PAIRED_KEYS)
     assert "effort" in keys["step"] and "effort" in keys["disturbance"] \
         and "effort" in keys["model_error"]
@@ -198,9 +198,8 @@ def test_a_tracking_run_is_summarised_by_its_tracking_metrics():
     assert is_tracking(records, "step") and not is_tracking(_records(), "step")
     assert not is_tracking(records, "disturbance")  # no such runs
     keys = [c.key for c in summary_columns("step", tracking=True)][1:-1]
-    assert keys == list(TRACKING_KEYS["step"]) == ["ise", "iae", "itae", "rms_error_rad",
-                                                    "max_abs_error_rad", "effort",
-                                                    "chattering"]
+    assert keys == ["ise", "iae", "itae", "rms_error_rad", "max_abs_error_rad", "effort",
+                    "chattering"]
     ctc, gt = scenario_summary(records, "step")
     assert set(ctc) >= set(keys) and "overshoot_pct" not in ctc
     assert (ctc["ise"], ctc["ise_joint"]) == (4e-4, "j2")
@@ -219,5 +218,5 @@ def test_a_tracking_run_is_summarised_by_its_tracking_metrics():
         assert not is_tracking(_tracking_records(kind), "step")
     model = [c.key for c in summary_columns("model_error", tracking=True)][1:-1]
     assert "delta_overshoot_pct" not in model and "delta_rms_error_rad" in model
-    every = {k for ks in TRACKING_KEYS.values() for k in ks}
+    every = {k for row in registered_scenarios() for k in row.summary_metrics(True)}
     assert every <= set(RESOLUTION) and every <= set(METRIC_KEYS) | set(PAIRED_KEYS)

@@ -13,7 +13,8 @@ nominal plant. Per joint, with q the disturbed (or perturbed) run and q⁰ its t
   the twin's settling time (the second half of the run where the twin never settles):
   what is left once the step is over. The step runs get it too, after their own settling
   time, so that the two scenarios compare;
-* on a ``model_error`` run, ``delta_overshoot_pct`` [points], ``delta_steady_state_error_rad``
+* on a ``model_error`` run (any scenario compared with the step that applies no noise),
+  ``delta_overshoot_pct`` [points], ``delta_steady_state_error_rad``
   [rad] and ``delta_rms_error_rad`` [rad]: its overshoot, e_ss and RMS error minus those of
   the run on the nominal plant (positive: worse overshoot and RMS; e_ss keeps its sign).
 
@@ -31,6 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gtctlc.analysis.metrics import post_transient_start, trace_metrics
+from gtctlc.config.scenario_registry import scenario_names, scenario_row
 from gtctlc.sim.trace import Trace
 
 __all__ = ["DISTURBANCE", "MODEL_ERROR", "STEP", "disturbance_effect",
@@ -84,11 +86,30 @@ def _keyed(records: Sequence[dict]) -> dict[tuple[str, str, str], dict]:
     return {(r["scenario"], r["controller"], r["joint"]): r for r in records}
 
 
+def _paired(tr: Trace, twin: Trace | None, own: list[dict] | None,
+            nominal: list[dict] | None, by_key: dict) -> list[dict] | None:
+    """One run's paired metrics by its registry row (module docstring): against itself
+    without a twin, else the disturbance's effect (a noisy scenario) or the deltas."""
+    row = scenario_row(tr.scenario)
+    if row.twin is None:
+        assert own is not None
+        return [{"post_transient_rms_rad": v}
+                for v in post_transient_rms(tr, [r["settling_time_s"] for r in own])]
+    if twin is None or nominal is None:
+        return None
+    if row.disturbance == "noise":
+        return disturbance_effect(tr, twin, [r["settling_time_s"] for r in nominal])
+    return [model_error_deltas(by_key[(tr.scenario, tr.controller, j)], nom)
+            for j, nom in zip(tr.joint_names, nominal, strict=True)]
+
+
 def with_pairs(records: Sequence[dict], traces: Sequence[Trace],
                twins: Sequence[Trace] = ()) -> list[dict]:
     """The records with the paired metrics of the module docstring added (before
-    ``status`` and ``flags``): step records get ``post_transient_rms_rad``, disturbance
-    records the disturbance's effect, model-error records the deltas.
+    ``status`` and ``flags``): the runs without a twin (the step) get
+    ``post_transient_rms_rad``, the noisy ones the disturbance's effect, the others
+    (the model error) the deltas; each run's twin and kind are its scenario's
+    registry row's (:mod:`gtctlc.config.scenario_registry`).
 
     Args:
         records: The suite's metric records (with health).
@@ -99,21 +120,19 @@ def with_pairs(records: Sequence[dict], traces: Sequence[Trace],
     step_metrics = {c: trace_metrics(tr) for c, tr in steps.items()}
     by_key = _keyed(records)
     extra: dict[tuple[str, str, str], dict] = {}
+    registered = set(scenario_names())
     for tr in traces:
-        twin = steps.get(tr.controller)
-        if twin is None or tr.scenario not in (STEP, DISTURBANCE, MODEL_ERROR):
+        if tr.scenario not in registered:
             continue
-        nominal = step_metrics[tr.controller]
-        settling = [r["settling_time_s"] for r in nominal]
-        keys = [(tr.scenario, tr.controller, j) for j in tr.joint_names]
-        if tr.scenario == STEP:
-            values = [{"post_transient_rms_rad": v} for v in post_transient_rms(tr, settling)]
-        elif tr.scenario == DISTURBANCE:
-            values = disturbance_effect(tr, twin, settling)
-        else:
-            values = [model_error_deltas(by_key[k], nom) for k, nom in zip(keys, nominal,
-                                                                           strict=True)]
-        extra.update(zip(keys, values, strict=True))
+        own = None
+        if scenario_row(tr.scenario).twin is None:  # against its own settling time
+            own = (step_metrics[tr.controller] if steps.get(tr.controller) is tr
+                   else trace_metrics(tr))
+        values = _paired(tr, steps.get(tr.controller), own, step_metrics.get(tr.controller),
+                         by_key)
+        if values is not None:
+            extra.update(zip([(tr.scenario, tr.controller, j) for j in tr.joint_names],
+                             values, strict=True))
     out = []
     for r in records:
         add = extra.get((r["scenario"], r["controller"], r["joint"]), {})

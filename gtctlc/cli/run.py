@@ -30,7 +30,8 @@ def register(subparsers) -> None:
     """Add ``gtctlc run`` to the sub-command parsers."""
     p = subparsers.add_parser(
         "run", help="run a config's scenarios for its controllers and write a run folder",
-        description="Run every enabled scenario (step, disturbance, model_error) of CONFIG "
+        description="Run every enabled scenario (step, disturbance, model_error, and any "
+                    "other registered scenario the config enables) of CONFIG "
                     "for its controllers, print a summary per scenario (and, for the paper's "
                     "config, the paper comparison), "
                     "and write the run folder (metrics, figures, one animation per scenario "
@@ -171,20 +172,22 @@ def print_tables(result) -> None:
 
     from gtctlc.analysis.health import health_line
     from gtctlc.analysis.seed_stats import seeds_note
+    from gtctlc.config.scenario_registry import known
     from gtctlc.output.noise import noise_line
-    from gtctlc.output.report import SCENARIO_HEADINGS, is_paper_config, scenario_order
+    from gtctlc.output.report import heading, is_paper_config, scenario_order
     from gtctlc.output.summary import summary_text
     from gtctlc.robot.units import joint_unit_map
 
     records = result.records
     units = joint_unit_map(result.experiment.robot)  # a prismatic joint's in m and N
     for scenario in scenario_order(result.scenarios()):
-        print(f"{SCENARIO_HEADINGS.get(scenario, scenario)} ({scenario}), each metric on the "
+        print(f"{heading(scenario)} ({scenario}), each metric on the "
               "controller's worst joint (jk):")
         print(summary_text(records, scenario, CONSOLE_WIDTH, units))
         if seeds_note(records, scenario):
             print(textwrap.fill(seeds_note(records, scenario), CONSOLE_WIDTH) + "\n")
-        if scenario == "disturbance" and noise_line(result):
+        row = known(scenario)
+        if row is not None and row.disturbance == "noise" and noise_line(result):
             print(textwrap.fill(noise_line(result), CONSOLE_WIDTH, subsequent_indent="  ")
                   + "\n")
     print(textwrap.fill(health_line(records), CONSOLE_WIDTH, subsequent_indent="  "))

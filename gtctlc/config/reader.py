@@ -21,6 +21,7 @@ from typing import Union
 from gtctlc.checks import MAX_SEED, integer, number, read_input_file
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.references import REFERENCE_KINDS
+from gtctlc.config.scenario_registry import read_scenario_tables
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -170,7 +171,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     for key in fuzzy:
         if key not in ("tau", "alpha"):
             raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
-    scenarios = _read(ScenariosConfig, data.get("scenarios", {}), "scenarios")
+    scenarios = read_scenario_tables(data.get("scenarios", {}), _read)
     scenarios = _check_scenarios(scenarios, simulation, controllers)
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")

@@ -1,31 +1,58 @@
-"""The ``[scenarios]`` table: the paper's three scenarios and their settings.
+"""The ``[scenarios]`` table: the paper's three scenarios' settings, and the others'.
 
 :class:`ScenariosConfig` is a config's ``[scenarios]`` table (re-exported by
 :mod:`gtctlc.config.schema`): the step, the disturbance (band-limited white noise at
-the torque input) and the model error (a plant that differs from the nominal model).
-The reader (:mod:`gtctlc.config.reader`) checks what the types cannot. Like the other
-tables it imports nothing heavy.
+the torque input) and the model error (a plant that differs from the nominal model),
+and the tables of the other registered scenarios the config writes
+(:mod:`gtctlc.config.scenario_registry`, whose rows say what each scenario is). Every
+table may carry the scenario's own ``reference`` (default: the config's). The reader
+(:mod:`gtctlc.config.reader`) checks what the types cannot. Like the other tables it
+imports nothing heavy.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Any, Union
+
+from gtctlc.config.references import ReferenceConfig
 
 __all__ = ["SCENARIOS", "DisturbanceScenario", "ModelErrorScenario", "PerJoint",
-           "ScenariosConfig", "StepScenario"]
+           "ScenarioTable", "ScenariosConfig", "StepScenario"]
 
-#: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`).
+#: The paper's scenarios, in run order (the fields of :class:`ScenariosConfig`; every
+#: registered one: :func:`gtctlc.config.scenario_registry.scenario_names`).
 SCENARIOS = ("step", "disturbance", "model_error")
 #: Scalar or one value per joint (the schema's tables use it too).
 PerJoint = Union[float, list[float]]  # noqa: UP007 (runtime introspection by the reader)
 
 
 @dataclass(frozen=True)
-class StepScenario:
-    """Scenario 1: step tracking, no disturbance."""
+class ScenarioTable:
+    """A registered scenario's ``[scenarios.<name>]`` table, unless its row names another
+    (:class:`~gtctlc.config.scenario_registry.Scenario`).
+
+    Attributes:
+        enabled: Run it.
+        reference: Its own ``[scenarios.<name>.reference]`` (None: the config's).
+    """
 
     enabled: bool = True
+    reference: ReferenceConfig | None = None
+
+
+@dataclass(frozen=True)
+class StepScenario:
+    """Scenario 1: step tracking, no disturbance.
+
+    Attributes:
+        enabled: Run it.
+        reference: Its own reference (None: the config's ``[reference]``).
+    """
+
+    enabled: bool = True
+    reference: ReferenceConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -57,6 +84,7 @@ class DisturbanceScenario:
             because it measures what the controller does: the mean square also counts
             the constant torque of the goal pose (gravity), so that the same step would
             get a larger noise on a more heavily loaded pose.
+        reference: Its own reference (None: the config's ``[reference]``).
     """
 
     enabled: bool = True
@@ -65,6 +93,7 @@ class DisturbanceScenario:
     signal_controller: str = "CTC"
     signal_power: PerJoint | None = None
     power_of: str = "variance"
+    reference: ReferenceConfig | None = None
 
 
 @dataclass(frozen=True)
@@ -82,6 +111,7 @@ class ModelErrorScenario:
             the nominal (mass_scale − 1 and inertia_scale − 1 per joint, payload_mass) by
             its own factor drawn uniformly in [1 − seed_spread, 1 + seed_spread]: the
             same kind of error, of another size (:mod:`gtctlc.study.seeds`).
+        reference: Its own reference (None: the config's ``[reference]``).
     """
 
     enabled: bool = True
@@ -91,12 +121,32 @@ class ModelErrorScenario:
     payload_frame: str | None = None
     payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     seed_spread: float = 0.5
+    reference: ReferenceConfig | None = None
 
 
 @dataclass(frozen=True)
 class ScenariosConfig:
-    """The paper's three scenarios."""
+    """The paper's three scenarios, and the tables of other registered ones the config
+    writes (``others``, by name)."""
 
     step: StepScenario = field(default_factory=StepScenario)
     disturbance: DisturbanceScenario = field(default_factory=DisturbanceScenario)
     model_error: ModelErrorScenario = field(default_factory=ModelErrorScenario)
+    others: dict[str, Any] = field(default_factory=dict, metadata={"config": False})
+
+    def get(self, name: str) -> Any:
+        """A scenario's table, or None if the config has none (a registered scenario it
+        does not write: :func:`gtctlc.config.scenario_registry.scenario_table`)."""
+        if name in SCENARIOS:
+            return getattr(self, name)
+        return self.others.get(name)
+
+    def written(self) -> list[str]:
+        """The scenarios with a table: the paper's three, then the others as written."""
+        return [*SCENARIOS, *self.others]
+
+    def replaced(self, name: str, table: Any) -> ScenariosConfig:
+        """A copy with a scenario's table replaced."""
+        if name in SCENARIOS:
+            return dataclasses.replace(self, **{name: table})
+        return dataclasses.replace(self, others={**self.others, name: table})

@@ -268,7 +268,8 @@ class Config:
             "simulation": _plain(self.simulation),
             "reference": self.reference.table(),
             "controllers": {"order": [c.name for c in self.controllers]},
-            "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
+            "scenarios": {k: _scenario_plain(self.scenarios.get(k))
+                          for k in self.scenarios.written()},
             "health": _plain(self.health),
             "output": _plain(self.output),
         }
@@ -297,3 +298,11 @@ def config_fields(cls) -> list[str]:
 def _plain(obj) -> dict:
     keys = config_fields(type(obj))
     return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None and k in keys}
+
+
+def _scenario_plain(table) -> dict:
+    """A scenario's table as a config writes it (its own reference as ``[reference]``)."""
+    out = _plain(table)
+    if getattr(table, "reference", None) is not None:
+        out["reference"] = table.reference.table()
+    return out

@@ -15,7 +15,9 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-from gtctlc.config.schema import SCENARIOS, Config
+from gtctlc.config.scenario_registry import enabled_scenarios, scenario_table
+from gtctlc.config.scenario_registry import scenario_names as registered_names
+from gtctlc.config.schema import Config
 from gtctlc.errors import ConfigError
 from gtctlc.names import check_unique, resolve_name
 
@@ -29,12 +31,13 @@ def scenario_names(cfg: Config, scenarios: Sequence[str] | None = None) -> list[
         ConfigError: an unknown scenario (did-you-mean), one given twice, or none.
     """
     if scenarios is None:
-        chosen = [s for s in SCENARIOS if getattr(cfg.scenarios, s).enabled]
+        chosen = enabled_scenarios(cfg)
     else:
-        chosen = [resolve_name(s, SCENARIOS, "scenario") for s in scenarios]
+        chosen = [resolve_name(s, registered_names(), "scenario") for s in scenarios]
         check_unique(chosen, "scenarios")
     if not chosen:
-        raise ConfigError(f"no scenario to run; expected some of: {', '.join(SCENARIOS)}")
+        raise ConfigError("no scenario to run; expected some of: "
+                          f"{', '.join(registered_names())}")
     return chosen
 
 
@@ -65,8 +68,8 @@ def selected(cfg: Config, scenarios: Sequence[str] | None = None,
     sc = cfg.scenarios
     if scenarios is not None:
         chosen = scenario_names(cfg, scenarios)
-        sc = dataclasses.replace(sc, **{s: dataclasses.replace(getattr(sc, s), enabled=s in chosen)
-                                        for s in SCENARIOS})
+        for s in dict.fromkeys([*sc.written(), *chosen]):
+            sc = sc.replaced(s, dataclasses.replace(scenario_table(sc, s), enabled=s in chosen))
     if controllers is None:
         return dataclasses.replace(cfg, scenarios=sc)
     names = controller_names(cfg, controllers)

@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gtctlc.config.scenario_registry import known
 from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
@@ -21,16 +22,15 @@ if TYPE_CHECKING:
     from gtctlc.study.suite_result import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "animatable", "comparison_arms", "notebook_animation",
-           "scenario_arms", "write_animations"]
+__all__ = ["animatable", "comparison_arms", "notebook_animation",
+           "scenario_arms", "scenario_title", "write_animations"]
 
-#: What each scenario shows, in a few words (animation subtitles, report headings).
-SCENARIO_TITLES = {
-    "step": "step tracking from the home pose, no disturbance",
-    "disturbance": "step tracking with band-limited white noise at the torque input",
-    "model_error": "step tracking on a plant with model error (CTC and SMC keep the "
-                   "nominal model)",
-}
+
+def scenario_title(name: str) -> str:
+    """What a scenario shows, in a few words (its registry row's title; "" for a name the
+    registry does not know): animation subtitles, figure titles."""
+    row = known(name)
+    return row.title if row is not None else ""
 
 
 def comparison_arms(traces: Sequence[Trace], order: Sequence[str],
@@ -136,7 +136,7 @@ def notebook_animation(result: SuiteResult, scenario: str,
             robot.model, robot.visual_model, arms,
             Path(path) if path is not None else Path(tmp) / f"{scenario}.html",
             reference=(ref.t, ref.q), title=title,
-            subtitle=SCENARIO_TITLES.get(scenario, ""), standalone=True, fps=fps)
+            subtitle=scenario_title(scenario), standalone=True, fps=fps)
         return html_iframe(page, height=height)
 
 
@@ -167,7 +167,7 @@ def write_animations(result: SuiteResult, folder: Path, *, fps: float,
 
     for scenario in result.scenarios():
         robot, arms, ref = scenario_arms(result, scenario)
-        subtitle = SCENARIO_TITLES.get(scenario, "")
+        subtitle = scenario_title(scenario)
         wrote(export_comparison(
             robot.model, robot.visual_model, arms, folder / f"{scenario}.html",
             reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}", subtitle=subtitle,

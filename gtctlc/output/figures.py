@@ -69,12 +69,12 @@ def write_figures(result: SuiteResult, folder: Path,
             open), e.g. the pool the suite ran on; default: drawn in this process.
     """
     from gtctlc.errors import TaskFailed
-    from gtctlc.output.animations import SCENARIO_TITLES
+    from gtctlc.output.animations import scenario_title
     from gtctlc.robot.units import joint_units
 
     out = result.experiment.config.output
     robot = result.experiment.robot.name
-    tasks = [_FigureTask(scenario, f"{robot}, {scenario}: {SCENARIO_TITLES.get(scenario, '')}",
+    tasks = [_FigureTask(scenario, f"{robot}, {scenario}: {scenario_title(scenario)}",
                          tuple(t for t in result.traces if t.scenario == scenario),
                          out.figure_window, tuple(out.figure_formats), folder,
                          tuple(joint_units(result.experiment.robot.model)))

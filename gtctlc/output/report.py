@@ -17,26 +17,13 @@ import html
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gtctlc.config.scenario_registry import in_run_order, known
 from gtctlc.output.html import Column, figure, page, table
 
 if TYPE_CHECKING:
     from gtctlc.study.suite_result import SuiteResult
 
-__all__ = ["SCENARIO_HEADINGS", "is_paper_config", "report_html", "scenario_order"]
-
-#: Each scenario's section heading, as the paper names it.
-SCENARIO_HEADINGS = {"step": "Step tracking", "disturbance": "Disturbance rejection",
-                     "model_error": "Model error"}
-#: What a scenario's summary measures, after the sentence on its rows.
-SCENARIO_NOTES = {
-    "disturbance": " The disturbance's effect is measured against each controller's "
-                   "undisturbed twin (its step run on the same plant and horizon): the RMS "
-                   "and peak of q − q⁰, and the RMS error after the twin's settling time. "
-                   "A noise-driven run's overshoot, settling time and e_ss describe the "
-                   "noise, not the controller: they are left to the full table.",
-    "model_error": " Each Δ is this run's metric minus the same controller's on the "
-                   "nominal plant (its step run): how much the model error degrades it.",
-}
+__all__ = ["heading", "is_paper_config", "report_html", "scenario_order"]
 
 
 def is_paper_config(cfg) -> bool:
@@ -47,12 +34,15 @@ def is_paper_config(cfg) -> bool:
 
 
 def scenario_order(scenarios: list[str]) -> list[str]:
-    """The scenarios that ran in the paper's order (step, disturbance, model error), any
-    others after them."""
-    from gtctlc.config import SCENARIOS
+    """The scenarios that ran in the registry's order (the paper's: step, disturbance,
+    model error, then those registered after them), any others after them."""
+    return in_run_order(scenarios)
 
-    return [s for s in SCENARIOS if s in scenarios] + [s for s in scenarios
-                                                        if s not in SCENARIOS]
+
+def heading(name: str) -> str:
+    """A scenario's section heading (its registry row's; else its name)."""
+    row = known(name)
+    return row.heading if row is not None else name
 
 
 def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> str:
@@ -100,7 +90,7 @@ def _intro(result: SuiteResult, records: list[dict]) -> str:
 
 
 def _contents(order: list[str], comparison: bool, warned: bool = False) -> str:
-    links = [(f"#{s}", f"{i}. {SCENARIO_HEADINGS.get(s, s)}") for i, s in enumerate(order, 1)]
+    links = [(f"#{s}", f"{i}. {heading(s)}") for i, s in enumerate(order, 1)]
     if comparison:
         links.append(("#paper", "the paper's claims"))
     if warned:
@@ -115,21 +105,20 @@ def _scenario(result: SuiteResult, records: list[dict], folder: Path, scenario: 
               number: int) -> str:
     """One scenario: heading, what it is, the summary, the figure, the animation."""
     from gtctlc.analysis.seed_stats import seeds_note
-    from gtctlc.output.animations import SCENARIO_TITLES
     from gtctlc.output.summary import summary_html
     from gtctlc.robot.units import joint_unit_map
 
     esc = html.escape
-    heading = SCENARIO_HEADINGS.get(scenario, scenario)
-    parts = [f"<h2 id='{esc(scenario)}'>{number}. {esc(heading)}</h2>"
-             f"<p>{esc(SCENARIO_TITLES.get(scenario, scenario))}. One row per "
+    row = known(scenario)
+    parts = [f"<h2 id='{esc(scenario)}'>{number}. {esc(heading(scenario))}</h2>"
+             f"<p>{esc(row.title if row else scenario)}. One row per "
              "controller: each metric on its worst joint, named in brackets (the largest; "
              "a steady-state error largest in magnitude, with its sign)."
-             f"{esc(SCENARIO_NOTES.get(scenario, ''))}</p>",
+             f"{esc(row.note if row else '')}</p>",
              summary_html(records, scenario, units=joint_unit_map(result.experiment.robot))]
     if seeds_note(records, scenario):
         parts.append(f"<p>{esc(seeds_note(records, scenario))}</p>")
-    if scenario == "disturbance":
+    if row is not None and row.disturbance == "noise":
         from gtctlc.output.noise import noise_html
 
         parts.append(noise_html(result))

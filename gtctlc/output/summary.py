@@ -1,7 +1,8 @@
 """A scenario at a glance: one row per controller, each metric on its worst joint.
 
 The console, report.html and Jupyter show the same summary. Each scenario has the
-columns that measure what it is about (:data:`SCENARIO_KEYS`):
+columns that measure what it is about (its registry row's ``metrics``,
+:mod:`gtctlc.config.scenario_registry`):
 
 * ``step``: overshoot, rise and settling time, steady-state and RMS error, effort,
   the post-transient chattering (RMS Δτ) and the transient's RMS Δ²τ;
@@ -14,8 +15,8 @@ columns that measure what it is about (:data:`SCENARIO_KEYS`):
 
 A scenario whose reference is not a step or a point-to-point move (the records'
 ``reference``, :data:`gtctlc.sim.reference.POINT_TO_POINT`) has no step metrics: its
-columns are the tracking metrics (:data:`TRACKING_KEYS`: ISE, IAE, ITAE, RMS and max |e|,
-effort, and chattering; under model error Δ RMS beside them).
+columns are the tracking metrics (the row's ``tracking_metrics``: ISE, IAE, ITAE, RMS and
+max |e|, effort, and chattering; under model error Δ RMS beside them).
 
 Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
@@ -35,34 +36,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
+from gtctlc.config.scenario_registry import scenario_names, scenario_row
 from gtctlc.output.html import Column, number, table
 from gtctlc.robot.units import REVOLUTE, JointUnits, unit_for, units_label
 
-__all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "TRACKING_KEYS", "is_tracking",
+__all__ = ["RESOLUTION", "SUMMARY_KEYS", "is_tracking",
            "joint_labels", "scenario_summary", "summary_cell", "summary_columns",
            "summary_html", "summary_keys", "summary_text"]
 
-#: The metrics of each scenario's summary, in column order (any other scenario: the
-#: step's).
-SCENARIO_KEYS = {
-    "step": ("overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error_rad",
-             "rms_error_rad", "effort", "chattering", "transient_torque_d2_rms"),
-    "disturbance": ("dist_rms_rad", "dist_peak_rad", "post_transient_rms_rad", "effort",
-                    "chattering"),
-    "model_error": ("delta_overshoot_pct", "delta_steady_state_error_rad",
-                    "delta_rms_error_rad", "effort"),
-}
-#: The metrics of each scenario's summary for a tracking reference (any other scenario:
-#: the step's); the disturbance's are differences to the undisturbed twin, as for a step.
-TRACKING_KEYS = {
-    "step": ("ise", "iae", "itae", "rms_error_rad", "max_abs_error_rad", "effort",
-             "chattering"),
-    "disturbance": SCENARIO_KEYS["disturbance"],
-    "model_error": ("delta_rms_error_rad", "rms_error_rad", "max_abs_error_rad", "ise",
-                    "effort"),
-}
-#: The step summary's metrics (what the other scenarios fall back to).
-SUMMARY_KEYS = SCENARIO_KEYS["step"]
+#: The step summary's metrics (what a scenario the registry does not know falls back to).
+SUMMARY_KEYS = scenario_row("step").metrics
 #: Metrics whose worst joint is the largest in magnitude, the sign kept.
 _SIGNED = ("steady_state_error_rad", "delta_steady_state_error_rad")
 #: The smallest magnitude each metric reports as nonzero: below it a value is rounding
@@ -87,11 +70,12 @@ _SHORT = {"overshoot_pct": "overshoot", "rise_time_s": "rise", "settling_time_s"
           "ise": "ISE", "iae": "IAE", "itae": "ITAE", "max_abs_error_rad": "max |e|"}
 
 
-def summary_keys(scenario: str, tracking: bool = False) -> tuple[str, ...]:
-    """The metrics of a scenario's summary (:data:`SCENARIO_KEYS`; with ``tracking``,
-    a reference that is not a step: :data:`TRACKING_KEYS`)."""
-    table = TRACKING_KEYS if tracking else SCENARIO_KEYS
-    return table.get(scenario, table["step"])
+def summary_keys(name: str, tracking: bool = False) -> tuple[str, ...]:
+    """The metrics of a scenario's summary, in column order (its registry row's; with
+    ``tracking``, for a reference that is not a step); the step's for a name the
+    registry does not know."""
+    row = scenario_row(name) if name in scenario_names() else scenario_row("step")
+    return row.summary_metrics(tracking)
 
 
 def is_tracking(records: Sequence[dict], scenario: str) -> bool:

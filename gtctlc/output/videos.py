@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 from gtctlc.errors import ArgumentError, RunFolderError, TraceFileError
 from gtctlc.names import check_name, check_unique, resolve_name
-from gtctlc.output.animations import SCENARIO_TITLES, comparison_arms, scenario_arms
+from gtctlc.output.animations import comparison_arms, scenario_arms, scenario_title
 
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
@@ -79,7 +79,7 @@ def _export(robot: Robot, arms: list[Arm], ref: Arm, scenario: str, folder: Path
         return export_video(
             robot.model, robot.visual_model, arms, folder / f"{scenario}.mp4",
             reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}",
-            subtitle=SCENARIO_TITLES.get(scenario, ""), fps=options.fps,
+            subtitle=scenario_title(scenario), fps=options.fps,
             width=options.width, height=options.height, gif=options.gif,
             cache=GeometryCache("triangles"), on_frame=step)
     finally:
@@ -125,7 +125,7 @@ def _listed(folder: Path, manifest: dict) -> tuple[list[str], list[str]]:
     """The scenarios and controllers a run folder's manifest lists, checked as a run's
     names are (:mod:`gtctlc.names`): they name the trace files read and the videos
     written, so an edited manifest cannot point outside the folder."""
-    from gtctlc.config import SCENARIOS
+    from gtctlc.config.scenario_registry import scenario_names
 
     where = f"run folder {str(folder)!r}: manifest.json"
     if not isinstance(manifest, dict):
@@ -134,9 +134,9 @@ def _listed(folder: Path, manifest: dict) -> tuple[list[str], list[str]]:
     if not (isinstance(scenarios, list) and isinstance(controllers, list)):
         raise RunFolderError(f"{where} does not list its scenarios and controllers")
     for name in scenarios:
-        if name not in SCENARIOS:
+        if name not in scenario_names():
             raise RunFolderError(f"{where} lists the scenario {name!r}; expected some of: "
-                                 f"{', '.join(SCENARIOS)}")
+                                 f"{', '.join(scenario_names())}")
     for name in controllers:
         check_name(name, f"{where} lists a controller: name", error=RunFolderError)
     return list(scenarios), list(controllers)

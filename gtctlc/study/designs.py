@@ -3,9 +3,11 @@
 :func:`controller_designs` asks :func:`gtctlc.gains.design.controller_design` for every
 controller of an experiment (the design overshoot, the predicted static offset and the
 rules' target, the softened joints); :func:`run_designs` pairs each run with its
-controller's design and says whether the run is on the nominal plant, where the design's
-overshoot and offset apply (every scenario but ``model_error``, whose plant is the
-perturbed copy: :meth:`Experiment.plant <gtctlc.study.experiment.Experiment.plant>`).
+controller's design and says whether the run is at the design's operating point, where
+its overshoot and offset apply: a scenario on the nominal plant with the config's
+reference (by its registry row; not ``model_error``, whose plant is the perturbed copy:
+:meth:`Experiment.plant <gtctlc.study.experiment.Experiment.plant>`, nor a scenario with
+its own reference).
 """
 
 from __future__ import annotations
@@ -21,10 +23,7 @@ from gtctlc.gains.design import ControllerDesign, controller_design
 from gtctlc.sim.trace import Trace
 from gtctlc.study.experiment import Experiment
 
-__all__ = ["PERTURBED_SCENARIOS", "controller_designs", "run_designs"]
-
-#: Scenarios whose plant is not the nominal robot (the design's operating point).
-PERTURBED_SCENARIOS = ("model_error",)
+__all__ = ["controller_designs", "run_designs"]
 
 
 def controller_designs(exp: Experiment) -> dict[str, ControllerDesign]:
@@ -45,8 +44,13 @@ def controller_designs(exp: Experiment) -> dict[str, ControllerDesign]:
 def run_designs(exp: Experiment, traces: Iterable[Trace],
                 designs: dict[str, ControllerDesign] | None = None
                 ) -> dict[tuple[str, str], RunDesign]:
-    """(scenario, controller) → the run's :class:`~gtctlc.analysis.health.RunDesign`."""
+    """(scenario, controller) → the run's :class:`~gtctlc.analysis.health.RunDesign`: at
+    the design's operating point when its scenario runs on the nominal plant and follows
+    the config's reference (the scenario registry's row)."""
+    from gtctlc.config.scenario_registry import scenario_row
+
     designs = controller_designs(exp) if designs is None else designs
-    return {(t.scenario, t.controller): RunDesign(designs[t.controller],
-                                                  t.scenario not in PERTURBED_SCENARIOS)
-            for t in traces if t.controller in designs}
+    return {(t.scenario, t.controller): RunDesign(
+        designs[t.controller],
+        scenario_row(t.scenario).plant == "nominal" and t.scenario not in exp.references)
+        for t in traces if t.controller in designs}

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
+from gtctlc.config import Config, ControllerConfig, load_config
+from gtctlc.config.scenario_registry import enabled_scenarios, scenario_row
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
 from gtctlc.controllers.sanity import check_torque_demand
@@ -72,6 +73,8 @@ class Experiment:
         alpha: The gain supervisor A (the config's, or the default).
         auto_gains: The derived gains (and their rules) of every controller that leaves
             some to the rules, by controller name.
+        references: The scenarios' own references (``[scenarios.<name>.reference]``), by
+            scenario name; the others follow ``reference``.
         warnings: Every warning issued while it was built (the rules' softening, link
             inertias …), in full (:mod:`gtctlc.warning_log`).
     """
@@ -85,6 +88,7 @@ class Experiment:
     tau_fuzzy: MamdaniSystem | None = field(repr=False, default=None)
     alpha: MamdaniSystem | None = field(repr=False, default=None)
     auto_gains: dict[str, AutoGains] = field(repr=False, default_factory=dict)
+    references: dict[str, Reference] = field(repr=False, default_factory=dict)
     warnings: list[str] = field(repr=False, default_factory=list)
 
     @property
@@ -97,11 +101,15 @@ class Experiment:
         cc = self.config.controller(name)
         return make_controller(cc, self.robot if model is None else model, self)
 
-    def plant(self, scenario: str, seed: int = 0) -> Robot:
+    def reference_for(self, name: str) -> Reference:
+        """A scenario's reference: its own, or the config's."""
+        return self.references.get(name, self.reference)
+
+    def plant(self, name: str, seed: int = 0) -> Robot:
         """The plant of a scenario: the nominal robot, or its perturbed copy (for seed k ≥
         1 of ``seeds = N``, the perturbation :func:`gtctlc.study.seeds.plant_scales`
         draws)."""
-        if scenario != "model_error":
+        if scenario_row(name).plant == "nominal":
             return self.robot
         me = self.config.scenarios.model_error
         if seed == 0:
@@ -164,6 +172,7 @@ def _build(cfg: Config) -> Experiment:
     tau, alpha = _fuzzy_systems(cfg)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
+    exp.references = _own_references(cfg, robot, home)
     # automatic gains name a joint without inertia first (gains/facts.py); this catches
     # every other singular or indefinite M, with or without automatic gains
     check_mass_matrix(M_home, robot.joint_names, robot.name,
@@ -172,8 +181,9 @@ def _build(cfg: Config) -> Experiment:
     for cc in cfg.controllers:  # validate every gain now, not mid-suite
         check_torque_demand(make_controller(cc, robot, exp), home, probes,
                             robot.effort_limits, robot.joint_names)
-    if cfg.scenarios.model_error.enabled:
-        exp.plant("model_error")  # validates the payload frame and scales
+    perturbed = [s for s in enabled_scenarios(cfg) if scenario_row(s).plant == "perturbed"]
+    if perturbed:
+        exp.plant(perturbed[0])  # validates the payload frame and scales
     return exp
 
 
@@ -189,6 +199,18 @@ def _home(cfg: Config, robot: Robot) -> np.ndarray:
                 "[...] inside them, one position per kept joint [rad or m] (the default is "
                 "0 on every joint)")
     return home
+
+
+def _own_references(cfg: Config, robot: Robot, home: np.ndarray) -> dict[str, Reference]:
+    """The enabled scenarios' own references, built and checked on the arm."""
+    from gtctlc.study.references import reference_from_config
+
+    out = {}
+    for name in cfg.scenarios.written():
+        table = cfg.scenarios.get(name)
+        if table.enabled and getattr(table, "reference", None) is not None:
+            out[name] = reference_from_config(table.reference, robot, home, cfg.simulation)
+    return out
 
 
 def build_reference(cfg: Config, robot: Robot, home: np.ndarray) -> Reference:
@@ -244,8 +266,8 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
         sc = dataclasses.replace(sc, disturbance=dataclasses.replace(
             sc.disturbance, signal_power=[float(x) for x in signal_power]))
     if scenarios is not None:
-        sc = dataclasses.replace(sc, **{
-            s: dataclasses.replace(getattr(sc, s), enabled=s in scenarios) for s in SCENARIOS})
+        for s in sc.written():
+            sc = sc.replaced(s, dataclasses.replace(sc.get(s), enabled=s in scenarios))
     names = list(controllers) if controllers is not None else exp.controller_names
     signal = sc.disturbance.signal_controller
     if sc.disturbance.enabled and signal not in names and signal in exp.controller_names:
@@ -341,7 +363,9 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     Yields:
         Each member's (trace, failure or None), in order; a divergence is data.
     """
-    result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
+    own = [exp.references[s] for s in scenarios if s in exp.references]
+    reference = [exp.reference_for(s) for s in scenarios] if own else exp.reference
+    result = simulate_batch(plants, list(controllers), reference, exp.settings,
                             q0=exp.home, disturbance=list(disturbances),
                             scenario=list(scenarios))
     for b, m in enumerate(result.members):

@@ -31,14 +31,12 @@ from gtctlc.checks import joint_vector
 from gtctlc.config import Config
 from gtctlc.errors import ConfigError
 
-__all__ = ["SEEDED_SCENARIOS", "SEEDS_STREAM", "PlantScales", "noise_seed", "plant_scales",
+__all__ = ["SEEDS_STREAM", "PlantScales", "noise_seed", "plant_scales",
            "seeded_runs"]
 
 #: The first entry of seed k's spawn key: a stream apart from the sweep's plants
 #: (whose keys are (i,)).
 SEEDS_STREAM = 23
-#: The scenarios with a random draw: one run per seed each.
-SEEDED_SCENARIOS = ("disturbance", "model_error")
 
 
 @dataclass(frozen=True)
@@ -91,4 +89,7 @@ def plant_scales(cfg: Config, n: int, k: int) -> PlantScales:
 
 def seeded_runs(cfg: Config, scenarios: list[str]) -> list[tuple[str, int]]:
     """The (scenario, seed) runs each controller adds for seeds 1 … N − 1."""
-    return [(s, k) for k in range(1, cfg.seeds) for s in SEEDED_SCENARIOS if s in scenarios]
+    from gtctlc.config.scenario_registry import registered_scenarios
+
+    seeded = [row.name for row in registered_scenarios(scenarios) if row.random]
+    return [(s, k) for k in range(1, cfg.seeds) for s in seeded]

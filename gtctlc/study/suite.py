@@ -21,7 +21,8 @@ import time
 from collections.abc import Sequence
 from contextlib import nullcontext
 
-from gtctlc.config import SCENARIOS, Config, load_config
+from gtctlc.config import Config, load_config
+from gtctlc.config.scenario_registry import enabled_scenarios
 from gtctlc.config.selection import controller_names, scenario_names, selected
 from gtctlc.progress import Progress
 from gtctlc.sim.disturbance import noise_power
@@ -35,6 +36,7 @@ from gtctlc.study.suite_result import SuiteResult
 from gtctlc.study.suite_runs import (
     Runs,
     needs_twins,
+    noisy,
     plan,
     run_on,
     run_serially,
@@ -57,8 +59,7 @@ def suite_workers(cfg: Config, scenarios: Sequence[str] | None = None,
     the usable CPUs (at most 2: the suite has two phases that each need few workers)."""
     from gtctlc.study.executors import default_workers
 
-    n_scenarios = len(scenarios) if scenarios is not None else sum(
-        getattr(cfg.scenarios, s).enabled for s in SCENARIOS)
+    n_scenarios = len(scenarios) if scenarios is not None else len(enabled_scenarios(cfg))
     n_controllers = len(controllers) if controllers is not None else len(cfg.controllers)
     simulated = n_scenarios * n_controllers * cfg.simulation.duration
     return 1 if simulated < PARALLEL_THRESHOLD_S else min(2, default_workers())
@@ -166,7 +167,7 @@ def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteR
     runs: Runs = {}
     run_batches(exp, first, runs, progress)
     power = None
-    if "disturbance" in scenarios:
+    if noisy(scenarios):
         noise, result.signal_power = disturbance_for(exp, runs)
         result.disturbance = noise
         second = with_noise(second, noise)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gtctlc.config import Config
+from gtctlc.config.scenario_registry import scenario_row
 from gtctlc.controllers.registry import family
 from gtctlc.errors import TaskFailed
 from gtctlc.progress import Progress
@@ -31,7 +32,7 @@ from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
 
-__all__ = ["Runs", "SuiteBatch", "needs_twins", "plan", "run_on", "run_serially",
+__all__ = ["Runs", "SuiteBatch", "needs_twins", "noisy", "plan", "run_on", "run_serially",
            "run_suite_batch", "seed_plan", "with_noise"]
 
 #: Each run's (trace, failure or None), by (scenario, controller), or (scenario, controller,
@@ -68,9 +69,15 @@ class SuiteBatch:
 
 
 def needs_twins(scenarios) -> bool:
-    """Whether a suite of these scenarios runs each controller's step as a twin: it runs
-    the disturbance or the model error, and not the step itself."""
-    return "step" not in scenarios and bool({"disturbance", "model_error"} & set(scenarios))
+    """Whether a suite of these scenarios runs each controller's step as a twin: one of
+    them is compared against the step (its registry row's ``twin``), which is not among
+    them."""
+    return "step" not in scenarios and any(scenario_row(s).twin == "step" for s in scenarios)
+
+
+def noisy(scenarios) -> list[str]:
+    """Those of these scenarios that apply the suite's noise (their rows')."""
+    return [s for s in scenarios if scenario_row(s).disturbance == "noise"]
 
 
 def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
@@ -81,7 +88,7 @@ def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, Run
     return list(run_batch(exp, [ctrl] * k, batch.scenarios,
                           [exp.plant(s, seed) for s, seed in zip(batch.scenarios, seeds,
                                                                   strict=True)],
-                          [_noise(exp, batch, seed) if s == "disturbance" else None
+                          [_noise(exp, batch, seed) if noisy([s]) else None
                            for s, seed in zip(batch.scenarios, seeds, strict=True)]))
 
 
@@ -118,7 +125,7 @@ def plan(cfg: Config, scenarios: list[str], names: list[str]
             return SuiteBatch(cfg, n, ("step", *kept), twins=("step",))
         return SuiteBatch(cfg, n, tuple(kept))
 
-    if "disturbance" not in scenarios:
+    if not noisy(scenarios):
         return [batch(n, scenarios) for n in by_cost], []
     if d.signal_power is not None or cfg.simulation.duration != cfg.horizon:
         # the noise does not need a run of this suite (given, or measured apart, once)
