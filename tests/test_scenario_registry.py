@@ -161,3 +161,17 @@ def test_registering_twice_or_removing_the_papers_is_refused(toys):
 def test_a_bad_scenario_table_is_a_config_error(toys, scenarios, message):
     with pytest.raises(ConfigError, match=message):
         _config(**scenarios)
+
+
+def test_worker_processes_run_a_scenario_only_their_parent_registered(toys, processes):
+    """The workers never imported the toy module: each batch hands them its rows, and
+    the runs equal the serial ones sample for sample."""
+    from gtctlc.study.suite import run_suite
+
+    cfg = _config(toy_error={}, toy_ref={"reference": {"kind": "step", "amplitude": 0.3}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        serial = run_suite(cfg, scenarios=["toy_error", "toy_ref"], workers=1)
+        parallel = run_suite(cfg, scenarios=["toy_error", "toy_ref"], executor=processes)
+    for toy in ("toy_error", "toy_ref"):
+        np.testing.assert_array_equal(parallel.trace(toy, "CTC").q, serial.trace(toy, "CTC").q)

@@ -73,9 +73,9 @@ if TYPE_CHECKING:
     from gtctlc.config.schema import Config
 
 __all__ = ["BUILTIN", "DISTURBANCES", "PLANTS", "REALISMS", "Scenario", "ScenarioTable",
-           "enabled_scenarios", "in_run_order", "known", "read_scenario_tables",
-           "register_scenario", "registered_scenarios", "scenario_names", "scenario_row",
-           "scenario_table", "unregister_scenario"]
+           "enabled_scenarios", "ensure_registered", "in_run_order", "known",
+           "read_scenario_tables", "register_scenario", "registered_scenarios",
+           "scenario_names", "scenario_row", "scenario_table", "unregister_scenario"]
 
 #: The plants a scenario may run on.
 PLANTS = ("nominal", "perturbed")
@@ -149,6 +149,14 @@ def register_scenario(row: Scenario, *, replace: bool = False) -> Scenario:
                           f"{did_you_mean(row.twin, list(_REGISTRY))}")
     _REGISTRY[row.name] = row
     return row
+
+
+def ensure_registered(rows: Iterable[Scenario]) -> None:
+    """Register those of these rows whose names are not registered (a worker process
+    handed the rows of the scenarios it runs, which its parent registered)."""
+    for row in rows:
+        if row.name not in _REGISTRY:
+            register_scenario(row)
 
 
 def unregister_scenario(name: str) -> None:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gtctlc.config import Config
-from gtctlc.config.scenario_registry import scenario_row
+from gtctlc.config.scenario_registry import BUILTIN, Scenario, ensure_registered, scenario_row
 from gtctlc.controllers.registry import family
 from gtctlc.errors import TaskFailed
 from gtctlc.progress import Progress
@@ -56,6 +56,8 @@ class SuiteBatch:
             seed k ≥ 1 runs on seed k's plant, or seed k's noise at ``noise_power``
             (drawn where it runs, :mod:`gtctlc.study.seeds`).
         noise_power: The scenario-2 noise power per joint [N²·m²·s], for seeds k ≥ 1.
+        rows: The registry rows of its scenarios beyond the paper's three (filled in), so
+            that a worker process registers them before it runs them.
     """
 
     config: Config
@@ -66,6 +68,12 @@ class SuiteBatch:
     twins: tuple[str, ...] = ()
     seeds: tuple[int, ...] = ()
     noise_power: tuple[float, ...] | None = None
+    rows: tuple[Scenario, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.rows:
+            object.__setattr__(self, "rows", tuple(
+                scenario_row(s) for s in dict.fromkeys(self.scenarios) if s not in BUILTIN))
 
 
 def needs_twins(scenarios) -> bool:
@@ -103,6 +111,7 @@ def _noise(exp: Experiment, batch: SuiteBatch, seed: int) -> np.ndarray | None:
 
 def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
     """A batch in a worker (the Experiment built once per process and config)."""
+    ensure_registered(batch.rows)
     return run_suite_batch(experiment_for(batch.config), batch)
 
 
