@@ -117,7 +117,7 @@ class ControllerConfig:
             such as the sign-switching SMC: chattering and saturated). They are still
             computed and shown, marked expected, and the run stays ``flagged``; ``gtctlc
             run --strict`` does not count a run whose flags are all expected
-            (:mod:`gtctlc.output.health`). Default: none.
+            (:mod:`gtctlc.analysis.health`). Default: none.
     """
 
     name: str
@@ -173,10 +173,10 @@ class Config:
         seeds: Realisations of a suite's random scenarios (default 1): N noise
             realisations of ``disturbance`` and N model-error plants, seed 0 the
             configured ones (:mod:`gtctlc.study.seeds`), every metric then with its mean
-            and 95 % interval over them (:mod:`gtctlc.output.seed_stats`).
+            and 95 % interval over them (:mod:`gtctlc.analysis.seed_stats`).
         paper_experiment: The config declares itself the paper's experiment (paper.toml
             does): only then are its step runs judged against the paper's claims
-            (:mod:`gtctlc.output.comparison`).
+            (:mod:`gtctlc.analysis.comparison`).
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.
@@ -272,7 +272,8 @@ class Config:
             "simulation": _plain(self.simulation),
             "reference": self.reference.table(),
             "controllers": {"order": [c.name for c in self.controllers]},
-            "scenarios": {k: _plain(getattr(self.scenarios, k)) for k in SCENARIOS},
+            "scenarios": {k: _scenario_plain(self.scenarios.get(k))
+                          for k in self.scenarios.written()},
             "health": _plain(self.health),
             "output": _plain(self.output),
         }
@@ -303,3 +304,11 @@ def config_fields(cls) -> list[str]:
 def _plain(obj) -> dict:
     keys = config_fields(type(obj))
     return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None and k in keys}
+
+
+def _scenario_plain(table) -> dict:
+    """A scenario's table as a config writes it (its own reference as ``[reference]``)."""
+    out = _plain(table)
+    if getattr(table, "reference", None) is not None:
+        out["reference"] = table.reference.table()
+    return out

@@ -13,24 +13,24 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from gtctlc.config.scenario_registry import known
 from gtctlc.errors import ArgumentError
 
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
     from gtctlc.sim.trace import Trace
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
     from gtctlc.viz import Arm
 
-__all__ = ["SCENARIO_TITLES", "animatable", "comparison_arms", "scenario_arms",
-           "write_animations"]
+__all__ = ["animatable", "comparison_arms", "notebook_animation",
+           "scenario_arms", "scenario_title", "write_animations"]
 
-#: What each scenario shows, in a few words (animation subtitles, report headings).
-SCENARIO_TITLES = {
-    "step": "step tracking from the home pose, no disturbance",
-    "disturbance": "step tracking with band-limited white noise at the torque input",
-    "model_error": "step tracking on a plant with model error (CTC and SMC keep the "
-                   "nominal model)",
-}
+
+def scenario_title(name: str) -> str:
+    """What a scenario shows, in a few words (its registry row's title; "" for a name the
+    registry does not know): animation subtitles, figure titles."""
+    row = known(name)
+    return row.title if row is not None else ""
 
 
 def comparison_arms(traces: Sequence[Trace], order: Sequence[str],
@@ -113,7 +113,31 @@ def scenario_arms(result: SuiteResult, scenario: str,
     traces = [result.trace(scenario, name) for name in names]
     diverged = {f.controller: f.time for f in result.failures if f.scenario == scenario}
     arms, ref = comparison_arms(traces, result.controllers(), diverged)
-    return result.experiment.plant(scenario), arms, ref
+    return result.plants.get(scenario, result.experiment.robot), arms, ref
+
+
+def notebook_animation(result: SuiteResult, scenario: str,
+                       controller: str | Sequence[str] | None, path, fps: float,
+                       height: int):
+    """:meth:`SuiteResult.animate <gtctlc.study.suite_result.SuiteResult.animate>`: a
+    standalone page (viewer, player and meshes inlined) comparing a scenario's runs, as
+    an ``IPython.display.HTML`` iframe; saved at ``path`` too if given, else nothing is
+    left behind."""
+    import tempfile
+
+    from gtctlc.viz import export_comparison, html_iframe
+
+    names = [controller] if isinstance(controller, str) else controller
+    robot, arms, ref = scenario_arms(result, scenario, names)
+    title = f"{robot.name}: {scenario}" if len(arms) > 1 else f"{robot.name}: " \
+        f"{scenario}/{arms[0].label}"
+    with tempfile.TemporaryDirectory(prefix="gtctlc-anim-") as tmp:
+        page = export_comparison(
+            robot.model, robot.visual_model, arms,
+            Path(path) if path is not None else Path(tmp) / f"{scenario}.html",
+            reference=(ref.t, ref.q), title=title,
+            subtitle=scenario_title(scenario), standalone=True, fps=fps)
+        return html_iframe(page, height=height)
 
 
 def write_animations(result: SuiteResult, folder: Path, *, fps: float,
@@ -143,7 +167,7 @@ def write_animations(result: SuiteResult, folder: Path, *, fps: float,
 
     for scenario in result.scenarios():
         robot, arms, ref = scenario_arms(result, scenario)
-        subtitle = SCENARIO_TITLES.get(scenario, "")
+        subtitle = scenario_title(scenario)
         wrote(export_comparison(
             robot.model, robot.visual_model, arms, folder / f"{scenario}.html",
             reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}", subtitle=subtitle,

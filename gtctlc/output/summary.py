@@ -1,7 +1,8 @@
 """A scenario at a glance: one row per controller, each metric on its worst joint.
 
 The console, report.html and Jupyter show the same summary. Each scenario has the
-columns that measure what it is about (:data:`SCENARIO_KEYS`):
+columns that measure what it is about (its registry row's ``metrics``,
+:mod:`gtctlc.config.scenario_registry`):
 
 * ``step``: overshoot, rise and settling time, steady-state and RMS error, effort,
   the post-transient chattering (RMS Δτ) and the transient's RMS Δ²τ;
@@ -14,15 +15,15 @@ columns that measure what it is about (:data:`SCENARIO_KEYS`):
 
 A scenario whose reference is not a step or a point-to-point move (the records'
 ``reference``, :data:`gtctlc.sim.reference.POINT_TO_POINT`) has no step metrics: its
-columns are the tracking metrics (:data:`TRACKING_KEYS`: ISE, IAE, ITAE, RMS and max |e|,
-effort, and chattering; under model error Δ RMS beside them).
+columns are the tracking metrics (the row's ``tracking_metrics``: ISE, IAE, ITAE, RMS and
+max |e|, effort, and chattering; under model error Δ RMS beside them).
 
 Each cell is the worst over the joints (the largest; for an e_ss or a Δ e_ss the largest
 in magnitude, with its sign) and names the joint it is on (:func:`summary_cell`, the one
 place a cell is formatted; with ``seeds = N`` > 1 a seeded scenario's cell is the mean
-over the seeds and its 95 % interval, :mod:`gtctlc.output.seed_stats`), and each row
+over the seeds and its 95 % interval, :mod:`gtctlc.analysis.seed_stats`), and each row
 ends with the run's health (``ok``, ``flagged: <flags>`` with an expected flag marked
-``*``, or ``diverged``, :mod:`gtctlc.output.health`; over seeds, the worst seed's).
+``*``, or ``diverged``, :mod:`gtctlc.analysis.health`; over seeds, the worst seed's).
 Numbers have 4 significant digits; a value below the metric's resolution (:data:`RESOLUTION`) is
 printed as 0, so numerical dust (1.7e-11 %) reads as what it is. Units are the joints'
 (given as ``units``, joint name → :class:`~gtctlc.robot.units.JointUnits`): a column of
@@ -35,34 +36,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
+from gtctlc.config.scenario_registry import scenario_names, scenario_row
 from gtctlc.output.html import Column, number, table
 from gtctlc.robot.units import REVOLUTE, JointUnits, unit_for, units_label
 
-__all__ = ["RESOLUTION", "SCENARIO_KEYS", "SUMMARY_KEYS", "TRACKING_KEYS", "is_tracking",
+__all__ = ["RESOLUTION", "SUMMARY_KEYS", "is_tracking",
            "joint_labels", "scenario_summary", "summary_cell", "summary_columns",
            "summary_html", "summary_keys", "summary_text"]
 
-#: The metrics of each scenario's summary, in column order (any other scenario: the
-#: step's).
-SCENARIO_KEYS = {
-    "step": ("overshoot_pct", "rise_time_s", "settling_time_s", "steady_state_error_rad",
-             "rms_error_rad", "effort", "chattering", "transient_torque_d2_rms"),
-    "disturbance": ("dist_rms_rad", "dist_peak_rad", "post_transient_rms_rad", "effort",
-                    "chattering"),
-    "model_error": ("delta_overshoot_pct", "delta_steady_state_error_rad",
-                    "delta_rms_error_rad", "effort"),
-}
-#: The metrics of each scenario's summary for a tracking reference (any other scenario:
-#: the step's); the disturbance's are differences to the undisturbed twin, as for a step.
-TRACKING_KEYS = {
-    "step": ("ise", "iae", "itae", "rms_error_rad", "max_abs_error_rad", "effort",
-             "chattering"),
-    "disturbance": SCENARIO_KEYS["disturbance"],
-    "model_error": ("delta_rms_error_rad", "rms_error_rad", "max_abs_error_rad", "ise",
-                    "effort"),
-}
-#: The step summary's metrics (what the other scenarios fall back to).
-SUMMARY_KEYS = SCENARIO_KEYS["step"]
+#: The step summary's metrics (what a scenario the registry does not know falls back to).
+SUMMARY_KEYS = scenario_row("step").metrics
 #: Metrics whose worst joint is the largest in magnitude, the sign kept.
 _SIGNED = ("steady_state_error_rad", "delta_steady_state_error_rad")
 #: The smallest magnitude each metric reports as nonzero: below it a value is rounding
@@ -87,11 +70,12 @@ _SHORT = {"overshoot_pct": "overshoot", "rise_time_s": "rise", "settling_time_s"
           "ise": "ISE", "iae": "IAE", "itae": "ITAE", "max_abs_error_rad": "max |e|"}
 
 
-def summary_keys(scenario: str, tracking: bool = False) -> tuple[str, ...]:
-    """The metrics of a scenario's summary (:data:`SCENARIO_KEYS`; with ``tracking``,
-    a reference that is not a step: :data:`TRACKING_KEYS`)."""
-    table = TRACKING_KEYS if tracking else SCENARIO_KEYS
-    return table.get(scenario, table["step"])
+def summary_keys(name: str, tracking: bool = False) -> tuple[str, ...]:
+    """The metrics of a scenario's summary, in column order (its registry row's; with
+    ``tracking``, for a reference that is not a step); the step's for a name the
+    registry does not know."""
+    row = scenario_row(name) if name in scenario_names() else scenario_row("step")
+    return row.summary_metrics(tracking)
 
 
 def is_tracking(records: Sequence[dict], scenario: str) -> bool:
@@ -108,7 +92,7 @@ def summary_columns(scenario: str = "step", tracking: bool = False,
     """A scenario's summary columns (with ``tracking``, a reference that is not a step):
     key, heading, unit (over these joints' units, default revolute:
     :func:`~gtctlc.robot.units.units_label`) and resolution."""
-    from gtctlc.output.metrics import METRIC_UNITS
+    from gtctlc.analysis.metrics import METRIC_UNITS
 
     joints = list(joints)
     return [Column("controller"),
@@ -121,7 +105,7 @@ def _units(records: Sequence[dict], scenario: str, units: Mapping[str, JointUnit
            ) -> tuple[list[JointUnits], dict[str, Callable[[str], str]]]:
     """The units of a scenario's joints, and for each summary metric whose unit differs
     between them (an arm with prismatic and revolute joints) the unit of a joint's cell."""
-    from gtctlc.output.metrics import METRIC_UNITS
+    from gtctlc.analysis.metrics import METRIC_UNITS
 
     units = dict(units or {})
     names = dict.fromkeys(r["joint"] for r in records if r["scenario"] == scenario)
@@ -154,8 +138,8 @@ def scenario_summary(records: Sequence[dict], scenario: str) -> list[dict]:
         records: Metric records (scenario × controller × joint), with ``status``.
         scenario: Which scenario.
     """
-    from gtctlc.output.health import EXPECTED_MARK, flags_text
-    from gtctlc.output.seed_stats import interval_bounds, summary_records
+    from gtctlc.analysis.health import EXPECTED_MARK, flags_text
+    from gtctlc.analysis.seed_stats import interval_bounds, summary_records
 
     rows = []
     by_controller: dict[str, list[dict]] = {}
@@ -226,7 +210,7 @@ def summary_html(records: Sequence[dict], scenario: str, *, scroll: bool = True,
     means."""
     import html
 
-    from gtctlc.output.health import EXPECTED_LEGEND, EXPECTED_MARK
+    from gtctlc.analysis.health import EXPECTED_LEGEND, EXPECTED_MARK
 
     joints, per_cell = _units(records, scenario, units)
     cols = summary_columns(scenario, is_tracking(records, scenario), joints)
@@ -245,7 +229,7 @@ def summary_text(records: Sequence[dict], scenario: str, width: int = 100,
     and a unit line (where a column has a unit), numbers right-aligned with the joint as
     ``(jk)``, names left; the controller, the scenario's metrics and the status alone,
     ``flagged*`` where every flag is expected (the flags: the run health line,
-    :func:`gtctlc.output.health.health_line`), in the joints' ``units`` (module
+    :func:`gtctlc.analysis.health.health_line`), in the joints' ``units`` (module
     docstring). Columns that do not fit in ``width`` characters go to a further block,
     which repeats the controller column."""
     joints, per_cell = _units(records, scenario, units)

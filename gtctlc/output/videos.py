@@ -26,11 +26,11 @@ from typing import TYPE_CHECKING
 
 from gtctlc.errors import ArgumentError, RunFolderError, TraceFileError
 from gtctlc.names import check_name, check_unique, resolve_name
-from gtctlc.output.animations import SCENARIO_TITLES, comparison_arms, scenario_arms
+from gtctlc.output.animations import comparison_arms, scenario_arms, scenario_title
 
 if TYPE_CHECKING:
     from gtctlc.robot import Robot
-    from gtctlc.study.suite import SuiteResult
+    from gtctlc.study.suite_result import SuiteResult
     from gtctlc.viz import Arm
 
 __all__ = ["VIDEOS", "VideoOptions", "add_videos", "folder_arms", "video_names", "write_videos"]
@@ -62,7 +62,7 @@ def video_names(scenarios: Sequence[str], gif: bool) -> list[str]:
 
 def _export(robot: Robot, arms: list[Arm], ref: Arm, scenario: str, folder: Path,
             options: VideoOptions, quiet: bool) -> list[Path]:
-    from gtctlc.study.progress import Progress
+    from gtctlc.progress import Progress
     from gtctlc.viz.geometry import GeometryCache
     from gtctlc.viz.video import export_video
 
@@ -79,7 +79,7 @@ def _export(robot: Robot, arms: list[Arm], ref: Arm, scenario: str, folder: Path
         return export_video(
             robot.model, robot.visual_model, arms, folder / f"{scenario}.mp4",
             reference=(ref.t, ref.q), title=f"{robot.name}: {scenario}",
-            subtitle=SCENARIO_TITLES.get(scenario, ""), fps=options.fps,
+            subtitle=scenario_title(scenario), fps=options.fps,
             width=options.width, height=options.height, gif=options.gif,
             cache=GeometryCache("triangles"), on_frame=step)
     finally:
@@ -125,7 +125,7 @@ def _listed(folder: Path, manifest: dict) -> tuple[list[str], list[str]]:
     """The scenarios and controllers a run folder's manifest lists, checked as a run's
     names are (:mod:`gtctlc.names`): they name the trace files read and the videos
     written, so an edited manifest cannot point outside the folder."""
-    from gtctlc.config import SCENARIOS
+    from gtctlc.config.scenario_registry import scenario_names
 
     where = f"run folder {str(folder)!r}: manifest.json"
     if not isinstance(manifest, dict):
@@ -134,9 +134,9 @@ def _listed(folder: Path, manifest: dict) -> tuple[list[str], list[str]]:
     if not (isinstance(scenarios, list) and isinstance(controllers, list)):
         raise RunFolderError(f"{where} does not list its scenarios and controllers")
     for name in scenarios:
-        if name not in SCENARIOS:
+        if name not in scenario_names():
             raise RunFolderError(f"{where} lists the scenario {name!r}; expected some of: "
-                                 f"{', '.join(SCENARIOS)}")
+                                 f"{', '.join(scenario_names())}")
     for name in controllers:
         check_name(name, f"{where} lists a controller: name", error=RunFolderError)
     return list(scenarios), list(controllers)
@@ -189,7 +189,7 @@ def add_videos(run_folder: str | Path, *, scenarios: Sequence[str] | None = None
     from gtctlc.config import load_config
     from gtctlc.output.addition import adding_to_run_folder
     from gtctlc.output.runfolder import run_folder_problem
-    from gtctlc.study.experiment import build_robot
+    from gtctlc.robot.configured import build_robot
     from gtctlc.viz.video import video_modules
 
     folder = Path(run_folder).expanduser()

@@ -10,7 +10,7 @@
   :mod:`~gtctlc.study.tune_result`: gain tuning by differential evolution (:func:`tune`).
 * :mod:`~gtctlc.study.executors`: serial, local-process and Dask backends for the runs;
   :mod:`~gtctlc.study.cache`: one Experiment per config and worker;
-  :mod:`~gtctlc.study.progress`: progress lines.
+  :mod:`~gtctlc.progress`: progress lines.
 """
 
 from gtctlc._lazy import lazy_exports
@@ -19,7 +19,7 @@ _WHERE = {
     "Experiment": "gtctlc.study.experiment",
     "build_experiment": "gtctlc.study.experiment",
     "run_one": "gtctlc.study.experiment",
-    "SuiteResult": "gtctlc.study.suite",
+    "SuiteResult": "gtctlc.study.suite_result",
     "run_suite": "gtctlc.study.suite",
     "PlantSpec": "gtctlc.study.plants",
     "SweepSpec": "gtctlc.study.plants",

@@ -25,13 +25,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gtctlc.config import SCENARIOS, Config, ControllerConfig, load_config
+from gtctlc.config import Config, ControllerConfig, load_config
+from gtctlc.config.scenario_registry import enabled_scenarios, scenario_row
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.registry import family
 from gtctlc.controllers.sanity import check_torque_demand
-from gtctlc.errors import ConfigError, RobotError
+from gtctlc.errors import ConfigError
 from gtctlc.gains.auto import auto_gains, check_torque_room, merged
-from gtctlc.robot import Robot, scaled_plant, shipped_urdf
+from gtctlc.robot import Robot, scaled_plant
+from gtctlc.robot.configured import build_robot
 from gtctlc.robot.physical import check_mass_matrix
 from gtctlc.robot.units import joint_units
 from gtctlc.sim.disturbance import band_limited_white_noise
@@ -40,7 +42,7 @@ from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
-from gtctlc.study.warning_log import recorded
+from gtctlc.warning_log import recorded
 
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
@@ -71,8 +73,10 @@ class Experiment:
         alpha: The gain supervisor A (the config's, or the default).
         auto_gains: The derived gains (and their rules) of every controller that leaves
             some to the rules, by controller name.
+        references: The scenarios' own references (``[scenarios.<name>.reference]``), by
+            scenario name; the others follow ``reference``.
         warnings: Every warning issued while it was built (the rules' softening, link
-            inertias …), in full (:mod:`gtctlc.study.warning_log`).
+            inertias …), in full (:mod:`gtctlc.warning_log`).
     """
 
     config: Config
@@ -84,6 +88,7 @@ class Experiment:
     tau_fuzzy: MamdaniSystem | None = field(repr=False, default=None)
     alpha: MamdaniSystem | None = field(repr=False, default=None)
     auto_gains: dict[str, AutoGains] = field(repr=False, default_factory=dict)
+    references: dict[str, Reference] = field(repr=False, default_factory=dict)
     warnings: list[str] = field(repr=False, default_factory=list)
 
     @property
@@ -96,11 +101,15 @@ class Experiment:
         cc = self.config.controller(name)
         return make_controller(cc, self.robot if model is None else model, self)
 
-    def plant(self, scenario: str, seed: int = 0) -> Robot:
+    def reference_for(self, name: str) -> Reference:
+        """A scenario's reference: its own, or the config's."""
+        return self.references.get(name, self.reference)
+
+    def plant(self, name: str, seed: int = 0) -> Robot:
         """The plant of a scenario: the nominal robot, or its perturbed copy (for seed k ≥
         1 of ``seeds = N``, the perturbation :func:`gtctlc.study.seeds.plant_scales`
         draws)."""
-        if scenario != "model_error":
+        if scenario_row(name).plant == "nominal":
             return self.robot
         me = self.config.scenarios.model_error
         if seed == 0:
@@ -167,6 +176,7 @@ def _build(cfg: Config) -> Experiment:
         check_on_arm(cfg.realism, robot, cfg.simulation)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
+    exp.references = _own_references(cfg, robot, home)
     # automatic gains name a joint without inertia first (gains/facts.py); this catches
     # every other singular or indefinite M, with or without automatic gains
     check_mass_matrix(M_home, robot.joint_names, robot.name,
@@ -175,36 +185,10 @@ def _build(cfg: Config) -> Experiment:
     for cc in cfg.controllers:  # validate every gain now, not mid-suite
         check_torque_demand(make_controller(cc, robot, exp), home, probes,
                             robot.effort_limits, robot.joint_names)
-    if cfg.scenarios.model_error.enabled:
-        exp.plant("model_error")  # validates the payload frame and scales
+    perturbed = [s for s in enabled_scenarios(cfg) if scenario_row(s).plant == "perturbed"]
+    if perturbed:
+        exp.plant(perturbed[0])  # validates the payload frame and scales
     return exp
-
-
-def build_robot(cfg: Config) -> Robot:
-    """The nominal Robot of a config."""
-    rc = cfg.robot
-    kwargs: dict[str, Any] = dict(
-        joints=rc.joints, locked=rc.locked, armature=rc.armature,
-        viscous_friction=rc.viscous_friction, coulomb_friction=rc.coulomb_friction,
-        known_nonphysical_inertias=tuple(rc.known_nonphysical_inertias),
-        allow_external_meshes=rc.allow_external_meshes,
-    )
-    if rc.max_mesh_mb is not None:
-        kwargs["max_mesh_mb"] = rc.max_mesh_mb
-    if rc.example_robot_data is not None:
-        robot = Robot.from_example_robot_data(rc.example_robot_data, **kwargs)
-    else:
-        assert rc.urdf is not None
-        path = cfg.resolve_path(rc.urdf)
-        if not path.is_file() and "/" not in rc.urdf:
-            try:
-                path = shipped_urdf(rc.urdf)
-            except RobotError:
-                raise RobotError(f"URDF file not found: {str(path)!r} (robot.urdf)") from None
-        robot = Robot.from_urdf(path, **kwargs)
-    if any(x is not None for x in (rc.effort_limits, rc.lower_limits, rc.upper_limits)):
-        robot.set_limits(effort=rc.effort_limits, lower=rc.lower_limits, upper=rc.upper_limits)
-    return robot
 
 
 def _home(cfg: Config, robot: Robot) -> np.ndarray:
@@ -219,6 +203,18 @@ def _home(cfg: Config, robot: Robot) -> np.ndarray:
                 "[...] inside them, one position per kept joint [rad or m] (the default is "
                 "0 on every joint)")
     return home
+
+
+def _own_references(cfg: Config, robot: Robot, home: np.ndarray) -> dict[str, Reference]:
+    """The enabled scenarios' own references, built and checked on the arm."""
+    from gtctlc.study.references import reference_from_config
+
+    out = {}
+    for name in cfg.scenarios.written():
+        table = cfg.scenarios.get(name)
+        if table.enabled and getattr(table, "reference", None) is not None:
+            out[name] = reference_from_config(table.reference, robot, home, cfg.simulation)
+    return out
 
 
 def build_reference(cfg: Config, robot: Robot, home: np.ndarray) -> Reference:
@@ -264,7 +260,9 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
     disturbance's signal power [N²·m²] that was used (so that the config reproduces the
     same noise on any horizon).
 
-    The disturbance's signal controller stays in when the disturbance scenario runs.
+    The disturbance's signal controller stays in when the disturbance scenario runs and
+    the experiment has it (a config given the signal power and narrowed to other
+    controllers has not).
     """
     cfg = exp.config
     sc = cfg.scenarios
@@ -272,11 +270,11 @@ def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
         sc = dataclasses.replace(sc, disturbance=dataclasses.replace(
             sc.disturbance, signal_power=[float(x) for x in signal_power]))
     if scenarios is not None:
-        sc = dataclasses.replace(sc, **{
-            s: dataclasses.replace(getattr(sc, s), enabled=s in scenarios) for s in SCENARIOS})
+        for s in sc.written():
+            sc = sc.replaced(s, dataclasses.replace(sc.get(s), enabled=s in scenarios))
     names = list(controllers) if controllers is not None else exp.controller_names
     signal = sc.disturbance.signal_controller
-    if sc.disturbance.enabled and signal not in names:
+    if sc.disturbance.enabled and signal not in names and signal in exp.controller_names:
         names.append(signal)
     kept = tuple(dataclasses.replace(cc, gains=_compact(exp.controller(cc.name).gains()))
                  for cc in (cfg.controller(n) for n in names))
@@ -308,13 +306,32 @@ def _compact(gains: dict) -> dict:
 # ---------------------------------------------------------------------- running
 @dataclass(frozen=True)
 class RunFailure:
-    """A run that did not finish: which, when, and why."""
+    """A run that did not finish: which, when and on which joint. Why is said once, by
+    its trace (:attr:`Trace.message <gtctlc.sim.trace.Trace>`), which it keeps.
+
+    Attributes:
+        scenario: The run's scenario.
+        controller: Its controller's name.
+        time: When it diverged [s].
+        joint: The joint that left the sane state bound first.
+        trace: The run up to its divergence.
+    """
 
     scenario: str
     controller: str
     time: float
     joint: str
-    message: str
+    trace: Trace = field(repr=False, compare=False)
+
+    @property
+    def message(self) -> str:
+        """Why the run stopped (its trace's message)."""
+        return self.trace.message
+
+    def to_dict(self) -> dict:
+        """As failures.json lists it: scenario, controller, time, joint, message."""
+        return {"scenario": self.scenario, "controller": self.controller, "time": self.time,
+                "joint": self.joint, "message": self.message}
 
 
 def run_one(exp: Experiment, scenario: str, name: str, plant: Robot,
@@ -350,21 +367,13 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     Yields:
         Each member's (trace, failure or None), in order; a divergence is data.
     """
-    result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
+    own = [exp.references[s] for s in scenarios if s in exp.references]
+    reference = [exp.reference_for(s) for s in scenarios] if own else exp.reference
+    result = simulate_batch(plants, list(controllers), reference, exp.settings,
                             q0=exp.home, disturbance=list(disturbances),
                             scenario=list(scenarios), realism=exp.config.realism)
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
-            m.scenario, m.controller.name, found.time, m.plant.joint_names[found.joint],
-            tr.message))
+            m.scenario, m.controller.name, found.time, m.plant.joint_names[found.joint], tr))
 
-
-def __getattr__(name: str):
-    """The signal and noise of scenario 2 moved to :mod:`gtctlc.study.noise`; their old
-    home still gives them (PEP 562)."""
-    if name in ("disturbance_for", "signal_power_of", "signal_trace"):
-        from gtctlc.study import noise
-
-        return getattr(noise, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -9,7 +9,7 @@ controller's undisturbed step run, so that run goes first, alone (it counts as t
 suite's own step run when the suite has one); then every controller's batch, the
 costliest first so that no worker idles at the end. A suite that runs the disturbance
 or the model error without the step also runs each controller's step in its batch, as
-the *twin* those runs are measured against (:mod:`gtctlc.output.pairs`), uncounted and
+the *twin* those runs are measured against (:mod:`gtctlc.analysis.pairs`), uncounted and
 apart from the suite's runs. The batches run in this process
 (:func:`run_serially`) or on an executor's workers (:func:`run_on`), with identical
 traces.
@@ -24,14 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from gtctlc.config import Config
+from gtctlc.config.scenario_registry import BUILTIN, Scenario, ensure_registered, scenario_row
 from gtctlc.controllers.registry import family
 from gtctlc.errors import TaskFailed
+from gtctlc.progress import Progress
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
-from gtctlc.study.progress import Progress
 
-__all__ = ["Runs", "SuiteBatch", "needs_twins", "plan", "run_on", "run_serially",
+__all__ = ["Runs", "SuiteBatch", "needs_twins", "noisy", "plan", "run_on", "run_serially",
            "run_suite_batch", "seed_plan", "with_noise"]
 
 #: Each run's (trace, failure or None), by (scenario, controller), or (scenario, controller,
@@ -55,6 +56,8 @@ class SuiteBatch:
             seed k ≥ 1 runs on seed k's plant, or seed k's noise at ``noise_power``
             (drawn where it runs, :mod:`gtctlc.study.seeds`).
         noise_power: The scenario-2 noise power per joint [N²·m²·s], for seeds k ≥ 1.
+        rows: The registry rows of its scenarios beyond the paper's three (filled in), so
+            that a worker process registers them before it runs them.
     """
 
     config: Config
@@ -65,12 +68,24 @@ class SuiteBatch:
     twins: tuple[str, ...] = ()
     seeds: tuple[int, ...] = ()
     noise_power: tuple[float, ...] | None = None
+    rows: tuple[Scenario, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.rows:
+            object.__setattr__(self, "rows", tuple(
+                scenario_row(s) for s in dict.fromkeys(self.scenarios) if s not in BUILTIN))
 
 
 def needs_twins(scenarios) -> bool:
-    """Whether a suite of these scenarios runs each controller's step as a twin: it runs
-    the disturbance or the model error, and not the step itself."""
-    return "step" not in scenarios and bool({"disturbance", "model_error"} & set(scenarios))
+    """Whether a suite of these scenarios runs each controller's step as a twin: one of
+    them is compared against the step (its registry row's ``twin``), which is not among
+    them."""
+    return "step" not in scenarios and any(scenario_row(s).twin == "step" for s in scenarios)
+
+
+def noisy(scenarios) -> list[str]:
+    """Those of these scenarios that apply the suite's noise (their rows')."""
+    return [s for s in scenarios if scenario_row(s).disturbance == "noise"]
 
 
 def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
@@ -81,7 +96,7 @@ def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, Run
     return list(run_batch(exp, [ctrl] * k, batch.scenarios,
                           [exp.plant(s, seed) for s, seed in zip(batch.scenarios, seeds,
                                                                   strict=True)],
-                          [_noise(exp, batch, seed) if s == "disturbance" else None
+                          [_noise(exp, batch, seed) if noisy([s]) else None
                            for s, seed in zip(batch.scenarios, seeds, strict=True)]))
 
 
@@ -96,6 +111,7 @@ def _noise(exp: Experiment, batch: SuiteBatch, seed: int) -> np.ndarray | None:
 
 def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
     """A batch in a worker (the Experiment built once per process and config)."""
+    ensure_registered(batch.rows)
     return run_suite_batch(experiment_for(batch.config), batch)
 
 
@@ -118,7 +134,7 @@ def plan(cfg: Config, scenarios: list[str], names: list[str]
             return SuiteBatch(cfg, n, ("step", *kept), twins=("step",))
         return SuiteBatch(cfg, n, tuple(kept))
 
-    if "disturbance" not in scenarios:
+    if not noisy(scenarios):
         return [batch(n, scenarios) for n in by_cost], []
     if d.signal_power is not None or cfg.simulation.duration != cfg.horizon:
         # the noise does not need a run of this suite (given, or measured apart, once)
