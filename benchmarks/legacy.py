@@ -18,6 +18,8 @@ from operator import mul
 import numpy as np
 import pinocchio as pin
 
+from gtctlc.controllers.registry import family
+
 __all__ = ["legacy_controller", "legacy_simulate"]
 
 
@@ -57,7 +59,7 @@ class _Legacy:
         self.g_names = {k: v for k, v in gains.items() if k == "alpha_scales"}
         g = {k: np.asarray(v, dtype=float) for k, v in gains.items() if k != "alpha_scales"}
         self.kind, self.name, self.g = type(ctrl).__name__, ctrl.name, g
-        if self.kind in ("CTC", "SMC"):
+        if family(self.kind).uses_model:
             self.model, self.data = ctrl.model.model, ctrl.model.model.createData()
         if "phi" in g:
             self.sat = _Saturation(g["phi"])

@@ -17,6 +17,7 @@ may catch either. The type says what went wrong::
     ├── RunFolderError (OSError)        an output that exists, is not gtctlc's to replace,
     │                                   cannot be written, or was taken by another run
     ├── SimulationDiverged (RuntimeError)  a run that produced NaN/inf or left its bound
+    ├── UserCodeError (RuntimeError)    a user's controller class raised (named, with where)
     ├── ExecutorError (RuntimeError)    a parallel backend missing or unreachable
     │   └── TaskFailed                  a task that raised, as Executor.map reports it
     └── VizError (RuntimeError)         the Meshcat server did not start or answer
@@ -51,6 +52,7 @@ __all__ = [
     "TaskFailed",
     "TraceFileError",
     "TrajectoryError",
+    "UserCodeError",
     "VizError",
     "did_you_mean",
 ]
@@ -127,6 +129,12 @@ class SimulationDiverged(GtctlcError, RuntimeError):
 def _rebuild_diverged(message, time, joint, controller, trace):
     return SimulationDiverged(message, time=time, joint=joint, controller=controller,
                               trace=trace)
+
+
+class UserCodeError(GtctlcError, RuntimeError):
+    """A user's controller class (``type = "module:Class"`` or an entry point) raised, or
+    could not be imported: the message names the class and where its code raised; the
+    user's own exception is the ``__cause__``."""
 
 
 class ExecutorError(GtctlcError, RuntimeError):

@@ -54,7 +54,7 @@ def build(data: dict):
     return exp
 
 
-def test_a_config_naming_only_its_arm_runs_all_six_with_automatic_gains():
+def test_a_config_naming_only_its_arm_runs_every_family_with_automatic_gains():
     exp = build(planar())
     assert [c.name for c in exp.config.controllers] == list(TYPES)
     assert set(exp.auto_gains) == set(TYPES)
@@ -238,9 +238,11 @@ def test_continuous_joints_are_refused_naming_them():
 
 
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")
-def test_the_readme_config_runs_all_six_and_flags_what_misses_its_design():
-    """README's "Any arm": a UR3 (no shipped config) from its name and a step alone. Over
-    2 s CTC and SMC are ok; at 1 kHz R9 softens the four fuzzy laws, whose rest points
+def test_the_readme_config_runs_every_family_and_flags_what_misses_its_design():
+    """README's "Any arm": a UR3 (no shipped config) from its name and a step alone runs
+    every registered family. Over 2 s CTC, SMC, ISMC, STSMC, ASMC and PBC are ok (|e_ss| <
+    1e-3 rad); APBC's adaptation (B5) overshoots 46 % and is flagged; at 1 kHz R9 softens
+    the four fuzzy laws, whose rest points
     (the controllers' own, controllers.static_offset) then lie 13–18 % of the step off
     where the target is 2 %, and whose coupled shoulder and elbow overshoot past their
     design (> 5 %, > 9.66 %): each is flagged softened and overshoot."""
@@ -255,8 +257,14 @@ def test_the_readme_config_runs_all_six_and_flags_what_misses_its_design():
                                      "GTCTLC": 9.66}
     for name in TYPES:
         rows = [r for r in result.records if r["controller"] == name]
-        if name in ("CTC", "SMC"):
+        if name == "APBC":  # B5's adaptation on the UR3 step: 46 % overshoot, unsettled
+            assert max(r["overshoot_pct"] for r in rows) > 20
+            assert {r["status"] for r in rows} == {"flagged"}
+            assert {f for r in rows for f in r["flags"]} >= {"overshoot", "unsettled"}
+            continue
+        if name not in limit:  # CTC, SMC and the model-based laws beyond the paper
             assert {r["status"] for r in rows} == {"ok"}, name
+            assert max(abs(r["steady_state_error_rad"]) for r in rows) < 1e-3, name
             continue
         e = static_offset(exp.controller(name), exp.home + 0.5, exp.robot.gravity)
         assert 0.12 < np.max(np.abs(e)) / 0.5 < 0.2, (name, e)

@@ -14,6 +14,7 @@ from gtctlc.analysis.static_offset import static_offset
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.integral import band_vector
+from gtctlc.controllers.registry import FAMILIES as REGISTERED
 from gtctlc.errors import ArgumentError, GainError
 from gtctlc.gains.beyond import integral_gains
 from gtctlc.sim import SimulationSettings, simulate
@@ -21,7 +22,8 @@ from gtctlc.sim.reference import RefSample
 
 from reference_dynamics import assert_batch_equals_alone, puma_context
 
-FAMILIES = ("FSMC", "CTLC", "GTFSMC", "GTCTLC")
+#: The families with the ki option (their registry rows declare it).
+FAMILIES = tuple(f.type for f in REGISTERED if "ki" in f.gain_keys)
 
 
 @pytest.fixture(scope="module")

@@ -21,10 +21,10 @@ import math
 import numpy as np
 import pytest
 
+from gtctlc.analysis.claim_rows import PAPER_SIX
 from gtctlc.analysis.health import FLAGS
 from gtctlc.cli import main
 from gtctlc.config import SCENARIOS, load_config, shipped_configs
-from gtctlc.controllers.registry import TYPES
 from gtctlc.errors import ConfigError
 from gtctlc.study.suite import run_suite
 
@@ -75,7 +75,7 @@ def test_the_arms_are_shipped():
     for name in ARMS:
         cfg = load_config(name)
         six = [c.type for c in cfg.controllers if c.name not in REFERENCES.get(name, [])]
-        assert sorted(six) == sorted(TYPES), name
+        assert sorted(six) == sorted(PAPER_SIX), name
     assert load_config("paper").controller("SMC-sgn").gains["phi"] == 0.0
 
 

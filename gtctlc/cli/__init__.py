@@ -87,7 +87,10 @@ def _main(argv: Sequence[str] | None) -> int:
         with warnings.catch_warnings(), signals_as_interrupts():
             warnings.filterwarnings("once", category=GtctlcWarning)  # each one once
             try:
-                return args.handler(args)
+                from gtctlc.controllers.user import guarded
+
+                with guarded(""):  # a user's controller that raises: the user's error
+                    return args.handler(args)
             except KeyboardInterrupt:  # SIGINT or SIGTERM (interrupts.py)
                 print(f"gtctlc: {interrupted()}; no partial run folder was left behind",
                       file=sys.stderr)

@@ -32,7 +32,7 @@ from gtctlc.config.schema import (
     config_fields,
 )
 from gtctlc.config.shipped import shipped_configs
-from gtctlc.controllers.registry import TYPES, family
+from gtctlc.controllers.registry import family, registered_types
 from gtctlc.errors import ConfigError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.names import name_from_stem, resolve_name
@@ -210,7 +210,8 @@ def _check_auto(value, where: str) -> None:
 
 
 def _read_controllers(table) -> tuple[ControllerConfig, ...]:
-    """The controllers; none given means the six families with automatic gains."""
+    """The controllers; none given means every registered family with automatic gains
+    (or those ``order`` names)."""
     if not isinstance(table, dict):
         raise ConfigError(f"controllers = {table!r}: expected a table of controllers")
     order = table.get("order")
@@ -219,8 +220,8 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     if "gains" in table:
         _check_auto(table["gains"], "controllers.gains")
     entries = {k: v for k, v in table.items() if k not in ("order", "gains")}
-    if not entries:  # a config that names only its arm: all six, gains = "auto"
-        entries = {t: {} for t in (TYPES if order is None else order)}
+    if not entries:  # a config that names only its arm: every family, gains = "auto"
+        entries = {t: {} for t in (registered_types() if order is None else order)}
     out = [_read_controller(name, body) for name, body in entries.items()]
     if order is not None:
         known = [c.name for c in out]
@@ -230,10 +231,6 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     if not out:
         raise ConfigError("controllers: the config defines no controller")
     return tuple(out)
-
-
-#: Gain keys whose value is a list of names, not numbers (checked by the controller).
-_NAME_GAINS = ("alpha_scales",)
 
 
 def _read_controller(name: str, body) -> ControllerConfig:
@@ -259,7 +256,13 @@ def _read_controller(name: str, body) -> ControllerConfig:
                 f"{did_you_mean(key, (*allowed, 'gains', 'expected_flags'))}"
             )
         where = f"controllers.{name}.{key}"
-        gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
+        if value == AUTO:
+            if not fam.derivable(key):
+                raise ConfigError(f"{where} = \"auto\": the {ctype} family has no rule for "
+                                  f"{key}; give a number (its unit: {fam.unit(key)})")
+            gains[key] = AUTO
+            continue
+        gains[key] = (_coerce(value, list[str], where) if fam.unit(key) == "names"
                       else _check_gain_value(value, where))
     return ControllerConfig(name=name, type=ctype, gains=gains, expected_flags=expected)
 

@@ -1,31 +1,63 @@
-"""The controller families: the one list of them.
+"""The controller families: the one list of them, one row per family.
 
 Everything that treats controllers by family reads this table: the config reader (which
-``type`` names exist, which gain keys each accepts), the experiment builder
+``type`` names exist, which gain keys each accepts, the families a config without
+``[controllers]`` runs), the experiment builder
 (:func:`gtctlc.study.experiment.make_controller`: which class, what to hand it), the
-tuner (which gains it may change, and their units), the plots (colours), the suite
-(which runs cost most, to start them first) and the comparison with the paper (which
-families are the gain-tuned ones and which the CTC/SMC baselines).
+automatic gains (:func:`gtctlc.gains.derive.derive`: the family's rule), the tuner (which
+gains it may change, and their units), the plots (colours), the suite (which runs cost
+most, to start them first) and the comparison with the paper (which families are the
+gain-tuned ones and which the CTC/SMC baselines).
 
-A new family is one more :class:`Family` row here and one module with its class. This
-module imports no controller (nor Pinocchio): a family's class is imported when first
-asked for (:attr:`Family.cls`).
+A row declares each gain once (:class:`Gain`: key, unit, default, whether the rule
+derives it, whether ``gtctlc tune`` may change it). This module imports no controller
+(nor Pinocchio, nor any user code): a family's class and rule are imported when first
+asked for (:attr:`Family.cls`, :attr:`Family.rule_function`); families a user brings
+(``type = "module:Class"`` in a config, or a package's entry point in the group
+``gtctlc.controllers``) are read from the class's own declarations when a config names
+them (:mod:`gtctlc.controllers.user`).
+
+Recipe: add a controller family
+-------------------------------
+Two places, plus the tests:
+
+1. **The module** ``gtctlc/controllers/<name>.py`` with the class: a
+   :class:`~gtctlc.controllers.base.Controller` whose ``torque(t, q, v, ref)`` returns
+   (B, n) [N·m], ``uses_model`` (True: it is handed the nominal Robot, else the joint
+   count), ``gains()`` and ``rebuild()`` (so that members with other gains run as one
+   batch), ``reset()`` if it keeps state. If the family has an automatic gain rule, it
+   is a function ``rule(given, ctx) -> AutoGains`` (:mod:`gtctlc.gains.derive`), e.g.
+   in ``gtctlc/gains/families.py`` beside the others.
+2. **One row** in :data:`FAMILIES` below: the type (= the class name), the module, each
+   gain as ``Gain(key, unit, default)``, the colour, the cost rank, the rule as
+   ``"module:function"`` (or None: then a config gives every gain), and what the builder
+   hands the constructor besides the gains (``inputs``: the fuzzy systems, M̂,
+   control_dt, the effort limits).
+3. **Tests**: ``tests/test_<name>.py`` against an independent computation; the
+   registry-wide tests (tests/test_registry.py, the shipped configs, the automatic
+   gains of every family, the plots' colours) iterate :data:`FAMILIES` and pick it up.
+
+Nothing else names a family: a config without ``[controllers] order`` runs every
+registered family, the CLI, the report and the benchmarks read the rows.
+tests/test_registry.py's ``test_the_recipe_adds_a_family`` follows these steps for a
+toy family (a module on ``sys.path``, one row) and runs it from a config to a report.
 """
 
 from __future__ import annotations
 
 import builtins
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Final, Literal
+from typing import TYPE_CHECKING, Any, Final, Literal
 
 from gtctlc.names import resolve_name
 
 if TYPE_CHECKING:
     from gtctlc.controllers.base import Controller
 
-__all__ = ["BASELINE", "FAMILIES", "GAIN_TUNED", "GAIN_UNITS", "TYPES", "Family", "family",
-           "of_role"]
+__all__ = ["BASELINE", "FAMILIES", "GAIN_TUNED", "GAIN_UNITS", "TYPES", "Family", "Gain", "family",
+           "of_role", "registered_types"]
 
 Role = Literal["baseline", "gain_tuned"]
 #: Role of CTC and SMC in the paper's comparison.
@@ -33,14 +65,35 @@ BASELINE: Final = "baseline"
 #: Role of GTFSMC and GTCTLC in the paper's comparison.
 GAIN_TUNED: Final = "gain_tuned"
 
-#: Units of every gain key, for tables and messages (a family may override some:
-#: :meth:`Family.unit`; CTLC's fuzzy input is a torque).
-GAIN_UNITS = {"kp": "1/s²", "kv": "1/s", "lam": "1/s", "k": "N·m", "phi": "rad/s",
-              "input_scale": "rad/s", "output_scale": "1", "alpha_input_scale": "rad/s",
-              "m_hat": "kg·m²", "alpha_scales": "names"}
+#: What the experiment builder can hand a family's constructor besides its gains: the
+#: fuzzy systems, the default inertia estimate (a config may set it as a gain), the
+#: control period [s] (stateful laws), the nominal effort limits [N·m] (None when the
+#: simulation does not saturate).
+Input = Literal["tau_fuzzy", "alpha", "m_hat", "control_dt", "effort_limits"]
+INPUTS: Final = ("tau_fuzzy", "alpha", "m_hat", "control_dt", "effort_limits")
 
-#: What the experiment builder can hand a family's constructor besides its gains.
-Input = Literal["tau_fuzzy", "alpha", "m_hat"]
+
+@dataclass(frozen=True)
+class Gain:
+    """One gain key of a family, declared once.
+
+    Attributes:
+        key: The config key and the constructor's keyword, e.g. ``"kp"``.
+        unit: Its unit, for tables, messages and ``config show`` (``"1/s²"``).
+        default: The constructor's default (used where neither the config nor the rule
+            gives it); None: off unless given (``ki``), or handed by the builder (M̂).
+        auto: Whether the family's rule derives it when the config leaves it out.
+        asked: Whether the rule derives it when the config says ``key = "auto"`` (an
+            option that is off unless given, e.g. ``ki``).
+        tunable: Whether ``gtctlc tune`` may change it.
+    """
+
+    key: str
+    unit: str
+    default: Any = None
+    auto: bool = True
+    tunable: bool = True
+    asked: bool = False
 
 
 @dataclass(frozen=True)
@@ -48,41 +101,87 @@ class Family:
     """One controller family.
 
     Attributes:
-        type: The config ``type`` and the class name, e.g. ``"CTC"``.
+        type: The config ``type``: the class name for a built-in family, ``module:Class``
+            or the entry point's name for a user's.
         module: The module defining the class.
-        gain_keys: The keys a config entry of this type accepts (besides ``type``).
-        tunable: The gains ``gtctlc tune`` may change (a subset of gain_keys).
+        gains: Its gains (:class:`Gain`), in the constructor's order.
         color: Its line colour in figures (a controller named like the family).
-        cost: Rank of its cost per simulated second, 0 the cheapest: the suite starts
-            the costliest runs first so that no worker idles at the end.
+        cost: Rank of its cost per simulated second, 0 the cheapest (ties allowed): the
+            suite starts the costliest runs first so that no worker idles at the end.
         role: Its part in the paper's comparison, or None.
-        inputs: What the builder hands the constructor besides the gains: the fuzzy
-            systems (``tau_fuzzy``, ``alpha``) and the default inertia estimate
-            (``m_hat``, which a config may set as a gain). Model-based families
-            (:attr:`uses_model`) get the nominal Robot, the others the joint count.
-        units: (key, unit) pairs where this family's unit differs from GAIN_UNITS.
+        inputs: What the builder hands the constructor besides the gains (:data:`INPUTS`).
+            Model-based families (:attr:`uses_model`) get the nominal Robot first, the
+            others the joint count.
+        rule: Its automatic gain rule as ``"module:function"``, the function
+            ``(given, ctx) -> AutoGains`` (:mod:`gtctlc.gains.derive`), or None.
+        class_name: The class's name in :attr:`module` (default: :attr:`type`).
+        loaded: The class itself, for a family read from a class (a user's).
+        loaded_rule: The rule itself, for a family read from a class.
     """
 
     type: str
     module: str
-    gain_keys: tuple[str, ...]
-    tunable: tuple[str, ...]
+    gains: tuple[Gain, ...]
     color: str
     cost: int
     role: Role | None = None
     inputs: tuple[Input, ...] = ()
-    units: tuple[tuple[str, str], ...] = ()
+    rule: str | None = None
+    class_name: str | None = None
+    loaded: builtins.type[Controller] | None = None
+    loaded_rule: Callable[..., Any] | None = None
+
+    @property
+    def gain_keys(self) -> tuple[str, ...]:
+        """The keys a config entry of this type accepts (besides ``type``)."""
+        return tuple(g.key for g in self.gains)
+
+    @property
+    def tunable(self) -> tuple[str, ...]:
+        """The gains ``gtctlc tune`` may change."""
+        return tuple(g.key for g in self.gains if g.tunable)
+
+    @property
+    def auto_keys(self) -> tuple[str, ...]:
+        """The gains the rule derives when the config leaves them out (none without a
+        rule)."""
+        return tuple(g.key for g in self.gains if g.auto) if self.has_rule else ()
+
+    @property
+    def has_rule(self) -> bool:
+        """Whether the family has an automatic gain rule."""
+        return self.rule is not None or self.loaded_rule is not None
+
+    def derivable(self, key: str) -> bool:
+        """Whether the config may give ``key = "auto"`` (the rule derives it)."""
+        g = self.gain(key)
+        return self.has_rule and (g.auto or g.asked)
+
+    def gain(self, key: str) -> Gain:
+        """The declaration of one of its gains (KeyError for a key it does not have)."""
+        return {g.key: g for g in self.gains}[key]
 
     def unit(self, key: str) -> str:
-        """The unit of one of this family's gain keys."""
-        return dict(self.units).get(key, GAIN_UNITS.get(key, "gain unit"))
+        """The unit of one of this family's gain keys (``"gain unit"`` for another key)."""
+        return next((g.unit for g in self.gains if g.key == key), "gain unit")
 
     @property
     def cls(self) -> builtins.type[Controller]:
         """The controller class (imported on first use)."""
+        if self.loaded is not None:
+            return self.loaded
         cls: builtins.type[Controller] = getattr(importlib.import_module(self.module),
-                                                 self.type)
+                                                 self.class_name or self.type)
         return cls
+
+    @property
+    def rule_function(self) -> Callable[..., Any] | None:
+        """The automatic gain rule (imported on first use), or None."""
+        if self.loaded_rule is not None or self.rule is None:
+            return self.loaded_rule
+        module, _, name = self.rule.partition(":")
+        rule: Callable[..., Any] = getattr(importlib.import_module(module), name)
+        return rule
 
     @property
     def uses_model(self) -> bool:
@@ -90,42 +189,114 @@ class Family:
         return self.cls.uses_model
 
 
-_FSMC_GAINS = ("lam", "k", "phi", "input_scale", "output_scale")
-_CTLC_GAINS = ("kp", "kv", "input_scale", "output_scale")
-#: CTLC's fuzzy input (and GTCTLC's α input) is L = M̂(q̈_d + K_v ė + K_p e), a torque.
-_CTLC_UNITS = (("input_scale", "N·m"), ("alpha_input_scale", "N·m"))
+def _sliding_gains(tuned: bool) -> tuple[Gain, ...]:
+    """FSMC's (GTFSMC's) gains: S = ė + λe (αλe), τ = os·F(S/is) + K·sat(S/φ)."""
+    alpha = (Gain("alpha_input_scale", "rad/s", 10.0),) if tuned else ()
+    return (Gain("lam", "1/s", 10.0), Gain("k", "N·m", 50.0), Gain("phi", "rad/s", 0.5),
+            Gain("input_scale", "rad/s", 1.0), Gain("output_scale", "1", 1.0),
+            *alpha, *_integral("1/s²"))
 
-#: The six families, in the paper's order.
+
+def _linear_gains(tuned: bool) -> tuple[Gain, ...]:
+    """CTLC's (GTCTLC's) gains; the fuzzy input L = M̂(q̈_d + K_v ė + K_p e) is a torque."""
+    alpha = (Gain("alpha_input_scale", "N·m", 50.0),
+             Gain("alpha_scales", "names", ("kp", "kv"), auto=False, tunable=False)
+             ) if tuned else ()
+    return (Gain("kp", "1/s²", 100.0), Gain("kv", "1/s", 13.15),
+            Gain("input_scale", "N·m", 50.0), Gain("output_scale", "1", 1.0),
+            Gain("m_hat", "kg·m²", auto=False, tunable=False), *alpha, *_integral("1/s³"))
+
+
+def _integral(unit: str) -> tuple[Gain, ...]:
+    """The ``ki`` option (off by default: the paper's law): ż = e inside ki_band."""
+    return (Gain("ki", unit, auto=False, tunable=False, asked=True),
+            Gain("ki_band", "rad", auto=False, tunable=False, asked=True))
+
+
+_LAWS = "gtctlc.gains.families:"
+_INTEGRAL_INPUTS: tuple[Input, ...] = ("control_dt", "effort_limits")
+
+#: The built-in families: the paper's six in its order, then the five beyond it.
 FAMILIES: tuple[Family, ...] = (
-    Family("CTC", "gtctlc.controllers.ctc", ("kp", "kv"), ("kp", "kv"),
-           color="#1f77b4", cost=0, role=BASELINE),
-    Family("SMC", "gtctlc.controllers.smc", ("lam", "k", "phi"), ("lam", "k", "phi"),
-           color="#ff7f0e", cost=1, role=BASELINE),
-    Family("FSMC", "gtctlc.controllers.fsmc", _FSMC_GAINS, _FSMC_GAINS,
-           color="#2ca02c", cost=2, inputs=("tau_fuzzy",)),
-    Family("CTLC", "gtctlc.controllers.ctlc", (*_CTLC_GAINS, "m_hat"), _CTLC_GAINS,
-           color="#d62728", cost=3, inputs=("tau_fuzzy", "m_hat"), units=_CTLC_UNITS),
-    Family("GTFSMC", "gtctlc.controllers.tuned", (*_FSMC_GAINS, "alpha_input_scale"),
-           (*_FSMC_GAINS, "alpha_input_scale"),
-           color="#9467bd", cost=4, role=GAIN_TUNED, inputs=("tau_fuzzy", "alpha")),
-    Family("GTCTLC", "gtctlc.controllers.tuned",
-           (*_CTLC_GAINS, "m_hat", "alpha_input_scale", "alpha_scales"),
-           (*_CTLC_GAINS, "alpha_input_scale"), color="#8c564b", cost=5, role=GAIN_TUNED,
-           inputs=("tau_fuzzy", "alpha", "m_hat"), units=_CTLC_UNITS),
+    Family("CTC", "gtctlc.controllers.ctc",
+           (Gain("kp", "1/s²", 100.0), Gain("kv", "1/s", 13.15)),
+           color="#1f77b4", cost=0, role=BASELINE, rule=_LAWS + "ctc_gains"),
+    Family("SMC", "gtctlc.controllers.smc",
+           (Gain("lam", "1/s", 10.0), Gain("k", "N·m", 30.0), Gain("phi", "rad/s", 1.0)),
+           color="#ff7f0e", cost=1, role=BASELINE, rule=_LAWS + "smc_gains"),
+    Family("FSMC", "gtctlc.controllers.fsmc", _sliding_gains(False), color="#2ca02c",
+           cost=2, inputs=("tau_fuzzy", *_INTEGRAL_INPUTS), rule=_LAWS + "fsmc_gains"),
+    Family("CTLC", "gtctlc.controllers.ctlc", _linear_gains(False), color="#d62728",
+           cost=3, inputs=("tau_fuzzy", "m_hat", *_INTEGRAL_INPUTS),
+           rule=_LAWS + "ctlc_gains"),
+    Family("GTFSMC", "gtctlc.controllers.tuned", _sliding_gains(True), color="#9467bd",
+           cost=4, role=GAIN_TUNED, inputs=("tau_fuzzy", "alpha", *_INTEGRAL_INPUTS),
+           rule=_LAWS + "gtfsmc_gains"),
+    Family("GTCTLC", "gtctlc.controllers.tuned", _linear_gains(True), color="#8c564b",
+           cost=5, role=GAIN_TUNED, inputs=("tau_fuzzy", "alpha", "m_hat", *_INTEGRAL_INPUTS),
+           rule=_LAWS + "gtctlc_gains"),
+    Family("ISMC", "gtctlc.controllers.ismc",
+           (Gain("lam", "1/s", 5.0), Gain("k", "N·m", 20.0), Gain("phi", "rad/s", 1.0),
+            Gain("z_max", "rad·s", 1.0)),
+           color="#e377c2", cost=1, inputs=("control_dt",), rule=_LAWS + "ismc_gains"),
+    Family("STSMC", "gtctlc.controllers.stsmc",
+           (Gain("lam", "1/s", 5.0), Gain("k1", "√(rad/s³)", 7.5),
+            Gain("k2", "rad/s³", 27.5), Gain("w_max", "rad/s²", 25.0),
+            Gain("eps", "rad/s", 0.0)),
+           color="#7f7f7f", cost=1, inputs=("control_dt",), rule=_LAWS + "stsmc_gains"),
+    Family("ASMC", "gtctlc.controllers.asmc",
+           (Gain("lam", "1/s", 5.0), Gain("k_min", "N·m", 5.0), Gain("k_max", "N·m", 50.0),
+            Gain("gamma", "N·m/rad", 50.0), Gain("sigma", "1/s", 1.0),
+            Gain("phi", "rad/s", 1.0)),
+           color="#bcbd22", cost=1, inputs=("control_dt",), rule=_LAWS + "asmc_gains"),
+    Family("PBC", "gtctlc.controllers.pbc",
+           (Gain("lam", "1/s", 5.0), Gain("kd", "N·m·s/rad", 20.0)),
+           color="#17becf", cost=1, rule=_LAWS + "pbc_gains"),
+    Family("APBC", "gtctlc.controllers.apbc",
+           (Gain("lam", "1/s", 5.0), Gain("kd", "N·m·s/rad", 20.0),
+            Gain("gamma", "θ²/J", 0.1)),
+           color="#393b79", cost=6, inputs=("control_dt",), rule=_LAWS + "apbc_gains"),
 )
 
-#: The family names, i.e. the valid config ``type`` values.
+#: The built-in family names, i.e. the config ``type`` values that need no import.
 TYPES: tuple[str, ...] = tuple(f.type for f in FAMILIES)
-_BY_TYPE = {f.type: f for f in FAMILIES}
+#: Each gain key's unit in the first built-in family that has it, for messages that know
+#: the key but not the family (a family's own unit: :meth:`Family.unit`).
+GAIN_UNITS: dict[str, str] = {}
+for _fam in FAMILIES:
+    for _gain in _fam.gains:
+        GAIN_UNITS.setdefault(_gain.key, _gain.unit)
 
 
 def family(type_: str) -> Family:
-    """The family of a config ``type``, exactly or up to case (``"ctc"`` is CTC's).
+    """The family of a config ``type``: a built-in one exactly or up to case (``"ctc"``
+    is CTC's), a user's class ``"module:Class"``, or an installed package's entry point
+    in the group ``gtctlc.controllers``.
 
     Raises:
-        ConfigError: an unknown type, with a did-you-mean and the valid names.
+        ConfigError: an unknown type, with a did-you-mean and the valid names; a user's
+            class that cannot be imported or lacks its declarations (naming it).
     """
-    return _BY_TYPE[resolve_name(type_, TYPES, "controller type")]
+    rows = {f.type: f for f in FAMILIES}  # read at each call: a row added at run time counts
+    if type_ in rows:
+        return rows[type_]
+    from gtctlc.controllers import user
+
+    if ":" in type_:
+        return user.class_family(type_)
+    if type_ in user.entry_point_names():
+        return user.entry_point_family(type_)
+    name = resolve_name(type_, (*rows, *user.entry_point_names()), "controller type")
+    return family(name)
+
+
+def registered_types() -> tuple[str, ...]:
+    """Every registered family's type: the built-in ones, then the installed packages'
+    (their entry points' names; nothing is imported until a config builds them)."""
+    from gtctlc.controllers import user
+
+    types = tuple(f.type for f in FAMILIES)
+    return (*types, *(n for n in user.entry_point_names() if n not in types))
 
 
 def of_role(role: Role) -> tuple[str, ...]:

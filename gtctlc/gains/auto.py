@@ -17,7 +17,7 @@ import numpy as np
 
 from gtctlc.controllers.registry import family
 from gtctlc.errors import ConfigError, GainSofteningWarning
-from gtctlc.gains.derive import AutoGains, Context, derive
+from gtctlc.gains.derive import AUTO, AutoGains, Context, derive
 from gtctlc.gains.facts import arm_facts, check_effort_limits, check_gravity_within_limits
 
 if TYPE_CHECKING:
@@ -25,18 +25,16 @@ if TYPE_CHECKING:
     from gtctlc.robot import Robot
     from gtctlc.sim.reference import Reference
 
-__all__ = ["DERIVED_KEYS", "auto_gains", "check_torque_room", "merged", "needs_rules",
-           "step_goal"]
-
-#: The gain keys the rules derive (m_hat keeps its own default: diag M(home)).
-DERIVED_KEYS = ("kp", "kv", "lam", "k", "phi", "input_scale", "output_scale",
-                "alpha_input_scale")
+__all__ = ["auto_gains", "check_torque_room", "merged", "needs_rules", "step_goal"]
 
 
 def needs_rules(cc: ControllerConfig) -> bool:
-    """Whether a controller's config leaves some derivable gain to the rules."""
-    keys = family(cc.type).gain_keys
-    return any(k in keys and k not in cc.gains for k in DERIVED_KEYS)
+    """Whether a controller's config leaves some gain to its family's rule: one the rule
+    derives (:attr:`~gtctlc.controllers.registry.Family.auto_keys`) not given, or one
+    given as ``"auto"``."""
+    fam = family(cc.type)
+    return (any(k not in cc.gains for k in fam.auto_keys)
+            or any(v == AUTO for v in cc.gains.values()))
 
 
 def step_goal(reference: Reference, what: str) -> np.ndarray:
@@ -103,7 +101,7 @@ def auto_gains(cfg: Config, robot: Robot, home: np.ndarray, reference: Reference
     names = ", ".join(cc.name for cc in auto)
     goal = step_goal(reference, f"controllers {names} leave gains to the rules")
     facts = arm_facts(robot, home, goal, cfg.simulation.control_dt)
-    ctx = Context(facts, cfg.auto_gains, tau_fuzzy, alpha, m_hat)
+    ctx = Context(facts, cfg.auto_gains, tau_fuzzy, alpha, m_hat, robot)
     out = {}
     for cc in auto:
         try:
@@ -119,7 +117,8 @@ def auto_gains(cfg: Config, robot: Robot, home: np.ndarray, reference: Reference
 
 
 def merged(cc: ControllerConfig, auto: Mapping[str, AutoGains]) -> dict:
-    """The controller's keyword gains: the derived ones, then the given ones on top."""
+    """The controller's keyword gains: the derived ones, then the given ones on top (but
+    for those given as ``"auto"``)."""
     derived = auto.get(cc.name)
     base = {} if derived is None else {k: v.tolist() for k, v in derived.gains.items()}
-    return {**base, **cc.gains}
+    return {**base, **{k: v for k, v in cc.gains.items() if v != AUTO}}

@@ -25,11 +25,11 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gtctlc.errors import GainError
+from gtctlc.errors import ConfigError, GainError
 from gtctlc.gains.bandwidth import Bandwidth, bandwidth, damping, zeta
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.laws import FuzzyShape, LinearLaw, SlidingLaw, scalar
@@ -45,7 +45,14 @@ from gtctlc.gains.notes import (
 from gtctlc.gains.rules import GainRules
 from gtctlc.gains.scales import ScaleChoice, choose_scales, predict
 
-__all__ = ["AutoGains", "Context", "derive"]
+if TYPE_CHECKING:
+    from gtctlc.robot import Robot
+
+__all__ = ["AUTO", "AutoGains", "Context", "ctc_gains", "derive", "linear_gains",
+           "sliding_gains", "smc_gains"]
+
+#: A gain's value that leaves it to the rule (``ki = "auto"`` asks for ki's).
+AUTO = "auto"
 
 
 @dataclass
@@ -116,6 +123,7 @@ class Context:
         tau_fuzzy: τ_fuzzy on its normalised input.
         alpha: The supervisor A on its normalised input.
         m_hat: The default constant inertia estimate of CTLC/GTCTLC [kg·m²], (n,) or (n, n).
+        robot: The nominal robot (APBC's rule probes its regressor), or None.
     """
 
     facts: ArmFacts
@@ -123,6 +131,7 @@ class Context:
     tau_fuzzy: Callable[[np.ndarray], np.ndarray]
     alpha: Callable[[np.ndarray], np.ndarray]
     m_hat: np.ndarray
+    robot: Robot | None = None
 
     @cached_property
     def bandwidth(self) -> Bandwidth:
@@ -155,7 +164,8 @@ def _pick(out: AutoGains, given, key: str, ctx: Context, value: Callable[[], Any
     return have if have is not None else out.put(key, value(), rule())
 
 
-def _ctc(given, ctx: Context) -> AutoGains:
+def ctc_gains(given, ctx: Context) -> AutoGains:
+    """R1–R3: CTC's K_p and K_v."""
     out = AutoGains()
     _kp_kv(out, given, ctx)
     return out
@@ -179,7 +189,8 @@ def _kp_kv(out: AutoGains, given, ctx: Context) -> tuple[np.ndarray, np.ndarray]
     return kp, kv
 
 
-def _smc(given, ctx: Context) -> AutoGains:
+def smc_gains(given, ctx: Context) -> AutoGains:
+    """R4: SMC's λ, φ and K."""
     out, f = AutoGains(), ctx.facts
     lam = _pick(out, given, "lam", ctx, lambda: ctx.bandwidth.omega,
                 lambda: "λ = ω, CTC's bandwidth (R1–R2; R4)")
@@ -191,7 +202,7 @@ def _smc(given, ctx: Context) -> AutoGains:
     return out
 
 
-def _sliding(given, ctx: Context, tuned: bool) -> AutoGains:
+def sliding_gains(given, ctx: Context, tuned: bool) -> AutoGains:
     """FSMC/GTFSMC; where R9 softens a joint below R8's k ≥ damping_factor·λ·M_jj, λ is
     lowered there to k/(damping_factor·M_jj) and the rules run again (R8 kept), unless
     the config gives λ (then the note says the damping R8 loses)."""
@@ -264,7 +275,8 @@ def _sliding_at(given, ctx: Context, tuned: bool, lam_kept: np.ndarray | None
     return out, choice
 
 
-def _linear(given, ctx: Context, tuned: bool) -> AutoGains:
+def linear_gains(given, ctx: Context, tuned: bool) -> AutoGains:
+    """R1–R3, R6–R10: CTLC's (GTCTLC's) K_p, K_v, output and input scales."""
     out, f, r = AutoGains(), ctx.facts, ctx.rules
     kp, kv = _kp_kv(out, given, ctx)
     m_hat = np.asarray(given.get("m_hat", ctx.m_hat), dtype=float)
@@ -321,21 +333,26 @@ def _scales(out: AutoGains, given, laws, caps, ctx: Context, cap_text: str) -> S
     return choice
 
 
-_FAMILIES: dict[str, Callable[[Mapping[str, Any], Context], AutoGains]] = {
-    "CTC": _ctc,
-    "SMC": _smc,
-    "FSMC": lambda g, c: _sliding(g, c, tuned=False),
-    "GTFSMC": lambda g, c: _sliding(g, c, tuned=True),
-    "CTLC": lambda g, c: _linear(g, c, tuned=False),
-    "GTCTLC": lambda g, c: _linear(g, c, tuned=True),
-}
-
-
 def derive(family: str, given: Mapping[str, Any], ctx: Context) -> AutoGains:
-    """The automatic gains of one controller of ``family`` whose config gives ``given``.
+    """The automatic gains of one controller of ``family`` whose config gives ``given``,
+    by the family's rule (its registry row, :mod:`gtctlc.controllers.registry`).
+
+    ``given`` may say ``key = "auto"``: a gain the rule derives anyway is then left to it,
+    a gain the rule derives only when asked (``ki``) is derived.
 
     Raises:
-        ConfigError: the arm or the step rules out every gain (naming the joint).
+        ConfigError: the family has no rule (naming the gains to give); the arm or the
+            step rules out every gain (naming the joint).
         GainError: a rule finds no value within its bounds (naming the joint).
     """
-    return _FAMILIES[family](given, ctx)
+    from gtctlc.controllers.registry import family as family_of
+
+    fam = family_of(family)
+    rule = fam.rule_function
+    if rule is None:
+        missing = [k for k in fam.gain_keys if k not in given or given[k] == AUTO]
+        raise ConfigError(
+            f"the {fam.type} family has no automatic gain rule: give its gains "
+            f"{', '.join(missing)} explicitly")
+    kept = {k: v for k, v in given.items() if not (v == AUTO and fam.gain(k).auto is True)}
+    return rule(kept, ctx)

@@ -18,6 +18,7 @@ noise), unless the config gives its power (:mod:`gtctlc.study.noise`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -239,17 +240,24 @@ def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Co
     """Build one controller from its config entry, as its registry family says.
 
     Model-based families get ``nominal`` (the Robot they believe in), the others only the
-    joint count; each family gets the inputs it lists (the fuzzy systems, the default M̂)
-    unless the config's gains set them, and the experiment's automatic gains under the
-    given ones.
+    joint count; each family gets the inputs it lists (the fuzzy systems, the default M̂,
+    control_dt, the nominal effort limits) unless the config's gains set them, and the
+    experiment's automatic gains under the given ones. A user's class that raises is
+    reported as the user's (:func:`gtctlc.controllers.user.building`).
     """
     fam = family(cc.type)
     kwargs: dict[str, Any] = merged(cc, exp.auto_gains)
-    inputs = {"tau_fuzzy": exp.tau_fuzzy, "alpha": exp.alpha, "m_hat": exp.m_hat}
+    sim = exp.config.simulation
+    inputs = {"tau_fuzzy": lambda: exp.tau_fuzzy, "alpha": lambda: exp.alpha,
+              "m_hat": lambda: exp.m_hat, "control_dt": lambda: sim.control_dt,
+              "effort_limits": lambda: nominal.effort_limits.tolist() if sim.saturate else None}
     for key in fam.inputs:
-        kwargs.setdefault(key, inputs[key])
+        kwargs.setdefault(key, inputs[key]())
     first = nominal if fam.uses_model else nominal.nv
-    return fam.cls(first, name=cc.name, **kwargs)  # type: ignore[arg-type]
+    from gtctlc.controllers.user import building
+
+    with building(fam, cc.name):
+        return fam.cls(first, name=cc.name, **kwargs)  # type: ignore[arg-type]
 
 
 def resolved_config(exp: Experiment, scenarios: Sequence[str] | None = None,
@@ -346,9 +354,14 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     Yields:
         Each member's (trace, failure or None), in order; a divergence is data.
     """
-    result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
-                            q0=exp.home, disturbance=list(disturbances),
-                            scenario=list(scenarios))
+    from gtctlc.controllers.user import guarded
+
+    users = {type(c).__module__ for c in controllers
+             if not type(c).__module__.startswith("gtctlc.")}
+    with guarded("", users) if users else contextlib.nullcontext():  # the user's raise
+        result = simulate_batch(plants, list(controllers), exp.reference, exp.settings,
+                                q0=exp.home, disturbance=list(disturbances),
+                                scenario=list(scenarios))
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
