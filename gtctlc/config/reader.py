@@ -33,7 +33,7 @@ from gtctlc.config.schema import (
 )
 from gtctlc.config.shipped import shipped_configs
 from gtctlc.controllers.registry import family, registered_types
-from gtctlc.errors import ConfigError, did_you_mean
+from gtctlc.errors import ConfigError, UserCodeError, did_you_mean
 from gtctlc.gains.rules import GainRules
 from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.disturbance import POWER_OF
@@ -240,6 +240,8 @@ def _read_controller(name: str, body) -> ControllerConfig:
         fam = family(body.get("type", name))
     except ConfigError as exc:
         raise ConfigError(f"controllers.{name}: {exc}") from None
+    except UserCodeError as exc:  # a user's module that raised on import: theirs
+        raise UserCodeError(f"controllers.{name}: {exc}") from exc.__cause__
     ctype, allowed = fam.type, fam.gain_keys
     gains = {}
     expected = _expected_flags(body.get("expected_flags", []),
