@@ -54,8 +54,8 @@ def test_eleven_families_each_its_own_class_colour_and_role():
 
 @pytest.mark.parametrize("fam", FAMILIES, ids=lambda f: f.type)
 def test_the_row_declares_the_constructor_s_defaults(fam):
-    """Each declared default is the class's own: the constructor's keyword default (read
-    by inspect from the class, a second source)."""
+    """Each declared gain is a keyword of the constructor, defaulting to the declared
+    value (the class modules read their defaults from the row: inspect reads them back)."""
     params = {}
     for cls in fam.cls.__mro__:  # GTFSMC's **gains go on to FSMC's keywords
         if "__init__" in vars(cls):
@@ -89,6 +89,20 @@ def test_every_family_s_rule_derives_its_automatic_gains(fam):
     exp = build_experiment(parse_config({**PUMA, "controllers": {"order": [fam.type]}}))
     derived = exp.auto_gains[fam.type]
     assert set(fam.auto_keys) <= set(derived.gains) == set(derived.rules)
+
+
+def test_a_gain_s_message_carries_its_declared_unit(paper):
+    """Controller.declared names the unit of the row (a subclass: its family's row)."""
+    from gtctlc.controllers import CTC, STSMC
+    from gtctlc.errors import GainError
+
+    class Stiffer(CTC):
+        pass
+
+    with pytest.raises(GainError, match=r"'mine' kp \[1/s²\]|mine kp \[1/s²\]"):
+        Stiffer(paper.robot, kp=-1.0, name="mine")
+    with pytest.raises(GainError, match=r"STSMC k1 \[√\(rad/s³\)\]"):
+        STSMC(paper.robot, k1=[1.0, 2.0])
 
 
 def test_ki_auto_asks_for_the_integral_rule():

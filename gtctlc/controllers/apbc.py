@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
 from gtctlc.controllers.pbc import DEFAULT_KD, DEFAULT_LAMBDA, reference_velocity
+from gtctlc.controllers.registry import declared_default
 from gtctlc.controllers.run_state import RunClock
 from gtctlc.robot import Robot
 from gtctlc.sim.passivity import SlotineLiRegressor, inertial_parameters, mass_columns
@@ -33,7 +34,7 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["APBC"]
 
 #: Default adaptation rate of every parameter (θ's units squared per joule).
-DEFAULT_GAMMA = 0.1
+DEFAULT_GAMMA = declared_default("APBC", "gamma")
 
 
 class APBC(Controller):
@@ -61,12 +62,12 @@ class APBC(Controller):
                  *, control_dt: float = 1e-3, name: str = "APBC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.kd = gain_vector(kd, self.n, f"{name} kd [N·m·s/rad]")
+        self.lam = self.declared("lam", lam)
+        self.kd = self.declared("kd", kd)
         self.theta0 = inertial_parameters(model.model)
         self.theta0.setflags(write=False)
         self.p = self.theta0.size
-        self.gamma = gain_vector(gamma, self.p, f"{name} gamma [θ²/J]", allow_zero=True)
+        self.gamma = self.declared("gamma", gamma, n=self.p, allow_zero=True)
         self.clock = RunClock(control_dt, name)
         self.control_dt = self.clock.dt
         self._regressor = SlotineLiRegressor(model.model)

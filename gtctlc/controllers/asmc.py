@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.controllers.run_state import RunClock
 from gtctlc.controllers.smc import Saturation
 from gtctlc.errors import GainError
@@ -31,12 +32,12 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["ASMC"]
 
 #: Default λ [1/s], K_min and K_max [N·m], γ [N·m/rad], σ [1/s], φ [rad/s].
-DEFAULT_LAMBDA = 5.0
-DEFAULT_K_MIN = 5.0
-DEFAULT_K_MAX = 50.0
-DEFAULT_GAMMA = 50.0
-DEFAULT_SIGMA = 1.0
-DEFAULT_PHI = 1.0
+DEFAULT_LAMBDA = declared_default("ASMC", "lam")
+DEFAULT_K_MIN = declared_default("ASMC", "k_min")
+DEFAULT_K_MAX = declared_default("ASMC", "k_max")
+DEFAULT_GAMMA = declared_default("ASMC", "gamma")
+DEFAULT_SIGMA = declared_default("ASMC", "sigma")
+DEFAULT_PHI = declared_default("ASMC", "phi")
 
 
 class ASMC(Controller):
@@ -64,12 +65,12 @@ class ASMC(Controller):
                  phi=DEFAULT_PHI, *, control_dt: float = 1e-3, name: str = "ASMC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.k_min = gain_vector(k_min, self.n, f"{name} k_min [N·m]", allow_zero=True)
-        self.k_max = gain_vector(k_max, self.n, f"{name} k_max [N·m]")
-        self.gamma = gain_vector(gamma, self.n, f"{name} gamma [N·m/rad]", allow_zero=True)
-        self.sigma = gain_vector(sigma, self.n, f"{name} sigma [1/s]", allow_zero=True)
-        self.phi = gain_vector(phi, self.n, f"{name} phi [rad/s]", allow_zero=True)
+        self.lam = self.declared("lam", lam)
+        self.k_min = self.declared("k_min", k_min, allow_zero=True)
+        self.k_max = self.declared("k_max", k_max)
+        self.gamma = self.declared("gamma", gamma, allow_zero=True)
+        self.sigma = self.declared("sigma", sigma, allow_zero=True)
+        self.phi = self.declared("phi", phi, allow_zero=True)
         if np.any(self.k_min > self.k_max):
             raise GainError(f"{name}: k_min = {self.k_min.tolist()} N·m exceeds k_max = "
                             f"{self.k_max.tolist()} N·m on some joint; expected "

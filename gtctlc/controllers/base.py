@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from gtctlc.checks import Sign, joint_vector
+from gtctlc.controllers.registry import unit_of
 from gtctlc.errors import ArgumentError, GainError, ShapeError
 from gtctlc.sim.reference import RefSample
 
@@ -97,6 +98,21 @@ class Controller(ABC):
             raise GainError(f"controller {name!r} needs n ≥ 1 joints, got {n!r}")
         self.n = int(n)
         self.name = name
+
+    def declared(self, key: str, value, *, n: int | None = None,
+                 allow_zero: bool = False) -> np.ndarray:
+        """One of this law's gains, validated (:func:`gain_vector`) with its declared unit
+        in the message (:func:`~gtctlc.controllers.registry.unit_of`): ``"CTC kp [1/s²]"``.
+
+        Args:
+            key: The gain's key.
+            value: Scalar, n numbers, or (B, n) rows.
+            n: Its length (default: the joint count).
+            allow_zero: Accept 0.
+        """
+        return gain_vector(value, self.n if n is None else n,
+                           f"{self.name} {key} [{unit_of(type(self), key)}]",
+                           allow_zero=allow_zero)
 
     def reset(self) -> None:  # noqa: B027 - optional hook; most laws are stateless
         """Forget any internal state before a new run (the default has none)."""

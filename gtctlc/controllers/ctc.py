@@ -19,7 +19,8 @@ import math
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.robot import Robot
 from gtctlc.sim.dynamics import SharedModel
 from gtctlc.sim.reference import RefSample
@@ -27,8 +28,8 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["CTC", "ctc_damping_for_overshoot", "damping_for_overshoot", "overshoot_for_damping"]
 
 #: Default CTC stiffness K_p [1/s²] and damping K_v [1/s] (ζ = 0.6575 → 6.44 % overshoot).
-DEFAULT_KP = 100.0
-DEFAULT_KV = 13.15
+DEFAULT_KP = declared_default("CTC", "kp")
+DEFAULT_KV = declared_default("CTC", "kv")
 
 
 def ctc_damping_for_overshoot(kp: float, overshoot_pct: float) -> float:
@@ -70,8 +71,8 @@ class CTC(Controller):
     def __init__(self, model: Robot, kp=DEFAULT_KP, kv=DEFAULT_KV, name: str = "CTC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.kp = gain_vector(kp, self.n, f"{name} kp [1/s²]")
-        self.kv = gain_vector(kv, self.n, f"{name} kv [1/s]")
+        self.kp = self.declared("kp", kp)
+        self.kv = self.declared("kv", kv)
         self._dynamics = SharedModel(model.model)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:

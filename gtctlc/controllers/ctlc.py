@@ -22,6 +22,7 @@ import numpy as np
 from gtctlc.controllers.base import gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
 from gtctlc.controllers.integral import IntegralLaw
+from gtctlc.controllers.registry import declared_defaults
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
@@ -78,6 +79,10 @@ class InertiaProduct:
         return np.einsum("...ij,...j->...i", self.m_hat, x)
 
 
+#: CTLC's declared gain defaults (its registry row).
+DEFAULTS = declared_defaults("CTLC")
+
+
 class CTLC(IntegralLaw):
     """Computed-torque-like controller: τ = τ_fuzzy(L) + L, L = M̂(q̈_d + K_v ė + K_p e).
 
@@ -102,13 +107,14 @@ class CTLC(IntegralLaw):
 
     uses_model = False
 
-    def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None, *, kp=100.0,
-                 kv=13.15, input_scale=50.0, output_scale=1.0, ki=None, ki_band=None,
+    def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None, *,
+                 kp=DEFAULTS["kp"], kv=DEFAULTS["kv"], input_scale=DEFAULTS["input_scale"],
+                 output_scale=DEFAULTS["output_scale"], ki=None, ki_band=None,
                  effort_limits=None, control_dt: float = 1e-3, name: str = "CTLC") -> None:
         super().__init__(n, name)
         self.m_hat = inertia_estimate(m_hat, n, f"{name} m_hat")
-        self.kp = gain_vector(kp, n, f"{name} kp [1/s²]")
-        self.kv = gain_vector(kv, n, f"{name} kv [1/s]")
+        self.kp = self.declared("kp", kp)
+        self.kv = self.declared("kv", kv)
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._m_hat = InertiaProduct(self.m_hat)
         self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s³")

@@ -15,13 +15,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import gain_vector
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
 from gtctlc.controllers.integral import IntegralLaw
+from gtctlc.controllers.registry import declared_defaults
 from gtctlc.controllers.smc import Saturation
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["FSMC"]
+
+
+#: FSMC's declared gain defaults (its registry row).
+DEFAULTS = declared_defaults("FSMC")
 
 
 class FSMC(IntegralLaw):
@@ -49,13 +53,14 @@ class FSMC(IntegralLaw):
 
     uses_model = False
 
-    def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None, *, lam=10.0, k=50.0,
-                 phi=0.5, input_scale=1.0, output_scale=1.0, ki=None, ki_band=None,
+    def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None, *, lam=DEFAULTS["lam"],
+                 k=DEFAULTS["k"], phi=DEFAULTS["phi"], input_scale=DEFAULTS["input_scale"],
+                 output_scale=DEFAULTS["output_scale"], ki=None, ki_band=None,
                  effort_limits=None, control_dt: float = 1e-3, name: str = "FSMC") -> None:
         super().__init__(n, name)
-        self.lam = gain_vector(lam, n, f"{name} lam [1/s]")
-        self.k = gain_vector(k, n, f"{name} k [N·m]")
-        self.phi = gain_vector(phi, n, f"{name} phi [rad/s]", allow_zero=True)
+        self.lam = self.declared("lam", lam)
+        self.k = self.declared("k", k)
+        self.phi = self.declared("phi", phi, allow_zero=True)
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._sat = Saturation(self.phi)
         self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s²")

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.controllers.run_state import RunClock
 from gtctlc.controllers.smc import Saturation
 from gtctlc.robot import Robot
@@ -29,10 +30,10 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["ISMC"]
 
 #: Default λ [1/s], K [N·m], φ [rad/s], z_max [rad·s].
-DEFAULT_LAMBDA = 5.0
-DEFAULT_K = 20.0
-DEFAULT_PHI = 1.0
-DEFAULT_Z_MAX = 1.0
+DEFAULT_LAMBDA = declared_default("ISMC", "lam")
+DEFAULT_K = declared_default("ISMC", "k")
+DEFAULT_PHI = declared_default("ISMC", "phi")
+DEFAULT_Z_MAX = declared_default("ISMC", "z_max")
 
 
 class ISMC(Controller):
@@ -54,10 +55,10 @@ class ISMC(Controller):
                  z_max=DEFAULT_Z_MAX, *, control_dt: float = 1e-3, name: str = "ISMC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.k = gain_vector(k, self.n, f"{name} k [N·m]")
-        self.phi = gain_vector(phi, self.n, f"{name} phi [rad/s]", allow_zero=True)
-        self.z_max = gain_vector(z_max, self.n, f"{name} z_max [rad·s]")
+        self.lam = self.declared("lam", lam)
+        self.k = self.declared("k", k)
+        self.phi = self.declared("phi", phi, allow_zero=True)
+        self.z_max = self.declared("z_max", z_max)
         self.clock = RunClock(control_dt, name)
         self.control_dt = self.clock.dt
         self._dynamics = SharedModel(model.model)

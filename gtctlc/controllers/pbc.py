@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.robot import Robot
 from gtctlc.sim.passivity import SlotineLiTerm
 from gtctlc.sim.reference import RefSample
@@ -27,8 +28,8 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["PBC", "reference_velocity"]
 
 #: Default Λ [1/s] and K_D [N·m·s/rad].
-DEFAULT_LAMBDA = 5.0
-DEFAULT_KD = 20.0
+DEFAULT_LAMBDA = declared_default("PBC", "lam")
+DEFAULT_KD = declared_default("PBC", "kd")
 
 
 def reference_velocity(lam: np.ndarray, q: np.ndarray, v: np.ndarray,
@@ -56,8 +57,8 @@ class PBC(Controller):
                  name: str = "PBC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.kd = gain_vector(kd, self.n, f"{name} kd [N·m·s/rad]")
+        self.lam = self.declared("lam", lam)
+        self.kd = self.declared("kd", kd)
         self._term = SlotineLiTerm(model.model)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:

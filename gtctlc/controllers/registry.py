@@ -56,8 +56,9 @@ from gtctlc.names import resolve_name
 if TYPE_CHECKING:
     from gtctlc.controllers.base import Controller
 
-__all__ = ["BASELINE", "FAMILIES", "GAIN_TUNED", "GAIN_UNITS", "TYPES", "Family", "Gain", "family",
-           "of_role", "registered_types"]
+__all__ = ["BASELINE", "FAMILIES", "GAIN_TUNED", "GAIN_UNITS", "INPUTS", "TYPES", "Family",
+           "Gain", "declared_default", "declared_defaults", "family", "of_role",
+           "registered_types", "unit_of"]
 
 Role = Literal["baseline", "gain_tuned"]
 #: Role of CTC and SMC in the paper's comparison.
@@ -297,6 +298,32 @@ def registered_types() -> tuple[str, ...]:
 
     types = tuple(f.type for f in FAMILIES)
     return (*types, *(n for n in user.entry_point_names() if n not in types))
+
+
+def declared_default(type_: str, key: str) -> Any:
+    """A built-in family's declared default of one gain: what its constructor defaults to
+    (the class modules read their keyword defaults here)."""
+    return family(type_).gain(key).default
+
+
+def declared_defaults(type_: str) -> dict[str, Any]:
+    """A built-in family's declared defaults, key → value (:func:`declared_default`)."""
+    return {g.key: g.default for g in family(type_).gains}
+
+
+def unit_of(cls: builtins.type, key: str) -> str:
+    """The unit of a controller class's gain: from its own ``declared_gains`` (a user's
+    class), else from the row of the first built-in family in its MRO (``"gain unit"``
+    for a key it does not declare)."""
+    declared = getattr(cls, "declared_gains", None)
+    if declared is not None:
+        return next((g.unit for g in declared if g.key == key), "gain unit")
+    rows = {(f.module, f.class_name or f.type): f for f in FAMILIES}
+    for klass in cls.__mro__:
+        row = rows.get((klass.__module__, klass.__name__))
+        if row is not None:
+            return row.unit(key)
+    return "gain unit"
 
 
 def of_role(role: Role) -> tuple[str, ...]:

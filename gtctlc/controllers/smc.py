@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.robot import Robot
 from gtctlc.sim.dynamics import SharedModel
 from gtctlc.sim.reference import RefSample
@@ -21,9 +22,9 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["SMC", "Saturation", "saturation"]
 
 #: Default sliding-surface slope λ [1/s], switching gain K [N·m], boundary layer φ [1/s·rad].
-DEFAULT_LAMBDA = 10.0
-DEFAULT_K = 30.0
-DEFAULT_PHI = 1.0
+DEFAULT_LAMBDA = declared_default("SMC", "lam")
+DEFAULT_K = declared_default("SMC", "k")
+DEFAULT_PHI = declared_default("SMC", "phi")
 
 
 def saturation(S: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -73,9 +74,9 @@ class SMC(Controller):
                  name: str = "SMC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.k = gain_vector(k, self.n, f"{name} k [N·m]")
-        self.phi = gain_vector(phi, self.n, f"{name} phi [rad/s]", allow_zero=True)
+        self.lam = self.declared("lam", lam)
+        self.k = self.declared("k", k)
+        self.phi = self.declared("phi", phi, allow_zero=True)
         self._dynamics = SharedModel(model.model)
         self._sat = Saturation(self.phi)
 

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.base import Controller
+from gtctlc.controllers.registry import declared_default
 from gtctlc.controllers.run_state import RunClock
 from gtctlc.controllers.smc import Saturation
 from gtctlc.robot import Robot
@@ -30,10 +31,11 @@ from gtctlc.sim.reference import RefSample
 __all__ = ["STSMC", "levant_moreno_gains"]
 
 #: Default λ [1/s], k₁ [√(rad/s³)], k₂ [rad/s³], w_max [rad/s²].
-DEFAULT_LAMBDA = 5.0
-DEFAULT_K1 = 7.5
-DEFAULT_K2 = 27.5
-DEFAULT_W_MAX = 25.0
+DEFAULT_LAMBDA = declared_default("STSMC", "lam")
+DEFAULT_K1 = declared_default("STSMC", "k1")
+DEFAULT_K2 = declared_default("STSMC", "k2")
+DEFAULT_W_MAX = declared_default("STSMC", "w_max")
+DEFAULT_EPS = declared_default("STSMC", "eps")
 
 
 def levant_moreno_gains(bound) -> tuple[np.ndarray, np.ndarray]:
@@ -60,15 +62,15 @@ class STSMC(Controller):
     uses_model = True
 
     def __init__(self, model: Robot, lam=DEFAULT_LAMBDA, k1=DEFAULT_K1, k2=DEFAULT_K2,
-                 w_max=DEFAULT_W_MAX, eps=0.0, *, control_dt: float = 1e-3,
+                 w_max=DEFAULT_W_MAX, eps=DEFAULT_EPS, *, control_dt: float = 1e-3,
                  name: str = "STSMC") -> None:
         super().__init__(model.nv, name)
         self.model = model
-        self.lam = gain_vector(lam, self.n, f"{name} lam [1/s]")
-        self.k1 = gain_vector(k1, self.n, f"{name} k1 [√(rad/s³)]")
-        self.k2 = gain_vector(k2, self.n, f"{name} k2 [rad/s³]")
-        self.w_max = gain_vector(w_max, self.n, f"{name} w_max [rad/s²]")
-        self.eps = gain_vector(eps, self.n, f"{name} eps [rad/s]", allow_zero=True)
+        self.lam = self.declared("lam", lam)
+        self.k1 = self.declared("k1", k1)
+        self.k2 = self.declared("k2", k2)
+        self.w_max = self.declared("w_max", w_max)
+        self.eps = self.declared("eps", eps, allow_zero=True)
         self.clock = RunClock(control_dt, name)
         self.control_dt = self.clock.dt
         self._dynamics = SharedModel(model.model)

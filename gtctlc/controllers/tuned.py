@@ -25,10 +25,15 @@ import numpy as np
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.registry import declared_defaults
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["ALPHA_SCALES", "GTCTLC", "GTFSMC", "check_alpha_scales"]
+
+#: The declared gain defaults of GTFSMC and GTCTLC (their registry rows).
+GTFSMC_DEFAULTS = declared_defaults("GTFSMC")
+GTCTLC_DEFAULTS = declared_defaults("GTCTLC")
 
 
 def _supervisor(alpha: FuzzyMap | None, n: int, scale, name: str) -> ScaledFuzzy:
@@ -54,7 +59,8 @@ class GTFSMC(FSMC):
     """
 
     def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None,
-                 alpha: FuzzyMap | None = None, *, alpha_input_scale=10.0,
+                 alpha: FuzzyMap | None = None, *,
+                 alpha_input_scale=GTFSMC_DEFAULTS["alpha_input_scale"],
                  name: str = "GTFSMC", **gains) -> None:
         super().__init__(n, tau_fuzzy, name=name, **gains)
         self.alpha = _supervisor(alpha, n, alpha_input_scale, name)
@@ -84,7 +90,7 @@ class GTFSMC(FSMC):
 
 
 #: The gains GTCTLC's α may multiply inside L (config ``alpha_scales``).
-ALPHA_SCALES = ("kp", "kv")
+ALPHA_SCALES = GTCTLC_DEFAULTS["alpha_scales"]
 
 
 def check_alpha_scales(value, what: str) -> tuple[str, ...]:
@@ -114,7 +120,8 @@ class GTCTLC(CTLC):
     """
 
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None,
-                 alpha: FuzzyMap | None = None, *, alpha_input_scale=50.0,
+                 alpha: FuzzyMap | None = None, *,
+                 alpha_input_scale=GTCTLC_DEFAULTS["alpha_input_scale"],
                  alpha_scales: Sequence[str] = ALPHA_SCALES, name: str = "GTCTLC",
                  **gains) -> None:
         super().__init__(n, m_hat, tau_fuzzy, name=name, **gains)
