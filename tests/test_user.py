@@ -112,8 +112,8 @@ def test_a_user_class_runs_beside_the_built_in_ones(laws):
     ({"type": "my_laws:PDG", "kq": 1.0}, ConfigError,
      r"unknown key controllers.Mine.kq for a my_laws:PDG controller; expected one of: "
      r"expected_flags, gains, kd, kp"),
-    ({"type": "my_laws:PDG", "kp": -1.0}, ConfigError, r"controllers.Mine \(PDG from my_laws\)"
-                                                       r": kp \[N·m/rad\]"),
+    ({"type": "my_laws:PDG", "kd": -1.0}, ConfigError, r"controllers.Mine \(PDG from my_laws\)"
+                                                       r": kd \[N·m·s/rad\]"),
 ])
 def test_errors_in_the_user_s_class_are_named(laws, body, error, match):
     with pytest.raises(error, match=match):
@@ -141,6 +141,17 @@ def test_the_cli_reports_a_raising_torque_in_one_line(laws, tmp_path, capsys):
     assert "ZeroDivisionError: division by zero" in line[0] and "my_laws.py:" in line[0]
 
 
+def test_config_validate_names_the_user_module_it_imports(laws, tmp_path, capsys):
+    path = tmp_path / "mine.toml"
+    path.write_text('[robot]\nurdf = "puma560_3dof.urdf"\nhome = [-0.5, -0.5, -1.0]\n'
+                    '[scenarios.disturbance]\nenabled = false\n'
+                    '[controllers.Mine]\ntype = "my_laws:PDG"\n[controllers.CTC]\n')
+    assert main(["config", "validate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "imports user code (importing runs it, as a conftest): my_laws (controllers Mine)" \
+        in out
+
+
 def test_an_entry_point_registers_a_family(laws):
     """A fake installed distribution on sys.path whose entry point (group
     gtctlc.controllers) names my_laws:PDG: a config without [controllers] runs it too."""
@@ -165,3 +176,34 @@ def test_import_gtctlc_loads_no_entry_point():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out[0] == "False"
+
+
+def test_the_readme_s_example_runs(tmp_path, monkeypatch):
+    """README's "Your own controller": its class, as printed, runs from a config; at rest
+    on the goal its torque is gravity alone (g from Pinocchio's RNEA at v = a = 0)."""
+    import pathlib
+
+    import pinocchio as pin
+
+    from gtctlc.sim.reference import RefSample
+    from gtctlc.study.suite import run_suite
+
+    text = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    code = text[text.index("import numpy as np\nfrom gtctlc import Controller"):]
+    (tmp_path / "readme_law.py").write_text(code[:code.index("```")])
+    monkeypatch.syspath_prepend(str(tmp_path))
+    user.clear()
+    try:
+        cfg = config(Mine={"type": "readme_law:PDGravity"})
+        result = run_suite(cfg, scenarios=["step"], workers=1)
+        assert [r["controller"] for r in result.records] == ["Mine"] * 3
+        exp = result.experiment
+        ctrl, q = exp.controller("Mine"), exp.home[None, :] + 0.3
+        ref = RefSample(q, np.zeros((1, 3)), np.zeros((1, 3)))
+        model = exp.robot.model
+        g = pin.rnea(model, model.createData(), q[0], np.zeros(3), np.zeros(3))
+        np.testing.assert_allclose(ctrl.torque(0.0, q, np.zeros((1, 3)), ref)[0], g,
+                                   atol=1e-9)
+    finally:
+        sys.modules.pop("readme_law", None)
+        user.clear()

@@ -47,6 +47,10 @@ def config(args: argparse.Namespace) -> int:
         note = f"; no visual geometry: {what} would be skipped" if skipped else ""
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "
               f"{len(cfg.controllers)} controllers{note})")
+        users = _user_modules(cfg)
+        if users:
+            print(f"{args.file}: imports user code (importing runs it, as a conftest): "
+                  + "; ".join(users))
     else:
         from gtctlc.gains.notes import annotate_toml
 
@@ -54,3 +58,15 @@ def config(args: argparse.Namespace) -> int:
         lines = {name: auto.lines() for name, auto in exp.auto_gains.items()}
         print(annotate_toml(resolved_config(exp).to_toml(), lines), end="")
     return 0
+
+
+def _user_modules(cfg) -> list[str]:
+    """``module (controllers …)`` for each user family the config's controllers import."""
+    from gtctlc.controllers.registry import family
+
+    by_module: dict[str, list[str]] = {}
+    for cc in cfg.controllers:
+        fam = family(cc.type)
+        if fam.loaded is not None:
+            by_module.setdefault(fam.module, []).append(cc.name)
+    return [f"{m} (controllers {', '.join(names)})" for m, names in by_module.items()]

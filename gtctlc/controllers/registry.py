@@ -255,7 +255,7 @@ FAMILIES: tuple[Family, ...] = (
            color="#17becf", cost=1, rule=_LAWS + "pbc_gains"),
     Family("APBC", "gtctlc.controllers.apbc",
            (Gain("lam", "1/s", 5.0), Gain("kd", "N·m·s/rad", 20.0),
-            Gain("gamma", "θ²/J", 0.1)),
+            Gain("gamma", "θ²/J", 0.1, tunable=False)),
            color="#393b79", cost=6, inputs=("control_dt",), rule=_LAWS + "apbc_gains"),
 )
 

@@ -21,7 +21,8 @@ from gtctlc.sim.reference import RefSample
 
 __all__ = ["SMC", "Saturation", "saturation"]
 
-#: Default sliding-surface slope λ [1/s], switching gain K [N·m], boundary layer φ [1/s·rad].
+#: Default sliding-surface slope λ [1/s], switching gain K [N·m], boundary layer φ [rad/s]
+#: (as the registry row declares them).
 DEFAULT_LAMBDA = declared_default("SMC", "lam")
 DEFAULT_K = declared_default("SMC", "k")
 DEFAULT_PHI = declared_default("SMC", "phi")
