@@ -268,3 +268,80 @@ def on_tmpfs(tmp_path, options: str, *args) -> subprocess.CompletedProcess:
     return subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "sh", "-c", script,
                            "sh", str(mnt), sys.executable, "-m", "gtctlc.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=tmp_path, timeout=300)
+
+
+#: A user's module of toy laws (tests/test_user.py, the registry's recipe test): a PD plus
+#: the model's gravity with its declarations and two rules, and classes that fail.
+TOY_LAWS = '''
+import numpy as np
+from gtctlc.controllers.base import Controller, gain_vector
+from gtctlc.controllers.registry import Gain
+from gtctlc.gains.derive import AutoGains
+
+
+def pd_rule(given, ctx):
+    kp = np.asarray(given.get("kp", 50.0)) * np.ones(ctx.facts.n)
+    return {"kp": kp, "kd": 2 * np.sqrt(kp * ctx.facts.inertia_diag)}
+
+
+class PDG(Controller):
+    """tau = g(q) + kp e + kd de on the nominal model."""
+    uses_model = True
+    declared_gains = (Gain("kp", "N·m/rad", 50.0), Gain("kd", "N·m·s/rad", 10.0))
+    gain_rule = staticmethod(pd_rule)
+
+    def __init__(self, model, kp=50.0, kd=10.0, *, name="PDG"):
+        super().__init__(model.nv, name)
+        self.model = model
+        self.kp = gain_vector(kp, self.n, "kp [N·m/rad]")
+        self.kd = gain_vector(kd, self.n, "kd [N·m·s/rad]")
+
+    def torque(self, t, q, v, ref):
+        g = np.array([self.model.gravity(row) for row in np.atleast_2d(q)])
+        return g + self.kp * (ref.q - q) + self.kd * (ref.v - v)
+
+    def gains(self):
+        return {"kp": self.kp.tolist(), "kd": self.kd.tolist()}
+
+    def rebuild(self, gains):
+        return type(self)(self.model, name=self.name, **gains)
+
+
+def pdg_gains(given, ctx):
+    """The recipe's row rule: kd = 2*sqrt(kp*M_jj), critically damped per joint."""
+    out = AutoGains()
+    kp = np.asarray(given.get("kp", 100.0)) * np.ones(ctx.facts.n)
+    if "kp" not in given:
+        out.put("kp", kp, "kp = 100 N·m/rad")
+    out.put("kd", 2 * np.sqrt(kp * ctx.facts.inertia_diag), "kd = 2·√(kp·M_jj)")
+    return out
+
+
+class Broken(PDG):
+    def torque(self, t, q, v, ref):
+        return 1 / 0
+
+
+class Undeclared(Controller):
+    def torque(self, t, q, v, ref):
+        return q * 0
+
+
+class Fussy(PDG):
+    def __init__(self, model, kp=50.0, kd=10.0, *, name="Fussy"):
+        raise ValueError("kp must be below 40")
+'''
+
+
+@pytest.fixture
+def toy_laws(tmp_path, monkeypatch):
+    """The module ``toy_laws`` (TOY_LAWS) on sys.path; forgotten after the test, with the
+    user families read from it."""
+    from gtctlc.controllers import user
+
+    (tmp_path / "toy_laws.py").write_text(TOY_LAWS)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    user.clear()
+    yield tmp_path
+    sys.modules.pop("toy_laws", None)
+    user.clear()

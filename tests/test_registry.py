@@ -154,54 +154,14 @@ def test_the_registry_needs_no_pinocchio_and_reads_no_entry_points():
     assert out.strip() == "[]"
 
 
-TOY = '''
-"""A toy family: PD plus the model's gravity, tau = g(q) + kp*e + kd*de."""
-import numpy as np
-from gtctlc.controllers.base import Controller, gain_vector
-from gtctlc.gains.derive import AutoGains
-
-
-class PDG(Controller):
-    uses_model = True
-
-    def __init__(self, model, kp=100.0, kd=20.0, *, name="PDG"):
-        super().__init__(model.nv, name)
-        self.model = model
-        self.kp = gain_vector(kp, self.n, "kp [N·m/rad]")
-        self.kd = gain_vector(kd, self.n, "kd [N·m·s/rad]")
-
-    def torque(self, t, q, v, ref):
-        g = np.array([self.model.gravity(row) for row in np.atleast_2d(q)])
-        return g + self.kp * (ref.q - q) + self.kd * (ref.v - v)
-
-    def gains(self):
-        return {"kp": self.kp.tolist(), "kd": self.kd.tolist()}
-
-    def rebuild(self, gains):
-        return PDG(self.model, name=self.name, **gains)
-
-
-def pdg_gains(given, ctx):
-    """kd = 2*sqrt(kp*M_jj), critically damped for the joint's own inertia."""
-    out = AutoGains()
-    kp = np.asarray(given.get("kp", 100.0)) * np.ones(ctx.facts.n)
-    if "kp" not in given:
-        out.put("kp", kp, "kp = 100 N·m/rad")
-    out.put("kd", 2 * np.sqrt(kp * ctx.facts.inertia_diag), "kd = 2·√(kp·M_jj)")
-    return out
-'''
-
-
-def test_the_recipe_adds_a_family(tmp_path, monkeypatch):
+def test_the_recipe_adds_a_family(toy_laws, tmp_path, monkeypatch):
     """The docstring's recipe: a module with the class and its rule, one row; then a config
     naming it runs config → suite → records → report."""
     from gtctlc.output.writer import write_run
     from gtctlc.study.suite import run_suite
 
-    (tmp_path / "toy_pdg.py").write_text(TOY)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    row = Family("PDG", "toy_pdg", (Gain("kp", "N·m/rad", 100.0), Gain("kd", "N·m·s/rad", 20.0)),
-                 color="#000000", cost=0, rule="toy_pdg:pdg_gains")
+    row = Family("PDG", "toy_laws", (Gain("kp", "N·m/rad", 50.0), Gain("kd", "N·m·s/rad", 10.0)),
+                 color="#000000", cost=0, rule="toy_laws:pdg_gains")
     monkeypatch.setattr(registry, "FAMILIES", (*FAMILIES, row))
     cfg = parse_config({**PUMA, "simulation": {"duration": 0.3},
                         "controllers": {"order": ["PDG", "CTC"]}})
