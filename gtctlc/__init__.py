@@ -40,6 +40,7 @@ from gtctlc.errors import (
     TaskFailed,
     TraceFileError,
     TrajectoryError,
+    UserCodeError,
     VizError,
 )
 
@@ -79,7 +80,7 @@ _WHERE = {
 _ERRORS = ["ArgumentError", "ConfigError", "ExecutorError", "FuzzyError", "GainError",
            "GainSofteningWarning", "GtctlcError", "GtctlcWarning", "PhysicalInertiaWarning",
            "RobotError", "RunFolderError", "ShapeError", "SimulationDiverged", "TaskFailed",
-           "TraceFileError", "TrajectoryError", "VizError"]
+           "TraceFileError", "TrajectoryError", "UserCodeError", "VizError"]
 __all__ = sorted([*_WHERE, *_ERRORS, "__version__"])
 
 _getattr, _dir = lazy_exports(__name__, _WHERE)

@@ -179,3 +179,17 @@ def test_gains_rebuild_and_one_member_as_a_joint_vector(puma, rng):
 def test_bad_gains(puma, kwargs, match):
     with pytest.raises(GainError, match=match):
         APBC(puma, name="AP", **kwargs)
+
+
+@pytest.mark.parametrize("members", [1, 3])
+def test_one_joint_arm_is_pbc_at_the_first_call(members, rng):
+    """A one-joint arm (the PUMA's joint 1, the others locked): Pinocchio returns the (1, p)
+    regressor of one member as a vector; APBC still equals PBC at t = 0."""
+    from gtctlc.robot import Robot
+
+    arm = Robot.puma560(armature=False, joints=["joint1"])
+    law, pbc = APBC(arm, lam=5.0, kd=20.0, gamma=0.1), PBC(arm, lam=5.0, kd=20.0)
+    q, v = rng.uniform(-1, 1, (2, members, 1))
+    ref = RefSample(*rng.uniform(-1, 1, (3, members, 1)))
+    np.testing.assert_allclose(law.torque(0.0, q, v, ref), pbc.torque(0.0, q, v, ref),
+                               rtol=0, atol=1e-9)

@@ -110,7 +110,7 @@ def _one_joint(exp, name: str, j: int):
     gains = {k: (v if k == "alpha_scales" else [np.broadcast_to(v, (3,))[j]])
              for k, v in full.gains().items() if k != "m_hat"}
     parts = SimpleNamespace(auto_gains={}, tau_fuzzy=exp.tau_fuzzy, alpha=exp.alpha,
-                            m_hat=exp.m_hat[j:j + 1])
+                            m_hat=exp.m_hat[j:j + 1], config=exp.config)  # its control_dt
     one = make_controller(ControllerConfig(name, exp.config.controller(name).type, gains),
                           arm, parts)
     step = Step(exp.home[j:j + 1], exp.reference.amplitude[j:j + 1], exp.reference.t0)

@@ -108,10 +108,12 @@ class ControllerConfig:
 
     Attributes:
         name: Label in tables and plots (the config table's key).
-        type: Family, one of :data:`gtctlc.controllers.registry.TYPES` (defaults to the
-            name).
+        type: Family: one of :data:`gtctlc.controllers.registry.TYPES`, a user's
+            ``"module:Class"`` or an installed package's entry-point name (defaults to
+            the name; :func:`gtctlc.controllers.registry.family`).
         gains: The gains given, by key (see :attr:`Family.gain_keys
-            <gtctlc.controllers.registry.Family.gain_keys>`).
+            <gtctlc.controllers.registry.Family.gain_keys>`): numbers, or ``"auto"``
+            (left to the family's rule; for ``ki``, asking for it).
         expected_flags: Health flags this controller is expected to raise (a reference
             such as the sign-switching SMC: chattering and saturated). They are still
             computed and shown, marked expected, and the run stays ``flagged``; ``gtctlc
@@ -179,8 +181,8 @@ class Config:
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.
-        controllers: The controllers, in run order (default: the six families, every
-            gain automatic).
+        controllers: The controllers, in run order (default: every registered family,
+            :func:`gtctlc.controllers.registry.registered_types`, every gain automatic).
         auto_gains: The constants of the automatic gain rules.
         fuzzy: Fuzzy systems by name (``tau``, ``alpha``), as dicts for
             :meth:`gtctlc.fuzzy.MamdaniSystem.from_dict`; absent ones take the paper's

@@ -19,21 +19,25 @@ them (:mod:`gtctlc.controllers.user`).
 
 Recipe: add a controller family
 -------------------------------
-Two places, plus the tests:
+Two places, a third for automatic gains, plus the tests:
 
 1. **The module** ``gtctlc/controllers/<name>.py`` with the class: a
    :class:`~gtctlc.controllers.base.Controller` whose ``torque(t, q, v, ref)`` returns
    (B, n) [N·m], ``uses_model`` (True: it is handed the nominal Robot, else the joint
    count), ``gains()`` and ``rebuild()`` (so that members with other gains run as one
-   batch), ``reset()`` if it keeps state. If the family has an automatic gain rule, it
-   is a function ``rule(given, ctx) -> AutoGains`` (:mod:`gtctlc.gains.derive`), e.g.
-   in ``gtctlc/gains/families.py`` beside the others.
+   batch), ``reset()`` if it keeps state; its gain messages take their units from the
+   row (:meth:`~gtctlc.controllers.base.Controller.declared`), its keyword defaults
+   from :func:`declared_defaults`.
 2. **One row** in :data:`FAMILIES` below: the type (= the class name), the module, each
    gain as ``Gain(key, unit, default)``, the colour, the cost rank, the rule as
    ``"module:function"`` (or None: then a config gives every gain), and what the builder
    hands the constructor besides the gains (``inputs``: the fuzzy systems, M̂,
    control_dt, the effort limits).
-3. **Tests**: ``tests/test_<name>.py`` against an independent computation; the
+3. **Its automatic gain rule**, if it has one: a function ``rule(given, ctx) ->
+   AutoGains`` (:mod:`gtctlc.gains.derive`) in ``gtctlc/gains/families.py``, beside the
+   others (gains/ sits above controllers/: a rule in the controller's module would make
+   the two packages import each other).
+4. **Tests**: ``tests/test_<name>.py`` against an independent computation; the
    registry-wide tests (tests/test_registry.py, the shipped configs, the automatic
    gains of every family, the plots' colours) iterate :data:`FAMILIES` and pick it up.
 
@@ -106,7 +110,8 @@ class Family:
             or the entry point's name for a user's.
         module: The module defining the class.
         gains: Its gains (:class:`Gain`), in the constructor's order.
-        color: Its line colour in figures (a controller named like the family).
+        color: Its line colour in figures (a controller named like the family); none of
+            :mod:`gtctlc.plots`' fallback colours (tab10's last four), which other names get.
         cost: Rank of its cost per simulated second, 0 the cheapest (ties allowed): the
             suite starts the costliest runs first so that no worker idles at the end.
         role: Its part in the paper's comparison, or None.
@@ -239,20 +244,20 @@ FAMILIES: tuple[Family, ...] = (
     Family("ISMC", "gtctlc.controllers.ismc",
            (Gain("lam", "1/s", 5.0), Gain("k", "N·m", 20.0), Gain("phi", "rad/s", 1.0),
             Gain("z_max", "rad·s", 1.0)),
-           color="#e377c2", cost=1, inputs=("control_dt",), rule=_LAWS + "ismc_gains"),
+           color="#637939", cost=1, inputs=("control_dt",), rule=_LAWS + "ismc_gains"),
     Family("STSMC", "gtctlc.controllers.stsmc",
            (Gain("lam", "1/s", 5.0), Gain("k1", "√(rad/s³)", 7.5),
             Gain("k2", "rad/s³", 27.5), Gain("w_max", "rad/s²", 25.0),
             Gain("eps", "rad/s", 0.0)),
-           color="#7f7f7f", cost=1, inputs=("control_dt",), rule=_LAWS + "stsmc_gains"),
+           color="#8c6d31", cost=1, inputs=("control_dt",), rule=_LAWS + "stsmc_gains"),
     Family("ASMC", "gtctlc.controllers.asmc",
            (Gain("lam", "1/s", 5.0), Gain("k_min", "N·m", 5.0), Gain("k_max", "N·m", 50.0),
             Gain("gamma", "N·m/rad", 50.0), Gain("sigma", "1/s", 1.0),
             Gain("phi", "rad/s", 1.0)),
-           color="#bcbd22", cost=1, inputs=("control_dt",), rule=_LAWS + "asmc_gains"),
+           color="#843c39", cost=1, inputs=("control_dt",), rule=_LAWS + "asmc_gains"),
     Family("PBC", "gtctlc.controllers.pbc",
            (Gain("lam", "1/s", 5.0), Gain("kd", "N·m·s/rad", 20.0)),
-           color="#17becf", cost=1, rule=_LAWS + "pbc_gains"),
+           color="#7b4173", cost=1, rule=_LAWS + "pbc_gains"),
     Family("APBC", "gtctlc.controllers.apbc",
            (Gain("lam", "1/s", 5.0), Gain("kd", "N·m·s/rad", 20.0),
             Gain("gamma", "θ²/J", 0.1, tunable=False)),

@@ -146,6 +146,8 @@ class SlotineLiRegressor:
 
     def _blocks(self, y: np.ndarray) -> np.ndarray:
         """The c diagonal (n, p) blocks of a stacked regressor (c·n, c·p), as a view."""
+        if y.ndim == 1:  # one joint, one member: Pinocchio returns the (1, p) row as (p,)
+            y = y[None, :]
         c = y.shape[0] // self.n
         if c == 1:
             return y

@@ -247,10 +247,11 @@ def make_controller(cc: ControllerConfig, nominal: Robot, exp: Experiment) -> Co
     """
     fam = family(cc.type)
     kwargs: dict[str, Any] = merged(cc, exp.auto_gains)
-    sim = exp.config.simulation
     inputs = {"tau_fuzzy": lambda: exp.tau_fuzzy, "alpha": lambda: exp.alpha,
-              "m_hat": lambda: exp.m_hat, "control_dt": lambda: sim.control_dt,
-              "effort_limits": lambda: nominal.effort_limits.tolist() if sim.saturate else None}
+              "m_hat": lambda: exp.m_hat,
+              "control_dt": lambda: exp.config.simulation.control_dt,
+              "effort_limits": lambda: (nominal.effort_limits.tolist()
+                                        if exp.config.simulation.saturate else None)}
     for key in fam.inputs:
         kwargs.setdefault(key, inputs[key]())
     first = nominal if fam.uses_model else nominal.nv
