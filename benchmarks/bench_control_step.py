@@ -206,7 +206,7 @@ def beyond_report(rows: list[dict]) -> list[str]:
              f"  {'law':<8} {'beside':<6} {'B=1':>6} {'×floor':>6} {'×beside':>7} "
              f"{'B=64':>6} {'×floor':>6} {'×beside':>7}  verdicts (B=1, B=64)"]
     for r in rows:
-        verdicts = ", ".join(_verdict(r[f"B{B}_ratio"], TARGET_BEYOND) for B in (1, 64))
+        verdicts = ", ".join(verdict(r[f"B{B}_ratio"], TARGET_BEYOND) for B in (1, 64))
         lines.append(f"  {r['law']:<8} {r['beside']:<6} {r['B1_us']:6.2f} {r['B1_floor']:6.2f} "
                      f"{r['B1_ratio']:7.2f} {r['B64_us']:6.2f} {r['B64_floor']:6.2f} "
                      f"{r['B64_ratio']:7.2f}  {verdicts}")
