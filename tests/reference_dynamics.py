@@ -80,11 +80,11 @@ def explicit_term(model: pin.Model, q, v, r, a) -> np.ndarray:
 def puma_context():
     """The rules' Context of the paper's PUMA step (home −0.5, −0.5, −1.0 rad, a 1 rad step,
     1 ms), and its Robot."""
+    from gtctlc.config.gain_rules import GainRules
     from gtctlc.errors import PhysicalInertiaWarning
     from gtctlc.fuzzy import default_alpha_supervisor, paper_tau_fuzzy
     from gtctlc.gains.derive import Context
     from gtctlc.gains.facts import arm_facts
-    from gtctlc.gains.rules import GainRules
     from gtctlc.robot import Robot
 
     with warnings.catch_warnings():

@@ -80,7 +80,7 @@ def test_the_design_document_is_here_and_cited_sections_exist():
 #: gains/rules while gains/design imports analysis/, which reads config/ (the package
 #: cycle config → gains → analysis → config). H25f (branch i25f) removes config → gains;
 #: the lead drops this exception when merging it.
-KNOWN_PACKAGE_EDGES = {("config", "gains")}
+KNOWN_PACKAGE_EDGES: set[tuple[str, str]] = set()
 
 
 def _module_names(package: Path) -> dict[str, Path]:

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import types
 import typing
 from pathlib import Path
 from typing import Union
 
-from gtctlc.checks import MAX_SEED, integer, number, read_input_file
+from gtctlc.checks import MAX_SEED, integer, number
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.realism import realism_table, with_loop_rates
 from gtctlc.config.references import REFERENCE_KINDS
@@ -34,9 +34,9 @@ from gtctlc.config.schema import (
     config_fields,
 )
 from gtctlc.config.shipped import shipped_configs
-from gtctlc.controllers.registry import TYPES, family
-from gtctlc.errors import ConfigError, did_you_mean
-from gtctlc.gains.rules import GainRules
+from gtctlc.config.toml_file import read_toml
+from gtctlc.controllers.registry import family, registered_types
+from gtctlc.errors import ConfigError, UserCodeError, did_you_mean
 from gtctlc.names import name_from_stem, resolve_name
 from gtctlc.sim.disturbance import POWER_OF
 from gtctlc.sim.realism import Realism
@@ -217,7 +217,8 @@ def _check_auto(value, where: str) -> None:
 
 
 def _read_controllers(table) -> tuple[ControllerConfig, ...]:
-    """The controllers; none given means the six families with automatic gains."""
+    """The controllers; none given means every registered family with automatic gains
+    (or those ``order`` names)."""
     if not isinstance(table, dict):
         raise ConfigError(f"controllers = {table!r}: expected a table of controllers")
     order = table.get("order")
@@ -226,8 +227,8 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     if "gains" in table:
         _check_auto(table["gains"], "controllers.gains")
     entries = {k: v for k, v in table.items() if k not in ("order", "gains")}
-    if not entries:  # a config that names only its arm: all six, gains = "auto"
-        entries = {t: {} for t in (TYPES if order is None else order)}
+    if not entries:  # a config that names only its arm: every family, gains = "auto"
+        entries = {t: {} for t in (registered_types() if order is None else order)}
     out = [_read_controller(name, body) for name, body in entries.items()]
     if order is not None:
         known = [c.name for c in out]
@@ -239,10 +240,6 @@ def _read_controllers(table) -> tuple[ControllerConfig, ...]:
     return tuple(out)
 
 
-#: Gain keys whose value is a list of names, not numbers (checked by the controller).
-_NAME_GAINS = ("alpha_scales",)
-
-
 def _read_controller(name: str, body) -> ControllerConfig:
     if not isinstance(body, dict):
         raise ConfigError(f"controllers.{name} = {body!r}: expected a table of gains")
@@ -250,6 +247,8 @@ def _read_controller(name: str, body) -> ControllerConfig:
         fam = family(body.get("type", name))
     except ConfigError as exc:
         raise ConfigError(f"controllers.{name}: {exc}") from None
+    except UserCodeError as exc:  # a user's module that raised on import: theirs
+        raise UserCodeError(f"controllers.{name}: {exc}") from exc.__cause__
     ctype, allowed = fam.type, fam.gain_keys
     gains = {}
     expected = _expected_flags(body.get("expected_flags", []),
@@ -266,7 +265,13 @@ def _read_controller(name: str, body) -> ControllerConfig:
                 f"{did_you_mean(key, (*allowed, 'gains', 'expected_flags'))}"
             )
         where = f"controllers.{name}.{key}"
-        gains[key] = (_coerce(value, list[str], where) if key in _NAME_GAINS
+        if value == AUTO:
+            if not fam.derivable(key):
+                raise ConfigError(f"{where} = \"auto\": the {ctype} family has no rule for "
+                                  f"{key}; give a number (its unit: {fam.unit(key)})")
+            gains[key] = AUTO
+            continue
+        gains[key] = (_coerce(value, list[str], where) if fam.unit(key) == "names"
                       else _check_gain_value(value, where))
     return ControllerConfig(name=name, type=ctype, gains=gains, expected_flags=expected)
 
@@ -374,24 +379,3 @@ def load_config(path: str | Path) -> Config:
                 f"{', '.join(shipped)})"
             )
     return parse_config(read_toml(p, "config file"), source=p)
-
-
-def read_toml(path: Path, what: str) -> dict:
-    """A TOML file's data: a regular file of bounded size (checks.read_input_file), UTF-8,
-    valid TOML, nested less deeply than Python's recursion allows.
-
-    Raises:
-        ConfigError: naming the file and what is wrong with it.
-    """
-    data = read_input_file(path, what, error=ConfigError)
-    try:
-        return tomllib.loads(data.decode("utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path.name} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path.name} is not UTF-8 text: {exc}") from None
-    except RecursionError:
-        raise ConfigError(f"{path.name}: its arrays or tables are nested too deeply for a "
-                          "config") from None
-
-

@@ -7,7 +7,7 @@ dataclasses' type hints are what it checks values against. Per-joint values may 
 as a scalar (broadcast to every joint) or a list of one value per joint.
 
 The ``[simulation]`` table is :class:`gtctlc.sim.settings.SimulationSettings` itself and
-the ``[auto_gains]`` table :class:`gtctlc.gains.rules.GainRules`; ``[scenarios]`` is in
+the ``[auto_gains]`` table :class:`gtctlc.config.gain_rules.GainRules`; ``[scenarios]`` is in
 :mod:`gtctlc.config.scenarios` and ``[health]`` in :mod:`gtctlc.config.health` (both
 re-exported here). The schema imports nothing of the simulator or the gain rules beyond
 them (no Pinocchio).
@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from gtctlc.checks import integer
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.config.health import HealthConfig
 from gtctlc.config.references import ReferenceConfig
 from gtctlc.config.scenarios import (  # PerJoint: scalar or one value per joint
@@ -35,7 +36,6 @@ from gtctlc.config.scenarios import (  # PerJoint: scalar or one value per joint
     StepScenario,
 )
 from gtctlc.errors import ConfigError
-from gtctlc.gains.rules import GainRules
 from gtctlc.names import check_name, check_unique, resolve_name
 from gtctlc.sim.realism import Realism
 from gtctlc.sim.settings import SimulationSettings
@@ -109,10 +109,12 @@ class ControllerConfig:
 
     Attributes:
         name: Label in tables and plots (the config table's key).
-        type: Family, one of :data:`gtctlc.controllers.registry.TYPES` (defaults to the
-            name).
+        type: Family: one of :data:`gtctlc.controllers.registry.TYPES`, a user's
+            ``"module:Class"`` or an installed package's entry-point name (defaults to
+            the name; :func:`gtctlc.controllers.registry.family`).
         gains: The gains given, by key (see :attr:`Family.gain_keys
-            <gtctlc.controllers.registry.Family.gain_keys>`).
+            <gtctlc.controllers.registry.Family.gain_keys>`): numbers, or ``"auto"``
+            (left to the family's rule; for ``ki``, asking for it).
         expected_flags: Health flags this controller is expected to raise (a reference
             such as the sign-switching SMC: chattering and saturated). They are still
             computed and shown, marked expected, and the run stays ``flagged``; ``gtctlc
@@ -180,8 +182,8 @@ class Config:
         robot: The arm.
         simulation: Time steps and integrator.
         reference: The desired trajectory.
-        controllers: The controllers, in run order (default: the six families, every
-            gain automatic).
+        controllers: The controllers, in run order (default: every registered family,
+            :func:`gtctlc.controllers.registry.registered_types`, every gain automatic).
         auto_gains: The constants of the automatic gain rules.
         fuzzy: Fuzzy systems by name (``tau``, ``alpha``), as dicts for
             :meth:`gtctlc.fuzzy.MamdaniSystem.from_dict`; absent ones take the paper's

@@ -35,6 +35,6 @@ the input scale rule). :mod:`.design` says what a controller's gains were design
 show`` prints every derived number with its rule line.
 """
 
-from gtctlc.gains.rules import GainRules
+from gtctlc.config.gain_rules import GainRules
 
 __all__ = ["GainRules"]

@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.controllers.ctc import ctc_damping_for_overshoot
 from gtctlc.errors import ConfigError
 from gtctlc.gains.facts import ArmFacts
-from gtctlc.gains.rules import GainRules
 
 __all__ = ["Bandwidth", "bandwidth", "damping", "zeta"]
 

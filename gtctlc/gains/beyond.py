@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from gtctlc.checks import number
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.controllers.base import gain_vector
 from gtctlc.controllers.stsmc import levant_moreno_gains
 from gtctlc.errors import ConfigError
@@ -48,7 +49,6 @@ from gtctlc.gains.derive import AutoGains, Context
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.fast_mode import FastMode, limit_fast_mode
 from gtctlc.gains.notes import fmt
-from gtctlc.gains.rules import GainRules
 
 __all__ = ["DEFAULT_RULES", "BeyondRules", "asmc_gains", "choose", "integral_gains", "ismc_gains",
            "pbc_gains", "stiffest_layer", "stsmc_gains"]
@@ -56,7 +56,7 @@ __all__ = ["DEFAULT_RULES", "BeyondRules", "asmc_gains", "choose", "integral_gai
 
 @dataclass(frozen=True)
 class BeyondRules:
-    """The constants of B1–B6 besides :class:`~gtctlc.gains.rules.GainRules`'.
+    """The constants of B1–B6 besides :class:`~gtctlc.config.gain_rules.GainRules`'.
 
     Attributes:
         adaptation_ratio: How many times slower than the loop (ω) the laws' memories act:

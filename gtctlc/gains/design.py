@@ -35,12 +35,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.controllers.base import Controller
 from gtctlc.controllers.ctc import overshoot_for_damping
 from gtctlc.errors import ArgumentError
 from gtctlc.gains.derive import AutoGains
 from gtctlc.gains.laws import FuzzyShape
-from gtctlc.gains.rules import GainRules
 
 __all__ = ["ControllerDesign", "controller_design"]
 

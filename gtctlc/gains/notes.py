@@ -13,9 +13,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.fast_mode import room_factor
-from gtctlc.gains.rules import GainRules
 
 __all__ = ["annotate_toml", "fmt", "linear_damping", "offset_cost", "offset_line",
            "scale_rule", "sliding_damping", "softening_note"]

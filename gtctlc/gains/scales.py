@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gtctlc.config.gain_rules import GainRules
 from gtctlc.errors import GainError
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.fast_mode import FastMode, limit_fast_mode, measure
 from gtctlc.gains.laws import Law
 from gtctlc.gains.offsets import coupled_offsets, scale_for_offset, static_offset
-from gtctlc.gains.rules import GainRules
 
 __all__ = ["ScaleChoice", "choose_scales", "predict"]
 

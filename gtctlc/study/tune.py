@@ -131,7 +131,7 @@ def read_bounds(path: str | Path, controller: str, ctype: str,
     Raises:
         ConfigError: missing/invalid file, unknown controller or gain key, bad bound.
     """
-    from gtctlc.config.reader import read_toml
+    from gtctlc.config.toml_file import read_toml
 
     p = Path(path).expanduser()
     data = read_toml(p, "bounds file")
