@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 CONFIG ?=
 ARGS ?=
 
-.PHONY: run test lint bench mutate clean
+.PHONY: run test lint bench mutate docs clean
 
 # What pip and setuptools print goes to $(PIP_LOG), shown only when an install fails:
 # `make run` prints gtctlc's output alone.
@@ -22,7 +22,11 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	@touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	@$(BIN)/python -m pip install --quiet -e ".[test,dev]" $(QUIET_PIP)
+	@$(BIN)/python -m pip install --quiet -e ".[test,dev,docs]" $(QUIET_PIP)
+	@touch $@ $(VENV)/.installed $(VENV)/.installed-docs
+
+$(VENV)/.installed-docs: pyproject.toml | $(BIN)/python
+	@$(BIN)/python -m pip install --quiet -e ".[docs]" $(QUIET_PIP)
 	@touch $@ $(VENV)/.installed
 
 run: $(VENV)/.installed
@@ -49,8 +53,20 @@ mutate: $(VENV)/.installed-test
 	$(BIN)/mutmut run --max-children 2 $(MUTANTS)
 	$(BIN)/python mutation/report.py
 
+# The documentation site into docs/_build/html, warnings as errors, offline (MathJax from
+# a wheel, no intersphinx). The notebooks run once and their outputs are cached in
+# docs/_build/.jupyter_cache until a notebook changes (DOCS_EXECUTE=off skips them;
+# NOTEBOOK_DURATION=2 shortens their simulated horizon [s]).
+DOCS_EXECUTE ?= cache
+NOTEBOOK_DURATION ?=
+docs: $(VENV)/.installed-docs
+	env GTCTLC_DOCS_EXECUTE=$(DOCS_EXECUTE) MPLBACKEND=Agg \
+		$(if $(NOTEBOOK_DURATION),GTCTLC_NOTEBOOK_DURATION=$(NOTEBOOK_DURATION)) \
+		$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
+
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m benchmarks $(ARGS)
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info
+	rm -rf $(VENV) build dist *.egg-info docs/_build docs/generated

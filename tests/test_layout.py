@@ -65,8 +65,11 @@ def test_nothing_points_outside_the_repository():
 
 
 def test_the_design_document_is_here_and_cited_sections_exist():
-    design = (ROOT / "DESIGN.md").read_text(encoding="utf-8")
-    headings = set(re.findall(r"^#+ (.+)$", design, flags=re.M))
+    """A section that a file cites from DESIGN.md is a heading of DESIGN.md, the map, or
+    of a docs/ page (where DESIGN.md's sections moved, issue 30)."""
+    pages = [ROOT / "DESIGN.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    headings = {h for page in pages if "_build" not in page.parts
+                for h in re.findall(r"^#+ (.+)$", page.read_text(encoding="utf-8"), flags=re.M)}
     for path in _repository_files():
         if path.name == "DESIGN.md":
             continue

@@ -1,15 +1,15 @@
 """The six controllers, one module per family, behind one abstract Controller.
 
-====== ===================================================== ==================
-name   torque law                                            uses the model
-====== ===================================================== ==================
-CTC    M(q)(q̈_d + K_v ė + K_p e) + N(q, q̇)                  M and N, exact
+====== =================================================== =================
+name   torque law                                          uses the model
+====== =================================================== =================
+CTC    M(q)(q̈_d + K_v ė + K_p e) + N(q, q̇)                 M and N, exact
 SMC    M(q)(q̈_d + λė) + N(q, q̇) + K·sat(S/φ), S = ė + λe   M and N, exact
-FSMC   τ_fuzzy(S) + K·sat(S/φ)                               none
-CTLC   τ_fuzzy(S) + M̂(q̈_d + K_v ė + K_p e)                  none (constant M̂)
-GTFSMC FSMC law on S = ė + αλe, α = A(S₀)                    none
-GTCTLC CTLC law with αK_p, αK_v, α = A(S₀)                   none (constant M̂)
-====== ===================================================== ==================
+FSMC   τ_fuzzy(S) + K·sat(S/φ)                             none
+CTLC   τ_fuzzy(L) + L, L = M̂(q̈_d + K_v ė + K_p e)          none (constant M̂)
+GTFSMC FSMC law on S = ė + αλe, α = A(S₀)                  none
+GTCTLC CTLC law with αK_p, αK_v, α = A(S₀)                 none (constant M̂)
+====== =================================================== =================
 
 The families, their gains and roles are listed once, in
 :mod:`~gtctlc.controllers.registry`. Names are imported lazily (CTC and SMC need

@@ -20,7 +20,7 @@ from gtctlc.sim.reference import RefSample
 
 __all__ = ["SMC", "Saturation", "saturation"]
 
-#: Default sliding-surface slope λ [1/s], switching gain K [N·m], boundary layer φ [1/s·rad].
+#: Default sliding-surface slope λ [1/s], switching gain K [N·m], boundary layer φ [rad/s].
 DEFAULT_LAMBDA = 10.0
 DEFAULT_K = 30.0
 DEFAULT_PHI = 1.0
