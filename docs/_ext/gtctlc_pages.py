@@ -203,15 +203,15 @@ def config_page() -> str:
                       "`velocity_limit_factor`):", ""]
             lines += [f"- `{kind}`: " + ", ".join(f"`{k}`" for k in keys)
                       for kind, keys in KIND_KEYS.items()]
-        if table == "controllers":
-            lines += ["", "`[controllers]` holds `gains = \"auto\"` (for all) and `order`, and "
-                      "one table per controller, `[controllers.NAME]`, with `type` (a family, "
-                      "see [the families](families.md)), the family's gain keys, `gains` and "
-                      "`expected_flags`."]
-    lines += ["", "## `[controllers.NAME]`", "",
+    lines += ["", "## `[controllers]`", "",
+              "`order`: the controllers' run order (names); `gains = \"auto\"`: every gain "
+              "a controller does not give is automatic (the default). Without a "
+              "`[controllers]` table a config runs every registered family.", "",
+              "## `[controllers.NAME]`", "",
               "One controller ({py:class}`gtctlc.config.schema.ControllerConfig`): `type` "
-              "(default: NAME), `gains = \"auto\"`, `expected_flags`, and its family's gain "
-              "keys, which [Controller families](families.md) lists with their units.", "",
+              "(its family, default NAME, any case), `gains = \"auto\"`, `expected_flags` "
+              "(health flags it is expected to raise), and its family's gain keys, which "
+              "[Controller families](families.md) lists with their units.", "",
               "## `[fuzzy.tau]`, `[fuzzy.alpha]`", "",
               "The fuzzy systems, as {py:meth}`gtctlc.fuzzy.MamdaniSystem.from_dict` reads "
               "them; absent ones are the paper's Table 1 (`tau`) and the default supervisor "
