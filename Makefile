@@ -60,7 +60,7 @@ mutate: $(VENV)/.installed-test
 DOCS_EXECUTE ?= cache
 NOTEBOOK_DURATION ?=
 docs: $(VENV)/.installed-docs
-	env GTCTLC_DOCS_EXECUTE=$(DOCS_EXECUTE) MPLBACKEND=Agg \
+	env GTCTLC_DOCS_EXECUTE=$(DOCS_EXECUTE) \
 		$(if $(NOTEBOOK_DURATION),GTCTLC_NOTEBOOK_DURATION=$(NOTEBOOK_DURATION)) \
 		$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 	@echo "docs: docs/_build/html/index.html"
