@@ -10,6 +10,7 @@
     gtctlc robots [--all] [--json]
     gtctlc sweep [CONFIG] --n N [--workers W | --dask ADDRESS] …
     gtctlc tune [CONFIG] --controller NAME …
+    gtctlc bench [CONFIG] [--out DIR] [--levels N] [--criteria A,B] [--workers N] …
 
 One module per sub-command (:data:`COMMANDS`), each with ``register(subparsers)``; the
 options they share are in :mod:`gtctlc.cli.options`. Bad input (config, URDF, gain,
@@ -34,7 +35,7 @@ from gtctlc.errors import GtctlcError, GtctlcWarning, TaskFailed
 __all__ = ["COMMANDS", "main"]
 
 #: The sub-commands, in help order: module ``gtctlc.cli.<name>`` registers each.
-COMMANDS = ("run", "animate", "config", "robots", "sweep", "tune")
+COMMANDS = ("run", "animate", "config", "robots", "sweep", "tune", "bench")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Union
 
 from gtctlc.checks import MAX_SEED, integer, number, read_input_file
+from gtctlc.config.bench import BenchConfig, check_bench
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.references import REFERENCE_KINDS
 from gtctlc.config.schema import (
@@ -127,7 +128,8 @@ def _read(cls, table, where: str, **extra):
 
 
 _TOP_KEYS = ("name", "description", "seed", "seeds", "paper_experiment", "robot", "simulation",
-             "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output")
+             "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output",
+             "bench")
 #: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
 AUTO = "auto"
 
@@ -175,11 +177,12 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     _check_output(output)
+    bench = check_bench(_read(BenchConfig, data.get("bench", {}), "bench"), simulation.duration)
     cfg = Config(name=name, description=description, seed=seed, seeds=seeds,
                  paper_experiment=paper, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
-                 output=output, source=str(source) if source else None)
+                 output=output, bench=bench, source=str(source) if source else None)
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from gtctlc.checks import integer
+from gtctlc.config.bench import BenchConfig
 from gtctlc.config.health import HealthConfig
 from gtctlc.config.references import ReferenceConfig
 from gtctlc.config.scenarios import (  # PerJoint: scalar or one value per joint
@@ -188,6 +189,8 @@ class Config:
         scenarios: The paper's scenarios.
         health: The thresholds of the run-health flags.
         output: What to write.
+        bench: The robustness bench's levels, tasks and success spec (``gtctlc bench``,
+            :mod:`gtctlc.config.bench`).
         source: The file it was read from (None for dicts).
         own_duration: The config's own simulated duration [s] when
             :meth:`with_duration` overrode it (not a config key), else None.
@@ -207,6 +210,7 @@ class Config:
     scenarios: ScenariosConfig = field(default_factory=ScenariosConfig)
     health: HealthConfig = field(default_factory=HealthConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
     source: str | None = None
     own_duration: float | None = None
 
@@ -280,6 +284,8 @@ class Config:
             out["auto_gains"] = _plain(self.auto_gains)
         if self.fuzzy:
             out["fuzzy"] = dict(self.fuzzy)
+        if self.bench != BenchConfig():
+            out["bench"] = _plain(self.bench)
         return out
 
     def to_toml(self) -> str:

@@ -1,0 +1,163 @@
+"""``run_bench``: every criterion × level × task × controller of a config, batched.
+
+The protocol (DESIGN.md, "`gtctlc bench`: a robustness score"): each criterion of
+:mod:`gtctlc.bench.criteria` is varied alone from the nominal plant, in ``[bench]
+levels`` levels; every controller of the config runs on every level of every task of
+the task set (:mod:`gtctlc.bench.tasks`), and each run is judged by the success spec
+(:mod:`gtctlc.bench.spec`).
+
+The controllers' gains are those of the config as it runs (every automatic gain derived
+once, for the config's own reference, by :func:`~gtctlc.study.experiment.resolved_config`)
+and the same on every task, level and criterion: the bench tests one design. The noise's
+P_signal is measured once, on the first task's nominal run of the disturbance's signal
+controller.
+
+The runs go to an :class:`~gtctlc.study.executors.Executor` in blocks
+(:class:`~gtctlc.bench.runs.BenchBlock`: one criterion's levels on one task, every
+controller, one batch of the engine within its batch limit), and the rows are sorted
+(criterion, level, task, controller), so that the tables are the same serially, on
+processes or on Dask, with any worker count. Progress is one line per finished block
+(``criterion/task``). Ctrl-C keeps the criteria whose every block finished and drops the
+rest (listed as not run).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from gtctlc.errors import ConfigError, GtctlcError
+
+if TYPE_CHECKING:
+    from gtctlc.bench.result import BenchResult
+    from gtctlc.config import Config
+    from gtctlc.study.executors import Executor
+
+__all__ = ["bench_config", "run_bench"]
+
+
+def bench_config(config: Config | str, levels: int | None = None,
+                 criteria: Sequence[str] | None = None) -> Config:
+    """The config with ``--levels`` and a criteria list applied, its ``[bench]`` checked
+    against the criteria the bench knows.
+
+    Raises:
+        ConfigError: a bad level count or an unknown criterion (one line, did-you-mean).
+    """
+    from gtctlc.bench.criteria import CRITERION_NAMES
+    from gtctlc.bench.tasks import run_duration
+    from gtctlc.config import load_config
+    from gtctlc.config.bench import check_bench
+
+    cfg = load_config(config) if isinstance(config, str | Path) else config
+    changes: dict = {}
+    if levels is not None:
+        changes["levels"] = levels
+    if criteria is not None:
+        changes["criteria"] = list(criteria)
+    bench = dataclasses.replace(cfg.bench, **changes)
+    check_bench(bench, run_duration(cfg), CRITERION_NAMES)
+    return dataclasses.replace(cfg, bench=bench)
+
+
+def _task_configs(cfg: Config) -> tuple[Config, dict[str, Config]]:
+    """The config as it runs (every gain explicit) and each task's config, built and
+    checked here (and cached for the serial backend)."""
+    from gtctlc.bench.tasks import task_config
+    from gtctlc.study.cache import build_and_cache
+    from gtctlc.study.experiment import resolved_config
+
+    resolved = resolved_config(build_and_cache(cfg))  # the gains, once, for every task
+    out = {}
+    for task in cfg.bench.tasks:
+        tc = task_config(resolved, task)
+        try:
+            build_and_cache(tc)
+        except GtctlcError as exc:
+            raise type(exc)(f"bench task {task!r}: {exc}") from None
+        out[task] = tc
+    return resolved, out
+
+
+def _signal_power(configs: dict[str, Config]) -> tuple[float, ...]:
+    """P_signal [N²·m²] on the first task's nominal run of the signal controller."""
+    from gtctlc.study.cache import experiment_for
+    from gtctlc.study.noise import signal_power_of
+
+    exp = experiment_for(next(iter(configs.values())))
+    name = exp.config.scenarios.disturbance.signal_controller
+    if name not in exp.controller_names:
+        raise ConfigError(f"bench: the noise criterion's signal controller {name!r} "
+                          "(scenarios.disturbance.signal_controller) is not among the "
+                          f"controllers {', '.join(exp.controller_names)}")
+    return tuple(float(x) for x in signal_power_of(exp))
+
+
+def _blocks(cfg: Config, configs: dict[str, Config], names: list[str],
+            power: tuple[float, ...] | None):
+    from gtctlc.bench.criteria import CRITERION_NAMES, criterion
+    from gtctlc.bench.runs import BenchBlock
+    from gtctlc.study.batching import batch_limit, blocks
+    from gtctlc.study.cache import experiment_for
+
+    out = []
+    for cname in cfg.bench.criteria or CRITERION_NAMES:
+        crit = criterion(cname)
+        values = crit.levels(cfg.bench, cfg.bench.levels)
+        for task, tc in configs.items():
+            exp = experiment_for(tc)
+            limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names))
+            for chunk in blocks(len(values), 1, limit):
+                out.append(BenchBlock(tc, task, crit.name,
+                                      tuple((i, float(values[i])) for i in chunk),
+                                      tuple(names), power if crit.name == "noise" else None))
+    return out
+
+
+def run_bench(config: Config | str, *, executor: Executor | None = None,
+              levels: int | None = None, criteria: Sequence[str] | None = None,
+              quiet: bool = True) -> BenchResult:
+    """Run the bench of a config.
+
+    Args:
+        config: A Config, or a path / shipped config name.
+        executor: Where the blocks go (default: a SerialExecutor); the caller's to close.
+        levels: Levels per criterion, overriding ``[bench] levels``.
+        criteria: The criteria to run, overriding ``[bench] criteria``.
+        quiet: No progress lines.
+
+    Returns:
+        The BenchResult (its rows sorted, whatever the backend).
+
+    Raises:
+        ConfigError: a bad ``[bench]``, a task the arm cannot follow, no signal
+            controller for the noise.
+    """
+    from gtctlc.bench.result import BenchResult
+    from gtctlc.bench.runs import run_bench_block
+    from gtctlc.study.executors import SerialExecutor, TaskError
+    from gtctlc.study.progress import Progress
+
+    cfg = bench_config(config, levels, criteria)
+    resolved, configs = _task_configs(cfg)
+    names = [c.name for c in cfg.controllers]
+    wanted = cfg.bench.criteria or None
+    power = _signal_power(configs) if wanted is None or "noise" in wanted else None
+    tasks = _blocks(cfg, configs, names, power)
+    executor = executor or SerialExecutor()
+    progress = Progress(len(tasks), quiet=quiet, desc="bench", unit="block")
+
+    def on_result(i: int, r) -> None:
+        t = tasks[i]
+        ok = 0 if isinstance(r, TaskError) else sum(row["success"] for row in r)
+        progress.step(True, f"{ok}/{t.runs} runs passed" if not isinstance(r, TaskError)
+                      else f"error: {r}", label=f"{t.criterion}/{t.task}")
+
+    try:
+        done = executor.run(run_bench_block, tasks, on_result=on_result)
+    finally:
+        progress.close()
+    return BenchResult.collect(dataclasses.replace(resolved, bench=cfg.bench), tasks, done,
+                               f"{executor.name}×{executor.workers}")
