@@ -85,7 +85,8 @@ def test_known_or_unknown_to_the_model(puma):
 def test_tool_frame(puma):
     assert tool_frame(puma) == puma.frame_names[-1] == "wrist_centre"
     assert tool_frame(puma, "link2") == "link2"
-    with pytest.raises(RobotError, match="unknown frame 'wrist' on puma560_3dof; expected one of: .*wrist_centre"):
+    with pytest.raises(RobotError, match="unknown frame 'wrist' on puma560_3dof; expected "
+                                         "one of: .*wrist_centre"):
         tool_frame(puma, "wrist")
 
 
