@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 MODULES = ("bench_control_step", "bench_mixed", "bench_fuzzy", "bench_suite", "bench_import",
-           "bench_sweep", "bench_tune", "bench_run_folder")
+           "bench_sweep", "bench_tune", "bench_run_folder", "bench_robustness")
 
 
 def main() -> int:

@@ -23,7 +23,9 @@ def register(subparsers) -> None:
                     "and their mean), DIR/report.html and DIR/config.toml. The same config "
                     "gives the same tables on every backend. Ctrl-C keeps the criteria "
                     "that finished.")
-    options.add_config(p)
+    p.add_argument("config", nargs="?", default="puma_bench",
+                   help="config file, or the name of a shipped config (default: puma_bench, "
+                        "every controller family on the PUMA 560; ur5_bench on the UR5)")
     options.add_out(p, "<config name>-bench")
     p.add_argument("--levels", metavar="N", type=options.pos_int,
                    help="levels per criterion (default: [bench] levels, 11)")
