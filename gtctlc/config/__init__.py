@@ -1,11 +1,12 @@
 """Configs: the schema (frozen dataclasses), the TOML reader, and the shipped configs.
 
 * :mod:`~gtctlc.config.schema`: :class:`Config` and its tables (``[scenarios]`` in
-  :mod:`~gtctlc.config.scenarios`, ``[health]`` in :mod:`~gtctlc.config.health`).
+  :mod:`~gtctlc.config.scenarios`, ``[health]`` in :mod:`~gtctlc.config.health`,
+  ``[bench]`` in :mod:`~gtctlc.config.bench`).
 * :mod:`~gtctlc.config.reader`: :func:`load_config` (a file or a shipped name) and
   :func:`parse_config` (a dict), with did-you-mean errors.
 * :mod:`~gtctlc.config.shipped`: ``paper``, ``ur10``, ``panda7``, ``ur5``, ``panda``,
-  ``double_pendulum``.
+  ``double_pendulum``, and the benches ``puma_bench``, ``ur5_bench``.
 
 Nothing here imports the simulator's engine (Pinocchio).
 """

@@ -2,7 +2,9 @@
 
 ``paper.toml`` (PUMA 560, 3 DOF), the whole arms ``ur10.toml`` (6 joints) and
 ``panda7.toml`` (7 joints), the reduced ``ur5.toml`` and ``panda.toml`` (3 joints) and
-``double_pendulum.toml`` live in this folder and travel in the wheel as package data.
+``double_pendulum.toml``, and the robustness benches ``puma_bench.toml`` and
+``ur5_bench.toml`` (``gtctlc bench``: every registered family, a ``[bench]`` table) live
+in this folder and travel in the wheel as package data.
 """
 
 from __future__ import annotations
