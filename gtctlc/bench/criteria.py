@@ -5,7 +5,7 @@ A criterion is a :class:`Criterion` row: its name, title and unit, its levels (f
 :class:`Variation` a run applies. A new criterion is one more row of :data:`CRITERIA`;
 the runner, the tables and the report take it from there.
 
-The criteria of the DESIGN's protocol that need the realistic digital loop (friction,
+The criteria of the protocol (issue 29) that need the realistic digital loop (friction,
 measurement noise, actuator lag, delay) are :data:`PENDING`: each becomes one row once
 the loop is in the engine (its Variation then carries the loop's settings), and until
 then the bench lists them as not run, never as passed.
@@ -88,8 +88,8 @@ CRITERIA: tuple[Criterion, ...] = (
 #: Names of :data:`CRITERIA`.
 CRITERION_NAMES: tuple[str, ...] = tuple(c.name for c in CRITERIA)
 
-#: The protocol's criteria that wait for the realistic digital loop (DESIGN.md, "A
-#: realistic digital loop"), by name: what each will vary.
+#: The protocol's criteria that wait for the realistic digital loop (issue 28: sensing,
+#: actuation and friction in the engine), by name: what each will vary.
 PENDING: dict[str, str] = {
     "friction": "plant friction ×0…2 of the realism preset's",
     "measurement_noise": "joint position and velocity measurement noise",

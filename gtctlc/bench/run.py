@@ -1,6 +1,6 @@
 """``run_bench``: every criterion × level × task × controller of a config, batched.
 
-The protocol (DESIGN.md, "`gtctlc bench`: a robustness score"): each criterion of
+The protocol (issue 29, after RealAIGym's robustness leaderboard): each criterion of
 :mod:`gtctlc.bench.criteria` is varied alone from the nominal plant, in ``[bench]
 levels`` levels; every controller of the config runs on every level of every task of
 the task set (:mod:`gtctlc.bench.tasks`), and each run is judged by the success spec
