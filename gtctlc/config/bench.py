@@ -103,11 +103,11 @@ def _positive(value: float, key: str, unit: str) -> None:
         raise ConfigError(f"bench.{key} = {value!r}: expected a number > 0 {unit}".rstrip())
 
 
-def check_bench(bench: BenchConfig, duration: float,
+def check_bench(bench: BenchConfig, duration: float | None = None,
                 criteria: tuple[str, ...] | None = None) -> BenchConfig:
-    """The values a type cannot check, against the config's own duration [s] and (when
-    given: the bench passes them, the reader cannot know them) the criteria the bench
-    knows.
+    """The values a type cannot check; when given (``gtctlc bench`` gives them, the
+    reader does not: a config run with ``--duration`` 0.05 s is still a valid config),
+    against the runs' duration [s] and the criteria the bench knows.
 
     Raises:
         ConfigError: one line naming the key, its value and what was expected.
@@ -135,16 +135,16 @@ def check_bench(bench: BenchConfig, duration: float,
         values = getattr(bench, key) or []
         if len(set(values)) < len(values):
             raise ConfigError(f"bench.{key} = {values!r}: a name is listed twice")
-    run = duration if bench.duration is None else bench.duration
     for key, unit in (("duration", "s"), ("transient", "s"), ("quintic_duration", "s"),
                       ("push_width", "s"), ("payload_max", "kg")):
         value = getattr(bench, key)
         if value is not None:
             _positive(value, key, unit)
-    if bench.transient is not None and bench.transient >= run:
+    run = duration if bench.duration is None else bench.duration
+    if run is not None and bench.transient is not None and bench.transient >= run:
         raise ConfigError(f"bench.transient = {bench.transient} s: expected less than the "
                           f"run's duration {run} s")
-    if bench.quintic_duration >= run:
+    if run is not None and bench.quintic_duration >= run:
         raise ConfigError(f"bench.quintic_duration = {bench.quintic_duration} s: expected "
                           f"less than the run's duration {run} s")
     if len(bench.sine_frequencies) != 2 or not all(

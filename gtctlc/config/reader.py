@@ -177,7 +177,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     _check_output(output)
-    bench = check_bench(_read(BenchConfig, data.get("bench", {}), "bench"), simulation.duration)
+    bench = check_bench(_read(BenchConfig, data.get("bench", {}), "bench"))
     cfg = Config(name=name, description=description, seed=seed, seeds=seeds,
                  paper_experiment=paper, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
