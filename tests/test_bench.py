@@ -224,3 +224,34 @@ def test_the_shipped_benches():
         assert [c.type for c in cfg.controllers] == list(TYPES)  # every registered family
         assert cfg.bench.levels == 11 and cfg.bench.payload_max == payload
         assert math.isclose(cfg.bench.rms_pct, 3.0)
+
+
+def test_sigterm_keeps_the_criteria_that_finished(tmp_path):
+    """SIGTERM once the first criterion's block is done: exit 143, a folder with that
+    criterion scored whole, the others named as not run; no staging folder left."""
+    import signal
+
+    from conftest import gtctlc_process
+
+    cfg = _config({"CTC": {}}, tasks=["step"], criteria=["payload", "noise", "pushes"],
+                  duration=6.0)
+    (tmp_path / "b.toml").write_text(cfg.to_toml(), encoding="utf-8")
+    proc = gtctlc_process(["bench", "b.toml", "--out", "out", "--workers", "1"], tmp_path)
+    assert proc.stderr is not None
+    lines = []
+    for line in proc.stderr:
+        lines.append(line)
+        if line.startswith("[1/3] payload/step: "):
+            proc.send_signal(signal.SIGTERM)
+            break
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, (lines, err)
+    assert "gtctlc: bench interrupted by SIGTERM; the criteria that finished (payload)" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.toml", "out"]
+    manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert manifest["interrupted"] is True
+    assert manifest["criteria_not_run"] == ["noise", "pushes"]
+    assert {r["criterion"] for r in _read(tmp_path / "out" / "score.csv")} == {"payload",
+                                                                               "overall"}
+    assert len(_read(tmp_path / "out" / "bench.csv")) == 3
+    assert "INTERRUPTED" in (tmp_path / "out" / "report.html").read_text(encoding="utf-8")
