@@ -58,17 +58,18 @@ def _figure(result: BenchResult, criterion: str, folder: Path) -> Path:
 def _protocol(result: BenchResult) -> list[str]:
     from gtctlc.bench.criteria import PENDING, criterion
     from gtctlc.bench.runs import post_transient_start
+    from gtctlc.bench.tasks import run_duration, task_amplitude
 
     b, esc = result.config.bench, html.escape
     t_tr = post_transient_start(result.config)
-    dur = result.config.simulation.duration
+    dur, travel = run_duration(result.config), task_amplitude(result.config)
     parts = ["<h2>Protocol</h2>",
-             f"<p>Tasks: {esc(', '.join(b.tasks))} (travel {esc(str(b.amplitude))} or the "
-             f"config's reference amplitude {esc(str(result.config.reference.amplitude))}; "
-             f"{dur:g} s per run). A run succeeds if it does not diverge and, on every "
+             f"<p>Tasks: {esc(', '.join(b.tasks))} (travel {esc(str(travel))} rad or m per "
+             f"joint; {dur:g} s per run). A run succeeds if it does not diverge and, on every "
              f"joint: post-transient RMS error (t ≥ {t_tr:g} s) ≤ {b.rms_pct:g} % of the "
              f"travel; |e_ss| ≤ {b.ess_pct:g} % and overshoot ≤ {b.overshoot_pct:g} % "
-             f"(step and quintic); saturation ≤ {b.saturation_pct:g} % of the samples. "
+             f"(step and quintic); saturation ≤ {b.saturation_pct:g} % of the samples; "
+             f"no health flag of {esc(', '.join(b.fail_flags) or 'none')}. "
              "Score = % of a criterion's runs (levels × tasks) that succeeded; overall = "
              "the mean over the criteria.</p>", "<ul>"]
     for name in result.criteria:

@@ -77,8 +77,10 @@ class BenchBlock:
 def post_transient_start(config: Config) -> float:
     """Where the spec's post-transient window starts [s]: ``[bench] transient``, or half
     the run."""
+    from gtctlc.bench.tasks import run_duration
+
     t = config.bench.transient
-    return config.simulation.duration / 2 if t is None else float(t)
+    return run_duration(config) / 2 if t is None else float(t)
 
 
 def travel(config: Config, n: int) -> np.ndarray:

@@ -42,7 +42,8 @@ class BenchConfig:
     """``[bench]``: what ``gtctlc bench`` varies, runs and calls a success.
 
     Attributes:
-        levels: Levels per criterion, ≥ 2 (default 11), from the nominal end to the far end.
+        levels: Levels per criterion, ≥ 2 (default 11), increasing (the nominal level is
+            the first, or for the link masses the middle one).
         criteria: The criteria to run, by name (None: every one available,
             :data:`gtctlc.bench.criteria.CRITERIA`).
         tasks: The task set, some of :data:`BENCH_TASKS`.
