@@ -19,7 +19,7 @@ def register(subparsers) -> None:
                     "from the nominal plant in N levels, run every controller of the config "
                     "on each level of each task (step, quintic, sum of sines), judge each run "
                     "by the config's [bench] spec, and write DIR/bench.csv (a row per run, "
-                    "with why it failed), DIR/score.csv (%% of runs passed per criterion, "
+                    "with why it failed), DIR/score.csv (% of runs passed per criterion, "
                     "and their mean), DIR/report.html and DIR/config.toml. The same config "
                     "gives the same tables on every backend. Ctrl-C keeps the criteria "
                     "that finished.")
