@@ -217,7 +217,7 @@ def test_q_is_quiet_on_every_command_that_has_quiet(capsys):
     subs = next(a for a in p._actions if a.dest == "command").choices
     with_quiet = [name for name, sub in subs.items()
                   if any("--quiet" in a.option_strings for a in sub._actions)]
-    assert with_quiet == ["run", "animate", "sweep", "tune"]
+    assert with_quiet == ["run", "animate", "sweep", "tune", "bench"]
     for name in with_quiet:
         extra = {"animate": ["runs/x"], "tune": ["--controller", "CTC"]}.get(name, [])
         assert p.parse_args([name, *extra, "-q"]).quiet is True
