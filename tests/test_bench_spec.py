@@ -117,3 +117,14 @@ def test_post_transient_rms_window():
     e = np.arange(11.0)[:, None] * np.array([[1.0, -2.0]])
     np.testing.assert_allclose(post_transient_rms(t, e, 0.5),
                                np.sqrt(np.mean(np.arange(5.0, 11) ** 2)) * np.array([1, 2]))
+
+
+def test_a_joint_that_never_moved_has_no_overshoot_and_fails(runs):
+    tr, _ = runs["step", "CTC"]
+    q = tr.q.copy()
+    q[:, 1] = q[0, 1]  # joint2 stays at home: y_f = y0, stepinfo's overshoot undefined
+    still = dataclasses.replace(tr, q=q)
+    loose = BenchConfig(rms_pct=1e9, ess_pct=1e9, fail_flags=[])
+    verdict = judge_run(still, None, "step", np.ones(3), T_TR, loose)
+    assert not verdict["success"] and math.isnan(verdict["overshoot_pct"])
+    assert verdict["reason"] == "overshoot undefined on joint 'joint2' (no net motion)"
