@@ -129,8 +129,13 @@ def _expected_flags(exp, record_rows, name: str, scenario: str) -> list[str]:
     return flags
 
 
+#: The suites judged here: a bench config (``*_bench``) is judged by its own protocol,
+#: run by run against its [bench] spec (tests/test_bench.py), not by the suite's designs.
+SUITES = sorted(n for n in SHIPPED if not n.endswith("_bench"))
+
+
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GtctlcWarning")
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", SUITES)
 def test_every_controller_is_healthy_or_flagged_for_its_design(name, processes):
     """Every run is ok, or flagged only for missing its design: the fuzzy laws softened at
     1 kHz on the whole arms (offsets beyond 2 %), and overshoot past the design."""

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Union
 
 from gtctlc.checks import MAX_SEED, integer, number
+from gtctlc.config.bench import BenchConfig, check_bench
 from gtctlc.config.gain_rules import GainRules
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.realism import realism_table, with_loop_rates
@@ -131,7 +132,7 @@ def _read(cls, table, where: str, **extra):
 
 _TOP_KEYS = ("name", "description", "seed", "seeds", "paper_experiment", "robot", "simulation",
              "reference", "controllers", "auto_gains", "fuzzy", "scenarios", "health", "output",
-             "realism")
+             "realism", "bench")
 #: The one value of ``gains`` (per controller, or for all in ``[controllers]``).
 AUTO = "auto"
 
@@ -182,11 +183,13 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     _check_output(output)
+    bench = check_bench(_read(BenchConfig, data.get("bench", {}), "bench"))
     cfg = Config(name=name, description=description, seed=seed, seeds=seeds,
                  paper_experiment=paper, robot=robot,
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
-                 output=output, source=str(source) if source else None, realism=realism)
+                 output=output, source=str(source) if source else None, realism=realism,
+                 bench=bench)
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg
