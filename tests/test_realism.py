@@ -157,14 +157,14 @@ def test_is_ideal_of_the_parts():
 
 
 def test_the_readmes_realism_table_is_a_valid_loop(paper_data):
-    """README's "A realistic digital loop": its TOML block reads on the paper's PUMA
+    """The guide's "A realistic digital loop" (docs/guide/realism.md): its TOML block reads on the paper's PUMA
     (at the RK4 step its 1 ms lag needs) and builds there."""
     import tomllib
     from pathlib import Path
 
     from gtctlc.study.experiment import build_experiment
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs/guide/realism.md").read_text()
     section = readme.split("## A realistic digital loop")[1].split("\n## ")[0]
     block = section.split("```toml\n")[1].split("```")[0]
     table = tomllib.loads(block)["realism"]

@@ -172,11 +172,11 @@ def test_a_tracking_suite_reports_tracking_metrics_and_no_step_metrics():
 
 
 def test_the_readmes_references_build_on_the_puma(puma):
-    """README's "References beyond a step": each TOML block is a [reference] the PUMA
+    """The guide's "References beyond a step" (docs/guide/references.md): each TOML block is a [reference] the PUMA
     follows from HOME, of the kind it says, at rest at home."""
     from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs/guide/references.md").read_text()
     section = readme.split("## References beyond a step")[1].split("\n## ")[0]
     blocks = [b.split("```")[0] for b in section.split("```toml\n")[1:]]
     assert [tomllib.loads(b)["reference"]["kind"] for b in blocks] == [

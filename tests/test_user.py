@@ -123,7 +123,7 @@ def test_import_gtctlc_loads_no_entry_point():
 
 
 def test_the_readme_s_example_runs(tmp_path, monkeypatch):
-    """README's "Your own controller": its class, as printed, runs from a config; at rest
+    """The guide's "Your own controller" (docs/guide/own-controller.md): its class, as printed, runs from a config; at rest
     on the goal its torque is gravity alone (g from Pinocchio's RNEA at v = a = 0)."""
     import pathlib
 
@@ -132,7 +132,7 @@ def test_the_readme_s_example_runs(tmp_path, monkeypatch):
     from gtctlc.sim.reference import RefSample
     from gtctlc.study.suite import run_suite
 
-    text = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    text = (pathlib.Path(__file__).parents[1] / "docs/guide/own-controller.md").read_text()
     code = text[text.index("import numpy as np\nfrom gtctlc import Controller"):]
     (tmp_path / "readme_law.py").write_text(code[:code.index("```")])
     monkeypatch.syspath_prepend(str(tmp_path))
