@@ -195,3 +195,23 @@ def test_design_md_is_the_short_map_with_both_recipes(site):
     # every docs page DESIGN.md points to exists
     for page in set(re.findall(r"`docs/([\w/-]+\.md)`", design)):
         assert (DOCS / page).is_file() or page.startswith("generated/"), page
+
+
+def test_every_scenario_preset_and_bench_criterion_has_its_generated_page(site):
+    """Issue 30: a page per scenario, the realism presets and the bench protocol, read
+    here from the registries and the preset files themselves."""
+    from gtctlc.bench.criteria import CRITERIA
+    from gtctlc.config.realism import realism_presets
+    from gtctlc.config.scenario_registry import registered_scenarios
+
+    scenarios = _text(site / "generated" / "scenarios.html")
+    for row in registered_scenarios():
+        assert f"\n{row.name}" in scenarios and row.heading in scenarios, row.name
+    presets = _text(site / "generated" / "presets.html")
+    for name, path in realism_presets().items():
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        assert f"\n{name}" in presets
+        assert presets.count("\n" + data["assumptions"][0][:30]) >= 1, name
+    bench = _text(site / "generated" / "bench.html")
+    for c in CRITERIA:
+        assert c.name in bench and c.title.split("'")[0] in bench, c.name  # smart quotes

@@ -7,7 +7,9 @@ each only when its text changed (so an unchanged page is not rebuilt):
   gain keys with their units, what ``gtctlc tune`` may change, the law's module docstring);
 * ``config.md`` from the schema's dataclasses (:mod:`gtctlc.config.schema`: every table,
   key, type and default, the description from the dataclass's ``Attributes:``);
-* ``cli.md`` from :func:`gtctlc.cli.parser` (every sub-command's ``--help``).
+* ``cli.md`` from :func:`gtctlc.cli.parser` (every sub-command's ``--help``);
+* ``scenarios.md``, ``presets.md``, ``bench.md`` from the scenario registry, the shipped
+  realism presets and the bench's criteria (:mod:`gtctlc_protocol_pages`).
 
 The registry is read through :func:`family_gains` alone: where the registry learns more
 per gain key (a default, a rule), that one function changes.
@@ -277,6 +279,11 @@ def generate(app=None) -> None:
     write_if_changed(GENERATED / "families.md", families_page())
     write_if_changed(GENERATED / "config.md", config_page())
     write_if_changed(GENERATED / "cli.md", cli_page())
+    from gtctlc_protocol_pages import bench_page, presets_page, scenarios_page
+
+    write_if_changed(GENERATED / "scenarios.md", scenarios_page())
+    write_if_changed(GENERATED / "presets.md", presets_page())
+    write_if_changed(GENERATED / "bench.md", bench_page())
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         write_if_changed(GENERATED / "notebooks" / nb.name, nb.read_text(encoding="utf-8"))
 
