@@ -15,6 +15,7 @@ from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
 from gtctlc.controllers.integral import band_vector
 from gtctlc.controllers.registry import FAMILIES as REGISTERED
+from gtctlc.controllers.run_state import first_sample_torque
 from gtctlc.errors import ArgumentError, GainError
 from gtctlc.gains.beyond import integral_gains
 from gtctlc.sim import SimulationSettings, simulate
@@ -169,7 +170,9 @@ def test_the_integral_restarts_with_every_run(paper):
     again = [law.torque(k * 1e-3, q, 0 * q, ref) for k in range(5)]
     assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
     assert not np.array_equal(first[0], first[4])  # z moved the torque
-    assert np.array_equal(law.torque(0.0, q, 0 * q, ref), first[0])  # t = 0: a new run
+    with pytest.raises(ArgumentError, match=r"not after its previous call .* without reset"):
+        law.torque(0.0, q, 0 * q, ref)  # t = 0 again without a reset: not a new run
+    assert np.array_equal(first_sample_torque(law, 0.0, q, 0 * q, ref), first[0])
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gtctlc.controllers.base import Controller
+from gtctlc.controllers.run_state import first_sample_torque
 from gtctlc.errors import ArgumentError
 from gtctlc.sim.reference import RefSample
 
@@ -51,12 +52,14 @@ _MAX_OFFSET = 100.0
 def rest_torque(ctrl: Controller, q_d: np.ndarray, e: np.ndarray,
                 e_dot: np.ndarray | None = None) -> np.ndarray:
     """The law's torque [N·m] at rest with error e [rad]: q = q_d − e, q̇ = 0 (or −ė for
-    an error rate ``e_dot`` [rad/s]), and the reference (q_d, 0, 0)."""
+    an error rate ``e_dot`` [rad/s]), and the reference (q_d, 0, 0); a stateful law's at
+    the first sample of a run (an integral at 0: its memoryless part), the law reset
+    before and after (:func:`~gtctlc.controllers.run_state.first_sample_torque`)."""
     q_d = np.asarray(q_d, dtype=float)[None, :]  # a batch of one
     zero = np.zeros_like(q_d)
     v = zero if e_dot is None else -np.asarray(e_dot, dtype=float)[None, :]
-    tau = ctrl.torque(0.0, q_d - np.asarray(e, dtype=float)[None, :], v,
-                      RefSample(q_d, zero, zero))
+    tau = first_sample_torque(ctrl, 0.0, q_d - np.asarray(e, dtype=float)[None, :], v,
+                              RefSample(q_d, zero, zero))
     return np.asarray(tau, dtype=float).reshape(-1)
 
 

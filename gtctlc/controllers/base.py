@@ -20,6 +20,28 @@ Errors are e = q_d − q [rad] and ė = q̇_d − q̇ [rad/s]; every gain is per
 holds (n,) gains; :meth:`Controller.stack` makes one controller of the same family out
 of B of them, holding (B, n) gains, one row per member: the same law on the whole
 batch.
+
+**Stateful laws** (an integral, an adaptive gain, parameter estimates: ISMC, STSMC,
+ASMC, APBC, the ``ki`` of FSMC and CTLC, or a user's) follow one contract with the
+engine:
+
+* their state is per member, arrays shaped (B, …) (row b is member b's), held by the
+  controller, and every operation on it is row-wise: a member's state never depends on
+  which other members share its batch (so a member equals its run alone, bit for bit);
+* the engine calls :meth:`Controller.reset` explicitly at the start of every run, on
+  each law of the batch once (:meth:`gtctlc.sim.batch_laws.BatchLaws.reset`); reset
+  forgets the state, and the first ``torque`` call after it starts the run (the state is
+  set from that sample, e.g. ISMC's z(0), APBC's θ̂(0) = θ of the model);
+* then ``torque`` is called exactly once per control period, t_k = t_0 + k·control_dt,
+  and the law updates its state once per call (explicit Euler at ``control_dt``).
+  A call not one period after the previous one, including a call at the same time
+  again without a reset, is an error (:class:`~gtctlc.controllers.run_state.RunClock`
+  is that bookkeeping);
+* a probe of a law outside a run (the static-offset solver, the torque-demand check)
+  is a stateless evaluation: :func:`~gtctlc.controllers.run_state.first_sample_torque`
+  resets the law, asks for the torque of a run's first sample, and resets it again.
+
+A stateless law needs none of it: the default :meth:`Controller.reset` does nothing.
 """
 
 from __future__ import annotations
@@ -115,7 +137,8 @@ class Controller(ABC):
                            allow_zero=allow_zero)
 
     def reset(self) -> None:  # noqa: B027 - optional hook; most laws are stateless
-        """Forget any internal state before a new run (the default has none)."""
+        """Forget any internal state: the next :meth:`torque` call starts a run. The engine
+        calls it at the start of every run (the default has no state)."""
 
     @abstractmethod
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:

@@ -1,17 +1,21 @@
-"""When a stateful law's run starts, and that it is stepped once per control period.
+"""The stateful-law contract: a run starts at ``reset()``, one call per control period.
 
 A law with memory (an integral, an adaptive gain, parameter estimates) keeps one row of
-state per member of the batch, (B, …) arrays inside the controller. The engine calls
-``reset()`` before every run and then ``torque`` once per control period, at
-t_k = k·control_dt; the law initialises its state at the first call of a run and
-updates it once per call by explicit Euler at ``control_dt``.
+state per member of the batch, (B, …) arrays inside the controller
+(:mod:`gtctlc.controllers.base` states the contract). The engine calls ``reset()``
+explicitly at the start of every run (:meth:`gtctlc.sim.batch_laws.BatchLaws.reset`),
+then ``torque`` once per control period, at t_k = t_0 + k·control_dt; the law
+initialises its state at the first call after the reset and updates it once per call by
+explicit Euler at ``control_dt``.
 
-:class:`RunClock` is that bookkeeping, shared by every stateful law: a call *starts a
-run* when it is the first after :meth:`RunClock.clear`, or when its time is not after
-the previous call's (a probe of the law at t = 0, as the static-offset solver and the
-torque-demand check make, is then always the first sample of a run). Any other call must
-come exactly one control period after the previous one: a law built for 1 ms that is
-called every 2 ms would integrate its state at the wrong rate, and says so.
+:class:`RunClock` is that bookkeeping, shared by every stateful law: the first call
+after :meth:`RunClock.clear` (what ``reset()`` calls) starts a run, and only it. Every
+other call must come exactly one control period after the previous one: a law built for
+1 ms that is called every 2 ms would integrate its state at the wrong rate, and a call
+at the same time again (or earlier) without a reset would carry one run's state into
+another; both say so. A probe of a law outside a run (the static-offset solver, the
+torque-demand check: the torque at a run's first sample in some state) goes through
+:func:`first_sample_torque`, which resets the law before and after.
 
 A Trace records what the plant saw, not the law's memory; :func:`replay` recovers it (an
 adaptive law's estimates over a run, to plot them) by calling a fresh copy of the law on
@@ -33,7 +37,7 @@ if TYPE_CHECKING:
     from gtctlc.sim.reference import Reference
     from gtctlc.sim.trace import Trace
 
-__all__ = ["RunClock", "control_period", "replay"]
+__all__ = ["RunClock", "control_period", "first_sample_torque", "replay"]
 
 #: Relative tolerance on the spacing of two calls, t − t_prev = control_dt.
 SPACING_TOLERANCE = 1e-6
@@ -65,18 +69,24 @@ class RunClock:
         self._shape = None
 
     def starts(self, t: float, shape: tuple[int, ...]) -> bool:
-        """Whether the call at time t [s] on a state of ``shape`` (B, n) starts a run.
+        """Whether the call at time t [s] on a state of ``shape`` (B, n) starts a run: the
+        first call after :meth:`clear`, and only it.
 
         Raises:
-            ArgumentError: t is later than the previous call, but not by control_dt.
+            ArgumentError: t is not after the previous call (a new run without a reset),
+                or later but not by control_dt.
             ShapeError: a call within a run with another number of members or joints.
         """
-        last, self._last = self._last, float(t)
-        if last is None or t <= last:
-            self._shape = shape
+        last = self._last
+        if last is None:
+            self._last, self._shape = float(t), shape
             return True
+        if t <= last:
+            raise ArgumentError(
+                f"{self.what} was called at t = {t:.9g} s, not after its previous call at "
+                f"{last:.9g} s, without reset(): a new run starts with reset() (the engine "
+                "calls it; a probe outside a run uses run_state.first_sample_torque)")
         if abs((t - last) - self.dt) > SPACING_TOLERANCE * self.dt:
-            self._last = last
             raise ArgumentError(
                 f"{self.what} was built for control_dt = {self.dt:g} s, but was called at "
                 f"t = {t:.9g} s, {t - last:.6g} s after its previous call at {last:.9g} s: "
@@ -87,7 +97,31 @@ class RunClock:
                 f"{self.what}: its state holds shape {self._shape} in this run, but it was "
                 f"called at t = {t:.9g} s on a state of shape {shape}; call reset() "
                 "before a run with another batch")
+        self._last = float(t)
         return False
+
+
+def first_sample_torque(controller: Controller, t: float, q: np.ndarray, v: np.ndarray,
+                        ref: RefSample) -> np.ndarray:
+    """The torque [N·m] a law commands at the first sample of a run in this state.
+
+    A stateless evaluation for probes outside a run (the static-offset solver, the
+    torque-demand check): the law is reset before the call, so it starts a run there
+    (an integral at 0, estimates at their nominal values), and reset after it, so that
+    neither the probe's state nor its clock reaches the next run. A stateless law is
+    simply called.
+
+    Args:
+        controller: Any controller.
+        t: The sample time [s].
+        q, v: The state (B, n) [rad, rad/s].
+        ref: The reference sample.
+    """
+    controller.reset()
+    try:
+        return controller.torque(t, q, v, ref)
+    finally:
+        controller.reset()
 
 
 def replay(controller: Controller, trace: Trace, reference: Reference,

@@ -10,7 +10,8 @@ here reaches), and raises when any joint's demand is not finite or exceeds
 :data:`SANE_DEMAND_FACTOR` times its effort limit. Sound gains ask for at most about the
 limit (paper.toml's peak at t = 0 is 95 % of it); the factor of 100 leaves room for any
 deliberately aggressive tuning and still catches gains that are wrong by orders of
-magnitude.
+magnitude. A stateful law is probed at the first sample of a run
+(:func:`~gtctlc.controllers.run_state.first_sample_torque`: reset before and after).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gtctlc.controllers.base import Controller
+from gtctlc.controllers.run_state import first_sample_torque
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
 
@@ -53,7 +55,7 @@ def check_torque_demand(ctrl: Controller, q0: np.ndarray, refs: Sequence[RefSamp
         ref = RefSample(*(np.asarray(x, dtype=float).reshape(1, -1) for x in sample))
         for dv in (0.0, PROBE_VELOCITY):
             v = ref.v - dv  # ė = dv on every joint
-            tau = np.asarray(ctrl.torque(0.0, q, v, ref), dtype=float).reshape(-1)
+            tau = np.asarray(first_sample_torque(ctrl, 0.0, q, v, ref), dtype=float).reshape(-1)
             ratio = np.where(bounded, np.abs(tau) / np.where(bounded, limits, 1.0), 0.0)
             bad = ~np.isfinite(tau) | (ratio > SANE_DEMAND_FACTOR)
             if np.any(bad):
