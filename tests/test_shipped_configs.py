@@ -52,7 +52,7 @@ FINITE = ("overshoot_pct", "steady_state_error_rad", "rms_error_rad", "iae", "it
 #: The sign-switching SMC of paper.toml: the chattering reference, outside the six, flagged
 #: chattering and saturated as it must be, and as its expected_flags say
 #: (tests/test_health.py checks it at 3 s).
-REFERENCES = {"paper": ["SMC-sgn"]}
+REFERENCES = {"paper": ["SMC-sgn"], "beyond": ["SMC-sgn"]}
 
 #: Flags a short run may raise: 0.3 s is too short for a step to settle; and the fuzzy
 #: laws' automatic gains are softened at a cost on these arms whatever the horizon.
@@ -88,12 +88,19 @@ def test_config_validates(name, capsys):
         assert f"{ARMS[name]} joints, {6 + len(REFERENCES.get(name, []))} controllers" in out
 
 
+#: Flags a shipped config's comments state, beyond the design rules above: beyond.toml's
+#: APBC under the model error (1.2 × the link masses and a 2 kg payload it does not know)
+#: drives joint 2 into its 186.4 N·m limit for 1.1 % of the 10 s run (over 5 % of the
+#: first 2 s window) while it adapts.
+KNOWN_FLAGS = {"beyond": {("model_error", "APBC"): ["saturated"]}}
+
 #: The fuzzy laws, whose automatic gains R9 may soften.
 FUZZY = ("FSMC", "CTLC", "GTFSMC", "GTCTLC")
 #: The overshoot a family is designed for, by hand [%] (R3's 6.44 % through K_v; SMC and
 #: R8's sliding laws critically damped), and the thresholds of [health] (defaults).
 DESIGN_OVERSHOOT = {"CTC": 6.44, "CTLC": 6.44, "GTCTLC": 6.44, "SMC": 0.0, "FSMC": 0.0,
-                    "GTFSMC": 0.0}
+                    "GTFSMC": 0.0, "ISMC": 0.0, "STSMC": 0.0, "ASMC": 0.0, "PBC": 0.0,
+                    "APBC": 0.0}
 
 
 def _softened_at_a_cost(exp, name: str) -> bool:
@@ -118,7 +125,8 @@ def _expected_flags(exp, record_rows, name: str, scenario: str) -> list[str]:
     softened at a cost; nothing else (no saturation, chattering, over-speed, offset)."""
     flags = []
     family = exp.config.controller(name).type
-    automatic = name in exp.auto_gains
+    derived = set(exp.auto_gains[name].gains) if name in exp.auto_gains else set()
+    automatic = bool(derived - {"ki", "ki_band"})  # the rules chose its gains, not only ki
     if scenario == "step":
         limit = (10.0 if family in ("FSMC", "GTFSMC") and not automatic
                  else max(1.5 * DESIGN_OVERSHOOT[family], 5.0))
@@ -159,7 +167,7 @@ def test_every_controller_is_healthy_or_flagged_for_its_design(name, processes):
                 if flags:
                     expected[(s, c.name)] = flags
         traces += result.traces
-    assert flagged == expected
+    assert flagged == {**expected, **KNOWN_FLAGS.get(name, {})}
     if name == "paper":
         assert flagged == {}  # the paper's runs are at their design
     for tr in traces:  # on the nominal step every joint ends near its target

@@ -4,8 +4,8 @@
   :mod:`~gtctlc.config.scenarios`, ``[health]`` in :mod:`~gtctlc.config.health`).
 * :mod:`~gtctlc.config.reader`: :func:`load_config` (a file or a shipped name) and
   :func:`parse_config` (a dict), with did-you-mean errors.
-* :mod:`~gtctlc.config.shipped`: ``paper``, ``ur10``, ``panda7``, ``ur5``, ``panda``,
-  ``double_pendulum``.
+* :mod:`~gtctlc.config.shipped`: ``paper``, ``beyond``, ``ur10``, ``panda7``, ``ur5``,
+  ``panda``, ``double_pendulum``.
 
 Nothing here imports the simulator's engine (Pinocchio).
 """

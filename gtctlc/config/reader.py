@@ -397,5 +397,3 @@ def read_toml(path: Path, what: str) -> dict:
     except RecursionError:
         raise ConfigError(f"{path.name}: its arrays or tables are nested too deeply for a "
                           "config") from None
-
-

@@ -143,19 +143,22 @@ class SuiteResult:
     def comparison(self) -> list[dict]:
         """The paper's claims beside this suite's runs, each judged with a ``why``
         computed from them (:func:`gtctlc.analysis.comparison.compare_with_paper`,
-        controllers taken by family); [] unless the config declares itself the paper's
-        experiment (``paper_experiment = true``). The evidence the whys cite is
-        :meth:`evidence`'s. With ``seeds = N`` > 1 the claims are judged on seed 0, the
+        controllers taken by family, the paper's six laws only:
+        :func:`~gtctlc.study.paper_laws.paper_families`); [] unless the config declares
+        itself the paper's experiment (``paper_experiment = true``). The evidence the
+        whys cite is :meth:`evidence`'s. With ``seeds = N`` > 1 the claims are judged on seed 0, the
         configured noise and plant (the paper's experiment)."""
         from gtctlc.analysis.comparison import compare_with_paper
         from gtctlc.analysis.seed_stats import configured_records
         from gtctlc.sim.reference import Step
+        from gtctlc.study.paper_laws import paper_families
 
         cfg = self.experiment.config
         if not cfg.paper_experiment:
             return []
         ref = self.experiment.reference
-        return compare_with_paper(configured_records(self.records), families=self.families,
+        return compare_with_paper(configured_records(self.records),
+                                  families=paper_families(self.experiment),
                                   reference_kind=cfg.reference.kind,
                                   evidence=self.evidence(), references=self.sign_switching,
                                   step_size=ref.amplitude if isinstance(ref, Step) else 1.0)

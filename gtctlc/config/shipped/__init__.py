@@ -1,6 +1,7 @@
 """The configs shipped with gtctlc (``paper`` is the default experiment).
 
-``paper.toml`` (PUMA 560, 3 DOF), the whole arms ``ur10.toml`` (6 joints) and
+``paper.toml`` (PUMA 560, 3 DOF), ``beyond.toml`` (paper.toml with the laws beyond the
+paper beside its six), the whole arms ``ur10.toml`` (6 joints) and
 ``panda7.toml`` (7 joints), the reduced ``ur5.toml`` and ``panda.toml`` (3 joints) and
 ``double_pendulum.toml`` live in this folder and travel in the wheel as package data.
 """
