@@ -150,7 +150,7 @@ def replay(controller: Controller, trace: Trace, reference: Reference,
     states = []
     for k, t in enumerate(trace.t.tolist()):
         row = slice(k, k + 1)
-        tau = law.torque(t, trace.q[row], trace.v[row],
+        tau = law.torque(t, trace.q_meas[row], trace.v_meas[row],  # what the law saw
                          RefSample(ref.q[row], ref.v[row], ref.a[row]))
         if not np.array_equal(np.asarray(tau).reshape(-1), trace.tau_cmd[k]):
             raise ArgumentError(

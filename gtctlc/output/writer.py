@@ -10,6 +10,7 @@
     warnings.txt         every warning of the run, in full, one per line (the console
                          shows each as one short line pointing here)
     figures/<scenario>.png  one figure per scenario: position, error, torque per joint
+    figures/estimates-<scenario>-<controller>.png  an adaptive law's θ̂(t) (APBC's runs)
     animations/*.html    one page per scenario comparing the controllers (Meshcat's
                          viewer, offline), and assets/ (viewer, player, meshes, once)
     videos/*.mp4, .gif   with output.video: the same comparisons as video, rendered
@@ -40,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from gtctlc.output.animations import animatable, write_animations
+from gtctlc.output.estimates import write_estimates
 from gtctlc.output.figures import write_figures
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
@@ -247,6 +249,7 @@ def _figures(result: SuiteResult, folder: Path, progress, pool=None) -> float:
     t0 = time.perf_counter()
     write_figures(result, folder / "figures", executor=pool,
                   on_figure=lambda p: progress.step(label=f"figures/{p.name}"))
+    write_estimates(result, folder / "figures", result.experiment.config.output.figure_formats)
     return time.perf_counter() - t0
 
 
