@@ -22,7 +22,8 @@ from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-EXPECTED = ("01_quick_start", "02_paper_reproduction", "03_your_own_arm", "04_fuzzy_layer")
+EXPECTED = ("01_quick_start", "02_paper_reproduction", "03_your_own_arm", "04_fuzzy_layer",
+            "05_your_own_controller")
 PROBE = "import sys; print('KERNEL-PYTHON=' + sys.executable)"
 
 
