@@ -18,8 +18,9 @@ compiled loop's 3.4 µs on the machine that target was set on; this one is slowe
 ratio is the measure); on plants of their own ≤ 1.5 × the floor; at B = 1 no slower than
 today (ratio ≤ 1.0, ±5 % is this machine's noise).
 
-The laws beyond the paper (issue 27: ISMC, STSMC, ASMC, PBC, APBC with their automatic
-gains, and FSMC, CTLC with ``ki``) are timed the same way at B = 1 and B = 64 on the
+The laws beyond the paper (issue 27: beyond.toml's ISMC, STSMC, ASMC, PBC, APBC with their
+automatic gains, and FSMC-I, CTLC-I, the paper's FSMC and CTLC with ``ki = "auto"``, built
+as a run builds them) are timed the same way at B = 1 and B = 64 on the
 shared plant, interleaved with SMC's and their own floor; target: every stateful law
 ≤ 1.3 × SMC's cost at the same B (and FSMC, CTLC with ki ≤ 1.3 × the same law without).
 """
@@ -128,52 +129,34 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
                      "B1_today": us["B1"] / us["today"]})
     return {"name": "control_step", "rows": rows, "load_before": load,
             "load_after": os.getloadavg()[0], "target_shared": TARGET_SHARED,
-            "target_own": TARGET_OWN, "beyond": beyond(exp, quick, repeats)}
+            "target_own": TARGET_OWN, "beyond": beyond(quick, repeats)}
 
 
-def beyond_laws(exp) -> dict:
-    """The laws beyond the paper with their automatic gains, SMC, and FSMC, CTLC with ki
-    (B6) beside themselves without, on the experiment's arm and step."""
-    from gtctlc.controllers.apbc import APBC
-    from gtctlc.controllers.asmc import ASMC
-    from gtctlc.controllers.ismc import ISMC
-    from gtctlc.controllers.pbc import PBC
-    from gtctlc.controllers.stsmc import STSMC
-    from gtctlc.gains.adaptation import apbc_gains
-    from gtctlc.gains.beyond import asmc_gains, integral_gains, ismc_gains, pbc_gains, stsmc_gains
-    from gtctlc.gains.derive import Context
-    from gtctlc.gains.facts import arm_facts
-
-    robot, dt = exp.robot, exp.config.simulation.control_dt
-    facts = arm_facts(robot, exp.home, exp.reference.final, dt)
-    ctx = Context(facts, exp.config.auto_gains, exp.tau_fuzzy, exp.alpha, exp.m_hat)
-
-    def auto(rule, *extra) -> dict:
-        return {k: v.tolist() for k, v in rule({}, ctx, *extra).gains.items()}
-
-    laws = {"SMC": exp.controller("SMC"),
-            "ISMC": ISMC(robot, **auto(ismc_gains), control_dt=dt),
-            "STSMC": STSMC(robot, **auto(stsmc_gains), control_dt=dt),
-            "ASMC": ASMC(robot, **auto(asmc_gains), control_dt=dt),
-            "PBC": PBC(robot, **auto(pbc_gains)),
-            "APBC": APBC(robot, **auto(apbc_gains, robot), control_dt=dt)}
-    for name in ("FSMC", "CTLC"):
-        plain = exp.controller(name)
-        ki = integral_gains(name, plain.gains(), ctx).gains
-        laws[name] = plain
-        laws[f"{name}+ki"] = plain.rebuild({**plain.gains(),
-                                            **{k: v.tolist() for k, v in ki.items()},
-                                            "effort_limits": robot.effort_limits.tolist(),
-                                            "control_dt": dt})
-    return laws
+#: beyond.toml's laws beyond the paper, each beside the law whose cost it is held to.
+BESIDE = {"ISMC": "SMC", "STSMC": "SMC", "ASMC": "SMC", "PBC": "SMC", "APBC": "SMC",
+          "FSMC-I": "FSMC", "CTLC-I": "CTLC"}
 
 
-def beyond(exp, quick: bool, repeats: int) -> list[dict]:
+def beyond_laws() -> tuple[dict, object]:
+    """beyond.toml's controllers as a run builds them (the family registry, their rules
+    B1-B6: FSMC-I and CTLC-I are the paper's FSMC and CTLC with ki = "auto"), SMC, FSMC
+    and CTLC among them; and the experiment."""
+    from gtctlc import build_experiment
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        exp = build_experiment("beyond")
+    names = [*BESIDE, *dict.fromkeys(BESIDE.values())]
+    return {name: exp.controller(name) for name in names}, exp
+
+
+def beyond(quick: bool, repeats: int) -> list[dict]:
     """µs per run-step of each law beyond the paper at B = 1 and 64 (shared plant), beside
     SMC's (or the same law's without ki) and the model-based floor, timed interleaved."""
     from gtctlc.sim import SimulationSettings, simulate_batch
 
-    laws, robot = beyond_laws(exp), exp.robot
+    laws, exp = beyond_laws()
+    robot = exp.robot
     fns, steps = {}, {}
     for B in (1, 64):
         s = SimulationSettings(duration=max(100 if quick else 1000, 2000 // B) * 1e-3)
@@ -187,10 +170,7 @@ def beyond(exp, quick: bool, repeats: int) -> list[dict]:
     us = {k: best[k] / steps[k] * 1e6 for k in fns}
     floor = us[("floor", 1)]
     rows = []
-    for name in laws:
-        if name in ("SMC", "FSMC", "CTLC"):
-            continue
-        beside = name.removesuffix("+ki") if name.endswith("+ki") else "SMC"
+    for name, beside in BESIDE.items():
         rows.append({"law": name, "beside": beside, "floor_us": floor,
                      **{f"B{B}_us": us[(name, B)] for B in (1, 64)},
                      **{f"B{B}_beside_us": us[(beside, B)] for B in (1, 64)},
