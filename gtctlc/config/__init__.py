@@ -5,8 +5,8 @@
   ``[bench]`` in :mod:`~gtctlc.config.bench`).
 * :mod:`~gtctlc.config.reader`: :func:`load_config` (a file or a shipped name) and
   :func:`parse_config` (a dict), with did-you-mean errors.
-* :mod:`~gtctlc.config.shipped`: ``paper``, ``ur10``, ``panda7``, ``ur5``, ``panda``,
-  ``double_pendulum``, and the benches ``puma_bench``, ``ur5_bench``.
+* :mod:`~gtctlc.config.shipped`: ``paper``, ``beyond``, ``ur10``, ``panda7``, ``ur5``,
+  ``panda``, ``double_pendulum``, and the benches ``puma_bench``, ``ur5_bench``.
 
 Nothing here imports the simulator's engine (Pinocchio).
 """

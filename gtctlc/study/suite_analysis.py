@@ -20,6 +20,7 @@ from gtctlc.analysis.seed_stats import configured_records
 from gtctlc.study.designs import controller_designs
 from gtctlc.study.evidence import suite_evidence
 from gtctlc.study.experiment import resolved_config
+from gtctlc.study.paper_laws import paper_families
 from gtctlc.study.records import suite_records
 
 if TYPE_CHECKING:
@@ -59,7 +60,7 @@ def analyse(result: SuiteResult) -> None:
                                                result.plants)
         ref = exp.reference
         result.comparison_rows = compare_with_paper(
-            configured_records(result.records), families=result.families,
+            configured_records(result.records), families=paper_families(exp),
             reference_kind=cfg.reference.kind, evidence=result.paper_evidence,
             references=result.sign_switching,
             step_size=ref.amplitude if isinstance(ref, Step) else 1.0)
