@@ -10,6 +10,7 @@ built by hand.
 from __future__ import annotations
 
 import importlib
+import re
 import sys
 import textwrap
 import warnings
@@ -76,7 +77,7 @@ def test_the_papers_three_are_the_first_rows_and_name_their_kinds():
     assert (dist.plant, dist.disturbance, dist.twin) == ("nominal", "noise", "step")
     assert (err.plant, err.disturbance, err.twin) == ("perturbed", "none", "step")
     assert [r.random for r in (step, dist, err)] == [False, True, True]
-    assert all(r.realism == "ideal" for r in registered_scenarios())
+    assert all(r.realism is None for r in registered_scenarios())  # the config's loop
 
 
 def test_a_registered_scenario_runs_through_to_the_report(toys, tmp_path):
@@ -175,3 +176,80 @@ def test_worker_processes_run_a_scenario_only_their_parent_registered(toys, proc
         parallel = run_suite(cfg, scenarios=["toy_error", "toy_ref"], executor=processes)
     for toy in ("toy_error", "toy_ref"):
         np.testing.assert_array_equal(parallel.trace(toy, "CTC").q, serial.trace(toy, "CTC").q)
+
+
+def _short_paper_data() -> dict:
+    data = load_config("paper").to_dict()
+    data["simulation"]["duration"] = 0.3
+    data["controllers"] = {"order": ["CTC"], "CTC": data["controllers"]["CTC"]}
+    data["scenarios"]["disturbance"]["enabled"] = False
+    return data
+
+
+def _alone(exp, scenario: str, realism):
+    """A scenario's CTC run simulated alone, with one loop, outside the suite."""
+    from gtctlc.sim.engine import simulate
+
+    return simulate(exp.plant(scenario), exp.controller("CTC"), exp.reference_for(scenario),
+                    exp.settings, q0=exp.home, scenario=scenario, realism=realism)
+
+
+def test_a_scenario_with_its_own_realism_runs_its_members_with_it():
+    """model_error names puma-1khz in its table: its run equals simulate with that loop
+    alone, bit for bit; the step keeps the config's ideal loop, equal to the run of the
+    config without the scenario's loop (today's bits); the config reads back with it."""
+    from gtctlc.study.suite import run_suite
+
+    data = _short_paper_data()
+    plain = parse_config(data, source=load_config("paper").source)
+    data["scenarios"]["model_error"]["realism"] = "puma-1khz"
+    cfg = parse_config(data, source=load_config("paper").source)
+    assert cfg.realism.is_ideal and cfg.realism_for("model_error").name == "puma-1khz"
+    assert cfg.realism_for("step") is cfg.realism
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = run_suite(cfg, workers=1)
+        today = run_suite(plain, workers=1)
+    own = cfg.realism_for("model_error")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        alone = _alone(result.experiment, "model_error", own)
+    run = result.trace("model_error", "CTC")
+    assert run.measured and run.settings["realism"]["name"] == "puma-1khz"
+    for key in ("q", "v", "tau"):
+        np.testing.assert_array_equal(getattr(run, key), getattr(alone, key))
+    assert not np.array_equal(run.q, today.trace("model_error", "CTC").q)  # the loop acts
+    for key in ("q", "v", "tau"):
+        np.testing.assert_array_equal(getattr(result.trace("step", "CTC"), key),
+                                      getattr(today.trace("step", "CTC"), key))
+    assert parse_config(cfg.to_dict()).realism_for("model_error") == own
+
+
+def test_a_rows_realism_is_its_scenarios_and_a_table_overrides_it():
+    """A row naming a preset runs with it unless its config table names another."""
+    register_scenario(Scenario(name="toy_real", heading="Toy: a real loop", title="real",
+                               realism="puma-1khz", metrics=("effort",)))
+    try:
+        data = _short_paper_data()
+        data["scenarios"]["toy_real"] = {}
+        assert parse_config(data).realism_for("toy_real").name == "puma-1khz"
+        data["scenarios"]["toy_real"] = {"realism": "ideal"}
+        assert parse_config(data).realism_for("toy_real").is_ideal
+        data["scenarios"]["toy_real"] = {"realism": {"preset": "puma-1khz",
+                                                     "actuation": {"delay_samples": 2}}}
+        assert parse_config(data).realism_for("toy_real").actuation.delay_samples == 2
+    finally:
+        unregister_scenario("toy_real")
+
+
+@pytest.mark.parametrize("value, message", [
+    ("puma-1kz", "scenarios.model_error.realism: realism preset 'puma-1kz'"),
+    ({"preset": "cobot-500hz"}, "scenarios.model_error.realism: realism 'cobot-500hz' runs "
+                                "at control_dt = 0.002 s"),
+    (3, "scenarios.model_error.realism: realism = 3"),
+])
+def test_a_bad_scenario_realism_names_its_table(value, message):
+    data = _short_paper_data()
+    data["scenarios"]["model_error"]["realism"] = value
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        parse_config(data)

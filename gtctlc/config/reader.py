@@ -23,7 +23,7 @@ from gtctlc.config.gain_rules import GainRules
 from gtctlc.config.health import HEALTH_FLAGS
 from gtctlc.config.realism import realism_table, with_loop_rates
 from gtctlc.config.references import REFERENCE_KINDS
-from gtctlc.config.scenario_registry import read_scenario_tables
+from gtctlc.config.scenario_registry import read_scenario_realisms, read_scenario_tables
 from gtctlc.config.schema import (
     Config,
     ControllerConfig,
@@ -180,6 +180,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
             raise ConfigError(f"unknown key fuzzy.{key}{did_you_mean(key, ['tau', 'alpha'])}")
     scenarios = read_scenario_tables(data.get("scenarios", {}), _read)
     scenarios = _check_scenarios(scenarios, simulation, controllers)
+    scenario_realisms = read_scenario_realisms(scenarios, simulation, seed, _read)
     health = _read(HealthConfig, data.get("health", {}), "health")
     output = _read(OutputConfig, data.get("output", {}), "output")
     _check_output(output)
@@ -189,7 +190,7 @@ def parse_config(data: dict, *, source: str | Path | None = None) -> Config:
                  simulation=simulation, reference=reference, controllers=controllers,
                  auto_gains=auto_gains, fuzzy=fuzzy, scenarios=scenarios, health=health,
                  output=output, source=str(source) if source else None, realism=realism,
-                 bench=bench)
+                 bench=bench, scenario_realisms=scenario_realisms)
     if fuzzy:
         _check_fuzzy(cfg)
     return cfg

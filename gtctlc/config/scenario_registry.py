@@ -14,7 +14,9 @@ Each row says everything the suite, the analysis and the output need of a scenar
 * the reference: the config's ``[reference]``, unless the scenario's table carries its
   own ``[scenarios.<name>.reference]`` (the same keys; built by
   :func:`gtctlc.study.references.reference_from_config`);
-* ``realism``: how the loop is closed, ``"ideal"`` (the only one yet);
+* ``realism``: how its loop is closed: None (the config's ``[realism]``, the default),
+  ``"ideal"`` or a shipped preset's name (:data:`REALISMS`); a config's
+  ``[scenarios.<name>] realism = …`` (a name or a table) overrides it;
 * ``metrics`` (its summary's columns; ``tracking_metrics`` for a reference that is not a
   step) and ``twin``: the run of the same controller it is compared against,
   ``"step"`` (its undisturbed run on the nominal plant: the disturbance's effect for a
@@ -58,6 +60,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from gtctlc.config.realism import IDEAL_NAME, PRESETS
 from gtctlc.config.references import REFERENCE_KINDS
 from gtctlc.config.scenarios import (
     SCENARIOS,
@@ -74,15 +77,15 @@ if TYPE_CHECKING:
 
 __all__ = ["BUILTIN", "DISTURBANCES", "PLANTS", "REALISMS", "Scenario", "ScenarioTable",
            "enabled_scenarios", "ensure_registered", "in_run_order", "known",
-           "read_scenario_tables", "register_scenario", "registered_scenarios",
-           "scenario_names", "scenario_row", "scenario_table", "unregister_scenario"]
+           "read_scenario_realisms", "read_scenario_tables", "register_scenario",
+           "registered_scenarios", "scenario_names", "scenario_row", "scenario_table", "unregister_scenario"]
 
 #: The plants a scenario may run on.
 PLANTS = ("nominal", "perturbed")
 #: The disturbances a scenario may apply.
 DISTURBANCES = ("none", "noise")
-#: How a scenario's loop is closed.
-REALISMS = ("ideal",)
+#: How a scenario's loop may be closed (None: the config's ``[realism]``).
+REALISMS = (IDEAL_NAME, *PRESETS)
 
 
 @dataclass(frozen=True)
@@ -98,7 +101,7 @@ class Scenario:
     tracking_metrics: tuple[str, ...] | None = None
     twin: str | None = "step"
     note: str = ""
-    realism: str = "ideal"
+    realism: str | None = None
     table: type = ScenarioTable
 
     def __post_init__(self) -> None:
@@ -107,10 +110,10 @@ class Scenario:
                               "(letters, digits, underscores)")
         for key, value, allowed in (("plant", self.plant, PLANTS),
                                     ("disturbance", self.disturbance, DISTURBANCES),
-                                    ("realism", self.realism, REALISMS)):
+                                    ("realism", self.realism, (None, *REALISMS))):
             if value not in allowed:
                 raise ConfigError(f"scenario {self.name!r}: {key} = {value!r}"
-                                  f"{did_you_mean(value, allowed)}")
+                                  f"{did_you_mean(str(value), [a for a in allowed if a])}")
         if not self.metrics:
             raise ConfigError(f"scenario {self.name!r}: expected the metrics that summarise it")
         if self.twin not in (None, "step") or self.twin == self.name:
@@ -209,6 +212,35 @@ def scenario_table(scenarios: ScenariosConfig, name: str) -> Any:
 def enabled_scenarios(cfg: Config) -> list[str]:
     """The registered scenarios a config enables, in run order."""
     return [s for s in scenario_names() if scenario_table(cfg.scenarios, s).enabled]
+
+
+def read_scenario_realisms(scenarios: ScenariosConfig, simulation: Any, seed: int,
+                           read: Callable[..., Any]) -> dict[str, Any]:
+    """Each registered scenario's own loop (a :class:`~gtctlc.sim.realism.Realism`), as
+    its config table or else its row names it, for those that have one (the others run
+    the config's ``[realism]``); each read with ``read`` as ``[realism]`` is and checked
+    against the run's rates (``simulation``)."""
+    from gtctlc.config.realism import realism_table
+    from gtctlc.sim.realism import Realism
+
+    out = {}
+    for name in scenario_names():
+        own = getattr(scenario_table(scenarios, name), "realism", None)
+        value = own if own is not None else scenario_row(name).realism
+        if value is None:
+            continue
+        where = f"scenarios.{name}.realism"
+        try:
+            table = realism_table(value, seed)
+        except ConfigError as exc:
+            raise type(exc)(f"{where}: {exc}") from None
+        loop = read(Realism, table, where)
+        try:
+            loop.check(simulation)
+        except ConfigError as exc:
+            raise type(exc)(f"{where}: {exc}") from None
+        out[name] = loop
+    return out
 
 
 def read_scenario_tables(table: Any, read: Callable[..., Any]) -> ScenariosConfig:

@@ -5,7 +5,8 @@
 the torque input) and the model error (a plant that differs from the nominal model),
 and the tables of the other registered scenarios the config writes
 (:mod:`gtctlc.config.scenario_registry`, whose rows say what each scenario is). Every
-table may carry the scenario's own ``reference`` (default: the config's). The reader
+table may carry the scenario's own ``reference`` and ``realism`` (default: the config's).
+The reader
 (:mod:`gtctlc.config.reader`) checks what the types cannot. Like the other tables it
 imports nothing heavy.
 """
@@ -36,10 +37,13 @@ class ScenarioTable:
     Attributes:
         enabled: Run it.
         reference: Its own ``[scenarios.<name>.reference]`` (None: the config's).
+        realism: Its own digital loop, a preset's name or a table as ``[realism]`` takes
+            (None: its registry row's, else the config's ``[realism]``).
     """
 
     enabled: bool = True
     reference: ReferenceConfig | None = None
+    realism: str | dict | None = None
 
 
 @dataclass(frozen=True)
@@ -49,10 +53,13 @@ class StepScenario:
     Attributes:
         enabled: Run it.
         reference: Its own reference (None: the config's ``[reference]``).
+        realism: Its own digital loop, a preset's name or a table as ``[realism]`` takes
+            (None: its registry row's, else the config's ``[realism]``).
     """
 
     enabled: bool = True
     reference: ReferenceConfig | None = None
+    realism: str | dict | None = None
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,8 @@ class DisturbanceScenario:
             the constant torque of the goal pose (gravity), so that the same step would
             get a larger noise on a more heavily loaded pose.
         reference: Its own reference (None: the config's ``[reference]``).
+        realism: Its own digital loop, a preset's name or a table as ``[realism]`` takes
+            (None: its registry row's, else the config's ``[realism]``).
     """
 
     enabled: bool = True
@@ -94,6 +103,7 @@ class DisturbanceScenario:
     signal_power: PerJoint | None = None
     power_of: str = "variance"
     reference: ReferenceConfig | None = None
+    realism: str | dict | None = None
 
 
 @dataclass(frozen=True)
@@ -112,6 +122,8 @@ class ModelErrorScenario:
             its own factor drawn uniformly in [1 − seed_spread, 1 + seed_spread]: the
             same kind of error, of another size (:mod:`gtctlc.study.seeds`).
         reference: Its own reference (None: the config's ``[reference]``).
+        realism: Its own digital loop, a preset's name or a table as ``[realism]`` takes
+            (None: its registry row's, else the config's ``[realism]``).
     """
 
     enabled: bool = True
@@ -122,6 +134,7 @@ class ModelErrorScenario:
     payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     seed_spread: float = 0.5
     reference: ReferenceConfig | None = None
+    realism: str | dict | None = None
 
 
 @dataclass(frozen=True)

@@ -199,6 +199,9 @@ class Config:
             :meth:`with_duration` overrode it (not a config key), else None.
         realism: The digital loop every run sees (``[realism]``,
             :mod:`gtctlc.config.realism`); the ideal one by default.
+        scenario_realisms: The loops of the scenarios that have their own (their
+            ``[scenarios.<name>] realism`` or their registry row's), by scenario; read
+            from those, not a config key (:meth:`realism_for`).
     """
 
     name: str = "unnamed"
@@ -219,6 +222,20 @@ class Config:
     source: str | None = None
     own_duration: float | None = None
     realism: Realism = field(default_factory=Realism)
+    scenario_realisms: dict[str, Realism] = field(default_factory=dict,
+                                                  metadata={"config": False})
+
+    def realism_for(self, scenario: str) -> Realism:
+        """The digital loop a scenario's runs see: its own, else the config's."""
+        return self.scenario_realisms.get(scenario, self.realism)
+
+    def members_realism(self, scenarios) -> Realism | list[Realism]:
+        """The loops of a batch's members of these scenarios, as
+        :func:`~gtctlc.sim.engine.simulate_batch` takes them: the config's for all, or
+        one per member where a scenario has its own."""
+        if not any(s in self.scenario_realisms for s in scenarios):
+            return self.realism
+        return [self.realism_for(s) for s in scenarios]
 
     def __post_init__(self) -> None:
         integer(self.seeds, "seeds", error=ConfigError, minimum=1)

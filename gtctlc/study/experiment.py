@@ -171,10 +171,11 @@ def _build(cfg: Config) -> Experiment:
     M_home = robot.mass_matrix(home)
     m_hat = np.diag(M_home).copy()
     tau, alpha = _fuzzy_systems(cfg)
-    if not cfg.realism.is_ideal:  # its per-joint values on this arm, before any run
-        from gtctlc.sim.digital_loop import check_on_arm
+    for realism in (cfg.realism, *cfg.scenario_realisms.values()):
+        if not realism.is_ideal:  # its per-joint values on this arm, before any run
+            from gtctlc.sim.digital_loop import check_on_arm
 
-        check_on_arm(cfg.realism, robot, cfg.simulation)
+            check_on_arm(realism, robot, cfg.simulation)
     exp = Experiment(cfg, robot, home, reference, cfg.simulation, m_hat, tau, alpha)
     exp.auto_gains = auto_gains(cfg, robot, home, reference, m_hat, tau, alpha)
     exp.references = _own_references(cfg, robot, home)
@@ -373,6 +374,9 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
             :class:`~gtctlc.sim.plant.BatchPlant` built once for several batches.
         disturbances: Each member's torque noise (N+1, n) [N·m], or None.
 
+    Each member sees its scenario's digital loop (:meth:`Config.realism_for
+    <gtctlc.config.schema.Config.realism_for>`: the scenario's own, else the config's).
+
     Yields:
         Each member's (trace, failure or None), in order; a divergence is data.
     """
@@ -385,7 +389,8 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     with guarded("", users) if users else contextlib.nullcontext():  # the user's raise
         result = simulate_batch(plants, list(controllers), reference, exp.settings,
                                 q0=exp.home, disturbance=list(disturbances),
-                                scenario=list(scenarios), realism=exp.config.realism)
+                                scenario=list(scenarios),
+                                realism=exp.config.members_realism(scenarios))
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
