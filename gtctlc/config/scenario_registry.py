@@ -78,7 +78,8 @@ if TYPE_CHECKING:
 __all__ = ["BUILTIN", "DISTURBANCES", "PLANTS", "REALISMS", "Scenario", "ScenarioTable",
            "enabled_scenarios", "ensure_registered", "in_run_order", "known",
            "read_scenario_realisms", "read_scenario_tables", "register_scenario",
-           "registered_scenarios", "scenario_names", "scenario_row", "scenario_table", "unregister_scenario"]
+           "registered_scenarios", "scenario_names", "scenario_row", "scenario_table",
+           "unregister_scenario"]
 
 #: The plants a scenario may run on.
 PLANTS = ("nominal", "perturbed")
