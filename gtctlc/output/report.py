@@ -57,11 +57,14 @@ def report_html(result: SuiteResult, folder: Path, comparison: list[dict]) -> st
     order = scenario_order(result.scenarios())
     if not is_paper_config(result.experiment.config):
         comparison = []
-    parts = [_intro(result, records), _contents(order, bool(comparison), bool(result.warnings))]
+    parts = [_intro(result, records), _contents(order, bool(comparison), bool(result.warnings),
+                                                bool(result.realism_records))]
     for i, scenario in enumerate(order, 1):
         parts.append(_scenario(result, records, folder, scenario, i))
     if comparison:
         parts.append(_comparison(comparison))
+    if result.realism_records:
+        parts.append(_realism(result))
     if result.failures or result.seed_failures:
         parts.append("<h2 id='diverged'>Runs that diverged</h2><ul>" + "".join(
             f"<li>{html.escape(f.message)}</li>" for f in result.failures) + "".join(
@@ -89,10 +92,13 @@ def _intro(result: SuiteResult, records: list[dict]) -> str:
             f"<p><b>{esc(health_line(records))}</b></p>")
 
 
-def _contents(order: list[str], comparison: bool, warned: bool = False) -> str:
+def _contents(order: list[str], comparison: bool, warned: bool = False,
+              realism: bool = False) -> str:
     links = [(f"#{s}", f"{i}. {heading(s)}") for i, s in enumerate(order, 1)]
     if comparison:
         links.append(("#paper", "the paper's claims"))
+    if realism:
+        links.append(("#realism", "ideal loop against the config's"))
     if warned:
         links.append(("#warnings", "warnings"))
     links += [("#metrics", "every metric"), ("#definitions", "what the metrics mean"),
@@ -162,6 +168,35 @@ def _comparison(comparison: list[dict]) -> str:
             + table(rows, keys, scroll=True))
 
 
+def _realism(result: SuiteResult) -> str:
+    """The controllers' key metrics and ranks under the ideal loop and the config's."""
+    from gtctlc.analysis.metrics import METRIC_UNITS
+    from gtctlc.analysis.realism_ranking import KEY_METRICS, RANK_METRIC, realism_ranking
+
+    esc = html.escape
+    (a, first), (b, second) = result.realism_records.items()
+    scenario = "step" if any(r["scenario"] == "step" for r in first) else first[0]["scenario"]
+    rows = realism_ranking(first, second, (a, b), scenario)
+    cols: list[Column | str] = ["controller"]
+    for loop in (a, b):
+        cols += [Column(f"{k} ({loop})", unit=METRIC_UNITS.get(k, "")) for k, _ in KEY_METRICS]
+        cols += [f"status ({loop})", f"rank ({loop})"]
+    cols.append("rank change")
+    moved = [r["controller"] for r in rows if r["rank change"]]
+    change = (f"The ranking changes for {esc(', '.join(moved))}." if moved else
+              "The ranking does not change.")
+    return (f"<h2 id='realism'>The ideal loop against {esc(b)}</h2><p>The same suite run "
+            f"under the ideal loop ({esc(a)}: the true state, the torque at once, no "
+            f"Coulomb friction) and under this config's ({esc(b)}), at the same rates; "
+            f"each controller on {esc(heading(scenario))}, each metric on its worst joint "
+            "(effort: the sum over the joints). Ranked by "
+            f"<b>{esc(RANK_METRIC)}</b>, the RMS tracking error on the worst joint, "
+            "smallest first (a run that diverged ranks last); rank change = rank under "
+            f"{esc(a)} − rank under {esc(b)} (> 0: better under {esc(b)}). {change} "
+            "Both sets of records: <a href='realism.csv'>realism.csv</a>.</p>"
+            + table(rows, cols, scroll=True))
+
+
 def _warnings(texts: list[str]) -> str:
     """Every warning of the run in full, as warnings.txt keeps them."""
     return ("<h2 id='warnings'>Warnings</h2><p>Every warning of the run, in full "
@@ -221,6 +256,8 @@ def _definitions(records: list[dict]) -> str:
 def _files(folder: Path) -> str:
     names = ["config.toml", "comparison.md", "failures.json", "warnings.txt",
              "versions.json", "manifest.json"]
+    if (folder / "realism.csv").is_file():
+        names.insert(1, "realism.csv")
     if (folder / "traces").is_dir():
         names.append("traces/")
     return "<h2 id='files'>Files</h2><p>" + " · ".join(

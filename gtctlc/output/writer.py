@@ -6,6 +6,8 @@
     metrics.json/.csv/.md  scenario × controller × joint, every metric
     comparison.json/.md  the paper's claims beside ours, per controller: reproduced, not
                          reproduced or n/a, and why (only for the paper's experiment)
+    realism.csv          with a [realism] that is not ideal: the records under the ideal
+                         loop and under the config's, a ``realism`` column first
     failures.json        runs that diverged (time, joint, message)
     warnings.txt         every warning of the run, in full, one per line (the console
                          shows each as one short line pointing here)
@@ -46,7 +48,7 @@ from gtctlc.output.animations import animatable, write_animations
 from gtctlc.output.figures import write_figures
 from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
-from gtctlc.output.tables import comparison_markdown, write_metrics
+from gtctlc.output.tables import comparison_markdown, records_to_csv, write_metrics
 from gtctlc.progress import Progress
 from gtctlc.version import installed_version
 from gtctlc.warning_log import merged, recorded
@@ -74,6 +76,11 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
                   comparison: list[dict]) -> None:
     """metrics.*, comparison.*, failures.json, config.toml (as it ran), versions.json."""
     write_metrics(records, folder)
+    if result.realism_records:  # the suite under the ideal loop and the config's
+        from gtctlc.analysis.realism_ranking import tagged_records
+
+        (folder / "realism.csv").write_text(
+            records_to_csv(tagged_records(result.realism_records)), encoding="utf-8")
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
     (folder / "comparison.md").write_text(comparison_markdown(comparison), encoding="utf-8")
     (folder / "failures.json").write_text(json.dumps(

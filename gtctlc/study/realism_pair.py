@@ -7,12 +7,15 @@ how the controllers' ranking changes between ``ideal`` and a preset.
 
 Both runs use the same loop rate: when the second loop fixes ``control_dt`` or
 ``plant_dt`` (a preset's rate, e.g. ``cobot-500hz``'s 2 ms), both runs take it, so that
-the difference between the two is the loop's imperfections, not its rate.
+the difference between the two is the loop's imperfections, not its rate
+(:func:`at_rates_of`). A scenario with its own loop (``[scenarios.<name>] realism``)
+keeps it in both runs.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,7 +24,7 @@ from gtctlc.config.reader import parse_config
 from gtctlc.config.schema import Config
 from gtctlc.sim.realism import Realism
 
-__all__ = ["RealismPair", "run_realism_pair", "with_realism"]
+__all__ = ["RealismPair", "at_rates_of", "run_realism_pair", "with_realism"]
 
 #: The loop's rates a realism may fix.
 _RATES = ("control_dt", "plant_dt")
@@ -53,7 +56,22 @@ def with_realism(cfg: Config | str, realism: str | dict | Realism,
     if rates:
         data["simulation"] = {**{k: v for k, v in data["simulation"].items()
                                  if k not in _RATES}, **rates}
-    return parse_config(data, source=cfg.source)
+    # a --duration override keeps the config's own horizon (the noise's signal run)
+    return dataclasses.replace(parse_config(data, source=cfg.source),
+                               own_duration=cfg.own_duration)
+
+
+def at_rates_of(cfg: Config, realism: str | dict | Realism = "ideal") -> Config:
+    """The config under another loop at its own rates (``control_dt``, ``plant_dt``) and
+    horizon: what a loop is compared against (the scenarios' own loops kept).
+
+    Args:
+        cfg: A validated Config (e.g. one whose ``[realism]`` is a preset).
+        realism: The other loop (default: the ideal one).
+    """
+    sim = cfg.simulation
+    rates = {"control_dt": sim.control_dt, "plant_dt": sim.control_dt / sim.substeps}
+    return with_realism(cfg, realism, rates)
 
 
 @dataclass
@@ -98,9 +116,7 @@ def run_realism_pair(cfg: Config | str, first: str | dict | Realism = "ideal",
     from gtctlc.study.suite import run_suite
 
     b = with_realism(cfg, second)
-    rates = {k: v for k, v in (("control_dt", b.simulation.control_dt),
-                               ("plant_dt", b.simulation.control_dt / b.simulation.substeps))}
-    a = with_realism(cfg, first, rates)
+    a = at_rates_of(b, first)
     results = tuple(run_suite(c, scenarios=scenarios, controllers=controllers, quiet=quiet,
                               workers=workers) for c in (a, b))
     return RealismPair((a.realism.name, b.realism.name), (a, b), results)

@@ -2,7 +2,9 @@
 
 :func:`run_and_write` makes the staging folder first (an output location that cannot be
 written is an error before anything is simulated), builds the experiment, runs the suite
-(:func:`gtctlc.study.suite.run_suite`, which also computes what the runs mean) and hands
+(:func:`gtctlc.study.suite.run_suite`, which also computes what the runs mean; with a
+``[realism]`` that is not ideal, the same suite under the ideal loop too, for the
+report's ranking) and hands
 the result to :func:`gtctlc.output.writer.write_contents`, which only writes. One pool of
 worker processes serves the simulations and then the figures.
 """
@@ -56,6 +58,23 @@ def _prepared(cfg, animations: bool | None, quiet: bool):
     return exp, animations, videos, checks
 
 
+def _beside_ideal(cfg, result: SuiteResult, scenarios, controllers, workers: int,
+                  pool) -> dict[str, list[dict]]:
+    """With a ``[realism]`` that is not ideal: the same suite under the ideal loop too, at
+    the same rates (:func:`gtctlc.study.realism_pair.at_rates_of`), and both sets of
+    records by loop name (the report's ranking, realism.csv); else nothing."""
+    if cfg.realism.is_ideal:
+        return {}
+    from gtctlc.study.realism_pair import at_rates_of
+    from gtctlc.study.suite import run_suite
+
+    ideal = run_suite(at_rates_of(cfg, "ideal"), scenarios=scenarios,
+                      controllers=controllers, quiet=True, workers=workers, executor=pool)
+    first = ideal.experiment.config.realism.name
+    second = cfg.realism.name if cfg.realism.name != first else f"{first} (config)"
+    return {first: ideal.records, second: result.records}
+
+
 def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = None,
                   controllers: Sequence[str] | None = None, quiet: bool = True,
                   workers: int | None = None, force: bool = False,
@@ -105,6 +124,8 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
             exp, animations, videos, checks = _prepared(cfg, animations, quiet)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
+            result.realism_records = _beside_ideal(exp.config, result, scenarios,
+                                                   controllers, workers, pool)
             result.warnings = merged(log, checks, result.warnings)
             if before_writing is not None:
                 before_writing(result)

@@ -69,6 +69,10 @@ class SuiteResult:
             config declares itself the paper's experiment.
         config_as_run: The config as it ran (every gain resolved, only what ran, the
             measured signal power): the run folder's config.toml.
+        realism_records: With a ``[realism]`` that is not ideal, as ``gtctlc run`` runs
+            it: the records of the same suite under the ideal loop and under the
+            config's, by the loop's name (:mod:`gtctlc.analysis.realism_ranking`: the
+            report's ranking, realism.csv); empty otherwise.
     """
 
     experiment: Experiment
@@ -89,6 +93,7 @@ class SuiteResult:
     paper_evidence: dict[str, dict] = field(default_factory=dict, repr=False)
     comparison_rows: list[dict] = field(default_factory=list, repr=False)
     config_as_run: Config | None = field(default=None, repr=False)
+    realism_records: dict[str, list[dict]] = field(default_factory=dict, repr=False)
 
     @property
     def table(self):
