@@ -41,11 +41,13 @@ def _fmt(value) -> str:
     return str(value)
 
 
-def records_to_csv(records: Sequence[dict]) -> str:
+def records_to_csv(records: Sequence[dict], first: Sequence[str] = ()) -> str:
     """The records as CSV text (full precision; a list, e.g. flags, joined by ";"; text
-    that a spreadsheet would run as a formula quoted, :func:`~gtctlc.output.cells.csv_cell`)."""
+    that a spreadsheet would run as a formula quoted, :func:`~gtctlc.output.cells.csv_cell`),
+    the columns ``first`` before the others."""
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=_keys(records), lineterminator="\n")
+    keys = [*first, *(k for k in _keys(records) if k not in first)]
+    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
     writer.writeheader()
     for r in records:
         writer.writerow({k: (repr(v) if isinstance(v, float) else

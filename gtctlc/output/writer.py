@@ -80,7 +80,8 @@ def _write_tables(result: SuiteResult, folder: Path, records: list[dict],
         from gtctlc.analysis.realism_ranking import tagged_records
 
         (folder / "realism.csv").write_text(
-            records_to_csv(tagged_records(result.realism_records)), encoding="utf-8")
+            records_to_csv(tagged_records(result.realism_records), first=("realism",)),
+            encoding="utf-8")
     (folder / "comparison.json").write_text(json.dumps(comparison, indent=1) + "\n")
     (folder / "comparison.md").write_text(comparison_markdown(comparison), encoding="utf-8")
     (folder / "failures.json").write_text(json.dumps(
