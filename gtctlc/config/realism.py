@@ -16,8 +16,9 @@ table's keys) in one of three ways:
 A preset's ``control_dt`` and ``plant_dt`` become the run's when ``[simulation]`` gives
 none; when it gives others, the config is refused (:meth:`Realism.check`). What needs
 the arm (per-joint lengths, effort limits, the URDF's friction) is checked when the
-experiment is built. The result is one Realism for every run of the config; a scenario
-may carry its own (the next phase's scenario registry).
+experiment is built. The result is the Realism of every run of the config whose scenario
+has none of its own (``[scenarios.<name>] realism``, or its registry row's:
+:func:`gtctlc.config.scenario_registry.read_scenario_realisms`).
 """
 
 from __future__ import annotations
