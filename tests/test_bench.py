@@ -61,7 +61,7 @@ def folder(tmp_path_factory):
 
 def test_the_score_from_bench_csv_by_hand(folder):
     rows, score = _read(folder / "bench.csv"), _read(folder / "score.csv")
-    assert len(rows) == 4 * 3 * 3 * 2  # criteria × levels × tasks × controllers
+    assert len(rows) == len(CRITERIA) * 3 * 3 * 2  # criteria × levels × tasks × controllers
     for name in ("CTC", "SMC"):
         per = []
         for crit in CRITERION_NAMES:
@@ -75,14 +75,14 @@ def test_the_score_from_bench_csv_by_hand(folder):
             per.append(100 * passed / 9)
         overall = next(s for s in score if (s["controller"], s["criterion"]) ==
                        (name, "overall"))
-        assert float(overall["score_pct"]) == pytest.approx(sum(per) / 4, abs=1e-12)
+        assert float(overall["score_pct"]) == pytest.approx(sum(per) / len(CRITERIA), abs=1e-12)
 
 
 def test_ctc_on_the_exact_model_passes_its_nominal_level(folder):
     rows = [r for r in _read(folder / "bench.csv") if r["controller"] == "CTC"]
     at_nominal = [r for r in rows if float(r["level"]) == (1.0 if r["criterion"] == "mass"
                                                             else 0.0)]
-    assert len(at_nominal) == 4 * 3 and all(r["success"] == "True" for r in at_nominal)
+    assert len(at_nominal) == len(CRITERIA) * 3 and all(r["success"] == "True" for r in at_nominal)
     # the far ends of the model error leave CTC's gravity compensation off: it fails there
     far = [r for r in rows if r["criterion"] == "mass" and r["level_index"] in ("0", "2")]
     assert not any(r["success"] == "True" for r in far)

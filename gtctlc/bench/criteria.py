@@ -5,10 +5,10 @@ A criterion is a :class:`Criterion` row: its name, title and unit, its levels (f
 :class:`Variation` a run applies. A new criterion is one more row of :data:`CRITERIA`;
 the runner, the tables and the report take it from there.
 
-The criteria of the protocol (issue 29) that need the realistic digital loop (friction,
-measurement noise, actuator lag, delay) are :data:`PENDING`: each becomes one row once
-the loop is in the engine (its Variation then carries the loop's settings), and until
-then the bench lists them as not run, never as passed.
+The four criteria of the realistic digital loop (friction, measurement noise, actuator
+lag, delay) change the run's :class:`~gtctlc.sim.realism.Realism`; their nominal loop and
+levels are :mod:`gtctlc.bench.loop_levels`'. :data:`PENDING` lists criteria of the
+protocol not yet run (none today); the bench lists those as not run, never as passed.
 """
 
 from __future__ import annotations
@@ -34,12 +34,26 @@ class Variation:
         payload_mass: A point mass at the payload frame [kg] (plant; model too if known).
         noise_share: Torque noise as the disturbance scenario's power share.
         push_share: Push amplitude as a share of each joint's effort limit.
+        friction_scale: Factor on the reference friction (None: the nominal loop's).
+        position_noise: σ_q of the measured positions [rad], the velocity estimated.
+        lag: First-order torque lag T_a [s] (0: none).
+        delay_samples: Computation delay d_a [samples].
     """
 
     mass_scale: float = 1.0
     payload_mass: float = 0.0
     noise_share: float = 0.0
     push_share: float = 0.0
+    friction_scale: float | None = None
+    position_noise: float | None = None
+    lag: float | None = None
+    delay_samples: int | None = None
+
+    @property
+    def loop(self) -> bool:
+        """Whether the level changes the digital loop."""
+        return not (self.friction_scale is None and self.position_noise is None
+                    and self.lag is None and self.delay_samples is None)
 
 
 @dataclass(frozen=True)
@@ -73,6 +87,11 @@ def _linear(key: str) -> Callable[[BenchConfig, int], np.ndarray]:
     return levels
 
 
+def _delay_levels(b: BenchConfig, n: int) -> np.ndarray:
+    """0…delay_max in n levels, rounded to whole samples (repeated where n > max + 1)."""
+    return np.round(np.linspace(0.0, float(b.delay_max), n))
+
+
 #: The criteria the engine can run today, in report order.
 CRITERIA: tuple[Criterion, ...] = (
     Criterion("mass", "Link masses and inertias (plant only)", "×",
@@ -83,19 +102,22 @@ CRITERIA: tuple[Criterion, ...] = (
               _linear("noise_max"), lambda x, b: Variation(noise_share=float(x))),
     Criterion("pushes", "Torque pushes (seeded pulses, share of the effort limit)",
               "× τ_max", _linear("push_max"), lambda x, b: Variation(push_share=float(x))),
+    Criterion("friction", "Joint friction (× the reference friction, in the plant)", "×",
+              _linear("friction_max"), lambda x, b: Variation(friction_scale=float(x))),
+    Criterion("measurement_noise", "Position measurement noise σ (velocity estimated)",
+              "rad", _linear("position_noise_max"),
+              lambda x, b: Variation(position_noise=float(x))),
+    Criterion("actuator_lag", "First-order actuator (torque) lag", "s", _linear("lag_max"),
+              lambda x, b: Variation(lag=float(x))),
+    Criterion("delay", "Computation delay of the torque", "samples", _delay_levels,
+              lambda x, b: Variation(delay_samples=int(round(x)))),
 )
 
 #: Names of :data:`CRITERIA`.
 CRITERION_NAMES: tuple[str, ...] = tuple(c.name for c in CRITERIA)
 
-#: The protocol's criteria that wait for the realistic digital loop (issue 28: sensing,
-#: actuation and friction in the engine), by name: what each will vary.
-PENDING: dict[str, str] = {
-    "friction": "plant friction ×0…2 of the realism preset's",
-    "measurement_noise": "joint position and velocity measurement noise",
-    "actuator_lag": "first-order actuator lag 0…10 ms",
-    "delay": "computation delay 0…10 samples",
-}
+#: The protocol's criteria not yet run, by name: what each will vary (none today).
+PENDING: dict[str, str] = {}
 
 
 def criterion(name: str) -> Criterion:

@@ -81,7 +81,8 @@ def _protocol(result: BenchResult) -> list[str]:
     missing = [f"{esc(k)} ({esc(v)}): not yet available" for k, v in PENDING.items()]
     missing += [f"{esc(k)}: not run (interrupted)" for k in result.not_run]
     parts.append("<p>Criteria of the protocol not in this score: " + "; ".join(missing)
-                 + ".</p>")
+                 + ".</p>" if missing else "<p>Every criterion of the protocol is in this "
+                 "score.</p>")
     return parts
 
 

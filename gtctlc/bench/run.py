@@ -98,6 +98,7 @@ def _signal_power(configs: dict[str, Config]) -> tuple[float, ...]:
 def _blocks(cfg: Config, configs: dict[str, Config], names: list[str],
             power: tuple[float, ...] | None):
     from gtctlc.bench.criteria import CRITERION_NAMES, criterion
+    from gtctlc.bench.loop_levels import lag_plant_dt
     from gtctlc.bench.runs import BenchBlock
     from gtctlc.study.batching import batch_limit, blocks
     from gtctlc.study.cache import experiment_for
@@ -107,6 +108,8 @@ def _blocks(cfg: Config, configs: dict[str, Config], names: list[str],
         crit = criterion(cname)
         values = crit.levels(cfg.bench, cfg.bench.levels)
         for task, tc in configs.items():
+            if crit.name == "actuator_lag":  # its RK4 step at most the least lag / 2
+                tc = lag_plant_dt(tc, values)
             exp = experiment_for(tc)
             limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names))
             for chunk in blocks(len(values), 1, limit):

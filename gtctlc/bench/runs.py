@@ -20,7 +20,10 @@ What a level changes (:class:`gtctlc.bench.criteria.Variation`):
 * ``push_share``: ``push_count`` pushes per joint of amplitude share × the joint's effort
   limit and width ``push_width`` (:mod:`gtctlc.sim.pulses`), drawn from the config's
   seed in the first half of the post-transient window (the spec's window; the second
-  half leaves time to recover before e_ss is measured): the same pushes, scaled.
+  half leaves time to recover before e_ss is measured): the same pushes, scaled;
+* ``friction_scale``, ``position_noise``, ``lag``, ``delay_samples``: the member's
+  digital loop (:func:`gtctlc.bench.loop_levels.level_realism`: the config's
+  ``[realism]`` with that part changed), one Realism per member of the batch.
 """
 
 from __future__ import annotations
@@ -148,6 +151,7 @@ def run_bench_block(block: BenchBlock) -> list[dict]:
         verdict of :func:`gtctlc.bench.spec.judge_run`), in controller × level order.
     """
     from gtctlc.bench.criteria import criterion
+    from gtctlc.bench.loop_levels import level_realism
     from gtctlc.bench.spec import judge_run
     from gtctlc.study.cache import experiment_for
     from gtctlc.study.experiment import run_batch
@@ -155,20 +159,22 @@ def run_bench_block(block: BenchBlock) -> list[dict]:
     exp = experiment_for(block.config)
     crit = criterion(block.criterion)
     variations = [crit.variation(x, block.config.bench) for _, x in block.levels]
-    built = [(*level_plant(exp, v), level_disturbance(exp, v, block.signal_power))
-             for v in variations]
+    nominal = exp.config.realism
+    built = [(*level_plant(exp, v), level_disturbance(exp, v, block.signal_power),
+              level_realism(nominal, v, block.config.bench)) for v in variations]
     laws: dict[tuple[str, int], Controller] = {}
     ctrls: list[Controller] = []
-    plants, dists = [], []
+    plants, dists, loops = [], [], []
     for name in block.controllers:
-        for plant, model, dist in built:
+        for plant, model, dist, loop in built:
             key = (name, id(model))
             if key not in laws:  # one object per law and model: one group in the batch
                 laws[key] = exp.controller(name, model=model)
             ctrls.append(laws[key])
             plants.append(plant)
             dists.append(dist)
-    outcomes = run_batch(exp, ctrls, ["bench"] * len(ctrls), plants, dists)
+            loops.append(loop)
+    outcomes = run_batch(exp, ctrls, ["bench"] * len(ctrls), plants, dists, realism=loops)
     a = travel(block.config, exp.robot.nv)
     t_tr = post_transient_start(block.config)
     rows = []

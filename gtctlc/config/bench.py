@@ -69,6 +69,20 @@ class BenchConfig:
         push_count: Pushes per joint and run.
         push_width: Width of each push [s].
         push_max: Push amplitude 0…push_max as a share of each joint's effort limit.
+        friction_preset: The realism preset whose ``[friction]`` the friction criterion
+            scales when the config's ``[realism]`` has none; None: the URDF's
+            ``<dynamics>`` (:mod:`gtctlc.bench.loop_levels`).
+        friction_max: Friction ×0…friction_max of that reference.
+        position_noise_max: Measurement noise σ_q 0…position_noise_max [rad] on the
+            positions (default 1e-4 rad: 4× the PUMA 560's motor-encoder quantum of
+            2.5e-5 rad at the joint; the velocity estimated from them, low-passed at
+            100 Hz: on the PUMA bench σ ≥ 5e-5 rad already makes every family's torque
+            chatter).
+        velocity_cutoff: The estimated velocity's low-pass cutoff [Hz] for that
+            criterion (the ``puma-1khz`` preset's 100 Hz), when the nominal loop does not
+            estimate the velocity itself.
+        lag_max: Actuator lag T_a 0…lag_max [s].
+        delay_max: Computation delay 0…delay_max [samples].
         rms_pct, ess_pct, overshoot_pct, saturation_pct: The success spec (see the
             module docstring) [%].
         fail_flags: Health flags that fail a run (``[health]``'s thresholds; default
@@ -92,6 +106,12 @@ class BenchConfig:
     push_count: int = 3
     push_width: float = 0.05
     push_max: float = 0.5
+    friction_preset: str | None = None
+    friction_max: float = 2.0
+    position_noise_max: float = 1e-4
+    velocity_cutoff: float = 100.0
+    lag_max: float = 0.01
+    delay_max: int = 10
     rms_pct: float = 1.0
     ess_pct: float = 2.0
     overshoot_pct: float = 20.0
@@ -137,7 +157,9 @@ def check_bench(bench: BenchConfig, duration: float | None = None,
         if len(set(values)) < len(values):
             raise ConfigError(f"bench.{key} = {values!r}: a name is listed twice")
     for key, unit in (("duration", "s"), ("transient", "s"), ("quintic_duration", "s"),
-                      ("push_width", "s"), ("payload_max", "kg")):
+                      ("push_width", "s"), ("payload_max", "kg"), ("friction_max", ""),
+                      ("position_noise_max", "rad"), ("velocity_cutoff", "Hz"),
+                      ("lag_max", "s"), ("delay_max", "samples")):
         value = getattr(bench, key)
         if value is not None:
             _positive(value, key, unit)
@@ -157,6 +179,13 @@ def check_bench(bench: BenchConfig, duration: float | None = None,
                           f"{bench.mass_scale_max}: expected 0 < min < max")
     for key in ("noise_max", "push_max"):
         _positive(getattr(bench, key), key, "")
+    if bench.friction_preset is not None:
+        from gtctlc.config.realism import PRESETS
+
+        if bench.friction_preset not in PRESETS:
+            raise ConfigError(f"bench.friction_preset = {bench.friction_preset!r}: expected "
+                              f"a realism preset ({', '.join(PRESETS)})"
+                              f"{did_you_mean(bench.friction_preset, PRESETS)}")
     if bench.push_count < 1:
         raise ConfigError(f"bench.push_count = {bench.push_count}: expected an integer ≥ 1")
     for key in ("rms_pct", "ess_pct", "overshoot_pct", "saturation_pct"):

@@ -48,6 +48,7 @@ from gtctlc.warning_log import recorded
 if TYPE_CHECKING:
     from gtctlc.fuzzy import MamdaniSystem
     from gtctlc.gains.derive import AutoGains
+    from gtctlc.sim.realism import Realism
 
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
            "build_robot", "make_controller", "resolved_config", "run_batch", "run_controller",
@@ -359,7 +360,8 @@ def run_controller(exp: Experiment, ctrl: Controller, scenario: str, plant: Robo
 
 def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Sequence[str],
               plants: Sequence[Robot] | BatchPlant,
-              disturbances: Sequence[np.ndarray | None]
+              disturbances: Sequence[np.ndarray | None],
+              realism: Sequence[Realism] | None = None
               ) -> Iterator[tuple[Trace, RunFailure | None]]:
     """Simulate B runs as one batch (:func:`~gtctlc.sim.engine.simulate_batch`) with the
     experiment's reference, settings and home pose.
@@ -372,6 +374,7 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
         plants: One Robot per member (the same object where members share a plant), or a
             :class:`~gtctlc.sim.plant.BatchPlant` built once for several batches.
         disturbances: Each member's torque noise (N+1, n) [N·m], or None.
+        realism: Each member's digital loop; None: the config's ``[realism]`` for all.
 
     Yields:
         Each member's (trace, failure or None), in order; a divergence is data.
@@ -385,7 +388,8 @@ def run_batch(exp: Experiment, controllers: Sequence[Controller], scenarios: Seq
     with guarded("", users) if users else contextlib.nullcontext():  # the user's raise
         result = simulate_batch(plants, list(controllers), reference, exp.settings,
                                 q0=exp.home, disturbance=list(disturbances),
-                                scenario=list(scenarios), realism=exp.config.realism)
+                                scenario=list(scenarios),
+                                realism=exp.config.realism if realism is None else list(realism))
     for b, m in enumerate(result.members):
         tr, found = result.trace(b), result.diverged.get(b)
         yield tr, (None if found is None else RunFailure(
