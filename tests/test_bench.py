@@ -152,6 +152,8 @@ def test_the_folder(folder):
     assert "Leaderboard" in html and "overall [%]" in html
     for name in PENDING:
         assert f"{name} (" in html and "not yet available" in html
+    if not PENDING:
+        assert "Every criterion of the protocol is in this score" in html
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["command"] == "bench" and "interrupted" not in manifest
     from gtctlc.config import load_config

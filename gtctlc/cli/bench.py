@@ -15,7 +15,8 @@ def register(subparsers) -> None:
     """Add ``gtctlc bench`` to the sub-command parsers."""
     p = subparsers.add_parser(
         "bench", help="robustness score: criteria varied one at a time, every controller",
-        description="Vary each criterion (link masses, payload, torque noise, pushes) alone "
+        description="Vary each criterion (link masses, payload, torque noise, pushes, and the "
+                    "digital loop's friction, measurement noise, actuator lag and delay) alone "
                     "from the nominal plant in N levels, run every controller of the config "
                     "on each level of each task (step, quintic, sum of sines), judge each run "
                     "by the config's [bench] spec, and write DIR/bench.csv (a row per run, "
