@@ -124,6 +124,21 @@ def _positive(value: float, key: str, unit: str) -> None:
         raise ConfigError(f"bench.{key} = {value!r}: expected a number > 0 {unit}".rstrip())
 
 
+def _check_ranges(bench: BenchConfig) -> None:
+    """The criteria's ranges (and the friction criterion's preset)."""
+    for key, unit in (("noise_max", ""), ("push_max", ""), ("friction_max", ""),
+                      ("position_noise_max", "rad"), ("velocity_cutoff", "Hz"), ("lag_max", "s"),
+                      ("delay_max", "samples")):
+        _positive(getattr(bench, key), key, unit)
+    if bench.friction_preset is not None:
+        from gtctlc.config.realism import PRESETS
+
+        if bench.friction_preset not in PRESETS:
+            raise ConfigError(f"bench.friction_preset = {bench.friction_preset!r}: expected "
+                              f"a realism preset ({', '.join(PRESETS)})"
+                              f"{did_you_mean(bench.friction_preset, PRESETS)}")
+
+
 def check_bench(bench: BenchConfig, duration: float | None = None,
                 criteria: tuple[str, ...] | None = None) -> BenchConfig:
     """The values a type cannot check; when given (``gtctlc bench`` gives them, the
@@ -157,9 +172,7 @@ def check_bench(bench: BenchConfig, duration: float | None = None,
         if len(set(values)) < len(values):
             raise ConfigError(f"bench.{key} = {values!r}: a name is listed twice")
     for key, unit in (("duration", "s"), ("transient", "s"), ("quintic_duration", "s"),
-                      ("push_width", "s"), ("payload_max", "kg"), ("friction_max", ""),
-                      ("position_noise_max", "rad"), ("velocity_cutoff", "Hz"),
-                      ("lag_max", "s"), ("delay_max", "samples")):
+                      ("push_width", "s"), ("payload_max", "kg")):
         value = getattr(bench, key)
         if value is not None:
             _positive(value, key, unit)
@@ -177,15 +190,7 @@ def check_bench(bench: BenchConfig, duration: float | None = None,
     if not 0 < bench.mass_scale_min < bench.mass_scale_max:
         raise ConfigError(f"bench.mass_scale_min, mass_scale_max = {bench.mass_scale_min}, "
                           f"{bench.mass_scale_max}: expected 0 < min < max")
-    for key in ("noise_max", "push_max"):
-        _positive(getattr(bench, key), key, "")
-    if bench.friction_preset is not None:
-        from gtctlc.config.realism import PRESETS
-
-        if bench.friction_preset not in PRESETS:
-            raise ConfigError(f"bench.friction_preset = {bench.friction_preset!r}: expected "
-                              f"a realism preset ({', '.join(PRESETS)})"
-                              f"{did_you_mean(bench.friction_preset, PRESETS)}")
+    _check_ranges(bench)
     if bench.push_count < 1:
         raise ConfigError(f"bench.push_count = {bench.push_count}: expected an integer ≥ 1")
     for key in ("rms_pct", "ess_pct", "overshoot_pct", "saturation_pct"):
