@@ -192,6 +192,20 @@ def _no_cover_covers_subprocesses(request, monkeypatch):
         monkeypatch.delenv(MEASURED, raising=False)
 
 
+@pytest.fixture(autouse=True)
+def _signal_handlers_restored():
+    """Each test leaves this process's SIGINT, SIGHUP and SIGTERM handlers as it found
+    them: code under test that ignores a signal in-process (a worker initializer run
+    serially) must not make a later test's subprocess start with it ignored."""
+    import signal
+
+    kept = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGHUP, signal.SIGTERM)}
+    yield
+    for s, handler in kept.items():
+        if signal.getsignal(s) != handler and handler is not None:
+            signal.signal(s, handler)
+
+
 def pid_alive(pid: int) -> bool:
     """Whether a process exists and is not a zombie."""
     done = subprocess.run(["ps", "-o", "stat=", "-p", str(pid)], capture_output=True, text=True)

@@ -281,13 +281,18 @@ def test_forked_workers_ignore_sigint_before_their_initializer_runs(tmp_path):
     (test_faults' SIGINT and SIGHUP runs) must not raise in, or kill, a worker that has
     not yet ignored it: every process the forkserver forks starts with SIGINT and SIGHUP
     ignored, and this process keeps its handler."""
+    import signal
     import subprocess
     import sys
 
     script = tmp_path / "first_handler.py"
     script.write_text(_FIRST_HANDLER)
+    # The script starts with SIGINT at its default disposition, as from a terminal (a
+    # pytest-xdist worker may have SIGINT ignored by an earlier test's code, and an
+    # interpreter started with it ignored keeps it so instead of installing its handler).
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                          timeout=120)
+                          timeout=120,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert (done.returncode, done.stdout) == (0, "True True\n"), done.stderr
     # (under `make test`, coverage may warn that a process measured nothing)
     assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr
