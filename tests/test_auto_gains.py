@@ -239,7 +239,8 @@ def test_continuous_joints_are_refused_naming_them():
 
 @pytest.mark.filterwarnings("ignore::gtctlc.errors.GainSofteningWarning")
 def test_the_readme_config_runs_every_family_and_flags_what_misses_its_design():
-    """README's "Any arm" (and docs/guide/any-arm.md): a UR3 (no shipped config) from its name and a step alone runs
+    """README's "Any arm" (and docs/guide/any-arm.md):
+    a UR3 (no shipped config) from its name and a step alone runs
     every registered family. Over 2 s CTC, SMC, ISMC, STSMC, ASMC and PBC are ok (|e_ss| <
     1e-3 rad); APBC's adaptation (B5) overshoots 46 % and is flagged; at 1 kHz R9 softens
     the four fuzzy laws, whose rest points

@@ -157,7 +157,8 @@ def test_is_ideal_of_the_parts():
 
 
 def test_the_readmes_realism_table_is_a_valid_loop(paper_data):
-    """The guide's "A realistic digital loop" (docs/guide/realism.md): its TOML block reads on the paper's PUMA
+    """The guide's "A realistic digital loop" (docs/guide/realism.md):
+    its TOML block reads on the paper's PUMA
     (at the RK4 step its 1 ms lag needs) and builds there."""
     import tomllib
     from pathlib import Path

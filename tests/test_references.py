@@ -172,7 +172,8 @@ def test_a_tracking_suite_reports_tracking_metrics_and_no_step_metrics():
 
 
 def test_the_readmes_references_build_on_the_puma(puma):
-    """The guide's "References beyond a step" (docs/guide/references.md): each TOML block is a [reference] the PUMA
+    """The guide's "References beyond a step" (docs/guide/references.md):
+    each TOML block is a [reference] the PUMA
     follows from HOME, of the kind it says, at rest at home."""
     from pathlib import Path
 

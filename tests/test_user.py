@@ -123,7 +123,8 @@ def test_import_gtctlc_loads_no_entry_point():
 
 
 def test_the_readme_s_example_runs(tmp_path, monkeypatch):
-    """The guide's "Your own controller" (docs/guide/own-controller.md): its class, as printed, runs from a config; at rest
+    """The guide's "Your own controller" (docs/guide/own-controller.md):
+    its class, as printed, runs from a config; at rest
     on the goal its torque is gravity alone (g from Pinocchio's RNEA at v = a = 0)."""
     import pathlib
 
