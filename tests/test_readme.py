@@ -57,3 +57,19 @@ def test_the_commands_it_names_exist():
     makefile = (ROOT / "Makefile").read_text()
     for target in re.findall(r"`make (\w+)", README):
         assert re.search(rf"(?m)^{target}:", makefile), target
+
+
+@pytest.mark.no_cover  # its lines are the suite's, measured by tests/test_suite.py
+def test_its_python_example_runs_as_printed():
+    """The README's Python block, executed as printed: a table of the two controllers on
+    the three scenarios, the paper's claims judged, an animation for Jupyter."""
+    block = README.split("```python\n")[1].split("```")[0]
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
+    result = namespace["result"]
+    table = result.table
+    assert set(table.index.get_level_values("controller")) == {"CTC", "GTFSMC"}
+    assert set(table.index.get_level_values("scenario")) == {"step", "disturbance",
+                                                             "model_error"}
+    assert result.comparison() and all("verdict" in row for row in result.comparison())
+    assert "<iframe" in result.animate("step").data
