@@ -228,6 +228,25 @@ def test_the_shipped_benches():
         assert math.isclose(cfg.bench.rms_pct, 3.0)
 
 
+def test_a_shipped_bench_scores_friction_only_where_it_has_friction_to_scale():
+    """puma_bench scales Corke's Puma560 friction (the puma-1khz preset's); ur5_bench leaves
+    the criterion out, its URDF giving no friction (each level would be the nominal run)."""
+    import numpy as np
+
+    from gtctlc.bench.loop_levels import reference_friction
+    from gtctlc.config import load_config
+    from gtctlc.robot.configured import build_robot
+
+    puma = load_config("puma_bench")
+    assert puma.bench.criteria is None or "friction" in puma.bench.criteria
+    ref = reference_friction(puma.realism, puma.bench)
+    assert np.all(np.asarray(ref.coulomb_positive) > 0)  # Corke's F_c+ [N·m]
+    ur5 = load_config("ur5_bench")
+    assert "friction" not in ur5.bench.criteria and "delay" in ur5.bench.criteria
+    model = build_robot(ur5).model
+    assert not np.any(model.friction) and not np.any(model.damping)
+
+
 def test_sigterm_keeps_the_criteria_that_finished(tmp_path):
     """SIGTERM once the first criterion's block is done: exit 143, a folder with that
     criterion scored whole, the others named as not run; no staging folder left."""
