@@ -47,8 +47,8 @@ class ScenarioTable:
 
 
 @dataclass(frozen=True)
-class StepScenario:
-    """Scenario 1: step tracking, no disturbance.
+class StepScenario(ScenarioTable):
+    """Scenario 1: step tracking, no disturbance: a scenario table and nothing more.
 
     Attributes:
         enabled: Run it.
@@ -56,10 +56,6 @@ class StepScenario:
         realism: Its own digital loop, a preset's name or a table as ``[realism]`` takes
             (None: its registry row's, else the config's ``[realism]``).
     """
-
-    enabled: bool = True
-    reference: ReferenceConfig | None = None
-    realism: str | dict | None = None
 
 
 @dataclass(frozen=True)
