@@ -213,8 +213,9 @@ def test_interrupted_while_writing(tmp_path, capsys, sig, own_tmpdir):
                           start_new_session=True, env=own_tmpdir)
     out, err, tree = _signal_when(proc, lambda seen, p: "metrics, comparison" in seen, sig)
     last = err.splitlines()[-1] + "\n"
-    # progress only (and, under `make test`, coverage's warnings from the worker processes)
-    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1]), err
+    # progress only (and, under `make test`, coverage's warnings from the worker processes;
+    # an empty line where the test's read of stderr split a progress line, seen once)
+    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1] if line), err
     _cleanly_interrupted(tmp_path, own_tmpdir, proc, last, tree, sig)
 
 
@@ -278,8 +279,9 @@ def test_interrupted_sweep(tmp_path, capsys, sig):
     last = err.splitlines()[-1]
     finished = int(re.fullmatch(rf"gtctlc: sweep interrupted by {signal.Signals(sig).name}; its "
                                 r"(\d+) finished runs were written to 'sw'", last)[1])
-    # progress only (and, under `make test`, coverage's warnings from the worker processes)
-    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1]), err
+    # progress only (and, under `make test`, coverage's warnings from the worker processes;
+    # an empty line where the test's read of stderr split a progress line, seen once)
+    assert all(line.startswith("[") for line in _gtctlc_lines(err)[:-1] if line), err
     # the finished blocks are kept, and not every block finished
     assert 0 < finished < 1200, finished
     assert "INTERRUPTED (finished runs kept)" in out
