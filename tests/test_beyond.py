@@ -129,6 +129,31 @@ def test_ki(arm, family, key):
     assert given == {}
 
 
+@pytest.mark.parametrize("band", [None, 0.01])
+def test_a_ki_laws_predicted_offset_is_the_one_its_integral_leaves(arm, band):
+    """config show's offset line of FSMC with ki: 0 where the memoryless law's offset (the
+    rule's own prediction, R7) lies within ki_band, that offset where it does not."""
+    from gtctlc.gains.families import fsmc_gains
+
+    ctx = arm[0]
+    memoryless = fsmc_gains({}, ctx).offsets
+    assert abs(memoryless[1]) > 0.01  # joint 2 carries the gravity offset (~0.02 rad)
+    given = {"ki": "auto"} if band is None else {"ki": "auto", "ki_band": band}
+    out = fsmc_gains(given, ctx)
+    np.testing.assert_array_equal(out.offsets, memoryless)  # design.py applies ki itself
+    kept = memoryless if band is None else np.where(np.abs(memoryless) <= band, 0.0,
+                                                    memoryless)
+    expected = np.zeros(3) if band is None else kept
+    assert expected[1] == (0.0 if band is None else memoryless[1])
+    text = out.offset_text
+    assert text.startswith("predicted static offset e = q_d − q at rest with ki: ")
+    shown = text.split("with ki: ")[1].split(" rad")[0]
+    from gtctlc.gains.notes import fmt
+
+    assert shown == fmt(expected)
+    assert fmt(memoryless) in text  # the law's offset without ki, named as such
+
+
 def test_given_gains_are_kept_and_read_by_the_rules_after_them(arm):
     ctx, M, _, g_max, _ = arm
     m = np.diag(M)

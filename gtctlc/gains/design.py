@@ -41,6 +41,7 @@ from gtctlc.controllers.ctc import overshoot_for_damping
 from gtctlc.errors import ArgumentError
 from gtctlc.gains.derive import AutoGains
 from gtctlc.gains.laws import FuzzyShape
+from gtctlc.gains.offsets import offsets_with_integral
 
 __all__ = ["ControllerDesign", "controller_design"]
 
@@ -130,19 +131,6 @@ def _offsets(family: str, ctrl: Controller, auto: AutoGains | None, goal: np.nda
     return e if np.all(np.isfinite(e)) else None
 
 
-def _with_integral(offsets: np.ndarray | None, gains: dict, n: int) -> np.ndarray | None:
-    """The static offset of a law with integral action: 0 on a joint with ki > 0 whose
-    memoryless rest point (``offsets``) lies within ki_band [rad], where ż = e acts until
-    e = 0; unchanged elsewhere, and without ki."""
-    if "ki" not in gains:
-        return offsets
-    ki = np.broadcast_to(np.asarray(gains["ki"], dtype=float), (n,))
-    band = np.broadcast_to(np.asarray(gains.get("ki_band", np.inf), dtype=float), (n,))
-    if offsets is None:  # no memoryless rest to place in the band: only an unbanded ki
-        return np.zeros(n) if np.all((ki > 0) & np.isinf(band)) else None
-    return np.where((ki > 0) & (np.abs(offsets) <= band), 0.0, offsets)
-
-
 def controller_design(family: str, ctrl: Controller, auto: AutoGains | None,
                       rules: GainRules, tau_fuzzy, home: np.ndarray, goal: np.ndarray | None,
                       gravity: Callable[[np.ndarray], np.ndarray],
@@ -165,8 +153,8 @@ def controller_design(family: str, ctrl: Controller, auto: AutoGains | None,
     gains = ctrl.gains()
     overshoot, basis = _design_overshoot(family, gains, auto, tau_fuzzy,
                                          np.asarray(inertia_diag, dtype=float))
-    offsets = (_with_integral(_offsets(family, ctrl, auto, goal, gravity), gains, home.size)
-               if goal is not None else None)
+    offsets = (offsets_with_integral(_offsets(family, ctrl, auto, goal, gravity), gains,
+                                     home.size) if goal is not None else None)
     softened = auto.softened if auto is not None and auto.costs else ()
     return ControllerDesign(overshoot, basis, offsets, rules.offset_share * step, step,
                             softened, auto.notes[0] if auto is not None and auto.notes else "")

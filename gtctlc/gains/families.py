@@ -29,6 +29,8 @@ from gtctlc.gains.derive import (
     sliding_gains,
     smc_gains,
 )
+from gtctlc.gains.notes import integral_offset_line
+from gtctlc.gains.offsets import offsets_with_integral
 
 __all__ = ["apbc_gains", "asmc_gains", "ctc_gains", "ctlc_gains", "fsmc_gains",
            "gtctlc_gains", "gtfsmc_gains", "ismc_gains", "pbc_gains", "smc_gains",
@@ -77,4 +79,7 @@ def _with_ki(family: str, out: AutoGains, given: Mapping[str, Any], ctx: Context
     extra = integral_gains(family, gains, ctx, out.offsets)
     out.gains.update(extra.gains)
     out.rules.update(extra.rules)
+    if out.offsets is not None and out.offset_text:
+        at_rest = offsets_with_integral(out.offsets, {**gains, **extra.gains}, ctx.facts.n)
+        out.offset_text = integral_offset_line(at_rest, out.offsets, ctx.facts)
     return out

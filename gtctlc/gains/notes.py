@@ -17,8 +17,8 @@ from gtctlc.config.gain_rules import GainRules
 from gtctlc.gains.facts import ArmFacts
 from gtctlc.gains.fast_mode import room_factor
 
-__all__ = ["annotate_toml", "fmt", "linear_damping", "offset_cost", "offset_line",
-           "scale_rule", "sliding_damping", "softening_note"]
+__all__ = ["annotate_toml", "fmt", "integral_offset_line", "linear_damping", "offset_cost",
+           "offset_line", "scale_rule", "sliding_damping", "softening_note"]
 
 #: Width of the comment lines ``gtctlc config show`` prints.
 WIDTH = 96
@@ -58,6 +58,17 @@ def offset_line(offsets: np.ndarray, facts: ArmFacts) -> str:
     """The predicted static offsets, in rad and in % of the step."""
     return (f"predicted static offset e = q_d − q at rest: {fmt(offsets)} rad = "
             f"{fmt(100 * offsets / facts.step, 3)} % of the step")
+
+
+def integral_offset_line(offsets: np.ndarray, memoryless: np.ndarray,
+                         facts: ArmFacts) -> str:
+    """The predicted static offsets of a law with integral action (``offsets``: 0 where
+    the integral removes the memoryless law's ``memoryless`` offset), in rad and in % of
+    the step."""
+    return (f"predicted static offset e = q_d − q at rest with ki: {fmt(offsets)} rad = "
+            f"{fmt(100 * offsets / facts.step, 3)} % of the step (the integral drives e to "
+            f"0 where the law's offset without ki, {fmt(memoryless)} rad, lies within "
+            "ki_band)")
 
 
 def softening_note(choice, facts: ArmFacts, rules: GainRules) -> str:

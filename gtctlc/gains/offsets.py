@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from gtctlc.errors import GainError
 from gtctlc.gains.laws import Law
 
-__all__ = ["coupled_offsets", "scale_for_offset", "static_offset"]
+__all__ = ["coupled_offsets", "offsets_with_integral", "scale_for_offset", "static_offset"]
 
 #: |g| below this [N·m] is no load: the offset is 0 at any scale.
 NO_LOAD = 1e-12
@@ -131,3 +131,23 @@ def _fixed_point_step(laws, scales, goal, gravity, e: np.ndarray) -> np.ndarray:
     g = gravity(goal - e)
     return np.array([static_offset(law, float(gj), s)
                      for law, gj, s in zip(laws, g, scales, strict=True)])
+
+
+def offsets_with_integral(offsets: np.ndarray | None, gains: dict, n: int
+                          ) -> np.ndarray | None:
+    """The static offset of a law with integral action: 0 on a joint with ki > 0 whose
+    memoryless rest point (``offsets``) lies within ki_band [rad], where ż = e acts until
+    e = 0; unchanged elsewhere, and without ki.
+
+    Args:
+        offsets: The memoryless law's static offsets [rad], or None (none predicted).
+        gains: The law's gains (``ki`` and ``ki_band`` when it has integral action).
+        n: Joints.
+    """
+    if "ki" not in gains:
+        return offsets
+    ki = np.broadcast_to(np.asarray(gains["ki"], dtype=float), (n,))
+    band = np.broadcast_to(np.asarray(gains.get("ki_band", np.inf), dtype=float), (n,))
+    if offsets is None:  # no memoryless rest to place in the band: only an unbanded ki
+        return np.zeros(n) if np.all((ki > 0) & np.isinf(band)) else None
+    return np.where((ki > 0) & (np.abs(offsets) <= band), 0.0, offsets)
