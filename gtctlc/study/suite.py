@@ -10,9 +10,9 @@ The paper's scenarios (section 6):
    CTC and SMC keep the nominal model (fig. 14).
 
 :func:`run_suite` runs them serially, or on worker processes when the suite simulates
-30 s or more: the signal run first (the noise needs it), then one batch of the engine per
-controller over its scenarios (:mod:`gtctlc.study.suite_runs`); both give identical
-traces.
+30 s or more: the signal run first (the noise needs it), then every other run as one
+batch of the engine mixing the controllers (one batch per worker, of about equal cost;
+:mod:`gtctlc.study.suite_runs`); both give identical traces.
 """
 
 from __future__ import annotations
@@ -40,7 +40,6 @@ from gtctlc.study.suite_runs import (
     plan,
     run_on,
     run_serially,
-    seed_plan,
     with_noise,
 )
 from gtctlc.warning_log import merged, recorded
@@ -120,18 +119,20 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
     result = SuiteResult(exp, workers=workers)
     progress = Progress((len(scenarios) + len(seeded_runs(exp.config, scenarios)))
                         * len(names), quiet=quiet)
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     try:
         if workers == 1:
-            _run(exp, scenarios, names, result, progress, run_serially)
+            _run(exp, scenarios, names, result, progress, run_serially, 1)
         else:
             pool = (nullcontext(executor) if executor is not None
                     else ProcessExecutor(workers, preload=WORKER_MODULES))
             with pool as ex:
-                _run(exp, scenarios, names, result, progress, run_on(ex))
+                _run(exp, scenarios, names, result, progress, run_on(ex), workers)
     finally:
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
+    # this process's CPU time (the simulation itself when serial; not the workers')
+    result.timings["simulation_cpu"] = time.process_time() - cpu_start
     t_start = time.perf_counter()
     analyse(result)  # records, designs, evidence, comparison: once, as data
     result.timings["analysis"] = time.perf_counter() - t_start
@@ -161,19 +162,19 @@ def _selection(exp: Experiment, scenarios: Sequence[str] | None,
 
 
 def _run(exp: Experiment, scenarios: list[str], names: list[str], result: SuiteResult,
-         progress: Progress, run_batches) -> None:
-    """The signal run, the noise it scales, then every controller's batch (suite_runs)."""
-    first, second = plan(exp.config, scenarios, names)
+         progress: Progress, run_batches, workers: int) -> None:
+    """The signal run, the noise it scales, then the batch of every other run (one per
+    worker; suite_runs)."""
+    first, second = plan(exp, scenarios, names, workers)
     runs: Runs = {}
     run_batches(exp, first, runs, progress)
-    power = None
     if noisy(scenarios):
         noise, result.signal_power = disturbance_for(exp, runs)
         result.disturbance = noise
-        second = with_noise(second, noise)
         d = exp.config.scenarios.disturbance
-        power = noise_power(result.signal_power, d.power_fraction, d.sample_time)
-    run_batches(exp, second + seed_plan(exp.config, scenarios, names, power), runs, progress)
+        second = with_noise(second, noise,
+                            noise_power(result.signal_power, d.power_fraction, d.sample_time))
+    run_batches(exp, second, runs, progress)
     for s in scenarios:
         for n in names:
             tr, failure = runs[(s, n)]
