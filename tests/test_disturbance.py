@@ -88,6 +88,49 @@ def test_the_suite_and_the_sweep_use_the_same_noise_power():
     assert signal_noise_power(build_and_cache(cfg)) == tuple(float(x) for x in expected)
 
 
+def _with_gain(cfg, name, key, factor):
+    import dataclasses
+
+    cc = cfg.controller(name)
+    gains = {**cc.gains, key: [factor * float(x) for x in cc.gains[key]]}
+    return dataclasses.replace(cfg, controllers=tuple(
+        dataclasses.replace(c, gains=gains) if c.name == name else c for c in cfg.controllers))
+
+
+def test_the_signal_power_is_run_once_per_process_and_config(monkeypatch):
+    """signal_power_of keeps P_signal per process, keyed by what the run depends on: a
+    second experiment of the config, a --duration override, another seed or another
+    controller's gains hit; a changed gain of the signal controller misses."""
+    import dataclasses
+
+    from gtctlc.study import experiment
+    from gtctlc.study.experiment import build_experiment
+    from gtctlc.study.noise import signal_power_of
+
+    paper = load_config("paper").with_controllers(["CTC", "SMC"])
+    base = dataclasses.replace(paper, simulation=dataclasses.replace(
+        paper.simulation, duration=0.25))  # its own horizon: 0.25 s
+    base = _with_gain(base, "CTC", "kp", 1.0123)  # a config no other test has kept
+    exp = build_experiment(base)
+    fresh_run = experiment.run_one
+    fresh = np.mean(fresh_run(exp, "step", "CTC", exp.robot)[0].tau ** 2, axis=0)
+    made = []
+    monkeypatch.setattr(experiment, "run_one", lambda *a, **k: made.append(a[1:3]) or
+                        fresh_run(*a, **k))
+    first = signal_power_of(exp)
+    assert made == [("step", "CTC")] and np.array_equal(first, fresh)
+    first[:] = 0.0  # the caller's copy
+    for same in (base, base.with_duration(0.1), dataclasses.replace(base, seed=7, name="x"),
+                 _with_gain(base, "SMC", "k", 2.0)):
+        assert np.array_equal(signal_power_of(build_experiment(same)), fresh)
+    assert len(made) == 1
+    changed = build_experiment(_with_gain(base, "CTC", "kv", 1.1))
+    power = signal_power_of(changed)
+    assert len(made) == 2 and not np.array_equal(power, fresh)
+    np.testing.assert_array_equal(power, np.mean(
+        fresh_run(changed, "step", "CTC", changed.robot)[0].tau ** 2, axis=0))
+
+
 def test_a_shorter_run_sees_the_same_noise_as_the_configs_own_horizon(paper_suite):
     """DESIGN: the signal is measured once per config over its own horizon, never over a
     --duration override; a 3 s run gets the first 3 s of the 10 s run's noise."""
