@@ -3,12 +3,15 @@
 On the paper's PUMA (RK4, 1 kHz, one OpenMP thread), process CPU time, best of
 ``repeats``, the two interleaved:
 
-* *suite*: the paper suite's 18 runs, each family on the nominal arm twice (the step and
+* *suite*: the paper suite's runs, each controller on the nominal arm twice (the step and
   the disturbed step, with the scenario's noise) and once on the model-error plant. Per
-  family: 6 batches of 3 (the suite's plan today). Mixed: one batch of 18, in two orders:
-  by plant (the 12 nominal members, then the 6 perturbed: two ABA calls per RK4 stage;
-  each family's three members gathered at every sample) and by family (each family's
-  three next to each other: views, but the plant in 12 groups of 2 and 1);
+  family: a batch per controller of its 3 (the suite's plan before the mixed batch).
+  Mixed: one batch of them all, in two orders: by plant as the suite runs it
+  (:func:`gtctlc.study.suite_runs.engine_order`: the nominal members, then the perturbed
+  ones, each law's members together within a plant and the law at the boundary
+  contiguous: two ABA calls per RK4 stage, the other families' members gathered at every
+  sample) and by family (each controller's three next to each other: views, but the
+  plant in many groups of 2 and 1);
 * *sweep*: a sweep block, each family on 16 perturbed plants of their own (stacked
   models), noise on every plant. Per family: 6 batches of 16 (the sweep before this
   change). Mixed: one batch of 96, controller by controller (what ``run_block`` runs).
@@ -32,7 +35,7 @@ TARGET = 1.0
 
 
 def _suite_members(exp):
-    """(controller, plant, disturbance) of the 18 runs, grouped per family."""
+    """(controller, plant, disturbance) of the suite's runs, 3 per controller."""
     from gtctlc.sim.disturbance import noise_power
     from gtctlc.study.noise import signal_power_of
 
@@ -42,6 +45,15 @@ def _suite_members(exp):
     nominal, perturbed = exp.robot, exp.plant("model_error")
     return [[(c, nominal, None), (c, nominal, noise), (c, perturbed, None)]
             for c in (exp.controller(name) for name in exp.controller_names)]
+
+
+def _as_the_suite_runs(members):
+    """The members in the order a suite batch steps them (by plant, then law)."""
+    from gtctlc.sim.batch_laws import law_key
+    from gtctlc.study.suite_runs import engine_order
+
+    order = engine_order([law_key(c) for c, _, _ in members], [id(p) for _, p, _ in members])
+    return [members[b] for b in order]
 
 
 def _sweep_members(exp, plants: int):
@@ -110,7 +122,7 @@ def run(quick: bool = False, repeats: int = 3) -> dict:
         s = SimulationSettings(duration=0.2 if quick else 2.0)
         load = os.getloadavg()[0]
         suite = _suite_members(exp)
-        by_plant = [m for f in suite for m in f[:2]] + [f[2] for f in suite]
+        by_plant = _as_the_suite_runs([m for f in suite for m in f])
         cases = {"suite": _case(exp, suite, {"by_plant": by_plant,
                                              "by_family": [m for f in suite for m in f]},
                                 s, repeats)}
