@@ -30,24 +30,26 @@ def test_a_failed_run_leaves_nothing_that_looks_complete(tmp_path):
 
 
 def test_interrupt_mid_suite_leaves_no_folder(tmp_path, monkeypatch, capsys):
-    """A run that raises mid-suite (here: Ctrl-C during the 3rd batch of simulations)
-    leaves nothing."""
+    """A run that raises mid-suite (here: Ctrl-C during the suite's batch of every
+    controller's runs, after the signal run, or without it when this process has its
+    power already) leaves nothing."""
     import gtctlc.study.experiment as experiments
 
     real = experiments.simulate_batch
-    calls = {"n": 0}
+    calls = {"n": 0, "interrupted": 0}
 
-    def flaky(*args, **kwargs):
+    def flaky(plants, controllers, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 3:
+        if len(controllers) > 1:  # the mixed batch (the signal run is one member)
+            calls["interrupted"] += 1
             raise KeyboardInterrupt
-        return real(*args, **kwargs)
+        return real(plants, controllers, *args, **kwargs)
 
     monkeypatch.setattr(experiments, "simulate_batch", flaky)
     out = tmp_path / "run"
     status = main(["run", "--out", str(out), "--duration", "0.1", "--quiet",
                    "--no-animations", "--no-figures"])
-    assert status == 130 and calls["n"] == 3
+    assert status == 130 and calls["interrupted"] == 1 and calls["n"] <= 2
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
