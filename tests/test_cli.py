@@ -407,3 +407,26 @@ def test_random_edits_of_the_shipped_configs_never_give_a_traceback(tmp_path, ca
             assert "Traceback" not in err
 
     check()
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_timing_line_splits_the_total_into_its_phases(workers):
+    """setup is what simulation, analysis and writing leave of the total (never below 0);
+    the analysis phase is named, not hidden in setup; the parts of writing follow."""
+    import re
+    from types import SimpleNamespace
+
+    from gtctlc.cli.run import CONSOLE_WIDTH, timing_line
+
+    timings = {"simulation": 3.5, "analysis": 1.25, "writing": 2.75, "tables": 0.5,
+               "figures": 2.0, "animations": 0.25}
+    line = timing_line(SimpleNamespace(timings=timings, workers=workers), 13.7)
+    head = line.split("\n")[0]
+    assert head.startswith("13.7 s in all: setup 6.2 s, simulation 3.5 s, "
+                           "analysis 1.2 s, writing 2.8 s"), line
+    alongside = " on 2 workers alongside" if workers == 2 else ""
+    assert re.search(rf"\(tables, traces 0\.5 s, animations 0\.2 s, figures 2\.0 s"
+                     rf"{alongside}\)$", line), line
+    assert all(len(part) <= CONSOLE_WIDTH for part in line.split("\n"))
+    short = timing_line(SimpleNamespace(timings=timings, workers=1), 7.0)
+    assert "setup 0.0 s" in short  # the phases overlap the total by rounding: not < 0

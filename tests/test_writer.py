@@ -170,6 +170,6 @@ def test_every_phase_shows_progress_and_every_time_means_one_thing(tmp_path, cap
     last = " ".join(line.strip() for line in out[out.index(next(
         line for line in out if line.startswith("Results in"))) + 1:])
     assert re.fullmatch(r"\d+\.\d s in all: setup \d+\.\d s, simulation \d+\.\d s, "
-                        r"writing \d+\.\d s "
+                        r"analysis \d+\.\d s, writing \d+\.\d s "
                         r"\(tables, traces \d+\.\d s, animations \d+\.\d s, figures "
                         r"\d+\.\d s\)", last), last

@@ -130,10 +130,12 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def timing_line(result, total: float) -> str:
-    """Where the time went, each figure a wall time [s]: in all, setting up (building the
-    arms and plants, the console summary: the rest), simulating, writing, and the parts
-    of writing (figures drawn alongside the others on worker processes);
-    the parts on a second line if one would be over :data:`CONSOLE_WIDTH` characters."""
+    """Where the time went, each figure a wall time [s]: in all, setting up (the imports,
+    building the arms, plants and controllers, the console summary: the rest), simulating,
+    analysing (what the runs mean: metrics, designs, the paper's evidence and comparison,
+    :mod:`gtctlc.study.suite_analysis`), writing, and the parts of writing (figures drawn
+    alongside the others on worker processes); the parts on a second line if one would be
+    over :data:`CONSOLE_WIDTH` characters."""
     t = result.timings
     parts = [f"tables, traces {t.get('tables', 0.0):.1f} s"]
     if "animations" in t:
@@ -143,10 +145,11 @@ def timing_line(result, total: float) -> str:
     if "figures" in t:
         alongside = f" on {result.workers} workers alongside" if result.workers > 1 else ""
         parts.append(f"figures {t['figures']:.1f} s{alongside}")
-    simulation, writing = t.get("simulation", 0.0), t.get("writing", 0.0)
-    setup = max(total - simulation - writing, 0.0)
+    simulation, analysis = t.get("simulation", 0.0), t.get("analysis", 0.0)
+    writing = t.get("writing", 0.0)
+    setup = max(total - simulation - analysis - writing, 0.0)
     head = (f"{total:.1f} s in all: setup {setup:.1f} s, simulation {simulation:.1f} s, "
-            f"writing {writing:.1f} s")
+            f"analysis {analysis:.1f} s, writing {writing:.1f} s")
     tail = f"({', '.join(parts)})"
     fits = len(head) + 1 + len(tail) <= CONSOLE_WIDTH
     return f"{head} {tail}" if fits else f"{head}\n  {tail}"

@@ -62,7 +62,8 @@ def _beside_ideal(cfg, result: SuiteResult, scenarios, controllers, workers: int
                   pool) -> dict[str, list[dict]]:
     """With a ``[realism]`` that is not ideal: the same suite under the ideal loop too, at
     the same rates (:func:`gtctlc.study.realism_pair.at_rates_of`), and both sets of
-    records by loop name (the report's ranking, realism.csv); else nothing."""
+    records by loop name (the report's ranking, realism.csv); else nothing. The ideal
+    suite's simulation and analysis are added to ``result.timings`` (the run's phases)."""
     if cfg.realism.is_ideal:
         return {}
     from gtctlc.study.realism_pair import at_rates_of
@@ -70,6 +71,8 @@ def _beside_ideal(cfg, result: SuiteResult, scenarios, controllers, workers: int
 
     ideal = run_suite(at_rates_of(cfg, "ideal"), scenarios=scenarios,
                       controllers=controllers, quiet=True, workers=workers, executor=pool)
+    for phase in ("simulation", "analysis"):
+        result.timings[phase] = result.timings.get(phase, 0.0) + ideal.timings.get(phase, 0.0)
     first = ideal.experiment.config.realism.name
     second = cfg.realism.name if cfg.realism.name != first else f"{first} (config)"
     return {first: ideal.records, second: result.records}
