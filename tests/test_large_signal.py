@@ -182,3 +182,93 @@ def test_the_gain_search_finds_ctcs_closed_form(exp):
     np.testing.assert_allclose(got, 6.44, atol=0.05)
     never, got = gain_for_overshoot(short, ctrl, -1.0)  # no overshoot is ever below 0
     assert np.all(np.isnan(never)) and np.all(np.isnan(got))
+
+
+def _decoupled_step_as_it_was(ctrl, robot, reference, settings, q0):
+    """The reference: the model's loop before it batched laws (one law, B = n members),
+    as it was written, its gravity fit included."""
+    n, h = robot.nv, settings.control_dt / settings.substeps
+    probes = np.linspace(-1.5, 1.5, 7)
+
+    def fit(pose):
+        coef = np.empty((3, n))
+        for j in range(n):
+            q = np.tile(np.asarray(pose, dtype=float), (probes.size, 1))
+            q[:, j] += probes
+            g = [robot.gravity(row)[j] for row in q]
+            basis = np.column_stack([np.cos(q[:, j]), np.sin(q[:, j]), np.ones(probes.size)])
+            coef[:, j] = np.linalg.lstsq(basis, g, rcond=None)[0]
+        return lambda x: coef[0] * np.cos(x) + coef[1] * np.sin(x) + coef[2]
+
+    poses = [np.asarray(reference.start, float), reference.start + reference.amplitude]
+    gravity = [fit(p) for p in poses]
+    m_jj = [np.diag(robot.mass_matrix(p)).copy() for p in poses]
+    limit = robot.effort_limits if settings.saturate else np.full(n, np.inf)
+    friction = bool(np.any(robot.viscous_friction) or np.any(robot.coulomb_friction))
+    t = settings.times
+    q_d, v_d, a_d = reference.evaluate(t)
+    out = np.empty((t.size, n))
+    own = (np.arange(n), np.arange(n))
+    x, v = np.asarray(q0, dtype=float).copy(), np.zeros(n)
+    Q, V = np.empty((n, n)), np.empty((n, n))
+    ctrl.reset()
+    for k, tk in enumerate(t):
+        out[k] = x
+        Q[:], V[:] = q_d[k], v_d[k]
+        Q[own], V[own] = x, v
+        ref = RefSample(q_d[k][None, :], v_d[k][None, :], a_d[k][None, :])
+        tau = np.minimum(np.maximum(ctrl.torque(float(tk), Q, V, ref)[own], -limit), limit)
+        after = int(tk >= reference.t0)
+        g, m = gravity[after], m_jj[after]
+
+        def accel(pos, vel, g=g, m=m, tau=tau):
+            drive = tau - g(pos)
+            return (drive - robot.friction_torque(vel) if friction else drive) / m
+
+        for _ in range(settings.substeps):
+            a1 = accel(x, v)
+            a2 = accel(x + h / 2 * v, v + h / 2 * a1)
+            a3 = accel(x + h / 2 * (v + h / 2 * a1), v + h / 2 * a2)
+            a4 = accel(x + h * (v + h / 2 * a2), v + h * a3)
+            x = x + h * v + h * h / 6 * (a1 + a2 + a3)
+            v = v + h / 6 * (a1 + 2 * (a2 + a3) + a4)
+    return t, out
+
+
+@pytest.mark.parametrize("friction", [False, True])
+def test_the_laws_batched_are_each_law_alone_bit_for_bit(friction):
+    """decoupled_steps over GTFSMC, GTCTLC and SMC at once: each law's columns are the
+    one-law loop's (the reference as it was written), to the last bit, with and without
+    friction (and 2 RK4 steps per control period with it); the step starts at 0.2 s."""
+    from gtctlc.analysis.decoupled_step import decoupled_overshoots, decoupled_steps
+    from gtctlc.sim.reference import Step
+
+    robot = dict(viscous_friction=[3.0, 5.0, 1.0], coulomb_friction=[2.0, 4.0, 1.5]) \
+        if friction else {}
+    e = _experiment(1.5, **robot)
+    settings = dataclasses.replace(e.settings, plant_dt=5e-4) if friction else e.settings
+    step = Step(e.reference.start, e.reference.amplitude, 0.2)
+    names = ["GTFSMC", "GTCTLC", "SMC"]
+    t, q = decoupled_steps([e.controller(n) for n in names], e.robot, step, settings, e.home)
+    assert q.shape == (t.size, 3, 3)
+    for i, name in enumerate(names):
+        t_ref, q_ref = _decoupled_step_as_it_was(e.controller(name), e.robot, step, settings,
+                                                 e.home)
+        np.testing.assert_array_equal(t, t_ref)
+        np.testing.assert_array_equal(q[:, i], q_ref)
+        np.testing.assert_array_equal(decoupled_step(e.controller(name), e.robot, step,
+                                                     settings, e.home)[1], q_ref)
+        assert np.ptp(q_ref) > 0.5  # it moved
+    os_ = decoupled_overshoots([e.controller(n) for n in names], e.robot, step, settings,
+                               e.home)
+    np.testing.assert_array_equal(os_[1], decoupled_overshoot(e.controller("GTCTLC"), e.robot,
+                                                              step, settings, e.home))
+
+
+def test_a_law_given_twice_is_refused(exp):
+    from gtctlc.analysis.decoupled_step import decoupled_steps
+    from gtctlc.errors import ArgumentError
+
+    ctrl = exp.controller("GTCTLC")
+    with pytest.raises(ArgumentError, match="a law given twice among 2"):
+        decoupled_steps([ctrl, ctrl], exp.robot, exp.reference, exp.settings, exp.home)

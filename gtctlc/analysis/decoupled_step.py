@@ -23,16 +23,19 @@ integrates, with the law itself and nothing linearised:
 The one thing it leaves out is what the joints do to each other while they move together
 (M's off-diagonal terms, the other joints' errors); the difference between its overshoot
 (:func:`decoupled_overshoot`) and the run's is that coupling. All n joints are one batch
-of the law (member j moves joint j).
+of the law (member j moves joint j), and several laws one batch of the model
+(:func:`decoupled_steps`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gtctlc.controllers.base import Controller
+from gtctlc.errors import ArgumentError
 from gtctlc.sim.reference import RefSample
 
 if TYPE_CHECKING:
@@ -40,7 +43,7 @@ if TYPE_CHECKING:
     from gtctlc.sim.reference import Step
     from gtctlc.sim.settings import SimulationSettings
 
-__all__ = ["decoupled_overshoot", "decoupled_step"]
+__all__ = ["decoupled_overshoot", "decoupled_overshoots", "decoupled_step", "decoupled_steps"]
 
 class _LoneJointGravity:
     """g_j(q) with joint j at q_j and the other joints at a pose, for every j at once.
@@ -66,6 +69,91 @@ class _LoneJointGravity:
         return self.coef[0] * np.cos(x) + self.coef[1] * np.sin(x) + self.coef[2]
 
 
+class _LoneJoints:
+    """The model's plant: each joint alone, M_jj·q̈_j = τ_j − g_j(q_j) − friction_j(q̇_j)
+    with M_jj and g_j of the pose before the step or after it (module docstring), its
+    state (L, n) for L laws; RK4 at plant_dt over one control period, the torque held."""
+
+    def __init__(self, robot: Robot, reference: Step, settings: SimulationSettings):
+        poses = [np.asarray(reference.start, float), reference.start + reference.amplitude]
+        self.gravity = [_LoneJointGravity(robot, p) for p in poses]
+        self.m_jj = [np.diag(robot.mass_matrix(p)).copy() for p in poses]  # free of q_j
+        self.friction = robot.friction_torque if bool(
+            np.any(robot.viscous_friction) or np.any(robot.coulomb_friction)) else None
+        self.h, self.substeps = settings.control_dt / settings.substeps, settings.substeps
+
+    def advance(self, x: np.ndarray, v: np.ndarray, held: np.ndarray, after: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """(q, q̇) one control period later [rad, rad/s], ``held`` [N·m] applied, with the
+        pose's model before the step (``after`` = 0) or after it (1)."""
+        g, m, friction, h = self.gravity[after], self.m_jj[after], self.friction, self.h
+        half, sixth, h2_6 = h / 2, h / 6, h * h / 6
+
+        def accel(pos, vel):
+            drive = held - g(pos)
+            return (drive - friction(vel) if friction is not None else drive) / m
+
+        for _ in range(self.substeps):
+            a1 = accel(x, v)
+            v1 = v + half * a1
+            a2 = accel(x + half * v, v1)
+            v2 = v + half * a2
+            a3 = accel(x + half * v1, v2)
+            a4 = accel(x + h * v2, v + h * a3)
+            x = x + h * v + h2_6 * (a1 + a2 + a3)
+            v = v + sixth * (a1 + 2 * (a2 + a3) + a4)
+        return x, v
+
+
+def decoupled_steps(ctrls: Sequence[Controller], robot: Robot, reference: Step,
+                    settings: SimulationSettings, q0) -> tuple[np.ndarray, np.ndarray]:
+    """Each law's response of each joint to a step, the other joints held at their
+    reference: every law and joint one batch of the model.
+
+    The members (law i, joint j) are stepped together: each law's torque is one call on
+    its n members, the RK4 of all of them one set of element-wise operations, so that law
+    i's columns equal its run alone (:func:`decoupled_step`), bit for bit.
+
+    Args:
+        ctrls: The laws (distinct objects, on this arm's joints; each is reset first).
+        robot: The arm (the plant the laws run on).
+        reference: The step (:class:`~gtctlc.sim.reference.Step`).
+        settings: control_dt, plant_dt, duration and saturation, as for a run.
+        q0: The start pose [rad] (at rest).
+
+    Returns:
+        (t (N+1,) [s], q (N+1, L, n) [rad]): q[:, i, j] is joint j's position when it
+        moves alone under law i.
+
+    Raises:
+        ArgumentError: A law given twice (its state would be stepped twice per sample).
+    """
+    if len({id(c) for c in ctrls}) < len(ctrls):
+        raise ArgumentError(f"decoupled_steps: a law given twice among {len(ctrls)} "
+                            "(pass distinct controller objects, e.g. with_gains())")
+    n, laws, plant = robot.nv, len(ctrls), _LoneJoints(robot, reference, settings)
+    limit = robot.effort_limits if settings.saturate else np.full(n, np.inf)
+    t = settings.times
+    q_d, v_d, a_d = reference.evaluate(t)
+    out = np.empty((t.size, laws, n))
+    own = (np.arange(n), np.arange(n))  # member j's joint j
+    x, v = np.tile(np.asarray(q0, dtype=float), (laws, 1)), np.zeros((laws, n))
+    Q, V = np.empty((laws, n, n)), np.empty((laws, n, n))  # law i's members' states
+    tau = np.empty((laws, n))
+    for c in ctrls:
+        c.reset()
+    for k, tk in enumerate(t):
+        out[k] = x
+        Q[:], V[:] = q_d[k], v_d[k]
+        Q[:, own[0], own[1]], V[:, own[0], own[1]] = x, v
+        ref = RefSample(q_d[k][None, :], v_d[k][None, :], a_d[k][None, :])
+        for i, c in enumerate(ctrls):
+            tau[i] = c.torque(float(tk), Q[i], V[i], ref)[own]
+        x, v = plant.advance(x, v, np.minimum(np.maximum(tau, -limit), limit),
+                             int(tk >= reference.t0))
+    return t, out
+
+
 def decoupled_step(ctrl: Controller, robot: Robot, reference: Step,
                    settings: SimulationSettings, q0) -> tuple[np.ndarray, np.ndarray]:
     """Each joint's response to a step with the other joints held at their reference.
@@ -79,52 +167,28 @@ def decoupled_step(ctrl: Controller, robot: Robot, reference: Step,
 
     Returns:
         (t (N+1,) [s], q (N+1, n) [rad]): column j is joint j's position when it moves
-        alone.
+        alone (:func:`decoupled_steps` with one law).
     """
-    n, h = robot.nv, settings.control_dt / settings.substeps
+    t, q = decoupled_steps([ctrl], robot, reference, settings, q0)
+    return t, q[:, 0]
+
+
+def decoupled_overshoots(ctrls: Sequence[Controller], robot: Robot, reference: Step,
+                         settings: SimulationSettings, q0) -> np.ndarray:
+    """Per law and joint, the overshoot [%] of :func:`decoupled_steps` as ``stepinfo``
+    defines it (past the model's own settled value, the mean of its last 5 %; NaN without
+    a step), (L, n)."""
+    from gtctlc.analysis.stepinfo import settled_value, step_overshoot
+
+    _, q = decoupled_steps(ctrls, robot, reference, settings, q0)
     q0 = np.asarray(q0, dtype=float)
-    poses = [np.asarray(reference.start, float), reference.start + reference.amplitude]
-    gravity = [_LoneJointGravity(robot, p) for p in poses]
-    m_jj = [np.diag(robot.mass_matrix(p)).copy() for p in poses]  # M_jj is free of q_j
-    limit = robot.effort_limits if settings.saturate else np.full(n, np.inf)
-    friction = bool(np.any(robot.viscous_friction) or np.any(robot.coulomb_friction))
-    t = settings.times
-    q_d, v_d, a_d = reference.evaluate(t)
-    out = np.empty((t.size, n))
-    own = (np.arange(n), np.arange(n))  # member j's joint j
-    x, v = q0.copy(), np.zeros(n)
-    Q, V = np.empty((n, n)), np.empty((n, n))
-    ctrl.reset()
-    for k, tk in enumerate(t):
-        out[k] = x
-        Q[:], V[:] = q_d[k], v_d[k]
-        Q[own], V[own] = x, v
-        ref = RefSample(q_d[k][None, :], v_d[k][None, :], a_d[k][None, :])
-        tau = np.minimum(np.maximum(ctrl.torque(float(tk), Q, V, ref)[own], -limit), limit)
-        after = int(tk >= reference.t0)
-        g, m = gravity[after], m_jj[after]
-
-        def accel(pos, vel, g=g, m=m, tau=tau):
-            drive = tau - g(pos)
-            return (drive - robot.friction_torque(vel) if friction else drive) / m
-
-        for _ in range(settings.substeps):
-            a1 = accel(x, v)
-            a2 = accel(x + h / 2 * v, v + h / 2 * a1)
-            a3 = accel(x + h / 2 * (v + h / 2 * a1), v + h / 2 * a2)
-            a4 = accel(x + h * (v + h / 2 * a2), v + h * a3)
-            x = x + h * v + h * h / 6 * (a1 + a2 + a3)
-            v = v + h / 6 * (a1 + 2 * (a2 + a3) + a4)
-    return t, out
+    return np.array([[step_overshoot(q[:, i, j], q0[j], settled_value(q[:, i, j]))
+                      if reference.amplitude[j] != 0 else np.nan for j in range(q.shape[2])]
+                     for i in range(q.shape[1])]).reshape(q.shape[1], q.shape[2])
 
 
 def decoupled_overshoot(ctrl: Controller, robot: Robot, reference: Step,
                         settings: SimulationSettings, q0) -> np.ndarray:
     """Per joint, the overshoot [%] of :func:`decoupled_step` as ``stepinfo`` defines it
     (past the model's own settled value, the mean of its last 5 %; NaN without a step)."""
-    from gtctlc.analysis.stepinfo import settled_value, step_overshoot
-
-    _, q = decoupled_step(ctrl, robot, reference, settings, q0)
-    q0 = np.asarray(q0, dtype=float)
-    return np.array([step_overshoot(q[:, j], q0[j], settled_value(q[:, j]))
-                     if reference.amplitude[j] != 0 else np.nan for j in range(q.shape[1])])
+    return decoupled_overshoots([ctrl], robot, reference, settings, q0)[0]
