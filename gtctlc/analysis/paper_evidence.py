@@ -56,7 +56,7 @@ if TYPE_CHECKING:
     from gtctlc.sim.settings import SimulationSettings
     from gtctlc.sim.trace import Trace
 
-__all__ = ["CLAIMED_OVERSHOOT", "applied_intensity", "large_signal_evidence",
+__all__ = ["CLAIMED_OVERSHOOT", "alpha_evidence", "applied_intensity", "large_signal_evidence",
            "robustness_evidence", "search_horizon", "step_evidence"]
 
 #: The overshoot [%] the paper claims for each role (figs. 8-10).
@@ -96,18 +96,27 @@ def step_evidence(ctrl: Controller, family: str, trace: Trace, robot: Robot) -> 
     return out
 
 
+def alpha_evidence(ctrl: Controller, trace: Trace, reference: Reference) -> dict:
+    """A law with a supervisor: its α over the step run (``alpha_min``) and at its end
+    (``alpha_rest``); nothing for another law."""
+    from gtctlc.sim.reference import RefSample
+
+    if not hasattr(ctrl, "gain_factor"):
+        return {}
+    ref = RefSample(*reference.evaluate(trace.t))
+    alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
+    return {"alpha_min": np.min(alpha, axis=0).tolist(), "alpha_rest": alpha[-1].tolist()}
+
+
 def large_signal_evidence(ctrl: Controller, trace: Trace, reference: Reference, robot: Robot,
                           settings: SimulationSettings, home: np.ndarray) -> dict:
-    """α over the step run and at its end (a law with a supervisor), and for a step the
-    decoupled model's overshoot (module docstring)."""
+    """α over the step run and at its end (a law with a supervisor, :func:`alpha_evidence`),
+    and for a step the decoupled model's overshoot (module docstring; the study runs the
+    models of several laws as one batch, :func:`gtctlc.study.evidence.suite_evidence`)."""
     from gtctlc.analysis.decoupled_step import decoupled_overshoot
-    from gtctlc.sim.reference import RefSample, Step
+    from gtctlc.sim.reference import Step
 
-    out: dict = {}
-    if hasattr(ctrl, "gain_factor"):
-        ref = RefSample(*reference.evaluate(trace.t))
-        alpha = ctrl.gain_factor(0.0, trace.q, trace.v, ref)
-        out.update(alpha_min=np.min(alpha, axis=0).tolist(), alpha_rest=alpha[-1].tolist())
+    out = alpha_evidence(ctrl, trace, reference)
     if isinstance(reference, Step):  # an overshoot is a step's
         out["decoupled_overshoot_pct"] = decoupled_overshoot(
             ctrl, robot, reference, settings, home).tolist()
@@ -136,15 +145,17 @@ def applied_intensity(noise: np.ndarray | None, sample_time: float,
 
 def robustness_evidence(ctrl: Controller, q_d: np.ndarray, robot: Robot,
                         intensity: np.ndarray | None = None,
-                        perturbed: Robot | None = None) -> dict:
+                        perturbed: Robot | None = None,
+                        offset: np.ndarray | None = None) -> dict:
     """The disturbance's predicted effect (given the applied noise's ``intensity``) and
     the rest offset on the ``perturbed`` plant (given the model-error plant) at the step's
-    final reference ``q_d`` (module docstring)."""
+    final reference ``q_d`` (module docstring); ``offset``: the law's rest offset on
+    ``robot`` [rad] when already known (``step_evidence``'s ``rest_offset_rad``)."""
     from gtctlc.analysis.noise_response import stationary_rms
 
     out: dict = {}
     if intensity is not None:
-        offset = _offset(ctrl, q_d, robot.gravity)
+        offset = _offset(ctrl, q_d, robot.gravity) if offset is None else offset
         m, p, d = rest_linearisation(ctrl, q_d, np.where(np.isfinite(offset), offset, 0.0),
                                      robot)
         out["dist_rms_predicted_rad"] = stationary_rms(m, p, d, intensity).tolist()

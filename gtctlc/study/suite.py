@@ -84,7 +84,7 @@ def run_suite(cfg: Config | Experiment | str, *, scenarios: Sequence[str] | None
             :class:`~gtctlc.errors.GtctlcWarning` (Jupyter needs nothing).
         executor: An open :class:`~gtctlc.study.executors.Executor` to run on instead (it
             is left open, e.g. for :func:`gtctlc.output.writer.write_run` to draw figures
-            on; the result does not keep it).
+            on; the analysis's simulations run on it too; the result does not keep it).
 
     Returns:
         The SuiteResult, its records, designs, comparison and evidence computed once
@@ -133,7 +133,7 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
         progress.close()
     result.timings["simulation"] = time.perf_counter() - t_start
     t_start = time.perf_counter()
-    analyse(result)  # records, designs, evidence, comparison: once, as data
+    analyse(result, executor)  # records, designs, evidence, comparison: once, as data
     result.timings["analysis"] = time.perf_counter() - t_start
     return result
 
