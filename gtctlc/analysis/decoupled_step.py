@@ -45,52 +45,59 @@ if TYPE_CHECKING:
 
 __all__ = ["decoupled_overshoot", "decoupled_overshoots", "decoupled_step", "decoupled_steps"]
 
-class _LoneJointGravity:
-    """g_j(q) with joint j at q_j and the other joints at a pose, for every j at once.
+
+def _lone_joint_gravity(robot: Robot, pose: np.ndarray) -> np.ndarray:
+    """The coefficients (3, n) of g_j(q) = c₀·cos q_j + c₁·sin q_j + c₂ [N·m], joint j at
+    q_j and the other joints at a pose, for every j.
 
     With the others fixed, the potential energy is a·cos q_j + b·sin q_j + c for a
     revolute joint (the distal centre of mass turns about axis j) and linear in q_j for a
-    prismatic one, so g_j = ∂U/∂q_j = c₁·cos q_j + c₂·sin q_j + c₀ holds exactly for both;
-    the three coefficients are fitted to the robot's g_j at seven angles.
+    prismatic one, so g_j = ∂U/∂q_j is of that form exactly for both; the three
+    coefficients are fitted to the robot's g_j at seven angles.
     """
-
-    def __init__(self, robot: Robot, pose: np.ndarray):
-        probes = np.linspace(-1.5, 1.5, 7)
-        self.coef = np.empty((3, robot.nv))
-        for j in range(robot.nv):
-            q = np.tile(np.asarray(pose, dtype=float), (probes.size, 1))
-            q[:, j] += probes
-            g = [robot.gravity(row)[j] for row in q]
-            basis = np.column_stack([np.cos(q[:, j]), np.sin(q[:, j]), np.ones(probes.size)])
-            self.coef[:, j] = np.linalg.lstsq(basis, g, rcond=None)[0]
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """g_j at q_j = x[j] [N·m], per j."""
-        return self.coef[0] * np.cos(x) + self.coef[1] * np.sin(x) + self.coef[2]
+    probes = np.linspace(-1.5, 1.5, 7)
+    coef = np.empty((3, robot.nv))
+    for j in range(robot.nv):
+        q = np.tile(np.asarray(pose, dtype=float), (probes.size, 1))
+        q[:, j] += probes
+        g = [robot.gravity(row)[j] for row in q]
+        basis = np.column_stack([np.cos(q[:, j]), np.sin(q[:, j]), np.ones(probes.size)])
+        coef[:, j] = np.linalg.lstsq(basis, g, rcond=None)[0]
+    return coef
 
 
 class _LoneJoints:
     """The model's plant: each joint alone, M_jj·q̈_j = τ_j − g_j(q_j) − friction_j(q̇_j)
     with M_jj and g_j of the pose before the step or after it (module docstring), its
-    state (L, n) for L laws; RK4 at plant_dt over one control period, the torque held."""
+    state (L, n) for L laws; RK4 at plant_dt over one control period, the torque held.
+    (Every operand has the state's shape: a ufunc on equal shapes has the least overhead,
+    and the same numbers give the same bits.)"""
 
-    def __init__(self, robot: Robot, reference: Step, settings: SimulationSettings):
+    def __init__(self, robot: Robot, reference: Step, settings: SimulationSettings,
+                 laws: int):
         poses = [np.asarray(reference.start, float), reference.start + reference.amplitude]
-        self.gravity = [_LoneJointGravity(robot, p) for p in poses]
-        self.m_jj = [np.diag(robot.mass_matrix(p)).copy() for p in poses]  # free of q_j
+        shape = (laws, robot.nv)
+        self.gravity = [np.broadcast_to(_lone_joint_gravity(robot, p)[:, None, :],
+                                        (3, *shape)).copy() for p in poses]
+        self.m_jj = [np.broadcast_to(np.diag(robot.mass_matrix(p)), shape).copy()
+                     for p in poses]  # M_jj is free of q_j
         self.friction = robot.friction_torque if bool(
             np.any(robot.viscous_friction) or np.any(robot.coulomb_friction)) else None
-        self.h, self.substeps = settings.control_dt / settings.substeps, settings.substeps
+        h = settings.control_dt / settings.substeps
+        self.substeps = settings.substeps
+        self.h, self.half, self.sixth, self.h2_6, self.two = (
+            np.full(shape, c) for c in (h, h / 2, h / 6, h * h / 6, 2.0))
 
     def advance(self, x: np.ndarray, v: np.ndarray, held: np.ndarray, after: int
                 ) -> tuple[np.ndarray, np.ndarray]:
         """(q, q̇) one control period later [rad, rad/s], ``held`` [N·m] applied, with the
         pose's model before the step (``after`` = 0) or after it (1)."""
-        g, m, friction, h = self.gravity[after], self.m_jj[after], self.friction, self.h
-        half, sixth, h2_6 = h / 2, h / 6, h * h / 6
+        (c0, c1, c2), m, friction = self.gravity[after], self.m_jj[after], self.friction
+        h, half, sixth, h2_6, two = self.h, self.half, self.sixth, self.h2_6, self.two
+        cos, sin = np.cos, np.sin
 
         def accel(pos, vel):
-            drive = held - g(pos)
+            drive = held - (c0 * cos(pos) + c1 * sin(pos) + c2)  # − g_j(q_j)
             return (drive - friction(vel) if friction is not None else drive) / m
 
         for _ in range(self.substeps):
@@ -101,7 +108,7 @@ class _LoneJoints:
             a3 = accel(x + half * v1, v2)
             a4 = accel(x + h * v2, v + h * a3)
             x = x + h * v + h2_6 * (a1 + a2 + a3)
-            v = v + sixth * (a1 + 2 * (a2 + a3) + a4)
+            v = v + sixth * (a1 + two * (a2 + a3) + a4)
         return x, v
 
 
@@ -131,8 +138,11 @@ def decoupled_steps(ctrls: Sequence[Controller], robot: Robot, reference: Step,
     if len({id(c) for c in ctrls}) < len(ctrls):
         raise ArgumentError(f"decoupled_steps: a law given twice among {len(ctrls)} "
                             "(pass distinct controller objects, e.g. with_gains())")
-    n, laws, plant = robot.nv, len(ctrls), _LoneJoints(robot, reference, settings)
-    limit = robot.effort_limits if settings.saturate else np.full(n, np.inf)
+    n, laws = robot.nv, len(ctrls)
+    plant = _LoneJoints(robot, reference, settings, laws)
+    limit = np.tile(robot.effort_limits if settings.saturate else np.full(n, np.inf),
+                    (laws, 1))
+    low = -limit
     t = settings.times
     q_d, v_d, a_d = reference.evaluate(t)
     out = np.empty((t.size, laws, n))
@@ -149,7 +159,7 @@ def decoupled_steps(ctrls: Sequence[Controller], robot: Robot, reference: Step,
         ref = RefSample(q_d[k][None, :], v_d[k][None, :], a_d[k][None, :])
         for i, c in enumerate(ctrls):
             tau[i] = c.torque(float(tk), Q[i], V[i], ref)[own]
-        x, v = plant.advance(x, v, np.minimum(np.maximum(tau, -limit), limit),
+        x, v = plant.advance(x, v, np.minimum(np.maximum(tau, low), limit),
                              int(tk >= reference.t0))
     return t, out
 
