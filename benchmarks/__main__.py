@@ -17,7 +17,7 @@ from pathlib import Path
 
 MODULES = ("bench_control_step", "bench_mixed", "bench_fuzzy", "bench_suite", "bench_import",
            "bench_sweep", "bench_tune", "bench_run_folder", "bench_realism",
-           "bench_robustness")
+           "bench_robustness", "bench_analysis")
 
 
 def main() -> int:

@@ -121,12 +121,13 @@ def report(result: dict) -> str:
     return (f"Paper suite's analysis (runs of {result['duration_s']:g} s), CPU time:\n"
             f"  the simulation serially {sim:.2f} s; the analysis serially "
             f"{result['analysis_cpu_s']:.2f} s ({result['analysis_cpu_s'] / sim:.2f}× the "
-            f"simulation; before its decoupled models were one batch "
-            f"{result['before_cpu_s']:.2f} s)\n"
+            f"simulation),\n  before its decoupled models were one batch "
+            f"{result['before_cpu_s']:.2f} s\n"
             f"  on 2 workers: this process {result['main_on_2_cpu_s']:.2f} s, the longest "
-            f"task {result['longest_task_cpu_s']:.2f} s (the K_v search): the analysis "
-            f"≥ {on_2:.2f} s, {result['ratio']:.2f}× the simulation's {sim / 2:.2f} s on 2 "
-            f"(target ≤ {TARGET:g})  {verdict(result['ratio'], TARGET)}")
+            f"task {result['longest_task_cpu_s']:.2f} s (the K_v search, a chain of runs)\n"
+            f"  the analysis on 2 workers ≥ {on_2:.2f} s: {result['ratio']:.2f}× the "
+            f"simulation's {sim / 2:.2f} s there (target ≤ {TARGET:g})  "
+            f"{verdict(result['ratio'], TARGET)}")
 
 
 if __name__ == "__main__":
