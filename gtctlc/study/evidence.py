@@ -122,9 +122,10 @@ def _worker_task(task: EvidenceTask) -> tuple[Simulated, list[tuple[str, type[Wa
     warnings it issued, to be issued again where the suite runs."""
     from gtctlc.study.cache import experiment_for
 
+    exp = experiment_for(task.config)  # what building it says, the suite said already
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        out = run_evidence_task(experiment_for(task.config), task)
+        out = run_evidence_task(exp, task)
     return out, [(str(w.message), w.category) for w in caught]
 
 
