@@ -26,7 +26,7 @@ import math
 import time
 import warnings
 
-from benchmarks import verdict
+from benchmarks import paper_config, verdict
 
 TARGET = 0.5  # the analysis's bound on 2 workers / (the simulation's CPU time / 2)
 
@@ -75,18 +75,15 @@ def _before(result) -> float:
 
 
 def run(quick: bool = False, repeats: int = 2) -> dict:
-    from gtctlc import load_config
     from gtctlc.study.evidence import evidence_tasks
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES, build_experiment
     from gtctlc.study.suite import run_suite
     from gtctlc.study.suite_analysis import analyse
 
+    cfg = paper_config(quick)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        cfg = load_config("paper")
-        if quick:
-            cfg = cfg.with_duration(2.0)
         exp = build_experiment(cfg)
         best = dict.fromkeys(("suite", "analysis", "before", "main_on_2", "task_on_2"),
                              math.inf)
