@@ -1,8 +1,8 @@
 """The paper suite (6 controllers × 3 scenarios × 10 s at 1 kHz) wall time, by phase.
 
 Runs what ``gtctlc run`` runs (:func:`gtctlc.study.run.run_and_write`) on the shipped paper
-config into a temporary folder and reports the wall time, split into simulation and writing,
-and writing into tables and traces, the comparison animations and figures (drawn on the
+config into a temporary folder and reports the wall time, split into simulation, analysis and
+writing, and writing into tables and traces, the comparison animations and figures (drawn on the
 worker processes at the same time as the other two, so those parts overlap).
 Beside it, the suite's 18 runs simulated serially in this process (process CPU time, best
 of ``repeats``, interleaved): through ``run_suite`` (the engine: one batch per controller)
@@ -90,7 +90,7 @@ def run(quick: bool = False, repeats: int = 2) -> dict:
             result, _ = run_and_write(cfg, Path(tmp) / "run")  # what `gtctlc run` does
             total = time.perf_counter() - t0
         side = _simulation_side_by_side(cfg, 1 if quick else repeats)
-    phases = {k: result.timings.get(k, 0.0) for k in ("simulation", "writing",
+    phases = {k: result.timings.get(k, 0.0) for k in ("simulation", "analysis", "writing",
                                                         "tables", "animations", "figures")}
     return {"name": "suite", "duration_s": cfg.simulation.duration, "total_s": total,
             "phases": phases, "target": TARGET_S, "met": total <= TARGET_S,
