@@ -44,9 +44,7 @@ class SuiteResult:
         failures: Runs that diverged (each keeps its trace, which says why).
         disturbance: The shared noise of scenario 2 [N·m], or None.
         signal_power: The per-joint signal power that scaled it [N²·m²], or None.
-        timings: Wall time per phase [s]: ``simulation`` (the runs), ``analysis`` (what
-            they mean, :func:`gtctlc.study.suite_analysis.analyse`), and once written
-            ``writing`` with its parts (:func:`gtctlc.output.writer.write_run`).
+        timings: Wall time per phase [s].
         workers: Local processes the simulations ran on.
         warnings: Every warning of the run in full (building the experiment included),
             once each: the run folder's warnings.txt.
