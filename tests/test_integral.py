@@ -119,6 +119,39 @@ def test_the_integral_with_conditional_integration_against_a_per_element_one(pap
 
 
 @pytest.mark.parametrize("name", FAMILIES)
+def test_a_single_run_integrates_with_the_same_bits_as_a_batch(paper, name, rng):
+    """A single run's integral is updated on Python floats, a batch's on arrays: the same
+    torques and z bit for bit through every hold case (each seen alone), and a NaN error
+    held the same way."""
+    base = paper.controller(name)
+    limits = np.array([20.0, 40.0, 400.0])  # joint 3 rarely saturates: its band holds alone
+    law = base.rebuild({**base.gains(), "ki": [3.0, 0.0, 8.0], "ki_band": [0.5, np.inf, 0.8],
+                        "effort_limits": limits.tolist()})
+    alone, batch = type(law).stack([law]), type(law).stack([law, law])
+    seen = {"band alone": 0, "saturation alone": 0, "integrated": 0}
+    q, v = rng.uniform(-1, 1, (2, 1, 3))
+    for k in range(120):
+        ref = RefSample(q + rng.uniform(-1, 1, (1, 3)) * rng.choice([0.02, 0.2, 1.0]),
+                        v + rng.uniform(-0.1, 0.1, (1, 3)), rng.uniform(-1, 1, (1, 3)))
+        if k == 119:
+            q[0, 1] = np.nan  # a diverged state: e = NaN is held, z_j + dt·NaN·0 = NaN
+        one = alone.torque(k * 1e-3, q, v, ref)
+        two = batch.torque(k * 1e-3, *(np.repeat(x, 2, axis=0) for x in (q, v)),
+                           RefSample(*(np.repeat(x, 2, axis=0) for x in ref)))
+        assert np.array_equal(one[0], two[0], equal_nan=True)
+        assert np.array_equal(two[0], two[1], equal_nan=True)
+        assert np.array_equal(alone.integral.z[0], batch.integral.z[0], equal_nan=True)
+        e, tau = (ref.q - q)[0], one[0]
+        outside = np.abs(e) > law.integral.band
+        saturating = (np.abs(tau) >= limits) & (e * tau > 0)
+        seen["band alone"] += int(np.sum(outside & ~saturating))
+        seen["saturation alone"] += int(np.sum(saturating & ~outside))
+        seen["integrated"] += int(np.sum(~outside & ~saturating & (law.integral.ki > 0)))
+    assert all(count > 5 for count in seen.values()), seen
+    assert np.isnan(alone.integral.z[0, 1]) and not np.isnan(alone.integral.z[0, [0, 2]]).any()
+
+
+@pytest.mark.parametrize("name", FAMILIES)
 def test_with_the_automatic_ki_the_puma_step_settles_without_the_offset(paper, name):
     """The paper's laws must hold gravity with an error: 0.0200 rad on joint 2 (predicted by
     the static-offset solver, paper.toml's R7). With ki (B6: the integral's pole near
