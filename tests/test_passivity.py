@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 from gtctlc.sim.passivity import (
+    PER_BODY,
     SlotineLiRegressor,
     SlotineLiTerm,
     gravity_free,
@@ -93,6 +94,29 @@ def test_a_member_gets_the_same_bits_in_any_batch(puma, rng, chunk):
         assert np.array_equal(SlotineLiRegressor(puma.model)(q[alone], v[alone], r[alone],
                                                              a[alone])[0], Y[b])
         assert np.array_equal(term(q[alone], v[alone], r[alone], a[alone])[0], tau[b])
+
+
+@pytest.mark.parametrize("members, chunk", [(1, 8), (11, 4), (11, 8), (2, 1)])
+def test_each_block_is_pinocchios_regressor_of_that_member_on_its_own_model(puma, rng,
+                                                                         members, chunk):
+    """The diagonal blocks taken from the stacked regressor: member b's (n, p) block is
+    Pinocchio's regressor on the arm's own model at (q, ½(q̇ + r), a) minus the gravity-free
+    one at (q, ½(q̇ − r), 0), bit for bit, in any chunk."""
+    q, v, r, a = rng.uniform(-1.5, 1.5, (4, members, 3))
+    Y = SlotineLiRegressor(puma.model, chunk=chunk)(q, v, r, a)
+    model, free = puma.model, gravity_free(puma.model)
+    data, free_data = model.createData(), free.createData()
+    for b in range(members):
+        u, w = 0.5 * (v[b] + r[b]), 0.5 * (v[b] - r[b])
+        expected = pin.computeJointTorqueRegressor(model, data, q[b], u, a[b]) - \
+            pin.computeJointTorqueRegressor(free, free_data, q[b], w, np.zeros(3))
+        assert np.array_equal(Y[b], expected), b
+
+
+def test_the_masses_are_every_tenth_parameter(puma):
+    """APBC's projection clips the masses through the strided view θ[:, ::PER_BODY]."""
+    p = inertial_parameters(puma.model).size
+    np.testing.assert_array_equal(np.arange(p)[::PER_BODY], mass_columns(puma.model))
 
 
 def test_a_reference_acceleration_shared_by_the_members_broadcasts(puma, rng):

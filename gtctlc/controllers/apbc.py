@@ -28,7 +28,7 @@ from gtctlc.controllers.pbc import DEFAULT_KD, DEFAULT_LAMBDA, reference_velocit
 from gtctlc.controllers.registry import declared_default
 from gtctlc.controllers.run_state import RunClock
 from gtctlc.robot import Robot
-from gtctlc.sim.passivity import SlotineLiRegressor, inertial_parameters, mass_columns
+from gtctlc.sim.passivity import PER_BODY, SlotineLiRegressor, inertial_parameters
 from gtctlc.sim.reference import RefSample
 
 __all__ = ["APBC"]
@@ -72,7 +72,6 @@ class APBC(Controller):
         self.control_dt = self.clock.dt
         self._regressor = SlotineLiRegressor(model.model)
         self._armature = np.array(model.model.armature, dtype=float)
-        self._masses = mass_columns(model.model)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
         self.theta = np.zeros((0, self.p))  # set at the first call of a run
 
@@ -89,12 +88,12 @@ class APBC(Controller):
             self.theta = np.tile(self.theta0, (s.shape[0], 1))
         theta = self.theta
         Y = self._regressor(q, v, v_r, a_r)  # (B, n, p)
-        tau = (Y * theta[:, None, :]).sum(axis=-1)  # Y θ̂
+        tau = np.matmul(Y, theta[:, :, None])[:, :, 0]  # Y θ̂, a matrix-vector product each
         tau += self._armature * a_r
         tau += self.kd * s
-        theta += self._rate * (Y * s[:, :, None]).sum(axis=1)  # + control_dt·Γ Yᵀ s
-        masses = theta[:, self._masses]
-        theta[:, self._masses] = np.maximum(masses, 0.0)
+        theta += self._rate * np.matmul(s[:, None, :], Y)[:, 0]  # + control_dt·Γ Yᵀ s
+        masses = theta[:, ::PER_BODY]  # a view: the first parameter of every body
+        np.maximum(masses, 0.0, out=masses)
         return tau
 
     def gains(self) -> dict[str, list]:

@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from gtctlc.sim.dynamics import DEFAULT_THREADS, SharedModel, stack_models
 
-__all__ = ["REGRESSOR_CHUNK", "SlotineLiRegressor", "SlotineLiTerm", "gravity_free",
+__all__ = ["PER_BODY", "REGRESSOR_CHUNK", "SlotineLiRegressor", "SlotineLiTerm", "gravity_free",
            "inertial_parameters", "mass_columns"]
 
 #: Members per stacked model in the regressor (its dense (c·n) × (c·10·n) matrix is
@@ -118,14 +118,19 @@ class SlotineLiRegressor:
         self.p = PER_BODY * (model.njoints - 1)
         self.chunk = int(chunk)
         self._stacks: dict[int, tuple] = {}
+        self._plans: dict[int, list[tuple]] = {}
 
     def _stack(self, c: int) -> tuple:
-        """The stacked models of c members (with and without gravity) and their Data."""
+        """The stacked models of c members (with and without gravity), their Data, and the
+        flat indices of the c diagonal (n, p) blocks in the stacked (c·n, c·p) regressor
+        (each member's own: the regressor of a stacked model is block-diagonal)."""
         if c not in self._stacks:
             with_g = stack_models([self.model] * c)
             free = gravity_free(with_g)
+            member, row, col = np.ogrid[:c, :self.n, :self.p]
+            blocks = member * (self.n * c * self.p + self.p) + row * (c * self.p) + col
             self._stacks[c] = (with_g, with_g.createData(), free, free.createData(),
-                               np.zeros(c * self.n))
+                               np.zeros(c * self.n), blocks)
         return self._stacks[c]
 
     def __call__(self, q: np.ndarray, v: np.ndarray, r: np.ndarray,
@@ -134,21 +139,26 @@ class SlotineLiRegressor:
         u, w = _halves(v, r)
         if a.shape != q.shape:
             a = np.broadcast_to(a, q.shape)
+        regressor = pin.computeJointTorqueRegressor  # a new C-ordered array per call
+        if B == 1:  # one member: its rows as they are
+            model, data, free, free_data, zeros, _ = self._stack(1)
+            y = regressor(model, data, q[0], u[0], a[0])
+            y -= regressor(free, free_data, q[0], w[0], zeros)
+            return y.reshape(1, self.n, self.p)
         out = np.empty((B, self.n, self.p))
-        for s0 in range(0, B, self.chunk):
-            sl = slice(s0, min(s0 + self.chunk, B))
-            model, data, free, free_data, zeros = self._stack(sl.stop - s0)
-            out[sl] = self._blocks(pin.computeJointTorqueRegressor(
-                model, data, q[sl].ravel(), u[sl].ravel(), a[sl].ravel()))
-            out[sl] -= self._blocks(pin.computeJointTorqueRegressor(
-                free, free_data, q[sl].ravel(), w[sl].ravel(), zeros))
+        qf, uf, wf, af = (np.ascontiguousarray(x).reshape(-1) for x in (q, u, w, a))
+        for rows, members, model, data, free, free_data, zeros, blocks in self._plan(B):
+            y = regressor(model, data, qf[rows], uf[rows], af[rows])
+            y -= regressor(free, free_data, qf[rows], wf[rows], zeros)
+            np.take(y, blocks, out=out[members], mode="clip")  # clip: unbuffered
         return out
 
-    def _blocks(self, y: np.ndarray) -> np.ndarray:
-        """The c diagonal (n, p) blocks of a stacked regressor (c·n, c·p), as a view."""
-        if y.ndim == 1:  # one joint, one member: Pinocchio returns the (1, p) row as (p,)
-            y = y[None, :]
-        c = y.shape[0] // self.n
-        if c == 1:
-            return y
-        return np.diagonal(y.reshape(c, self.n, c, self.p), axis1=0, axis2=2).transpose(2, 0, 1)
+    def _plan(self, B: int) -> list[tuple]:
+        """The chunks of a batch of B members: their rows in the flattened (B·n,) joint
+        vectors, their members, and their stacked models (:meth:`_stack`)."""
+        if B not in self._plans:
+            self._plans[B] = [(slice(s0 * self.n, s1 * self.n), slice(s0, s1),
+                               *self._stack(s1 - s0))
+                              for s0 in range(0, B, self.chunk)
+                              for s1 in [min(s0 + self.chunk, B)]]
+        return self._plans[B]
