@@ -96,24 +96,23 @@ class IntegralTerm:
     def update(self, e: np.ndarray, tau: np.ndarray) -> None:
         """z ← z + control_dt·e, except where |e| > band, or |τ| ≥ τ_max and e·τ > 0
         (held)."""
-        if self._one_member is not None and e.size == len(self._limits):
+        if self._one_member is not None and e.shape == (1, len(self._limits)):
             self._update_one_member(e, tau)
             return
         keep = (np.abs(e) <= self.band) & ((np.abs(tau) < self._limits) | (e * tau <= 0))
         self.z += keep * (self.control_dt * e)
 
     def _update_one_member(self, e: np.ndarray, tau: np.ndarray) -> None:
-        """:meth:`update` of a single run on Python floats: the same comparisons and the
-        same products (z + (dt·e)·keep, keep 0 or 1), so the same bits, without NumPy's
-        per-call cost on n numbers (~10 array operations: 5 of the 13 µs per call of
-        FSMC with ki at B = 1)."""
+        """:meth:`update` of a single run, (1, n), on Python floats: the same comparisons
+        and the same products (z + (dt·e)·keep, keep 0 or 1), so the same bits, without
+        NumPy's per-call cost on n numbers (~10 array operations: 5 of the 13 µs per call
+        of FSMC with ki at B = 1)."""
         bands, limits = self._one_member  # type: ignore[misc]
         dt = self.control_dt
-        z = [z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
-             for z_j, e_j, t_j, band, limit in zip(self.z.ravel().tolist(), e.ravel().tolist(),
-                                                   tau.ravel().tolist(), bands, limits,
-                                                   strict=True)]
-        self.z = np.array(z).reshape(e.shape)
+        self.z[0] = [z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
+                     for z_j, e_j, t_j, band, limit in zip(self.z.tolist()[0], e.tolist()[0],
+                                                           tau.tolist()[0], bands, limits,
+                                                           strict=True)]
 
 
 class IntegralLaw(Controller):
