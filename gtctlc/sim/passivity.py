@@ -148,9 +148,9 @@ class SlotineLiRegressor:
         out = np.empty((B, self.n, self.p))
         qf, uf, wf, af = (np.ascontiguousarray(x).reshape(-1) for x in (q, u, w, a))
         for rows, members, model, data, free, free_data, zeros, blocks in self._plan(B):
-            y = regressor(model, data, qf[rows], uf[rows], af[rows])
-            y -= regressor(free, free_data, qf[rows], wf[rows], zeros)
-            np.take(y, blocks, out=out[members], mode="clip")  # clip: unbuffered
+            with_g = regressor(model, data, qf[rows], uf[rows], af[rows]).take(blocks, mode="clip")
+            np.subtract(with_g, regressor(free, free_data, qf[rows], wf[rows], zeros).take(
+                blocks, mode="clip"), out=out[members])  # the diagonal blocks (clip: unbuffered)
         return out
 
     def _plan(self, B: int) -> list[tuple]:
