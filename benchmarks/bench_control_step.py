@@ -22,7 +22,12 @@ The laws beyond the paper (issue 27: beyond.toml's ISMC, STSMC, ASMC, PBC, APBC 
 automatic gains, and FSMC-I, CTLC-I, the paper's FSMC and CTLC with ``ki = "auto"``, built
 as a run builds them) are timed the same way at B = 1 and B = 64 on the
 shared plant, interleaved with SMC's and their own floor; target: every stateful law
-≤ 1.3 × SMC's cost at the same B (and FSMC, CTLC with ki ≤ 1.3 × the same law without).
+≤ 1.3 × SMC's cost at the same B (and FSMC, CTLC with ki ≤ 1.3 × the same law without: both
+ratios are printed, a verdict judges the larger). Beside APBC, its bound: the law's own
+calls (APBC's and SMC's torque on a batch at rest, without the plant) and Pinocchio's two
+regressor calls per member inside it, timed alone; the plant's share of SMC's run-step
+(SMC's run-step − SMC's law) plus those calls is what APBC costs at least, whatever the
+array work around them.
 """
 
 from __future__ import annotations
@@ -150,9 +155,50 @@ def beyond_laws() -> tuple[dict, object]:
     return {name: exp.controller(name) for name in names}, exp
 
 
+def _law_calls(law, home: np.ndarray, B: int, steps: int):
+    """``steps`` calls of a law's torque on a batch of B members at rest 0.1 rad from their
+    goal (one run: reset first): the law's own cost, without the plant."""
+    from gtctlc.sim.reference import RefSample
+
+    stacked = type(law).stack([law] * B)
+    q = np.tile(home, (B, 1))
+    ref = RefSample(q[:1] + 0.1, np.zeros((1, q.shape[1])), np.zeros((1, q.shape[1])))
+
+    def loop() -> None:
+        stacked.reset()
+        for k in range(steps):
+            stacked.torque(k * 1e-3, q, 0 * q, ref)
+    return loop
+
+
+def _regressor_calls(model, home: np.ndarray, B: int, steps: int):
+    """Pinocchio's calls alone in APBC's regressor for B members, ``steps`` times: two
+    ``computeJointTorqueRegressor`` per chunk (with gravity at (q, ½(q̇ + q̇_r), q̈_r), without
+    at (q, ½(q̇ − q̇_r), 0)), the part of the law that no batching removes."""
+    from gtctlc.sim.dynamics import stack_models
+    from gtctlc.sim.passivity import REGRESSOR_CHUNK, gravity_free
+
+    calls = []
+    for s0 in range(0, B, REGRESSOR_CHUNK):
+        c = min(REGRESSOR_CHUNK, B - s0)
+        with_g = stack_models([model] * c)
+        free = gravity_free(with_g)
+        q, v = np.tile(home, c), np.full(c * model.nv, 0.1)
+        calls.append((with_g, with_g.createData(), free, free.createData(), q, v, 0 * v))
+    regressor = pin.computeJointTorqueRegressor
+
+    def loop() -> None:
+        for _ in range(steps):
+            for with_g, data, free, free_data, q, v, zeros in calls:
+                regressor(with_g, data, q, v, v)
+                regressor(free, free_data, q, v, zeros)
+    return loop
+
+
 def beyond(quick: bool, repeats: int) -> list[dict]:
     """µs per run-step of each law beyond the paper at B = 1 and 64 (shared plant), beside
-    SMC's (or the same law's without ki) and the model-based floor, timed interleaved."""
+    SMC's and the law beside it (SMC, or the same law without ki), the model-based floor,
+    and for APBC the bound of its Pinocchio calls; all timed interleaved."""
     from gtctlc.sim import SimulationSettings, simulate_batch
 
     laws, exp = beyond_laws()
@@ -164,6 +210,12 @@ def beyond(quick: bool, repeats: int) -> list[dict]:
             fns[(name, B)] = (lambda s=s, B=B, law=law: simulate_batch(
                 robot, [law] * B, exp.reference, s, q0=exp.home))
             steps[(name, B)] = B * (s.n_steps + 1)
+        n = s.n_steps + 1
+        for name in ("SMC", "APBC"):
+            fns[(f"{name} law", B)] = _law_calls(laws[name], exp.home, B, n)
+            steps[(f"{name} law", B)] = B * n
+        fns[("regressor", B)] = _regressor_calls(robot.model, exp.home, B, n)
+        steps[("regressor", B)] = B * n
     fns[("floor", 1)] = _floor(robot.model, 2000, True)
     steps[("floor", 1)] = 2000
     best = _best(fns, 1 if quick else repeats)
@@ -171,25 +223,45 @@ def beyond(quick: bool, repeats: int) -> list[dict]:
     floor = us[("floor", 1)]
     rows = []
     for name, beside in BESIDE.items():
-        rows.append({"law": name, "beside": beside, "floor_us": floor,
-                     **{f"B{B}_us": us[(name, B)] for B in (1, 64)},
-                     **{f"B{B}_beside_us": us[(beside, B)] for B in (1, 64)},
-                     **{f"B{B}_floor": us[(name, B)] / floor for B in (1, 64)},
-                     **{f"B{B}_ratio": us[(name, B)] / us[(beside, B)] for B in (1, 64)}})
+        row = {"law": name, "beside": beside, "floor_us": floor}
+        for B in (1, 64):
+            row |= {f"B{B}_us": us[(name, B)], f"B{B}_beside_us": us[(beside, B)],
+                    f"B{B}_floor": us[(name, B)] / floor,
+                    f"B{B}_smc": us[(name, B)] / us[("SMC", B)],
+                    f"B{B}_ratio": us[(name, B)] / us[(beside, B)]}
+            if name == "APBC":  # the plant's share of SMC's run-step plus Pinocchio's calls
+                row |= {f"B{B}_smc_law_us": us[("SMC law", B)],
+                        f"B{B}_apbc_law_us": us[("APBC law", B)],
+                        f"B{B}_regressor_us": us[("regressor", B)]}
+                row[f"B{B}_bound"] = (us[("SMC", B)] - us[("SMC law", B)]
+                                      + us[("regressor", B)]) / us[("SMC", B)]
+        rows.append(row)
     return rows
 
 
 def beyond_report(rows: list[dict]) -> list[str]:
-    """The beyond-the-paper table: µs per run-step, × the floor, × SMC (or without ki)."""
-    lines = [f"Laws beyond the paper (issue 27), µs per run-step, × floor and × the law beside "
-             f"(SMC, or the same law without ki); target ≤ {TARGET_BEYOND}× beside:",
-             f"  {'law':<8} {'beside':<6} {'B=1':>6} {'×floor':>6} {'×beside':>7} "
-             f"{'B=64':>6} {'×floor':>6} {'×beside':>7}  verdicts (B=1, B=64)"]
+    """The beyond-the-paper table: µs per run-step, × the floor, × SMC and × the law beside
+    (SMC, or the same law without ki), and APBC's bound."""
+    lines = [f"Laws beyond the paper (issue 27), µs per run-step, × the floor, × SMC and × the "
+             f"law beside (the same law without ki); target ≤ {TARGET_BEYOND}× SMC and "
+             "× beside:",
+             f"  {'law':<7} {'beside':<6} " + " ".join(
+                 f"{'B=' + str(B):>6} {'×floor':>6} {'×SMC':>5} {'×beside':>7}" for B in (1, 64))
+             + "  verdicts (B=1, B=64)"]
     for r in rows:
-        verdicts = ", ".join(verdict(r[f"B{B}_ratio"], TARGET_BEYOND) for B in (1, 64))
-        lines.append(f"  {r['law']:<8} {r['beside']:<6} {r['B1_us']:6.2f} {r['B1_floor']:6.2f} "
-                     f"{r['B1_ratio']:7.2f} {r['B64_us']:6.2f} {r['B64_floor']:6.2f} "
-                     f"{r['B64_ratio']:7.2f}  {verdicts}")
+        cells = " ".join(f"{r[f'B{B}_us']:6.2f} {r[f'B{B}_floor']:6.2f} {r[f'B{B}_smc']:5.2f} "
+                         f"{r[f'B{B}_ratio']:7.2f}" for B in (1, 64))
+        verdicts = ", ".join(verdict(max(r[f"B{B}_smc"], r[f"B{B}_ratio"]), TARGET_BEYOND)
+                             for B in (1, 64))
+        lines.append(f"  {r['law']:<7} {r['beside']:<6} {cells}  {verdicts}")
+    apbc = next((r for r in rows if r["law"] == "APBC"), None)
+    if apbc is not None:
+        lines.append("  APBC's bound, µs per member-step (its law / SMC's law / Pinocchio's two "
+                     "regressor calls in it alone → the plant's share of SMC's run-step plus "
+                     "those calls, × SMC): " + "; ".join(
+                         f"B = {B}: {apbc[f'B{B}_apbc_law_us']:.2f} / "
+                         f"{apbc[f'B{B}_smc_law_us']:.2f} / {apbc[f'B{B}_regressor_us']:.2f} → "
+                         f"≥ {apbc[f'B{B}_bound']:.2f}×" for B in (1, 64)))
     return lines
 
 

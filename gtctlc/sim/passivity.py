@@ -37,7 +37,9 @@ __all__ = ["PER_BODY", "REGRESSOR_CHUNK", "SlotineLiRegressor", "SlotineLiTerm",
            "inertial_parameters", "mass_columns"]
 
 #: Members per stacked model in the regressor (its dense (c·n) × (c·10·n) matrix is
-#: cleared at every call: a larger chunk costs more per member, a smaller one more calls).
+#: cleared at every call: a larger chunk costs more per member, a smaller one more calls;
+#: measured on the PUMA at B = 64, interleaved: 4, 6 and 8 within 4 % of each other, 11
+#: +15 %, 16 +32 %, 2 +25 %).
 REGRESSOR_CHUNK = 8
 #: Inertial parameters per body.
 PER_BODY = 10
