@@ -39,7 +39,9 @@ def _config(controllers=None, saturate=True, **bench):
         "simulation": {"duration": 2.5, "saturate": saturate},
         "reference": {"amplitude": 0.5},
         "controllers": controllers or {"CTC": {}, "SMC": {}},
-        "bench": {"levels": 3, "quintic_duration": 1.0, "transient": 1.5, **bench}})
+        # Corke's friction for the friction criterion (the URDF gives none: refused)
+        "bench": {"levels": 3, "quintic_duration": 1.0, "transient": 1.5,
+                  "friction_preset": "puma-1khz", **bench}})
 
 
 def _read(path):

@@ -136,11 +136,15 @@ def run_bench(config: Config | str, *, executor: Executor | None = None,
 
     Raises:
         ConfigError: a bad ``[bench]``, a task the arm cannot follow, no signal
-            controller for the noise.
+            controller for the noise, a criterion scaling a reference that is zero on
+            the arm (:mod:`gtctlc.bench.guards`).
     """
+    from gtctlc.bench.criteria import CRITERION_NAMES
+    from gtctlc.bench.guards import check_references
     from gtctlc.bench.result import BenchResult
     from gtctlc.bench.runs import run_bench_block
     from gtctlc.progress import Progress
+    from gtctlc.study.cache import experiment_for
     from gtctlc.study.executors import SerialExecutor, TaskError
 
     cfg = bench_config(config, levels, criteria)
@@ -148,6 +152,8 @@ def run_bench(config: Config | str, *, executor: Executor | None = None,
     names = [c.name for c in cfg.controllers]
     wanted = cfg.bench.criteria or None
     power = _signal_power(configs) if wanted is None or "noise" in wanted else None
+    check_references(experiment_for(next(iter(configs.values()))), wanted or CRITERION_NAMES,
+                     power)
     tasks = _blocks(cfg, configs, names, power)
     executor = executor or SerialExecutor()
     progress = Progress(len(tasks), quiet=quiet, desc="bench", unit="block")
