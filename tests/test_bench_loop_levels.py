@@ -14,7 +14,7 @@ import pytest
 
 from gtctlc.bench import loop_levels
 from gtctlc.bench.criteria import PENDING, Variation, criterion
-from gtctlc.bench.loop_levels import LOOP_CRITERIA, lag_plant_dt, level_realism
+from gtctlc.bench.loop_levels import LOOP_CRITERIA, lag_plant_dt, level_realism, step_groups
 from gtctlc.bench.runs import BenchBlock, run_bench_block
 from gtctlc.bench.spec import judge_run
 from gtctlc.config import parse_config
@@ -106,6 +106,45 @@ def test_the_lag_criterion_halves_the_step_under_the_least_lag():
     assert fine.simulation.substeps == 2 and fine.simulation.plant_dt == pytest.approx(5e-4)
     odd = lag_plant_dt(cfg, [0.0, 0.0007])  # 0.35 ms: 3 steps of 0.333 ms
     assert odd.simulation.substeps == 3
+
+
+def test_each_lag_level_runs_at_its_own_step():
+    """At 1 kHz, of 0…10 ms only the 1 ms lag needs h ≤ T_a/2 = 0.5 ms; the others keep
+    the config's 1 ms (level 0: the config itself, the nominal run)."""
+    cfg = _config()
+    values = criterion("actuator_lag").levels(BenchConfig(), 11)
+    groups = step_groups(cfg, "actuator_lag", values)
+    assert [(g.simulation.substeps, levels) for g, levels in groups] == [
+        (1, [0, *range(2, 11)]), (2, [1])]
+    assert groups[0][0] is cfg
+    assert groups[1][0].simulation.plant_dt == pytest.approx(5e-4, rel=1e-12)
+    assert step_groups(cfg, "delay", values) == [(cfg, list(range(11)))]
+
+
+def test_a_lag_level_is_its_run_alone_at_its_step():
+    """Through run_bench: lag 0 scores as the delay's level 0 (both the nominal run), the
+    1 ms level as its run alone at 0.5 ms, the 2 ms level as its run alone at 1 ms."""
+    from gtctlc.bench import run_bench
+
+    cfg = dataclasses.replace(_config(), bench=dataclasses.replace(
+        _config().bench, tasks=["step"], lag_max=0.002))
+    result = run_bench(cfg, criteria=["actuator_lag", "delay"])
+    rows = {(r["criterion"], r["level_index"], r["controller"]): r for r in result.rows}
+    a, keys = np.full(3, 0.5), ("rms_pct", "ess_pct", "overshoot_pct", "saturation_pct")
+    for name in ("CTC", "SMC"):
+        lag0, delay0 = rows["actuator_lag", 0, name], rows["delay", 0, name]
+        assert repr([lag0[k] for k in keys]) == repr([delay0[k] for k in keys])  # exactly
+        for i, lag, dt in ((1, 0.001, 5e-4), (2, 0.002, 1e-3)):
+            at = lag_plant_dt(cfg, [lag])
+            s = at.simulation
+            assert s.control_dt / s.substeps == pytest.approx(dt, rel=1e-12)
+            exp = experiment_for(at)
+            alone = simulate(exp.robot, exp.controller(name), exp.reference, exp.settings,
+                             q0=exp.home, scenario="bench",
+                             realism=level_realism(IDEAL, Variation(lag=lag), cfg.bench))
+            verdict = judge_run(alone, None, "step", a, 0.5, cfg.bench, cfg.health)
+            assert repr({k: rows["actuator_lag", i, name][k] for k in verdict}) == repr(
+                verdict)  # bit for bit
 
 
 @pytest.mark.parametrize("name, values", [

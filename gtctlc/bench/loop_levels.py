@@ -20,9 +20,10 @@ that each criterion's score measures its one effect, not a preset's others with 
   noise. Its nominal (level 0) is therefore the nominal loop with the velocity estimated
   and no noise: the criterion separates the noise from the estimation, whose own cost is
   its level 0. The noise is the loop's seeded stream (one realisation, scaled).
-* ``actuator_lag`` (T_a 0…``lag_max`` [s]): a first-order torque lag; the block's RK4
-  step is then at most the smallest positive T_a / 2 (:func:`lag_plant_dt`; level 0 is
-  the nominal run at that step).
+* ``actuator_lag`` (T_a 0…``lag_max`` [s]): a first-order torque lag; each level's RK4
+  step is at most its T_a / 2 (:func:`lag_plant_dt`), the config's own where that is
+  already so, so that the levels run in one batch per step (:func:`step_groups`): at
+  1 kHz and 0…10 ms only the 1 ms level takes 0.5 ms, and level 0 is the nominal run.
 * ``delay`` (0…``delay_max`` samples, rounded to whole samples): the computation delay
   d_a (:class:`~gtctlc.sim.realism.Actuation`).
 """
@@ -41,7 +42,8 @@ if TYPE_CHECKING:
     from gtctlc.config import Config
     from gtctlc.config.bench import BenchConfig
 
-__all__ = ["LOOP_CRITERIA", "lag_plant_dt", "level_realism", "reference_friction"]
+__all__ = ["LOOP_CRITERIA", "lag_plant_dt", "level_realism", "reference_friction",
+           "step_groups"]
 
 #: The criteria whose levels change the loop (the others change the plant or the
 #: disturbance).
@@ -118,3 +120,17 @@ def lag_plant_dt(config: Config, lags) -> Config:
     substeps = math.ceil(s.control_dt / need * (1 - 1e-9))
     sim = dataclasses.replace(s, plant_dt=s.control_dt / substeps)
     return dataclasses.replace(config, simulation=sim)
+
+
+def step_groups(config: Config, criterion: str, values) -> list[tuple[Config, list[int]]]:
+    """The levels of a criterion by the config they run at: (config, level indices) in
+    order of the first level of each. One group (the config itself) but for
+    ``actuator_lag``, whose level x runs at :func:`lag_plant_dt` ``(config, [x])``.
+    """
+    if criterion != "actuator_lag":
+        return [(config, list(range(len(values))))]
+    groups: dict[int, tuple[Config, list[int]]] = {}
+    for i, x in enumerate(values):
+        own = lag_plant_dt(config, [x])
+        groups.setdefault(own.simulation.substeps, (own, []))[1].append(i)
+    return list(groups.values())

@@ -94,9 +94,10 @@ class BenchResult:
     def collect(cls, config: Config, tasks: Sequence[BenchBlock], done: Completed,
                 backend: str) -> BenchResult:
         """The rows of the finished blocks, the criteria kept whole."""
+        from gtctlc.bench.criteria import CRITERION_NAMES
         from gtctlc.study.executors import TaskError
 
-        order = list(dict.fromkeys(t.criterion for t in tasks))
+        order = sorted({t.criterion for t in tasks}, key=CRITERION_NAMES.index)  # protocol
         finished = {c for c in order
                     if all(i in done.results for i, t in enumerate(tasks) if t.criterion == c)}
         rows: list[dict] = []

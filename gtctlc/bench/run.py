@@ -13,18 +13,23 @@ P_signal is measured once, on the first task's nominal run of the disturbance's 
 controller.
 
 The runs go to an :class:`~gtctlc.study.executors.Executor` in blocks
-(:class:`~gtctlc.bench.runs.BenchBlock`: one criterion's levels on one task, every
-controller, one batch of the engine within its batch limit), and the rows are sorted
+(:class:`~gtctlc.bench.runs.BenchBlock`: one criterion's levels on one task, those at
+one RK4 step (:func:`~gtctlc.bench.loop_levels.step_groups`), every controller, one batch
+of the engine within its batch limit), and the rows are sorted
 (criterion, level, task, controller), so that the tables are the same serially, on
-processes or on Dask, with any worker count. Progress is one line per finished block
-(``criterion/task``). Ctrl-C keeps the criteria whose every block finished and drops the
-rest (listed as not run).
+processes or on Dask, with any worker count. The blocks go out largest first
+(:attr:`~gtctlc.bench.runs.BenchBlock.plant_steps`; ties in protocol order), so that on
+several workers the small ones (a lag level at a finer step) fill the end rather than
+leave a worker idle. Progress is one line per finished block (``criterion/task``).
+Ctrl-C keeps the criteria whose every block finished and drops the rest (listed as not
+run).
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -32,10 +37,11 @@ from gtctlc.errors import ConfigError, GtctlcError
 
 if TYPE_CHECKING:
     from gtctlc.bench.result import BenchResult
+    from gtctlc.bench.runs import BenchBlock
     from gtctlc.config import Config
-    from gtctlc.study.executors import Executor
+    from gtctlc.study.executors import Completed, Executor
 
-__all__ = ["bench_config", "run_bench"]
+__all__ = ["BenchPlan", "bench_config", "plan_bench", "run_bench"]
 
 
 def bench_config(config: Config | str, levels: int | None = None,
@@ -98,7 +104,7 @@ def _signal_power(configs: dict[str, Config]) -> tuple[float, ...]:
 def _blocks(cfg: Config, configs: dict[str, Config], names: list[str],
             power: tuple[float, ...] | None):
     from gtctlc.bench.criteria import CRITERION_NAMES, criterion
-    from gtctlc.bench.loop_levels import lag_plant_dt
+    from gtctlc.bench.loop_levels import step_groups
     from gtctlc.bench.runs import BenchBlock
     from gtctlc.study.batching import batch_limit, blocks
     from gtctlc.study.cache import experiment_for
@@ -107,22 +113,67 @@ def _blocks(cfg: Config, configs: dict[str, Config], names: list[str],
     for cname in cfg.bench.criteria or CRITERION_NAMES:
         crit = criterion(cname)
         values = crit.levels(cfg.bench, cfg.bench.levels)
-        for task, tc in configs.items():
-            if crit.name == "actuator_lag":  # its RK4 step at most the least lag / 2
-                tc = lag_plant_dt(tc, values)
-            exp = experiment_for(tc)
-            limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names))
-            for chunk in blocks(len(values), 1, limit):
-                out.append(BenchBlock(tc, task, crit.name,
-                                      tuple((i, float(values[i])) for i in chunk),
-                                      tuple(names), power if crit.name == "noise" else None))
+        for task, task_cfg in configs.items():
+            for tc, levels in step_groups(task_cfg, crit.name, values):  # a lag's RK4 step
+                exp = experiment_for(tc)
+                limit = max(1, batch_limit(exp.settings, exp.robot.nv) // len(names))
+                for chunk in blocks(len(levels), 1, limit):
+                    out.append(BenchBlock(tc, task, crit.name,
+                                          tuple((levels[i], float(values[levels[i]]))
+                                                for i in chunk), tuple(names),
+                                          power if crit.name == "noise" else None))
     return out
+
+
+@dataclass(frozen=True)
+class BenchPlan:
+    """What a bench runs, built and checked before any block runs.
+
+    Attributes:
+        config: The config as it runs (every gain explicit, its ``[bench]``).
+        blocks: The executor's tasks, in the order they go out (largest first).
+    """
+
+    config: Config
+    blocks: tuple[BenchBlock, ...]
+
+    def collect(self, done: Completed, backend: str) -> BenchResult:
+        """The BenchResult of the blocks that finished (``done``), run on ``backend``."""
+        from gtctlc.bench.result import BenchResult
+
+        return BenchResult.collect(self.config, self.blocks, done, backend)
+
+
+def plan_bench(config: Config | str, levels: int | None = None,
+               criteria: Sequence[str] | None = None) -> BenchPlan:
+    """The bench's plan: the config checked (:func:`bench_config`), the gains derived
+    once, each task built and checked on the arm, the noise's P_signal measured, the
+    criteria's references checked (:mod:`gtctlc.bench.guards`), and the blocks.
+
+    Raises:
+        ConfigError: see :func:`run_bench`.
+    """
+    from gtctlc.bench.criteria import CRITERION_NAMES
+    from gtctlc.bench.guards import check_references
+    from gtctlc.study.cache import experiment_for
+
+    cfg = bench_config(config, levels, criteria)
+    resolved, configs = _task_configs(cfg)
+    names = [c.name for c in cfg.controllers]
+    wanted = cfg.bench.criteria or None
+    power = _signal_power(configs) if wanted is None or "noise" in wanted else None
+    check_references(experiment_for(next(iter(configs.values()))), wanted or CRITERION_NAMES,
+                     power)
+    # largest first (ties in protocol order), so that the small blocks fill the end
+    blocks = sorted(_blocks(cfg, configs, names, power), key=lambda b: -b.plant_steps)
+    return BenchPlan(dataclasses.replace(resolved, bench=cfg.bench), tuple(blocks))
 
 
 def run_bench(config: Config | str, *, executor: Executor | None = None,
               levels: int | None = None, criteria: Sequence[str] | None = None,
               quiet: bool = True) -> BenchResult:
-    """Run the bench of a config.
+    """Run the bench of a config: its plan (:func:`plan_bench`), the blocks on the
+    executor.
 
     Args:
         config: A Config, or a path / shipped config name.
@@ -139,22 +190,12 @@ def run_bench(config: Config | str, *, executor: Executor | None = None,
             controller for the noise, a criterion scaling a reference that is zero on
             the arm (:mod:`gtctlc.bench.guards`).
     """
-    from gtctlc.bench.criteria import CRITERION_NAMES
-    from gtctlc.bench.guards import check_references
-    from gtctlc.bench.result import BenchResult
     from gtctlc.bench.runs import run_bench_block
     from gtctlc.progress import Progress
-    from gtctlc.study.cache import experiment_for
     from gtctlc.study.executors import SerialExecutor, TaskError
 
-    cfg = bench_config(config, levels, criteria)
-    resolved, configs = _task_configs(cfg)
-    names = [c.name for c in cfg.controllers]
-    wanted = cfg.bench.criteria or None
-    power = _signal_power(configs) if wanted is None or "noise" in wanted else None
-    check_references(experiment_for(next(iter(configs.values()))), wanted or CRITERION_NAMES,
-                     power)
-    tasks = _blocks(cfg, configs, names, power)
+    plan = plan_bench(config, levels, criteria)
+    tasks = plan.blocks
     executor = executor or SerialExecutor()
     progress = Progress(len(tasks), quiet=quiet, desc="bench", unit="block")
 
@@ -168,5 +209,4 @@ def run_bench(config: Config | str, *, executor: Executor | None = None,
         done = executor.run(run_bench_block, tasks, on_result=on_result)
     finally:
         progress.close()
-    return BenchResult.collect(dataclasses.replace(resolved, bench=cfg.bench), tasks, done,
-                               f"{executor.name}×{executor.workers}")
+    return plan.collect(done, f"{executor.name}×{executor.workers}")

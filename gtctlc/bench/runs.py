@@ -76,6 +76,13 @@ class BenchBlock:
         """Level × controller runs in the block."""
         return len(self.levels) * len(self.controllers)
 
+    @property
+    def plant_steps(self) -> int:
+        """RK4 steps of its runs, runs × (N + 1) × substeps: the measure of its cost that
+        orders the blocks (:func:`gtctlc.bench.run.run_bench`)."""
+        sim = self.config.simulation
+        return self.runs * (sim.n_steps + 1) * sim.substeps
+
 
 def post_transient_start(config: Config) -> float:
     """Where the spec's post-transient window starts [s]: ``[bench] transient``, or half
