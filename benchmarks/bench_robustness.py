@@ -156,11 +156,12 @@ def _workers(plan, repeats: int) -> dict:
             "busiest": [max(b.values()) for b in cpu[2]]}
 
 
-def run(quick: bool = False) -> dict:
+def run(quick: bool = False, repeats: int | None = None) -> dict:
     """Time the PUMA bench serially against its floor, and on 1 and 2 processes.
 
     Args:
         quick: 3 levels of 2.5 s runs instead of 11 of 4 s (a smoke test).
+        repeats: Pairs of 1- and 2-worker runs (default 1 quick, else 3).
     """
     from gtctlc import PhysicalInertiaWarning
     from gtctlc.bench.criteria import CRITERION_NAMES
@@ -177,7 +178,7 @@ def run(quick: bool = False) -> dict:
     floor = _floor(cfg)
     serial = _serial(cfg)
     cpu, steps = serial["cpu"], serial["steps"]
-    w = _workers(serial["plan"], 1 if quick else 3)
+    w = _workers(serial["plan"], repeats or (1 if quick else 3))
     blocks = serial["block_cpu"]
     out.update(runs=len(serial["rows"]), run_steps=steps, blocks=len(blocks),
                floor_us_per_run_step=round(floor * 1e6, 3), bench_cpu_s=round(cpu, 3),
@@ -229,7 +230,9 @@ def report(result: dict) -> str:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="3 levels of 2.5 s runs")
-    res = run(quick=p.parse_args().quick)
+    p.add_argument("--repeats", type=int, help="pairs of 1- and 2-worker runs (3; quick 1)")
+    args = p.parse_args()
+    res = run(quick=args.quick, repeats=args.repeats)
     print(report(res))
     print(json.dumps(res, indent=1))
 

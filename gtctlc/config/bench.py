@@ -71,7 +71,8 @@ class BenchConfig:
         push_max: Push amplitude 0…push_max as a share of each joint's effort limit.
         friction_preset: The realism preset whose ``[friction]`` the friction criterion
             scales when the config's ``[realism]`` has none; None: the URDF's
-            ``<dynamics>`` (:mod:`gtctlc.bench.loop_levels`).
+            ``<dynamics>`` (:mod:`gtctlc.bench.loop_levels`). A friction criterion whose
+            reference is zero on every joint is refused (:mod:`gtctlc.bench.guards`).
         friction_max: Friction ×0…friction_max of that reference.
         position_noise_max: Measurement noise σ_q 0…position_noise_max [rad] on the
             positions (default 1e-4 rad: 4× the PUMA 560's motor-encoder quantum of
