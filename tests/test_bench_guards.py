@@ -52,7 +52,8 @@ def _exp(**kw):
 @pytest.mark.parametrize("kw, criteria, match", [
     ({}, ["friction"], r"bench criterion 'friction' on the arm '[^']+': its reference \(the "
      r"URDF's <dynamics> friction and damping\) is zero on every joint, so friction ×0…2 "
-     r"would score the nominal run 3 times: expected a \[bench\] friction_preset"),
+     r"would score the nominal run 3 times: expected a \[bench\] friction_preset \(the "
+     r"realism presets with friction: [^)]*puma-1khz"),
     ({}, None, r"bench criterion 'friction'.*or leave 'friction' out of bench.criteria"),
     ({"realism": {"friction": {"viscous": 1.0, "scale": 0.0}}}, ["friction"],
      r"its reference \(the \[realism\] table's friction of '[^']+'\) is zero"),

@@ -45,17 +45,21 @@ def friction_scales_something(exp: Experiment) -> bool:
 
 
 def _friction(exp: Experiment) -> str | None:
+    from gtctlc.config.realism import PRESETS, preset_table
+
     if friction_scales_something(exp):
         return None
     b = exp.config.bench
+    presets = [p for p in PRESETS if isinstance(preset_table(p).get("friction"), dict)]
     where = (f"the [realism] table's friction of {exp.config.realism.name!r}"
              if exp.config.realism.friction is not None else
              f"the realism preset {b.friction_preset!r}'s friction" if b.friction_preset
              else "the URDF's <dynamics> friction and damping")
     return (f"its reference ({where}) is zero on every joint, so friction ×0…"
             f"{b.friction_max:g} would score the nominal run {b.levels} times: expected "
-            "a [bench] friction_preset (e.g. 'puma-1khz'), a [realism.friction] table or "
-            "friction in the URDF")
+            f"a [bench] friction_preset (the realism presets with friction: "
+            f"{', '.join(presets) or 'none'}), a [realism.friction] table or friction in "
+            "the URDF")
 
 
 def _noise(power: Sequence[float] | None) -> str | None:
