@@ -1,15 +1,16 @@
 """The criteria that scale a reference of the arm: refused where that reference is zero.
 
 Three criteria vary a *share* of something the arm or the config gives, not an absolute
-value: ``friction`` scales the reference friction (:func:`~gtctlc.bench.loop_levels.
-reference_friction`: the nominal loop's, a ``[bench] friction_preset``'s, or the URDF's
-``<dynamics>``), ``noise`` scales the signal's power P_signal, and ``pushes`` scales each
-joint's effort limit. Where that reference is zero on every joint, every level is the
-nominal run (example-robot-data's UR5: no friction in its URDF; the friction criterion
-would score the nominal run ``levels`` times and call it robustness); a joint without an
-effort limit (0 in a URDF that gives none: unlimited) would never be pushed while the
-report says it was. :func:`check_references` refuses both, as a config error naming the
-criterion, the arm and what is expected.
+value: ``friction`` scales the reference friction
+(:func:`~gtctlc.bench.loop_levels.reference_friction`: the nominal loop's, the
+``[bench] friction_preset``'s, or the URDF's ``<dynamics>``), ``noise`` scales the
+signal's power P_signal, and ``pushes`` scales each joint's effort limit. Where that
+reference is zero on every joint, every level is the nominal run (example-robot-data's
+UR5: no friction in its URDF; the friction criterion would score the nominal run
+``levels`` times and call it robustness); a joint without an effort limit (0 in a URDF
+that gives none: unlimited) would never be pushed while the report says it was.
+:func:`check_references` refuses both, as a config error naming the criterion, the arm
+and what is expected.
 
 The other criteria set absolute values (a payload [kg], σ_q [rad], a lag [s], a delay
 [samples]) or scale the link masses, which a valid URDF gives (> 0), and need no guard.
