@@ -9,7 +9,9 @@ import pytest
 
 from gtctlc.errors import PhysicalInertiaWarning, RobotError
 from gtctlc.robot import Robot
-from gtctlc.robot.physical import MASS_MATRIX_RTOL, check_mass_matrix
+from gtctlc.robot.loading import example_robot_urdfs, shipped_urdf
+from gtctlc.robot.physical import MASS_MATRIX_RTOL, check_mass_matrix, link_inertials
+from gtctlc.robot.urdf_checks import read_urdf_xml
 
 from conftest import DATA
 
@@ -37,6 +39,83 @@ def _planar(tmp_path, old: str, new: str):
 def test_a_link_that_is_no_body_is_refused(tmp_path, old, new, match):
     with pytest.raises(RobotError, match=match):
         Robot.from_urdf(_planar(tmp_path, old, new))
+
+
+def _yourdfpy_links(path):
+    import yourdfpy
+
+    return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+                              build_collision_scene_graph=False,
+                              load_collision_meshes=False).robot.links
+
+
+_EDGE_CASES = """<robot name="edge">
+  <link name="bare"/>
+  <link name="empty_inertial"><inertial/></link>
+  <link name="no_value"><inertial><mass/><inertia ixy="0.5"/></inertial></link>
+  <link name="full"><inertial><origin xyz="0 0 0.1"/><mass value=" 2.5e0 "/>
+    <inertia ixx="0.1" ixy="-0.01" ixz="0.02" iyy="0.2" iyz="0.03" izz="0.3"/></inertial></link>
+  <link name="underscored"><inertial><mass value="17_4"/></inertial></link>
+</robot>"""
+
+
+def _urdfs(tmp_path):
+    edge = tmp_path / "edge.urdf"
+    edge.write_text(_EDGE_CASES)
+    erd = example_robot_urdfs()
+    return [edge, shipped_urdf("puma560_3dof.urdf"), DATA / "planar2.urdf",
+            *sorted(set(erd.values()))]
+
+
+def test_link_inertials_read_every_link_as_yourdfpy_does(tmp_path):
+    # yourdfpy (a second parser) on the shipped, the tests' and every example-robot-data
+    # URDF, and on a file of the edge cases (no <inertial>, an empty one, missing values)
+    urdfs = _urdfs(tmp_path)
+    assert len(urdfs) > 20  # example-robot-data's URDFs are there
+    for path in urdfs:
+        ours, theirs = link_inertials(read_urdf_xml(path), path), _yourdfpy_links(path)
+        assert [link.name for link in ours] == [link.name for link in theirs], path
+        for a, b in zip(ours, theirs, strict=True):
+            assert a.has_inertial == (b.inertial is not None), (path, a.name)
+            if b.inertial is None:
+                continue
+            assert a.mass == b.inertial.mass, (path, a.name)
+            if b.inertial.inertia is None:
+                assert a.inertia is None, (path, a.name)
+            else:
+                np.testing.assert_array_equal(a.inertia, b.inertial.inertia)
+    edge = {link.name: link for link in link_inertials(read_urdf_xml(urdfs[0]), urdfs[0])}
+    assert edge["no_value"].mass == 0.0 and edge["underscored"].mass == 174.0
+    np.testing.assert_array_equal(edge["no_value"].inertia,
+                                  [[1.0, 0.5, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.mark.parametrize("text, match", [
+    ("<robot name='x'><link/></robot>", r"malformed URDF '.*bad.urdf': a <link> has no name"),
+    ("<robot name='x'><link name='a'><inertial><mass value='heavy'/></inertial></link>"
+     "</robot>", r"malformed URDF '.*bad.urdf': link 'a': could not convert string to "
+                 r"float: 'heavy'"),
+    ("<robot name='x'><link name='a'><inertial><inertia ixx='1,0'/></inertial></link>"
+     "</robot>", r"malformed URDF '.*bad.urdf': link 'a': could not convert string to "
+                 r"float: '1,0'"),
+])
+def test_link_inertials_name_what_is_not_a_number(tmp_path, text, match):
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(RobotError, match=match):
+        link_inertials(read_urdf_xml(path), path)
+
+
+def test_loading_an_arm_imports_no_mesh_library():
+    import subprocess
+    import sys
+
+    code = ("import sys, warnings; warnings.simplefilter('ignore'); "
+            "from gtctlc.robot import Robot; Robot.puma560(); "
+            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'networkx') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
 
 
 def test_a_nonphysical_link_warns_once_per_link_unless_acknowledged(tmp_path):

@@ -17,7 +17,6 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
 
 from gtctlc.errors import GainError
 from gtctlc.gains.laws import Law
@@ -52,6 +51,8 @@ def static_offset(law: Law, g: float, s: float) -> float:
     while hi > 1e-12 and holds(hi / 2):
         hi /= 2.0  # the bracket [hi/2, hi] of the first crossing
     lo = hi / 2 if hi > 1e-12 else 0.0
+    from scipy.optimize import brentq  # here: importing SciPy's optimisers costs 0.35 s
+
     return float(brentq(lambda e: law.torque(e, s) - g, sign * lo, sign * hi, xtol=1e-15,
                         rtol=4 * np.finfo(float).eps, maxiter=500))
 
@@ -76,6 +77,8 @@ def scale_for_offset(law: Law, g: float, target: float, cap: float) -> float:
             raise GainError(
                 f"no input scale holds {abs(g):.4g} N·m of gravity within {target:.4g} rad: "
                 f"the law's torque at that offset stays below it")
+    from scipy.optimize import brentq
+
     return float(brentq(excess, lo, cap, xtol=1e-13 * cap, rtol=4 * np.finfo(float).eps,
                         maxiter=500))
 

@@ -2,9 +2,9 @@
 kept joints.
 
 Before Pinocchio builds a model, the URDF's text and mesh paths are checked
-(:mod:`gtctlc.robot.urdf_checks`: nothing outside its folder or package is opened),
-yourdfpy parses it so that a broken file gives a clear message, and every link's mass
-and inertia is checked (:mod:`gtctlc.robot.physical`: NaN or negative values are
+(:mod:`gtctlc.robot.urdf_checks`: nothing outside its folder or package is opened:
+a malformed file gets a clear message), and every link's mass and inertia, read as
+yourdfpy reads them, is checked (:mod:`gtctlc.robot.physical`: NaN or negative values are
 errors, a non-physical inertia a :class:`~gtctlc.errors.PhysicalInertiaWarning` unless
 acknowledged). What urdfdom writes to stderr while Pinocchio parses is captured
 (:mod:`gtctlc.robot.native_output`): its ``Error:`` lines are an error too. Joints that
@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from gtctlc.errors import RobotError, did_you_mean
 from gtctlc.robot.native_output import native_stderr, urdfdom_errors, without_source_paths
-from gtctlc.robot.physical import check_link_inertias
+from gtctlc.robot.physical import check_link_inertias, link_inertials
 from gtctlc.robot.urdf_checks import (
     check_mesh_paths,
     only_package_dirs,
@@ -103,7 +103,7 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
 
     The checks come before Pinocchio opens anything but the file: the XML and its mesh
     paths (:mod:`gtctlc.robot.urdf_checks`), then every link's mass and inertia as
-    yourdfpy reads them (:mod:`gtctlc.robot.physical`); what urdfdom still reports on
+    yourdfpy would read them (:mod:`gtctlc.robot.physical`); what urdfdom still reports on
     stderr while Pinocchio builds the model is an error too.
 
     Args:
@@ -125,7 +125,7 @@ def load_urdf(urdf: str | Path, *, joints: Sequence[str] | None = None,
     path = Path(urdf).expanduser()
     root = read_urdf_xml(path)  # a regular file of bounded size, well-formed
     check_mesh_paths(root, path, allow_external=allow_external_meshes)
-    check_link_inertias(parse_with_yourdfpy(path), path, known_nonphysical_inertias)
+    check_link_inertias(link_inertials(root, path), path, known_nonphysical_inertias)
     model, visual = _build_models(path, load_visuals)
     locked = dict(locked or {})
     _check_joint_names(_joint_names(model), joints, locked, path.name)
@@ -238,23 +238,6 @@ class VisualGeometry:
 
     def __setstate__(self, state) -> None:
         self._model, self._load = state["model"], state["load"]
-
-
-def parse_with_yourdfpy(urdf: Path):
-    """Parse a checked URDF (:func:`~gtctlc.robot.urdf_checks.read_urdf_xml`) with
-    yourdfpy, for the link inertias; a value it cannot read is a clear error."""
-    import yourdfpy
-
-    try:
-        return yourdfpy.URDF.load(
-            str(urdf),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as exc:  # yourdfpy raises lxml/ValueError/KeyError alike
-        raise RobotError(f"malformed URDF {str(urdf)!r}: {exc}") from exc
 
 
 def _build_models(path: Path, load_visuals: bool):

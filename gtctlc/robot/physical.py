@@ -1,6 +1,10 @@
 """Is the arm a physical body? Link masses and inertias, and M(q) positive definite.
 
-* :func:`check_link_inertias` reads every link's ``<inertial>`` as yourdfpy parsed it. A
+* :func:`link_inertials` reads every link's ``<inertial>`` from the URDF's XML as
+  yourdfpy reads it (a missing ``<mass>`` or ``<inertia>`` is none, a missing
+  ``value`` 0 kg, a missing moment 1 and product 0 kg·m²; a test compares the two on
+  every shipped and example-robot-data URDF), without importing yourdfpy's mesh
+  libraries (trimesh, networkx, SciPy: about 0.6 s). :func:`check_link_inertias`: a
   mass or inertia that is not a finite number, a negative mass, or an inertia with a
   negative principal moment is an error (urdfdom would read a NaN mass as 0 kg and go
   on). Principal moments that break the triangle inequality (a + b ≥ c) describe no
@@ -17,17 +21,67 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gtctlc.errors import PhysicalInertiaWarning, RobotError, did_you_mean
 
-__all__ = ["MASS_MATRIX_RTOL", "check_link_inertias", "check_mass_matrix"]
+if TYPE_CHECKING:
+    import xml.etree.ElementTree as ET
+
+__all__ = ["MASS_MATRIX_RTOL", "LinkInertial", "check_link_inertias", "check_mass_matrix",
+           "link_inertials"]
 
 #: M(q) counts as singular when its smallest eigenvalue is below this fraction of its
 #: largest (a condition number above 1e10), or not above 0.
 MASS_MATRIX_RTOL = 1e-10
+
+
+@dataclass(frozen=True)
+class LinkInertial:
+    """A link's mass [kg] and inertia matrix (3, 3) [kg·m²] as its URDF gives them (None:
+    no ``<inertial>``, ``<mass>`` or ``<inertia>`` element)."""
+
+    name: str
+    has_inertial: bool
+    mass: float | None
+    inertia: np.ndarray | None
+
+
+#: The inertia matrix's attributes, row by row, and the value of one that is missing.
+_INERTIA = (("ixx", "ixy", "ixz"), ("ixy", "iyy", "iyz"), ("ixz", "iyz", "izz"))
+_INERTIA_DEFAULT = {"ixx": 1.0, "iyy": 1.0, "izz": 1.0}
+
+
+def link_inertials(root: ET.Element, urdf: Path) -> list[LinkInertial]:
+    """Every ``<link>`` of a URDF's ``<robot>`` element (checked XML,
+    :func:`~gtctlc.robot.urdf_checks.read_urdf_xml`) with its inertial values.
+
+    Raises:
+        RobotError: a link without a name, a value that is not a number.
+    """
+    links = []
+    for element in root.findall("link"):
+        name = element.get("name")
+        if name is None:
+            raise RobotError(f"malformed URDF {str(urdf)!r}: a <link> has no name")
+        inertial = element.find("inertial")
+        mass = inertia = None
+        if inertial is not None:
+            try:
+                m, i = inertial.find("mass"), inertial.find("inertia")
+                mass = None if m is None else float(m.get("value", 0.0))
+                inertia = None if i is None else np.array(
+                    [[i.get(k, _INERTIA_DEFAULT.get(k, 0.0)) for k in row] for row in _INERTIA],
+                    dtype=np.float64)
+            except ValueError as exc:
+                raise RobotError(f"malformed URDF {str(urdf)!r}: link {name!r}: "
+                                 f"{exc}") from None
+        links.append(LinkInertial(name, inertial is not None, mass, inertia))
+    return links
 
 
 def _link_problem(mass, inertia) -> str | None:
@@ -49,11 +103,12 @@ def _link_problem(mass, inertia) -> str | None:
     return None
 
 
-def check_link_inertias(parsed, urdf: Path, acknowledged: Sequence[str] = ()) -> None:
+def check_link_inertias(parsed: Sequence[LinkInertial], urdf: Path,
+                        acknowledged: Sequence[str] = ()) -> None:
     """Refuse links that are no body; warn about non-physical ones not acknowledged.
 
     Args:
-        parsed: The yourdfpy URDF.
+        parsed: The URDF's links (:func:`link_inertials`).
         urdf: Its path (for messages).
         acknowledged: Names of links whose inertia is known to break the triangle
             inequality and is kept on purpose (no warning for them).
@@ -62,19 +117,18 @@ def check_link_inertias(parsed, urdf: Path, acknowledged: Sequence[str] = ()) ->
         RobotError: a NaN/negative mass or inertia; an acknowledged link that does not
             exist or whose inertia is physical after all.
     """
-    links = {link.name: link for link in parsed.robot.links}
+    links = {link.name: link for link in parsed}
     for name in acknowledged:
         if name not in links:
             raise RobotError(f"robot.known_nonphysical_inertias names {name!r}, which is not "
                              f"a link of {urdf.name}{did_you_mean(name, links)}")
     for link in links.values():
-        inertial = link.inertial
-        if inertial is None:
+        if not link.has_inertial:
             continue
-        problem = _link_problem(inertial.mass, inertial.inertia)
+        problem = _link_problem(link.mass, link.inertia)
         if problem is not None:
             raise RobotError(f"link {link.name!r} of {urdf.name}: {problem}")
-        broken = _triangle_violation(inertial.inertia)
+        broken = _triangle_violation(link.inertia)
         if broken is None and link.name in acknowledged:
             raise RobotError(f"robot.known_nonphysical_inertias names link {link.name!r}, "
                              f"whose inertia in {urdf.name} is physical; remove it from the list")

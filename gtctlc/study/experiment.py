@@ -55,9 +55,9 @@ __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "bu
            "run_one"]
 
 #: Modules a worker process that runs experiments wants imported before its first task
-#: (Pinocchio, the URDF parser and the fuzzy layer: about 1 s otherwise); callers hand
-#: them to :class:`~gtctlc.study.executors.ProcessExecutor` as ``preload``.
-WORKER_MODULES = ("gtctlc.study.experiment", "gtctlc.fuzzy", "yourdfpy")
+#: (Pinocchio, the controllers and the fuzzy layer); callers hand them to
+#: :class:`~gtctlc.study.executors.ProcessExecutor` as ``preload``.
+WORKER_MODULES = ("gtctlc.study.experiment", "gtctlc.fuzzy")
 
 
 @dataclass
