@@ -26,8 +26,9 @@ from gtctlc.controllers.registry import FAMILIES
 from gtctlc.decimation import decimate, pixel_columns
 from gtctlc.sim.trace import Trace
 
-__all__ = ["COLORS", "DPI", "PANELS", "controller_color", "plot_convergence", "plot_error",
-           "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
+__all__ = ["COLORS", "DPI", "PANELS", "controller_color", "figure_bytes", "plot_convergence",
+           "plot_error", "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking",
+           "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
@@ -37,20 +38,41 @@ _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
 DPI = 100
 
 
+def _pyplot_in_use() -> bool:
+    """Whether pyplot is imported or a backend was chosen (MPLBACKEND, e.g. Jupyter's
+    inline backend): a new figure then goes through pyplot, which shows it there."""
+    import os
+    import sys
+
+    return "matplotlib.pyplot" in sys.modules or bool(os.environ.get("MPLBACKEND"))
+
+
 def _pyplot():
     """pyplot, on the Agg backend unless the user chose one (MPLBACKEND, e.g. Jupyter's
     inline backend, or pyplot already imported). Deciding this without asking matplotlib
     for its backend avoids its auto-detection, which imports GUI and IPython modules."""
-    import os
-    import sys
-
     import matplotlib
 
-    if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
+    if not _pyplot_in_use():
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _figure(figsize: tuple[float, float]):
+    """A new Figure of ``figsize`` [in]: pyplot's where pyplot is in use
+    (:func:`_pyplot_in_use`), else a Figure of its own (saved through the Agg renderer),
+    the same pixels without importing pyplot and its backend machinery (about 0.7 s)."""
+    if _pyplot_in_use():
+        return _pyplot().figure(figsize=figsize)
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    # the backend named, so that reading every rcParam (boxplot does) does not make
+    # matplotlib resolve its default backend by importing pyplot
+    matplotlib.use("Agg")
+    return Figure(figsize=figsize)
 
 
 def controller_color(name: str, i: int) -> str:
@@ -136,8 +158,8 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
         raise ValueError("no traces to plot")
     n = traces[0].n
     if axes is None:
-        fig, grid = _pyplot().subplots(n, len(kinds), squeeze=False, sharex="col",
-                                       figsize=(4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        fig = _figure((4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        grid = fig.subplots(n, len(kinds), squeeze=False, sharex="col")
         # laid out before drawing: the panels' pixels are then where the lines go
         _margins(fig, grid[0, 0], len(traces) + (kinds[0] == "tracking"))
     else:
@@ -270,18 +292,19 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
     from gtctlc.analysis.metrics import METRIC_UNITS
 
     joints = list(dict.fromkeys(r["joint"] for r in rows))
-    if axes is None:
-        fig, axes = _pyplot().subplots(
-            len(metrics), len(joints), squeeze=False,
-            figsize=(3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+    failed = {c: len({r["plant"] for r in rows if r["controller"] == c and r["status"] != "ok"})
+              for c in controllers}
+    labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
+    new = axes is None
+    if new:
+        fig = _figure((3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+        axes = fig.subplots(len(metrics), len(joints), squeeze=False)
         fig.suptitle(f"Monte Carlo sweep: {len({r['plant'] for r in rows})} plants")
+        _sweep_margins(fig, len(metrics), len(joints), 1 + any(failed.values()))
     else:
         axes = np.asarray(axes, dtype=object).reshape(len(metrics), len(joints))
         fig = axes[0, 0].figure
     jitter = np.random.default_rng(0)
-    failed = {c: len({r["plant"] for r in rows if r["controller"] == c and r["status"] != "ok"})
-              for c in controllers}
-    labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
     for a, key in enumerate(metrics):
         for b, joint in enumerate(joints):
             ax = axes[a, b]
@@ -293,8 +316,25 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
                 unit = METRIC_UNITS.get(key)
                 ax.set_ylabel(f"{key} [{unit}]" if unit else key, fontsize=8)
             ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
+    if not new:  # the caller's figure: laid out around what was drawn
+        fig.tight_layout()
     return fig
+
+
+def _sweep_margins(fig, rows: int, columns: int, label_lines: int) -> None:
+    """Fixed margins of :func:`plot_sweep`'s own figure [in]: the title and the joints'
+    names above, the y labels and tick labels left of each column, ``label_lines`` lines
+    of x tick labels under each row; no tight_layout, whose text measuring costs about
+    as much as drawing the figure."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    left, right, top = 0.8, 0.15, 0.72
+    under = 0.12 + 0.13 * label_lines  # x tick labels (7 pt) and a gap
+    gap_x = 0.6  # the next column's y tick labels
+    panel_width = (width - left - right - gap_x * (columns - 1)) / columns
+    panel_height = (height - top - under - under * (rows - 1)) / rows
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=under / height,
+                        top=1 - top / height, wspace=gap_x / panel_width,
+                        hspace=under / panel_height)
 
 
 def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint: str,
@@ -331,7 +371,8 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
     """
     new = axes is None
     if new:
-        fig, axes = _pyplot().subplots(figsize=(6.4, 3.6))
+        fig = _figure((6.4, 3.6))
+        axes = fig.subplots()
         fig.suptitle(title)
     fig = axes.figure
     gens = np.arange(1, len(history) + 1)
@@ -351,20 +392,33 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
     return fig
 
 
-def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:
-    """Save a figure as ``<stem>.<fmt>`` for each format and close it.
+def figure_bytes(fig, formats: Sequence[str] = ("png", "svg")) -> dict[str, bytes]:
+    """A figure's files as bytes, by format (each drawn once, at :data:`DPI`); SVG text
+    stays text (``svg.fonttype = "none"``: smaller files, searchable labels)."""
+    import io
 
-    SVG text stays text (``svg.fonttype = "none"``): smaller files, searchable labels.
-    """
     import matplotlib
+
+    out = {}
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
+        for fmt in formats:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt, dpi=DPI)
+            out[fmt] = buf.getvalue()
+    return out
+
+
+def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:
+    """Save a figure as ``<stem>.<fmt>`` for each format (:func:`figure_bytes`) and close
+    it."""
+    import sys
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    with matplotlib.rc_context({"svg.fonttype": "none"}):
-        for fmt in formats:
-            p = folder / f"{stem}.{fmt}"
-            fig.savefig(p, dpi=100)
-            paths.append(p)
-    _pyplot().close(fig)
+    for fmt, data in figure_bytes(fig, formats).items():
+        paths.append(folder / f"{stem}.{fmt}")
+        paths[-1].write_bytes(data)
+    if "matplotlib.pyplot" in sys.modules:  # a figure of pyplot's: let it go
+        sys.modules["matplotlib.pyplot"].close(fig)
     return paths

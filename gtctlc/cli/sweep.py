@@ -59,7 +59,9 @@ def sweep(args: argparse.Namespace) -> int:
             ex.start()  # the workers' start-up overlaps building the experiment
             result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
                                quiet=args.quiet)
-        result.write(stage, figures=not args.no_figures)
+            # the box plot on the workers while this process writes the tables
+            result.write(stage, figures=not args.no_figures,
+                         executor=None if result.interrupted else ex)
     _print_summary(result, out)
     if result.interrupted:
         print(f"gtctlc: sweep {interrupted()}; its {result.finished_runs} finished runs "

@@ -39,7 +39,6 @@ import json
 import platform
 import time
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -52,6 +51,7 @@ from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.output.tables import comparison_markdown, records_to_csv, write_metrics
 from gtctlc.progress import Progress
+from gtctlc.study.executors.alongside import alongside
 from gtctlc.version import installed_version
 from gtctlc.warning_log import merged, recorded
 
@@ -181,9 +181,8 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
     # Figures on the executor's workers (when given) while this process writes the
     # tables, traces and animations; otherwise here, after them.
     pool = executor if figures else None
-    background = ThreadPoolExecutor(1)
     try:
-        with recorded(during):
+        with recorded(during), alongside(pool) as background:
             drawing = (background.submit(_figures, result, folder, progress, pool)
                        if pool is not None else None)
             _tables_traces_animations(result, folder, result.records, comparison, progress,
@@ -199,13 +198,7 @@ def write_contents(result: SuiteResult, folder: Path, *, figures: bool | None = 
         (folder / "report.html").write_text(report_html(result, folder, comparison),
                                              encoding="utf-8")
         progress.step(label="report.html")
-    except KeyboardInterrupt:  # SIGINT, SIGTERM, SIGHUP: the figures are not waited for
-        abort = getattr(pool, "abort", None)
-        if abort is not None:  # local processes: terminated now
-            abort()
-        raise
     finally:
-        background.shutdown(wait=False, cancel_futures=True)
         progress.close()
     return {"config": cfg.name, "seed": cfg.seed, "scenarios": result.scenarios(),
             "controllers": result.controllers()}

@@ -22,6 +22,7 @@ from gtctlc.analysis.metrics import SUMMARY_METRICS
 
 if TYPE_CHECKING:
     from gtctlc.config import Config
+    from gtctlc.study.executors import Executor
     from gtctlc.study.plants import PlantSpec, SweepSpec
 
 __all__ = ["PERCENTILES", "STATUSES", "SUMMARY_METRICS", "SweepResult", "summarize"]
@@ -61,6 +62,7 @@ class SweepResult:
     interrupted: bool = False
     seconds: float = 0.0
     noise_power: tuple[float, ...] | None = None
+    _summary: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def table(self):
@@ -70,8 +72,12 @@ class SweepResult:
         return pd.DataFrame(self.rows, columns=_columns())
 
     def summary(self) -> list[dict]:
-        """Summary records: see :func:`summarize`."""
-        return summarize(self.rows, self.controllers)
+        """Summary records: see :func:`summarize` (computed once for the table and the
+        controllers; again after rows are added or removed or the controllers change)."""
+        key = (id(self.rows), len(self.rows), tuple(self.controllers))
+        if self._summary is None or self._summary[0] != key:
+            self._summary = (key, summarize(self.rows, self.controllers))
+        return [dict(r) for r in self._summary[1]]
 
     @property
     def runs_per_second(self) -> float:
@@ -96,11 +102,42 @@ class SweepResult:
 
         return plot_sweep(self.rows, self.controllers, metrics, axes=axes)
 
-    def write(self, folder: str | Path, *, figures: bool = True) -> list[Path]:
+    def write(self, folder: str | Path, *, figures: bool = True,
+              executor: Executor | None = None) -> list[Path]:
         """Write sweep.csv, summary.csv, plants.csv, sweep.json, config.toml, the box plot
-        and report.html."""
+        and report.html.
+
+        Args:
+            folder: Where (created if missing).
+            figures: Also the box plot (:mod:`gtctlc.study.sweep_figure`).
+            executor: An open executor with worker processes (e.g. the one the sweep ran
+                on, left open): the box plot is drawn there while this process writes
+                the tables; default: drawn here.
+        """
+        from gtctlc.study.executors.alongside import alongside
+        from gtctlc.study.sweep_figure import BOX_STEM, write_box_plot
+
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
+        draw = figures and bool(self.rows)
+        pool = executor if draw and executor is not None and executor.name != "serial" \
+            else None
+        with alongside(pool) as background:  # an interrupt: the drawing is not waited for
+            drawing = (background.submit(write_box_plot, self, folder, SUMMARY_METRICS, pool)
+                       if pool is not None else None)
+            paths = self._write_tables(folder)
+            if draw:
+                paths += (drawing.result() if drawing is not None
+                          else write_box_plot(self, folder, SUMMARY_METRICS))
+        from gtctlc.output.study_reports import sweep_report_html
+
+        paths.append(folder / "report.html")
+        paths[-1].write_text(sweep_report_html(self, f"{BOX_STEM}.png" if draw else None),
+                             encoding="utf-8")
+        return paths
+
+    def _write_tables(self, folder: Path) -> list[Path]:
+        """sweep.csv, summary.csv, plants.csv, sweep.json and config.toml."""
         paths = [folder / "sweep.csv", folder / "summary.csv", folder / "plants.csv",
                  folder / "sweep.json", folder / "config.toml"]
         paths[0].write_text(_csv(self.rows, _columns()), encoding="utf-8")
@@ -110,16 +147,6 @@ class SweepResult:
         paths[2].write_text(self._plants_csv(), encoding="utf-8")
         paths[3].write_text(json.dumps(self._meta(), indent=1) + "\n")
         paths[4].write_text(self.config.to_toml(), encoding="utf-8")
-        box = None
-        if figures and self.rows:
-            from gtctlc.plots import save_figure
-
-            paths += save_figure(self.plot(), folder, "sweep_box")  # and closes it
-            box = "sweep_box.png"
-        from gtctlc.output.study_reports import sweep_report_html
-
-        paths.append(folder / "report.html")
-        paths[-1].write_text(sweep_report_html(self, box), encoding="utf-8")
         return paths
 
     def _repr_html_(self) -> str:
