@@ -25,6 +25,19 @@ config's own 10 s horizon, which sets the noise power (one run, in the calling p
 The tables must be identical on every backend. Target (issue 14): the 100-plant sweep at
 least 1.8× faster on 2 cores than on 1.
 
+The whole command as a user runs it (issue 26; fresh interpreters,
+:mod:`benchmarks.sweep_command`):
+
+* ``gtctlc sweep --n 2 --duration 2`` (2 workers): its wall time against its runs' own
+  (``sweep.json``'s ``seconds``) plus the interpreter's start-up (``python -c pass``),
+  target ≤ 1.5;
+* ``gtctlc sweep --n 200 --duration 2`` on 2 workers against 1, by wall time of the whole
+  command (back-to-back pairs, the median ratio), target ≥ 1.8; beside it the CPU-time
+  account of the main process: on 1 worker (the serial backend, everything in it) its CPU
+  time outside the runs over its CPU time in all is the command's serial fraction f, and
+  1 / (f + (1 − f) / c), with c the runs' own 2-worker CPU-time speed-up (the n = 100
+  case), is the speed-up that serial part leaves on an otherwise idle machine.
+
     python -m benchmarks.bench_sweep [--quick]    (from the repository root)
 """
 
@@ -40,6 +53,8 @@ import warnings
 __all__ = ["report", "run"]
 
 TARGET_SPEEDUP = 1.8
+#: ``sweep --n 2``: the command's wall time over its runs' time + the interpreter's start-up.
+TARGET_COMMAND = 1.5
 
 
 def _timed_block(block):
@@ -175,6 +190,78 @@ def _per_core(cfg, n: int) -> dict:
             "ratio": round(before / after, 2)}
 
 
+def _startup(repeats: int) -> float:
+    """The interpreter's start-up, ``python -c pass`` [s] (best of repeats)."""
+    import subprocess
+    import sys
+
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def _command(args: list[str], folder) -> dict:
+    """``gtctlc sweep ARGS`` in a fresh interpreter: its wall and main-process CPU times,
+    and its runs' wall time (``sweep.json``) [s]."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = Path(folder) / f"sweep{len(list(Path(folder).iterdir()))}"
+    account = out.with_suffix(".json")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "benchmarks.sweep_command", str(account), "sweep",
+                    *args, "-q", "--out", str(out)], check=True, stdout=subprocess.DEVNULL,
+                   cwd=Path(__file__).resolve().parent.parent)
+    wall = time.perf_counter() - t0  # as the user waits: start-up and exit included
+    meta = json.loads((out / "sweep.json").read_text())
+    inner = json.loads(account.read_text())
+    return {"wall_s": wall, "runs_s": meta["seconds"], "runs": meta["finished_runs"],
+            "main_cpu_s": inner["main_cpu_s"], "executor_cpu_s": inner["executor_cpu_s"]}
+
+
+def _whole_command(quick: bool, repeats: int, runs_cpu_speedup: float) -> dict:
+    """``sweep --n 2`` against its runs + start-up; ``--n 200`` on 2 workers against 1."""
+    import tempfile
+
+    small = ["--n", "2", "--duration", "0.5" if quick else "2", "--workers", "2"]
+    n, duration = (24, 0.3) if quick else (200, 2.0)
+    big = ["--n", str(n), "--duration", str(duration)]
+    with tempfile.TemporaryDirectory() as folder:
+        startup = _startup(5)
+        tries = [_command(small, folder) for _ in range(repeats)]
+        pairs = [(_command([*big, "--workers", "1"], folder),
+                  _command([*big, "--workers", "2"], folder)) for _ in range(repeats)]
+    best = min(tries, key=lambda t: t["wall_s"])
+    ratios = [one["wall_s"] / two["wall_s"] for one, two in pairs]
+    one = min((p[0] for p in pairs), key=lambda t: t["wall_s"])
+    two = min((p[1] for p in pairs), key=lambda t: t["wall_s"])
+    serial = one["main_cpu_s"] - one["executor_cpu_s"]  # the serial backend: runs in it
+    f = serial / one["main_cpu_s"]
+    return {
+        "startup_s": round(startup, 3),
+        "small": {"args": small, "wall_s": round(best["wall_s"], 3),
+                  "runs_s": round(best["runs_s"], 3),
+                  "main_cpu_s": round(best["main_cpu_s"], 3),
+                  "ratio": round(best["wall_s"] / (best["runs_s"] + startup), 3),
+                  "ratios": [round(t["wall_s"] / (t["runs_s"] + startup), 3) for t in tries],
+                  "target": TARGET_COMMAND},
+        "big": {"plants": n, "duration_s": duration,
+                "wall_1_s": round(one["wall_s"], 3), "wall_2_s": round(two["wall_s"], 3),
+                "speedup_wall": round(statistics.median(ratios), 3),
+                "speedup_wall_pairs": [round(r, 3) for r in ratios],
+                "runs_1_s": round(one["runs_s"], 3), "runs_2_s": round(two["runs_s"], 3),
+                "main_cpu_1_s": round(one["main_cpu_s"], 3),
+                "serial_cpu_1_s": round(serial, 3), "serial_fraction_cpu": round(f, 4),
+                "main_cpu_2_s": round(two["main_cpu_s"], 3),
+                "runs_cpu_speedup": runs_cpu_speedup,
+                "amdahl_speedup": round(1.0 / (f + (1.0 - f) / runs_cpu_speedup), 3),
+                "target": TARGET_SPEEDUP}}
+
+
 def run(quick: bool = False) -> dict:
     """Time the sweeps on 1 and 2 local processes, and the per-core comparison.
 
@@ -199,6 +286,8 @@ def run(quick: bool = False) -> dict:
             "speedup_cpu": round(w1["busiest_worker_cpu_s"] / w2["busiest_worker_cpu_s"], 3),
             "tables_identical": tables[0].equals(tables[1])})
     out["machine"] = _machine_scaling(repeats)
+    out["command"] = _whole_command(quick, 1 if quick else 3,
+                                    out["cases"][-1]["speedup_cpu"])
     quick_cfg = load_config("paper").with_duration(0.3 if quick else 1.0)
     out["per_core"] = _per_core(quick_cfg, 6 if quick else 12)
     out["load_after"] = os.getloadavg()[0]
@@ -221,6 +310,7 @@ def report(result: dict) -> str:
             f"back-to-back pairs; best over best {c['speedup_wall_best_over_best']:.2f}×), "
             f"{c['speedup_cpu']:.2f}× by CPU time; tables identical: "
             f"{c['tables_identical']}{verdict}")
+    lines += _command_report(result["command"])
     m = result["machine"]
     lines.append(f"  this machine's own 2-process ceiling, a pure-Python CPU-bound task: "
                  f"{m['pure_python_speedup_median']:.2f}× (median; best "
@@ -230,6 +320,27 @@ def report(result: dict) -> str:
                  f"{p['today_run_steps_per_cpu_s']:,} run-steps per CPU-s, the engine "
                  f"{p['engine_run_steps_per_cpu_s']:,} ({p['ratio']:.2f}×)")
     return "\n".join(lines)
+
+
+def _command_report(c: dict) -> list[str]:
+    s, b = c["small"], c["big"]
+    small = "ok" if s["ratio"] <= s["target"] else f"MISSED by {s['ratio'] / s['target']:.2f}×"
+    big = ("ok" if b["speedup_wall"] >= b["target"]
+           else f"MISSED by {b['target'] / b['speedup_wall']:.2f}× (wall)")
+    return [
+        f"  the whole command, `gtctlc sweep {' '.join(s['args'])}`: {s['wall_s']:.2f} s "
+        f"against its runs {s['runs_s']:.2f} s + start-up {c['startup_s']:.3f} s = "
+        f"{s['ratio']:.2f}× (target ≤ {s['target']:g}; main process {s['main_cpu_s']:.2f} "
+        f"CPU-s)  {small}",
+        f"  the whole command, n = {b['plants']}, {b['duration_s']:g} s: 1 worker "
+        f"{b['wall_1_s']:.2f} s (runs {b['runs_1_s']:.2f}), 2 workers {b['wall_2_s']:.2f} s "
+        f"(runs {b['runs_2_s']:.2f}); 2 vs 1: {b['speedup_wall']:.2f}× wall (median of "
+        f"{len(b['speedup_wall_pairs'])} pairs; target ≥ {b['target']:g})  {big}",
+        f"  its serial part by CPU time (1 worker): {b['serial_cpu_1_s']:.2f} of "
+        f"{b['main_cpu_1_s']:.2f} CPU-s outside the runs, f = {b['serial_fraction_cpu']:.3f}; "
+        f"with the runs' own {b['runs_cpu_speedup']:.2f}× by CPU time, 1 / (f + (1 − f) / "
+        f"{b['runs_cpu_speedup']:.2f}) = {b['amdahl_speedup']:.2f}× on an idle machine; the "
+        f"main process on 2 workers {b['main_cpu_2_s']:.2f} CPU-s"]
 
 
 def main() -> None:
