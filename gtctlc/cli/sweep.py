@@ -47,6 +47,7 @@ def sweep(args: argparse.Namespace) -> int:
     from gtctlc.study.executors import make_executor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.sweep import run_sweep
+    from gtctlc.study.sweep_figure import FIGURE_MODULES
 
     cfg = load_config(args.config)
     if args.duration is not None:
@@ -55,7 +56,8 @@ def sweep(args: argparse.Namespace) -> int:
     out = args.out or default_run_folder(cfg.name, "-sweep")
     with staged_run_folder(out, force=args.force, command="sweep", what="output folder",
                            manifest_extra={"config": cfg.name}) as stage:
-        with make_executor(args.workers, args.dask, preload=WORKER_MODULES) as ex:
+        preload = WORKER_MODULES + (() if args.no_figures else FIGURE_MODULES)
+        with make_executor(args.workers, args.dask, preload=preload) as ex:
             ex.start()  # the workers' start-up overlaps building the experiment
             result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
                                quiet=args.quiet)

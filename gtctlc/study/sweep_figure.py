@@ -19,12 +19,17 @@ if TYPE_CHECKING:
     from gtctlc.study.executors import Executor
     from gtctlc.study.sweep_result import SweepResult
 
-__all__ = ["BOX_FORMATS", "BOX_STEM", "BoxPlotTask", "box_plot_files", "write_box_plot"]
+__all__ = ["BOX_FORMATS", "BOX_STEM", "FIGURE_MODULES", "BoxPlotTask", "box_plot_files",
+           "write_box_plot"]
 
 #: The box plot's file name, without its format.
 BOX_STEM = "sweep_box"
 #: Its formats: the PNG that report.html shows, the SVG it links to.
 BOX_FORMATS = ("png", "svg")
+#: What a worker that draws it imports (matplotlib's Figure and Agg renderer, about
+#: 0.35 s): a sweep's workers preload them once in the forkserver, while the main
+#: process builds the experiment, instead of each worker when the figure comes.
+FIGURE_MODULES = ("gtctlc.plots", "matplotlib.figure", "matplotlib.backends.backend_agg")
 #: The columns of the table that the box plot reads (besides the metrics).
 _KEYS = ("plant", "controller", "joint", "status")
 
