@@ -4,8 +4,9 @@ sweep ran on while this process writes the tables.
 The figure (:func:`gtctlc.plots.plot_sweep`) needs only a few columns of the table; a
 :class:`BoxPlotTask` carries them to a worker, which returns the files' bytes (the
 folder is written here, so a remote worker writes nothing of it). With two workers or
-more, each format is its own task (the PNG and the SVG drawn side by side); the files
-are the same bytes however they were drawn.
+more, each format is its own task (the PNG and the SVG drawn side by side); the PNG is
+the same bytes however it was drawn (tested; an SVG differs from save to save anyway in
+its date and element ids, matplotlib's own).
 """
 
 from __future__ import annotations
