@@ -25,8 +25,10 @@ END = "<!-- make bench writes up to here -->"
 #: A verdict as the reports print it (benchmarks.verdict and its like).
 _VERDICT = re.compile(r"(?<!\w)(?:MISSED(?: by \d+(?:\.\d+)?×)?(?: \((?:wall|CPU)\))?|ok|met)"
                       r"(?![\w-])")
-#: A target as the reports name it: "target ≤ 10 s", "target ≥ 1.8× on 2 workers …".
-_TARGET = re.compile(r"target:? ?[≤≥<>=][^;:)]*|(?:≤|≥) [\d.]+ ?×?(?: the floor| today)?")
+#: A target as the reports name it: "target ≤ 10 s", "target: import gtctlc ≤ 0.1 s",
+#: "target ≥ 1.8× on 2 workers …", "verdicts (B=64 ≤ 0.7, own ≤ 1.5, B=1 ≤ today)", "≤ 1".
+_TARGET = re.compile(r"target:?[^;:)≤≥]*[≤≥][^;:)]*|verdicts \([^)]*[≤≥][^)]*\)"
+                     r"|(?:≤|≥) [\d.]+ ?×?(?: the floor| today)?")
 
 
 def _cell(text: str) -> str:
@@ -36,24 +38,23 @@ def _cell(text: str) -> str:
 
 def verdict_rows(name: str, report: str) -> list[dict]:
     """One row per report line that prints a verdict: the measurement (the line without
-    its verdicts), the target (named on the line, else on the report's first line), the
-    verdicts; a report without any gives one row of its first line, verdict "—"."""
+    its verdicts), the target (named on the line, else on the last line above it that
+    names one and prints no verdict: a heading), the verdicts; a report without any
+    gives one row of its first line, verdict "—"."""
     lines = [ln for ln in report.splitlines() if ln.strip()]
     if not lines:
         return [{"benchmark": name, "measured": "(no report)", "target": "", "verdict": "—"}]
-    header_target = _TARGET.search(lines[0])
-    rows = []
-    for line in lines[1:] or lines:
-        verdicts = _VERDICT.findall(line)
+    rows, heading = [], ""
+    for line in lines:
+        verdicts, own = _VERDICT.findall(line), _TARGET.search(line)
         if not verdicts:
+            heading = own.group(0).strip() if own else heading
             continue
-        own = _TARGET.search(line)
         measured = _VERDICT.sub("", line)
         if own:  # the line's own target goes to its column, with its parentheses
             measured = re.sub(r"\(?\s*" + re.escape(own.group(0)) + r"\s*\)?", "", measured)
-        target = own or header_target
         rows.append({"benchmark": name, "measured": measured.strip(" ,;"),
-                     "target": target.group(0).strip() if target else "",
+                     "target": own.group(0).strip() if own else heading,
                      "verdict": ", ".join(verdicts)})
     return rows or [{"benchmark": name, "measured": lines[0].strip(), "target": "",
                      "verdict": "—"}]

@@ -16,7 +16,10 @@ RESULTS = {
         {"name": "control_step", "rows": [{"controller": "CTC", "floor_us": 7.68},
                                           {"controller": "SMC", "floor_us": 6.06}],
          "report": "Run-step cost, µs per run-step:\n"
-                   "  CTC   7.68  4.63 0.60×  ok, ok, MISSED by 1.09×\n"},
+                   "  law floor B=64  verdicts (B=64 ≤ 0.7, B=1 ≤ today)\n"
+                   "  CTC   7.68  4.63 0.60×  ok, MISSED by 1.09×\n"
+                   "Laws beyond the paper; target ≤ 1.3× beside:\n"
+                   "  ISMC 1.17 1.03  ok, ok\n"},
         {"name": "sweep", "machine": {"pure_python_speedup_median": 1.87,
                                       "pure_python_speedup_best": 1.95},
          "report": "Sweep throughput, target ≥ 1.8× on 2 workers at n = 200:\n"
@@ -39,7 +42,10 @@ def test_verdict_rows_take_each_verdict_line_and_its_target():
     assert rows[0]["measured"] == "n = 200, 2 s: 2 vs 1: 1.71× wall"
     step = verdict_rows("control_step", RESULTS["benchmarks"][0]["report"])
     assert step == [{"benchmark": "control_step", "measured": "CTC   7.68  4.63 0.60×",
-                     "target": "", "verdict": "ok, ok, MISSED by 1.09×"}]
+                     "target": "verdicts (B=64 ≤ 0.7, B=1 ≤ today)",
+                     "verdict": "ok, MISSED by 1.09×"},
+                    {"benchmark": "control_step", "measured": "ISMC 1.17 1.03",
+                     "target": "target ≤ 1.3× beside", "verdict": "ok, ok"}]
     assert verdict_rows("fuzzy", "fuzzy layer: 12 pieces\n  a b\n") == [
         {"benchmark": "fuzzy", "measured": "fuzzy layer: 12 pieces", "target": "",
          "verdict": "—"}]
@@ -62,7 +68,9 @@ def test_the_page_gets_the_table_between_its_markers(tmp_path):
     table = [ln for ln in section.splitlines() if ln.startswith("| ")]
     assert table[0] == "| benchmark | measured | target | verdict |"
     assert table[1:] == [
-        "| control_step | CTC 7.68 4.63 0.60× |  | ok, ok, MISSED by 1.09× |",
+        "| control_step | CTC 7.68 4.63 0.60× | verdicts (B=64 ≤ 0.7, B=1 ≤ today) "
+        "| ok, MISSED by 1.09× |",
+        "| control_step | ISMC 1.17 1.03 | target ≤ 1.3× beside | ok, ok |",
         "| sweep | n = 200, 2 s: 2 vs 1: 1.71× wall | target ≥ 1.8× on 2 workers at n = 200 "
         "| MISSED by 1.05× (wall) |",
         "| sweep | sweep --n 2: 3.10 s against its runs 1.20 s + start-up 0.05 s = 2.48× "
