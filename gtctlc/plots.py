@@ -18,12 +18,12 @@ controller families' (:mod:`gtctlc.controllers.registry`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
 from gtctlc.controllers.registry import FAMILIES
 from gtctlc.decimation import decimate, pixel_columns
+from gtctlc.figure_files import DPI, figure_bytes, new_figure, save_figure
 from gtctlc.sim.trace import Trace
 
 __all__ = ["COLORS", "DPI", "PANELS", "controller_color", "figure_bytes", "plot_convergence",
@@ -33,46 +33,6 @@ __all__ = ["COLORS", "DPI", "PANELS", "controller_color", "figure_bytes", "plot_
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
 _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
-#: Dots per inch of saved figures; traces are decimated to the pixel columns of the
-#: finer of this and the figure's own dpi.
-DPI = 100
-
-
-def _pyplot_in_use() -> bool:
-    """Whether pyplot is imported or a backend was chosen (MPLBACKEND, e.g. Jupyter's
-    inline backend): a new figure then goes through pyplot, which shows it there."""
-    import os
-    import sys
-
-    return "matplotlib.pyplot" in sys.modules or bool(os.environ.get("MPLBACKEND"))
-
-
-def _pyplot():
-    """pyplot, on the Agg backend unless the user chose one (MPLBACKEND, e.g. Jupyter's
-    inline backend, or pyplot already imported). Deciding this without asking matplotlib
-    for its backend avoids its auto-detection, which imports GUI and IPython modules."""
-    import matplotlib
-
-    if not _pyplot_in_use():
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _figure(figsize: tuple[float, float]):
-    """A new Figure of ``figsize`` [in]: pyplot's where pyplot is in use
-    (:func:`_pyplot_in_use`), else a Figure of its own (saved through the Agg renderer),
-    the same pixels without importing pyplot and its backend machinery (about 0.7 s)."""
-    if _pyplot_in_use():
-        return _pyplot().figure(figsize=figsize)
-    import matplotlib
-    from matplotlib.figure import Figure
-
-    # the backend named, so that reading every rcParam (boxplot does) does not make
-    # matplotlib resolve its default backend by importing pyplot
-    matplotlib.use("Agg")
-    return Figure(figsize=figsize)
 
 
 def controller_color(name: str, i: int) -> str:
@@ -158,7 +118,7 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
         raise ValueError("no traces to plot")
     n = traces[0].n
     if axes is None:
-        fig = _figure((4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        fig = new_figure((4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
         grid = fig.subplots(n, len(kinds), squeeze=False, sharex="col")
         # laid out before drawing: the panels' pixels are then where the lines go
         _margins(fig, grid[0, 0], len(traces) + (kinds[0] == "tracking"))
@@ -297,7 +257,7 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
     labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
     new = axes is None
     if new:
-        fig = _figure((3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+        fig = new_figure((3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
         axes = fig.subplots(len(metrics), len(joints), squeeze=False)
         fig.suptitle(f"Monte Carlo sweep: {len({r['plant'] for r in rows})} plants")
         _sweep_margins(fig, len(metrics), len(joints), 1 + any(failed.values()))
@@ -371,7 +331,7 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
     """
     new = axes is None
     if new:
-        fig = _figure((6.4, 3.6))
+        fig = new_figure((6.4, 3.6))
         axes = fig.subplots()
         fig.suptitle(title)
     fig = axes.figure
@@ -390,35 +350,3 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
         fig.tight_layout()
         fig.set_layout_engine(None)  # laid out: let savefig draw it once
     return fig
-
-
-def figure_bytes(fig, formats: Sequence[str] = ("png", "svg")) -> dict[str, bytes]:
-    """A figure's files as bytes, by format (each drawn once, at :data:`DPI`); SVG text
-    stays text (``svg.fonttype = "none"``: smaller files, searchable labels)."""
-    import io
-
-    import matplotlib
-
-    out = {}
-    with matplotlib.rc_context({"svg.fonttype": "none"}):
-        for fmt in formats:
-            buf = io.BytesIO()
-            fig.savefig(buf, format=fmt, dpi=DPI)
-            out[fmt] = buf.getvalue()
-    return out
-
-
-def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:
-    """Save a figure as ``<stem>.<fmt>`` for each format (:func:`figure_bytes`) and close
-    it."""
-    import sys
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for fmt, data in figure_bytes(fig, formats).items():
-        paths.append(folder / f"{stem}.{fmt}")
-        paths[-1].write_bytes(data)
-    if "matplotlib.pyplot" in sys.modules:  # a figure of pyplot's: let it go
-        sys.modules["matplotlib.pyplot"].close(fig)
-    return paths

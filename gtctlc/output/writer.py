@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gtctlc.output.alongside import alongside
 from gtctlc.output.animations import animatable, write_animations
 from gtctlc.output.estimates import write_estimates
 from gtctlc.output.figures import write_figures
@@ -51,7 +52,6 @@ from gtctlc.output.report import report_html
 from gtctlc.output.runfolder import staged_run_folder
 from gtctlc.output.tables import comparison_markdown, records_to_csv, write_metrics
 from gtctlc.progress import Progress
-from gtctlc.study.executors.alongside import alongside
 from gtctlc.version import installed_version
 from gtctlc.warning_log import merged, recorded
 

@@ -114,7 +114,7 @@ class SweepResult:
                 on, left open): the box plot is drawn there while this process writes
                 the tables; default: drawn here.
         """
-        from gtctlc.study.executors.alongside import alongside
+        from gtctlc.output.alongside import alongside
         from gtctlc.study.sweep_figure import BOX_STEM, write_box_plot
 
         folder = Path(folder)
