@@ -18,39 +18,21 @@ controller families' (:mod:`gtctlc.controllers.registry`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
 from gtctlc.controllers.registry import FAMILIES
 from gtctlc.decimation import decimate, pixel_columns
+from gtctlc.figure_files import DPI, figure_bytes, new_figure, save_figure
 from gtctlc.sim.trace import Trace
 
-__all__ = ["COLORS", "DPI", "PANELS", "controller_color", "plot_convergence", "plot_error",
-           "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking", "save_figure"]
+__all__ = ["COLORS", "DPI", "PANELS", "controller_color", "figure_bytes", "plot_convergence",
+           "plot_error", "plot_scenario", "plot_sweep", "plot_torque", "plot_tracking",
+           "save_figure"]
 
 #: One colour per controller family (the registry's), stable across figures.
 COLORS = {f.type: f.color for f in FAMILIES}
 _FALLBACK = ["#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
-#: Dots per inch of saved figures; traces are decimated to the pixel columns of the
-#: finer of this and the figure's own dpi.
-DPI = 100
-
-
-def _pyplot():
-    """pyplot, on the Agg backend unless the user chose one (MPLBACKEND, e.g. Jupyter's
-    inline backend, or pyplot already imported). Deciding this without asking matplotlib
-    for its backend avoids its auto-detection, which imports GUI and IPython modules."""
-    import os
-    import sys
-
-    import matplotlib
-
-    if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def controller_color(name: str, i: int) -> str:
@@ -136,8 +118,8 @@ def _grid(traces: Sequence[Trace], kinds: Sequence[str], axes, title: str,
         raise ValueError("no traces to plot")
     n = traces[0].n
     if axes is None:
-        fig, grid = _pyplot().subplots(n, len(kinds), squeeze=False, sharex="col",
-                                       figsize=(4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        fig = new_figure((4.4 * len(kinds) + 1.2, 2.1 * n + 1.1))
+        grid = fig.subplots(n, len(kinds), squeeze=False, sharex="col")
         # laid out before drawing: the panels' pixels are then where the lines go
         _margins(fig, grid[0, 0], len(traces) + (kinds[0] == "tracking"))
     else:
@@ -270,18 +252,19 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
     from gtctlc.analysis.metrics import METRIC_UNITS
 
     joints = list(dict.fromkeys(r["joint"] for r in rows))
-    if axes is None:
-        fig, axes = _pyplot().subplots(
-            len(metrics), len(joints), squeeze=False,
-            figsize=(3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+    failed = {c: len({r["plant"] for r in rows if r["controller"] == c and r["status"] != "ok"})
+              for c in controllers}
+    labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
+    new = axes is None
+    if new:
+        fig = new_figure((3.2 * len(joints) + 1, 2.4 * len(metrics) + 0.8))
+        axes = fig.subplots(len(metrics), len(joints), squeeze=False)
         fig.suptitle(f"Monte Carlo sweep: {len({r['plant'] for r in rows})} plants")
+        _sweep_margins(fig, len(metrics), len(joints), 1 + any(failed.values()))
     else:
         axes = np.asarray(axes, dtype=object).reshape(len(metrics), len(joints))
         fig = axes[0, 0].figure
     jitter = np.random.default_rng(0)
-    failed = {c: len({r["plant"] for r in rows if r["controller"] == c and r["status"] != "ok"})
-              for c in controllers}
-    labels = [f"{c}\n({failed[c]} failed)" if failed[c] else c for c in controllers]
     for a, key in enumerate(metrics):
         for b, joint in enumerate(joints):
             ax = axes[a, b]
@@ -293,8 +276,25 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
                 unit = METRIC_UNITS.get(key)
                 ax.set_ylabel(f"{key} [{unit}]" if unit else key, fontsize=8)
             ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
+    if not new:  # the caller's figure: laid out around what was drawn
+        fig.tight_layout()
     return fig
+
+
+def _sweep_margins(fig, rows: int, columns: int, label_lines: int) -> None:
+    """Fixed margins of :func:`plot_sweep`'s own figure [in]: the title and the joints'
+    names above, the y labels and tick labels left of each column, ``label_lines`` lines
+    of x tick labels under each row; no tight_layout, whose text measuring costs about
+    as much as drawing the figure."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    left, right, top = 0.8, 0.15, 0.72
+    under = 0.12 + 0.13 * label_lines  # x tick labels (7 pt) and a gap
+    gap_x = 0.6  # the next column's y tick labels
+    panel_width = (width - left - right - gap_x * (columns - 1)) / columns
+    panel_height = (height - top - under - under * (rows - 1)) / rows
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=under / height,
+                        top=1 - top / height, wspace=gap_x / panel_width,
+                        hspace=under / panel_height)
 
 
 def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint: str,
@@ -331,7 +331,8 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
     """
     new = axes is None
     if new:
-        fig, axes = _pyplot().subplots(figsize=(6.4, 3.6))
+        fig = new_figure((6.4, 3.6))
+        axes = fig.subplots()
         fig.suptitle(title)
     fig = axes.figure
     gens = np.arange(1, len(history) + 1)
@@ -349,22 +350,3 @@ def plot_convergence(history: Sequence[float], start: float | None = None, axes=
         fig.tight_layout()
         fig.set_layout_engine(None)  # laid out: let savefig draw it once
     return fig
-
-
-def save_figure(fig, folder: str | Path, stem: str, formats=("png", "svg")) -> list[Path]:
-    """Save a figure as ``<stem>.<fmt>`` for each format and close it.
-
-    SVG text stays text (``svg.fonttype = "none"``): smaller files, searchable labels.
-    """
-    import matplotlib
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    with matplotlib.rc_context({"svg.fonttype": "none"}):
-        for fmt in formats:
-            p = folder / f"{stem}.{fmt}"
-            fig.savefig(p, dpi=100)
-            paths.append(p)
-    _pyplot().close(fig)
-    return paths
