@@ -81,5 +81,6 @@ def _with_ki(family: str, out: AutoGains, given: Mapping[str, Any], ctx: Context
     out.rules.update(extra.rules)
     if out.offsets is not None and out.offset_text:
         at_rest = offsets_with_integral(out.offsets, {**gains, **extra.gains}, ctx.facts.n)
+        assert at_rest is not None  # offsets given: a rest point per joint
         out.offset_text = integral_offset_line(at_rest, out.offsets, ctx.facts)
     return out
