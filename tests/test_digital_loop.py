@@ -317,3 +317,15 @@ def test_a_diverging_member_stops_alone_in_a_realistic_batch(planar2):
     np.testing.assert_array_equal(batch.trace(1).q, alone.q)
     np.testing.assert_array_equal(batch.trace(1).q_meas, alone.q_meas)
     assert not batch.trace(0).success and "diverged" in batch.trace(0).message
+
+
+def test_a_noisy_sensor_is_checked_on_the_arm_without_drawing(puma):
+    """check_on_arm on a loop with position and velocity noise (it raised a KeyError
+    before: it gave the sensors no streams), and the lengths are still checked."""
+    from gtctlc.errors import ConfigError
+    from gtctlc.sim.digital_loop import check_on_arm
+
+    s = SimulationSettings(duration=0.1, control_dt=1e-3)
+    check_on_arm(Realism(sensing=Sensing(position_noise=1e-4, velocity_noise=1e-3)), puma, s)
+    with pytest.raises(ConfigError, match="position_noise"):
+        check_on_arm(Realism(sensing=Sensing(position_noise=[1e-4, 1e-4])), puma, s)

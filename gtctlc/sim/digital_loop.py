@@ -49,7 +49,8 @@ def check_on_arm(realism: Realism, robot: Robot, settings: SimulationSettings) -
     """
     realism.check(settings)
     names = robot.joint_names
-    BatchSensing([realism.sensing], robot.nv, names, settings.control_dt, 0, [{}])
+    BatchSensing([realism.sensing], robot.nv, names, settings.control_dt, 0,
+                 [member_streams(realism.seed)])  # no samples: nothing is drawn
     BatchActuation([realism.actuation], np.where(robot.effort_limits > 0, robot.effort_limits,
                                                  np.inf)[None], names)
     joint_friction([realism.friction], [robot])
