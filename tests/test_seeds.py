@@ -229,3 +229,86 @@ def test_jupyter_shows_the_means_of_a_seeded_scenario(one_and_three):
     page = three._repr_html_()
     rows = re.findall(r"<tr class='[a-z]+'><td class='text'>([A-Z]+)</td>", page)
     assert rows == ["CTC", "FSMC"] * 3  # one row per controller and scenario, not per seed
+
+
+# A realistic loop (issue: every seed saw the loop's one sensor-noise realisation)
+LOOP = {"sensing": {"position_noise": 1e-4, "velocity_noise": 2e-3}, "jitter": 2e-4}
+
+
+@pytest.fixture(scope="module")
+def realistic():
+    """The same realistic suite with seeds = 1, 2, 3, and seeds = 2 once more."""
+    from gtctlc.study.realism_pair import with_realism
+
+    cfg = with_realism(load_config("paper").with_duration(0.2).with_controllers(["CTC"]),
+                       LOOP)
+    runs = {n: run_suite(dataclasses.replace(cfg, seeds=n), scenarios=SCENARIOS, workers=1)
+            for n in (1, 2, 3)}
+    again = run_suite(dataclasses.replace(cfg, seeds=2), scenarios=SCENARIOS, workers=1)
+    return cfg, runs, again
+
+
+def _seeded(result) -> dict:
+    return {(k, t.scenario): t for k, t in result.seeded}
+
+
+def _by_hand(cfg, k: int, samples: int, n: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Seed k's position and velocity noise as the docs derive them: the loop stream
+    SeedSequence(realism seed, spawn_key=(23, k, 2)), its first 63 bits the loop's seed,
+    whose children 0 and 1 are the position and velocity noise streams."""
+    word = np.random.SeedSequence(cfg.realism.seed, spawn_key=(23, k, 2)).generate_state(
+        1, np.uint64)[0]
+    seed = int(word) // 2
+    pos, vel, _ = np.random.SeedSequence(seed).spawn(3)
+    return (1e-4 * np.random.default_rng(pos).standard_normal((samples, n)),
+            2e-3 * np.random.default_rng(vel).standard_normal((samples, n)), seed)
+
+
+def test_seed_k_of_a_realistic_loop_has_its_own_sensor_noise(realistic):
+    cfg, runs, _ = realistic
+    three = runs[3]
+    seed0 = three.trace("disturbance", "CTC")
+    for k in (1, 2):
+        tr = _seeded(three)[k, "disturbance"]
+        n_q, n_v, seed = _by_hand(cfg, k, tr.t.size, 3)
+        assert not np.array_equal(tr.q_meas - tr.q, seed0.q_meas - seed0.q)
+        assert not np.array_equal(tr.v_meas - tr.v, seed0.v_meas - seed0.v)
+        np.testing.assert_array_equal(tr.q_meas, tr.q + n_q)  # q + n_q, no quantum
+        np.testing.assert_array_equal(tr.v_meas, tr.v + n_v)
+        assert tr.settings["realism"]["seed"] == seed != cfg.realism.seed
+        plant_k = _seeded(three)[k, "model_error"]  # one loop per seed, whatever the plant
+        np.testing.assert_array_equal(plant_k.q_meas, plant_k.q + n_q)
+    assert seed0.settings["realism"]["seed"] == cfg.realism.seed
+
+
+def test_seed_k_of_a_realistic_loop_is_the_same_whatever_n_and_reproducible(realistic):
+    _, runs, again = realistic
+    two, three = _seeded(runs[2]), _seeded(runs[3])
+    assert set(two) == {(1, "disturbance"), (1, "model_error")}
+    for key, tr in two.items():
+        for other in (three[key], _seeded(again)[key]):
+            for field in ("q", "v", "q_meas", "v_meas", "tau", "tau_dist"):
+                np.testing.assert_array_equal(getattr(tr, field), getattr(other, field))
+
+
+def test_seed_0_of_a_realistic_loop_is_the_run_without_seeds(realistic):
+    _, runs, _ = realistic
+    for n in (2, 3):
+        assert len(runs[n].traces) == len(runs[1].traces) == 3
+        for a, b in zip(runs[1].traces, runs[n].traces, strict=True):
+            assert (a.scenario, a.controller) == (b.scenario, b.controller)
+            assert a.settings == b.settings
+            for field in ("q", "v", "q_meas", "v_meas", "tau", "tau_dist"):
+                np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_seeded_loop_leaves_seed_0_and_an_ideal_loop_as_they_are():
+    from gtctlc.sim.realism import IDEAL, Realism, Sensing
+    from gtctlc.study.seeds import loop_seed, seeded_loop
+
+    noisy = Realism(sensing=Sensing(position_noise=1e-4), seed=5)
+    assert seeded_loop(noisy, 0) is noisy and seeded_loop(IDEAL, 3) is IDEAL
+    third = seeded_loop(noisy, 3)
+    assert third == dataclasses.replace(noisy, seed=loop_seed(5, 3)) and third.seed != 5
+    assert 0 <= loop_seed(5, 3) < 2**63 and loop_seed(5, 3) != loop_seed(5, 4) != \
+        loop_seed(6, 4)

@@ -174,7 +174,8 @@ class Config:
         description: Free text.
         seed: Seed of every random draw (disturbance noise, Monte Carlo).
         seeds: Realisations of a suite's random scenarios (default 1): N noise
-            realisations of ``disturbance`` and N model-error plants, seed 0 the
+            realisations of ``disturbance`` and N model-error plants (and, under a
+            realistic loop, N realisations of its sensor noises and jitter), seed 0 the
             configured ones (:mod:`gtctlc.study.seeds`), every metric then with its mean
             and 95 % interval over them (:mod:`gtctlc.analysis.seed_stats`).
         paper_experiment: The config declares itself the paper's experiment (paper.toml

@@ -39,6 +39,7 @@ from gtctlc.progress import Progress
 from gtctlc.robot import Robot
 from gtctlc.sim import settings as sim_settings
 from gtctlc.sim.batch_laws import law_key
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
@@ -59,7 +60,8 @@ class Member(NamedTuple):
         controller: The controller's name in the config.
         scenario: The scenario's name.
         seed: 0, or seed k ≥ 1 of ``seeds = N``: the member runs on seed k's plant, or
-            seed k's noise at the batch's ``noise_power`` (:mod:`gtctlc.study.seeds`).
+            seed k's noise at the batch's ``noise_power``, and a realistic loop's sensor
+            noises and jitter from seed k's own streams (:mod:`gtctlc.study.seeds`).
         counted: One of the suite's runs (a progress line); False for the signal run the
             suite did not ask for and the step run only as the twin of the others.
     """
@@ -212,7 +214,8 @@ def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, Run
     outcomes = run_batch(exp, [ctrls[b] for b in order], [members[b].scenario for b in order],
                          [robots[b] for b in order],
                          [_noise(exp, batch, members[b].seed)
-                          if noisy([members[b].scenario]) else None for b in order])
+                          if noisy([members[b].scenario]) else None for b in order],
+                         _loops(exp, [members[b] for b in order]))
     filed: list = [None] * len(members)
     for b, outcome in zip(order, outcomes, strict=True):
         filed[b] = outcome
@@ -248,6 +251,16 @@ def _noise(exp: Experiment, batch: SuiteBatch, seed: int) -> np.ndarray | None:
     from gtctlc.study.seeds import noise_seed
 
     return exp.noise(batch.noise_power, noise_seed(exp.config.seed, seed))
+
+
+def _loops(exp: Experiment, members: list[Member]) -> list[Realism] | None:
+    """Each member's digital loop, seed k's own streams for seed k ≥ 1
+    (:func:`gtctlc.study.seeds.seeded_loop`); None (each scenario's) without seeds."""
+    if not any(m.seed for m in members):
+        return None
+    from gtctlc.study.seeds import seeded_loop
+
+    return [seeded_loop(exp.config.realism_for(m.scenario), m.seed) for m in members]
 
 
 def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
