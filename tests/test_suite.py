@@ -152,3 +152,51 @@ def test_suite_result_renders_as_tables_in_jupyter(suite):
         worst, joint = max((r[key], r["joint"]) for r in suite.records
                            if r["scenario"] == scenario and r["controller"] == "CTC")
         assert f">{worst:.4g} ({joint})<" in rows[1]
+
+
+def test_the_suite_memory_guard_counts_a_realistic_loop_and_its_ideal_twin(monkeypatch):
+    """0.2 s = 201 samples on 3 joints: an ideal run's trace 179 B per sample, a realistic
+    run's 334 B (its trace with q_meas, v_meas: 227, its loop's arrays: 107); 2
+    controllers × (step, disturbance) = 4 runs; gtctlc run adds the 4 ideal ones."""
+    from gtctlc.errors import ConfigError
+    from gtctlc.sim import settings as sim_settings
+    from gtctlc.study.experiment import build_experiment
+    from gtctlc.study.realism_pair import with_realism
+    from gtctlc.study.suite import check_suite_memory
+
+    ideal_cfg = load_config("paper").with_duration(0.2).with_controllers(["CTC", "FSMC"])
+    loop = {"sensing": {"position_noise": 1e-4}, "jitter": 2e-4}
+    ideal, real = build_experiment(ideal_cfg), build_experiment(with_realism(ideal_cfg, loop))
+    scenarios = ["step", "disturbance"]
+    monkeypatch.setattr(sim_settings, "MEMORY_BOUND", 201 * 4 * 334)
+    check_suite_memory(real, scenarios)
+    check_suite_memory(ideal, scenarios, beside_ideal=True)  # no twin for an ideal loop
+    with pytest.raises(ConfigError, match=r"a suite of 4 runs and its 4 under the ideal "
+                       r"loop would need 403 KiB of traces \(334 B per sample on 3 joints in "
+                       r"a realistic loop: .*; 179 B per sample on 3 joints for the 4 others"):
+        check_suite_memory(real, scenarios, beside_ideal=True)  # 201 · 4 · (334 + 179) B = 403 KiB
+    monkeypatch.setattr(sim_settings, "MEMORY_BOUND", 201 * 4 * 334 - 1)
+    with pytest.raises(ConfigError, match=r"a suite of 4 runs would need"):
+        check_suite_memory(real, scenarios)
+    monkeypatch.setattr(sim_settings, "MEMORY_BOUND", 201 * 300)  # one run: 179 < 300 < 334
+    build_experiment(ideal_cfg)
+    with pytest.raises(ConfigError, match=r"one run would need 65\.\d KiB of traces \(334 B"):
+        build_experiment(with_realism(ideal_cfg, loop))
+
+
+def test_gtctlc_run_refuses_a_realistic_suite_whose_ideal_twin_does_not_fit(tmp_path,
+                                                                             monkeypatch):
+    """The realistic suite alone fits (201 · 4 · 334 B); with the ideal loop's suite that
+    run_and_write holds beside it, it does not: refused before anything runs, no folder."""
+    from gtctlc.errors import ConfigError
+    from gtctlc.sim import settings as sim_settings
+    from gtctlc.study.realism_pair import with_realism
+    from gtctlc.study.run import run_and_write
+
+    cfg = with_realism(load_config("paper").with_duration(0.2).with_controllers(
+        ["CTC", "FSMC"]), {"sensing": {"position_noise": 1e-4}})
+    monkeypatch.setattr(sim_settings, "MEMORY_BOUND", 201 * 4 * 334)
+    with pytest.raises(ConfigError, match=r"a suite of 4 runs and its 4 under the ideal loop"):
+        run_and_write(cfg, tmp_path / "run", scenarios=["step", "disturbance"],
+                      figures=False, animations=False, workers=1)
+    assert list(tmp_path.iterdir()) == []

@@ -161,6 +161,24 @@ def test_a_batch_too_big_for_the_memory_left_is_cut(blowup_cfg, monkeypatch):
     assert [len(b.members) for b in least] == [5, 5, 5, 4]  # ⌈19 / 4⌉ runs per batch
 
 
+def test_a_realistic_batch_is_cut_by_its_loops_arrays_too(blowup_cfg, monkeypatch):
+    """The held traces with q_meas, v_meas (1 + 9n float64, n bools), and per member the
+    state, both torques and the noise (5n float64) and the loop's X_seen, sensor noise
+    (4n), jitter (1) and clipping flags (n bools), counted by hand."""
+    from gtctlc.study.realism_pair import with_realism
+
+    exp = build_experiment(with_realism(blowup_cfg, {"sensing": {"position_noise": 1e-4}}))
+    _, whole = plan(exp, SCENARIOS, NAMES)
+    samples, n = exp.settings.n_steps + 1, exp.robot.nv
+    runs = len(whole[0].members) + 1
+    traces = runs * samples * (8 * (1 + 9 * n) + n)
+    member = samples * (8 * (5 * n + 4 * n + 1) + n)
+    monkeypatch.setattr(sim_settings, "MEMORY_BOUND", traces + 7.5 * member)
+    _, cut = plan(exp, SCENARIOS, NAMES)
+    assert [len(b.members) for b in cut] == [7, 7, 5]  # 19 members, 7 fit
+    assert [m for b in cut for m in b.members] == list(whole[0].members)
+
+
 def test_progress_files_a_line_per_counted_run_with_todays_labels(blowup_cfg):
     exp = build_experiment(dataclasses.replace(blowup_cfg, seeds=1))
     first, second = plan(exp, ["disturbance", "model_error"], NAMES)

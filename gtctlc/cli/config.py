@@ -42,7 +42,7 @@ def config(args: argparse.Namespace) -> int:
         # skipped
         out = cfg.output
         skipped = (out.animations or out.video) and not animatable(exp.robot, warn=False)
-        check_suite_memory(exp)  # what `gtctlc run` would hold
+        check_suite_memory(exp, beside_ideal=True)  # what `gtctlc run` would hold
         what = "animations and videos" if out.video else "animations"
         note = f"; no visual geometry: {what} would be skipped" if skipped else ""
         print(f"{args.file}: ok ({exp.robot.name}, {exp.robot.nv} joints, "

@@ -238,6 +238,12 @@ class Config:
             return self.realism
         return [self.realism_for(s) for s in scenarios]
 
+    @property
+    def realistic(self) -> bool:
+        """Whether a run of the config may close a realistic loop: its ``[realism]`` or a
+        scenario's is not ideal."""
+        return not all(r.is_ideal for r in (self.realism, *self.scenario_realisms.values()))
+
     def __post_init__(self) -> None:
         integer(self.seeds, "seeds", error=ConfigError, minimum=1)
         check_name(self.name, "name")  # it names the run folder

@@ -16,7 +16,8 @@ from gtctlc.checks import number
 from gtctlc.errors import ConfigError
 
 __all__ = ["ENGINE_ONLY", "INTEGRATORS", "MEMORY_BOUND", "SimulationSettings",
-           "check_trace_memory", "format_bytes", "trace_bytes_per_sample"]
+           "check_trace_memory", "format_bytes", "loop_bytes_per_sample",
+           "realistic_run_bytes_per_sample", "trace_bytes_per_sample"]
 
 INTEGRATORS = ("rk4", "scipy")
 #: Field metadata of the settings a config does not set (they keep their defaults).
@@ -28,11 +29,28 @@ ENGINE_ONLY = {"config": False}
 MEMORY_BOUND = 4 * 2**30
 
 
-def trace_bytes_per_sample(joints: int) -> int:
+def trace_bytes_per_sample(joints: int, measured: bool = False) -> int:
     """Memory of one control sample of a Trace on ``joints`` joints [bytes]: t, q, v,
     q_d, v_d, tau_cmd, tau and tau_dist as float64 (1 + 7n numbers) and the saturation
-    flags (n bools)."""
-    return 8 * (1 + 7 * joints) + joints
+    flags (n bools); a realistic loop's (``measured``) also keeps what its controller
+    saw, q_meas and v_meas (2n float64 more)."""
+    return 8 * (1 + (9 if measured else 7) * joints) + joints
+
+
+def loop_bytes_per_sample(joints: int) -> int:
+    """What the engine allocates per member and control sample for a realistic loop
+    beside the ideal loop's arrays [bytes] (:func:`gtctlc.sim.digital_loop.run_digital`):
+    the measured state X_seen (2n float64), the sensor's position and velocity noise drawn
+    before the run (2n float64), the jitter (1 float64) and the envelope's clipping flags
+    (n bools): the most any loop needs (a part the loop lacks is not allocated)."""
+    return 8 * (4 * joints + 1) + joints
+
+
+def realistic_run_bytes_per_sample(joints: int) -> int:
+    """Memory of one control sample of a realistic run [bytes]: its Trace with q_meas
+    and v_meas, and its loop's arrays while its batch runs (a suite's serial plan runs
+    all its runs as one batch)."""
+    return trace_bytes_per_sample(joints, measured=True) + loop_bytes_per_sample(joints)
 
 
 def format_bytes(size: float) -> str:
@@ -45,7 +63,7 @@ def format_bytes(size: float) -> str:
 
 
 def check_trace_memory(settings: SimulationSettings, joints: int | None = None,
-                       runs: int = 1, what: str = "one run") -> None:
+                       runs: int = 1, what: str = "one run", measured: int = 0) -> None:
     """Refuse a horizon whose traces would need more than :data:`MEMORY_BOUND`.
 
     Args:
@@ -54,20 +72,29 @@ def check_trace_memory(settings: SimulationSettings, joints: int | None = None,
             least any arm needs).
         runs: Traces held at once (a suite: scenarios × controllers).
         what: What holds them, for the message (``"a suite of 18 runs"``).
+        measured: How many of the runs close a realistic loop: each counts
+            :func:`realistic_run_bytes_per_sample` instead of the Trace alone.
 
     Raises:
         ConfigError: naming the samples, the bytes per sample, the total and the bound.
     """
     samples = settings.duration / settings.control_dt + 1
-    per_sample = trace_bytes_per_sample(joints or 1)
-    need = samples * per_sample * runs
+    n = joints or 1
+    per_sample = trace_bytes_per_sample(n)
+    realistic = realistic_run_bytes_per_sample(n)
+    need = samples * (per_sample * (runs - measured) + realistic * measured)
     if need > MEMORY_BOUND:
         arm = "at least " if joints is None else ""
         per = "on one joint" if joints is None else f"on {joints} joints"
+        held = f"{per_sample} B per sample {per}"
+        if measured:
+            held = (f"{realistic} B per sample {per} in a realistic loop: the trace with "
+                    "q_meas, v_meas and the loop's arrays"
+                    + (f"; {held} for the {runs - measured} others" if measured < runs else ""))
         raise ConfigError(
             f"duration = {settings.duration:g} s at control_dt = {settings.control_dt:g} s "
             f"is {samples:.4g} samples per run: {what} would need {arm}{format_bytes(need)} "
-            f"of traces ({per_sample} B per sample {per}), over the bound of "
+            f"of traces ({held}), over the bound of "
             f"{format_bytes(MEMORY_BOUND)} (gtctlc.sim.settings.MEMORY_BOUND); shorten the "
             "duration or lengthen control_dt")
 

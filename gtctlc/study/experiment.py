@@ -165,7 +165,7 @@ def build_experiment(cfg: Config | str) -> Experiment:
 def _build(cfg: Config) -> Experiment:
     """build_experiment's work, its warnings recorded by the caller."""
     robot = build_robot(cfg)
-    check_trace_memory(cfg.simulation, robot.nv)
+    check_trace_memory(cfg.simulation, robot.nv, measured=int(cfg.realistic))
     home = _home(cfg, robot)
     reference = build_reference(cfg, robot, home)
     check_torque_room(cfg, robot, home, reference)

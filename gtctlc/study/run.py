@@ -109,7 +109,7 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     from gtctlc.study.executors import ProcessExecutor
     from gtctlc.study.experiment import WORKER_MODULES
     from gtctlc.study.main_guard import serial_if_unguarded
-    from gtctlc.study.suite import run_suite, suite_workers
+    from gtctlc.study.suite import check_suite_memory, run_suite, suite_workers
 
     log: list[str] = []
     with recorded(log):
@@ -119,12 +119,12 @@ def run_and_write(cfg, dest: str | Path, *, scenarios: Sequence[str] | None = No
     manifest: dict = {}
     with staged_run_folder(dest, force=force, command=command,
                            manifest_extra=manifest) as folder, recorded(log):
-        pool_cm = (ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1
-                   else nullcontext())
+        pool_cm = ProcessExecutor(workers, preload=WORKER_MODULES) if workers > 1 else nullcontext()
         with pool_cm as pool:
             if pool is not None:
                 pool.start()
             exp, animations, videos, checks = _prepared(cfg, animations, quiet)
+            check_suite_memory(exp, scenarios, controllers, beside_ideal=True)
             result = run_suite(exp, scenarios=scenarios, controllers=controllers,
                                quiet=quiet, workers=workers, executor=pool)
             result.realism_records = _beside_ideal(exp.config, result, scenarios,

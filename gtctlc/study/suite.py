@@ -140,19 +140,32 @@ def _suite(cfg: Config | Experiment | str, scenarios: Sequence[str] | None,
 
 
 def check_suite_memory(exp: Experiment, scenarios: Sequence[str] | None = None,
-                       controllers: Sequence[str] | None = None) -> None:
+                       controllers: Sequence[str] | None = None,
+                       beside_ideal: bool = False) -> None:
     """Refuse a suite whose traces (one per scenario × controller, the step twins of a
     suite without the step, and per seed of the seeded scenarios, all held until the run
-    folder is written) would need more than
-    :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
+    folder is written; a realistic loop's with its measured state and its loop's arrays)
+    would need more than :data:`~gtctlc.sim.settings.MEMORY_BOUND`.
+
+    ``beside_ideal``: the suite is run again under the ideal loop while its traces are
+    held (``gtctlc run`` of a config whose ``[realism]`` is not ideal): both count.
 
     Raises:
         ConfigError: as :func:`~gtctlc.sim.settings.check_trace_memory` says.
     """
     scenarios, names = _selection(exp, scenarios, controllers)
-    runs = (len(scenarios) + needs_twins(scenarios)
-            + len(seeded_runs(exp.config, scenarios))) * len(names)
-    check_trace_memory(exp.settings, exp.robot.nv, runs, f"a suite of {runs} runs")
+    cfg = exp.config
+    ran = [*scenarios, *(["step"] if needs_twins(scenarios) else []),
+           *(s for s, _ in seeded_runs(cfg, scenarios))]  # a scenario per controller's run
+    runs = len(ran) * len(names)
+    measured = sum(not cfg.realism_for(s).is_ideal for s in ran) * len(names)
+    what = f"a suite of {runs} runs"
+    if beside_ideal and not cfg.realism.is_ideal:  # a scenario's own loop stays in both
+        own = cfg.scenario_realisms
+        measured += sum(s in own and not own[s].is_ideal for s in ran) * len(names)
+        runs *= 2
+        what += f" and its {runs // 2} under the ideal loop"
+    check_trace_memory(exp.settings, exp.robot.nv, runs, what, measured=measured)
 
 
 def _selection(exp: Experiment, scenarios: Sequence[str] | None,

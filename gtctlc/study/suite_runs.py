@@ -115,11 +115,13 @@ def noisy(scenarios) -> list[str]:
     return [s for s in scenarios if scenario_row(s).disturbance == "noise"]
 
 
-def batch_bytes_per_sample(joints: int) -> int:
+def batch_bytes_per_sample(joints: int, measured: bool = False) -> int:
     """Memory one member of a batch needs while the engine runs it, per control sample
-    [bytes], beside its Trace: the state and the sensed state (4n float64), the commanded
-    and applied torques (2n), its noise (n) and the clipping flags (n bools)."""
-    return 8 * 7 * joints + joints
+    [bytes], beside its Trace: the state (2n float64), the commanded and applied torques
+    (2n), its noise (n), and in a realistic loop (``measured``) the loop's arrays
+    (:func:`~gtctlc.sim.settings.loop_bytes_per_sample`: the sensed state, the sensor
+    noise, the jitter and the clipping flags)."""
+    return 8 * 5 * joints + (sim_settings.loop_bytes_per_sample(joints) if measured else 0)
 
 
 def plan(exp: Experiment, scenarios: list[str], names: list[str], workers: int = 1
@@ -186,10 +188,11 @@ def _batch_limit(exp: Experiment, runs: int, least: int) -> int:
     """Most members per batch: what the memory bound leaves beside the suite's ``runs``
     traces, and never fewer than ``least`` (a controller's runs: the batch of the plan
     before the mixed batch, so that no suite needs more memory than it did then)."""
+    n, measured = exp.robot.nv, exp.config.realistic
     samples = exp.settings.n_steps + 1
-    held = runs * samples * sim_settings.trace_bytes_per_sample(exp.robot.nv)
+    held = runs * samples * sim_settings.trace_bytes_per_sample(n, measured)
     spare = sim_settings.MEMORY_BOUND - held
-    return max(least, int(spare // (samples * batch_bytes_per_sample(exp.robot.nv))))
+    return max(least, int(spare // (samples * batch_bytes_per_sample(n, measured))))
 
 
 def _chunks(members: list[Member], size: int) -> list[list[Member]]:
