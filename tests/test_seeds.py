@@ -312,3 +312,15 @@ def test_seeded_loop_leaves_seed_0_and_an_ideal_loop_as_they_are():
     assert third == dataclasses.replace(noisy, seed=loop_seed(5, 3)) and third.seed != 5
     assert 0 <= loop_seed(5, 3) < 2**63 and loop_seed(5, 3) != loop_seed(5, 4) != \
         loop_seed(6, 4)
+
+
+def test_seed_k_of_a_realistic_loop_on_worker_processes_equals_the_serial_suite(realistic,
+                                                                               processes):
+    cfg, runs, _ = realistic
+    parallel = run_suite(dataclasses.replace(cfg, seeds=3), scenarios=SCENARIOS,
+                         executor=processes)
+    serial = _seeded(runs[3])
+    assert set(_seeded(parallel)) == set(serial)
+    for key, tr in _seeded(parallel).items():
+        for field in ("q", "q_meas", "v_meas"):
+            np.testing.assert_array_equal(getattr(tr, field), getattr(serial[key], field))
