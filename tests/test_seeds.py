@@ -254,8 +254,8 @@ def _seeded(result) -> dict:
 
 def _by_hand(cfg, k: int, samples: int, n: int) -> tuple[np.ndarray, np.ndarray, int]:
     """Seed k's position and velocity noise as the docs derive them: the loop stream
-    SeedSequence(realism seed, spawn_key=(23, k, 2)), its first 63 bits the loop's seed,
-    whose children 0 and 1 are the position and velocity noise streams."""
+    SeedSequence(realism seed, spawn_key=(23, k, 2)), its first 64-bit word halved the
+    loop's seed, whose children 0 and 1 are the position and velocity noise streams."""
     word = np.random.SeedSequence(cfg.realism.seed, spawn_key=(23, k, 2)).generate_state(
         1, np.uint64)[0]
     seed = int(word) // 2

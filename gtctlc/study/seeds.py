@@ -78,9 +78,9 @@ def noise_seed(seed: int, k: int) -> int | np.random.SeedSequence:
 
 def loop_seed(seed: int, k: int) -> int:
     """The ``Realism.seed`` of seed k's loop: the loop's own ``seed`` for k = 0 (today's
-    streams), else the first 63 bits of the loop stream of seed k's family rooted at it,
-    ``SeedSequence(seed, spawn_key=(SEEDS_STREAM, k, 2))`` (an int, as a config's
-    ``[realism] seed`` is)."""
+    streams), else the first 64-bit word of the loop stream of seed k's family rooted at
+    it, ``SeedSequence(seed, spawn_key=(SEEDS_STREAM, k, 2)).generate_state(1, uint64)``,
+    shifted right by one (a 63-bit int, as a config's ``[realism] seed`` may be)."""
     if k == 0:
         return seed
     return int(_streams(seed, k)[2].generate_state(1, np.uint64)[0]) >> 1
