@@ -39,6 +39,7 @@ from gtctlc.progress import Progress
 from gtctlc.robot import Robot
 from gtctlc.sim import settings as sim_settings
 from gtctlc.sim.batch_laws import law_key
+from gtctlc.sim.realism import Realism
 from gtctlc.sim.trace import Trace
 from gtctlc.study.cache import experiment_for
 from gtctlc.study.experiment import Experiment, RunFailure, run_batch
@@ -59,7 +60,8 @@ class Member(NamedTuple):
         controller: The controller's name in the config.
         scenario: The scenario's name.
         seed: 0, or seed k ≥ 1 of ``seeds = N``: the member runs on seed k's plant, or
-            seed k's noise at the batch's ``noise_power`` (:mod:`gtctlc.study.seeds`).
+            seed k's noise at the batch's ``noise_power``, and a realistic loop's sensor
+            noises and jitter from seed k's own streams (:mod:`gtctlc.study.seeds`).
         counted: One of the suite's runs (a progress line); False for the signal run the
             suite did not ask for and the step run only as the twin of the others.
     """
@@ -113,11 +115,13 @@ def noisy(scenarios) -> list[str]:
     return [s for s in scenarios if scenario_row(s).disturbance == "noise"]
 
 
-def batch_bytes_per_sample(joints: int) -> int:
+def batch_bytes_per_sample(joints: int, measured: bool = False) -> int:
     """Memory one member of a batch needs while the engine runs it, per control sample
-    [bytes], beside its Trace: the state and the sensed state (4n float64), the commanded
-    and applied torques (2n), its noise (n) and the clipping flags (n bools)."""
-    return 8 * 7 * joints + joints
+    [bytes], beside its Trace: the state (2n float64), the commanded and applied torques
+    (2n), its noise (n), and in a realistic loop (``measured``) the loop's arrays
+    (:func:`~gtctlc.sim.settings.loop_bytes_per_sample`: the sensed state, the sensor
+    noise, the jitter and the clipping flags)."""
+    return 8 * 5 * joints + (sim_settings.loop_bytes_per_sample(joints) if measured else 0)
 
 
 def plan(exp: Experiment, scenarios: list[str], names: list[str], workers: int = 1
@@ -184,10 +188,11 @@ def _batch_limit(exp: Experiment, runs: int, least: int) -> int:
     """Most members per batch: what the memory bound leaves beside the suite's ``runs``
     traces, and never fewer than ``least`` (a controller's runs: the batch of the plan
     before the mixed batch, so that no suite needs more memory than it did then)."""
+    n, measured = exp.robot.nv, exp.config.realistic
     samples = exp.settings.n_steps + 1
-    held = runs * samples * sim_settings.trace_bytes_per_sample(exp.robot.nv)
+    held = runs * samples * sim_settings.trace_bytes_per_sample(n, measured)
     spare = sim_settings.MEMORY_BOUND - held
-    return max(least, int(spare // (samples * batch_bytes_per_sample(exp.robot.nv))))
+    return max(least, int(spare // (samples * batch_bytes_per_sample(n, measured))))
 
 
 def _chunks(members: list[Member], size: int) -> list[list[Member]]:
@@ -212,7 +217,8 @@ def run_suite_batch(exp: Experiment, batch: SuiteBatch) -> list[tuple[Trace, Run
     outcomes = run_batch(exp, [ctrls[b] for b in order], [members[b].scenario for b in order],
                          [robots[b] for b in order],
                          [_noise(exp, batch, members[b].seed)
-                          if noisy([members[b].scenario]) else None for b in order])
+                          if noisy([members[b].scenario]) else None for b in order],
+                         _loops(exp, [members[b] for b in order]))
     filed: list = [None] * len(members)
     for b, outcome in zip(order, outcomes, strict=True):
         filed[b] = outcome
@@ -248,6 +254,16 @@ def _noise(exp: Experiment, batch: SuiteBatch, seed: int) -> np.ndarray | None:
     from gtctlc.study.seeds import noise_seed
 
     return exp.noise(batch.noise_power, noise_seed(exp.config.seed, seed))
+
+
+def _loops(exp: Experiment, members: list[Member]) -> list[Realism] | None:
+    """Each member's digital loop, seed k's own streams for seed k ≥ 1
+    (:func:`gtctlc.study.seeds.seeded_loop`); None (each scenario's) without seeds."""
+    if not any(m.seed for m in members):
+        return None
+    from gtctlc.study.seeds import seeded_loop
+
+    return [seeded_loop(exp.config.realism_for(m.scenario), m.seed) for m in members]
 
 
 def _run_task(batch: SuiteBatch) -> list[tuple[Trace, RunFailure | None]]:
