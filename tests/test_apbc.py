@@ -159,6 +159,37 @@ def test_members_of_a_batch_equal_their_runs_alone_across_chunks(puma):
     assert_batch_equals_alone(puma, members, 0.1, which=(0, 7, 8, 9))
 
 
+@pytest.mark.parametrize("arm", [{}, {"armature": False, "joints": ["joint1"]}])
+def test_a_single_run_adapts_with_the_same_bits_as_a_batch(arm, rng):
+    """A single run is computed on Python floats and (p,) vectors, a batch on (B, n, p)
+    arrays: the same torques and θ̂ bit for bit over calls on random states (errors from
+    1e-3 to 10 rad, a NaN at the end), the projection holding a mass of the PUMA at 0; and
+    on a one-joint arm (whose regressor Pinocchio returns as a vector)."""
+    from gtctlc.robot import Robot
+
+    arm = Robot.puma560(**arm)
+    n, p = arm.nv, 10 * (arm.model.njoints - 1)
+    gamma = rng.uniform(0, 30, p)
+    gamma[::10] = 1e4  # the masses' estimates swing through 0
+    law = APBC(arm, lam=rng.uniform(1, 5, n), kd=rng.uniform(5, 20, n), gamma=gamma)
+    alone, pair = APBC.stack([law]), APBC.stack([law, law])
+    floored = np.zeros(p // 10, dtype=bool)
+    for k in range(400):
+        q, v = rng.uniform(-2, 2, (2, 1, n)) * rng.choice([1e-3, 1.0, 5.0])
+        ref = RefSample(*rng.uniform(-2, 2, (3, 1, n)))
+        if k == 399:
+            q[0, 0] = np.nan  # a diverged state: NaN torques, the same in both
+        one = alone.torque(k * 1e-3, q, v, ref)
+        two = pair.torque(k * 1e-3, *(np.repeat(x, 2, axis=0) for x in (q, v)),
+                          RefSample(*(np.repeat(x, 2, axis=0) for x in ref)))
+        assert one.shape == (1, n)
+        assert np.array_equal(one[0], two[0], equal_nan=True), k
+        assert np.array_equal(alone.theta[0], pair.theta[0], equal_nan=True), k
+        floored |= (alone.theta[0, ::10] == 0.0) & (law.theta0[::10] > 0)
+    assert np.isnan(one).all()
+    assert floored.any() or n == 1  # joint 1 alone (a vertical axis): no mass in its torque
+
+
 def test_gains_rebuild_and_one_member_as_a_joint_vector(puma, rng):
     law = APBC(puma, lam=2.0, kd=3.0, gamma=np.arange(30.0), name="AP")
     assert law.gains() == {"lam": [2.0] * 3, "kd": [3.0] * 3, "gamma": list(np.arange(30.0))}

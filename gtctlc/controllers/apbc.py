@@ -73,28 +73,73 @@ class APBC(Controller):
         self._regressor = SlotineLiRegressor(model.model)
         self._armature = np.array(model.model.armature, dtype=float)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
-        self.theta = np.zeros((0, self.p))  # set at the first call of a run
+        # a single run's gains as floats, and its rate (None when they are per member)
+        self._one_member = ((self.lam.ravel().tolist(), self.kd.ravel().tolist(),
+                             self._armature.tolist(), self._rate.reshape(-1))
+                            if self.lam.size == self.kd.size == self.n
+                            and self._rate.size == self.p else None)
+        # the projection's lower bounds: 0 for every body's mass, −inf for the rest
+        self._mass_floor = np.where(np.arange(self.p) % PER_BODY == 0, 0.0, -np.inf)
+        self.reset()
 
     def reset(self) -> None:
         self.clock.clear()
-        self.theta = np.zeros((0, self.p))
+        self._start(0)  # θ̂ is set at the first call of a run
+
+    def _start(self, members: int) -> None:
+        """θ̂ = θ of the nominal model for every member."""
+        self.theta = np.tile(self.theta0, (members, 1))
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         if q.ndim == 1:  # one member as a joint vector
             rows = RefSample(*(np.reshape(x, (1, -1)) for x in ref))
             return self.torque(t, q[None, :], v[None, :], rows)[0]
+        if self._one_member is not None and (
+                q.shape == ref.q.shape == ref.v.shape == ref.a.shape == (1, self.n)):
+            return self._torque_one_member(t, q, v, ref)
         v_r, a_r, s = reference_velocity(self.lam, q, v, ref)
         if self.clock.starts(t, s.shape):
-            self.theta = np.tile(self.theta0, (s.shape[0], 1))
+            self._start(s.shape[0])
         theta = self.theta
         Y = self._regressor(q, v, v_r, a_r)  # (B, n, p)
         tau = np.matmul(Y, theta[:, :, None])[:, :, 0]  # Y θ̂, a matrix-vector product each
         tau += self._armature * a_r
         tau += self.kd * s
         theta += self._rate * np.matmul(s[:, None, :], Y)[:, 0]  # + control_dt·Γ Yᵀ s
-        masses = theta[:, ::PER_BODY]  # a view: the first parameter of every body
-        np.maximum(masses, 0.0, out=masses)
+        np.maximum(theta, self._mass_floor, out=theta)  # masses ≥ 0 (the others ≥ −inf)
         return tau
+
+    def _torque_one_member(self, t: float, q: np.ndarray, v: np.ndarray,
+                           ref: RefSample) -> np.ndarray:
+        """:meth:`torque` of a single run, (1, n): q̇_r, q̈_r, s, the regressor's halved
+        velocities and the torque's sums on Python floats, the products with Y on (n, p)
+        and the update on (p,) arrays: the array form's operations in its order, so the same
+        bits (tested), with a third of its NumPy calls (~0.5 µs apiece on a few numbers,
+        most of the law's cost at B = 1)."""
+        lam, kd, armature, rate = self._one_member  # type: ignore[misc]
+        if self.clock.starts(t, q.shape):
+            self._start(1)
+        a_r, s, u, w, known = [], [], [], [], []
+        for q_d, v_d, a_d, q_j, v_j, lam_j, kd_j, arm_j in zip(
+                ref.q.tolist()[0], ref.v.tolist()[0], ref.a.tolist()[0], q.tolist()[0],
+                v.tolist()[0], lam, kd, armature, strict=True):
+            e, de = q_d - q_j, v_d - v_j
+            lam_e = lam_j * e
+            v_r, a_rj, s_j = v_d + lam_e, a_d + lam_j * de, de + lam_e  # reference_velocity
+            a_r.append(a_rj)
+            s.append(s_j)
+            u.append((v_j + v_r) * 0.5)  # the regressor's halves
+            w.append((v_j - v_r) * 0.5)
+            known.append((arm_j * a_rj, kd_j * s_j))
+        Y = self._regressor.member(q[0], np.array(u), np.array(w), np.array(a_r))  # (n, p)
+        theta = self.theta[0]
+        tau = [y + armature_a + damping for y, (armature_a, damping) in zip(
+            Y.dot(theta).tolist(), known, strict=True)]  # (Yθ̂ + J_m q̈_r) + K_D s
+        step = np.array(s).dot(Y)  # Yᵀ s
+        step *= rate
+        theta += step
+        np.maximum(theta, self._mass_floor, out=theta)
+        return np.array([tau])
 
     def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "kd": self.kd.tolist(),

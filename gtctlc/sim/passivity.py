@@ -121,6 +121,7 @@ class SlotineLiRegressor:
         self.chunk = int(chunk)
         self._stacks: dict[int, tuple] = {}
         self._plans: dict[int, list[tuple]] = {}
+        self._one = self._stack(1)  # a member alone: the arm's model and its gravity-free copy
 
     def _stack(self, c: int) -> tuple:
         """The stacked models of c members (with and without gravity), their Data, and the
@@ -141,12 +142,9 @@ class SlotineLiRegressor:
         u, w = _halves(v, r)
         if a.shape != q.shape:
             a = np.broadcast_to(a, q.shape)
-        regressor = pin.computeJointTorqueRegressor  # a new C-ordered array per call
         if B == 1:  # one member: its rows as they are
-            model, data, free, free_data, zeros, _ = self._stack(1)
-            y = regressor(model, data, q[0], u[0], a[0])
-            y -= regressor(free, free_data, q[0], w[0], zeros)
-            return y.reshape(1, self.n, self.p)
+            return self.member(q[0], u[0], w[0], a[0])[None]
+        regressor = pin.computeJointTorqueRegressor  # a new C-ordered array per call
         out = np.empty((B, self.n, self.p))
         qf, uf, wf, af = (np.ascontiguousarray(x).reshape(-1) for x in (q, u, w, a))
         for rows, members, model, data, free, free_data, zeros, blocks in self._plan(B):
@@ -154,6 +152,15 @@ class SlotineLiRegressor:
             np.subtract(with_g, regressor(free, free_data, qf[rows], wf[rows], zeros).take(
                 blocks, mode="clip"), out=out[members])  # the diagonal blocks (clip: unbuffered)
         return out
+
+    def member(self, q: np.ndarray, u: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """One member's Y, a new (n, p) array, from its (n,) joint vectors q [rad],
+        u = ½(q̇ + r) and w = ½(q̇ − r) [rad/s] (halved by the caller), a [rad/s²]: the two
+        regressor calls on the arm's own model."""
+        model, data, free, free_data, zeros, _ = self._one
+        y = pin.computeJointTorqueRegressor(model, data, q, u, a)
+        y -= pin.computeJointTorqueRegressor(free, free_data, q, w, zeros)
+        return y if y.ndim == 2 else y.reshape(self.n, self.p)  # one joint: Pinocchio's vector
 
     def _plan(self, B: int) -> list[tuple]:
         """The chunks of a batch of B members: their rows in the flattened (B·n,) joint
