@@ -119,22 +119,21 @@ class APBC(Controller):
         lam, kd, armature, rate = self._one_member  # type: ignore[misc]
         if self.clock.starts(t, q.shape):
             self._start(1)
-        a_r, s, u, w, known = [], [], [], [], []
-        for q_d, v_d, a_d, q_j, v_j, lam_j, kd_j, arm_j in zip(
+        a_r, s, u, w = [], [], [], []
+        for q_d, v_d, a_d, q_j, v_j, lam_j in zip(  # noqa: B905 - (1, n) rows, checked
                 ref.q.tolist()[0], ref.v.tolist()[0], ref.a.tolist()[0], q.tolist()[0],
-                v.tolist()[0], lam, kd, armature, strict=True):
+                v.tolist()[0], lam):  # (strict=: a keyword call of zip, 0.3 µs slower)
             e, de = q_d - q_j, v_d - v_j
             lam_e = lam_j * e
-            v_r, a_rj, s_j = v_d + lam_e, a_d + lam_j * de, de + lam_e  # reference_velocity
-            a_r.append(a_rj)
-            s.append(s_j)
+            v_r = v_d + lam_e  # reference_velocity's q̇_r, q̈_r and s
+            a_r.append(a_d + lam_j * de)
+            s.append(de + lam_e)
             u.append((v_j + v_r) * 0.5)  # the regressor's halves
             w.append((v_j - v_r) * 0.5)
-            known.append((arm_j * a_rj, kd_j * s_j))
         Y = self._regressor.member(q[0], np.array(u), np.array(w), np.array(a_r))  # (n, p)
         theta = self.theta[0]
-        tau = [y + armature_a + damping for y, (armature_a, damping) in zip(
-            Y.dot(theta).tolist(), known, strict=True)]  # (Yθ̂ + J_m q̈_r) + K_D s
+        tau = [y + arm_j * a_j + kd_j * s_j for y, arm_j, a_j, kd_j, s_j in zip(  # noqa: B905
+            Y.dot(theta).tolist(), armature, a_r, kd, s)]  # (Yθ̂ + J_m q̈_r) + K_D s
         step = np.array(s).dot(Y)  # Yᵀ s
         step *= rate
         theta += step

@@ -24,7 +24,7 @@ the trace's samples, and checks that it commands the recorded torques bit for bi
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
@@ -59,6 +59,7 @@ class RunClock:
 
     def __init__(self, control_dt, what: str) -> None:
         self.dt = control_period(control_dt, what)
+        self._tolerance = SPACING_TOLERANCE * self.dt
         self.what = what
         self._last: float | None = None
         self._shape: tuple[int, ...] | None = None
@@ -81,24 +82,28 @@ class RunClock:
         if last is None:
             self._last, self._shape = float(t), shape
             return True
+        if abs((t - last) - self.dt) <= self._tolerance and shape == self._shape:
+            self._last = float(t)  # the next call of the run
+            return False
+        self._refuse(t, last, shape)
+
+    def _refuse(self, t: float, last: float, shape: tuple[int, ...]) -> NoReturn:
+        """Raise what is wrong with a call at t [s] after one at ``last`` on ``shape``."""
         if t <= last:
             raise ArgumentError(
                 f"{self.what} was called at t = {t:.9g} s, not after its previous call at "
                 f"{last:.9g} s, without reset(): a new run starts with reset() (the engine "
                 "calls it; a probe outside a run uses run_state.first_sample_torque)")
-        if abs((t - last) - self.dt) > SPACING_TOLERANCE * self.dt:
+        if abs((t - last) - self.dt) > self._tolerance:
             raise ArgumentError(
                 f"{self.what} was built for control_dt = {self.dt:g} s, but was called at "
                 f"t = {t:.9g} s, {t - last:.6g} s after its previous call at {last:.9g} s: "
                 "a stateful law integrates its state once per control period; build it "
                 "with the simulation's control_dt")
-        if shape != self._shape:
-            raise ShapeError(
-                f"{self.what}: its state holds shape {self._shape} in this run, but it was "
-                f"called at t = {t:.9g} s on a state of shape {shape}; call reset() "
-                "before a run with another batch")
-        self._last = float(t)
-        return False
+        raise ShapeError(
+            f"{self.what}: its state holds shape {self._shape} in this run, but it was "
+            f"called at t = {t:.9g} s on a state of shape {shape}; call reset() "
+            "before a run with another batch")
 
 
 def first_sample_torque(controller: Controller, t: float, q: np.ndarray, v: np.ndarray,

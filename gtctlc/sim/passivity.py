@@ -121,7 +121,8 @@ class SlotineLiRegressor:
         self.chunk = int(chunk)
         self._stacks: dict[int, tuple] = {}
         self._plans: dict[int, list[tuple]] = {}
-        self._one = self._stack(1)  # a member alone: the arm's model and its gravity-free copy
+        self._one = self._stack(1)[:5]  # a member alone: the arm's model, its gravity-free
+        # copy, their Data and the zero acceleration
 
     def _stack(self, c: int) -> tuple:
         """The stacked models of c members (with and without gravity), their Data, and the
@@ -157,7 +158,7 @@ class SlotineLiRegressor:
         """One member's Y, a new (n, p) array, from its (n,) joint vectors q [rad],
         u = ½(q̇ + r) and w = ½(q̇ − r) [rad/s] (halved by the caller), a [rad/s²]: the two
         regressor calls on the arm's own model."""
-        model, data, free, free_data, zeros, _ = self._one
+        model, data, free, free_data, zeros = self._one
         y = pin.computeJointTorqueRegressor(model, data, q, u, a)
         y -= pin.computeJointTorqueRegressor(free, free_data, q, w, zeros)
         return y if y.ndim == 2 else y.reshape(self.n, self.p)  # one joint: Pinocchio's vector
