@@ -73,11 +73,14 @@ class APBC(Controller):
         self._regressor = SlotineLiRegressor(model.model)
         self._armature = np.array(model.model.armature, dtype=float)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
-        # a single run's gains as floats, and its rate (None when they are per member)
-        self._one_member = ((self.lam.ravel().tolist(), self.kd.ravel().tolist(),
-                             self._armature.tolist(), self._rate.reshape(-1))
-                            if self.lam.size == self.kd.size == self.n
-                            and self._rate.size == self.p else None)
+        # a single run's shape (none when the gains are per member), its gains as floats and
+        # its rate; its u, w, q̈_r and s as the rows of one array, written at once
+        one = self.lam.size == self.kd.size == self.n and self._rate.size == self.p
+        self._single = (1, self.n) if one else None
+        self._one_member = (self.lam.ravel().tolist(), self.kd.ravel().tolist(),
+                            self._armature.tolist(), self._rate.reshape(-1))
+        vectors = np.empty((4, self.n))
+        self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its four rows
         # the projection's lower bounds: 0 for every body's mass, −inf for the rest
         self._mass_floor = np.where(np.arange(self.p) % PER_BODY == 0, 0.0, -np.inf)
         self.reset()
@@ -94,8 +97,7 @@ class APBC(Controller):
         if q.ndim == 1:  # one member as a joint vector
             rows = RefSample(*(np.reshape(x, (1, -1)) for x in ref))
             return self.torque(t, q[None, :], v[None, :], rows)[0]
-        if self._one_member is not None and (
-                q.shape == ref.q.shape == ref.v.shape == ref.a.shape == (1, self.n)):
+        if q.shape == ref.q.shape == ref.v.shape == ref.a.shape == self._single:
             return self._torque_one_member(t, q, v, ref)
         v_r, a_r, s = reference_velocity(self.lam, q, v, ref)
         if self.clock.starts(t, s.shape):
@@ -116,7 +118,7 @@ class APBC(Controller):
         and the update on (p,) arrays: the array form's operations in its order, so the same
         bits (tested), with a third of its NumPy calls (~0.5 µs apiece on a few numbers,
         most of the law's cost at B = 1)."""
-        lam, kd, armature, rate = self._one_member  # type: ignore[misc]
+        lam, kd, armature, rate = self._one_member
         if self.clock.starts(t, q.shape):
             self._start(1)
         a_r, s, u, w = [], [], [], []
@@ -130,11 +132,13 @@ class APBC(Controller):
             s.append(de + lam_e)
             u.append((v_j + v_r) * 0.5)  # the regressor's halves
             w.append((v_j - v_r) * 0.5)
-        Y = self._regressor.member(q[0], np.array(u), np.array(w), np.array(a_r))  # (n, p)
+        vectors, u_row, w_row, a_row, s_row = self._vectors
+        vectors[:] = u + w + a_r + s  # one call for the four (n,) arrays
+        Y = self._regressor.member(q[0], u_row, w_row, a_row)  # (n, p)
         theta = self.theta[0]
         tau = [y + arm_j * a_j + kd_j * s_j for y, arm_j, a_j, kd_j, s_j in zip(  # noqa: B905
             Y.dot(theta).tolist(), armature, a_r, kd, s)]  # (Yθ̂ + J_m q̈_r) + K_D s
-        step = np.array(s).dot(Y)  # Yᵀ s
+        step = s_row.dot(Y)  # Yᵀ s
         step *= rate
         theta += step
         np.maximum(theta, self._mass_floor, out=theta)

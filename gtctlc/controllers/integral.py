@@ -78,9 +78,12 @@ class IntegralTerm:
         self.clock = RunClock(control_dt, what)
         self.control_dt = self.clock.dt
         self.z: np.ndarray = np.zeros((0, n))
-        # one member's band and limits as floats (None when the band is per member)
-        self._one_member = (self.band.ravel().tolist(), self._limits.tolist()) \
-            if self.band.size == n else None
+        # a single run's shape and its (band, limit) per joint as floats (none when the
+        # band is per member)
+        one = self.band.size == n
+        self._one_member = (1, n) if one else None
+        self._bounds = list(zip(self.band.ravel().tolist(), self._limits.tolist(),
+                                strict=True)) if one else []
 
     def reset(self) -> None:
         """Forget the run's integral."""
@@ -95,24 +98,20 @@ class IntegralTerm:
 
     def update(self, e: np.ndarray, tau: np.ndarray) -> None:
         """z ← z + control_dt·e, except where |e| > band, or |τ| ≥ τ_max and e·τ > 0
-        (held)."""
-        if self._one_member is not None and e.shape == (1, len(self._limits)):
-            self._update_one_member(e, tau)
-            return
-        keep = (np.abs(e) <= self.band) & ((np.abs(tau) < self._limits) | (e * tau <= 0))
-        self.z += keep * (self.control_dt * e)
+        (held).
 
-    def _update_one_member(self, e: np.ndarray, tau: np.ndarray) -> None:
-        """:meth:`update` of a single run, (1, n), on Python floats: the same comparisons
-        and the same products (z + (dt·e)·keep, keep 0 or 1), so the same bits, without
+        A single run, (1, n), is updated on Python floats: the same comparisons and the
+        same products (z + (dt·e)·keep, keep 0 or 1), so the same bits (tested), without
         NumPy's per-call cost on n numbers (~10 array operations: 5 of the 13 µs per call
         of FSMC with ki at B = 1)."""
-        bands, limits = self._one_member  # type: ignore[misc]
-        dt = self.control_dt
-        self.z[0] = [z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
-                     for z_j, e_j, t_j, band, limit in zip(self.z.tolist()[0], e.tolist()[0],
-                                                           tau.tolist()[0], bands, limits,
-                                                           strict=True)]
+        if e.shape == self._one_member:
+            dt, z = self.control_dt, self.z
+            z[0] = [z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
+                    for z_j, e_j, t_j, (band, limit) in zip(  # noqa: B905 - (1, n) each
+                        z.tolist()[0], e.tolist()[0], tau.tolist()[0], self._bounds)]
+            return  # (strict=: a keyword call of zip, 0.3 µs slower)
+        keep = (np.abs(e) <= self.band) & ((np.abs(tau) < self._limits) | (e * tau <= 0))
+        self.z += keep * (self.control_dt * e)
 
 
 class IntegralLaw(Controller):
