@@ -74,13 +74,14 @@ class APBC(Controller):
         self._armature = np.array(model.model.armature, dtype=float)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
         # a single run's shape (none when the gains are per member), its gains as floats and
-        # its rate; its u, w, q̈_r and s as the rows of one array, written at once
+        # its rate; its q, u, w, q̈_r, s, J_m q̈_r and K_D s as the rows of one array, written
+        # at once
         one = self.lam.size == self.kd.size == self.n and self._rate.size == self.p
         self._single = (1, self.n) if one else None
         self._one_member = (self.lam.ravel().tolist(), self.kd.ravel().tolist(),
                             self._armature.tolist(), self._rate.reshape(-1))
-        vectors = np.empty((4, self.n))
-        self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its four rows
+        vectors = np.empty((7, self.n))
+        self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its rows
         # the projection's lower bounds: 0 for every body's mass, −inf for the rest
         self._mass_floor = np.where(np.arange(self.p) % PER_BODY == 0, 0.0, -np.inf)
         self.reset()
@@ -114,35 +115,39 @@ class APBC(Controller):
     def _torque_one_member(self, t: float, q: np.ndarray, v: np.ndarray,
                            ref: RefSample) -> np.ndarray:
         """:meth:`torque` of a single run, (1, n): q̇_r, q̈_r, s, the regressor's halved
-        velocities and the torque's sums on Python floats, the products with Y on (n, p)
-        and the update on (p,) arrays: the array form's operations in its order, so the same
-        bits (tested), with a third of its NumPy calls (~0.5 µs apiece on a few numbers,
-        most of the law's cost at B = 1)."""
+        velocities, J_m q̈_r and K_D s on Python floats, written into (n,) arrays at once,
+        the products with Y on (n, p) and the update on (p,) arrays: the array form's
+        operations in its order, so the same bits (tested), with a third of its NumPy calls
+        (~0.5 µs apiece on a few numbers, most of the law's cost at B = 1)."""
         lam, kd, armature, rate = self._one_member
         if self.clock.starts(t, q.shape):
             self._start(1)
-        a_r, s, u, w = [], [], [], []
-        for q_d, v_d, a_d, q_j, v_j, lam_j in zip(  # noqa: B905 - (1, n) rows, checked
-                ref.q.tolist()[0], ref.v.tolist()[0], ref.a.tolist()[0], q.tolist()[0],
-                v.tolist()[0], lam):  # (strict=: a keyword call of zip, 0.3 µs slower)
+        a_r, s, u, w, armature_a, damping = [], [], [], [], [], []
+        joints = q.tolist()[0]
+        for q_d, v_d, a_d, q_j, v_j, lam_j, kd_j, arm_j in zip(  # noqa: B905 - (1, n) rows
+                ref.q.tolist()[0], ref.v.tolist()[0], ref.a.tolist()[0], joints,
+                v.tolist()[0], lam, kd, armature):  # (strict=: a keyword call of zip, +0.3 µs)
             e, de = q_d - q_j, v_d - v_j
             lam_e = lam_j * e
-            v_r = v_d + lam_e  # reference_velocity's q̇_r, q̈_r and s
-            a_r.append(a_d + lam_j * de)
-            s.append(de + lam_e)
+            v_r, a_rj, s_j = v_d + lam_e, a_d + lam_j * de, de + lam_e  # reference_velocity
+            a_r.append(a_rj)
+            s.append(s_j)
             u.append((v_j + v_r) * 0.5)  # the regressor's halves
             w.append((v_j - v_r) * 0.5)
-        vectors, u_row, w_row, a_row, s_row = self._vectors
-        vectors[:] = u + w + a_r + s  # one call for the four (n,) arrays
-        Y = self._regressor.member(q[0], u_row, w_row, a_row)  # (n, p)
+            armature_a.append(arm_j * a_rj)
+            damping.append(kd_j * s_j)
+        vectors, q_row, u_row, w_row, a_row, s_row, armature_row, damping_row = self._vectors
+        vectors[:] = joints + u + w + a_r + s + armature_a + damping  # one call for 7 (n,)
+        Y = self._regressor.member(q_row, u_row, w_row, a_row)  # (n, p)
         theta = self.theta[0]
-        tau = [y + arm_j * a_j + kd_j * s_j for y, arm_j, a_j, kd_j, s_j in zip(  # noqa: B905
-            Y.dot(theta).tolist(), armature, a_r, kd, s)]  # (Yθ̂ + J_m q̈_r) + K_D s
+        tau = Y.dot(theta)  # Y θ̂
+        tau += armature_row
+        tau += damping_row
         step = s_row.dot(Y)  # Yᵀ s
         step *= rate
         theta += step
         np.maximum(theta, self._mass_floor, out=theta)
-        return np.array([tau])
+        return tau[None]
 
     def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "kd": self.kd.tolist(),
