@@ -253,6 +253,9 @@ def beyond_report(rows: list[dict]) -> list[str]:
                          f"{r[f'B{B}_ratio']:7.2f}" for B in (1, 64))
         verdicts = ", ".join(verdict(max(r[f"B{B}_smc"], r[f"B{B}_ratio"]), TARGET_BEYOND)
                              for B in (1, 64))
+        if "B1_bound" in r:  # beside the verdicts, so that the docs' table row shows it
+            cells += (f"  bound {r['B1_bound']:.2f}× / {r['B64_bound']:.2f}× SMC (B = 1 / 64; "
+                      "Pinocchio's regressor calls, below)")
         lines.append(f"  {r['law']:<7} {r['beside']:<6} {cells}  {verdicts}")
     apbc = next((r for r in rows if r["law"] == "APBC"), None)
     if apbc is not None:
