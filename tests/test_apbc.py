@@ -190,6 +190,21 @@ def test_a_single_run_adapts_with_the_same_bits_as_a_batch(arm, rng):
     assert floored.any() or n == 1  # joint 1 alone (a vertical axis): no mass in its torque
 
 
+def test_a_copy_made_between_runs_runs_as_the_original(puma, rng):
+    """A single run's scratch rows are views of one array, made at the run's start: a deep
+    copy of the law after a run commands the same torques as the law in the next."""
+    import copy
+
+    law = auto_apbc(puma)
+    samples = [(k * 1e-3, *rng.uniform(-1, 1, (2, 1, 3)), RefSample(*rng.uniform(-1, 1, (3, 1, 3))))
+               for k in range(20)]
+    first = [law.torque(*x) for x in samples]
+    law.reset()
+    twin = copy.deepcopy(law)
+    for x, tau in zip(samples, first, strict=True):
+        assert np.array_equal(twin.torque(*x), tau) and np.array_equal(law.torque(*x), tau)
+
+
 def test_gains_rebuild_and_one_member_as_a_joint_vector(puma, rng):
     law = APBC(puma, lam=2.0, kd=3.0, gamma=np.arange(30.0), name="AP")
     assert law.gains() == {"lam": [2.0] * 3, "kd": [3.0] * 3, "gamma": list(np.arange(30.0))}

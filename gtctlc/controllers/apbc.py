@@ -74,14 +74,12 @@ class APBC(Controller):
         self._armature = np.array(model.model.armature, dtype=float)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
         # a single run's shape (none when the gains are per member), its gains as floats and
-        # its rate; its q, u, w, q̈_r, s, J_m q̈_r and K_D s as the rows of one array, written
-        # at once
+        # its rate
         one = self.lam.size == self.kd.size == self.n and self._rate.size == self.p
         self._single = (1, self.n) if one else None
         self._one_member = (self.lam.ravel().tolist(), self.kd.ravel().tolist(),
                             self._armature.tolist(), self._rate.reshape(-1))
-        vectors = np.empty((7, self.n))
-        self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its rows
+        self._vectors: tuple[np.ndarray, ...] = ()  # a single run's, from its start on
         # the projection's lower bounds: 0 for every body's mass, −inf for the rest
         self._mass_floor = np.where(np.arange(self.p) % PER_BODY == 0, 0.0, -np.inf)
         self.reset()
@@ -91,8 +89,13 @@ class APBC(Controller):
         self._start(0)  # θ̂ is set at the first call of a run
 
     def _start(self, members: int) -> None:
-        """θ̂ = θ of the nominal model for every member."""
+        """θ̂ = θ of the nominal model for every member; for a single run, the (n,) rows
+        its q, u, w, q̈_r, s, J_m q̈_r and K_D s are written into at once (views of one
+        array, made at the start of a run: a copy of the law between runs has its own)."""
         self.theta = np.tile(self.theta0, (members, 1))
+        if members == 1:
+            vectors = np.empty((7, self.n))
+            self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its rows
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         if q.ndim == 1:  # one member as a joint vector
