@@ -242,3 +242,20 @@ def test_a_band_may_be_infinite_per_joint_and_per_member():
     rows = band_vector([[0.1, np.inf, 2.0], [np.inf, 1.0, 1.0]], 3, "b")
     np.testing.assert_array_equal(rows, [[0.1, np.inf, 2.0], [np.inf, 1.0, 1.0]])
     assert not rows.flags.writeable
+
+
+@pytest.mark.parametrize("limits", [[[1.0, 2.0, 3.0]], [[1.0, 2.0, 3.0], [1.0, 0.5, 3.0]]])
+def test_limits_as_rows_hold_per_element(limits):
+    """Effort limits given as rows, one (1, n) or one per member (B, n): every member's z
+    holds where its own |τ| ≥ τ_max and e·τ > 0, and integrates elsewhere."""
+    from gtctlc.controllers.integral import IntegralTerm
+
+    term = IntegralTerm(1.0, 3, limits, 1e-3, "X", "1/s²")
+    rows = len(limits)
+    e = np.tile([0.01, -0.02, 0.5], (rows, 1))
+    tau = np.tile([2.0, -1.0, 0.5], (rows, 1))
+    term.term(0.0, e)
+    term.update(e, tau)
+    expected = [[0.0 if abs(tau[b, j]) >= limits[b][j] and e[b, j] * tau[b, j] > 0
+                 else 1e-3 * e[b, j] for j in range(3)] for b in range(rows)]
+    np.testing.assert_array_equal(term.z, expected)

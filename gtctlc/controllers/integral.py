@@ -79,10 +79,10 @@ class IntegralTerm:
         self.control_dt = self.clock.dt
         self.z: np.ndarray = np.zeros((0, n))
         # a single run's shape and its (band, limit) per joint as floats (none when the
-        # band is per member)
-        one = self.band.size == n
+        # band or the limits are per member)
+        one = self.band.size == self._limits.size == n
         self._one_member = (1, n) if one else None
-        self._bounds = list(zip(self.band.ravel().tolist(), self._limits.tolist(),
+        self._bounds = list(zip(self.band.ravel().tolist(), self._limits.ravel().tolist(),
                                 strict=True)) if one else []
 
     def reset(self) -> None:
