@@ -73,28 +73,84 @@ class APBC(Controller):
         self._regressor = SlotineLiRegressor(model.model)
         self._armature = np.array(model.model.armature, dtype=float)
         self._rate = self.control_dt * self.gamma  # control_dt·Γ
-        self.theta = np.zeros((0, self.p))  # set at the first call of a run
+        # a single run's shape (none when the gains are per member), its gains as floats and
+        # its rate
+        one = self.lam.size == self.kd.size == self.n and self._rate.size == self.p
+        self._single = (1, self.n) if one else None
+        self._one_member = (self.lam.ravel().tolist(), self.kd.ravel().tolist(),
+                            self._armature.tolist(), self._rate.reshape(-1))
+        self._vectors: tuple[np.ndarray, ...] = ()  # a single run's, from its start on
+        # the projection's lower bounds: 0 for every body's mass, −inf for the rest
+        self._mass_floor = np.where(np.arange(self.p) % PER_BODY == 0, 0.0, -np.inf)
+        self.reset()
 
     def reset(self) -> None:
         self.clock.clear()
-        self.theta = np.zeros((0, self.p))
+        self._start(0)  # θ̂ is set at the first call of a run
+
+    def _start(self, members: int) -> None:
+        """θ̂ = θ of the nominal model for every member; for a single run, the (n,) rows
+        its q, u, w, q̈_r, s, J_m q̈_r and K_D s are written into at once (views of one
+        array, made at the start of a run: a copy of the law between runs has its own)."""
+        self.theta = np.tile(self.theta0, (members, 1))
+        if members == 1:
+            vectors = np.empty((7, self.n))
+            self._vectors = (vectors.reshape(-1), *vectors)  # the whole, and its rows
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         if q.ndim == 1:  # one member as a joint vector
             rows = RefSample(*(np.reshape(x, (1, -1)) for x in ref))
             return self.torque(t, q[None, :], v[None, :], rows)[0]
+        if q.shape == ref.q.shape == ref.v.shape == ref.a.shape == self._single:
+            return self._torque_one_member(t, q, v, ref)
         v_r, a_r, s = reference_velocity(self.lam, q, v, ref)
         if self.clock.starts(t, s.shape):
-            self.theta = np.tile(self.theta0, (s.shape[0], 1))
+            self._start(s.shape[0])
         theta = self.theta
         Y = self._regressor(q, v, v_r, a_r)  # (B, n, p)
         tau = np.matmul(Y, theta[:, :, None])[:, :, 0]  # Y θ̂, a matrix-vector product each
         tau += self._armature * a_r
         tau += self.kd * s
         theta += self._rate * np.matmul(s[:, None, :], Y)[:, 0]  # + control_dt·Γ Yᵀ s
-        masses = theta[:, ::PER_BODY]  # a view: the first parameter of every body
-        np.maximum(masses, 0.0, out=masses)
+        np.maximum(theta, self._mass_floor, out=theta)  # masses ≥ 0 (the others ≥ −inf)
         return tau
+
+    def _torque_one_member(self, t: float, q: np.ndarray, v: np.ndarray,
+                           ref: RefSample) -> np.ndarray:
+        """:meth:`torque` of a single run, (1, n): q̇_r, q̈_r, s, the regressor's halved
+        velocities, J_m q̈_r and K_D s on Python floats, written into (n,) arrays at once,
+        the products with Y on (n, p) and the update on (p,) arrays: the array form's
+        operations in its order, so the same bits (tested), with a third of its NumPy calls
+        (~0.5 µs apiece on a few numbers, most of the law's cost at B = 1)."""
+        lam, kd, armature, rate = self._one_member
+        if self.clock.starts(t, q.shape):
+            self._start(1)
+        a_r, s, u, w, armature_a, damping = [], [], [], [], [], []
+        joints = q.tolist()[0]
+        for q_d, v_d, a_d, q_j, v_j, lam_j, kd_j, arm_j in zip(  # noqa: B905 - (1, n) rows
+                ref.q.tolist()[0], ref.v.tolist()[0], ref.a.tolist()[0], joints,
+                v.tolist()[0], lam, kd, armature):  # (strict=: a keyword call of zip, +0.3 µs)
+            e, de = q_d - q_j, v_d - v_j
+            lam_e = lam_j * e
+            v_r, a_rj, s_j = v_d + lam_e, a_d + lam_j * de, de + lam_e  # reference_velocity
+            a_r.append(a_rj)
+            s.append(s_j)
+            u.append((v_j + v_r) * 0.5)  # the regressor's halves
+            w.append((v_j - v_r) * 0.5)
+            armature_a.append(arm_j * a_rj)
+            damping.append(kd_j * s_j)
+        vectors, q_row, u_row, w_row, a_row, s_row, armature_row, damping_row = self._vectors
+        vectors[:] = joints + u + w + a_r + s + armature_a + damping  # one call for 7 (n,)
+        Y = self._regressor.member(q_row, u_row, w_row, a_row)  # (n, p)
+        theta = self.theta[0]
+        tau = Y.dot(theta)  # Y θ̂
+        tau += armature_row
+        tau += damping_row
+        step = s_row.dot(Y)  # Yᵀ s
+        step *= rate
+        theta += step
+        np.maximum(theta, self._mass_floor, out=theta)
+        return tau[None]
 
     def gains(self) -> dict[str, list]:
         return {"lam": self.lam.tolist(), "kd": self.kd.tolist(),
