@@ -270,11 +270,14 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
             ax = axes[a, b]
             _boxes(ax, rows, controllers, key, joint, jitter)
             ax.set_xticks(np.arange(1, len(controllers) + 1), labels, fontsize=7)
-            if a == 0:
-                ax.set_title(joint)
+            if a == 0:  # at matplotlib's place: no x ticks on top to move it past
+                ax.set_title(joint, y=1.0)
             if b == 0:
                 unit = METRIC_UNITS.get(key)
                 ax.set_ylabel(f"{key} [{unit}]" if unit else key, fontsize=8)
+            else:  # no label: nothing to place past the tick labels when drawn
+                ax.yaxis.set_label_coords(-0.1, 0.5)
+            ax.xaxis.set_label_coords(0.5, -0.1)
             ax.grid(True, axis="y", alpha=0.3)
     if not new:  # the caller's figure: laid out around what was drawn
         fig.tight_layout()
@@ -300,6 +303,8 @@ def _sweep_margins(fig, rows: int, columns: int, label_lines: int) -> None:
 def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint: str,
            jitter: np.random.Generator) -> None:
     """One panel of :func:`plot_sweep`: a box (ok runs) and the points per controller."""
+    from matplotlib.cbook import boxplot_stats
+
     data = []
     for c in controllers:
         v = np.array([r[key] for r in rows if r["controller"] == c
@@ -308,14 +313,50 @@ def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint
     pos = np.arange(1, len(controllers) + 1)
     nonempty = [i for i, d in enumerate(data) if d.size]
     if nonempty:
-        box = ax.boxplot([data[i] for i in nonempty], positions=pos[nonempty],
-                         widths=0.6, showfliers=False, patch_artist=True)
-        for patch, i in zip(box["boxes"], nonempty, strict=True):
-            patch.set_facecolor(controller_color(controllers[i], i))
-            patch.set_alpha(0.35)
+        _box_collections(ax, boxplot_stats([data[i] for i in nonempty]), pos[nonempty],
+                         [controller_color(controllers[i], i) for i in nonempty])
     for i, d in enumerate(data):
         ax.plot(pos[i] + jitter.uniform(-0.15, 0.15, d.size), d, ".", ms=3,
                 color=controller_color(controllers[i], i))
+
+
+def _box_collections(ax, stats: Sequence[dict], positions: np.ndarray,
+                     colors: Sequence[str]) -> None:
+    """matplotlib's box plot (``boxplot(widths=0.6, showfliers=False, patch_artist=True)``,
+    the boxes at alpha 0.35) drawn as three collections per panel, the boxes, the
+    whiskers and caps, the medians, instead of six artists per box: the same
+    statistics, rcParams, z-order and x range, at a fraction of the cost."""
+    import matplotlib
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.colors import to_rgba
+
+    rc = {k.removeprefix("boxplot."): v for k, v in matplotlib.rcParams.items()
+          if k.startswith("boxplot.")}
+    half, cap = 0.3, 0.15  # half the box's width and the cap's [x units]
+    boxes, lines, medians = [], [], []
+    for s, x in zip(stats, positions, strict=True):
+        lo, hi = s["whislo"], s["whishi"]
+        boxes.append([(x - half, s["q1"]), (x + half, s["q1"]), (x + half, s["q3"]),
+                      (x - half, s["q3"])])
+        lines += [[(x, s["q1"]), (x, lo)], [(x, s["q3"]), (x, hi)],
+                  [(x - cap, lo), (x + cap, lo)], [(x - cap, hi), (x + cap, hi)]]
+        medians.append([(x - half, s["med"]), (x + half, s["med"])])
+    line_colors = [rc["whiskerprops.color"]] * 2 + [rc["capprops.color"]] * 2
+    ax.add_collection(PolyCollection(
+        boxes, facecolors=[to_rgba(c, 0.35) for c in colors], joinstyle="miter",
+        edgecolors=to_rgba(rc["boxprops.color"], 0.35),
+        linewidths=rc["boxprops.linewidth"], zorder=2))
+    ax.add_collection(LineCollection(
+        lines, colors=line_colors * len(stats), capstyle="projecting", zorder=2,
+        linewidths=([rc["whiskerprops.linewidth"]] * 2
+                    + [rc["capprops.linewidth"]] * 2) * len(stats)))
+    med = ax.add_collection(LineCollection(
+        medians, colors=rc["medianprops.color"], linewidths=rc["medianprops.linewidth"],
+        capstyle="butt", zorder=2.1))
+    # boxplot's x range: the positions ± 0.5, which the margins do not widen
+    lim = ax.dataLim.intervalx
+    lim[:] = (min(lim[0], positions.min() - 0.5), max(lim[1], positions.max() + 0.5))
+    med.sticky_edges.x.extend([positions.min() - 0.5, positions.max() + 0.5])
 
 
 def plot_convergence(history: Sequence[float], start: float | None = None, axes=None,

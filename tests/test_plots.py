@@ -137,6 +137,39 @@ def test_plot_sweep_draws_into_given_axes():
     plt.close("all")
 
 
+def _boxplot_reference(ax, stats, positions, colors):
+    """The panels' boxes as matplotlib's own boxplot draws them (``Axes.bxp``, six
+    artists per box), from the same statistics: what :func:`plot_sweep` drew before it
+    drew collections (``boxplot(data, ...)`` is ``bxp(boxplot_stats(data), ...)``)."""
+    box = ax.bxp(stats, positions=positions, widths=0.6, showfliers=False,
+                 patch_artist=True)
+    for patch, color in zip(box["boxes"], colors, strict=True):
+        patch.set_facecolor(color)
+        patch.set_alpha(0.35)
+
+
+@pytest.mark.parametrize("failing", [(), ("SMC",), ("CTC", "mine"), ("mine",)])
+def test_the_sweep_boxes_are_the_pixels_of_matplotlibs_own_boxplot(monkeypatch, failing):
+    """plot_sweep's boxes (collections) against ax.boxplot on the same data, PNG bytes
+    equal: quartiles, whiskers at 1.5 IQR with an outlier beyond them, a one-run box, the
+    x range when the first, a middle or the last controller has no ok run."""
+    import gtctlc.plots as plots
+    from gtctlc.figure_files import figure_bytes
+
+    rng = np.random.default_rng(3)
+    rows = [{"plant": p, "controller": c, "joint": j,
+             "status": "diverged" if c in failing or (c == "SMC" and p > 0) else "ok",
+             "itae": float(rng.normal(k + 1, 0.3)) * (9.0 if p == 7 else 1.0),
+             "chattering": 10.0 ** rng.uniform(-6, -5)}
+            for p in range(8) for k, c in enumerate(("CTC", "SMC", "mine"))
+            for j in ("a", "b")]
+    names, metrics = ["CTC", "SMC", "mine"], ["itae", "chattering"]
+    drawn = figure_bytes(plots.plot_sweep(rows, names, metrics), ("png",))["png"]
+    monkeypatch.setattr(plots, "_box_collections", _boxplot_reference)
+    reference = figure_bytes(plots.plot_sweep(rows, names, metrics), ("png",))["png"]
+    assert drawn == reference
+
+
 def _many_joints(n: int = 7, duration: float = 3.0):
     from gtctlc.sim.trace import Trace
 
