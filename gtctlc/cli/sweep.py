@@ -45,8 +45,8 @@ def sweep(args: argparse.Namespace) -> int:
     from gtctlc.config import load_config
     from gtctlc.output.runfolder import default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
-    from gtctlc.study.experiment import WORKER_MODULES
-    from gtctlc.study.sweep import run_sweep
+    from gtctlc.study.preload import WORKER_MODULES
+    from gtctlc.study.sweep import run_sweep  # light: Pinocchio comes with the experiment
     from gtctlc.study.sweep_figure import FIGURE_MODULES
 
     cfg = load_config(args.config)
@@ -58,7 +58,10 @@ def sweep(args: argparse.Namespace) -> int:
                            manifest_extra={"config": cfg.name}) as stage:
         preload = WORKER_MODULES + (() if args.no_figures else FIGURE_MODULES)
         with make_executor(args.workers, args.dask, preload=preload) as ex:
-            ex.start()  # the workers' start-up overlaps building the experiment
+            # the workers' start-up (the forkserver imports Pinocchio, the laws and
+            # matplotlib, ~1 s) overlaps importing Pinocchio here, building the
+            # experiment and the signal run: started before any of them
+            ex.start()
             result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
                                quiet=args.quiet)
             # the box plot on the workers while this process writes the tables

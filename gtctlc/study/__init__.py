@@ -10,6 +10,7 @@
   :mod:`~gtctlc.study.tune_result`: gain tuning by differential evolution (:func:`tune`).
 * :mod:`~gtctlc.study.executors`: serial, local-process and Dask backends for the runs;
   :mod:`~gtctlc.study.cache`: one Experiment per config and worker;
+  :mod:`~gtctlc.study.preload`: what a worker imports before its first task;
   :mod:`~gtctlc.progress`: progress lines.
 """
 

@@ -43,6 +43,7 @@ from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.reference import Reference
 from gtctlc.sim.settings import SimulationSettings, check_trace_memory
 from gtctlc.sim.trace import Trace
+from gtctlc.study.preload import WORKER_MODULES  # re-exported: its home before
 from gtctlc.warning_log import recorded
 
 if TYPE_CHECKING:
@@ -53,11 +54,6 @@ if TYPE_CHECKING:
 __all__ = ["WORKER_MODULES", "Experiment", "RunFailure", "build_experiment", "build_reference",
            "build_robot", "make_controller", "resolved_config", "run_batch", "run_controller",
            "run_one"]
-
-#: Modules a worker process that runs experiments wants imported before its first task
-#: (Pinocchio, the controllers and the fuzzy layer); callers hand them to
-#: :class:`~gtctlc.study.executors.ProcessExecutor` as ``preload``.
-WORKER_MODULES = ("gtctlc.study.experiment", "gtctlc.fuzzy")
 
 
 @dataclass
