@@ -254,6 +254,35 @@ def test_summary_statistics_match_numpy():
     assert pooled["n_values"] == 10 and pooled["max"] == 14.0
 
 
+def test_summary_is_bit_for_bit_numpy_group_by_group():
+    """The statistics computed a block of metrics at a time equal NumPy's on each group's
+    finite values alone (==, not approx): groups of 1, 7 and 300 values (pairwise sums
+    from 8 on), a NaN and an infinity in a metric, a controller with no ok run."""
+    rng = np.random.default_rng(5)
+    rows = []
+    for c, plants in (("one", 1), ("seven", 7), ("many", 300), ("none", 3)):
+        for p in range(plants):
+            for j in ("a", "b"):
+                itae = math.nan if (c == "many" and p % 11 == 4) else float(rng.lognormal())
+                rows.append({"plant": p, "controller": c, "joint": j,
+                             "status": "diverged" if c == "none" else "ok", "itae": itae,
+                             "chattering": math.inf if p == 2 and c == "seven" else
+                             float(rng.normal(0, 1e-6)), "rms_error_rad": float(p)})
+    for r in summarize(rows):
+        sel = [x[r["metric"]] for x in rows if x["controller"] == r["controller"]
+               and x["status"] == "ok" and r["joint"] in (x["joint"], "all")]
+        vals = np.array(sel, dtype=float)
+        vals = vals[np.isfinite(vals)]
+        assert r["n_values"] == vals.size
+        if not vals.size:
+            assert math.isnan(r["mean"]) and math.isnan(r["p50"]) and math.isnan(r["max"])
+            continue
+        assert (r["mean"], r["min"], r["max"]) == (vals.mean(), vals.min(), vals.max())
+        assert math.isnan(r["std"]) if vals.size == 1 else r["std"] == vals.std(ddof=1)
+        assert [r[f"p{q}"] for q in (5, 25, 50, 75, 95)] == \
+            np.percentile(vals, [5, 25, 50, 75, 95]).tolist()
+
+
 # ---------------------------------------------------------------------- validation
 @pytest.mark.parametrize("make, match", [
     (lambda: SweepSpec(n=0), r"sweep n = 0: expected an integer ≥ 1"),

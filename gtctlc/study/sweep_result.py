@@ -256,20 +256,45 @@ def summarize(rows: Sequence[dict], controllers: Sequence[str] | None = None) ->
         }
         for joint in [*joints, "all"]:
             sel = [r for r in mine if r["status"] == "ok" and joint in (r["joint"], "all")]
-            for key in keys:
-                vals = np.array([r[key] for r in sel], dtype=float)
-                vals = vals[np.isfinite(vals)]
-                stats: dict[str, float] = {"n_values": int(vals.size)}
-                if vals.size:
-                    pct = np.percentile(vals, PERCENTILES)
-                    stats.update(mean=float(vals.mean()),
-                                 std=float(vals.std(ddof=1)) if vals.size > 1 else math.nan,
-                                 min=float(vals.min()),
-                                 **{f"p{p}": float(v) for p, v in zip(PERCENTILES, pct,
-                                                                     strict=True)},
-                                 max=float(vals.max()))
-                else:
-                    stats.update(mean=math.nan, std=math.nan, min=math.nan,
-                                 **{f"p{p}": math.nan for p in PERCENTILES}, max=math.nan)
+            cols = np.array([[r[key] for r in sel] for key in keys],
+                            dtype=float).reshape(len(keys), len(sel))
+            for key, stats in zip(keys, _column_stats(cols), strict=True):
                 out.append({"controller": c, "joint": joint, "metric": key, **rates, **stats})
     return out
+
+
+def _column_stats(cols) -> list[dict[str, float]]:
+    """The statistics of :func:`summarize` of each row of ``cols`` (metric × run) over
+    its finite values: the rows without a NaN or an infinity all at once, one NumPy call
+    per statistic (each row reduced along its contiguous axis: the same bits as row by
+    row), the others one by one."""
+    import numpy as np
+
+    finite = np.isfinite(cols)
+    whole = finite.all(axis=1) & (cols.shape[1] > 0)
+    out: list[dict[str, float]] = [{} for _ in range(len(cols))]
+    if whole.any():
+        for i, stats in zip(np.flatnonzero(whole), _row_stats(cols[whole]), strict=True):
+            out[i] = stats
+    for i in np.flatnonzero(~whole):
+        vals = cols[i][finite[i]]
+        out[i] = _row_stats(vals[None, :])[0] if vals.size else {
+            "n_values": 0, "mean": math.nan, "std": math.nan, "min": math.nan,
+            **{f"p{p}": math.nan for p in PERCENTILES}, "max": math.nan}
+    return out
+
+
+def _row_stats(block) -> list[dict[str, float]]:
+    """n_values, mean, sample std (NaN below 2 values), min, percentiles and max of each
+    row of a finite (rows × values) block, values ≥ 1."""
+    import numpy as np
+
+    block = np.ascontiguousarray(block)
+    n = block.shape[1]
+    pct = np.percentile(block, PERCENTILES, axis=1)
+    mean, low, high = block.mean(axis=1), block.min(axis=1), block.max(axis=1)
+    std = block.std(axis=1, ddof=1) if n > 1 else np.full(len(block), math.nan)
+    return [{"n_values": n, "mean": float(mean[k]), "std": float(std[k]),
+             "min": float(low[k]),
+             **{f"p{p}": float(v) for p, v in zip(PERCENTILES, pct[:, k], strict=True)},
+             "max": float(high[k])} for k in range(len(block))]

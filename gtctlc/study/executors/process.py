@@ -100,7 +100,7 @@ class ProcessExecutor(Executor):
         start_method: multiprocessing start method; default ``"forkserver"`` on POSIX
             (safe with threads in the parent), ``"spawn"`` elsewhere.
         preload: Modules the forkserver imports once so that workers start warm, e.g.
-            :data:`gtctlc.study.experiment.WORKER_MODULES` (missing ones are skipped);
+            :data:`gtctlc.study.preload.WORKER_MODULES` (missing ones are skipped);
             default none: the executor knows nothing of its tasks.
         max_in_flight: Tasks submitted ahead of completion (default 4 × workers).
     """
