@@ -312,6 +312,28 @@ def test_bad_plants_are_argument_errors():
 
 
 # ---------------------------------------------------------------------- CLI
+def test_cli_sweep_starts_its_workers_before_it_imports_pinocchio(tmp_path):
+    """The workers' start-up (the forkserver's preload, ~1 s) overlaps this process's own
+    imports: in a fresh interpreter, Pinocchio is not yet imported when the executor
+    starts (Executor.start recorded; one worker, so no process is started)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from gtctlc.study.executors import base\n"
+            "seen = []\n"
+            "base.Executor.start = lambda self: seen.append(sorted(\n"
+            "    {'numpy', 'pinocchio', 'matplotlib'} & set(sys.modules)))\n"
+            "from gtctlc.cli import main\n"
+            "status = main(['sweep', sys.argv[1], '--n', '1', '--duration', '0.02',\n"
+            "               '--controllers', 'CTC', '--workers', '1', '--no-figures',\n"
+            "               '-q', '--out', sys.argv[2]])\n"
+            "print(status, seen)\n")
+    done = subprocess.run([sys.executable, "-c", code, str(shipped_config("paper")),
+                           str(tmp_path / "sw")], capture_output=True, text=True, timeout=300)
+    assert done.stdout.splitlines()[-1] == "0 [['numpy']]", done.stderr
+
+
 def test_cli_sweep_writes_the_folder(tmp_path, capsys):
     out = tmp_path / "sw"
     args = ["sweep", str(shipped_config("paper")), "--n", "2", "--duration", "0.2",
