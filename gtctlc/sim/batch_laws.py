@@ -119,12 +119,11 @@ class BatchLaws:
             tau_cmd: The commanded torques, (N+1, B, n) [N·m], written row by row.
         """
         rows = list(tau_cmd)
-        copyto = np.copyto
         if len(self.groups) == 1:  # every member under one law: the whole batch at once
             torque, refs = self.groups[0].law.torque, _samples(reference, slice(None))
 
             def control(k: int, t: float) -> None:
-                copyto(rows[k], torque(t, q, v, refs[k]))
+                rows[k][...] = torque(t, q, v, refs[k])  # (cheaper than np.copyto)
 
             return control
         shared = _samples(reference, slice(None)) if reference.q.shape[1] == 1 else None

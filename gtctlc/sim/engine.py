@@ -198,14 +198,14 @@ def _loop(control: Callable[[int, float], None], integrator: Integrator,
     x = integrator.x
     N = s.n_steps
     advance, hold, dead = integrator.advance, watch.hold, watch.dead
-    copyto, minimum, maximum, add = np.copyto, np.minimum, np.maximum, np.add
+    minimum, maximum, add = np.minimum, np.maximum, np.add
     neg_limit = -limit
     times = s.times.tolist()
     x_rows, cmd_rows = list(X), list(tau_cmd)
     dist_rows = None if dist is None else list(dist)
     last = 0
     for k in range(N + 1):
-        copyto(x_rows[k], x)
+        x_rows[k][...] = x  # (assigning costs less than np.copyto's dispatch)
         if k - last >= CHECK_EVERY:
             watch.check(last, k + 1)
             last = k  # torque k is computed below: the next block starts with it
