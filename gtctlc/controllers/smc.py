@@ -58,7 +58,7 @@ class Saturation:
     def __call__(self, S: np.ndarray) -> np.ndarray:
         inv_phi, one, minus_one = self._rows if S.ndim == 2 else self._vector
         if self.sign_only:  # in φ's broadcast shape and float64, like the other paths
-            return np.sign(S * one)
+            return np.sign(S if S.shape == one.shape and S.dtype is one.dtype else S * one)
         out = np.minimum(np.maximum(S * inv_phi, minus_one), one)
         return np.where(self.is_sign, np.sign(S), out) if self.mixed else out
 

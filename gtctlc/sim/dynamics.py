@@ -91,13 +91,13 @@ class SharedModel(BatchDynamics):
 
     def aba(self, q, v, tau, out) -> None:
         if q.ndim == 2 and q.shape[0] == 1:  # one member (inlined: a law's hot path)
-            out[0] = pin.aba(self.model, self.data, q[0], v[0], tau[0], WORLD)
+            out[...] = pin.aba(self.model, self.data, q[0], v[0], tau[0], WORLD)
         else:
             pin.abaInParallel(self.threads, self.pool, q.T, v.T, tau.T, out.T)
 
     def rnea(self, q, v, a, out) -> None:
         if q.ndim == 2 and q.shape[0] == 1:  # one member (as in aba)
-            out[0] = pin.rnea(self.model, self.data, q[0], v[0], a[0])
+            out[...] = pin.rnea(self.model, self.data, q[0], v[0], a[0])
         else:
             pin.rneaInParallel(self.threads, self.pool, q.T, v.T, a.T, out.T)
 
