@@ -74,13 +74,9 @@ class CTC(Controller):
         self.kp = self.declared("kp", kp)
         self.kv = self.declared("kv", kv)
         self._dynamics = SharedModel(model.model)
-        # the gains as rows, for the (B, n) states of a batch: per joint (n,) they would be
-        # broadcast against a run alone's (1, n) rows, which costs a ufunc twice as much
-        self._rows = (np.atleast_2d(self.kp), np.atleast_2d(self.kv))
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
-        kp, kv = self._rows if q.ndim == 2 else (self.kp, self.kv)
-        tau = ref.a + kv * (ref.v - v) + kp * (ref.q - q)  # a = q̈_d + K_v ė + K_p e
+        tau = ref.a + self.kv * (ref.v - v) + self.kp * (ref.q - q)  # a = q̈_d + K_v ė + K_p e
         self._dynamics.rnea(q, v, tau, tau)  # τ ← M(q)a + N(q, q̇), in place
         return tau
 

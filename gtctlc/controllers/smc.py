@@ -48,18 +48,14 @@ class Saturation:
         # 1/φ, and 1 where φ = 0 (those joints take sign(S); S·1 is finite where S is, so a
         # diverging S = ±inf gives no 0·inf warning)
         self.inv_phi = 1.0 / np.where(self.is_sign, 1.0, phi)
-        # 1/φ and the bounds, for S of one joint vector (n,) and as rows for S of a batch
-        # (B, n) (a run alone's (1, n)): a ufunc on equal shapes has the least overhead
-        # (broadcasting (n,) against (1, n) costs twice as much)
-        one = np.ones_like(self.inv_phi)
-        self._vector = (self.inv_phi, one, -one)
-        self._rows = tuple(np.atleast_2d(a) for a in self._vector)
+        # bounds of φ's shape: a ufunc on equal shapes has the least overhead
+        self._one, self._minus_one = np.ones_like(self.inv_phi), -np.ones_like(self.inv_phi)
 
     def __call__(self, S: np.ndarray) -> np.ndarray:
-        inv_phi, one, minus_one = self._rows if S.ndim == 2 else self._vector
         if self.sign_only:  # in φ's broadcast shape and float64, like the other paths
-            return np.sign(S if S.shape == one.shape and S.dtype is one.dtype else S * one)
-        out = np.minimum(np.maximum(S * inv_phi, minus_one), one)
+            return np.sign(S if S.shape == self._one.shape and S.dtype is self._one.dtype
+                           else S * self._one)  # (S·1 = S, bit for bit: one ufunc less)
+        out = np.minimum(np.maximum(S * self.inv_phi, self._minus_one), self._one)
         return np.where(self.is_sign, np.sign(S), out) if self.mixed else out
 
 
@@ -85,16 +81,13 @@ class SMC(Controller):
         self.phi = self.declared("phi", phi, allow_zero=True)
         self._dynamics = SharedModel(model.model)
         self._sat = Saturation(self.phi)
-        # the gains as rows, for the (B, n) states of a batch (see CTC)
-        self._rows = (np.atleast_2d(self.lam), np.atleast_2d(self.k))
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
-        lam, k = self._rows if q.ndim == 2 else (self.lam, self.k)
         de = ref.v - v
-        S = de + lam * (ref.q - q)
-        tau = ref.a + lam * de
+        S = de + self.lam * (ref.q - q)
+        tau = ref.a + self.lam * de
         self._dynamics.rnea(q, v, tau, tau)  # τ ← M(q)(q̈_d + λė) + N(q, q̇), in place
-        tau += k * self._sat(S)
+        tau += self.k * self._sat(S)
         return tau
 
     def gains(self) -> dict[str, list]:
