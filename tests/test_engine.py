@@ -567,6 +567,30 @@ def test_rk4_takes_one_textbook_step_per_advance_by_default(puma):
             np.testing.assert_allclose(rk4.x[:, b], want, rtol=0, atol=1e-13)
 
 
+def test_a_run_alone_steps_with_lone_rk4_the_same_bits_as_rk4(puma):
+    """make_integrator gives a run alone (one member, no friction) LoneRK4, whose in-line
+    Pinocchio calls advance it to exactly RK4's bits (at 1 and 3 substeps, from states the
+    arm reaches under a held torque); a batch of two, or a member with friction, gets RK4."""
+    from gtctlc.sim.integrator import RK4, LoneRK4, make_integrator
+    from gtctlc.sim.plant import BatchPlant
+
+    rough = puma.perturbed(viscous_friction=[2.0, 3.0, 1.0])
+    for plants, kind in (([puma], LoneRK4), ([puma, puma], RK4), ([rough], RK4)):
+        u = np.zeros((len(plants), 3))
+        assert type(make_integrator(BatchPlant(plants), u, SimulationSettings())) is kind
+    u = np.array([[5.0, -20.0, 3.0]])
+    for substeps in (1, 3):
+        lone, plain = (cls(BatchPlant([puma]), u, 0.01, substeps) for cls in (LoneRK4, RK4))
+        for rk4 in (lone, plain):
+            rk4.x[:] = [[PUMA_HOME], [[0.5, -1.0, 2.0]]]
+        for _ in range(50):
+            lone.advance()
+            plain.advance()
+            np.testing.assert_array_equal(lone.x, plain.x)
+    with pytest.raises(ArgumentError, match="one member without friction"):
+        LoneRK4(BatchPlant([rough]), u, 0.01)
+
+
 def test_an_integer_disturbance_is_taken_as_float_newton_metres(planar2):
     """A disturbance given as whole N·m (an int array) is kept as float64 in the member
     and gives the run of the same float disturbance."""
@@ -778,14 +802,14 @@ def test_a_bad_torque_stops_an_adaptive_run_at_its_sample_too(planar2):
 
 
 def test_make_integrator_follows_the_settings(puma):
-    """"rk4" (the default) gives RK4 with the settings' substeps of control_dt / substeps,
-    "scipy" the adaptive DOP853."""
-    from gtctlc.sim.integrator import RK4, AdaptiveDOP853, make_integrator
+    """"rk4" (the default) gives RK4 with the settings' substeps of control_dt / substeps
+    (LoneRK4 for a run alone), "scipy" the adaptive DOP853."""
+    from gtctlc.sim.integrator import AdaptiveDOP853, LoneRK4, make_integrator
     from gtctlc.sim.plant import BatchPlant
 
     plant, u = BatchPlant([puma]), np.zeros((1, 3))
     rk4 = make_integrator(plant, u, SimulationSettings(control_dt=2e-3, plant_dt=5e-4))
-    assert type(rk4) is RK4 and len(rk4.substeps) == 4
+    assert type(rk4) is LoneRK4 and len(rk4.substeps) == 4
     np.testing.assert_array_equal(rk4.h, 5e-4)
     assert type(make_integrator(plant, u, SimulationSettings(integrator="scipy"))) is (
         AdaptiveDOP853)

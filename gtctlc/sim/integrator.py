@@ -5,7 +5,8 @@ x = [q, q̇] (q and q̇ each (B, n)), and the plant is ẋ = f(x) = [q̇, q̈(q,
 the torque held over the period.
 
 * :class:`RK4`: the classical fixed-step Runge–Kutta method, ``substeps`` steps of
-  h = control_dt / substeps, on the whole batch at once.
+  h = control_dt / substeps, on the whole batch at once; :class:`LoneRK4`, the same
+  steps for a run alone (one member without friction) with Pinocchio called in line.
 * :class:`AdaptiveDOP853`: SciPy's adaptive ``solve_ivp`` (DOP853) per member, at the
   settings' tolerances: the reference integrator, for checking RK4, not for speed.
 
@@ -19,11 +20,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
+from gtctlc.errors import ArgumentError
+from gtctlc.sim.dynamics import WORLD, SharedModel
 from gtctlc.sim.plant import BatchPlant
 from gtctlc.sim.settings import SimulationSettings
 
-__all__ = ["RK4", "AdaptiveDOP853", "Integrator", "make_integrator"]
+__all__ = ["RK4", "AdaptiveDOP853", "Integrator", "LoneRK4", "make_integrator"]
 
 
 class Integrator:
@@ -104,6 +108,61 @@ class RK4(Integrator):
             self.step()
 
 
+class LoneRK4(RK4):
+    """:class:`RK4` for a run alone: a batch of one member on a model of its own, without
+    friction.
+
+    The same operations as :meth:`RK4.step`, with the stage derivative's Pinocchio call
+    made in line: ``pin.aba`` on the member's rows, in the WORLD convention, with the
+    model and Data of its :class:`~gtctlc.sim.dynamics.SharedModel` (exactly what the
+    plant's stage call does at one member), so the same bits, without four Python calls
+    per step (~0.5 µs of a ~14 µs step).
+
+    Args:
+        plant: The batch of one plant (:func:`lone_dynamics` is not None for it).
+        u: The held torque buffer, (1, n) [N·m].
+        h: The step [s].
+        substeps: Steps per control period.
+    """
+
+    def __init__(self, plant: BatchPlant, u: np.ndarray, h: float, substeps: int = 1) -> None:
+        super().__init__(plant, u, h, substeps)
+        dynamics = lone_dynamics(plant)
+        if dynamics is None:
+            raise ArgumentError("LoneRK4 integrates one member without friction on a model "
+                                f"of its own, not {plant.size} (friction: {plant.has_friction}); "
+                                "use RK4")
+        rows = [(stage[0, 0], stage[1, 0], stage[2, 0]) for stage in self.stages]  # q_i, q̇_i, q̈_i
+        self._lone: tuple[Any, ...] = (pin.aba, dynamics.model, dynamics.data, u[0], WORLD,
+                                       *rows)
+
+    def step(self) -> None:
+        """One RK4 step of h, as :meth:`RK4.step` writes it."""
+        x, total, x2, x3, x4, k1, k2, k3, k4, _, _, _, _, half_h, h, sixth_h, two = self._step
+        aba, model, data, u, world, (q1, v1, a1), (q2, v2, a2), (q3, v3, a3), (q4, v4, a4) = \
+            self._lone
+        multiply, add = np.multiply, np.add
+        a1[...] = aba(model, data, q1, v1, u, world)           # k1 = f(x)
+        add(x, multiply(half_h, k1, x2), x2)
+        a2[...] = aba(model, data, q2, v2, u, world)           # k2 = f(x + h/2·k1)
+        add(x, multiply(half_h, k2, x3), x3)
+        a3[...] = aba(model, data, q3, v3, u, world)           # k3 = f(x + h/2·k2)
+        add(x, multiply(h, k3, x4), x4)
+        a4[...] = aba(model, data, q4, v4, u, world)           # k4 = f(x + h·k3)
+        add(k2, k3, total)
+        multiply(two, total, total)
+        add(k1, total, total)
+        add(total, k4, total)                                  # k1 + 2(k2 + k3) + k4
+        add(x, multiply(sixth_h, total, total), x)
+
+
+def lone_dynamics(plant: BatchPlant) -> SharedModel | None:
+    """The dynamics of a run alone (one member, no friction, a model of its own), whose
+    ABA :class:`LoneRK4` calls in line; None for any other batch."""
+    alone = plant.size == 1 and not plant.has_friction
+    return plant.dynamics if alone and isinstance(plant.dynamics, SharedModel) else None
+
+
 class AdaptiveDOP853(Integrator):
     """SciPy's DOP853 over each control period, member by member.
 
@@ -138,4 +197,5 @@ def make_integrator(plant: BatchPlant, u: np.ndarray, settings: SimulationSettin
     """The settings' integrator for this batch, the torque held in ``u`` (B, n) [N·m]."""
     if settings.integrator == "scipy":
         return AdaptiveDOP853(plant, u, settings)
-    return RK4(plant, u, settings.control_dt / settings.substeps, settings.substeps)
+    rk4 = RK4 if lone_dynamics(plant) is None else LoneRK4
+    return rk4(plant, u, settings.control_dt / settings.substeps, settings.substeps)
