@@ -53,7 +53,8 @@ class Saturation:
 
     def __call__(self, S: np.ndarray) -> np.ndarray:
         if self.sign_only:  # in φ's broadcast shape and float64, like the other paths
-            return np.sign(S * self._one)
+            return np.sign(S if S.shape == self._one.shape and S.dtype is self._one.dtype
+                           else S * self._one)  # (S·1 = S, bit for bit: one ufunc less)
         out = np.minimum(np.maximum(S * self.inv_phi, self._minus_one), self._one)
         return np.where(self.is_sign, np.sign(S), out) if self.mixed else out
 
