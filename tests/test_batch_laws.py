@@ -10,7 +10,7 @@ from test_engine import Constant  # τ = a constant; no gains, no rebuild
 from gtctlc.controllers import CTC, FSMC, GTCTLC, SMC, Controller
 from gtctlc.controllers.base import gain_vector
 from gtctlc.sim import SimulationSettings, simulate_batch
-from gtctlc.sim.batch_laws import BatchLaws, law_key
+from gtctlc.sim.batch_laws import BLOCK, BatchLaws, law_key
 from gtctlc.sim.reference import RefSample, Step
 
 from conftest import PUMA_HOME
@@ -127,7 +127,8 @@ def test_each_law_is_reset_once_per_run_and_a_stateful_law_equals_its_run_alone(
 
 @pytest.mark.parametrize("shared_reference", [True, False])
 def test_members_under_one_law_get_the_whole_batch_at_once(puma, shared_reference):
-    """One group: the law is handed the batch's own state views (no slice, no copy)."""
+    """One group: the law is handed the batch's own state views (no slice, no copy), and
+    the reference in the state's shape, a shared one as equal rows."""
     seen = []
 
     class Spy(CTC):
@@ -143,4 +144,73 @@ def test_members_under_one_law_get_the_whole_batch_at_once(puma, shared_referenc
     simulate_batch(puma, ctrls, refs, SimulationSettings(duration=0.005))
     assert len({id(q) for q, _ in seen}) == 1 and seen[0][0].shape == (2, 3)
     assert not seen[0][0].flags.writeable
-    assert {shape for _, shape in seen} == {(1, 3) if shared_reference else (2, 3)}
+    assert {shape for _, shape in seen} == {(2, 3)}
+
+
+class RowSpy(Controller):
+    """τ = q_d + 10 q̇_d + 100 q̈_d + tag per member, as handed; keeps the shapes it was
+    handed. Members share a law when they share ``part``."""
+
+    def __init__(self, n, tag=0.0, part=None, name="spy"):
+        super().__init__(n, name)
+        self.tag = np.asarray(tag, dtype=float) if np.ndim(tag) == 2 else np.full(n, tag)
+        self.part, self.seen = part, []
+
+    def torque(self, t, q, v, ref):
+        self.seen.append((q.shape, tuple(x.shape for x in ref),
+                          all(not x.flags.writeable for x in ref)))
+        return ref.q + 10.0 * ref.v + 100.0 * ref.a + self.tag
+
+    def gains(self):
+        return {"tag": self.tag.tolist()}
+
+    def shared(self):
+        return (self.part,)
+
+    def rebuild(self, gains):
+        return RowSpy(self.n, gains["tag"], self.part, name=self.name)
+
+
+@pytest.mark.parametrize("samples", [1, BLOCK - 1, BLOCK, 2 * BLOCK + 5])
+def test_a_shared_reference_reaches_every_group_as_its_rows_at_every_sample(samples):
+    """Groups of 2 (contiguous), of 2 spread over the batch and of 1, with a shared
+    reference over more than one block of samples: every member's torque is the reference
+    of its sample (computed here element by element), the groups of several members get
+    read-only (size, n) rows, the lone member (1, n)."""
+    n = 3
+    rng = np.random.default_rng(7)
+    ref = RefSample(*(rng.normal(size=(samples, 1, n)) for _ in range(3)))
+    a, b, c = (RowSpy(n, tag, part) for tag, part in ((1.0, "a"), (2.0, "b"), (3.0, "c")))
+    ctrls = [a, a.with_gains(tag=[1.0] * n), b, c, b.with_gains(tag=[2.0] * n)]
+    laws = BatchLaws(ctrls)
+    assert _sizes(laws) == [("RowSpy", slice(0, 2)), ("RowSpy", [2, 4]), ("RowSpy", slice(3, 4))]
+    tau = np.full((samples, 5, n), np.nan)
+    q = np.zeros((5, n))
+    control = laws.bind(q, q, ref, tau)
+    for k in range(samples):
+        control(k, k * 1e-3)
+    tags = [1.0, 1.0, 2.0, 3.0, 2.0]
+    for k in range(samples):
+        for m, tag in enumerate(tags):
+            for j in range(n):
+                want = (ref.q[k, 0, j] + 10.0 * ref.v[k, 0, j] + 100.0 * ref.a[k, 0, j]) + tag
+                assert tau[k, m, j] == want, (k, m, j)
+    shapes = [set(g.law.seen) for g in laws.groups]
+    assert shapes == [{((2, n), ((2, n),) * 3, True)}, {((2, n), ((2, n),) * 3, True)},
+                      {((1, n), ((1, n),) * 3, False)}]
+
+
+def test_a_spread_group_with_a_torque_of_its_own_shape_writes_it_as_given():
+    """A law returning one (n,) row for its members (broadcast to each), as before."""
+    c1, c2 = Constant([1.0, 2.0]), Constant([5.0, 6.0])
+
+    class OneRow(Constant):
+        def torque(self, t, q, v, ref):
+            return self.tau
+
+    one = OneRow([3.0, 4.0])
+    laws = BatchLaws([one, c1, one, c2])
+    tau = np.zeros((1, 4, 2))
+    laws.bind(np.zeros((4, 2)), np.zeros((4, 2)), RefSample(*(np.zeros((1, 1, 2)),) * 3),
+              tau)(0, 0.0)
+    np.testing.assert_array_equal(tau[0], [[3, 4], [1, 2], [3, 4], [5, 6]])

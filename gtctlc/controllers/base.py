@@ -8,12 +8,12 @@ of B closed loops at once (B = 1 for a single run):
 with ``t`` the sample time [s], ``q`` the measured joint positions (B, n) [rad] (one row
 per member), ``v`` the measured joint velocities (B, n) [rad/s] and ``ref`` the reference
 sample (:class:`~gtctlc.sim.reference.RefSample`: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²],
-each (1, n) when every member follows the same reference, else (B, n)). It returns the
-commanded joint torques (B, n) [N·m]; the simulator saturates them at the effort limits
-and holds them until the next sample (zero-order hold). ``q`` and ``v`` are read-only
-views of the simulator's state, valid during the call: copy them to keep them. A law
-written with element-wise operations also takes a single joint vector (n,) and returns
-one.
+each (B, n), with equal rows when every member follows the same reference). It returns
+the commanded joint torques (B, n) [N·m]; the simulator saturates them at the effort
+limits and holds them until the next sample (zero-order hold). ``q`` and ``v`` are
+read-only views of the simulator's state and ``ref``'s arrays views of its buffers, valid
+during the call: copy them to keep them. A law written with element-wise operations also
+takes a single joint vector (n,) and returns one.
 
 Errors are e = q_d − q [rad] and ė = q̇_d − q̇ [rad/s]; every gain is per joint
 (diagonal), given as a scalar (broadcast) or a length-n vector. A controller built so

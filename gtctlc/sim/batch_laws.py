@@ -7,8 +7,11 @@ object) form one :class:`LawGroup`, whose law holds their gains as rows. At ever
 control sample each group's law computes the torques of its members only. A group whose
 members are next to each other in the batch reads views of the batch's state and
 reference (no copy) and writes into its slice of the torque row; a group spread over the
-batch gathers its rows and scatters its torques back (two small copies per sample).
-Put a family's members next to each other to avoid them.
+batch gathers its rows and scatters its torques back (``take`` and ``put``: three small
+copies per sample). Put a family's members next to each other to avoid them. A
+reference that every member follows reaches a group of several members as rows of its
+members' shape, all equal, copied a block of samples at a time: NumPy's ufuncs on arrays
+of equal shapes cost less than on a (1, n) row broadcast against them.
 
 The plant is stepped for the whole batch all the same, once per RK4 stage for every
 member that shares a model (:mod:`gtctlc.sim.plant`). Every law is element-wise over
@@ -120,28 +123,94 @@ class BatchLaws:
         """
         rows = list(tau_cmd)
         copyto = np.copyto
+        refs = _GroupReferences(reference)
         if len(self.groups) == 1:  # every member under one law: the whole batch at once
-            torque, refs = self.groups[0].law.torque, _samples(reference, slice(None))
+            torque, samples = self.groups[0].law.torque, refs.samples(self.groups[0])
 
             def control(k: int, t: float) -> None:
-                copyto(rows[k], torque(t, q, v, refs[k]))
+                if not refs.start <= k < refs.stop:
+                    refs.load(k)
+                copyto(rows[k], torque(t, q, v, samples[k]))
 
             return control
-        shared = _samples(reference, slice(None)) if reference.q.shape[1] == 1 else None
-        views = [(g.law.torque, g.members, q[g.members], v[g.members],
-                  shared or _samples(reference, g.members)) for g in self.groups
-                 if isinstance(g.members, slice)]
-        spread = [(g.law.torque, g.members, shared or _samples(reference, g.members))
+        views = [(g.law.torque, g.members, q[g.members], v[g.members], refs.samples(g))
+                 for g in self.groups if isinstance(g.members, slice)]
+        spread = [(g.law.torque, g.members, _flat_rows(g.members, q.shape[1]),
+                   (g.size, q.shape[1]), refs.samples(g))
                   for g in self.groups if not isinstance(g.members, slice)]
 
         def control_each_group(k: int, t: float) -> None:
+            if not refs.start <= k < refs.stop:
+                refs.load(k)
             row = rows[k]
-            for torque, members, q_g, v_g, refs in views:
-                row[members] = torque(t, q_g, v_g, refs[k])
-            for torque, indices, refs in spread:
-                row[indices] = torque(t, q[indices], v[indices], refs[k])
+            for torque, members, q_g, v_g, samples in views:
+                row[members] = torque(t, q_g, v_g, samples[k])
+            for torque, indices, flat, shape, samples in spread:
+                # take and put: a third of the cost of q[indices] and row[indices] = τ
+                tau = torque(t, q.take(indices, 0), v.take(indices, 0), samples[k])
+                if tau.shape == shape:
+                    row.put(flat, tau)
+                else:  # a law's own shape ((n,) for every member, or a wrong one): as given
+                    row[indices] = tau
 
         return control_each_group
+
+
+#: Samples of a shared reference copied to a group's rows at a time
+#: (:class:`_GroupReferences`).
+BLOCK = 128
+
+
+class _GroupReferences:
+    """Each group's reference sample of every time step, in its members' shape.
+
+    A reference that every member follows, (N+1, 1, n), reaches a group of several members
+    as rows (size, n), all equal, copied BLOCK samples at a time into buffers that the
+    groups of one size share: a ufunc on arrays of equal shapes has the least overhead
+    (e = q_d − q costs ~2.5× as much with q_d (1, n) against q (3, n) as on two (3, n)),
+    and a block stays small beside the batch's trace. The rows of a member's own reference
+    are views of it (a gathered copy for a spread group). The arrays a law is handed are
+    read-only and valid during its call (as the state's).
+
+    Attributes:
+        start, stop: The samples whose rows are loaded (:meth:`load` the others first).
+    """
+
+    def __init__(self, reference: RefSample) -> None:
+        self.reference = reference
+        self.shared = reference.q.shape[1] == 1
+        self.count = reference.q.shape[0]
+        self.start, self.stop = 0, 0 if self.shared else self.count
+        self._rows: dict[int, tuple[np.ndarray, ...]] = {}
+
+    def samples(self, group: LawGroup) -> list[RefSample]:
+        """The group's reference sample of every time step (load k before reading k)."""
+        if not self.shared:
+            return _samples(self.reference, group.members)
+        if group.size == 1:  # (1, n): the member's own shape
+            return _samples(self.reference, slice(None))
+        if group.size not in self._rows:
+            n = self.reference.q.shape[2]
+            self._rows[group.size] = tuple(np.empty((BLOCK, group.size, n))
+                                           for _ in self.reference)
+        views = [a.view() for a in self._rows[group.size]]
+        for a in views:
+            a.flags.writeable = False
+        block = _as_samples(views)
+        return [block[k % BLOCK] for k in range(self.count)]
+
+    def load(self, k: int) -> None:
+        """Copy the block of samples that holds sample k into every group size's rows."""
+        self.start = k - k % BLOCK
+        self.stop = min(self.start + BLOCK, self.count)
+        for rows in self._rows.values():
+            for out, a in zip(rows, self.reference, strict=True):
+                np.copyto(out[:self.stop - self.start], a[self.start:self.stop])
+
+
+def _flat_rows(indices: np.ndarray, n: int) -> np.ndarray:
+    """The places of these members' rows in a C-ordered (B, n) array, flattened."""
+    return (indices[:, None] * n + np.arange(n)).ravel()
 
 
 def _samples(reference: RefSample, members: Members) -> list[RefSample]:
@@ -149,6 +218,11 @@ def _samples(reference: RefSample, members: Members) -> list[RefSample]:
     as they are, else the members' rows (views of a slice; a gathered copy otherwise)."""
     if reference.q.shape[1] != 1:
         reference = RefSample(*(a[:, members] for a in reference))
-    # RefSample(q, v, a) made by tuple.__new__, without the named tuple's Python-level
-    # __new__: 6 instead of 15 ms for a 10 s run (~1 µs per sample of a single run)
-    return list(map(tuple.__new__, repeat(RefSample), zip(*reference, strict=True)))
+    return _as_samples(reference)
+
+
+def _as_samples(arrays) -> list[RefSample]:
+    """RefSample(q[k], v[k], a[k]) for every k of three arrays (k first)."""
+    # made by tuple.__new__, without the named tuple's Python-level __new__: 6 instead of
+    # 15 ms for a 10 s run (~1 µs per sample of a single run)
+    return list(map(tuple.__new__, repeat(RefSample), zip(*arrays, strict=True)))
