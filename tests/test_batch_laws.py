@@ -9,8 +9,8 @@ from test_engine import Constant  # τ = a constant; no gains, no rebuild
 
 from gtctlc.controllers import CTC, FSMC, GTCTLC, SMC, Controller
 from gtctlc.controllers.base import gain_vector
-from gtctlc.sim import SimulationSettings, simulate_batch
-from gtctlc.sim.batch_laws import BLOCK, BatchLaws, law_key
+from gtctlc.sim import SimulationSettings, batch_laws, simulate_batch
+from gtctlc.sim.batch_laws import BatchLaws, law_key
 from gtctlc.sim.reference import RefSample, Step
 
 from conftest import PUMA_HOME
@@ -171,12 +171,16 @@ class RowSpy(Controller):
         return RowSpy(self.n, gains["tag"], self.part, name=self.name)
 
 
-@pytest.mark.parametrize("samples", [1, BLOCK - 1, BLOCK, 2 * BLOCK + 5])
-def test_a_shared_reference_reaches_every_group_as_its_rows_at_every_sample(samples):
+@pytest.mark.parametrize("block_rows, samples", [
+    (batch_laws.BLOCK_ROWS, 301), (16, 1), (16, 7), (16, 8), (16, 8 * 3 + 5), (3, 9)])
+def test_a_shared_reference_reaches_every_group_as_its_rows_at_every_sample(
+        monkeypatch, block_rows, samples):
     """Groups of 2 (contiguous), of 2 spread over the batch and of 1, with a shared
-    reference over more than one block of samples: every member's torque is the reference
-    of its sample (computed here element by element), the groups of several members get
-    read-only (size, n) rows, the lone member (1, n)."""
+    reference over one or more blocks of samples (block_rows // 2 samples, at least 1):
+    every member's torque is the reference of its sample (computed here element by
+    element), the groups of several members get read-only (size, n) rows, the lone
+    member (1, n)."""
+    monkeypatch.setattr(batch_laws, "BLOCK_ROWS", block_rows)
     n = 3
     rng = np.random.default_rng(7)
     ref = RefSample(*(rng.normal(size=(samples, 1, n)) for _ in range(3)))

@@ -123,7 +123,7 @@ class BatchLaws:
         """
         rows = list(tau_cmd)
         copyto = np.copyto
-        refs = _GroupReferences(reference)
+        refs = _GroupReferences(reference, [g.size for g in self.groups])
         if len(self.groups) == 1:  # every member under one law: the whole batch at once
             torque, samples = self.groups[0].law.torque, refs.samples(self.groups[0])
 
@@ -156,30 +156,36 @@ class BatchLaws:
         return control_each_group
 
 
-#: Samples of a shared reference copied to a group's rows at a time
-#: (:class:`_GroupReferences`).
-BLOCK = 128
+#: Member rows of a shared reference copied at a time for the largest group of a batch
+#: (:class:`_GroupReferences`): a block of ``BLOCK_ROWS // size`` samples (at least one),
+#: ~0.2 MB per joint whatever the batch.
+BLOCK_ROWS = 8192
 
 
 class _GroupReferences:
     """Each group's reference sample of every time step, in its members' shape.
 
     A reference that every member follows, (N+1, 1, n), reaches a group of several members
-    as rows (size, n), all equal, copied BLOCK samples at a time into buffers that the
-    groups of one size share: a ufunc on arrays of equal shapes has the least overhead
+    as rows (size, n), all equal, copied a block of samples at a time into buffers that
+    the groups of one size share: a ufunc on arrays of equal shapes has the least overhead
     (e = q_d − q costs ~2.5× as much with q_d (1, n) against q (3, n) as on two (3, n)),
-    and a block stays small beside the batch's trace. The rows of a member's own reference
-    are views of it (a gathered copy for a spread group). The arrays a law is handed are
-    read-only and valid during its call (as the state's).
+    and a block (:data:`BLOCK_ROWS`) stays small beside the batch's trace. The rows of a
+    member's own reference are views of it (a gathered copy for a spread group). The
+    arrays a law is handed are read-only and valid during its call (as the state's).
+
+    Args:
+        reference: q_d, q̇_d, q̈_d, each (N+1, 1, n) when shared, else (N+1, B, n).
+        sizes: The members of each group of the batch.
 
     Attributes:
         start, stop: The samples whose rows are loaded (:meth:`load` the others first).
     """
 
-    def __init__(self, reference: RefSample) -> None:
+    def __init__(self, reference: RefSample, sizes: Sequence[int]) -> None:
         self.reference = reference
         self.shared = reference.q.shape[1] == 1
         self.count = reference.q.shape[0]
+        self.block = max(1, BLOCK_ROWS // max(sizes))  # samples per block
         self.start, self.stop = 0, 0 if self.shared else self.count
         self._rows: dict[int, tuple[np.ndarray, ...]] = {}
 
@@ -191,18 +197,18 @@ class _GroupReferences:
             return _samples(self.reference, slice(None))
         if group.size not in self._rows:
             n = self.reference.q.shape[2]
-            self._rows[group.size] = tuple(np.empty((BLOCK, group.size, n))
+            self._rows[group.size] = tuple(np.empty((self.block, group.size, n))
                                            for _ in self.reference)
         views = [a.view() for a in self._rows[group.size]]
         for a in views:
             a.flags.writeable = False
         block = _as_samples(views)
-        return [block[k % BLOCK] for k in range(self.count)]
+        return [block[k % self.block] for k in range(self.count)]
 
     def load(self, k: int) -> None:
         """Copy the block of samples that holds sample k into every group size's rows."""
-        self.start = k - k % BLOCK
-        self.stop = min(self.start + BLOCK, self.count)
+        self.start = k - k % self.block
+        self.stop = min(self.start + self.block, self.count)
         for rows in self._rows.values():
             for out, a in zip(rows, self.reference, strict=True):
                 np.copyto(out[:self.stop - self.start], a[self.start:self.stop])
