@@ -204,6 +204,25 @@ def test_a_shared_reference_reaches_every_group_as_its_rows_at_every_sample(
                       {((1, n), ((1, n),) * 3, False)}]
 
 
+@pytest.mark.parametrize("size", [1, 2, 3])
+def test_one_law_for_every_member_reads_its_rows_of_every_block(monkeypatch, size):
+    """The batch under one law (a single run: size 1) over several blocks of samples:
+    each member's torque is its sample's reference, computed here."""
+    monkeypatch.setattr(batch_laws, "BLOCK_ROWS", 4)  # blocks of 4 // size samples
+    n, samples = 2, 11
+    rng = np.random.default_rng(3)
+    ref = RefSample(*(rng.normal(size=(samples, 1, n)) for _ in range(3)))
+    laws = BatchLaws([RowSpy(n, 0.5, "one")] * size)
+    tau = np.full((samples, size, n), np.nan)
+    q = np.zeros((size, n))
+    control = laws.bind(q, q, ref, tau)
+    for k in range(samples):
+        control(k, 0.0)
+    want = (ref.q + 10.0 * ref.v + 100.0 * ref.a) + 0.5  # (samples, 1, n), every member's
+    np.testing.assert_array_equal(tau, np.broadcast_to(want, tau.shape))
+    assert {shapes for _, shapes, _ in laws.groups[0].law.seen} == {((size, n),) * 3}
+
+
 def test_a_spread_group_with_a_torque_of_its_own_shape_writes_it_as_given():
     """A law returning one (n,) row for its members (broadcast to each), as before."""
     c1, c2 = Constant([1.0, 2.0]), Constant([5.0, 6.0])

@@ -127,12 +127,15 @@ class BatchLaws:
         if len(self.groups) == 1:  # every member under one law: the whole batch at once
             torque, samples = self.groups[0].law.torque, refs.samples(self.groups[0])
 
-            def control(k: int, t: float) -> None:
+            def control(k: int, t: float) -> None:  # (a single run: no rows to copy)
+                copyto(rows[k], torque(t, q, v, samples[k]))
+
+            def control_copying_rows(k: int, t: float) -> None:
                 if not refs.start <= k < refs.stop:
                     refs.load(k)
                 copyto(rows[k], torque(t, q, v, samples[k]))
 
-            return control
+            return control_copying_rows if refs.copies else control
         views = [(g.law.torque, g.members, q[g.members], v[g.members], refs.samples(g))
                  for g in self.groups if isinstance(g.members, slice)]
         spread = [(g.law.torque, g.members, _flat_rows(g.members, q.shape[1]),
@@ -204,6 +207,11 @@ class _GroupReferences:
             a.flags.writeable = False
         block = _as_samples(views)
         return [block[k % self.block] for k in range(self.count)]
+
+    @property
+    def copies(self) -> bool:
+        """Whether some group's rows are copies (:meth:`load` them before reading)."""
+        return bool(self._rows)
 
     def load(self, k: int) -> None:
         """Copy the block of samples that holds sample k into every group size's rows."""
