@@ -9,7 +9,7 @@ import pytest
 from gtctlc.analysis.metrics import trace_metrics
 from gtctlc.controllers import CTC, CTLC, FSMC, GTCTLC, GTFSMC, SMC
 from gtctlc.errors import GainError
-from gtctlc.fuzzy import paper_tau_fuzzy
+from gtctlc.fuzzy import default_alpha_supervisor, paper_tau_fuzzy
 from gtctlc.robot import Robot
 from gtctlc.sim import SimulationSettings, simulate
 from gtctlc.sim.reference import RefSample, Step
@@ -455,3 +455,90 @@ def test_scaled_fuzzy_with_equal_scales_on_every_joint(rng, input_scale, output_
     np.testing.assert_allclose(
         ScaledFuzzy(F, 3, input_scale, output_scale)(x),
         np.asarray(output_scale) * F(x / np.asarray(input_scale)), rtol=1e-15, atol=1e-13)
+
+
+def _members_of(family: str, count: int, rng) -> list:
+    """``count`` controllers of one family sharing their fuzzy systems, other gains each."""
+    tau, alpha = paper_tau_fuzzy(), default_alpha_supervisor()
+    m_hat = [3.7, 4.2, 0.69]
+    out = []
+    for _ in range(count):
+        g = {k: rng.uniform(0.5, 2.0, 3) * v for k, v in (("input_scale", 1.0),
+                                                          ("output_scale", 1.0))}
+        if family in ("FSMC", "GTFSMC"):
+            g |= {"lam": rng.uniform(2.0, 20.0, 3), "k": rng.uniform(5.0, 60.0, 3),
+                  "phi": rng.uniform(0.1, 1.0, 3)}
+        else:
+            g |= {"kp": rng.uniform(20.0, 200.0, 3), "kv": rng.uniform(5.0, 30.0, 3),
+                  "input_scale": rng.uniform(5.0, 60.0, 3)}
+        if family == "FSMC":
+            out.append(FSMC(3, tau, **g))
+        elif family == "GTFSMC":
+            out.append(GTFSMC(3, tau, alpha, alpha_input_scale=rng.uniform(2.0, 20.0, 3), **g))
+        elif family == "CTLC":
+            out.append(CTLC(3, m_hat, tau, **g))
+        else:
+            out.append(GTCTLC(3, m_hat, tau, alpha, alpha_input_scale=rng.uniform(20.0, 400.0, 3),
+                              alpha_scales=family.split(":")[1].split("+"), **g))
+    return out
+
+
+def _extreme_states(rng, B: int, cases: int = 120) -> list[tuple]:
+    """(q, v, ref) samples, (B, 3) each: ordinary, saturating the fuzzy inputs and the
+    boundary layer, and with NaN, ±inf and −0.0 among them."""
+    samples = []
+    for i in range(cases):
+        scale = (0.05, 0.5, 5.0, 500.0)[i % 4]
+        q, v = rng.normal(0.0, scale, (B, 3)), rng.normal(0.0, scale, (B, 3))
+        ref = RefSample(*(rng.normal(0.0, scale, (B, 3)) for _ in range(3)))
+        if i % 10 == 9:
+            q.flat[rng.integers(q.size)] = (np.nan, np.inf, -np.inf, -0.0)[(i // 10) % 4]
+            ref.v.flat[rng.integers(q.size)] = -0.0
+        samples.append((q, v, ref))
+    return samples
+
+
+@pytest.mark.parametrize("family", ["FSMC", "CTLC", "GTFSMC", "GTCTLC:kp+kv", "GTCTLC:kp",
+                                    "GTCTLC:kv"])
+@pytest.mark.parametrize("B", [1, 2, 3, 4])
+def test_a_few_members_law_on_floats_gives_the_array_paths_bits(rng, family, B):
+    """The float path of a law of a few members (gains per member, stacked) against the
+    same members' rows of a batch of 12 copies each (the array path, NumPy's vectorised
+    centroid): equal, NaN and the sign of zero included; which calls take it."""
+    from gtctlc.controllers.base import Controller
+
+    members = _members_of(family, B, rng)
+    small = Controller.stack(members)
+    large = Controller.stack(members * 12)  # 36 members: arrays throughout
+    floats_up_to = type(small).floats_up_to
+    for q, v, ref in _extreme_states(rng, B):
+        assert small.on_floats(q, ref) == (3 * B <= floats_up_to)
+        tile = RefSample(*(np.tile(a, (12, 1)) for a in ref))
+        assert not large.on_floats(np.tile(q, (12, 1)), tile)
+        got = small.torque(0.0, q, v, ref)
+        want = large.torque(0.0, np.tile(q, (12, 1)), np.tile(v, (12, 1)), tile)[:B]
+        assert got.shape == (B, 3) and got.dtype == np.float64
+        np.testing.assert_array_equal(got, want)
+        assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def test_the_float_path_is_left_to_the_arrays_where_it_does_not_apply(rng):
+    """φ = 0 on a joint (sgn), a full M̂, a ki law, a reference row shared by members
+    (1, n) and a single joint vector: the array path, whose bits it keeps."""
+    tau = paper_tau_fuzzy()
+    q, v = rng.normal(0.0, 0.3, (1, 3)), rng.normal(0.0, 0.3, (1, 3))
+    ref = RefSample(*(rng.normal(0.0, 0.3, (1, 3)) for _ in range(3)))
+    full = np.array([[3.7, 0.2, 0.0], [0.2, 4.2, 0.1], [0.0, 0.1, 0.69]])
+    for law in (FSMC(3, tau, phi=[0.5, 0.0, 0.5]), CTLC(3, full, tau),
+                FSMC(3, tau, ki=5.0), CTLC(3, [3.7, 4.2, 0.69], tau, ki=5.0)):
+        law = type(law).stack([law])
+        assert not law.on_floats(q, ref)
+    law = type(FSMC(3, tau)).stack([FSMC(3, tau), FSMC(3, tau, lam=7.0)])
+    two = np.vstack([q, q])
+    assert law.on_floats(two, RefSample(*(np.vstack([a, a]) for a in ref)))
+    assert not law.on_floats(two, ref)  # (1, n) rows for (2, n) members
+    np.testing.assert_array_equal(law.torque(0.0, two, np.vstack([v, v]), ref),
+                                  law.torque(0.0, two, np.vstack([v, v]),
+                                             RefSample(*(np.vstack([a, a]) for a in ref))))
+    one = FSMC(3, tau)  # (n,) gains, a joint vector: arrays, (n,) out
+    assert one.torque(0.0, q[0], v[0], RefSample(*(a[0] for a in ref))).shape == (3,)

@@ -17,10 +17,19 @@ under gravity is removed.
 
 from __future__ import annotations
 
+from operator import add
+from typing import ClassVar
+
 import numpy as np
 
 from gtctlc.controllers.base import gain_vector
-from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.fuzzy_common import (
+    FLOAT_LAW_SIZE,
+    FloatGains,
+    FuzzyMap,
+    ScaledFuzzy,
+    errors_on_floats,
+)
 from gtctlc.controllers.integral import IntegralLaw
 from gtctlc.controllers.registry import declared_defaults
 from gtctlc.errors import GainError
@@ -71,11 +80,12 @@ class InertiaProduct:
         self.m_hat = m_hat
         diag = np.diagonal(m_hat, axis1=-2, axis2=-1)
         is_diagonal = np.array_equal(m_hat, diag[..., :, None] * np.eye(m_hat.shape[-1]))
-        self._diag = np.ascontiguousarray(diag) if is_diagonal else None
+        #: M̂'s diagonal, (n,) or (B, n), when M̂ is diagonal; else None.
+        self.diagonal = np.ascontiguousarray(diag) if is_diagonal else None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        if self._diag is not None:
-            return self._diag * x
+        if self.diagonal is not None:
+            return self.diagonal * x
         return np.einsum("...ij,...j->...i", self.m_hat, x)
 
 
@@ -106,6 +116,8 @@ class CTLC(IntegralLaw):
     """
 
     uses_model = False
+    #: The most inputs (members × joints) of its float path (:data:`FLOAT_LAW_SIZE`).
+    floats_up_to: ClassVar[int] = FLOAT_LAW_SIZE
 
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None, *,
                  kp=DEFAULTS["kp"], kv=DEFAULTS["kv"], input_scale=DEFAULTS["input_scale"],
@@ -118,6 +130,19 @@ class CTLC(IntegralLaw):
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._m_hat = InertiaProduct(self.m_hat)
         self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s³")
+        self._floats = self._float_gains()
+
+    def _float_gains(self) -> FloatGains | None:
+        """The float path's shape and K_p, K_v, diag M̂ as Python floats (one per member and
+        joint): for a law of at most FLOAT_LAW_SIZE inputs whose τ_fuzzy evaluates
+        floats, M̂ diagonal; else None."""
+        diag = self._m_hat.diagonal
+        size = self.tau_fuzzy.float_size
+        if not 0 < size <= self.floats_up_to or diag is None or \
+                any(g.size != size for g in (self.kp, self.kv, diag)):
+            return None
+        return (self.kp.shape, self.kp.ravel().tolist(), self.kv.ravel().tolist(),
+                diag.ravel().tolist())
 
     def linear_part(self, e: np.ndarray, de: np.ndarray, a_d: np.ndarray,
                     kp_factor: np.ndarray | None = None,
@@ -137,7 +162,32 @@ class CTLC(IntegralLaw):
             e = ref.q - q
             L = self.linear_part(e, ref.v - v, self.integral_acceleration(t, e, ref.a))
             return self.law_integrated(e, L)
+        if self.on_floats(q, ref):
+            e, de = errors_on_floats(q, v, ref)
+            _, kp, kv, _ = self._floats  # type: ignore[misc]
+            return self.law_on_floats(self.linear_on_floats(e, de, ref.a.ravel().tolist(),
+                                                            kp, kv), q.shape)
         return self.law(self.linear_part(ref.q - q, ref.v - v, ref.a))
+
+    def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
+        """Whether this call takes the float path: a state and reference of the gains'
+        shape (a few members), the law without ki. Its operations are the array path's,
+        element by element in the same order: the same bits, without NumPy's per-call
+        cost on a few numbers."""
+        return self._floats is not None and q.shape == ref.q.shape == ref.v.shape == \
+            ref.a.shape == self._floats[0] and not self.integrates
+
+    def linear_on_floats(self, e: list[float], de: list[float], a_d: list[float],
+                         kp: list[float], kv: list[float]) -> list[float]:
+        """:meth:`linear_part` on Python floats, L = M̂(q̈_d + K_v ė + K_p e) [N·m] with M̂
+        diagonal, the gains given (C order)."""
+        diag = self._floats[3]  # type: ignore[index]
+        return [m * ((a + v * d) + p * x)
+                for m, a, v, d, p, x in zip(diag, a_d, kv, de, kp, e)]  # noqa: B905
+
+    def law_on_floats(self, L: list[float], shape: tuple[int, ...]) -> np.ndarray:
+        """:meth:`law` on Python floats (L in C order), as an array of ``shape`` [N·m]."""
+        return np.array(list(map(add, self.tau_fuzzy.floats(L), L))).reshape(shape)
 
     def integral_acceleration(self, t: float, e: np.ndarray, a_d: np.ndarray) -> np.ndarray:
         """q̈_d + K_i z [rad/s²], the integral's place in L (z = 0 at a run's start)."""

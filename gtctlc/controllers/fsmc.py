@@ -13,9 +13,17 @@ With an integral gain ``ki`` (k_i [1/s²]; default None, the paper's law), S = �
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.fuzzy_common import (
+    FLOAT_LAW_SIZE,
+    FloatGains,
+    FuzzyMap,
+    ScaledFuzzy,
+    errors_on_floats,
+)
 from gtctlc.controllers.integral import IntegralLaw
 from gtctlc.controllers.registry import declared_defaults
 from gtctlc.controllers.smc import Saturation
@@ -52,6 +60,8 @@ class FSMC(IntegralLaw):
     """
 
     uses_model = False
+    #: The most inputs (members × joints) of its float path (:data:`FLOAT_LAW_SIZE`).
+    floats_up_to: ClassVar[int] = FLOAT_LAW_SIZE
 
     def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None, *, lam=DEFAULTS["lam"],
                  k=DEFAULTS["k"], phi=DEFAULTS["phi"], input_scale=DEFAULTS["input_scale"],
@@ -64,6 +74,19 @@ class FSMC(IntegralLaw):
         self.tau_fuzzy = ScaledFuzzy(tau_fuzzy, n, input_scale, output_scale, name)
         self._sat = Saturation(self.phi)
         self.init_integral(ki, ki_band, effort_limits, control_dt, "1/s²")
+        self._floats = self._float_gains()
+
+    def _float_gains(self) -> FloatGains | None:
+        """The float path's shape and λ, K, 1/φ as Python floats (one per member and joint):
+        for a law of at most FLOAT_LAW_SIZE inputs whose τ_fuzzy evaluates floats, φ > 0
+        everywhere; else None."""
+        gains = (self.lam, self.k, self._sat.inv_phi)
+        size = self.tau_fuzzy.float_size
+        if not 0 < size <= self.floats_up_to or self._sat.is_sign.any() or \
+                any(g.size != size for g in gains):
+            return None
+        return (self.lam.shape, self.lam.ravel().tolist(), self.k.ravel().tolist(),
+                self._sat.inv_phi.ravel().tolist())
 
     def law(self, S: np.ndarray) -> np.ndarray:
         """τ = τ_fuzzy(S) + K·sat(S/φ) for a surface value S [rad/s] → [N·m]."""
@@ -73,8 +96,31 @@ class FSMC(IntegralLaw):
         if self.integrates:
             e = ref.q - q
             return self.integrated(t, e, (ref.v - v) + self.lam * e)
+        if self.on_floats(q, ref):
+            e, de = errors_on_floats(q, v, ref)
+            lam = self._floats[1]  # type: ignore[index]
+            # zip without strict= (0.25 µs a call): on_floats checked the shapes
+            return self.law_on_floats([d + m * x for d, m, x in zip(de, lam, e)],  # noqa: B905
+                                      q.shape)
         S = (ref.v - v) + self.lam * (ref.q - q)
         return self.law(S)
+
+    def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
+        """Whether this call takes the float path: a state and reference of the gains'
+        shape (a few members), the law without ki. Its operations are the array path's,
+        element by element in the same order: the same bits, without NumPy's per-call
+        cost on a few numbers (FSMC at one member ~6 instead of ~11 µs)."""
+        return self._floats is not None and q.shape == ref.q.shape == ref.v.shape == \
+            self._floats[0] and not self.integrates
+
+    def law_on_floats(self, S: list[float], shape: tuple[int, ...]) -> np.ndarray:
+        """:meth:`law` on Python floats (S in C order), as an array of ``shape`` [N·m]."""
+        _, _, k, inv_phi = self._floats  # type: ignore[misc]
+        tau = []
+        for f, kk, s, ip in zip(self.tau_fuzzy.floats(S), k, S, inv_phi):  # noqa: B905
+            x = s * ip  # sat: min(max(S/φ, −1), 1), NaN kept (as np.maximum / np.minimum)
+            tau.append(f + kk * (-1.0 if x < -1.0 else 1.0 if x > 1.0 else x))
+        return np.array(tau).reshape(shape)
 
     def integrated(self, t: float, e: np.ndarray, surface: np.ndarray) -> np.ndarray:
         """The law on S = surface + k_i z (surface = ė + λe, or GTFSMC's ė + αλe) [N·m],

@@ -9,14 +9,24 @@ joint) stretches the torque range. α(S₀) = A(S₀ / alpha_input_scale) ∈ (0
 from __future__ import annotations
 
 from collections.abc import Callable
-from operator import mul
+from operator import mul, sub
 
 import numpy as np
 
 from gtctlc.controllers.base import gain_vector
 from gtctlc.fuzzy.centroid import TINY
+from gtctlc.sim.reference import RefSample
 
-__all__ = ["FuzzyMap", "ScaledFuzzy"]
+__all__ = ["FLOAT_LAW_SIZE", "FloatGains", "FuzzyMap", "ScaledFuzzy", "errors_on_floats"]
+
+#: The most inputs (members × joints) for which a fuzzy law runs on Python floats: NumPy's
+#: per-call cost (~0.4 µs a ufunc) outweighs Python's per-element cost (~0.05 µs an
+#: operation) up to about here (FSMC at 3 inputs: 6.6 against 8.5 µs; at 9: even).
+FLOAT_LAW_SIZE = 8
+
+#: A fuzzy law's float path: its shape (the gains') and three gains as Python floats (C
+#: order).
+FloatGains = tuple[tuple[int, ...], list[float], list[float], list[float]]
 
 #: A fuzzy system: an array of normalised inputs → an array of outputs of the same shape.
 FuzzyMap = Callable[[np.ndarray], np.ndarray]
@@ -55,10 +65,13 @@ class ScaledFuzzy:
         self._inv_in = None if np.all(inv_in == 1.0) else inv_in
         self._out = None if np.all(self.output_scale == 1.0) else self.output_scale
         floats = getattr(system, "evaluate_floats", None)
-        size = self.input_scale.size
-        self._floats = None if floats is None or size != self.output_scale.size or \
-            size > TINY else (floats, None if self._inv_in is None else inv_in.ravel().tolist(),
-                              None if self._out is None else self._out.ravel().tolist())
+        size = self.input_scale.size  # an output scale of 1 (skipped) may have any shape
+        fits = self._out is None or self._out.size == size
+        self._floats = None if floats is None or not fits or size > TINY else (
+            floats, None if self._inv_in is None else inv_in.ravel().tolist(),
+            None if self._out is None else self._out.ravel().tolist())
+        #: How many inputs :meth:`floats` takes (its scales' size), 0 without a float path.
+        self.float_size = 0 if self._floats is None else size
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         if self._floats is not None and type(x) is np.ndarray and x.size == \
@@ -68,8 +81,20 @@ class ScaledFuzzy:
         return y if self._out is None else self._out * y
 
     def _on_floats(self, x: np.ndarray) -> np.ndarray:
-        """The same products as the array path, element by element on Python floats."""
+        return np.array(self.floats(x.ravel().tolist())).reshape(x.shape)
+
+    def floats(self, xs: list[float]) -> list[float]:
+        """The map on :attr:`float_size` Python floats, one per scale (in the scales' C
+        order): the same products as the array path, element by element, so the same
+        bits."""
         floats, inv_in, out = self._floats  # type: ignore[misc]
-        xs = x.ravel().tolist()
         ys = floats(xs if inv_in is None else list(map(mul, xs, inv_in)))
-        return np.array(ys if out is None else list(map(mul, out, ys))).reshape(x.shape)
+        return ys if out is None else list(map(mul, out, ys))
+
+
+def errors_on_floats(q: np.ndarray, v: np.ndarray, ref: RefSample
+                     ) -> tuple[list[float], list[float]]:
+    """e = q_d − q [rad] and ė = q̇_d − q̇ [rad/s] as Python floats in C order (the float
+    paths of the fuzzy laws; arrays of one shape)."""
+    return (list(map(sub, ref.q.ravel().tolist(), q.ravel().tolist())),
+            list(map(sub, ref.v.ravel().tolist(), v.ravel().tolist())))

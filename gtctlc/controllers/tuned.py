@@ -19,12 +19,14 @@ With α ≡ 1 each equals its base controller sample for sample.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import mul
+from typing import ClassVar
 
 import numpy as np
 
 from gtctlc.controllers.ctlc import CTLC
 from gtctlc.controllers.fsmc import FSMC
-from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy
+from gtctlc.controllers.fuzzy_common import FuzzyMap, ScaledFuzzy, errors_on_floats
 from gtctlc.controllers.registry import declared_defaults
 from gtctlc.errors import GainError
 from gtctlc.sim.reference import RefSample
@@ -58,6 +60,10 @@ class GTFSMC(FSMC):
             effort_limits, control_dt) as for FSMC.
     """
 
+    #: Two fuzzy systems a call: floats pay up to ~12 inputs (GTCTLC at 9: 18.3 against
+    #: 20.2 µs on arrays; at 12 even).
+    floats_up_to: ClassVar[int] = 12
+
     def __init__(self, n: int, tau_fuzzy: FuzzyMap | None = None,
                  alpha: FuzzyMap | None = None, *,
                  alpha_input_scale=GTFSMC_DEFAULTS["alpha_input_scale"],
@@ -66,12 +72,26 @@ class GTFSMC(FSMC):
         self.alpha = _supervisor(alpha, n, alpha_input_scale, name)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if self.on_floats(q, ref):
+            return self._torque_on_floats(q, v, ref)
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(de + self.lam * e)
         if self.integrates:
             return self.integrated(t, e, de + a * self.lam * e)
         return self.law(de + a * self.lam * e)
+
+    def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
+        """FSMC's float path, with A evaluating as many floats."""
+        return super().on_floats(q, ref) and self.alpha.float_size == q.size
+
+    def _torque_on_floats(self, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        """:meth:`torque`'s operations on Python floats (a few members), the same bits."""
+        e, de = errors_on_floats(q, v, ref)
+        lam = self._floats[1]  # type: ignore[index]
+        a = self.alpha.floats([d + m * x for d, m, x in zip(de, lam, e)])  # noqa: B905
+        return self.law_on_floats([d + (f * m) * x for d, f, m, x in zip(  # noqa: B905
+            de, a, lam, e)], q.shape)
 
     def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
                     ) -> np.ndarray:
@@ -119,6 +139,10 @@ class GTCTLC(CTLC):
             effort_limits, control_dt) as for CTLC.
     """
 
+    #: Two fuzzy systems a call: floats pay up to ~12 inputs (GTCTLC at 9: 18.3 against
+    #: 20.2 µs on arrays; at 12 even).
+    floats_up_to: ClassVar[int] = 12
+
     def __init__(self, n: int, m_hat, tau_fuzzy: FuzzyMap | None = None,
                  alpha: FuzzyMap | None = None, *,
                  alpha_input_scale=GTCTLC_DEFAULTS["alpha_input_scale"],
@@ -129,7 +153,23 @@ class GTCTLC(CTLC):
         self.alpha_scales = check_alpha_scales(alpha_scales, f"{name} alpha_scales")
         self._scales_kp, self._scales_kv = "kp" in self.alpha_scales, "kv" in self.alpha_scales
 
+    def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
+        """CTLC's float path, with A evaluating as many floats."""
+        return super().on_floats(q, ref) and self.alpha.float_size == q.size
+
+    def _torque_on_floats(self, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        """:meth:`torque`'s operations on Python floats (a few members), the same bits."""
+        e, de = errors_on_floats(q, v, ref)
+        a_d = ref.a.ravel().tolist()
+        _, kp, kv, _ = self._floats  # type: ignore[misc]
+        a = self.alpha.floats(self.linear_on_floats(e, de, a_d, kp, kv))
+        return self.law_on_floats(self.linear_on_floats(
+            e, de, a_d, list(map(mul, a, kp)) if self._scales_kp else kp,
+            list(map(mul, a, kv)) if self._scales_kv else kv), q.shape)
+
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if self.on_floats(q, ref):
+            return self._torque_on_floats(q, v, ref)
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(self.linear_part(e, de, ref.a))
