@@ -122,18 +122,17 @@ class BatchLaws:
             tau_cmd: The commanded torques, (N+1, B, n) [N·m], written row by row.
         """
         rows = list(tau_cmd)
-        copyto = np.copyto
         refs = _GroupReferences(reference, [g.size for g in self.groups])
         if len(self.groups) == 1:  # every member under one law: the whole batch at once
             torque, samples = self.groups[0].law.torque, refs.samples(self.groups[0])
 
             def control(k: int, t: float) -> None:  # (a single run: no rows to copy)
-                copyto(rows[k], torque(t, q, v, samples[k]))
+                rows[k][...] = torque(t, q, v, samples[k])  # (cheaper than np.copyto)
 
             def control_copying_rows(k: int, t: float) -> None:
                 if not refs.start <= k < refs.stop:
                     refs.load(k)
-                copyto(rows[k], torque(t, q, v, samples[k]))
+                rows[k][...] = torque(t, q, v, samples[k])
 
             return control_copying_rows if refs.copies else control
         views = [(g.law.torque, g.members, q[g.members], v[g.members], refs.samples(g))
