@@ -457,6 +457,10 @@ def test_scaled_fuzzy_with_equal_scales_on_every_joint(rng, input_scale, output_
         np.asarray(output_scale) * F(x / np.asarray(input_scale)), rtol=1e-15, atol=1e-13)
 
 
+#: The laws with a float path, GTCTLC with each choice of alpha_scales (_members_of).
+FLOAT_FAMILIES = ["FSMC", "CTLC", "GTFSMC", "GTCTLC:kp+kv", "GTCTLC:kp", "GTCTLC:kv"]
+
+
 def _members_of(family: str, count: int, rng) -> list:
     """``count`` controllers of one family sharing their fuzzy systems, other gains each."""
     tau, alpha = paper_tau_fuzzy(), default_alpha_supervisor()
@@ -498,8 +502,7 @@ def _extreme_states(rng, B: int, cases: int = 120) -> list[tuple]:
     return samples
 
 
-@pytest.mark.parametrize("family", ["FSMC", "CTLC", "GTFSMC", "GTCTLC:kp+kv", "GTCTLC:kp",
-                                    "GTCTLC:kv"])
+@pytest.mark.parametrize("family", FLOAT_FAMILIES)
 @pytest.mark.parametrize("B", [1, 2, 3, 4])
 def test_a_few_members_law_on_floats_gives_the_array_paths_bits(rng, family, B):
     """The float path of a law of a few members (gains per member, stacked) against the
@@ -522,17 +525,91 @@ def test_a_few_members_law_on_floats_gives_the_array_paths_bits(rng, family, B):
         assert np.array_equal(np.signbit(got), np.signbit(want))
 
 
+def _with_ki(members: list, rng, limits) -> list:
+    """The members with an integral: ki per joint (0 on joint 2 of the first), a band
+    [rad] per member and joint, shared effort limits [N·m]."""
+    out = []
+    for b, m in enumerate(members):
+        ki = rng.uniform(5.0, 50.0, 3) * (10.0 if isinstance(m, CTLC) else 1.0)
+        out.append(m.rebuild({**m.gains(), "ki": ki * [1.0, 0.0 if b == 0 else 1.0, 1.0],
+                              "ki_band": rng.uniform(0.05, 0.5, 3), "effort_limits": limits}))
+    return out
+
+
+def _run_states(rng, B: int, steps: int) -> list[tuple]:
+    """(q, v, ref) of one run's calls, (B, 3) each: errors within and beyond a band of
+    0.05-0.5 rad, torques within and beyond the limits, and in the last fifth NaN, ±inf
+    and −0.0 among them (a NaN or an infinite error leaves z NaN on its joint)."""
+    samples = []
+    for i in range(steps):
+        scale = (0.02, 0.2, 2.0)[i % 3]
+        q, v = rng.normal(0.0, 0.5, (B, 3)), rng.normal(0.0, scale, (B, 3))
+        ref = RefSample(q + rng.normal(0.0, scale, (B, 3)), rng.normal(0.0, scale, (B, 3)),
+                        rng.normal(0.0, 10 * scale, (B, 3)))
+        if i >= steps * 4 // 5 and i % 6 == 0:
+            q.flat[rng.integers(q.size)] = (np.nan, np.inf, -np.inf, -0.0)[(i // 6) % 4]
+            ref.v.flat[rng.integers(q.size)] = -0.0
+        samples.append((q, v, ref))
+    return samples
+
+
+@pytest.mark.parametrize("family", FLOAT_FAMILIES)
+@pytest.mark.parametrize("B", [1, 2, 3, 4])
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")  # inf · 0 in the batch
+def test_a_few_members_ki_law_on_floats_gives_the_array_paths_bits(rng, family, B):
+    """With ki (S or L + k_i z, z held at saturation and beyond the band): a run of a law
+    of a few members on floats against the same members' rows of a batch of 12 copies
+    each on arrays, call by call: the torques and z equal, NaN and the sign of zero
+    included, through every hold case (each seen alone). (Not a NaN's sign: where two
+    NaNs meet, e and z in S + k_i z, the compiled code picks one: NumPy's loops the first
+    operand, CPython's float sum here the second.)"""
+    from gtctlc.controllers.base import Controller
+
+    limits = [30.0, 60.0, 15.0]
+    members = _with_ki(_members_of(family, B, rng), rng, limits)
+    small = Controller.stack(members)
+    large = Controller.stack(members * 12)  # 36 members: arrays throughout
+    band = small.integral.band
+    seen = {"band alone": 0, "saturation alone": 0, "integrated": 0, "at the edge": 0}
+    for k, (q, v, ref) in enumerate(_run_states(rng, B, 300)):
+        if k % 2 == 0:  # an error at the band's edge: |e| = band integrates
+            b, j = rng.integers(B), rng.integers(3)
+            q[b, j], ref.q[b, j] = 0.0, rng.choice([-1.0, 1.0]) * band[b, j]
+        assert small.integrates and small.on_floats(q, ref) == (3 * B <= small.floats_up_to)
+        tile = RefSample(*(np.tile(a, (12, 1)) for a in ref))
+        assert not large.on_floats(np.tile(q, (12, 1)), tile)
+        got = small.torque(k * 1e-3, q, v, ref)
+        want = large.torque(k * 1e-3, np.tile(q, (12, 1)), np.tile(v, (12, 1)), tile)[:B]
+        assert got.shape == (B, 3) and got.dtype == np.float64
+        z, z_rows = small.integral.z, large.integral.z[:B]
+        for mine, theirs in ((got, want), (z, z_rows)):
+            np.testing.assert_array_equal(mine, theirs)  # NaN where NaN
+            number = ~np.isnan(theirs)
+            assert np.array_equal(np.signbit(mine[number]), np.signbit(theirs[number]))
+        e = ref.q - q
+        outside = np.abs(e) > band
+        saturating = (np.abs(want) >= limits) & (e * want > 0)
+        seen["band alone"] += int(np.sum(outside & ~saturating))
+        seen["saturation alone"] += int(np.sum(saturating & ~outside))
+        seen["integrated"] += int(np.sum(~outside & ~saturating & np.isfinite(e)))
+        seen["at the edge"] += int(np.sum((np.abs(e) == band) & ~saturating))
+    assert all(count > 10 for count in seen.values()), seen
+    assert np.isnan(small.integral.z).any()  # the NaN / ±inf errors reached z
+
+
 def test_the_float_path_is_left_to_the_arrays_where_it_does_not_apply(rng):
-    """φ = 0 on a joint (sgn), a full M̂, a ki law, a reference row shared by members
+    """φ = 0 on a joint (sgn), a full M̂ (with ki too), a reference row shared by members
     (1, n) and a single joint vector: the array path, whose bits it keeps."""
     tau = paper_tau_fuzzy()
     q, v = rng.normal(0.0, 0.3, (1, 3)), rng.normal(0.0, 0.3, (1, 3))
     ref = RefSample(*(rng.normal(0.0, 0.3, (1, 3)) for _ in range(3)))
     full = np.array([[3.7, 0.2, 0.0], [0.2, 4.2, 0.1], [0.0, 0.1, 0.69]])
     for law in (FSMC(3, tau, phi=[0.5, 0.0, 0.5]), CTLC(3, full, tau),
-                FSMC(3, tau, ki=5.0), CTLC(3, [3.7, 4.2, 0.69], tau, ki=5.0)):
+                FSMC(3, tau, phi=[0.5, 0.0, 0.5], ki=5.0), CTLC(3, full, tau, ki=5.0)):
         law = type(law).stack([law])
         assert not law.on_floats(q, ref)
+    for law in (FSMC(3, tau, ki=5.0), CTLC(3, [3.7, 4.2, 0.69], tau, ki=5.0)):
+        assert type(law).stack([law]).on_floats(q, ref)  # ki: floats too
     law = type(FSMC(3, tau)).stack([FSMC(3, tau), FSMC(3, tau, lam=7.0)])
     two = np.vstack([q, q])
     assert law.on_floats(two, RefSample(*(np.vstack([a, a]) for a in ref)))

@@ -120,14 +120,14 @@ def test_the_integral_with_conditional_integration_against_a_per_element_one(pap
 
 @pytest.mark.parametrize("name", FAMILIES)
 def test_a_single_run_integrates_with_the_same_bits_as_a_batch(paper, name, rng):
-    """A single run's integral is updated on Python floats, a batch's on arrays: the same
-    torques and z bit for bit through every hold case (each seen alone), and a NaN error
-    held the same way."""
+    """A single run's integral is updated on Python floats, a batch's on arrays (5
+    members: 15 inputs, past every law's float path): the same torques and z bit for bit
+    through every hold case (each seen alone), and a NaN error held the same way."""
     base = paper.controller(name)
     limits = np.array([20.0, 40.0, 400.0])  # joint 3 rarely saturates: its band holds alone
     law = base.rebuild({**base.gains(), "ki": [3.0, 0.0, 8.0], "ki_band": [0.5, np.inf, 0.8],
                         "effort_limits": limits.tolist()})
-    alone, batch = type(law).stack([law]), type(law).stack([law, law])
+    alone, batch = type(law).stack([law]), type(law).stack([law] * 5)
     seen = {"band alone": 0, "saturation alone": 0, "integrated": 0}
     q, v = rng.uniform(-1, 1, (2, 1, 3))
     for k in range(120):
@@ -136,8 +136,8 @@ def test_a_single_run_integrates_with_the_same_bits_as_a_batch(paper, name, rng)
         if k == 119:
             q[0, 1] = np.nan  # a diverged state: e = NaN is held, z_j + dt·NaN·0 = NaN
         one = alone.torque(k * 1e-3, q, v, ref)
-        two = batch.torque(k * 1e-3, *(np.repeat(x, 2, axis=0) for x in (q, v)),
-                           RefSample(*(np.repeat(x, 2, axis=0) for x in ref)))
+        two = batch.torque(k * 1e-3, *(np.repeat(x, 5, axis=0) for x in (q, v)),
+                           RefSample(*(np.repeat(x, 5, axis=0) for x in ref)))
         assert np.array_equal(one[0], two[0], equal_nan=True)
         assert np.array_equal(two[0], two[1], equal_nan=True)
         assert np.array_equal(alone.integral.z[0], batch.integral.z[0], equal_nan=True)
@@ -194,9 +194,14 @@ def test_members_with_and_without_ki_share_a_batch(paper):
         type(ctrl).stack([with_ki(ctrl), other])
 
 
-def test_the_integral_restarts_with_every_run(paper):
+@pytest.mark.parametrize("stacked", [False, True], ids=["arrays", "floats"])
+def test_the_integral_restarts_with_every_run(paper, stacked):
+    """A run's integral starts at 0 (the stacked law of one member: the float path)."""
     law = with_ki(paper.controller("FSMC"))
+    if stacked:
+        law = type(law).stack([law])
     q = paper.home[None, :]
+    assert law.on_floats(q, RefSample(q, q, q)) == stacked
     ref = RefSample(q + 0.01, 0 * q, 0 * q)
     first = [law.torque(k * 1e-3, q, 0 * q, ref) for k in range(5)]
     law.reset()
@@ -259,3 +264,59 @@ def test_limits_as_rows_hold_per_element(limits):
     expected = [[0.0 if abs(tau[b, j]) >= limits[b][j] and e[b, j] * tau[b, j] > 0
                  else 1e-3 * e[b, j] for j in range(3)] for b in range(rows)]
     np.testing.assert_array_equal(term.z, expected)
+
+
+@pytest.mark.parametrize("rows", [None, 1, 2], ids=["(n,) gains", "(1, n) gains",
+                                                    "(2, n) gains"])
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")  # inf · 0
+def test_the_update_on_floats_holds_at_the_edges_as_the_arrays_do(rows):
+    """update_floats (the fuzzy laws' float path) and term_floats against update and term
+    on arrays and a per-element rule written here, on errors and torques at the edges
+    (|e| = band, |τ| = τ_max), beside them, ±0, NaN and ±inf; bands and limits per member
+    and joint."""
+    from gtctlc.controllers.integral import IntegralTerm
+
+    B = 2 if rows == 2 else 1
+    per_member = np.array([[1.0], [2.0]]) if rows == 2 else 1.0
+    band = np.asarray([0.25, 0.5, np.inf]) * per_member
+    limits = np.asarray([30.0, 60.0, 15.0]) / per_member
+    if rows == 1:
+        band, limits = band[None], limits[None]
+    b_, l_ = np.broadcast_to(band, (B, 3)), np.broadcast_to(limits, (B, 3))
+    rng = np.random.default_rng(5)
+    on_floats, on_arrays = (IntegralTerm([2.0, 0.0, 5.0], 3, limits, 1e-3, "X", "1/s²", band)
+                            for _ in range(2))
+    assert on_floats.on_floats((B, 3)) and not on_floats.on_floats((B + 1, 3))
+    by_hand = np.zeros((B, 3))
+    seen = {"|e| = band": 0, "|τ| = τ_max": 0}
+    for k in range(400):
+        sign, factor = rng.choice([-1.0, 1.0], (2, B, 3)), rng.choice([0.5, 1.0, 2.0], (2, B, 3))
+        e = np.where(np.isinf(b_), rng.normal(0.0, 3.0, (B, 3)), sign[0] * factor[0] * b_)
+        tau = sign[1] * factor[1] * l_
+        if k % 5 == 0:
+            e.flat[rng.integers(e.size)] = rng.choice([0.0, -0.0, np.nan, np.inf, -np.inf])
+            tau.flat[rng.integers(e.size)] = rng.choice([0.0, -0.0, np.nan, np.inf])
+        t = k * 1e-3
+        np.testing.assert_array_equal(on_floats.term_floats(t, e.shape),
+                                      on_arrays.term(t, e).ravel())
+        on_floats.update_floats(e.ravel().tolist(), tau.ravel().tolist())
+        with np.errstate(invalid="ignore"):
+            if B == 1:  # update's own float route for one member: the arrays here
+                keep = (np.abs(e) <= band) & ((np.abs(tau) < limits) | (e * tau <= 0))
+                on_arrays.z += keep * (1e-3 * e)
+            else:
+                on_arrays.update(e, tau)
+        for b, j in np.ndindex(B, 3):
+            e_j, t_j = float(e[b, j]), float(tau[b, j])
+            # integrates within the band where τ is below its limit or pulls back (so a
+            # NaN error or torque holds: z + (dt·e)·0, NaN for e NaN or ±inf)
+            keep = abs(e_j) <= b_[b, j] and (abs(t_j) < l_[b, j] or e_j * t_j <= 0)
+            by_hand[b, j] += 1e-3 * e_j * (1.0 if keep else 0.0)
+        seen["|e| = band"] += int(np.sum(np.abs(e) == b_))
+        seen["|τ| = τ_max"] += int(np.sum((np.abs(tau) == l_) & (np.abs(e) <= b_)))
+        for z in (on_arrays.z, by_hand):
+            np.testing.assert_array_equal(on_floats.z.reshape(B, 3), z)
+            number = ~np.isnan(z)
+            assert np.array_equal(np.signbit(on_floats.z.reshape(B, 3)[number]),
+                                  np.signbit(z[number]))
+    assert all(count > 50 for count in seen.values()), seen

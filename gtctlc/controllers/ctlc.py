@@ -158,24 +158,24 @@ class CTLC(IntegralLaw):
         return self.tau_fuzzy(L) + L
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+        if self.on_floats(q, ref):
+            e, de = errors_on_floats(q, v, ref)
+            _, kp, kv, _ = self._floats  # type: ignore[misc]
+            a_d = self.acceleration_on_floats(t, ref.a.ravel().tolist(), q.shape)
+            return self.law_on_floats(e, self.linear_on_floats(e, de, a_d, kp, kv), q.shape)
         if self.integrates:
             e = ref.q - q
             L = self.linear_part(e, ref.v - v, self.integral_acceleration(t, e, ref.a))
             return self.law_integrated(e, L)
-        if self.on_floats(q, ref):
-            e, de = errors_on_floats(q, v, ref)
-            _, kp, kv, _ = self._floats  # type: ignore[misc]
-            return self.law_on_floats(self.linear_on_floats(e, de, ref.a.ravel().tolist(),
-                                                            kp, kv), q.shape)
         return self.law(self.linear_part(ref.q - q, ref.v - v, ref.a))
 
     def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
         """Whether this call takes the float path: a state and reference of the gains'
-        shape (a few members), the law without ki. Its operations are the array path's,
-        element by element in the same order: the same bits, without NumPy's per-call
-        cost on a few numbers."""
+        shape (a few members), an integral term (with ki) of that shape too. Its
+        operations are the array path's, element by element in the same order: the same
+        bits, without NumPy's per-call cost on a few numbers."""
         return self._floats is not None and q.shape == ref.q.shape == ref.v.shape == \
-            ref.a.shape == self._floats[0] and not self.integrates
+            ref.a.shape == self._floats[0] and self.integral_on_floats(q.shape)
 
     def linear_on_floats(self, e: list[float], de: list[float], a_d: list[float],
                          kp: list[float], kv: list[float]) -> list[float]:
@@ -185,9 +185,22 @@ class CTLC(IntegralLaw):
         return [m * ((a + v * d) + p * x)
                 for m, a, v, d, p, x in zip(diag, a_d, kv, de, kp, e)]  # noqa: B905
 
-    def law_on_floats(self, L: list[float], shape: tuple[int, ...]) -> np.ndarray:
-        """:meth:`law` on Python floats (L in C order), as an array of ``shape`` [N·m]."""
-        return np.array(list(map(add, self.tau_fuzzy.floats(L), L))).reshape(shape)
+    def acceleration_on_floats(self, t: float, a_d: list[float], shape: tuple[int, ...]
+                               ) -> list[float]:
+        """:meth:`integral_acceleration` on Python floats (C order) for a state of
+        ``shape``: q̈_d + K_i z with ki, else q̈_d [rad/s²]."""
+        if not self.integrates:
+            return a_d
+        return list(map(add, a_d, self.integral.term_floats(t, shape)))  # type: ignore[union-attr]
+
+    def law_on_floats(self, e: list[float], L: list[float], shape: tuple[int, ...]
+                      ) -> np.ndarray:
+        """:meth:`law` on Python floats (e [rad], L [N·m] in C order), as an array of
+        ``shape`` [N·m]; with ki, z then updated once (:meth:`law_integrated`)."""
+        tau = list(map(add, self.tau_fuzzy.floats(L), L))
+        if self.integrates:
+            self.integral.update_floats(e, tau)  # type: ignore[union-attr]
+        return np.array(tau).reshape(shape)
 
     def integral_acceleration(self, t: float, e: np.ndarray, a_d: np.ndarray) -> np.ndarray:
         """q̈_d + K_i z [rad/s²], the integral's place in L (z = 0 at a run's start)."""

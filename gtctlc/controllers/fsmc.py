@@ -13,6 +13,7 @@ With an integral gain ``ki`` (k_i [1/s²]; default None, the paper's law), S = �
 
 from __future__ import annotations
 
+from operator import add
 from typing import ClassVar
 
 import numpy as np
@@ -93,34 +94,48 @@ class FSMC(IntegralLaw):
         return self.tau_fuzzy(S) + self.k * self._sat(S)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
-        if self.integrates:
-            e = ref.q - q
-            return self.integrated(t, e, (ref.v - v) + self.lam * e)
         if self.on_floats(q, ref):
             e, de = errors_on_floats(q, v, ref)
             lam = self._floats[1]  # type: ignore[index]
             # zip without strict= (0.25 µs a call): on_floats checked the shapes
-            return self.law_on_floats([d + m * x for d, m, x in zip(de, lam, e)],  # noqa: B905
-                                      q.shape)
+            return self.law_on_floats(t, e, [d + m * x for d, m, x in zip(  # noqa: B905
+                de, lam, e)], q.shape)
+        if self.integrates:
+            e = ref.q - q
+            return self.integrated(t, e, (ref.v - v) + self.lam * e)
         S = (ref.v - v) + self.lam * (ref.q - q)
         return self.law(S)
 
     def on_floats(self, q: np.ndarray, ref: RefSample) -> bool:
         """Whether this call takes the float path: a state and reference of the gains'
-        shape (a few members), the law without ki. Its operations are the array path's,
-        element by element in the same order: the same bits, without NumPy's per-call
-        cost on a few numbers (FSMC at one member ~6 instead of ~11 µs)."""
+        shape (a few members), an integral term (with ki) of that shape too. Its
+        operations are the array path's, element by element in the same order: the same
+        bits, without NumPy's per-call cost on a few numbers (FSMC at one member ~6
+        instead of ~11 µs)."""
         return self._floats is not None and q.shape == ref.q.shape == ref.v.shape == \
-            self._floats[0] and not self.integrates
+            self._floats[0] and self.integral_on_floats(q.shape)
 
-    def law_on_floats(self, S: list[float], shape: tuple[int, ...]) -> np.ndarray:
-        """:meth:`law` on Python floats (S in C order), as an array of ``shape`` [N·m]."""
+    def law_on_floats(self, t: float, e: list[float], surface: list[float],
+                      shape: tuple[int, ...]) -> np.ndarray:
+        """The law on S = surface (+ k_i z with ki, z then updated once: :meth:`integrated`)
+        on Python floats, e [rad] and the surface [rad/s] in C order, as an array of
+        ``shape`` [N·m]."""
+        if not self.integrates:
+            return np.array(self.law_floats(surface)).reshape(shape)
+        integral = self.integral
+        assert integral is not None
+        tau = self.law_floats(list(map(add, surface, integral.term_floats(t, shape))))
+        integral.update_floats(e, tau)
+        return np.array(tau).reshape(shape)
+
+    def law_floats(self, S: list[float]) -> list[float]:
+        """:meth:`law` on Python floats (S [rad/s] in C order) [N·m]."""
         _, _, k, inv_phi = self._floats  # type: ignore[misc]
         tau = []
         for f, kk, s, ip in zip(self.tau_fuzzy.floats(S), k, S, inv_phi):  # noqa: B905
             x = s * ip  # sat: min(max(S/φ, −1), 1), NaN kept (as np.maximum / np.minimum)
             tau.append(f + kk * (-1.0 if x < -1.0 else 1.0 if x > 1.0 else x))
-        return np.array(tau).reshape(shape)
+        return tau
 
     def integrated(self, t: float, e: np.ndarray, surface: np.ndarray) -> np.ndarray:
         """The law on S = surface + k_i z (surface = ė + λe, or GTFSMC's ė + αλe) [N·m],

@@ -28,6 +28,7 @@ band; an all-0 ki computes nothing either.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import mul
 
 import numpy as np
 
@@ -77,13 +78,47 @@ class IntegralTerm:
         self._limits = np.full(n, np.inf) if self.effort_limits is None else self.effort_limits
         self.clock = RunClock(control_dt, what)
         self.control_dt = self.clock.dt
-        self.z: np.ndarray = np.zeros((0, n))
-        # a single run's shape and its (band, limit) per joint as floats (none when the
-        # band or the limits are per member)
-        one = self.band.size == self._limits.size == n
-        self._one_member = (1, n) if one else None
-        self._bounds = list(zip(self.band.ravel().tolist(), self._limits.ravel().tolist(),
-                                strict=True)) if one else []
+        # z: an array, or while a run of floats holds it, a list in C order of its shape
+        self._z: np.ndarray = np.zeros((0, n))
+        self._z_floats: list[float] | None = None
+        self._z_shape: tuple[int, ...] = (0, n)
+        self._set_floats(n)
+
+    @property
+    def z(self) -> np.ndarray:
+        """The integral z = ∫e dt per member and joint [rad·s], (B, n) (empty before a
+        run's first call)."""
+        if self._z_floats is not None:  # from the float path: to an array, once
+            self._z = np.array(self._z_floats).reshape(self._z_shape)
+            self._z_floats = None
+        return self._z
+
+    @z.setter
+    def z(self, value: np.ndarray) -> None:
+        self._z, self._z_floats = value, None
+
+    def _set_floats(self, n: int) -> None:
+        """The float path's shape (ki's, the band's and the limits' together) and, per
+        element in C order, ki and (band, limit) as Python floats (none when they do not
+        broadcast)."""
+        self._one_member: tuple[int, int] | None = None
+        try:
+            shape = np.broadcast_shapes(self.ki.shape, self.band.shape, self._limits.shape)
+        except ValueError:  # members of different counts: the array path says so
+            self._float_shapes: tuple[tuple[int, ...], ...] = ()
+            return
+        self._float_shapes = (shape, (1, *shape)) if len(shape) == 1 else (shape,)
+        # a single run's shape, which update() takes on floats whatever the caller
+        self._one_member = (1, n) if shape in ((n,), (1, n)) else None
+        self._ki_floats = np.broadcast_to(self.ki, shape).ravel().tolist()
+        self._bounds = list(zip(np.broadcast_to(self.band, shape).ravel().tolist(),
+                                np.broadcast_to(self._limits, shape).ravel().tolist(),
+                                strict=True))
+
+    def on_floats(self, shape: tuple[int, ...]) -> bool:
+        """Whether an error of this shape (B, n) runs on floats (:meth:`term_floats`,
+        :meth:`update_floats`): as many elements as ki, the band and the limits."""
+        return shape in self._float_shapes
 
     def reset(self) -> None:
         """Forget the run's integral."""
@@ -96,22 +131,41 @@ class IntegralTerm:
             self.z = np.zeros(e.shape)
         return self.ki * self.z
 
+    def term_floats(self, t: float, shape: tuple[int, ...]) -> list[float]:
+        """:meth:`term` for an error of ``shape`` (:meth:`on_floats`) as Python floats in
+        C order: the same products. z stays a list of floats until it is read."""
+        if self.clock.starts(t, shape):
+            self._z_floats, self._z_shape = [0.0] * len(self._ki_floats), shape
+        return list(map(mul, self._ki_floats, self._z_list()))
+
+    def _z_list(self) -> list[float]:
+        """z as floats in C order (its shape kept), converted from the array if need be."""
+        if self._z_floats is None:
+            self._z_floats, self._z_shape = self._z.ravel().tolist(), self._z.shape
+        return self._z_floats
+
     def update(self, e: np.ndarray, tau: np.ndarray) -> None:
         """z ← z + control_dt·e, except where |e| > band, or |τ| ≥ τ_max and e·τ > 0
         (held).
 
-        A single run, (1, n), is updated on Python floats: the same comparisons and the
-        same products (z + (dt·e)·keep, keep 0 or 1), so the same bits (tested), without
-        NumPy's per-call cost on n numbers (~10 array operations: 5 of the 13 µs per call
-        of FSMC with ki at B = 1)."""
+        A single run, (1, n), is updated on Python floats (:meth:`update_floats`)."""
         if e.shape == self._one_member:
-            dt, z = self.control_dt, self.z
-            z[0] = [z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
-                    for z_j, e_j, t_j, (band, limit) in zip(  # noqa: B905 - (1, n) each
-                        z.tolist()[0], e.tolist()[0], tau.tolist()[0], self._bounds)]
-            return  # (strict=: a keyword call of zip, 0.3 µs slower)
+            self.update_floats(e.tolist()[0], tau.tolist()[0])
+            return
         keep = (np.abs(e) <= self.band) & ((np.abs(tau) < self._limits) | (e * tau <= 0))
         self.z += keep * (self.control_dt * e)
+
+    def update_floats(self, e: list[float], tau: list[float]) -> None:
+        """:meth:`update` on Python floats, e [rad] and τ [N·m] in C order, as many as z
+        holds (:meth:`on_floats`): the same comparisons and the same products
+        (z + (dt·e)·keep, keep 0 or 1), so the same bits (tested), without NumPy's per-call
+        cost on a few numbers (~10 array operations). z stays a list until it is read:
+        term_floats and update_floats ~1.9 µs a call at B = 1 (3.1 with z an array)."""
+        dt = self.control_dt
+        self._z_floats = [  # (zip without strict=: a keyword call, 0.3 µs slower)
+            z_j + dt * e_j * (abs(e_j) <= band and (abs(t_j) < limit or e_j * t_j <= 0.0))
+            for z_j, e_j, t_j, (band, limit) in zip(  # noqa: B905 - as many each
+                self._z_list(), e, tau, self._bounds)]
 
 
 class IntegralLaw(Controller):
@@ -139,6 +193,11 @@ class IntegralLaw(Controller):
     def reset(self) -> None:
         if self.integral is not None:
             self.integral.reset()
+
+    def integral_on_floats(self, shape: tuple[int, ...]) -> bool:
+        """Whether a call on a state of ``shape`` (B, n) may take the law's float path as
+        far as the integral goes: none, or one whose float path takes that shape."""
+        return not self.integrates or self.integral.on_floats(shape)  # type: ignore[union-attr]
 
     def integral_gains(self) -> dict[str, list]:
         """``ki`` [the law's unit] and ``ki_band`` [rad] when ki was given, else nothing."""

@@ -73,7 +73,7 @@ class GTFSMC(FSMC):
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         if self.on_floats(q, ref):
-            return self._torque_on_floats(q, v, ref)
+            return self._torque_on_floats(t, q, v, ref)
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(de + self.lam * e)
@@ -85,12 +85,13 @@ class GTFSMC(FSMC):
         """FSMC's float path, with A evaluating as many floats."""
         return super().on_floats(q, ref) and self.alpha.float_size == q.size
 
-    def _torque_on_floats(self, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+    def _torque_on_floats(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
+                          ) -> np.ndarray:
         """:meth:`torque`'s operations on Python floats (a few members), the same bits."""
         e, de = errors_on_floats(q, v, ref)
         lam = self._floats[1]  # type: ignore[index]
         a = self.alpha.floats([d + m * x for d, m, x in zip(de, lam, e)])  # noqa: B905
-        return self.law_on_floats([d + (f * m) * x for d, f, m, x in zip(  # noqa: B905
+        return self.law_on_floats(t, e, [d + (f * m) * x for d, f, m, x in zip(  # noqa: B905
             de, a, lam, e)], q.shape)
 
     def gain_factor(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
@@ -157,19 +158,21 @@ class GTCTLC(CTLC):
         """CTLC's float path, with A evaluating as many floats."""
         return super().on_floats(q, ref) and self.alpha.float_size == q.size
 
-    def _torque_on_floats(self, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
+    def _torque_on_floats(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample
+                          ) -> np.ndarray:
         """:meth:`torque`'s operations on Python floats (a few members), the same bits."""
         e, de = errors_on_floats(q, v, ref)
         a_d = ref.a.ravel().tolist()
         _, kp, kv, _ = self._floats  # type: ignore[misc]
         a = self.alpha.floats(self.linear_on_floats(e, de, a_d, kp, kv))
-        return self.law_on_floats(self.linear_on_floats(
-            e, de, a_d, list(map(mul, a, kp)) if self._scales_kp else kp,
+        return self.law_on_floats(e, self.linear_on_floats(
+            e, de, self.acceleration_on_floats(t, a_d, q.shape),
+            list(map(mul, a, kp)) if self._scales_kp else kp,
             list(map(mul, a, kv)) if self._scales_kv else kv), q.shape)
 
     def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: RefSample) -> np.ndarray:
         if self.on_floats(q, ref):
-            return self._torque_on_floats(q, v, ref)
+            return self._torque_on_floats(t, q, v, ref)
         e = ref.q - q
         de = ref.v - v
         a = self.alpha(self.linear_part(e, de, ref.a))
