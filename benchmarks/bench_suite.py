@@ -135,7 +135,7 @@ def report(result: dict) -> str:
             f"(target ≤ 1)  {verdict(writing / sim, 1.0)}\n"
             f"  its runs serially, CPU time of the simulation phase: the engine "
             f"{side['engine_cpu_s']:.2f} s ({first}one batch of {batch}), today's loop "
-            f"{side['today_cpu_s']:.2f} s ({side['ratio']:.2f}× today's)  "
+            f"{side['today_cpu_s']:.2f} s ({side['ratio']:.2f}× today's; target ≤ 1)  "
             f"{verdict(side['ratio'], 1.0)}\n"
             f"  the same {side['runs']} runs at the batched rate (B = 64, µs per run-step: "
             f"{rates}): {side['at_batched_cpu_s']:.2f} s; the suite {side['batched_ratio']:.2f}× "

@@ -27,8 +27,26 @@ _VERDICT = re.compile(r"(?<!\w)(?:MISSED(?: by \d+(?:\.\d+)?×)?(?: \((?:wall|CP
                       r"(?![\w-])")
 #: A target as the reports name it: "target ≤ 10 s", "target: import gtctlc ≤ 0.1 s",
 #: "target ≥ 1.8× on 2 workers …", "verdicts (B=64 ≤ 0.7, own ≤ 1.5, B=1 ≤ today)", "≤ 1".
-_TARGET = re.compile(r"target:?[^;:)≤≥]*[≤≥][^;:)]*|verdicts \([^)]*[≤≥][^)]*\)"
-                     r"|(?:≤|≥) [\d.]+ ?×?(?: the floor| today)?")
+_TARGET = re.compile(r"target:?[^;:)≤≥]*[≤≥][^;:)]*|verdicts \([^)]*[≤≥][^)]*\)")
+#: A bare comparison ("= 1.61× ≤ 2"): the target only on a line that names none of the above
+#: (elsewhere "≥ 1.29 s" is a measurement's bound).
+_BARE_TARGET = re.compile(r"(?:≤|≥) [\d.]+ ?×?(?: the floor| today)?")
+
+
+def _target(line: str) -> str:
+    """The target a line names: "target …" or "verdicts (…)", else a bare "≤ x"; ""."""
+    found = _TARGET.search(line) or _BARE_TARGET.search(line)
+    return found.group(0).strip() if found else ""
+
+
+def _without(text: str, target: str) -> str:
+    """``text`` without ``target``, its parentheses kept balanced: "(target)" goes whole,
+    "(target; more)" keeps "(more)", "(more; target)" keeps "(more)"."""
+    t = re.escape(target)
+    text = re.sub(r"\(\s*" + t + r"\s*\)", "", text)
+    text = re.sub(r"\(\s*" + t + r"\s*;\s*", "(", text)
+    text = re.sub(r"\s*;\s*" + t + r"\s*\)", ")", text)
+    return re.sub(r"[,;]?\s*" + t, "", text)
 
 
 def _cell(text: str) -> str:
@@ -46,16 +64,17 @@ def verdict_rows(name: str, report: str) -> list[dict]:
         return [{"benchmark": name, "measured": "(no report)", "target": "", "verdict": "—"}]
     rows, heading = [], ""
     for line in lines:
-        verdicts, own = _VERDICT.findall(line), _TARGET.search(line)
+        verdicts, own = _VERDICT.findall(line), _target(line)
         if not verdicts:
-            heading = own.group(0).strip() if own else heading
+            heading = own or heading
             continue
         measured = _VERDICT.sub("", line)
-        if own:  # the line's own target goes to its column, with its parentheses
-            measured = re.sub(r"\(?\s*" + re.escape(own.group(0)) + r"\s*\)?", "", measured)
-        rows.append({"benchmark": name, "measured": measured.strip(" ,;"),
-                     "target": own.group(0).strip() if own else heading,
-                     "verdict": ", ".join(verdicts)})
+        if own:  # the line's own target goes to its column
+            measured = _without(measured, own)
+        measured = re.sub(r"\s*\(\s*[,;]?\s*\)", "", measured)  # a verdict's "(ok)" gone
+        rows.append({"benchmark": name, "measured": re.sub(r"\s+([;,])", r"\1",
+                                                           measured).strip(" ,;"),
+                     "target": own or heading, "verdict": ", ".join(verdicts)})
     return rows or [{"benchmark": name, "measured": lines[0].strip(), "target": "",
                      "verdict": "—"}]
 
@@ -90,11 +109,11 @@ def render(results: dict) -> str:
              + (f"{load[0]:.1f} at the start and {load[1]:.1f} at the end"
                 if None not in load else "not recorded"))
     ran = ", ".join(b.get("name", "?") for b in results.get("benchmarks", [])) or "none"
-    args = " ".join(results.get("args", [])) or "(a full run)"
+    args = " ".join(results.get("args", []))
+    command = f"`python -m benchmarks {args}`" if args else "`python -m benchmarks` (a full run)"
     parts = ["## The latest `make bench`", "",
              f"Run {results.get('started', results.get('time', '?'))} – "
-             f"{results.get('finished', '?')} UTC, `python -m benchmarks {args}`".rstrip()
-             + f"; benchmarks: {ran}.", "",
+             f"{results.get('finished', '?')} UTC, {command}; benchmarks: {ran}.", "",
              f"Machine: {results.get('cpu', '?')}, {results.get('cpus', '?')} CPUs, "
              f"{results.get('system', results.get('machine', '?'))}; Python "
              f"{results.get('python', '?')}; {loads}. Wall times and 2-worker speed-ups "

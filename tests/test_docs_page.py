@@ -60,7 +60,10 @@ def test_the_page_gets_the_table_between_its_markers(tmp_path):
     assert text.startswith(HAND + BEGIN + "\n") and text.endswith(END + TAIL)
     assert "old numbers" not in text
     section = text[text.index(BEGIN) + len(BEGIN):text.index(END)]
-    assert "Run 2026-12-24 05:00:00 – 2026-12-24 05:20:00 UTC" in section
+    assert ("Run 2026-12-24 05:00:00 – 2026-12-24 05:20:00 UTC, `python -m benchmarks` (a "
+            "full run)") in section
+    assert "`python -m benchmarks --only sweep`" in render({**data, "args": ["--only",
+                                                                         "sweep"]})
     assert "AMD EPYC 7B13, 2 CPUs, Linux x86_64; Python 3.11.7" in section
     assert "load average (1 min) 0.4 at the start and 1.9 at the end" in section
     assert "6.06–7.68 µs per run-step over the 2 laws" in section  # the floor
@@ -95,3 +98,30 @@ def test_the_docs_page_has_its_markers_once():
     text = PAGE.read_text()
     assert text.count(BEGIN) == 1 and text.count(END) == 1
     assert text.index(BEGIN) < text.index(END)
+
+
+@pytest.mark.parametrize(("line", "measured", "target"), [
+    # a bare bound in the measurement is not the target when the line names one
+    ("  the analysis on 2 workers ≥ 1.29 s: 1.11× the simulation's 1.16 s there "
+     "(target ≤ 0.5)  MISSED by 2.23×",
+     "the analysis on 2 workers ≥ 1.29 s: 1.11× the simulation's 1.16 s there",
+     "target ≤ 0.5"),
+    # the target first inside parentheses: the rest stays in them
+    ("  the suite 2.41× that (target ≤ 1.5; its mixed batch alone 2.28×)  MISSED by 1.61×",
+     "the suite 2.41× that (its mixed batch alone 2.28×)", "target ≤ 1.5"),
+    # the target last inside parentheses, a verdict after them
+    ("  2 vs 1: 1.75× wall (median of 3 pairs; target ≥ 1.8)  MISSED by 1.03× (wall)",
+     "2 vs 1: 1.75× wall (median of 3 pairs)", "target ≥ 1.8"),
+    ("  1.96× (median of pairs; target ≥ 1.8) ok; rows identical: True",
+     "1.96× (median of pairs); rows identical: True", "target ≥ 1.8"),
+    # a verdict in parentheses leaves no empty pair
+    ("  suite: mixed 10.27 µs = 0.61× (ok), by family 0.85× (ok); same: True",
+     "suite: mixed 10.27 µs = 0.61×, by family 0.85×; same: True", ""),
+    # a bare comparison is the target where nothing else is named
+    ("  paper 10 s: 16.1 MB (≤ 15; traces 12.6) = 0.97×  MISSED",
+     "paper 10 s: 16.1 MB (traces 12.6) = 0.97×", "≤ 15"),
+])
+def test_a_rows_measurement_keeps_its_own_words_and_balanced_parentheses(line, measured,
+                                                                         target):
+    (row,) = verdict_rows("x", line)
+    assert (row["measured"], row["target"]) == (measured, target)
