@@ -16,11 +16,12 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from typing import Literal
-
-import numpy as np
+from typing import TYPE_CHECKING, Literal
 
 from gtctlc.errors import ArgumentError, GtctlcError
+
+if TYPE_CHECKING:  # NumPy is imported where a vector is checked: the command line's
+    import numpy as np  # parser and --workers check start no NumPy (~0.1 s)
 
 __all__ = ["MAX_INPUT_BYTES", "MAX_SEED", "Sign", "integer", "is_finite_number",
            "joint_vector", "number", "read_input_file", "usable_cpus"]
@@ -148,6 +149,8 @@ def joint_vector(value, n: int | None, what: str, *,
     Raises:
         error: not numbers, wrong length, NaN/inf, or the wrong sign.
     """
+    import numpy as np
+
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -312,10 +312,11 @@ def test_bad_plants_are_argument_errors():
 
 
 # ---------------------------------------------------------------------- CLI
-def test_cli_sweep_starts_its_workers_before_it_imports_pinocchio(tmp_path):
+def test_cli_sweep_starts_its_workers_before_it_imports_numpy(tmp_path):
     """The workers' start-up (the forkserver's preload, ~1 s) overlaps this process's own
-    imports: in a fresh interpreter, Pinocchio is not yet imported when the executor
-    starts (Executor.start recorded; one worker, so no process is started)."""
+    imports: in a fresh interpreter, neither NumPy (which reading the config imports)
+    nor Pinocchio is imported yet when the executor starts (Executor.start recorded; one
+    worker, so no process is started)."""
     import subprocess
     import sys
 
@@ -328,10 +329,10 @@ def test_cli_sweep_starts_its_workers_before_it_imports_pinocchio(tmp_path):
             "status = main(['sweep', sys.argv[1], '--n', '1', '--duration', '0.02',\n"
             "               '--controllers', 'CTC', '--workers', '1', '--no-figures',\n"
             "               '-q', '--out', sys.argv[2]])\n"
-            "print(status, seen)\n")
+            "print(status, seen, 'numpy' in sys.modules)\n")
     done = subprocess.run([sys.executable, "-c", code, str(shipped_config("paper")),
                            str(tmp_path / "sw")], capture_output=True, text=True, timeout=300)
-    assert done.stdout.splitlines()[-1] == "0 [['numpy']]", done.stderr
+    assert done.stdout.splitlines()[-1] == "0 [[]] True", done.stderr
 
 
 def test_cli_sweep_writes_the_folder(tmp_path, capsys):

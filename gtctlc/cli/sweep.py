@@ -42,26 +42,28 @@ def register(subparsers) -> None:
 def sweep(args: argparse.Namespace) -> int:
     """Run the sweep, write its folder, print the summary."""
     from gtctlc.cli.interrupts import exit_status, interrupted
-    from gtctlc.config import load_config
     from gtctlc.output.runfolder import default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.preload import WORKER_MODULES
-    from gtctlc.study.sweep import run_sweep  # light: Pinocchio comes with the experiment
     from gtctlc.study.sweep_figure import FIGURE_MODULES
 
-    cfg = load_config(args.config)
-    if args.duration is not None:
-        cfg = cfg.with_duration(args.duration)
-    spec = options.spec_from_args(args, args.n)
-    out = args.out or default_run_folder(cfg.name, "-sweep")
-    with staged_run_folder(out, force=args.force, command="sweep", what="output folder",
-                           manifest_extra={"config": cfg.name}) as stage:
-        preload = WORKER_MODULES + (() if args.no_figures else FIGURE_MODULES)
-        with make_executor(args.workers, args.dask, preload=preload) as ex:
-            # the workers' start-up (the forkserver imports Pinocchio, the laws and
-            # matplotlib, ~1 s) overlaps importing Pinocchio here, building the
-            # experiment and the signal run: started before any of them
-            ex.start()
+    preload = WORKER_MODULES + (() if args.no_figures else FIGURE_MODULES)
+    with make_executor(args.workers, args.dask, preload=preload) as ex:
+        # the workers' start-up (the forkserver imports Pinocchio, the laws and
+        # matplotlib, ~1 s) overlaps everything else this process does before the first
+        # block (reading the config, which imports NumPy; importing Pinocchio, building
+        # the experiment, the signal run): started before any of them
+        ex.start()
+        from gtctlc.config import load_config  # NumPy: after the start
+        from gtctlc.study.sweep import run_sweep  # Pinocchio comes with the experiment
+
+        cfg = load_config(args.config)
+        if args.duration is not None:
+            cfg = cfg.with_duration(args.duration)
+        spec = options.spec_from_args(args, args.n)
+        out = args.out or default_run_folder(cfg.name, "-sweep")
+        with staged_run_folder(out, force=args.force, command="sweep", what="output folder",
+                               manifest_extra={"config": cfg.name}) as stage:
             result = run_sweep(cfg, spec, controllers=args.controllers, executor=ex,
                                quiet=args.quiet)
             # the box plot on the workers while this process writes the tables
