@@ -265,10 +265,15 @@ def plot_sweep(rows: Sequence[dict], controllers: Sequence[str], metrics: Sequen
         axes = np.asarray(axes, dtype=object).reshape(len(metrics), len(joints))
         fig = axes[0, 0].figure
     jitter = np.random.default_rng(0)
+    ok: dict[tuple[str, str], list[dict]] = {}  # (controller, joint): its ok rows, in order
+    for r in rows:
+        if r["status"] == "ok":
+            ok.setdefault((r["controller"], r["joint"]), []).append(r)
     for a, key in enumerate(metrics):
         for b, joint in enumerate(joints):
             ax = axes[a, b]
-            _boxes(ax, rows, controllers, key, joint, jitter)
+            _boxes(ax, [ok.get((c, joint), []) for c in controllers], controllers, key,
+                   jitter)
             ax.set_xticks(np.arange(1, len(controllers) + 1), labels, fontsize=7)
             if a == 0:  # at matplotlib's place: no x ticks on top to move it past
                 ax.set_title(joint, y=1.0)
@@ -300,15 +305,15 @@ def _sweep_margins(fig, rows: int, columns: int, label_lines: int) -> None:
                         hspace=under / panel_height)
 
 
-def _boxes(ax, rows: Sequence[dict], controllers: Sequence[str], key: str, joint: str,
+def _boxes(ax, ok: Sequence[Sequence[dict]], controllers: Sequence[str], key: str,
            jitter: np.random.Generator) -> None:
-    """One panel of :func:`plot_sweep`: a box (ok runs) and the points per controller."""
+    """One panel of :func:`plot_sweep`: a box (ok runs) and the points per controller
+    (``ok``: each controller's ok rows of the panel's joint, in table order)."""
     from matplotlib.cbook import boxplot_stats
 
     data = []
-    for c in controllers:
-        v = np.array([r[key] for r in rows if r["controller"] == c
-                      and r["joint"] == joint and r["status"] == "ok"], dtype=float)
+    for mine in ok:
+        v = np.array([r[key] for r in mine], dtype=float)
         data.append(v[np.isfinite(v)])
     pos = np.arange(1, len(controllers) + 1)
     nonempty = [i for i, d in enumerate(data) if d.size]
