@@ -335,6 +335,26 @@ def test_cli_sweep_starts_its_workers_before_it_imports_numpy(tmp_path):
     assert done.stdout.splitlines()[-1] == "0 [[]] True", done.stderr
 
 
+def test_cli_sweep_refuses_an_existing_folder_before_its_workers_start(tmp_path, monkeypatch,
+                                                                      capsys):
+    """An existing --out is refused at once: no executor started (whose workers' start-up
+    the refusal would then wait for), one line, exit 2, the folder untouched."""
+    from gtctlc.cli import main
+    from gtctlc.study.executors import base, process
+
+    started = []
+    for cls in (base.Executor, process.ProcessExecutor):
+        monkeypatch.setattr(cls, "start", lambda self: started.append(self))
+    out = tmp_path / "taken"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    status = main(["sweep", str(shipped_config("paper")), "--n", "1", "--workers", "2",
+                   "-q", "--out", str(out)])
+    assert status == 2 and started == []
+    assert "already exists" in capsys.readouterr().err
+    assert (out / "mine.txt").read_text() == "keep"
+
+
 def test_cli_sweep_writes_the_folder(tmp_path, capsys):
     out = tmp_path / "sw"
     args = ["sweep", str(shipped_config("paper")), "--n", "2", "--duration", "0.2",

@@ -42,11 +42,13 @@ def register(subparsers) -> None:
 def sweep(args: argparse.Namespace) -> int:
     """Run the sweep, write its folder, print the summary."""
     from gtctlc.cli.interrupts import exit_status, interrupted
-    from gtctlc.output.runfolder import default_run_folder, staged_run_folder
+    from gtctlc.output.runfolder import check_free, default_run_folder, staged_run_folder
     from gtctlc.study.executors import make_executor
     from gtctlc.study.preload import WORKER_MODULES
     from gtctlc.study.sweep_figure import FIGURE_MODULES
 
+    if args.out is not None:  # refused at once, before workers start that would be waited for
+        check_free(args.out, force=args.force, what="output folder")
     preload = WORKER_MODULES + (() if args.no_figures else FIGURE_MODULES)
     with make_executor(args.workers, args.dask, preload=preload) as ex:
         # the workers' start-up (the forkserver imports Pinocchio, the laws and
